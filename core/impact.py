@@ -1,0 +1,220 @@
+"""Material motion and the material impact force and moment (sections 3.1-3.3, eqs 19-40).
+
+The impact formulas are evaluated at the launch time τ = t + ψ/ω (MODEL.md
+section 0, items 3-4). Per τ the arc integral of eqs 37-38 runs over the
+flying interval α ∈ [0, δ] ∩ (-θ, π - θ), whose ends move with τ. With
+u = tan α the flight time of eq 28 is linear in u,
+
+    t2 = c·(sin θ + cos θ·u),   c = 2·v0/g,
+
+so the oscillating factor cos ω(τ + t2) has a constant rate in u. The kernel
+integrates in u with composite Gauss-Legendre panels no wider than a fixed
+phase step, so the resolution adapts to ω·t2 however many periods it spans.
+
+The kernel is compiled with numba: the arc quadrature runs for every one of
+the 2048 launch times of every frequency of a sweep, which plain numpy cannot
+do at slider speed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from .si import G_M_S2, Machine
+
+GL_ORDER = 8
+GL_NODES, GL_WEIGHTS = np.polynomial.legendre.leggauss(GL_ORDER)
+PHASE_STEP_RAD = 3.0  # largest change of ω·t2 across one panel
+MAX_PANELS_PER_LAUNCH = 20_000  # beyond this the arc integral is refused as unresolvable
+
+# columns of the kernel output
+_FX1, _FY1, _MX1, _MY1, _FRACTION, _PANELS = range(6)
+
+
+class QuadratureTooLarge(ValueError):
+    """ω·t2 spans more periods than the arc quadrature is allowed to resolve."""
+
+
+@numba.njit(cache=True)
+def _pos_cos_antiderivative(u: float) -> float:
+    w = u + 0.5 * math.pi
+    k = math.floor(w / (2.0 * math.pi))
+    r = w - 2.0 * math.pi * k
+    part = 1.0 - math.cos(r) if r < math.pi else 2.0
+    return 2.0 * k + part - 1.0
+
+
+def pos_cos_antiderivative(u: np.ndarray | float) -> np.ndarray:
+    """∫_0^u max(cos s, 0) ds, the periodic antiderivative of MODEL.md section 0 item 5."""
+    u = np.asarray(u, dtype=float)
+    w = u + 0.5 * np.pi
+    k = np.floor(w / (2 * np.pi))
+    r = w - 2 * np.pi * k
+    return 2 * k + np.where(r < np.pi, 1 - np.cos(r), 2.0) - 1.0
+
+
+@dataclass(frozen=True)
+class ImpactInputs:
+    """Everything the impact model needs at one frequency, in SI."""
+
+    omega: float
+    B: float  # amplitude of s along the excitation direction [m]
+    T: float  # panel acceleration amplitude [m/s²]
+    t1: float  # panel working time [s]
+    beta: float
+    gamma: float
+    delta: float
+    R: float
+    R1: float
+    sigma1: float
+    m3: float
+    impact_duration: float
+    g: float = G_M_S2
+
+    @classmethod
+    def of(cls, m: Machine, omega: float, B: float) -> "ImpactInputs":
+        T, t1 = m.panel_at(omega)
+        return cls(omega, B, T, t1, m.beta, m.gamma, m.delta, m.R, m.R1, m.sigma1,
+                   m.m3, m.impact_duration)
+
+    @property
+    def coefficient(self) -> float:
+        """m3 / (δ·Δt) of eqs 35-38 (one 1/(δΔt), MODEL.md s.3)."""
+        return self.m3 / (self.delta * self.impact_duration)
+
+
+@dataclass(frozen=True)
+class Launch:
+    """Material launch state per launch time τ (eqs 20-22, 25-26)."""
+
+    v2: np.ndarray
+    v3: np.ndarray
+    vx0: np.ndarray
+    vy0: np.ndarray
+    v0: np.ndarray
+    theta: np.ndarray
+    flying_lo: np.ndarray  # flying interval [lo, hi] in α (empty where hi <= lo)
+    flying_hi: np.ndarray
+
+
+def launch(tau: np.ndarray, p: ImpactInputs) -> Launch:
+    """v2 (eq 20), v3 (eq 25, read as MODEL.md s.0 item 5), v0 and θ (eqs 21, 22, 26)."""
+    tau = np.asarray(tau, dtype=float)
+    wt = p.omega * tau
+    v2 = p.B * p.omega * np.cos(wt)
+    v3 = p.T / p.omega * (pos_cos_antiderivative(wt + p.omega * p.t1) - pos_cos_antiderivative(wt))
+    vx0 = v2 * np.cos(p.beta) + v3 * np.sin(p.gamma)
+    vy0 = v2 * np.sin(p.beta) + v3 * np.cos(p.gamma)
+    theta = np.arctan2(vy0, vx0)
+    lo = np.maximum(0.0, -theta)
+    hi = np.minimum(p.delta, np.pi - theta)
+    return Launch(v2, v3, vx0, vy0, np.hypot(vx0, vy0), theta, lo, hi)
+
+
+def flight_time(alpha: np.ndarray, v0: np.ndarray, theta: np.ndarray, g: float = G_M_S2) -> np.ndarray:
+    """t2 = 2·v0·sin(α + θ) / (g·cos α): eq 28, landing on the local tangent plane."""
+    return 2 * v0 * np.sin(alpha + theta) / (g * np.cos(alpha))
+
+
+@numba.njit(cache=True)
+def _arc_integrals(tau, omega, B, T, t1, beta, gamma, delta, R, R1, sigma1, g,
+                   gl_x, gl_w, phase_step, max_panels, out):
+    """Eqs 35-38 integrated over the flying interval for every launch time."""
+    cb, sb = math.cos(beta), math.sin(beta)
+    sg, cg = math.sin(gamma), math.cos(gamma)
+    y_c = R1 * math.cos(sigma1)
+    x_c = R1 * math.sin(sigma1)
+    b_omega = B * omega
+    for i in range(tau.shape[0]):
+        for j in range(out.shape[1]):
+            out[i, j] = 0.0
+        wt = omega * tau[i]
+        v2 = b_omega * math.cos(wt)
+        v3 = T / omega * (_pos_cos_antiderivative(wt + omega * t1) - _pos_cos_antiderivative(wt))
+        vx0 = v2 * cb + v3 * sg
+        vy0 = v2 * sb + v3 * cg
+        v0 = math.hypot(vx0, vy0)
+        theta = math.atan2(vy0, vx0)
+        lo = max(0.0, -theta)
+        hi = min(delta, math.pi - theta)
+        if hi <= lo:
+            continue
+        ct, st = math.cos(theta), math.sin(theta)
+        c = 2.0 * v0 / g
+        k = omega * c * ct  # d(ω t2)/du
+        a0 = omega * (tau[i] + c * st)
+        u, u_end = math.tan(lo), math.tan(hi)
+        sx = sy = smx = smy = 0.0
+        panels = 0
+        while u < u_end and panels <= max_panels:
+            h = 0.5 + 0.5 * u
+            if abs(k) * h > phase_step:
+                h = phase_step / abs(k)
+            b = min(u + h, u_end)
+            mid, half = 0.5 * (u + b), 0.5 * (b - u)
+            for q in range(gl_x.shape[0]):
+                uq = mid + half * gl_x[q]
+                s = 1.0 / (1.0 + uq * uq)  # dα/du
+                ca = math.sqrt(s)
+                sa = uq * ca
+                wq = half * gl_w[q] * s
+                t2 = c * (st + ct * uq)
+                cp = math.cos(a0 + k * uq)
+                dvx = ct * (v0 - b_omega * cp)
+                dvy = v0 * st - g * t2 - b_omega * st * cp
+                sx += wq * dvx
+                sy += wq * dvy
+                smx += wq * dvx * (R * ca - y_c)
+                smy += wq * dvy * (x_c - R * sa)
+            u = b
+            panels += 1
+        out[i, 0] = sx
+        out[i, 1] = sy
+        out[i, 2] = smx
+        out[i, 3] = smy
+        out[i, 4] = (hi - lo) / delta
+        out[i, 5] = panels
+
+
+@dataclass(frozen=True)
+class ImpactForces:
+    """Impact force and moment per sample time (eqs 37-40), absolute and screen axes."""
+
+    Fx1: np.ndarray  # absolute x (horizontal) [N]
+    Fy1: np.ndarray  # absolute y (up) [N]
+    Mx1: np.ndarray  # [N·m]
+    My1: np.ndarray
+    Fx: np.ndarray  # screen axes (eq 39 as MODEL.md s.3 reads it)
+    Fy: np.ndarray
+    M1: np.ndarray  # eq 40
+    flying_fraction: np.ndarray  # flying length / δ
+    panels: np.ndarray  # quadrature panels used per launch time
+
+
+def to_screen_axes(Fx1: np.ndarray, Fy1: np.ndarray, gamma: float) -> tuple[np.ndarray, np.ndarray]:
+    """Eq 39 rotated into screen axes with F_y1 up-positive (MODEL.md s.3)."""
+    c, s = math.cos(gamma), math.sin(gamma)
+    return Fx1 * c - Fy1 * s, Fx1 * s + Fy1 * c
+
+
+def impact_forces(tau: np.ndarray, p: ImpactInputs) -> ImpactForces:
+    """F_x1, F_y1 (eq 37), M_x1, M_y1 (eq 38, eq 34 with σ = α), M1 (eq 40), F_x, F_y (eq 39)."""
+    tau = np.ascontiguousarray(tau, dtype=float)
+    out = np.empty((tau.shape[0], 6))
+    _arc_integrals(tau, p.omega, p.B, p.T, p.t1, p.beta, p.gamma, p.delta, p.R, p.R1, p.sigma1,
+                   p.g, GL_NODES, GL_WEIGHTS, PHASE_STEP_RAD, MAX_PANELS_PER_LAUNCH, out)
+    if np.any(out[:, _PANELS] > MAX_PANELS_PER_LAUNCH):
+        raise QuadratureTooLarge(
+            f"the flight phase ω·t2 at ω = {p.omega:.6g} rad/s spans more than "
+            f"{MAX_PANELS_PER_LAUNCH} quadrature panels; the impact force cannot be resolved"
+        )
+    coef = p.coefficient
+    Fx1, Fy1 = coef * out[:, _FX1], coef * out[:, _FY1]
+    Mx1, My1 = coef * out[:, _MX1], coef * out[:, _MY1]
+    Fx, Fy = to_screen_axes(Fx1, Fy1, p.gamma)
+    return ImpactForces(Fx1, Fy1, Mx1, My1, Fx, Fy, Mx1 + My1,
+                        out[:, _FRACTION], out[:, _PANELS])

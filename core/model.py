@@ -1,0 +1,127 @@
+"""The flip-flow screen model: one object, analyses named run_* (see README)."""
+
+from __future__ import annotations
+
+import math
+from functools import cached_property
+
+import numpy as np
+
+from .harmonic import FrequencyResponse
+from .impact import impact_forces
+from .matrices import DOFS, SystemMatrices
+from .modal import ModalResult, run_modal
+from .results import Extremum, ImpactSummary, SolveResult
+from .scenario import Scenario, example_scenario
+from .si import Machine, to_si
+from .steady import (SAMPLES_PER_PERIOD, ImpactPeriod, SteadyState, SteadyStateSolver,
+                     single_harmonic_stats)
+
+RESONANCE_MARGIN = 0.10  # a natural frequency this close (relative) to k·ω is flagged
+REFINE_POINTS = 129
+
+
+class FlipFlowModel:
+    """A flip-flow screen described by a validated `Scenario`, solved in SI."""
+
+    def __init__(self, scenario: Scenario, n_samples: int = SAMPLES_PER_PERIOD):
+        self.scenario = scenario
+        self.machine: Machine = to_si(scenario)
+        self.matrices = SystemMatrices.of(self.machine)
+        self.n_samples = n_samples
+
+    @classmethod
+    def example(cls) -> "FlipFlowModel":
+        """The default preset (paper-calibrated)."""
+        return cls(example_scenario())
+
+    @cached_property
+    def response(self) -> FrequencyResponse:
+        return FrequencyResponse(self.matrices)
+
+    @cached_property
+    def steady_solver(self) -> SteadyStateSolver:
+        return SteadyStateSolver(self.machine, self.response, self.n_samples)
+
+    def run_modal(self) -> ModalResult:
+        """Natural frequencies and modes (MODEL.md s.6)."""
+        return run_modal(self.matrices)
+
+    def run_steady_state(self, omega: float | None = None, t0: float = 0.0) -> SteadyState:
+        """Periodic states with and without impact at ω (default: the operating speed)."""
+        return self.steady_solver.solve(self.machine.omega if omega is None else omega, t0)
+
+    def run_solve(self) -> SolveResult:
+        """Modal analysis, impact force and both steady states at the operating speed."""
+        modal = self.run_modal()
+        steady = self.run_steady_state()
+        without = single_harmonic_stats(steady.without_impact.harmonics[1])
+        with_ = steady.with_impact.stats()
+        impact = summarize_impact(steady.impact, self.steady_solver, steady.P)
+        warnings = design_warnings(modal, steady.omega, impact)
+        return SolveResult(self.scenario, modal, steady, without, with_, impact, warnings)
+
+
+def _refined_extremes(period: ImpactPeriod, solver: SteadyStateSolver, values: dict[str, np.ndarray]) -> dict[str, tuple[float, float]]:
+    """sup and inf of each force component, refined by direct evaluation near the sampled extremes."""
+    dtau = period.tau[1] - period.tau[0]
+    out = {}
+    for name, v in values.items():
+        lo_hi = []
+        for pick in (np.argmin, np.argmax):
+            centre = period.tau[int(pick(v))]
+            best = float(v[int(pick(v))])
+            width = dtau
+            for _ in range(2):
+                tau = centre + np.linspace(-width, width, REFINE_POINTS)
+                f = impact_forces(tau, period.inputs)
+                fv = {"Fx": f.Fx, "Fy": f.Fy, "M1": f.M1}[name]
+                i = int(pick(fv))
+                if (pick is np.argmax and fv[i] > best) or (pick is np.argmin and fv[i] < best):
+                    best, centre = float(fv[i]), tau[i]
+                width = 2 * width / (REFINE_POINTS - 1)
+            lo_hi.append(best)
+        out[name] = (lo_hi[0], lo_hi[1])
+    return out
+
+
+def summarize_impact(period: ImpactPeriod, solver: SteadyStateSolver, P: float) -> ImpactSummary:
+    """Extrema (refined), means, max|F|/P and the mean flying fraction (MODEL.md s.6)."""
+    f = period.forces
+    values = {"Fx": f.Fx, "Fy": f.Fy, "M1": f.M1}
+    ext = _refined_extremes(period, solver, values) if period.inputs.m3 > 0 else {k: (0.0, 0.0) for k in values}
+    e = {k: Extremum(ext[k][0], ext[k][1], float(np.mean(v))) for k, v in values.items()}
+    return ImpactSummary(
+        e["Fx"], e["Fy"], e["M1"],
+        max(abs(e["Fx"].min), abs(e["Fx"].max)) / P,
+        max(abs(e["Fy"].min), abs(e["Fy"].max)) / P,
+        float(np.mean(f.flying_fraction)),
+    )
+
+
+def resonance_flags(natural_rad_s: np.ndarray, omega: float, margin: float = RESONANCE_MARGIN) -> list[tuple[int, int, float]]:
+    """(mode index, harmonic k, relative distance) for every ω_n within `margin` of k·ω, k = 1..3."""
+    flags = []
+    for i, wn in enumerate(natural_rad_s):
+        for k in (1, 2, 3):
+            d = (wn - k * omega) / (k * omega)
+            if abs(d) < margin:
+                flags.append((i, k, float(d)))
+    return flags
+
+
+def design_warnings(modal: ModalResult, omega: float, impact: ImpactSummary) -> list[str]:
+    """Plain-language warnings a designer must see (resonance, no material flight)."""
+    out = []
+    for i, k, d in resonance_flags(modal.natural_frequencies_rad_s, omega):
+        where = "the operating speed" if k == 1 else f"{k}× the operating speed"
+        out.append(
+            f"mode {i + 1} ({modal.dominant_dof(i)}) lies {abs(d) * 100:.1f} % "
+            f"{'above' if d > 0 else 'below'} {where}: resonance risk"
+        )
+    if impact.mean_flying_fraction == 0.0:
+        out.append("the material never leaves the deck: no impact force")
+    return out
+
+
+__all__ = ["FlipFlowModel", "DOFS", "resonance_flags", "summarize_impact"]
