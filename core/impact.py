@@ -8,8 +8,9 @@ u = tan α the flight time of eq 28 is linear in u,
     t2 = c·(sin θ + cos θ·u),   c = 2·v0/g,
 
 so the oscillating factor cos ω(τ + t2) has a constant rate in u. The kernel
-integrates in u with composite Gauss-Legendre panels no wider than a fixed
-phase step, so the resolution adapts to ω·t2 however many periods it spans.
+integrates in u with Gauss-Legendre rules whose size follows the phase change
+of ω·t2 and the poles of 1/(1+u²) at ±i, so the resolution adapts to ω·t2
+however many periods it spans.
 
 The kernel is compiled with numba: the arc quadrature runs for every one of
 the 2048 launch times of every frequency of a sweep, which plain numpy cannot
@@ -26,10 +27,23 @@ import numpy as np
 
 from .si import G_M_S2, Machine
 
-GL_ORDER = 8
-GL_NODES, GL_WEIGHTS = np.polynomial.legendre.leggauss(GL_ORDER)
-PHASE_STEP_RAD = 3.0  # largest change of ω·t2 across one panel
-MAX_PANELS_PER_LAUNCH = 20_000  # beyond this the arc integral is refused as unresolvable
+MAX_NODES_PER_PANEL = 256
+GL_SIZES = np.array(list(range(2, 33, 2)) + list(range(40, 129, 8)) + list(range(144, 257, 16)))
+MAX_PANELS_PER_LAUNCH = 200  # beyond this the arc integral is refused as unresolvable
+QUADRATURE_DIGITS = 13.0  # target: relative error about 10^-13 per panel
+
+
+def _gauss_legendre_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Nodes and weights of every size in GL_SIZES, padded, and a lookup n -> table row."""
+    nodes = np.zeros((len(GL_SIZES), MAX_NODES_PER_PANEL))
+    weights = np.zeros_like(nodes)
+    for i, n in enumerate(GL_SIZES):
+        nodes[i, :n], weights[i, :n] = np.polynomial.legendre.leggauss(int(n))
+    row_for_n = np.searchsorted(GL_SIZES, np.arange(MAX_NODES_PER_PANEL + 1))
+    return nodes, weights, row_for_n.astype(np.int64)
+
+
+GL_NODES, GL_WEIGHTS, GL_ROW_FOR_N = _gauss_legendre_tables()
 
 # columns of the kernel output
 _FX1, _FY1, _MX1, _MY1, _FRACTION, _PANELS = range(6)
@@ -39,7 +53,7 @@ class QuadratureTooLarge(ValueError):
     """ω·t2 spans more periods than the arc quadrature is allowed to resolve."""
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _pos_cos_antiderivative(u: float) -> float:
     w = u + 0.5 * math.pi
     k = math.floor(w / (2.0 * math.pi))
@@ -120,15 +134,32 @@ def flight_time(alpha: np.ndarray, v0: np.ndarray, theta: np.ndarray, g: float =
     return 2 * v0 * np.sin(alpha + theta) / (g * np.cos(alpha))
 
 
-@numba.njit(cache=True)
+MAX_HALF_PHASE = 150.0  # half of the largest ω·t2 change that one panel resolves
+
+
+@numba.njit(cache=True, nogil=True)
+def _nodes_needed(mid: float, half: float, half_phase: float, n_max: int) -> int:
+    """Gauss-Legendre nodes for one panel in u: resolve the factor 1/(1+u²), whose poles at
+    ±i set the Bernstein ellipse ρ, and the oscillation cos(k·u) of half-phase k·half."""
+    z = complex(-mid, 1.0) / half
+    root = (z * z - 1.0) ** 0.5
+    rho = max(abs(z + root), abs(z - root))
+    n_geometry = 0.5 * QUADRATURE_DIGITS / math.log10(rho)
+    n = int(math.ceil(0.62 * half_phase + n_geometry + 2.0))
+    return min(max(n, 2), n_max)
+
+
+@numba.njit(cache=True, nogil=True)
 def _arc_integrals(tau, omega, B, T, t1, beta, gamma, delta, R, R1, sigma1, g,
-                   gl_x, gl_w, phase_step, max_panels, out):
+                   gl_x, gl_w, row_for_n, max_panels, out):
     """Eqs 35-38 integrated over the flying interval for every launch time."""
     cb, sb = math.cos(beta), math.sin(beta)
     sg, cg = math.sin(gamma), math.cos(gamma)
     y_c = R1 * math.cos(sigma1)
     x_c = R1 * math.sin(sigma1)
     b_omega = B * omega
+    n_max = gl_x.shape[1]
+    tan_delta = math.tan(delta)
     for i in range(tau.shape[0]):
         for j in range(out.shape[1]):
             out[i, j] = 0.0
@@ -138,30 +169,42 @@ def _arc_integrals(tau, omega, B, T, t1, beta, gamma, delta, R, R1, sigma1, g,
         vx0 = v2 * cb + v3 * sg
         vy0 = v2 * sb + v3 * cg
         v0 = math.hypot(vx0, vy0)
+        if v0 == 0.0:
+            continue
         theta = math.atan2(vy0, vx0)
         lo = max(0.0, -theta)
         hi = min(delta, math.pi - theta)
         if hi <= lo:
             continue
-        ct, st = math.cos(theta), math.sin(theta)
+        # tan of the interval ends without trigonometry: tan(-θ) = tan(π-θ) = -vy0/vx0
+        u = 0.0 if theta >= 0.0 else -vy0 / vx0
+        u_end = tan_delta if hi == delta else -vy0 / vx0
+        if u_end <= u:
+            continue
+        ct, st = vx0 / v0, vy0 / v0
         c = 2.0 * v0 / g
         k = omega * c * ct  # d(ω t2)/du
         a0 = omega * (tau[i] + c * st)
-        u, u_end = math.tan(lo), math.tan(hi)
+        half_phase = 0.5 * abs(k) * (u_end - u)
+        panels = max(1, int(math.ceil(half_phase / MAX_HALF_PHASE)))
+        if panels > max_panels:
+            out[i, 5] = panels
+            continue
+        width = (u_end - u) / panels
         sx = sy = smx = smy = 0.0
-        panels = 0
-        while u < u_end and panels <= max_panels:
-            h = 0.5 + 0.5 * u
-            if abs(k) * h > phase_step:
-                h = phase_step / abs(k)
-            b = min(u + h, u_end)
-            mid, half = 0.5 * (u + b), 0.5 * (b - u)
-            for q in range(gl_x.shape[0]):
-                uq = mid + half * gl_x[q]
+        for p in range(panels):
+            mid = u + (p + 0.5) * width
+            half = 0.5 * width
+            row = row_for_n[_nodes_needed(mid, half, 0.5 * abs(k) * width, n_max)]
+            for q in range(n_max):
+                wq0 = gl_w[row, q]
+                if wq0 == 0.0:
+                    break
+                uq = mid + half * gl_x[row, q]
                 s = 1.0 / (1.0 + uq * uq)  # dα/du
                 ca = math.sqrt(s)
                 sa = uq * ca
-                wq = half * gl_w[q] * s
+                wq = half * wq0 * s
                 t2 = c * (st + ct * uq)
                 cp = math.cos(a0 + k * uq)
                 dvx = ct * (v0 - b_omega * cp)
@@ -170,8 +213,6 @@ def _arc_integrals(tau, omega, B, T, t1, beta, gamma, delta, R, R1, sigma1, g,
                 sy += wq * dvy
                 smx += wq * dvx * (R * ca - y_c)
                 smy += wq * dvy * (x_c - R * sa)
-            u = b
-            panels += 1
         out[i, 0] = sx
         out[i, 1] = sy
         out[i, 2] = smx
@@ -206,7 +247,7 @@ def impact_forces(tau: np.ndarray, p: ImpactInputs) -> ImpactForces:
     tau = np.ascontiguousarray(tau, dtype=float)
     out = np.empty((tau.shape[0], 6))
     _arc_integrals(tau, p.omega, p.B, p.T, p.t1, p.beta, p.gamma, p.delta, p.R, p.R1, p.sigma1,
-                   p.g, GL_NODES, GL_WEIGHTS, PHASE_STEP_RAD, MAX_PANELS_PER_LAUNCH, out)
+                   p.g, GL_NODES, GL_WEIGHTS, GL_ROW_FOR_N, MAX_PANELS_PER_LAUNCH, out)
     if np.any(out[:, _PANELS] > MAX_PANELS_PER_LAUNCH):
         raise QuadratureTooLarge(
             f"the flight phase ω·t2 at ω = {p.omega:.6g} rad/s spans more than "

@@ -14,6 +14,7 @@ from .modal import ModalResult, run_modal
 from .results import Extremum, ImpactSummary, SolveResult
 from .scenario import Scenario, example_scenario
 from .si import Machine, to_si
+from .sweep import SweepResult, iter_sweep, run_sweep
 from .steady import (SAMPLES_PER_PERIOD, ImpactPeriod, SteadyState, SteadyStateSolver,
                      single_harmonic_stats)
 
@@ -50,6 +51,14 @@ class FlipFlowModel:
     def run_steady_state(self, omega: float | None = None, t0: float = 0.0) -> SteadyState:
         """Periodic states with and without impact at ω (default: the operating speed)."""
         return self.steady_solver.solve(self.machine.omega if omega is None else omega, t0)
+
+    def run_sweep(self, omegas: np.ndarray, with_impact: bool = True) -> SweepResult:
+        """Amplitude-frequency curves at the angular frequencies `omegas` (MODEL.md s.5)."""
+        return run_sweep(self.steady_solver, omegas, with_impact)
+
+    def iter_sweep(self, omegas: np.ndarray, block: int = 20, with_impact: bool = True):
+        """The same sweep in blocks of frequencies, for streaming."""
+        return iter_sweep(self.steady_solver, omegas, block, with_impact)
 
     def run_solve(self) -> SolveResult:
         """Modal analysis, impact force and both steady states at the operating speed."""

@@ -166,10 +166,11 @@ class SteadyStateSolver:
         forces = impact_forces(tau, inputs)
         return ImpactPeriod(t, tau, inputs, forces, generalized_impact_force(forces, self.m.force_split), psi)
 
-    def with_impact(self, omega: float, period: ImpactPeriod) -> PeriodicResponse:
-        """Every harmonic of the period solved exactly; the excitation added at k = 1."""
+    def with_impact(self, omega: float, period: ImpactPeriod, harmonics: int | None = None) -> PeriodicResponse:
+        """Every harmonic of the period (below Nyquist, or the first `harmonics`) solved exactly;
+        the excitation added at k = 1."""
         C = np.fft.rfft(period.generalized, axis=1)
-        H = self.n // 2  # the Nyquist bin is left out
+        H = self.n // 2 if harmonics is None else min(harmonics, self.n // 2)
         F = np.empty((H, 5), dtype=complex)
         F[0] = C[:, 0].real / self.n
         F[1:] = 2.0 * C[:, 1:H].T / self.n
@@ -179,8 +180,11 @@ class SteadyStateSolver:
         X = self.fr.solve(np.arange(H) * omega, F)
         return PeriodicResponse(omega, X)
 
-    def solve(self, omega: float, t0: float = 0.0) -> "SteadyState":
-        """Both steady states at ω, with B and ψ per the `impact_feedback` option."""
+    def solve(self, omega: float, t0: float = 0.0, harmonics: int | None = None) -> "SteadyState":
+        """Both steady states at ω, with B and ψ per the `impact_feedback` option.
+
+        `harmonics` truncates the with-impact series (sweeps); None keeps all below Nyquist.
+        """
         X1 = self.no_impact_first_harmonic(omega)
         B0, psi0 = motion_phase(X1, self.m.beta)
         if self.m.impact_feedback == "self_consistent" and self.m.m3 > 0:
@@ -189,7 +193,7 @@ class SteadyStateSolver:
             B, psi, method, iterations = B0, psi0, "none", 0
         period = self.impact_period(omega, B, psi, t0)
         return SteadyState(omega, self.m.excitation_force(omega), harmonic_only(omega, X1),
-                           self.with_impact(omega, period), period, B0, psi0, B, psi, method, iterations)
+                           self.with_impact(omega, period, harmonics), period, B0, psi0, B, psi, method, iterations)
 
     def _phase_map(self, omega: float, B: float, psi: float, t0: float) -> tuple[float, float]:
         response = self.with_impact(omega, self.impact_period(omega, B, psi, t0))

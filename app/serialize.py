@@ -1,0 +1,131 @@
+"""Core results (SI) to JSON in the units users read (mm, Hz, rpm) — the API's and CLI's edge."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from core.matrices import DOFS
+from core.results import SolveResult
+from core.scenario import Scenario, presets
+from core.steady import DofStats
+from core.sweep import SweepResult
+
+MM_PER_M = 1000.0
+TWO_PI = 2 * math.pi
+
+
+class NotFinite(ValueError):
+    """A result holds NaN or infinity and must not be sent."""
+
+
+def hz(rad_s: Any) -> Any:
+    return np.asarray(rad_s) / TWO_PI
+
+
+def dof_stats_json(stats: dict[str, DofStats]) -> dict[str, dict[str, float]]:
+    """{x1: {amplitude_mm, offset_mm, max_mm, min_mm}, ..., phi: {amplitude_rad, ...}}."""
+    out = {}
+    for dof in DOFS:
+        s = stats[dof]
+        unit, scale = ("rad", 1.0) if dof == "phi" else ("mm", MM_PER_M)
+        out[dof] = {f"{k}_{unit}": v * scale for k, v in s.to_dict().items()}
+    return out
+
+
+def series_json(q: np.ndarray, decimals: int | None = None) -> dict[str, list[float]]:
+    """{x1_mm: [...], ..., phi_rad: [...]} from q (5, n) in SI."""
+    out = {}
+    for i, dof in enumerate(DOFS):
+        key, scale = ("phi_rad", 1.0) if dof == "phi" else (f"{dof}_mm", MM_PER_M)
+        out[key] = (q[i] * scale).tolist()
+    return out
+
+
+def provenance_of(scenario: Scenario, preset_name: str) -> dict[str, str]:
+    """Provenance per field: the preset's where the value is the preset's, else `user`."""
+    preset = presets()[preset_name]
+    base = preset.scenario.model_dump()
+    return {k: (preset.provenance[k] if base[k] == v else "user") for k, v in scenario.model_dump().items()}
+
+
+def solve_json(result: SolveResult, preset_name: str, series_points: int = 256) -> dict[str, Any]:
+    """The body of POST /api/solve (and `flipflow solve --json`)."""
+    s = result.steady
+    modal = result.modal
+    period = result.period_series(series_points)
+    imp = result.impact
+    body = {
+        "preset": preset_name,
+        "params": result.scenario.model_dump(),
+        "provenance": provenance_of(result.scenario, preset_name),
+        "natural_frequencies_hz": hz(modal.natural_frequencies_rad_s).tolist(),
+        "operating_frequency_hz": s.omega / TWO_PI,
+        "excitation_force_N": s.P,
+        "B_m": s.B,
+        "psi_rad": s.psi,
+        "B_noimpact_m": s.B_noimpact,
+        "psi_noimpact_rad": s.psi_noimpact,
+        "panel_accel_m_s2": s.impact.inputs.T,
+        "panel_work_time_s": s.impact.inputs.t1,
+        "without_impact": dof_stats_json(result.without_impact),
+        "with_impact": dof_stats_json(result.with_impact),
+        "amplitude_change": result.amplitude_change,
+        "impact_force": {
+            "Fx_max_N": imp.Fx.max, "Fx_min_N": imp.Fx.min, "Fx_mean_N": imp.Fx.mean,
+            "Fy_max_N": imp.Fy.max, "Fy_min_N": imp.Fy.min, "Fy_mean_N": imp.Fy.mean,
+            "M1_max_N_m": imp.M1.max, "M1_min_N_m": imp.M1.min, "M1_mean_N_m": imp.M1.mean,
+            "Fx_max_over_P": imp.Fx_max_over_P, "Fy_max_over_P": imp.Fy_max_over_P,
+            "mean_flying_fraction": imp.mean_flying_fraction,
+        },
+        "impact_feedback": {"method": s.feedback_method, "iterations": s.feedback_iterations},
+        "modes": [
+            {
+                "frequency_hz": float(hz(modal.natural_frequencies_rad_s[i])),
+                "damping_ratio": float(modal.damping_ratios[i]),
+                "dominant_dof": modal.dominant_dof(i),
+                "shape": modal.mode_shapes[:, i].tolist(),
+            }
+            for i in range(len(DOFS))
+        ],
+        "period": {
+            "t_s": period["t"].tolist(),
+            "without_impact": series_json(period["without_impact"]),
+            "with_impact": series_json(period["with_impact"]),
+            "Fx_N": period["Fx"].tolist(),
+            "Fy_N": period["Fy"].tolist(),
+            "M1_N_m": period["M1"].tolist(),
+        },
+        "warnings": list(result.warnings),
+    }
+    return ensure_finite(body)
+
+
+def sweep_block_json(block: SweepResult) -> dict[str, Any]:
+    """One NDJSON line of /api/sweep."""
+    line: dict[str, Any] = {
+        "f_hz": hz(block.omega).tolist(),
+        "without_impact": series_json(block.amplitude_without),
+    }
+    if block.amplitude_with is not None:
+        line["with_impact"] = series_json(block.amplitude_with)
+        line["offset_with_impact"] = series_json(block.offset_with)
+    return ensure_finite(line)
+
+
+def ensure_finite(obj: Any, path: str = "") -> Any:
+    """Raise NotFinite naming the first NaN/infinite value; return obj unchanged otherwise."""
+    if isinstance(obj, float):
+        if not math.isfinite(obj):
+            raise NotFinite(f"the result {path or 'value'} is not finite")
+    elif isinstance(obj, dict):
+        for k, v in obj.items():
+            ensure_finite(v, f"{path}.{k}" if path else str(k))
+    elif isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            if isinstance(v, float) and math.isfinite(v):
+                continue
+            ensure_finite(v, f"{path}[{i}]")
+    return obj
