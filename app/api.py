@@ -1,0 +1,266 @@
+"""HTTP routes: thin translations between requests and core calls."""
+
+from __future__ import annotations
+
+import json
+import math
+import threading
+from typing import Any, Callable, Iterator
+
+import numpy as np
+from fastapi import APIRouter, Request
+from fastapi.responses import JSONResponse, StreamingResponse
+from pydantic import ValidationError
+
+from core.harmonic import ModelNotFinite
+from core.impact import QuadratureTooLarge
+from core.model import FlipFlowModel
+from core.scenario import (NUMERIC_FIELDS, Scenario, UnknownPreset, default_preset_name, field_range, presets,
+                           resolve)
+from core.springs import rubber_spring
+from core.steady import FeedbackNotConverged
+from core.study import iter_study
+from core.transient import from_rest
+
+from . import schemas as S
+from .errors import field_errors
+from .serialize import MM_PER_M, NotFinite, ensure_finite, hz, series_json, solve_json, sweep_block_json
+from .store import SCHEMA_VERSION, ScenarioStore
+
+MODEL_ERRORS = (ModelNotFinite, QuadratureTooLarge, FeedbackNotConverged, NotFinite)
+NDJSON = "application/x-ndjson"
+
+
+class ApiError(Exception):
+    def __init__(self, status: int, message: str, detail: list[dict[str, str]] | None = None,
+                 headers: dict[str, str] | None = None):
+        super().__init__(message)
+        self.status, self.message, self.detail, self.headers = status, message, detail or [], headers
+
+
+def unprocessable(field: str, reason: str) -> ApiError:
+    return ApiError(422, f"{field}: {reason}", [{"field": field, "reason": reason}])
+
+
+class HeavyGate:
+    """At most n heavy requests at once; the next one gets 503 with Retry-After."""
+
+    def __init__(self, n: int):
+        self._sem = threading.BoundedSemaphore(n)
+
+    def enter(self) -> None:
+        if not self._sem.acquire(blocking=False):
+            raise ApiError(503, "the server is busy with other computations; retry shortly",
+                           headers={"Retry-After": "2"})
+
+    def leave(self) -> None:
+        self._sem.release()
+
+
+def scenario_of(req: S.ScenarioRequest) -> tuple[Scenario, str]:
+    """Resolve preset + overrides, or raise a 422 naming the field."""
+    name = req.preset or default_preset_name()
+    try:
+        return resolve(name, req.params), name
+    except UnknownPreset:
+        raise unprocessable("preset", f"unknown preset {name!r}; one of {', '.join(presets())}") from None
+    except ValidationError as exc:
+        items = field_errors(exc)
+        raise ApiError(422, "; ".join(f"{i['field']}: {i['reason']}" for i in items), items) from None
+
+
+def run_model(fn: Callable[[], Any]) -> Any:
+    """Call the core; model failures on valid input become 422 with the reason."""
+    try:
+        return fn()
+    except MODEL_ERRORS as exc:
+        raise unprocessable("scenario", str(exc)) from None
+
+
+def frequency_grid(f_min_hz: float, f_max_hz: float, n: int) -> np.ndarray:
+    if f_max_hz <= f_min_hz:
+        raise unprocessable("f_max_hz", f"must exceed f_min_hz ({f_min_hz:g})")
+    return np.linspace(f_min_hz, f_max_hz, n)
+
+
+def ndjson_stream(first: dict[str, Any], rest: Iterator[dict[str, Any]], gate: HeavyGate) -> StreamingResponse:
+    """Stream `first` (already computed, so errors before it are proper 4xx) then `rest`, line by line."""
+
+    def lines() -> Iterator[bytes]:
+        try:
+            yield (json.dumps(first, allow_nan=False) + "\n").encode()
+            for item in rest:
+                yield (json.dumps(item, allow_nan=False) + "\n").encode()
+        except MODEL_ERRORS as exc:
+            yield (json.dumps({"error": str(exc)}) + "\n").encode()
+        finally:
+            gate.leave()
+
+    return StreamingResponse(lines(), media_type=NDJSON)
+
+
+def guarded_stream(gate: HeavyGate, make: Callable[[], Iterator[dict[str, Any]]]) -> StreamingResponse:
+    """Enter the gate, compute the first line eagerly, stream the rest."""
+    gate.enter()
+    try:
+        it = make()
+        first = run_model(lambda: next(it))
+    except BaseException:
+        gate.leave()
+        raise
+    return ndjson_stream(first, it, gate)
+
+
+def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[[], dict[str, Any]]) -> APIRouter:
+    r = APIRouter()
+
+    @r.get("/healthz")
+    def healthz() -> dict[str, str]:
+        return {"status": "ok"}
+
+    @r.get("/api/presets", response_model=S.PresetsResponse)
+    def list_presets() -> dict[str, Any]:
+        fields = {}
+        for name, f in Scenario.model_fields.items():
+            info: dict[str, Any] = {"description": f.description}
+            if name in NUMERIC_FIELDS:
+                info["min"], info["max"] = field_range(name)
+            else:
+                info["choices"] = list(f.annotation.__args__)
+            fields[name] = info
+        return {
+            "default": default_preset_name(),
+            "presets": [{"name": p.name, "title": p.title, "description": p.description,
+                         "params": p.scenario.model_dump(), "provenance": p.provenance} for p in presets().values()],
+            "fields": fields,
+        }
+
+    @r.post("/api/solve", response_model=S.SolveResponse)
+    def solve(req: S.ScenarioRequest) -> dict[str, Any]:
+        scenario, name = scenario_of(req)
+        return run_model(lambda: solve_json(FlipFlowModel(scenario).run_solve(), name))
+
+    @r.post("/api/sweep", response_class=StreamingResponse,
+            responses={200: {"content": {NDJSON: {}}, "description": "one line per block of frequencies"}})
+    def sweep(req: S.SweepRequest) -> StreamingResponse:
+        scenario, _ = scenario_of(req)
+        freqs = frequency_grid(req.f_min_hz, req.f_max_hz, req.n_points)
+
+        def lines() -> Iterator[dict[str, Any]]:
+            model = FlipFlowModel(scenario)
+            for block in model.iter_sweep(2 * math.pi * freqs, req.block, req.with_impact):
+                yield sweep_block_json(block)
+            yield {"done": True, "natural_frequencies_hz": hz(model.run_modal().natural_frequencies_rad_s).tolist(),
+                   "operating_frequency_hz": scenario.speed_rpm / 60.0}
+
+        return guarded_stream(gate, lines)
+
+    @r.post("/api/time", response_class=StreamingResponse,
+            responses={200: {"content": {NDJSON: {}}, "description": "meta, transient chunks, steady period, done"}})
+    def time_response(req: S.TimeRequest) -> StreamingResponse:
+        scenario, _ = scenario_of(req)
+        n_points = int(req.duration_s * scenario.speed_rpm / 60.0 * req.samples_per_period) + 1
+        if n_points > S.MAX_TIME_POINTS:
+            raise unprocessable("duration_s", f"{n_points} samples exceed the limit of {S.MAX_TIME_POINTS}; "
+                                              "shorten the duration or lower samples_per_period")
+        return guarded_stream(gate, lambda: time_lines(scenario, req))
+
+    @r.post("/api/study", response_class=StreamingResponse,
+            responses={200: {"content": {NDJSON: {}}, "description": "one line per value, then done"}})
+    def study(req: S.StudyRequest) -> StreamingResponse:
+        scenario, _ = scenario_of(req)
+        if req.field not in NUMERIC_FIELDS:
+            raise unprocessable("field", f"{req.field!r} is not a numeric scenario field")
+        for v in req.values:  # validate every value before streaming
+            scenario_of(S.ScenarioRequest(preset=req.preset, params={**req.params, req.field: v}))
+        freqs = frequency_grid(req.f_min_hz, req.f_max_hz, req.n_points)
+
+        def lines() -> Iterator[dict[str, Any]]:
+            for member in iter_study(scenario, req.field, req.values, 2 * math.pi * freqs):
+                sol = solve_json(member.solve, req.preset or default_preset_name(), series_points=2)
+                yield ensure_finite({
+                    "field": member.field, "value": member.value,
+                    "amplitude_change": sol["amplitude_change"],
+                    "without_impact": sol["without_impact"], "with_impact": sol["with_impact"],
+                    "natural_frequencies_hz": sol["natural_frequencies_hz"],
+                    "impact_force": sol["impact_force"],
+                    "sweep": sweep_block_json(member.sweep),
+                })
+            yield {"done": True, "field": req.field, "values": req.values}
+
+        return guarded_stream(gate, lines)
+
+    @r.post("/api/springs", response_model=S.SpringsResponse)
+    def springs(req: S.SpringsRequest) -> dict[str, Any]:
+        if req.shore_hs is None and (req.E_MPa is None or req.G_MPa is None):
+            raise unprocessable("E_MPa", "give E_MPa and G_MPa, or shore_hs")
+        mm = 1e-3
+        res = rubber_spring(req.a_mm * mm, req.b_mm * mm, req.h_mm * mm,
+                            E=None if req.E_MPa is None else req.E_MPa * 1e6,
+                            G=None if req.G_MPa is None else req.G_MPa * 1e6,
+                            hardness_hs=req.shore_hs, count=req.count)
+        return ensure_finite({
+            "E_MPa": res.E / 1e6, "G_MPa": res.G / 1e6, "shape_coefficient_q": res.shape_coefficient_q,
+            "area_ratio_phi": res.area_ratio_phi, "compression_factor_K": res.compression_factor_K,
+            "kx_one_kN_per_m": res.kx_one / 1e3, "ky_one_kN_per_m": res.ky_one / 1e3,
+            "ratio_ky_over_kx": res.ratio, "count": res.count,
+            "k2x_N_per_m": res.kx_total, "k2y_N_per_m": res.ky_total,
+            "paper_printed": {"kx_one_kN_per_m": 296.68, "ky_one_kN_per_m": 2529.2, "ratio_ky_over_kx": 8.525},
+        })
+
+    @r.post("/api/scenarios", response_model=S.ScenarioSaved)
+    def save_scenario(req: S.ScenarioSave) -> dict[str, str]:
+        scenario, name = scenario_of(req)
+        payload = {"schema_version": SCHEMA_VERSION, "preset": name, "params": scenario.model_dump(),
+                   "title": req.title, "view": req.view}
+        try:
+            sid = store.put(payload)
+        except ValueError as exc:  # e.g. NaN inside the view state
+            raise unprocessable("view", str(exc)) from None
+        return {"id": sid, "url": f"/s/{sid}"}
+
+    @r.get("/api/scenarios/{sid}", response_model=S.StoredScenario)
+    def get_scenario(sid: str) -> dict[str, Any]:
+        payload = store.get(sid)
+        if payload is None:
+            raise ApiError(404, f"no stored scenario with id {sid!r}")
+        return {"id": sid, **migrate(payload)}
+
+    @r.get("/api/viewer")
+    def viewer() -> dict[str, Any]:
+        return viewer_info()
+
+    return r
+
+
+def migrate(payload: dict[str, Any]) -> dict[str, Any]:
+    """Bring a stored payload to the current schema (version 1 is current)."""
+    version = payload.get("schema_version")
+    if version != SCHEMA_VERSION:
+        raise ApiError(422, f"stored scenario has schema version {version}, this server reads {SCHEMA_VERSION}")
+    return payload
+
+
+def time_lines(scenario: Scenario, req: S.TimeRequest) -> Iterator[dict[str, Any]]:
+    """NDJSON of /api/time: meta, transient chunks (both cases), the steady period, done."""
+    model = FlipFlowModel(scenario)
+    st = model.run_steady_state()
+    without = from_rest(model.matrices, st.without_impact, req.duration_s, req.samples_per_period)
+    with_ = from_rest(model.matrices, st.with_impact, req.duration_s, req.samples_per_period)
+    yield ensure_finite({"kind": "meta", "n_points": int(without.t.size), "dt_s": float(without.t[1] - without.t[0]),
+                         "duration_s": req.duration_s, "period_s": st.with_impact.period})
+    for start in range(0, without.t.size, req.chunk_points):
+        sl = slice(start, start + req.chunk_points)
+        yield ensure_finite({"kind": "transient", "t_s": without.t[sl].tolist(),
+                             "without_impact": series_json(without.q[:, sl]),
+                             "with_impact": series_json(with_.q[:, sl])})
+    t, q_with = st.with_impact.waveform(2048)
+    _, q_without = st.without_impact.waveform(2048)
+    yield ensure_finite({"kind": "steady_period", "t_s": t[::8].tolist(),
+                         "without_impact": series_json(q_without[:, ::8]),
+                         "with_impact": series_json(q_with[:, ::8])})
+    yield {"kind": "done", "done": True}
+
+
+def error_response(exc: ApiError) -> JSONResponse:
+    return JSONResponse({"message": exc.message, "detail": exc.detail}, status_code=exc.status, headers=exc.headers)

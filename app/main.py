@@ -1,0 +1,167 @@
+"""The ASGI application: API, dashboard files, security headers, limits, the 3D viewer's lifetime."""
+
+from __future__ import annotations
+
+from contextlib import asynccontextmanager
+from pathlib import Path
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import FileResponse, JSONResponse, Response
+from fastapi.staticfiles import StaticFiles
+
+from .api import ApiError, HeavyGate, build_router, error_response
+from .errors import field_errors
+from .settings import Settings
+from .store import ScenarioStore
+
+STATIC_DIR = Path(__file__).resolve().parent.parent / "static"
+
+
+def plotly_js_path() -> Path:
+    """Plotly.js as shipped inside the installed plotly package (served locally, no CDN)."""
+    import plotly
+
+    return Path(plotly.__file__).resolve().parent / "package_data" / "plotly.min.js"
+
+
+class BodyLimit:
+    """ASGI middleware: refuse request bodies above `limit` bytes with 413."""
+
+    def __init__(self, app: Any, limit: int):
+        self.app, self.limit = app, limit
+
+    async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        declared = dict(scope.get("headers") or []).get(b"content-length")
+        if declared is not None and (not declared.isdigit() or int(declared) > self.limit):
+            return await self._too_large(send)
+        seen = 0
+
+        async def limited_receive() -> dict:
+            nonlocal seen
+            message = await receive()
+            seen += len(message.get("body", b""))
+            if seen > self.limit:
+                raise _BodyTooLarge()
+            return message
+
+        try:
+            await self.app(scope, limited_receive, send)
+        except _BodyTooLarge:
+            await self._too_large(send)
+
+    async def _too_large(self, send: Any) -> None:
+        await JSONResponse({"message": f"request body exceeds {self.limit} bytes", "detail": []},
+                           status_code=413)({"type": "http"}, None, send)
+
+
+class _BodyTooLarge(Exception):
+    pass
+
+
+def security_headers(settings: Settings, viewer_origin: str | None) -> dict[str, str]:
+    frame = f" {viewer_origin}" if viewer_origin else ""
+    ws = f" {viewer_origin.replace('http://', 'ws://')}" if viewer_origin else ""
+    csp = ("default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; "
+           f"font-src 'self' data:; connect-src 'self'{ws}; frame-src 'self'{frame}; frame-ancestors 'self'; "
+           "object-src 'none'; base-uri 'self'; form-action 'self'")
+    return {"Content-Security-Policy": csp, "X-Content-Type-Options": "nosniff",
+            "Referrer-Policy": "same-origin", "X-Frame-Options": "SAMEORIGIN"}
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    settings = settings or Settings()
+    store = ScenarioStore(settings.database_path)
+    gate = HeavyGate(settings.heavy_concurrency)
+    viewer = _make_viewer(settings)
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI):
+        if viewer is not None:
+            viewer.start()
+        try:
+            yield
+        finally:
+            if viewer is not None:
+                viewer.stop()
+
+    app = FastAPI(title="flipflow", version="0.1.0", lifespan=lifespan,
+                  description="Vibrating flip-flow screens with material impact: solve, sweep, study, share.")
+    app.state.settings, app.state.store, app.state.viewer = settings, store, viewer
+
+    def viewer_info() -> dict[str, Any]:
+        return viewer.info() if viewer is not None else {"enabled": False}
+
+    app.include_router(build_router(store, gate, viewer_info))
+
+    @app.exception_handler(ApiError)
+    async def _api_error(request: Request, exc: ApiError) -> JSONResponse:
+        return error_response(exc)
+
+    @app.exception_handler(RequestValidationError)
+    async def _validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
+        items = []
+        for err in exc.errors():
+            loc = [str(p) for p in err.get("loc", ()) if p not in ("body",)]
+            field = loc[-1] if loc else "body"
+            items.append({"field": field, "reason": str(err.get("msg", "invalid"))})
+        return JSONResponse({"message": "; ".join(f"{i['field']}: {i['reason']}" for i in items), "detail": items},
+                            status_code=422)
+
+    @app.exception_handler(Exception)
+    async def _unexpected(request: Request, exc: Exception) -> JSONResponse:
+        return JSONResponse({"message": "internal error", "detail": []}, status_code=500)
+
+    @app.middleware("http")
+    async def _headers(request: Request, call_next: Any) -> Response:
+        response = await call_next(request)
+        origin = viewer.origin() if viewer is not None else None
+        for k, v in security_headers(settings, origin).items():
+            response.headers.setdefault(k, v)
+        return response
+
+    index = STATIC_DIR / "index.html"
+
+    @app.get("/", include_in_schema=False)
+    def dashboard() -> FileResponse:
+        return FileResponse(index)
+
+    @app.get("/s/{sid}", include_in_schema=False)
+    def shared(sid: str) -> Response:
+        if store.get(sid) is None:
+            return JSONResponse({"message": f"no stored scenario with id {sid!r}", "detail": []}, status_code=404)
+        return FileResponse(index)
+
+    @app.get("/vendor/plotly.min.js", include_in_schema=False)
+    def plotly_js() -> FileResponse:
+        return FileResponse(plotly_js_path(), media_type="text/javascript")
+
+    app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
+    app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
+    return app
+
+
+def _make_viewer(settings: Settings):
+    if not settings.viewer_enabled:
+        return None
+    try:
+        from .viewer import Viewer
+    except ImportError:
+        return None
+    return Viewer(settings.viewer_host, settings.viewer_port)
+
+
+def serve(host: str | None = None, port: int | None = None, data_dir: str | None = None,
+          viewer_port: int | None = None) -> None:
+    """Run the app under uvicorn (the `flipflow serve` command)."""
+    import uvicorn
+
+    overrides: dict[str, Any] = {k: v for k, v in
+                                 {"host": host, "port": port, "data_dir": data_dir, "viewer_port": viewer_port}.items()
+                                 if v is not None}
+    settings = Settings(**overrides)
+    print(f"flipflow: dashboard on http://{settings.host}:{settings.port}  (data in {settings.data_dir})", flush=True)
+    uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level="info")

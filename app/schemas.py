@@ -1,0 +1,173 @@
+"""Request and response models of the HTTP API (units in every name)."""
+
+from __future__ import annotations
+
+from typing import Any, Optional
+
+from pydantic import BaseModel, ConfigDict, Field
+
+STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+MAX_SWEEP_POINTS = 1000
+MAX_STUDY_VALUES = 8
+MAX_STUDY_POINTS = 300
+MAX_TIME_POINTS = 200_000
+MAX_DURATION_S = 60.0
+
+
+class ScenarioRequest(BaseModel):
+    """A preset (default: the default preset) with some fields overridden."""
+
+    model_config = STRICT
+    preset: Optional[str] = Field(None, max_length=64, description="preset name")
+    params: dict[str, Any] = Field(default_factory=dict, description="scenario fields overriding the preset")
+
+
+class SweepRequest(ScenarioRequest):
+    f_min_hz: float = Field(1.0, gt=0, le=200)
+    f_max_hz: float = Field(30.0, gt=0, le=200)
+    n_points: int = Field(200, ge=2, le=MAX_SWEEP_POINTS)
+    with_impact: bool = True
+    block: int = Field(20, ge=1, le=200, description="frequencies per NDJSON line")
+
+
+class TimeRequest(ScenarioRequest):
+    duration_s: float = Field(5.0, gt=0, le=MAX_DURATION_S)
+    samples_per_period: int = Field(64, ge=8, le=512)
+    chunk_points: int = Field(4000, ge=100, le=50_000, description="samples per NDJSON line")
+
+
+class StudyRequest(ScenarioRequest):
+    field: str = Field(..., max_length=64, description="numeric scenario field to vary")
+    values: list[float] = Field(..., min_length=1, max_length=MAX_STUDY_VALUES)
+    f_min_hz: float = Field(1.0, gt=0, le=200)
+    f_max_hz: float = Field(30.0, gt=0, le=200)
+    n_points: int = Field(100, ge=2, le=MAX_STUDY_POINTS)
+
+
+class SpringsRequest(BaseModel):
+    model_config = STRICT
+    a_mm: float = Field(240.0, ge=1, le=2000, description="length a")
+    b_mm: float = Field(80.0, ge=1, le=2000, description="width b")
+    h_mm: float = Field(40.0, ge=1, le=2000, description="height h")
+    E_MPa: Optional[float] = Field(1.8, gt=0, le=1000)
+    G_MPa: Optional[float] = Field(0.6, gt=0, le=1000)
+    shore_hs: Optional[float] = Field(None, ge=20, le=90, description="Shore hardness; overrides E and G (eqs 1-2)")
+    count: int = Field(1, ge=1, le=10_000)
+
+
+class SpringsResponse(BaseModel):
+    E_MPa: float
+    G_MPa: float
+    shape_coefficient_q: float
+    area_ratio_phi: float
+    compression_factor_K: float
+    kx_one_kN_per_m: float
+    ky_one_kN_per_m: float
+    ratio_ky_over_kx: float
+    count: int
+    k2x_N_per_m: float
+    k2y_N_per_m: float
+    paper_printed: dict[str, float]
+
+
+class ScenarioSave(ScenarioRequest):
+    title: Optional[str] = Field(None, max_length=200)
+    view: dict[str, Any] = Field(default_factory=dict, description="the dashboard's view state")
+
+
+class ScenarioSaved(BaseModel):
+    id: str
+    url: str
+
+
+class StoredScenario(BaseModel):
+    id: str
+    schema_version: int
+    preset: str
+    params: dict[str, Any]
+    title: Optional[str]
+    view: dict[str, Any]
+
+
+class PresetInfo(BaseModel):
+    name: str
+    title: str
+    description: str
+    params: dict[str, Any]
+    provenance: dict[str, str]
+
+
+class PresetsResponse(BaseModel):
+    default: str
+    presets: list[PresetInfo]
+    fields: dict[str, dict[str, Any]]
+
+
+class DofMm(BaseModel):
+    amplitude_mm: float
+    offset_mm: float
+    max_mm: float
+    min_mm: float
+
+
+class DofRad(BaseModel):
+    amplitude_rad: float
+    offset_rad: float
+    max_rad: float
+    min_rad: float
+
+
+class DofTable(BaseModel):
+    x1: DofMm
+    y1: DofMm
+    x2: DofMm
+    y2: DofMm
+    phi: DofRad
+
+
+class ImpactForceSummary(BaseModel):
+    Fx_max_N: float
+    Fx_min_N: float
+    Fx_mean_N: float
+    Fy_max_N: float
+    Fy_min_N: float
+    Fy_mean_N: float
+    M1_max_N_m: float
+    M1_min_N_m: float
+    M1_mean_N_m: float
+    Fx_max_over_P: float
+    Fy_max_over_P: float
+    mean_flying_fraction: float
+
+
+class SolveResponse(BaseModel):
+    model_config = ConfigDict(extra="allow")
+    preset: str
+    params: dict[str, Any]
+    provenance: dict[str, str]
+    natural_frequencies_hz: list[float]
+    operating_frequency_hz: float
+    excitation_force_N: float
+    B_m: float
+    psi_rad: float
+    B_noimpact_m: float
+    psi_noimpact_rad: float
+    without_impact: DofTable
+    with_impact: DofTable
+    amplitude_change: dict[str, Optional[float]]
+    impact_force: ImpactForceSummary
+    impact_feedback: dict[str, Any]
+    modes: list[dict[str, Any]]
+    period: dict[str, Any]
+    warnings: list[str]
+
+
+class ErrorItem(BaseModel):
+    field: str
+    reason: str
+
+
+class ErrorResponse(BaseModel):
+    message: str
+    detail: list[ErrorItem] = []
