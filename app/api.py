@@ -12,6 +12,7 @@ from fastapi import APIRouter, Request
 from fastapi.responses import JSONResponse, StreamingResponse
 from pydantic import ValidationError
 
+from core.checks import CheckLimits, WindowLimits, operating_window, run_design_checks, run_up
 from core.harmonic import ModelNotFinite
 from core.impact import QuadratureTooLarge
 from core.model import FlipFlowModel
@@ -24,7 +25,8 @@ from core.transient import from_rest
 
 from . import schemas as S
 from .errors import field_errors
-from .serialize import MM_PER_M, NotFinite, ensure_finite, hz, series_json, solve_json, sweep_block_json
+from .serialize import (MM_PER_M, NotFinite, design_checks_json, ensure_finite, hz, series_json, solve_json,
+                        sweep_block_json)
 from .store import SCHEMA_VERSION, ScenarioStore
 
 MODEL_ERRORS = (ModelNotFinite, QuadratureTooLarge, FeedbackNotConverged, NotFinite)
@@ -136,9 +138,58 @@ def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[[]
         }
 
     @r.post("/api/solve", response_model=S.SolveResponse)
-    def solve(req: S.ScenarioRequest) -> dict[str, Any]:
+    def solve(req: S.SolveRequest) -> dict[str, Any]:
         scenario, name = scenario_of(req)
-        return run_model(lambda: solve_json(FlipFlowModel(scenario).run_solve(), name))
+        limits = CheckLimits(req.checks.resonance_margin, req.checks.rubber_height_m,
+                             req.checks.allowed_shear_strain, req.checks.allowed_compression_strain)
+
+        def compute() -> dict[str, Any]:
+            model = FlipFlowModel(scenario)
+            result = model.run_solve()
+            body = solve_json(result, name)
+            body["design_checks"] = design_checks_json(run_design_checks(model, limits, result))
+            return body
+
+        return run_model(compute)
+
+    @r.post("/api/window")
+    def window(req: S.WindowRequest) -> dict[str, Any]:
+        """Operating window: speeds where the amplitudes with impact meet the limits, away from resonance."""
+        scenario, _ = scenario_of(req)
+        freqs = frequency_grid(req.f_min_hz, req.f_max_hz, req.n_points)
+        limits = WindowLimits(req.main_amplitude_min_mm / MM_PER_M, req.main_amplitude_max_mm / MM_PER_M,
+                              req.relative_amplitude_max_mm / MM_PER_M, req.resonance_margin)
+        gate.enter()
+        try:
+            w = run_model(lambda: operating_window(FlipFlowModel(scenario), 2 * math.pi * freqs, limits))
+        finally:
+            gate.leave()
+        return ensure_finite({
+            "f_hz": freqs.tolist(), "main_amplitude_mm": (w.main_amplitude * MM_PER_M).tolist(),
+            "relative_amplitude_mm": (w.relative_amplitude * MM_PER_M).tolist(),
+            "resonance_clear": w.resonance_clear.tolist(), "inside": w.inside.tolist(),
+            "recommended_hz": None if w.recommended is None else w.recommended / (2 * math.pi),
+            "recommended_rpm": None if w.recommended is None else w.recommended * 60 / (2 * math.pi),
+        })
+
+    @r.post("/api/runup")
+    def runup(req: S.RunUpRequest) -> dict[str, Any]:
+        """Run-up or run-down through the resonances (solve_ivp), peaks and transmitted force."""
+        scenario, _ = scenario_of(req)
+        gate.enter()
+        try:
+            res = run_model(lambda: run_up(FlipFlowModel(scenario), req.ramp_time_s, req.direction,
+                                           req.with_impact, req.settle_time_s, req.points))
+        finally:
+            gate.leave()
+        return ensure_finite({
+            "t_s": res.t.tolist(), "speed_rpm": (res.omega * 60 / (2 * math.pi)).tolist(),
+            "series": series_json(res.q), "transmitted_vertical_N": res.transmitted_vertical.tolist(),
+            "peak_amplitude": {k: v * (1 if k == "phi" else MM_PER_M) for k, v in res.peak_amplitude.items()},
+            "peak_speed_rpm": {k: v * 60 / (2 * math.pi) for k, v in res.peak_speed.items()},
+            "peak_transmitted_vertical_N": res.peak_transmitted, "with_impact": res.with_impact,
+            "direction": res.direction,
+        })
 
     @r.post("/api/sweep", response_class=StreamingResponse,
             responses={200: {"content": {NDJSON: {}}, "description": "one line per block of frequencies"}})

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import Any, Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -21,6 +21,38 @@ class ScenarioRequest(BaseModel):
     model_config = STRICT
     preset: Optional[str] = Field(None, max_length=64, description="preset name")
     params: dict[str, Any] = Field(default_factory=dict, description="scenario fields overriding the preset")
+
+
+class ChecksInput(BaseModel):
+    """Inputs of the design checks (defaults: the paper's rubber height, common allowed strains)."""
+
+    model_config = STRICT
+    resonance_margin: float = Field(0.10, gt=0, le=1)
+    rubber_height_m: float = Field(0.04, gt=0, le=1)
+    allowed_shear_strain: float = Field(0.5, gt=0, le=5)
+    allowed_compression_strain: float = Field(0.15, gt=0, le=5)
+
+
+class SolveRequest(ScenarioRequest):
+    checks: ChecksInput = Field(default_factory=ChecksInput)
+
+
+class WindowRequest(ScenarioRequest):
+    f_min_hz: float = Field(5.0, gt=0, le=200)
+    f_max_hz: float = Field(25.0, gt=0, le=200)
+    n_points: int = Field(81, ge=2, le=400)
+    main_amplitude_min_mm: float = Field(2.0, ge=0, le=1000)
+    main_amplitude_max_mm: float = Field(6.0, ge=0, le=1000)
+    relative_amplitude_max_mm: float = Field(5.0, ge=0, le=1000)
+    resonance_margin: float = Field(0.10, ge=0, le=1)
+
+
+class RunUpRequest(ScenarioRequest):
+    ramp_time_s: float = Field(8.0, gt=0.1, le=60)
+    settle_time_s: float = Field(1.0, ge=0, le=30)
+    direction: Literal["up", "down"] = "up"
+    with_impact: bool = False
+    points: int = Field(2000, ge=100, le=20_000)
 
 
 class SweepRequest(ScenarioRequest):

@@ -129,3 +129,30 @@ def ensure_finite(obj: Any, path: str = "") -> Any:
                 continue
             ensure_finite(v, f"{path}[{i}]")
     return obj
+
+
+def design_checks_json(checks) -> dict[str, Any]:
+    """The `design_checks` object of POST /api/solve (core.checks.DesignChecks)."""
+    ind = checks.indicators
+    return ensure_finite({
+        "limits": {"resonance_margin": checks.limits.resonance_margin,
+                   "rubber_height_m": checks.limits.rubber_height,
+                   "allowed_shear_strain": checks.limits.allowed_shear_strain,
+                   "allowed_compression_strain": checks.limits.allowed_compression_strain},
+        "resonance_margins": [
+            {"mode": r.mode + 1, "dominant_dof": r.dominant_dof, "natural_frequency_hz": r.natural_frequency / TWO_PI,
+             "harmonic": r.harmonic, "excitation_frequency_hz": r.excitation_frequency / TWO_PI,
+             "relative_distance": r.relative_distance, "flagged": r.flagged}
+            for r in checks.resonance_margins],
+        "machine_index": {"K": ind.machine_index, "amplitude_mm": ind.excitation_line_amplitude * MM_PER_M,
+                          "panel_accel_g": ind.panel_accel_g},
+        "relative_stroke": {"x2_pp_mm": ind.stroke_x2_pp * MM_PER_M, "y2_pp_mm": ind.stroke_y2_pp * MM_PER_M},
+        "spring_strain": {"shear": ind.shear_strain, "compression": ind.compression_strain,
+                          "shear_ok": ind.shear_strain_ok, "compression_ok": ind.compression_strain_ok},
+        "transmitted_force": {
+            "sides": [{"side": t.side, "horizontal_amplitude_N": t.horizontal_amplitude,
+                       "horizontal_mean_N": t.horizontal_mean, "vertical_amplitude_N": t.vertical_amplitude,
+                       "vertical_mean_N": t.vertical_mean} for t in ind.transmitted],
+            "isolation_ratio": ind.isolation_ratio},
+        "warnings": list(checks.warnings),
+    })

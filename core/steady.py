@@ -92,10 +92,14 @@ class PeriodicResponse:
         Y[:, 1:H] = (n / 2) * self.harmonics[1:].T
         return sample_times(self.omega, n, self.t0), np.fft.irfft(Y, n=n, axis=1)
 
+    def derivative(self) -> "PeriodicResponse":
+        """q' as a periodic response (harmonics times i·k·ω)."""
+        k = np.arange(self.harmonics.shape[0])
+        return PeriodicResponse(self.omega, self.harmonics * (1j * k * self.omega)[:, None], self.t0)
+
     def velocity_waveform(self, n: int) -> np.ndarray:
         """q' on the same samples as `waveform(n)`."""
-        k = np.arange(self.harmonics.shape[0])
-        return PeriodicResponse(self.omega, self.harmonics * (1j * k * self.omega)[:, None], self.t0).waveform(n)[1]
+        return self.derivative().waveform(n)[1]
 
     def at(self, t: np.ndarray) -> np.ndarray:
         """q(t) (5, len(t)) by direct summation (for few points)."""

@@ -1,0 +1,287 @@
+"""Design checks beyond the paper: resonance margins, indicators, operating window, run-up.
+
+Everything here is flipflow's own engineering practice, not the paper's; each
+definition is stated in its docstring. SI in and out.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .impact import ImpactInputs, impact_forces
+from .matrices import DOFS
+from .model import FlipFlowModel
+from .modal import ModalResult
+from .results import SolveResult
+from .si import G_M_S2
+from .steady import PeriodicResponse, excitation_vector, generalized_impact_force, motion_phase
+
+HARMONICS_CHECKED = (1, 2, 3)
+
+
+@dataclass(frozen=True)
+class CheckLimits:
+    """Inputs of the checks (defaults: the paper's rubber height, common allowed strains)."""
+
+    resonance_margin: float = 0.10  # relative distance below which a resonance is flagged
+    rubber_height: float = 0.04  # h of the shear springs [m]
+    allowed_shear_strain: float = 0.5
+    allowed_compression_strain: float = 0.15
+
+
+@dataclass(frozen=True)
+class ResonanceMargin:
+    mode: int  # 0-based, ascending frequency
+    dominant_dof: str
+    natural_frequency: float  # [rad/s]
+    harmonic: int  # k of k·ω
+    excitation_frequency: float  # k·ω [rad/s]
+    relative_distance: float  # (ω_n - k·ω)/(k·ω)
+    flagged: bool
+
+
+def resonance_margins(modal: ModalResult, omega: float, margin: float = 0.10) -> list[ResonanceMargin]:
+    """Every natural frequency against ω, 2ω and 3ω (the impact force excites superharmonics)."""
+    out = []
+    for i, wn in enumerate(modal.natural_frequencies_rad_s):
+        for k in HARMONICS_CHECKED:
+            d = float((wn - k * omega) / (k * omega))
+            out.append(ResonanceMargin(i, modal.dominant_dof(i), float(wn), k, k * omega, d, abs(d) < margin))
+    return out
+
+
+def excitation_line_amplitude(q: np.ndarray, beta: float) -> float:
+    """Amplitude of the main frame's displacement along the excitation direction, x1·cos β + y1·sin β."""
+    s = q[0] * math.cos(beta) + q[1] * math.sin(beta)
+    return float((s.max() - s.min()) / 2)
+
+
+@dataclass(frozen=True)
+class TransmittedForce:
+    """Force of the isolation springs on the foundation, per side (±l2), screen axes [N]."""
+
+    side: str  # "feed" (+l2) or "discharge" (-l2)
+    horizontal_amplitude: float
+    horizontal_mean: float
+    vertical_amplitude: float
+    vertical_mean: float
+
+
+@dataclass(frozen=True)
+class Indicators:
+    machine_index: float  # K = A·ω²/g
+    excitation_line_amplitude: float  # A [m]
+    panel_accel_g: float  # T/g
+    stroke_x2_pp: float  # peak-to-peak [m]
+    stroke_y2_pp: float
+    shear_strain: float  # x2 amplitude / h
+    compression_strain: float  # y2 amplitude / h
+    shear_strain_ok: bool
+    compression_strain_ok: bool
+    transmitted: list[TransmittedForce]
+    isolation_ratio: float  # max |F_tr - mean| / P, F_tr the total transmitted force vector
+
+
+def _amp_mean(x: np.ndarray) -> tuple[float, float]:
+    return float((x.max() - x.min()) / 2), float(x.mean())
+
+
+def transmitted_forces(model: FlipFlowModel, response: PeriodicResponse, n: int = 2048) -> tuple[list[TransmittedForce], np.ndarray]:
+    """Per side: horizontal (k1x·x1 + c1x·ẋ1)/2, vertical (k1y·(y1 ± l2·φ) + c1y·(ẏ1 ± l2·φ̇))/2.
+
+    Returns the two sides and the total force vector over the period (2, n).
+    """
+    m = model.machine
+    _, q = response.waveform(n)
+    v = response.velocity_waveform(n)
+    horizontal = (m.k1x * q[0] + m.c1x * v[0]) / 2
+    sides, total_v = [], np.zeros(n)
+    for name, sign in (("feed", 1.0), ("discharge", -1.0)):
+        vertical = (m.k1y * (q[1] + sign * m.l2 * q[4]) + m.c1y * (v[1] + sign * m.l2 * v[4])) / 2
+        total_v = total_v + vertical
+        sides.append(TransmittedForce(name, *_amp_mean(horizontal), *_amp_mean(vertical)))
+    return sides, np.stack([2 * horizontal, total_v])
+
+
+def indicators(model: FlipFlowModel, response: PeriodicResponse, P: float, T: float,
+               limits: CheckLimits = CheckLimits()) -> Indicators:
+    """The figures a screen designer checks, from the steady state `response` (normally with impact)."""
+    m = model.machine
+    _, q = response.waveform(2048)
+    A = excitation_line_amplitude(q, m.beta)
+    x2_amp, _ = _amp_mean(q[2])
+    y2_amp, _ = _amp_mean(q[3])
+    sides, total = transmitted_forces(model, response)
+    dyn = total - total.mean(axis=1, keepdims=True)
+    shear, comp = x2_amp / limits.rubber_height, y2_amp / limits.rubber_height
+    return Indicators(
+        machine_index=A * response.omega**2 / G_M_S2, excitation_line_amplitude=A, panel_accel_g=T / G_M_S2,
+        stroke_x2_pp=2 * x2_amp, stroke_y2_pp=2 * y2_amp, shear_strain=shear, compression_strain=comp,
+        shear_strain_ok=shear <= limits.allowed_shear_strain,
+        compression_strain_ok=comp <= limits.allowed_compression_strain,
+        transmitted=sides, isolation_ratio=float(np.max(np.hypot(dyn[0], dyn[1])) / P),
+    )
+
+
+def check_warnings(margins: list[ResonanceMargin], ind: Indicators, limits: CheckLimits) -> list[str]:
+    out = []
+    for r in margins:
+        if r.flagged:
+            where = "the operating speed" if r.harmonic == 1 else f"{r.harmonic}× the operating speed"
+            out.append(f"mode {r.mode + 1} ({r.dominant_dof}) lies {abs(r.relative_distance) * 100:.1f} % "
+                       f"{'above' if r.relative_distance > 0 else 'below'} {where}")
+    if not ind.shear_strain_ok:
+        out.append(f"rubber shear strain {ind.shear_strain:.3f} exceeds the allowed {limits.allowed_shear_strain:g}")
+    if not ind.compression_strain_ok:
+        out.append(f"rubber compression strain {ind.compression_strain:.3f} exceeds the allowed "
+                   f"{limits.allowed_compression_strain:g}")
+    return out
+
+
+@dataclass(frozen=True)
+class DesignChecks:
+    resonance_margins: list[ResonanceMargin]
+    indicators: Indicators
+    warnings: list[str]
+    limits: CheckLimits
+
+
+def run_design_checks(model: FlipFlowModel, limits: CheckLimits = CheckLimits(),
+                      solved: SolveResult | None = None) -> DesignChecks:
+    """Resonance margins and indicators at the operating speed, with impact (reuses `solved`)."""
+    st = solved.steady if solved is not None else model.run_steady_state()
+    modal = solved.modal if solved is not None else model.run_modal()
+    margins = resonance_margins(modal, st.omega, limits.resonance_margin)
+    ind = indicators(model, st.with_impact, st.P, st.impact.inputs.T, limits)
+    return DesignChecks(margins, ind, check_warnings(margins, ind, limits), limits)
+
+
+# --- operating window ------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class WindowLimits:
+    main_amplitude_min: float = 0.0  # band for A along the excitation line [m]
+    main_amplitude_max: float = 1.0
+    relative_amplitude_max: float = 1.0  # limit on max(x2, y2 amplitude) [m]
+    resonance_margin: float = 0.10
+
+
+@dataclass(frozen=True)
+class OperatingWindow:
+    omega: np.ndarray  # scanned speeds [rad/s]
+    main_amplitude: np.ndarray  # A along the excitation line, with impact [m]
+    relative_amplitude: np.ndarray  # max(x2, y2) amplitude with impact [m]
+    resonance_clear: np.ndarray  # bool
+    inside: np.ndarray  # bool: all limits met
+    recommended: float | None  # [rad/s]
+    limits: WindowLimits = field(default_factory=WindowLimits)
+
+
+def operating_window(model: FlipFlowModel, omegas: np.ndarray, limits: WindowLimits = WindowLimits()) -> OperatingWindow:
+    """Scan speeds; mark where amplitudes with impact meet the limits and no resonance is near.
+
+    The operating speed moves, so at each ω the checks use ω as the operating speed
+    (P = m0e·ω², T and t1 per `panel_scaling` as in a sweep). The recommended speed is
+    the centre of the widest contiguous run of admissible speeds.
+    """
+    solver = model.steady_solver
+    wn = model.run_modal().natural_frequencies_rad_s
+    omegas = np.asarray(omegas, dtype=float)
+    main, rel, clear = np.empty(len(omegas)), np.empty(len(omegas)), np.empty(len(omegas), dtype=bool)
+    for j, w in enumerate(omegas):
+        st = solver.solve(float(w), harmonics=256)
+        _, q = st.with_impact.waveform(2048)
+        main[j] = excitation_line_amplitude(q, model.machine.beta)
+        rel[j] = max(_amp_mean(q[2])[0], _amp_mean(q[3])[0])
+        clear[j] = all(abs(n - k * w) / (k * w) >= limits.resonance_margin for n in wn for k in HARMONICS_CHECKED)
+    inside = clear & (main >= limits.main_amplitude_min) & (main <= limits.main_amplitude_max) & \
+        (rel <= limits.relative_amplitude_max)
+    return OperatingWindow(omegas, main, rel, clear, inside, _widest_run_centre(omegas, inside), limits)
+
+
+def _widest_run_centre(x: np.ndarray, ok: np.ndarray) -> float | None:
+    best, start, best_span = None, None, -1.0
+    for j, flag in enumerate(list(ok) + [False]):
+        if flag and start is None:
+            start = j
+        elif not flag and start is not None:
+            span = x[j - 1] - x[start]
+            if span > best_span:
+                best_span, best = span, 0.5 * (x[start] + x[j - 1])
+            start = None
+    return None if best is None else float(best)
+
+
+# --- run-up and run-down -----------------------------------------------------------------
+
+@dataclass(frozen=True)
+class RunUp:
+    t: np.ndarray
+    omega: np.ndarray  # speed along the ramp [rad/s]
+    q: np.ndarray  # (5, n) [m, rad]
+    transmitted_vertical: np.ndarray  # total vertical force of the isolation springs [N]
+    peak_amplitude: dict[str, float]  # max |q| per DOF over the run
+    peak_speed: dict[str, float]  # speed at which it occurs [rad/s]
+    peak_transmitted: float  # max |vertical transmitted force| [N]
+    with_impact: bool
+    direction: str
+
+
+def run_up(model: FlipFlowModel, ramp_time: float, direction: str = "up", with_impact: bool = False,
+           settle_time: float = 0.0, points: int = 4000) -> RunUp:
+    """Linear speed ramp 0 -> ω (run-up) or ω -> 0 (run-down) over `ramp_time`, integrated with solve_ivp.
+
+    P(t) = m0e·ω(t)² acting along the rotor angle Θ(t) = ∫ω dt. The impact force is left
+    out by default (its model needs a steady state); `with_impact` adds it quasi-steadily
+    with B, ψ of the no-impact steady state at the current speed.
+    """
+    m = model.machine
+    sm = model.matrices
+    w_op = m.omega
+    total = ramp_time + settle_time
+    e = excitation_vector(m)
+    Minv = np.linalg.inv(sm.M)
+
+    def speed(t: float) -> tuple[float, float]:
+        """(ω, Θ) at t for the ramp (and the plateau after it)."""
+        s = min(t, ramp_time)
+        if direction == "up":
+            w = w_op * s / ramp_time
+            theta = 0.5 * w_op * s * s / ramp_time + (t - s) * w_op
+        else:
+            w = w_op * (1 - s / ramp_time)
+            theta = w_op * s - 0.5 * w_op * s * s / ramp_time
+        return w, theta
+
+    def impact_at(w: float, theta: float) -> np.ndarray:
+        if not with_impact or w < 0.05 * w_op or m.m3 == 0:
+            return np.zeros(5)
+        X1 = model.steady_solver.no_impact_first_harmonic(w)
+        B, psi = motion_phase(X1, m.beta)
+        f = impact_forces(np.array([(theta + psi) / w]), ImpactInputs.of(m, w, B))
+        return generalized_impact_force(f, m.force_split)[:, 0]
+
+    def rhs(t: float, z: np.ndarray) -> np.ndarray:
+        w, theta = speed(t)
+        force = m.excitation_force(w) * math.sin(theta) * e + impact_at(w, theta)
+        return np.concatenate([z[5:], Minv @ (force - sm.C @ z[5:] - sm.K @ z[:5])])
+
+    t_eval = np.linspace(0.0, total, points)
+    z0 = np.zeros(10)
+    if direction == "down":  # start from the steady state at full speed (without impact)
+        p = model.run_steady_state().without_impact
+        z0 = np.concatenate([p.at(np.zeros(1))[:, 0], p.derivative().at(np.zeros(1))[:, 0]])
+    sol = solve_ivp(rhs, (0.0, total), z0, t_eval=t_eval, method="RK45", rtol=1e-7, atol=1e-10,
+                    max_step=2 * math.pi / w_op / 16)
+    if not sol.success:
+        raise ValueError(f"run-up integration failed: {sol.message}")
+    q, v = sol.y[:5], sol.y[5:]
+    omega_t = np.array([speed(t)[0] for t in sol.t])
+    vertical = m.k1y * q[1] + m.c1y * v[1]
+    peaks = {dof: float(np.max(np.abs(q[i]))) for i, dof in enumerate(DOFS)}
+    at = {dof: float(omega_t[int(np.argmax(np.abs(q[i])))]) for i, dof in enumerate(DOFS)}
+    return RunUp(sol.t, omega_t, q, vertical, peaks, at, float(np.max(np.abs(vertical))), with_impact, direction)

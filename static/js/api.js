@@ -1,0 +1,83 @@
+// HTTP helpers for the flipflow API: JSON calls with field errors, NDJSON streams, cancellation.
+
+export class ApiError extends Error {
+  constructor(status, message, detail) {
+    super(message);
+    this.status = status;
+    this.detail = detail || [];
+  }
+}
+
+async function errorOf(resp) {
+  let body = null;
+  try { body = await resp.json(); } catch (_) { /* not JSON */ }
+  const message = (body && body.message) || `${resp.status} ${resp.statusText}`;
+  return new ApiError(resp.status, message, body && body.detail);
+}
+
+export async function getJSON(url, signal) {
+  const resp = await fetch(url, { signal, headers: { accept: 'application/json' } });
+  if (!resp.ok) throw await errorOf(resp);
+  return resp.json();
+}
+
+export async function postJSON(url, body, signal) {
+  const resp = await fetch(url, {
+    method: 'POST', signal,
+    headers: { 'content-type': 'application/json', accept: 'application/json' },
+    body: JSON.stringify(body),
+  });
+  if (!resp.ok) throw await errorOf(resp);
+  return resp.json();
+}
+
+/** POST and call onLine(obj) for every NDJSON line as it arrives; resolves when the stream ends. */
+export async function postNDJSON(url, body, onLine, signal) {
+  const resp = await fetch(url, {
+    method: 'POST', signal,
+    headers: { 'content-type': 'application/json', accept: 'application/x-ndjson' },
+    body: JSON.stringify(body),
+  });
+  if (!resp.ok) throw await errorOf(resp);
+  const reader = resp.body.getReader();
+  const decoder = new TextDecoder();
+  let buf = '';
+  for (;;) {
+    const { value, done } = await reader.read();
+    if (done) break;
+    buf += decoder.decode(value, { stream: true });
+    let nl;
+    while ((nl = buf.indexOf('\n')) >= 0) {
+      const line = buf.slice(0, nl).trim();
+      buf = buf.slice(nl + 1);
+      if (!line) continue;
+      const obj = JSON.parse(line);
+      if (obj.error) throw new ApiError(422, obj.error, [{ field: 'scenario', reason: obj.error }]);
+      onLine(obj);
+    }
+  }
+  const rest = buf.trim();
+  if (rest) {
+    const obj = JSON.parse(rest);
+    if (obj.error) throw new ApiError(422, obj.error, [{ field: 'scenario', reason: obj.error }]);
+    onLine(obj);
+  }
+}
+
+/**
+ * One logical channel (e.g. "solve", "sweep"): every start() aborts the previous request
+ * and returns a ticket; ticket.current() tells whether a reply may still be drawn.
+ */
+export class Channel {
+  constructor() { this.seq = 0; this.ctrl = null; }
+  start() {
+    if (this.ctrl) this.ctrl.abort();
+    const ctrl = new AbortController();
+    this.ctrl = ctrl;
+    const seq = ++this.seq;
+    return { seq, signal: ctrl.signal, current: () => seq === this.seq };
+  }
+  abort() { if (this.ctrl) this.ctrl.abort(); this.ctrl = null; this.seq++; }
+}
+
+export const isAbort = (err) => err && (err.name === 'AbortError');

@@ -1,0 +1,79 @@
+// The dashboard state (preset, params, view) and its compact encoding in the page URL.
+
+import { DEFAULT_UNITS } from './units.js';
+
+export const DEFAULT_VIEW = {
+  units: { ...DEFAULT_UNITS },
+  tab: 'steady',
+  sweep: { f_min_hz: 1, f_max_hz: 30, n_points: 300, with_impact: true, logy: false, quantity: 'amplitude' },
+  time: { duration_s: 5, samples_per_period: 64 },
+  study: { field: 'material_mass_kg', values: [5000, 6000, 7000], f_min_hz: 1, f_max_hz: 30, n_points: 150, ran: false },
+  collapsed: [],
+  caseA: null,
+};
+
+export const clone = (o) => JSON.parse(JSON.stringify(o));
+
+/** merge a stored / decoded view over the defaults, one level deep for the object-valued keys */
+export function mergeView(view) {
+  const out = clone(DEFAULT_VIEW);
+  if (!view || typeof view !== 'object') return out;
+  for (const [k, v] of Object.entries(view)) {
+    if (!(k in out)) continue;
+    if (out[k] && typeof out[k] === 'object' && !Array.isArray(out[k]) && v && typeof v === 'object' && !Array.isArray(v)) {
+      out[k] = { ...out[k], ...v };
+    } else {
+      out[k] = v;
+    }
+  }
+  return out;
+}
+
+/** params that differ from the preset's */
+export function paramDiff(params, presetParams) {
+  const out = {};
+  for (const [k, v] of Object.entries(params)) if (presetParams[k] !== v) out[k] = v;
+  return out;
+}
+
+function viewDiff(view) {
+  const out = {};
+  for (const [k, v] of Object.entries(view)) {
+    const d = DEFAULT_VIEW[k];
+    if (d && typeof d === 'object' && !Array.isArray(d) && v && typeof v === 'object') {
+      const sub = {};
+      for (const [sk, sv] of Object.entries(v)) if (JSON.stringify(sv) !== JSON.stringify(d[sk])) sub[sk] = sv;
+      if (Object.keys(sub).length) out[k] = sub;
+    } else if (JSON.stringify(v) !== JSON.stringify(d)) {
+      out[k] = v;
+    }
+  }
+  return out;
+}
+
+/** "#preset=…&k1x_N_per_m=5e6&v={…}": the preset, changed params and the non-default view */
+export function encodeHash(state, presetParams) {
+  const q = new URLSearchParams();
+  q.set('preset', state.preset);
+  for (const [k, v] of Object.entries(paramDiff(state.params, presetParams))) q.set(k, String(v));
+  const vd = viewDiff(state.view);
+  if (Object.keys(vd).length) q.set('v', JSON.stringify(vd));
+  return '#' + q.toString();
+}
+
+/** the inverse of encodeHash; null when the hash holds no state */
+export function decodeHash(hash, presetsByName, fields) {
+  const text = (hash || '').replace(/^#/, '');
+  if (!text) return null;
+  const q = new URLSearchParams(text);
+  const preset = q.get('preset');
+  if (!preset || !presetsByName[preset]) return null;
+  const params = clone(presetsByName[preset].params);
+  for (const [k, v] of q.entries()) {
+    if (k === 'preset' || k === 'v' || !(k in params)) continue;
+    params[k] = fields[k] && 'choices' in fields[k] ? v : Number(v);
+  }
+  let view = {};
+  try { view = JSON.parse(q.get('v') || '{}'); } catch (_) { view = {}; }
+  return { preset, params, view: mergeView(view) };
+}
