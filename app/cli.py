@@ -16,6 +16,7 @@ from core.model import FlipFlowModel
 from core.scenario import NUMERIC_FIELDS, Scenario, UnknownPreset, ValidationError, default_preset_name, presets, resolve
 
 from .errors import field_errors
+from .report import add_paper_command
 from .serialize import MM_PER_M, NotFinite, hz, solve_json
 
 EXIT_BAD_INPUT = 2
@@ -189,6 +190,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--data-dir", default=None, help="where the scenario store lives")
     p.add_argument("--viewer-port", type=int, default=None, help="port of the 3D viewer (default 8080)")
     p.set_defaults(func=cmd_serve)
+    add_paper_command(sub)
     return parser
 
 

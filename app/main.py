@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Any
@@ -12,10 +13,12 @@ from fastapi.responses import FileResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
 
 from .api import ApiError, HeavyGate, build_router, error_response
-from .errors import field_errors
+from .report import report_router
+from .serialize import NotFinite
 from .settings import Settings
 from .store import ScenarioStore
 
+log = logging.getLogger("flipflow")
 STATIC_DIR = Path(__file__).resolve().parent.parent / "static"
 
 
@@ -96,6 +99,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return viewer.info() if viewer is not None else {"enabled": False}
 
     app.include_router(build_router(store, gate, viewer_info))
+    app.include_router(report_router())
 
     @app.exception_handler(ApiError)
     async def _api_error(request: Request, exc: ApiError) -> JSONResponse:
@@ -111,8 +115,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return JSONResponse({"message": "; ".join(f"{i['field']}: {i['reason']}" for i in items), "detail": items},
                             status_code=422)
 
+    @app.exception_handler(NotFinite)
+    async def _not_finite(request: Request, exc: NotFinite) -> JSONResponse:
+        return error_response(ApiError(422, f"scenario: {exc}", [{"field": "scenario", "reason": str(exc)}]))
+
     @app.exception_handler(Exception)
     async def _unexpected(request: Request, exc: Exception) -> JSONResponse:
+        log.error("unhandled error on %s %s", request.method, request.url.path, exc_info=exc)
         return JSONResponse({"message": "internal error", "detail": []}, status_code=500)
 
     @app.middleware("http")

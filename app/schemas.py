@@ -38,8 +38,8 @@ class SolveRequest(ScenarioRequest):
 
 
 class WindowRequest(ScenarioRequest):
-    f_min_hz: float = Field(5.0, gt=0, le=200)
-    f_max_hz: float = Field(25.0, gt=0, le=200)
+    f_min_hz: float = Field(5.0, ge=0.1, le=200)
+    f_max_hz: float = Field(25.0, ge=0.1, le=200)
     n_points: int = Field(81, ge=2, le=400)
     main_amplitude_min_mm: float = Field(2.0, ge=0, le=1000)
     main_amplitude_max_mm: float = Field(6.0, ge=0, le=1000)
@@ -56,8 +56,8 @@ class RunUpRequest(ScenarioRequest):
 
 
 class SweepRequest(ScenarioRequest):
-    f_min_hz: float = Field(1.0, gt=0, le=200)
-    f_max_hz: float = Field(30.0, gt=0, le=200)
+    f_min_hz: float = Field(1.0, ge=0.1, le=200)
+    f_max_hz: float = Field(30.0, ge=0.1, le=200)
     n_points: int = Field(200, ge=2, le=MAX_SWEEP_POINTS)
     with_impact: bool = True
     block: int = Field(20, ge=1, le=200, description="frequencies per NDJSON line")
@@ -72,8 +72,8 @@ class TimeRequest(ScenarioRequest):
 class StudyRequest(ScenarioRequest):
     field: str = Field(..., max_length=64, description="numeric scenario field to vary")
     values: list[float] = Field(..., min_length=1, max_length=MAX_STUDY_VALUES)
-    f_min_hz: float = Field(1.0, gt=0, le=200)
-    f_max_hz: float = Field(30.0, gt=0, le=200)
+    f_min_hz: float = Field(1.0, ge=0.1, le=200)
+    f_max_hz: float = Field(30.0, ge=0.1, le=200)
     n_points: int = Field(100, ge=2, le=MAX_STUDY_POINTS)
 
 

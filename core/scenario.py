@@ -30,7 +30,7 @@ def _num(lo: float, hi: float, description: str) -> Any:
 class Scenario(BaseModel):
     """One flip-flow screen, as a designer describes it (MODEL.md section 7)."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True, strict=True)
 
     speed_rpm: float = _num(30, 3000, "n, operating speed of the exciters [rpm]")
     gamma_deg: float = _num(0, 45, "γ, installation angle of the deck [deg]")

@@ -141,7 +141,7 @@ def _v3_quad(tau: float, omega: float, T: float, t1: float) -> float:
     total = 0.0
     for a, b in zip(edges[:-1], edges[1:]):
         if b > a:
-            total += quad(lambda x: max(math.cos(omega * x), 0.0), a, b, epsabs=0, epsrel=1e-14, limit=200)[0]
+            total += quad(lambda x: max(math.cos(omega * x), 0.0), a, b, epsabs=0, epsrel=1e-13, limit=200)[0]
     return T * total
 
 
@@ -190,10 +190,13 @@ def arc_integrals_quad(tau: float, p: ImpactInputs) -> dict:
         cuts = np.arctan(np.linspace(u_lo, u_hi, n + 1))
         cuts[0], cuts[-1] = st["lo"], st["hi"]
         coef = p.m3 / (p.delta * p.impact_duration)
+        # absolute floor far below the 1e-9 the tests ask for: velocity scale × arc length (× lever)
+        v_scale = (v0 + Bw + g * max(abs(t2(st["lo"])), abs(t2(st["hi"])))) * (st["hi"] - st["lo"])
         for name, f in integrands.items():
+            floor = 1e-15 * v_scale * (1.0 if name.startswith("F") else p.R + p.R1)
             total = 0.0
             for a, b in zip(cuts[:-1], cuts[1:]):
-                total += quad(f, a, b, epsabs=0, epsrel=1e-13, limit=200)[0]
+                total += quad(f, a, b, epsabs=floor / n, epsrel=1e-12, limit=200)[0]
             out[name] = coef * total
     cg, sg = math.cos(p.gamma), math.sin(p.gamma)
     out["M1"] = out["Mx1"] + out["My1"]

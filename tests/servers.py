@@ -30,14 +30,17 @@ class RunningServer:
         self.proc: subprocess.Popen | None = None
 
     def start(self, timeout_s: float = 60.0) -> "RunningServer":
+        self.data_dir.mkdir(parents=True, exist_ok=True)
+        self.log_path = self.data_dir / f"server-{self.port}.log"
+        self._log = open(self.log_path, "ab")
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "app.cli", "serve", "--host", "127.0.0.1", "--port", str(self.port),
              "--data-dir", str(self.data_dir)],
-            cwd=REPO, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+            cwd=REPO, env=self.env, stdout=self._log, stderr=subprocess.STDOUT)
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             if self.proc.poll() is not None:
-                raise RuntimeError(f"server exited: {self.proc.stdout.read().decode(errors='replace')}")
+                raise RuntimeError(f"server exited: {self.log()}")
             try:
                 with urllib.request.urlopen(self.base + "/healthz", timeout=1) as r:
                     if r.status == 200:
@@ -47,6 +50,9 @@ class RunningServer:
         self.stop()
         raise RuntimeError("server did not become healthy")
 
+    def log(self) -> str:
+        return self.log_path.read_text(errors="replace")[-5000:]
+
     def stop(self, kill: bool = False) -> None:
         if self.proc and self.proc.poll() is None:
             (self.proc.kill if kill else self.proc.terminate)()
@@ -55,6 +61,8 @@ class RunningServer:
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 self.proc.wait()
+        if getattr(self, "_log", None):
+            self._log.close()
 
 
 @contextmanager

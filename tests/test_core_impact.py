@@ -190,10 +190,10 @@ def test_no_material_no_impact(preset, field):
     for dof, w in r.with_impact.items():
         wo = r.without_impact[dof]
         assert abs(w.offset) <= 1e-15 * wo.amplitude
-        assert w.amplitude == pytest.approx(wo.amplitude, rel=1e-9)
-        assert w.max == pytest.approx(wo.max, rel=1e-9)
-        assert w.min == pytest.approx(wo.min, rel=1e-9)
-        assert abs(r.amplitude_change[dof]) < 1e-9
+        assert w.amplitude == pytest.approx(wo.amplitude, rel=1e-7)  # sampled extrema: 1 - cos(pi/16384)
+        assert w.max == pytest.approx(wo.max, rel=1e-7)
+        assert w.min == pytest.approx(wo.min, rel=1e-7)
+        assert abs(r.amplitude_change[dof]) < 1e-7
     d = r.to_dict()["impact"]
     assert d["Fx_max_over_P"] == 0.0 and d["Fy_max_over_P"] == 0.0
 

@@ -146,8 +146,7 @@ export class ParamPanel {
         slider.value = String(scale.toPos(v));
         this.onChange(name, v, { live: false });
       };
-      num.addEventListener('change', commit);
-      num.addEventListener('keydown', (e) => { if (e.key === 'Enter') { e.preventDefault(); commit(); } });
+      num.addEventListener('change', commit); // also fires on Enter
       row.append(head, el('div', { class: 'f-ctl' }, slider, num, el('span', { class: 'unit', text: d.unit === '-' ? '–' : d.unit })), err);
       Object.assign(r, { slider, num, scale });
     }
@@ -169,9 +168,7 @@ export class ParamPanel {
     if (r.options) r.select.value = v;
     else {
       if (document.activeElement !== r.num || r.num.value === '' || Number(r.num.value) !== v) r.num.value = fmtNum(v);
-      const pos = r.scale.toPos(v);
-      if (Number(r.slider.value) !== pos && document.activeElement !== r.slider) r.slider.value = String(pos);
-      else if (document.activeElement !== r.slider) r.slider.value = String(pos);
+      if (document.activeElement !== r.slider) r.slider.value = String(r.scale.toPos(v));
     }
     const base = this.presetParams[name];
     const changed = base !== v;

@@ -5,9 +5,9 @@ import { DEFAULT_UNITS } from './units.js';
 export const DEFAULT_VIEW = {
   units: { ...DEFAULT_UNITS },
   tab: 'steady',
-  sweep: { f_min_hz: 1, f_max_hz: 30, n_points: 300, with_impact: true, logy: false, quantity: 'amplitude' },
+  sweep: { f_min_hz: 1, f_max_hz: 30, n_points: 300, with_impact: true, logy: true, quantity: 'amplitude' },
   time: { duration_s: 5, samples_per_period: 64 },
-  study: { field: 'material_mass_kg', values: [5000, 6000, 7000], f_min_hz: 1, f_max_hz: 30, n_points: 150, ran: false },
+  study: { field: 'material_mass_kg', values: [5000, 6000, 7000], f_min_hz: 1, f_max_hz: 30, n_points: 150, ran: false, logy: true },
   collapsed: [],
   caseA: null,
 };
@@ -51,14 +51,24 @@ function viewDiff(view) {
   return out;
 }
 
-/** "#preset=…&k1x_N_per_m=5e6&v={…}": the preset, changed params and the non-default view */
+/** a view value in the URL: plain text for strings, JSON for numbers, booleans, arrays and objects */
+const encodeValue = (v) => (typeof v === 'string' && !/^[[{"\d-]|^(true|false|null)$/.test(v) ? v : JSON.stringify(v));
+function decodeValue(text) { try { return JSON.parse(text); } catch (_) { return text; } }
+
+/** "#preset=…&k1x_N_per_m=5e6&v.units.len=um&v.tab=sweep": the preset, the changed params and the non-default view */
 export function encodeHash(state, presetParams) {
   const q = new URLSearchParams();
   q.set('preset', state.preset);
   for (const [k, v] of Object.entries(paramDiff(state.params, presetParams))) q.set(k, String(v));
-  const vd = viewDiff(state.view);
-  if (Object.keys(vd).length) q.set('v', JSON.stringify(vd));
-  return '#' + q.toString();
+  for (const [k, v] of Object.entries(viewDiff(state.view))) {
+    const d = DEFAULT_VIEW[k];
+    if (d && typeof d === 'object' && !Array.isArray(d) && v && typeof v === 'object') {
+      for (const [sk, sv] of Object.entries(v)) q.set(`v.${k}.${sk}`, encodeValue(sv));
+    } else {
+      q.set(`v.${k}`, encodeValue(v));
+    }
+  }
+  return '#' + q.toString().replace(/%2C/g, ',').replace(/%3A/g, ':');
 }
 
 /** the inverse of encodeHash; null when the hash holds no state */
@@ -69,11 +79,15 @@ export function decodeHash(hash, presetsByName, fields) {
   const preset = q.get('preset');
   if (!preset || !presetsByName[preset]) return null;
   const params = clone(presetsByName[preset].params);
+  const view = {};
   for (const [k, v] of q.entries()) {
-    if (k === 'preset' || k === 'v' || !(k in params)) continue;
-    params[k] = fields[k] && 'choices' in fields[k] ? v : Number(v);
+    if (k.startsWith('v.')) {
+      const [, top, sub] = k.split('.');
+      if (sub) (view[top] = view[top] || {})[sub] = decodeValue(v);
+      else view[top] = decodeValue(v);
+    } else if (k !== 'preset' && k in params) {
+      params[k] = fields[k] && 'choices' in fields[k] ? v : Number(v);
+    }
   }
-  let view = {};
-  try { view = JSON.parse(q.get('v') || '{}'); } catch (_) { view = {}; }
   return { preset, params, view: mergeView(view) };
 }

@@ -43,6 +43,7 @@ export function fmtExp(v, digits = 3) {
 /** a compact number for parameter boxes: up to `sig` significant digits, exponent for large/small */
 export function fmtNum(v, sig = 5) {
   if (v === null || v === undefined || Number.isNaN(v)) return '';
+  if (typeof v !== 'number') return String(v);
   if (v === 0) return '0';
   const a = Math.abs(v);
   if (a >= 1e6 || a < 1e-3) return fmtExp(Number(v.toPrecision(sig)), Math.max(0, sig - 1)).replace(/\.?0+e/, 'e');

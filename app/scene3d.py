@@ -1,0 +1,794 @@
+"""Geometry and material motion of the 3D view, as pure numpy (no viser, no browser).
+
+The viewer (`app.viewer`) turns the node specifications built here into viser
+scene nodes and streams the per-frame state computed here. Everything below is
+deterministic and unit-testable.
+
+Axes
+----
+The model's absolute axes (MODEL.md s.1) are x horizontal towards the discharge
+end and y vertical up. Screen axes: x_s = (cos γ, -sin γ) (working direction),
+y_s = (sin γ, cos γ) (deck normal). The 3D world maps an absolute point (x, y)
+at lateral position w (across the deck width) to world (X, Y, Z) = (x, w, y):
+world Z is up (viser's default up direction), world Y runs across the deck.
+The world origin is the centroid O2 of the screen body (the point about which φ
+turns, MODEL.md s.3 / eq 34); the ground lies below it.
+
+Deck
+----
+The deck is the arc of section 3: radius R = arc_radius_m, α ∈ [0, δ] the
+local deck angle, α = 0 at the discharge end where the arc is tangent to the
+horizontal. With the arc centre C above the deck,
+
+    P(α) = C + R·(-sin α, -cos α),
+    tangent towards the discharge end t(α) = (cos α, -sin α),
+    normal n(α) = (sin α, cos α)  (pointing up, towards C).
+
+The centroid sits at C + R1·(-sin σ1, -cos σ1) (eq 34's x_F, y_F use exactly
+this placement), so C = R1·(sin σ1, cos σ1) in world coordinates. The paper
+uses γ and the arc side by side without reconciling them (MODEL.md s.1): the
+arc is drawn as section 3 places it, and γ only sets the screen axes in which
+the response q is measured and applied.
+
+Motion
+------
+q = [x1, y1, x2, y2, φ] (SI, screen axes; x2, y2 relative to the main frame).
+With an exaggeration factor k, a rest point p of the main frame is drawn at
+Rot(k·φ)·p + k·(x1·x_s + y1·y_s); a point of the floating frame at
+Rot(k·φ)·p + k·((x1 + x2)·x_s + (y1 + y2)·y_s). φ is counter-clockwise
+positive in the (x, y) plane, which is the sign for which the exciters' force
+line, placed at distance l1 as below, gives the moment -P·l1 of eq 18.
+
+Panels (Fig. 4, eq 23)
+----------------------
+Panel j spans from cross beam j to cross beam j + 1; even beams belong to the
+main frame, odd beams to the floating frame, so every panel is flexed by the
+relative motion x2, y2. A panel is inextensible with length l_j equal to its
+largest chord over the steady period (it is taut at the widest opening). When
+its ends come closer by s = l_j - c (c = current chord), it sags in a half sine
+of depth h = (1/π)·√(4·l_j·s) away from the arc centre: eq 23's centre
+deflection z = (1/π)·√(8·e·l·(1 + cos ωt)) with the shortening 2e(1 + cos ωt)
+of its harmonic end motion replaced by the actual shortening of the drawn
+chord (so y2, φ and the transient all act on it too).
+
+Material (section 3.1-3.2, eq 28)
+---------------------------------
+A particle is an arc element α launched at formula time τ (MODEL.md s.0
+item 4: the formulas run at τ = t + ψ/ω, so it leaves the deck at t = τ - ψ/ω)
+with v0, θ from `core.impact.launch`. It flies only where α + θ ∈ (0, π)
+(t2 > 0), on the parabola P(α) + v0·(cos θ, sin θ)·s - (0, g·s²/2), until
+s = t2 = `core.impact.flight_time(α, v0, θ)` where the parabola meets the
+tangent line of its launch point (eq 28's reading). Because the tangent lies
+below a concave arc, landing points are slightly below the drawn deck; that is
+eq 28 as MODEL.md reads it, not a drawing error. The launch repeats every
+period; a particle slot relaunches on the first period boundary after it has
+landed (cycle = T·ceil(t2/T)) and rests on its landing point in between.
+Particles fly from the deck at rest (the impact model's geometry), not from the
+exaggerated frame.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from core.impact import ImpactInputs, flight_time, launch
+from core.si import G_M_S2, Machine
+
+# --- colours (RGB 0-255) ---------------------------------------------------
+MAIN_COLOR = (60, 90, 140)
+FLOATING_COLOR = (235, 150, 30)
+PANEL_COLOR = (200, 55, 45)
+PANEL_EDGE_COLOR = (120, 20, 15)
+ISOLATION_COLOR = (40, 120, 60)
+RUBBER_COLOR = (25, 25, 25)
+EXCITER_COLOR = (110, 110, 120)
+UNBALANCE_COLOR = (220, 30, 30)
+GROUND_COLOR = (120, 120, 120)
+PARTICLE_COLOR = (120, 80, 30)
+TRAJECTORY_COLOR = (150, 120, 70)
+
+ARC_SAMPLES = 48  # polyline resolution of the side plates and rails
+PANEL_SEGMENTS = 12  # points along one panel: PANEL_SEGMENTS + 1
+SPRING_SEGMENTS_PER_COIL = 10
+TRAJECTORY_SEGMENTS = 20
+PANEL_LENGTH_SAMPLES = 256
+AUTO_EXCURSION = 0.06  # auto exaggeration: largest drawn excursion / arc length  # samples of the steady period used for the panel lengths
+
+
+# --- small geometry helpers ---------------------------------------------------
+
+def rot2(angle: float) -> np.ndarray:
+    """Counter-clockwise rotation in the absolute (x, y) plane."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
+def wxyz_about_lateral(angle: float) -> np.ndarray:
+    """Quaternion (w, x, y, z) of a counter-clockwise rotation by `angle` in the (x, up)
+    plane, i.e. a rotation about world -Y (world = (x, lateral, up))."""
+    return np.array([math.cos(-angle / 2), 0.0, math.sin(-angle / 2), 0.0])
+
+
+def to_world(p2: np.ndarray, lateral: float | np.ndarray) -> np.ndarray:
+    """Absolute (x, y) points (..., 2) at lateral position(s) w -> world (x, w, y)."""
+    p2 = np.asarray(p2, dtype=float)
+    w = np.broadcast_to(np.asarray(lateral, dtype=float), p2.shape[:-1])
+    return np.stack([p2[..., 0], w, p2[..., 1]], axis=-1)
+
+
+def polyline_segments(points: np.ndarray) -> np.ndarray:
+    """(n, 3) polyline -> (n - 1, 2, 3) segments."""
+    return np.stack([points[:-1], points[1:]], axis=1)
+
+
+def nice_number(x: float) -> float:
+    """The largest of 1, 2, 5 × 10^n not above x (x > 0)."""
+    e = math.floor(math.log10(x))
+    for m in (5.0, 2.0, 1.0):
+        if m * 10 ** e <= x:
+            return m * 10 ** e
+    return 10 ** e
+
+
+# --- dimensions -----------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Dimensions:
+    """Drawing dimensions the model does not give, derived from R, δ and l2.
+
+    L = R·δ (the deck's arc length) is the characteristic length. Assumptions:
+
+    - panels: an even count n = 2·round(L / (2·0.35 m)), clipped to [4, 40]
+      (flip-flow panels are typically 0.3-0.4 m between cross beams), so both
+      end beams belong to the main frame; panel length (arc) = L / n;
+    - deck width W = 0.45·L;
+    - side plates of the main frame: 0.08·L above the deck, down to 0.10·L below;
+    - cross beams 0.03·L deep; floating-frame rails 0.015·L inside the main side
+      plates (gap), main plates at ±(W/2 + 2·gap);
+    - rubber shear springs: one block per floating beam end, 0.04·L long
+      (shear, along x_s) and 0.025·L high (compression, along y_s);
+    - isolation springs: four coil springs at x = ±l2 from the centroid
+      (MODEL.md: "at ±l2 horizontally"), under both side plates, 0.12·L high,
+      radius 0.02·L, 6 coils, standing on the ground;
+    - exciters: two rotors of radius 0.05·L on a cross beam above the deck at
+      lateral ±W/4, on the force line through the centroid offset by l1.
+    """
+
+    arc_length: float
+    width: float
+    n_panels: int
+    panel_arc: float
+    wall_height: float
+    under_depth: float
+    beam_depth: float
+    gap: float
+    rubber_length: float
+    rubber_height: float
+    spring_height: float
+    spring_radius: float
+    spring_coils: int
+    rotor_radius: float
+    exciter_clearance: float
+    line_thickness: float
+
+    @classmethod
+    def of(cls, m: Machine) -> "Dimensions":
+        L = m.R * m.delta
+        n = int(min(40, max(4, 2 * round(L / 0.7))))
+        return cls(
+            arc_length=L, width=0.45 * L, n_panels=n, panel_arc=L / n,
+            wall_height=0.08 * L, under_depth=0.10 * L, beam_depth=0.03 * L, gap=0.015 * L,
+            rubber_length=0.04 * L, rubber_height=0.025 * L,
+            spring_height=0.12 * L, spring_radius=0.02 * L, spring_coils=6,
+            rotor_radius=0.05 * L, exciter_clearance=0.12 * L, line_thickness=0.004 * L,
+        )
+
+
+# --- node specifications ------------------------------------------------------
+
+@dataclass
+class NodeSpec:
+    """One scene node: `kind` is frame, segments, mesh, points, icosphere, grid or label;
+    `props` holds the arguments of the matching viser add_* call (world units, m)."""
+
+    name: str
+    kind: str
+    props: dict[str, Any] = field(default_factory=dict)
+    dynamic: bool = False  # updated every frame
+
+
+@dataclass(frozen=True)
+class FrameState:
+    """Everything that moves, at one instant."""
+
+    poses: dict[str, tuple[np.ndarray, np.ndarray]]  # name -> (position, wxyz)
+    points: dict[str, np.ndarray]  # segments nodes -> (N, 2, 3); mesh -> vertices (V, 3)
+
+
+class MachineLayout:
+    """The rest geometry of one machine and its motion for a given q."""
+
+    def __init__(self, m: Machine):
+        self.m = m
+        self.dims = d = Dimensions.of(m)
+        self.gamma, self.delta, self.R = m.gamma, m.delta, m.R
+        self.ex = np.array([math.cos(m.gamma), -math.sin(m.gamma)])  # screen x (absolute)
+        self.ey = np.array([math.sin(m.gamma), math.cos(m.gamma)])  # screen y (absolute)
+        self.center = m.R1 * np.array([math.sin(m.sigma1), math.cos(m.sigma1)])  # arc centre C
+        self.beam_alpha = np.linspace(0.0, m.delta, d.n_panels + 1)
+        self.beam_on_floating = (np.arange(d.n_panels + 1) % 2) == 1
+        self.half_w = d.width / 2
+        self.main_w = self.half_w + 2 * d.gap  # lateral position of the main side plates
+        self.float_w = self.half_w + d.gap  # lateral position of the floating rails / rubber
+        # exciters: force direction e (absolute), the line of action at l1 from the centroid
+        eang = -m.gamma + m.beta  # screen-axis angle β measured from x_s
+        self.e_dir = np.array([math.cos(eang), math.sin(eang)])
+        self.n_dir = np.array([-self.e_dir[1], self.e_dir[0]])  # e rotated +90°
+        self.exciter_center = self._exciter_position()
+        self.rotor_lateral = np.array([-d.width / 4, d.width / 4])
+        # isolation springs: brackets at x = ±l2 under the lowest point of the side plates
+        bottom = self.side_bottom()
+        self.bracket_z = float(bottom[:, 1].min()) - 0.02 * d.arc_length
+        self.spring_x = np.array([-m.l2, m.l2])
+        self.ground_z = self.bracket_z - d.spring_height
+        self.spring_lateral = np.array([-self.main_w, self.main_w])
+
+    def _exciter_position(self) -> np.ndarray:
+        """Centre of the exciter pair: on the force line (direction e, at l1 from the centroid,
+        the side that gives -P·l1), at the first point going upwards along it that clears the
+        top of the side plates by `exciter_clearance`."""
+        d = self.dims
+        base = self.m.l1 * self.n_dir
+        up = self.e_dir if self.e_dir[1] >= 0 else -self.e_dir
+        if up[1] < 0.05:  # force line (nearly) horizontal: keep it through the body
+            return base
+        top = self.side_top()
+        order = np.argsort(top[:, 0])
+        xs, zs = top[order, 0], top[order, 1]
+        reach = 4.0 * (d.arc_length + abs(float(base[1])) + d.exciter_clearance) / up[1]
+        s = np.linspace(0.0, reach, 4001)
+        pts = base[None, :] + s[:, None] * up[None, :]
+        clear = pts[:, 1] - np.interp(pts[:, 0], xs, zs)
+        hit = np.nonzero(clear >= d.exciter_clearance)[0]
+        return pts[hit[0]] if hit.size else pts[-1]
+
+    # rest geometry (absolute 2D, relative to the centroid) ---------------------
+    def deck_point(self, alpha: np.ndarray | float) -> np.ndarray:
+        a = np.asarray(alpha, dtype=float)
+        return self.center + self.R * np.stack([-np.sin(a), -np.cos(a)], axis=-1)
+
+    @staticmethod
+    def deck_tangent(alpha: np.ndarray | float) -> np.ndarray:
+        """Unit tangent towards the discharge end, (cos α, -sin α)."""
+        a = np.asarray(alpha, dtype=float)
+        return np.stack([np.cos(a), -np.sin(a)], axis=-1)
+
+    @staticmethod
+    def deck_normal(alpha: np.ndarray | float) -> np.ndarray:
+        """Unit normal of the deck, pointing up towards the arc centre, (sin α, cos α)."""
+        a = np.asarray(alpha, dtype=float)
+        return np.stack([np.sin(a), np.cos(a)], axis=-1)
+
+    def side_bottom(self) -> np.ndarray:
+        a = np.linspace(0, self.delta, ARC_SAMPLES)
+        return self.deck_point(a) - self.dims.under_depth * self.deck_normal(a)
+
+    def side_top(self) -> np.ndarray:
+        a = np.linspace(0, self.delta, ARC_SAMPLES)
+        return self.deck_point(a) + self.dims.wall_height * self.deck_normal(a)
+
+    def rubber_points_rest(self) -> tuple[np.ndarray, np.ndarray]:
+        """Rubber blocks at both ends of every floating beam: (floating edge, main edge),
+        each (n_blocks, 2 ends, 2) in absolute 2D; lateral positions from rubber_lateral()."""
+        d = self.dims
+        a = self.beam_alpha[self.beam_on_floating]
+        f = self.deck_point(a) - d.beam_depth * self.deck_normal(a)  # under the floating beam
+        half = 0.5 * d.rubber_length * self.ex
+        fl = np.stack([f - half, f + half], axis=1)
+        ml = fl - d.rubber_height * self.ey
+        return np.concatenate([fl, fl]), np.concatenate([ml, ml])
+
+    def rubber_lateral(self) -> np.ndarray:
+        k = int(self.beam_on_floating.sum())
+        return np.concatenate([np.full(k, -self.float_w), np.full(k, self.float_w)])
+
+    @property
+    def n_rubber(self) -> int:
+        return 2 * int(self.beam_on_floating.sum())
+
+    @property
+    def n_isolation(self) -> int:
+        return 4
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """World bounding box (min, max) of the machine at rest."""
+        pts = np.concatenate([self.side_top(), self.side_bottom(),
+                              np.array([[self.spring_x[0], self.ground_z], [self.spring_x[1], self.ground_z]]),
+                              self.exciter_center[None] + self.dims.rotor_radius])
+        lo = np.array([pts[:, 0].min(), -self.main_w, pts[:, 1].min()])
+        hi = np.array([pts[:, 0].max(), self.main_w, pts[:, 1].max()])
+        return lo, hi
+
+    # static structure -----------------------------------------------------------
+    def _beam_segments(self, alpha: float, half_w: float) -> list[np.ndarray]:
+        top = self.deck_point(alpha)
+        bot = top - self.dims.beam_depth * self.deck_normal(alpha)
+        out = []
+        for p, q in ((top, top), (bot, bot)):
+            out.append(np.stack([to_world(p, -half_w), to_world(q, half_w)]))
+        for w in (-half_w, half_w):
+            out.append(np.stack([to_world(top, w), to_world(bot, w)]))
+        return out
+
+    def main_structure(self) -> np.ndarray:
+        """Segments of the main frame in its rest pose: side plates, main cross beams,
+        rubber-spring brackets, isolation-spring brackets, exciter beam and struts."""
+        d = self.dims
+        segs: list[np.ndarray] = []
+        top, bot = self.side_top(), self.side_bottom()
+        for w in (-self.main_w, self.main_w):
+            segs += list(polyline_segments(to_world(top, w)))
+            segs += list(polyline_segments(to_world(bot, w)))
+            for i in (0, -1):
+                segs.append(np.stack([to_world(top[i], w), to_world(bot[i], w)]))
+        for a in self.beam_alpha[~self.beam_on_floating]:
+            segs += self._beam_segments(float(a), self.main_w)
+        # ledges carrying the rubber blocks, from the side plate inwards
+        _, main_edge = self.rubber_points_rest()
+        lat = self.rubber_lateral()
+        for edge, w in zip(main_edge, lat):
+            c = edge.mean(axis=0)
+            segs.append(np.stack([to_world(c, w), to_world(c, math.copysign(self.main_w, w))]))
+        # isolation-spring brackets: from the plate bottom at x = clamp(±l2) down to the bracket
+        xs = bot[:, 0]
+        order = np.argsort(xs)
+        for x in self.spring_x:
+            xc = float(np.clip(x, xs.min(), xs.max()))
+            zc = float(np.interp(xc, xs[order], bot[order, 1]))
+            for w in self.spring_lateral:
+                p0, p1, p2 = np.array([xc, zc]), np.array([xc, self.bracket_z]), np.array([x, self.bracket_z])
+                segs.append(np.stack([to_world(p0, w), to_world(p1, w)]))
+                if abs(x - xc) > 1e-9:
+                    segs.append(np.stack([to_world(p1, w), to_world(p2, w)]))
+        # exciter beam across the machine and struts down to the side plates
+        e = self.exciter_center
+        segs.append(np.stack([to_world(e, -self.main_w), to_world(e, self.main_w)]))
+        j = int(np.argmin(np.linalg.norm(top - e, axis=1)))
+        for w in (-self.main_w, self.main_w):
+            segs.append(np.stack([to_world(e, w), to_world(top[j], w)]))
+        return np.asarray(segs, dtype=float)
+
+    def floating_structure(self) -> np.ndarray:
+        """Segments of the floating frame at rest: its cross beams and two side rails."""
+        segs: list[np.ndarray] = []
+        a = self.beam_alpha[self.beam_on_floating]
+        for ai in a:
+            segs += self._beam_segments(float(ai), self.float_w)
+        rail = self.deck_point(a) - self.dims.beam_depth * self.deck_normal(a)
+        if len(a) > 1:
+            for w in (-self.float_w, self.float_w):
+                segs += list(polyline_segments(to_world(rail, w)))
+        return np.asarray(segs, dtype=float)
+
+    def ground_pedestals(self) -> np.ndarray:
+        s = 0.5 * self.dims.spring_radius * 3
+        segs = []
+        for x in self.spring_x:
+            for w in self.spring_lateral:
+                segs.append([[x - s, w, self.ground_z], [x + s, w, self.ground_z]])
+                segs.append([[x, w - s, self.ground_z], [x, w + s, self.ground_z]])
+        return np.asarray(segs, dtype=float)
+
+    def housing_segments(self) -> np.ndarray:
+        """Exciter housing ring (local to the rotor frame, in its x-z plane)."""
+        r = 1.15 * self.dims.rotor_radius
+        a = np.linspace(0, 2 * np.pi, 33)
+        ring = np.stack([r * np.cos(a), np.zeros_like(a), r * np.sin(a)], axis=1)
+        return polyline_segments(ring)
+
+    def node_specs(self) -> list[NodeSpec]:
+        """Every node of the machine (not the material), in creation order."""
+        d = self.dims
+        t = d.line_thickness
+        lo, hi = self.bounds()
+        span = float(max(hi[0] - lo[0], hi[1] - lo[1]))
+        specs = [
+            NodeSpec("/ground", "grid", {"width": 1.6 * span, "height": 1.2 * span, "plane": "xy",
+                                          "cell_size": nice_number(span / 20), "section_size": nice_number(span / 4),
+                                          "position": (0.5 * (lo[0] + hi[0]), 0.0, self.ground_z)}),
+            NodeSpec("/ground/pedestals", "segments", {"points": self.ground_pedestals(), "colors": GROUND_COLOR,
+                                                       "thickness": 2 * t}),
+            NodeSpec("/main", "frame", {"show_axes": False}, dynamic=True),
+            NodeSpec("/main/structure", "segments", {"points": self.main_structure(), "colors": MAIN_COLOR,
+                                                     "thickness": t}),
+            NodeSpec("/floating", "frame", {"show_axes": False}, dynamic=True),
+            NodeSpec("/floating/structure", "segments", {"points": self.floating_structure(),
+                                                         "colors": FLOATING_COLOR, "thickness": 1.2 * t}),
+        ]
+        for i, w in enumerate(self.rotor_lateral):
+            base = f"/main/exciter_{i}"
+            pos = to_world(self.exciter_center, float(w))
+            specs += [
+                NodeSpec(base, "frame", {"show_axes": False, "position": tuple(pos)}),
+                NodeSpec(f"{base}/housing", "segments", {"points": self.housing_segments(), "colors": EXCITER_COLOR,
+                                                         "thickness": 1.5 * t}),
+                NodeSpec(f"{base}/rotor", "frame", {"show_axes": False}, dynamic=True),
+                NodeSpec(f"{base}/rotor/arm", "segments",
+                         {"points": np.array([[[0.0, 0.0, 0.0], [d.rotor_radius, 0.0, 0.0]]]),
+                          "colors": EXCITER_COLOR, "thickness": 2 * t}),
+                NodeSpec(f"{base}/rotor/mass", "icosphere", {"radius": 0.3 * d.rotor_radius, "color": UNBALANCE_COLOR,
+                                                             "position": (d.rotor_radius, 0.0, 0.0)}),
+            ]
+        zero = np.zeros(5)
+        st = self.frame(zero, 1.0, 0.0, self.panel_lengths(np.zeros((5, 1)), 1.0))
+        specs += [
+            NodeSpec("/springs/isolation", "segments", {"points": st.points["/springs/isolation"],
+                                                        "colors": ISOLATION_COLOR, "thickness": 0.8 * t}, True),
+            NodeSpec("/springs/rubber", "segments", {"points": st.points["/springs/rubber"], "colors": RUBBER_COLOR,
+                                                     "thickness": 1.5 * t}, True),
+            NodeSpec("/deck/panels", "mesh", {"vertices": st.points["/deck/panels"], "faces": self.panel_faces(),
+                                              "color": PANEL_COLOR, "side": "double"}, True),
+            NodeSpec("/deck/panel_edges", "segments", {"points": st.points["/deck/panel_edges"],
+                                                       "colors": PANEL_EDGE_COLOR, "thickness": 0.8 * t}, True),
+            NodeSpec("/labels/feed", "label", {"text": "feed end",
+                                               "position": tuple(to_world(self.side_top()[-1], -self.main_w))}),
+            NodeSpec("/labels/discharge", "label", {"text": "discharge end",
+                                                    "position": tuple(to_world(self.side_top()[0], -self.main_w))}),
+        ]
+        return specs
+
+    # motion -----------------------------------------------------------------
+    def body_transforms(self, q: np.ndarray, k: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(Rot(kφ), main translation, floating translation) in absolute 2D for one q (5,)."""
+        x1, y1, x2, y2, phi = (float(v) for v in q)
+        R = rot2(k * phi)
+        dm = k * (x1 * self.ex + y1 * self.ey)
+        df = k * ((x1 + x2) * self.ex + (y1 + y2) * self.ey)
+        return R, dm, df
+
+    def panel_ends(self, q: np.ndarray, k: float) -> tuple[np.ndarray, np.ndarray]:
+        """Moved beam top points, (n_beams, 2), and the arc centre moved with the main frame."""
+        R, dm, df = self.body_transforms(q, k)
+        p = self.deck_point(self.beam_alpha) @ R.T
+        p = p + np.where(self.beam_on_floating[:, None], df, dm)
+        return p, R @ self.center + dm
+
+    def panel_lengths(self, q_period: np.ndarray, k: float) -> np.ndarray:
+        """Panel length l_j: the largest chord over the given states q (5, n)."""
+        best = None
+        for i in range(q_period.shape[1]):
+            p, _ = self.panel_ends(q_period[:, i], k)
+            c = np.linalg.norm(p[1:] - p[:-1], axis=1)
+            best = c if best is None else np.maximum(best, c)
+        return best
+
+    def panel_shape(self, q: np.ndarray, k: float, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Points along every panel (n_panels, PANEL_SEGMENTS + 1, 2) and the sag depth h (n_panels,)."""
+        p, c_moved = self.panel_ends(q, k)
+        a, b = p[:-1], p[1:]
+        chord = b - a
+        c = np.linalg.norm(chord, axis=1)
+        u = chord / c[:, None]
+        nrm = np.stack([-u[:, 1], u[:, 0]], axis=1)
+        mid = 0.5 * (a + b)
+        away = np.sign(np.einsum("ij,ij->i", nrm, mid - c_moved))  # away from the arc centre
+        nrm = nrm * np.where(away == 0, 1.0, away)[:, None]
+        s = np.maximum(lengths - c, 0.0)
+        h = np.sqrt(4.0 * lengths * s) / np.pi  # eq 23 with the actual shortening s
+        xi = np.linspace(0.0, 1.0, PANEL_SEGMENTS + 1)
+        pts = a[:, None, :] + xi[None, :, None] * chord[:, None, :] \
+            + (h[:, None] * np.sin(np.pi * xi)[None, :])[:, :, None] * nrm[:, None, :]
+        return pts, h
+
+    def panel_faces(self) -> np.ndarray:
+        n, m = self.dims.n_panels, PANEL_SEGMENTS + 1
+        faces = []
+        for j in range(n):
+            base = j * m * 2
+            for i in range(m - 1):
+                v0, v1 = base + 2 * i, base + 2 * i + 1
+                v2, v3 = base + 2 * (i + 1), base + 2 * (i + 1) + 1
+                faces += [[v0, v2, v1], [v1, v2, v3]]
+        return np.asarray(faces, dtype=np.uint32)
+
+    def isolation_points(self, R: np.ndarray, dm: np.ndarray) -> np.ndarray:
+        d = self.dims
+        n = d.spring_coils * SPRING_SEGMENTS_PER_COIL
+        s = np.linspace(0.0, 1.0, n + 1)
+        segs = []
+        for x in self.spring_x:
+            top2 = R @ np.array([x, self.bracket_z]) + dm
+            bot2 = np.array([x, self.ground_z])
+            for w in self.spring_lateral:
+                top, bot = to_world(top2, float(w)), to_world(bot2, float(w))
+                axis = top - bot
+                ua = axis / max(np.linalg.norm(axis), 1e-12)
+                u = np.array([0.0, 1.0, 0.0])
+                v = np.cross(ua, u)
+                ang = 2 * np.pi * d.spring_coils * s
+                radial = d.spring_radius * (np.cos(ang)[:, None] * u + np.sin(ang)[:, None] * v)
+                radial[0] = radial[-1] = 0.0
+                pts = bot + s[:, None] * axis + radial
+                segs.append(polyline_segments(pts))
+        return np.concatenate(segs)
+
+    def rubber_points(self, R: np.ndarray, dm: np.ndarray, df: np.ndarray) -> np.ndarray:
+        fl, ml = self.rubber_points_rest()
+        fl = fl @ R.T + df
+        ml = ml @ R.T + dm
+        lat = self.rubber_lateral()[:, None]
+        F, M = to_world(fl, lat), to_world(ml, lat)  # (n, 2, 3)
+        segs = np.stack([
+            np.stack([F[:, 0], F[:, 1]], axis=1), np.stack([M[:, 0], M[:, 1]], axis=1),
+            np.stack([F[:, 0], M[:, 0]], axis=1), np.stack([F[:, 1], M[:, 1]], axis=1),
+            np.stack([F[:, 0], M[:, 1]], axis=1),
+        ], axis=1)
+        return segs.reshape(-1, 2, 3)
+
+    def rotor_angles(self, omega: float, t: float) -> np.ndarray:
+        """Counter-clockwise angles (in the main frame) of the two unbalance arms.
+
+        Rotor 0 turns forwards, rotor 1 backwards; at angle ±(ωt - π/2) from the force
+        direction e their centrifugal forces sum to m0e·ω²·sin ωt along e (eq 18)."""
+        base = math.atan2(self.e_dir[1], self.e_dir[0])
+        a = omega * t - 0.5 * math.pi
+        return np.array([base + a, base - a])
+
+    def frame(self, q: np.ndarray, k: float, t: float, lengths: np.ndarray,
+              omega: float | None = None) -> FrameState:
+        """The machine's moving parts for one state q (5,) at time t."""
+        R, dm, df = self.body_transforms(q, k)
+        wq = wxyz_about_lateral(k * float(q[4]))
+        poses = {"/main": (to_world(dm, 0.0), wq), "/floating": (to_world(df, 0.0), wq)}
+        omega = self.m.omega if omega is None else omega
+        for i, ang in enumerate(self.rotor_angles(omega, t)):
+            poses[f"/main/exciter_{i}/rotor"] = (np.zeros(3), wxyz_about_lateral(float(ang)))
+        pts, _ = self.panel_shape(q, k, lengths)
+        left, right = to_world(pts, -self.half_w), to_world(pts, self.half_w)
+        verts = np.stack([left, right], axis=2).reshape(-1, 3)
+        edges = np.concatenate([polyline_segments(p) for p in left] + [polyline_segments(p) for p in right])
+        return FrameState(poses, {
+            "/springs/isolation": self.isolation_points(R, dm),
+            "/springs/rubber": self.rubber_points(R, dm, df),
+            "/deck/panels": verts,
+            "/deck/panel_edges": edges,
+        })
+
+    def max_excursion(self, q_period: np.ndarray) -> float:
+        """Largest real displacement of any frame point over the states q (5, n) [m]."""
+        lo, hi = self.bounds()
+        r = float(np.max(np.abs(np.array([lo[0], hi[0], lo[2], hi[2]]))))
+        x1, y1, x2, y2, phi = q_period
+        main = np.hypot(x1, y1) + r * np.abs(phi)
+        flt = np.hypot(x1 + x2, y1 + y2) + r * np.abs(phi)
+        return float(max(main.max(), flt.max(), np.hypot(x2, y2).max(), 1e-12))
+
+    def auto_exaggeration(self, q_period: np.ndarray) -> float:
+        """A factor that makes the largest frame excursion (rotation included) about 6 % of
+        the arc length (rounded down to 1, 2, 5 × 10^n, within [1, 1000])."""
+        k = AUTO_EXCURSION * self.dims.arc_length / self.max_excursion(q_period)
+        return float(min(1000.0, max(1.0, nice_number(k))))
+
+
+# --- material -----------------------------------------------------------------
+
+def halton(i: np.ndarray, base: int) -> np.ndarray:
+    """Radical inverse of the integers i in `base` (low-discrepancy, prefix-stable)."""
+    i = np.asarray(i, dtype=np.int64).copy()
+    f = np.ones(i.shape)
+    r = np.zeros(i.shape)
+    while np.any(i > 0):
+        f = f / base
+        r = r + f * (i % base)
+        i = i // base
+    return r
+
+
+@dataclass(frozen=True)
+class Particles:
+    """Material particles on their flights (absolute 2D relative to the centroid; SI)."""
+
+    alpha: np.ndarray  # arc element [rad]
+    tau: np.ndarray  # launch time of the impact formulas [s]
+    t_launch: np.ndarray  # launch time on the response's clock, τ - ψ/ω mod T [s]
+    lateral: np.ndarray  # position across the deck [m]
+    v0: np.ndarray
+    theta: np.ndarray
+    t2: np.ndarray  # flight time, core.impact.flight_time [s]
+    start: np.ndarray  # (N, 2) launch point P(α)
+    landing: np.ndarray  # (N, 2)
+    cycle: np.ndarray  # relaunch period T·ceil(t2/T) [s]
+    period: float
+    candidates: int  # (α, τ) pairs tried
+    g: float = G_M_S2
+
+    @property
+    def count(self) -> int:
+        return int(self.alpha.shape[0])
+
+    def position_2d(self, s: np.ndarray) -> np.ndarray:
+        """Points on every particle's parabola at flight times s (N,) or (N, m)."""
+        s = np.asarray(s, dtype=float)
+        v0, th = self.v0, self.theta
+        if s.ndim == 2:
+            v0, th = v0[:, None], th[:, None]
+            start = self.start[:, None, :]
+        else:
+            start = self.start
+        dx = v0 * np.cos(th) * s
+        dy = v0 * np.sin(th) * s - 0.5 * self.g * s * s
+        return start + np.stack([dx, dy], axis=-1)
+
+    def positions(self, t: float) -> np.ndarray:
+        """World positions (N, 3) at response time t."""
+        if self.count == 0:
+            return np.zeros((0, 3))
+        age = np.mod(t - self.t_launch, self.cycle)
+        p = self.position_2d(np.minimum(age, self.t2))
+        return to_world(p, self.lateral)
+
+    def trajectories(self, segments: int = TRAJECTORY_SEGMENTS) -> np.ndarray:
+        """Each flight as a polyline of `segments` pieces, world (N·segments, 2, 3)."""
+        if self.count == 0:
+            return np.zeros((0, 2, 3))
+        s = self.t2[:, None] * np.linspace(0.0, 1.0, segments + 1)[None, :]
+        p = to_world(self.position_2d(s), self.lateral[:, None])
+        return np.stack([p[:, :-1], p[:, 1:]], axis=2).reshape(-1, 2, 3)
+
+
+def make_particles(layout: MachineLayout, inputs: ImpactInputs, psi: float, n: int,
+                   max_candidates_per_particle: int = 50) -> Particles:
+    """The first n flying (α, τ) pairs of a 3-D Halton sequence over [0, δ] × [0, T) × width.
+
+    Deterministic and prefix-stable: raising n keeps the particles already shown.
+    Elements that do not fly (α + θ outside (0, π), t2 <= 0) are skipped."""
+    T = 2 * math.pi / inputs.omega
+    budget = max(n * max_candidates_per_particle, 64)
+    keep: list[np.ndarray] = []
+    found = 0
+    tried = 0
+    block = max(4 * n, 256)
+    while found < n and tried < budget:
+        idx = np.arange(tried + 1, tried + 1 + block)
+        tried += block
+        alpha = inputs.delta * halton(idx, 2)
+        tau = T * halton(idx, 3)
+        L = launch(tau, inputs)
+        ok = (L.v0 > 0) & (alpha > L.flying_lo) & (alpha < L.flying_hi) & (alpha + L.theta > 0) \
+            & (alpha + L.theta < math.pi)
+        t2 = flight_time(alpha, L.v0, L.theta, inputs.g)
+        ok &= np.isfinite(t2) & (t2 > 0)
+        sel = idx[ok]
+        keep.append(sel)
+        found += sel.size
+    idx = np.concatenate(keep)[:n] if keep else np.zeros(0, dtype=np.int64)
+    alpha = inputs.delta * halton(idx, 2)
+    tau = T * halton(idx, 3)
+    L = launch(tau, inputs)
+    t2 = flight_time(alpha, L.v0, L.theta, inputs.g)
+    lateral = (halton(idx, 5) - 0.5) * 0.9 * layout.dims.width
+    start = layout.deck_point(alpha).reshape(-1, 2)
+    landing = start + np.stack([L.v0 * np.cos(L.theta) * t2,
+                                L.v0 * np.sin(L.theta) * t2 - 0.5 * inputs.g * t2 * t2], axis=-1)
+    cycle = T * np.maximum(1.0, np.ceil(t2 / T))
+    return Particles(alpha, tau, np.mod(tau - psi / inputs.omega, T), lateral, L.v0, L.theta, t2,
+                     start, landing, cycle, T, tried, inputs.g)
+
+
+# --- the response sampled for playback -------------------------------------------
+
+@dataclass(frozen=True)
+class Track:
+    """q(t) on a grid for playback: periodic (wraps every period) or a finite record."""
+
+    t: np.ndarray  # (n,)
+    q: np.ndarray  # (5, n)
+    period: float | None  # None: finite record (transient), clamps at its end
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1] - self.t[0]) if self.period is None else self.period
+
+    def at(self, t: float) -> np.ndarray:
+        if self.period is not None:
+            u = ((t - self.t[0]) % self.period) / self.period * self.t.shape[0]
+            i0 = int(math.floor(u)) % self.t.shape[0]
+            i1 = (i0 + 1) % self.t.shape[0]
+            f = u - math.floor(u)
+        else:
+            tc = min(max(t, float(self.t[0])), float(self.t[-1]))
+            dt = float(self.t[1] - self.t[0]) if self.t.shape[0] > 1 else 1.0
+            u = (tc - float(self.t[0])) / dt
+            i0 = min(int(math.floor(u)), self.t.shape[0] - 1)
+            i1 = min(i0 + 1, self.t.shape[0] - 1)
+            f = u - i0
+        return (1 - f) * self.q[:, i0] + f * self.q[:, i1]
+
+
+def periodic_track(response: Any, n: int) -> Track:
+    """A PeriodicResponse sampled on n points of one period (n >= 2·harmonics)."""
+    n = max(n, 2 * response.harmonics.shape[0])
+    t, q = response.waveform(n)
+    return Track(t, q, response.period)
+
+
+# --- one scenario, solved and laid out ---------------------------------------------
+
+PLAYBACK_SAMPLES = 2048  # samples per period of the steady tracks
+
+
+@dataclass
+class SceneData:
+    """A scenario solved once for the 3D view: layout, both steady tracks, impact inputs."""
+
+    scenario: Any
+    preset: str
+    model: Any  # core.model.FlipFlowModel
+    steady: Any  # core.steady.SteadyState
+    layout: MachineLayout
+    tracks: dict[str, Track]  # "with_impact", "without_impact"
+    auto_exaggeration: float
+    revision: int = 0
+
+    @property
+    def omega(self) -> float:
+        return float(self.steady.omega)
+
+    @property
+    def period(self) -> float:
+        return 2 * math.pi / self.omega
+
+    def track(self, with_impact: bool) -> Track:
+        return self.tracks["with_impact" if with_impact else "without_impact"]
+
+    def particles(self, n: int) -> Particles:
+        imp = self.steady.impact
+        return make_particles(self.layout, imp.inputs, float(imp.psi), n)
+
+    def response(self, with_impact: bool) -> Any:
+        return self.steady.with_impact if with_impact else self.steady.without_impact
+
+    def transient(self, with_impact: bool, duration: float, samples_per_period: int = 128) -> Track:
+        """The response from rest (core.transient.from_rest) as a finite track."""
+        from core.transient import from_rest
+
+        r = from_rest(self.model.matrices, self.response(with_impact), duration, samples_per_period)
+        return Track(r.t, r.q, None)
+
+    def summary(self) -> dict[str, Any]:
+        """Headline figures of the scene (JSON-able, SI and mm)."""
+        d = self.layout.dims
+        amp = {}
+        for key, tr in self.tracks.items():
+            half = (tr.q.max(axis=1) - tr.q.min(axis=1)) / 2
+            amp[key] = {"x1_mm": half[0] * 1e3, "y1_mm": half[1] * 1e3, "x2_mm": half[2] * 1e3,
+                        "y2_mm": half[3] * 1e3, "phi_rad": half[4]}
+        return {
+            "preset": self.preset,
+            "revision": self.revision,
+            "speed_rpm": float(self.scenario.speed_rpm),
+            "frequency_hz": self.omega / (2 * math.pi),
+            "B_m": float(self.steady.B), "psi_rad": float(self.steady.psi),
+            "amplitude": {k: {n: float(v) for n, v in a.items()} for k, a in amp.items()},
+            "auto_exaggeration": self.auto_exaggeration,
+            "dimensions": {"arc_length_m": d.arc_length, "width_m": d.width, "n_panels": d.n_panels,
+                           "panel_arc_m": d.panel_arc, "spring_x_m": [float(x) for x in self.layout.spring_x],
+                           "arc_radius_m": self.layout.R, "arc_angle_rad": self.layout.delta},
+        }
+
+
+def build_scene_data(scenario: Any, preset: str, revision: int = 0) -> SceneData:
+    """Solve the scenario's steady state (core) and lay out its machine."""
+    from core.model import FlipFlowModel
+
+    model = FlipFlowModel(scenario)
+    steady = model.run_steady_state()
+    layout = MachineLayout(model.machine)
+    tracks = {"with_impact": periodic_track(steady.with_impact, PLAYBACK_SAMPLES),
+              "without_impact": periodic_track(steady.without_impact, PLAYBACK_SAMPLES)}
+    both = np.concatenate([tracks["with_impact"].q, tracks["without_impact"].q], axis=1)
+    return SceneData(scenario, preset, model, steady, layout, tracks, layout.auto_exaggeration(both), revision)

@@ -1,0 +1,856 @@
+// flipflow dashboard: state, request sequencing and rendering.
+//
+// Live path: a slider `input` -> /api/solve (at most one request in flight, the newest input
+// sent as soon as the previous reply is in) -> headline tables + steady-state plots.
+// Heavy path: once the inputs settle, /api/sweep and /api/time stream (NDJSON) into their plots;
+// every stream is cancelled by a newer one (AbortController) and sequence-checked before drawing.
+
+import { Channel, getJSON, isAbort, postJSON, postNDJSON } from './api.js';
+import { downloadCSV, downloadJSON, downloadPNG } from './export.js';
+import { ParamPanel } from './params.js';
+import { plotForce, plotPeriod, plotStudy, plotSweep, plotTrajectory, plotTransient } from './plots.js';
+import { DEFAULT_VIEW, clone, decodeHash, encodeHash, mergeView, paramDiff } from './state.js';
+import { renderDiff, renderHeadline, renderKeyFigures, renderModes, renderWarnings } from './tables.js';
+import { DOFS, DOF_LABEL, LINEAR_DOFS, Units, fmtNum, fmtPct, parseDescription } from './units.js';
+
+/* global Plotly */
+const $ = (sel) => document.querySelector(sel);
+const $$ = (sel) => [...document.querySelectorAll(sel)];
+
+const SOLVE_MIN_INTERVAL_MS = 30; // live throttle while a slider is dragged
+const SETTLE_MS = 350; // heavy requests run this long after the last change
+
+const S = {
+  presets: null, byName: {}, fields: {},
+  state: { preset: null, params: {}, view: clone(DEFAULT_VIEW) },
+  res: null, sweep: null, time: null, study: null,
+  keys: { sweep: null, time: null, study: null },
+  caseA: null, // {preset, params, solve, sweep, time, keys}
+  dirty: new Set(),
+  timing: {},
+  inputSeq: 0, inputAt: 0,
+};
+const ch = { solve: new Channel(), sweep: new Channel(), time: new Channel(), study: new Channel(),
+  solveA: new Channel(), sweepA: new Channel(), timeA: new Channel() };
+let panel;
+
+const units = () => new Units(S.state.view.units);
+const presetParams = (name = S.state.preset) => S.byName[name].params;
+const request = (preset, params) => ({ preset, params: paramDiff(params, presetParams(preset)) });
+
+/* ------------------------------------------------------------------ status & errors */
+
+function setStatus(key, text) {
+  S.statusParts = S.statusParts || {};
+  if (text) S.statusParts[key] = text; else delete S.statusParts[key];
+  $('#status').textContent = Object.values(S.statusParts).join(' · ');
+}
+
+function showErrors(err, where = 'solve') {
+  const detail = (err && err.detail && err.detail.length) ? err.detail : [{ field: 'request', reason: err.message || String(err) }];
+  const rest = where === 'solve' ? panel.setErrors(detail) : detail;
+  const banner = $('#global-error');
+  if (rest.length) {
+    banner.hidden = false;
+    banner.textContent = `${where}: ` + rest.map((e) => (e.field && e.field !== 'request' ? `${e.field}: ${e.reason}` : e.reason)).join('; ');
+  } else if (where === 'solve') {
+    banner.hidden = false;
+    banner.textContent = `Invalid input — see the highlighted field${detail.length > 1 ? 's' : ''}. The results below are for the last valid input.`;
+  }
+  if (where === 'solve') $('#summary').classList.add('stale');
+}
+
+function clearErrors() {
+  panel.setErrors([]);
+  $('#global-error').hidden = true;
+  $('#summary').classList.remove('stale');
+}
+
+function progress(id, frac, text) {
+  const p = $(id);
+  p.classList.toggle('active', frac !== null && frac < 1);
+  p.querySelector('.bar').style.width = `${Math.round(100 * (frac || 0))}%`;
+  p.querySelector('.ptext').textContent = text || '';
+}
+
+/* ------------------------------------------------------------------ URL state */
+
+let urlTimer = null;
+function syncURL() {
+  clearTimeout(urlTimer);
+  urlTimer = setTimeout(() => {
+    const view = { ...S.state.view, caseA: S.caseA ? { preset: S.caseA.preset, params: paramDiff(S.caseA.params, presetParams(S.caseA.preset)) } : null };
+    S.state.view.caseA = view.caseA;
+    history.replaceState(null, '', location.pathname + encodeHash({ ...S.state, view }, presetParams()));
+  }, 120);
+}
+
+/* ------------------------------------------------------------------ solve (live) */
+
+let solveInFlight = null;
+let solvePending = false;
+let solveTimer = null;
+let lastSolveSent = 0;
+
+function requestSolve(live) {
+  S.inputSeq++;
+  S.inputAt = performance.now();
+  clearTimeout(solveTimer);
+  if (live && solveInFlight) { solvePending = true; return; }
+  const wait = live ? SOLVE_MIN_INTERVAL_MS - (performance.now() - lastSolveSent) : 0;
+  if (wait > 0) solveTimer = setTimeout(runSolve, wait);
+  else runSolve();
+}
+
+async function runSolve() {
+  lastSolveSent = performance.now();
+  solvePending = false;
+  const covers = S.inputSeq;
+  const t0 = S.inputAt;
+  const tk = ch.solve.start();
+  solveInFlight = tk;
+  const body = request(S.state.preset, S.state.params);
+  try {
+    const tReq = performance.now();
+    const res = await postJSON('/api/solve', body, tk.signal);
+    const solveMs = performance.now() - tReq;
+    if (!tk.current()) return;
+    S.res = res;
+    S.invalid = false;
+    clearErrors();
+    await renderSolve();
+    const ms = performance.now() - t0;
+    setStatus('solve', `solve ${solveMs.toFixed(0)} ms · update ${ms.toFixed(0)} ms`);
+    window.__lastRender = { seq: covers, ms, solveMs, tablesMs: S.timing.tablesMs, plotsMs: S.timing.plotsMs };
+    performance.mark(`ff-render-${covers}`);
+    document.dispatchEvent(new CustomEvent('ff:rendered', { detail: { seq: covers, ms } }));
+  } catch (err) {
+    if (isAbort(err) || !tk.current()) return;
+    S.invalid = err.status === 422;
+    showErrors(err, 'solve');
+    document.dispatchEvent(new CustomEvent('ff:error', { detail: { seq: covers, message: err.message } }));
+  } finally {
+    if (solveInFlight === tk) {
+      solveInFlight = null;
+      if (solvePending) requestSolveQueued();
+    }
+  }
+}
+
+function requestSolveQueued() {
+  const wait = SOLVE_MIN_INTERVAL_MS - (performance.now() - lastSolveSent);
+  if (wait > 0) solveTimer = setTimeout(runSolve, wait); else runSolve();
+}
+
+function activeTab() { return S.state.view.tab; }
+
+async function renderSolve() {
+  const res = S.res;
+  if (!res) return;
+  const u = units();
+  const t0 = performance.now();
+  renderWarnings($('#warnings'), res.warnings);
+  renderKeyFigures($('#key-figures'), res, u);
+  renderHeadline($('#headline'), res, u, S.caseA);
+  renderModes($('#modes'), res, u, S.caseA);
+  renderCompare();
+  S.timing.tablesMs = performance.now() - t0;
+  S.dirty.add('steady');
+  const t1 = performance.now();
+  if (activeTab() === 'steady') await drawSteady();
+  S.timing.plotsMs = performance.now() - t1;
+}
+
+async function drawSteady() {
+  if (!S.res) return;
+  S.dirty.delete('steady');
+  const u = units();
+  const a = S.caseA && S.caseA.solve;
+  await Promise.all([plotPeriod($('#plot-period'), S.res, u, a), plotForce($('#plot-force'), S.res, u, a), plotTrajectory($('#plot-traj'), S.res, u, a)]);
+}
+
+function renderCompare() {
+  const on = !!(S.caseA && S.caseA.solve && S.res);
+  $('#compare-panel').hidden = !on;
+  $('#compare-bar').hidden = !S.caseA;
+  $('#clear-a').hidden = !S.caseA;
+  $('#pin-a').textContent = S.caseA ? 'Re-pin A' : 'Pin as A';
+  if (!S.caseA) return;
+  const changed = Object.keys(S.state.params).filter((k) => S.caseA.params[k] !== S.state.params[k]);
+  $('#compare-bar').innerHTML = `<span class="case-tag case-A">A</span> pinned: preset <b>${S.caseA.preset}</b>` +
+    `${changed.length ? ` · B differs in ${changed.length} input${changed.length > 1 ? 's' : ''}: ${changed.map((k) => `<code>${k}</code>`).join(', ')}` : ' · B = A (change inputs to compare)'}` +
+    ' · A is drawn grey in every plot';
+  if (on) renderDiff($('#diff'), S.caseA.solve, S.res, units(), S.caseA.params, S.state.params, S.fields);
+}
+
+/* ------------------------------------------------------------------ heavy streams */
+
+let heavyTimer = null;
+function scheduleHeavy(delay = SETTLE_MS) {
+  clearTimeout(heavyTimer);
+  heavyTimer = setTimeout(runHeavy, delay);
+}
+
+function runHeavy() {
+  if (solveInFlight) { scheduleHeavy(50); return; } // wait for the solve: it validates the inputs
+  if (S.invalid) return;
+  const tab = activeTab();
+  // the visible tab first, then the others (both are cheap on the server)
+  const order = tab === 'transient' ? ['time', 'sweep'] : ['sweep', 'time'];
+  for (const k of order) (k === 'sweep' ? ensureSweep : ensureTime)();
+  if (tab === 'study' && S.state.view.study.ran) ensureStudy();
+  if (S.caseA) { ensureSweepA(); ensureTimeA(); }
+}
+
+const sweepBody = (preset, params) => {
+  const sw = S.state.view.sweep;
+  return { ...request(preset, params), f_min_hz: sw.f_min_hz, f_max_hz: sw.f_max_hz, n_points: sw.n_points, with_impact: sw.with_impact,
+    block: Math.max(10, Math.ceil(sw.n_points / 15)) };
+};
+const timeBody = (preset, params) => {
+  const t = S.state.view.time;
+  return { ...request(preset, params), duration_s: t.duration_s, samples_per_period: t.samples_per_period, chunk_points: 1500 };
+};
+
+let heavyChain = Promise.resolve();
+/** heavy streams run one at a time; a newer request on the same channel cancels the running or queued one */
+function enqueueHeavy(channel, run) {
+  channel.abort();
+  const gen = channel.seq;
+  const p = heavyChain.then(() => (channel.seq === gen ? run() : null)).catch(() => {});
+  heavyChain = p;
+  return p;
+}
+
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+/** the server answers 503 when it is busy with other computations: wait and retry */
+async function busyRetry(fn, signal) {
+  for (let i = 0; ; i++) {
+    try { return await fn(); } catch (err) {
+      if (err.status !== 503 || i >= 8 || (signal && signal.aborted)) throw err;
+      await sleep(250 * (i + 1));
+    }
+  }
+}
+
+function emptySeries() { return Object.fromEntries(DOFS.map((d) => [d === 'phi' ? 'phi_rad' : `${d}_mm`, []])); }
+
+function appendSeries(dst, src) {
+  if (!src) return;
+  for (const k of Object.keys(src)) { const a = dst[k] || (dst[k] = []); for (const v of src[k]) a.push(v); }
+}
+
+/** run a sweep stream into an accumulator; onUpdate(acc, frac) after each block */
+async function streamSweep(channel, body, onUpdate) {
+  const tk = channel.start();
+  const acc = { f_hz: [], without_impact: emptySeries(), with_impact: body.with_impact ? emptySeries() : null,
+    offset_with_impact: body.with_impact ? emptySeries() : null, natural_frequencies_hz: null, operating_frequency_hz: null, complete: false };
+  await busyRetry(() => postNDJSON('/api/sweep', body, (line) => {
+    if (!tk.current()) return;
+    if (line.done) {
+      acc.natural_frequencies_hz = line.natural_frequencies_hz;
+      acc.operating_frequency_hz = line.operating_frequency_hz;
+      acc.complete = true;
+    } else {
+      for (const f of line.f_hz) acc.f_hz.push(f);
+      appendSeries(acc.without_impact, line.without_impact);
+      if (acc.with_impact) { appendSeries(acc.with_impact, line.with_impact); appendSeries(acc.offset_with_impact, line.offset_with_impact); }
+    }
+    onUpdate(acc, acc.complete ? 1 : acc.f_hz.length / body.n_points);
+  }, tk.signal), tk.signal);
+  return tk.current() ? acc : null;
+}
+
+async function streamTime(channel, body, onUpdate) {
+  const tk = channel.start();
+  const acc = { t_s: [], without_impact: emptySeries(), with_impact: emptySeries(), steady: null, n_points: 0, period_s: null, complete: false };
+  await busyRetry(() => postNDJSON('/api/time', body, (line) => {
+    if (!tk.current()) return;
+    if (line.kind === 'meta') { acc.n_points = line.n_points; acc.period_s = line.period_s; }
+    else if (line.kind === 'transient') {
+      for (const t of line.t_s) acc.t_s.push(t);
+      appendSeries(acc.without_impact, line.without_impact);
+      appendSeries(acc.with_impact, line.with_impact);
+    } else if (line.kind === 'steady_period') acc.steady = line;
+    else if (line.kind === 'done') acc.complete = true;
+    onUpdate(acc, acc.complete ? 1 : acc.n_points ? acc.t_s.length / acc.n_points : 0);
+  }, tk.signal), tk.signal);
+  return tk.current() ? acc : null;
+}
+
+function rafThrottle(fn) {
+  let queued = false;
+  return () => { if (!queued) { queued = true; requestAnimationFrame(() => { queued = false; fn(); }); } };
+}
+
+const drawSweepSoon = rafThrottle(() => { if (activeTab() === 'sweep') drawSweep(); else S.dirty.add('sweep'); });
+const drawTimeSoon = rafThrottle(() => { if (activeTab() === 'transient') drawTime(); else S.dirty.add('transient'); });
+
+function drawSweep() {
+  S.dirty.delete('sweep');
+  const sw = S.sweep || { f_hz: [] };
+  if (!sw.natural_frequencies_hz && S.res) { sw.natural_frequencies_hz = S.res.natural_frequencies_hz; sw.operating_frequency_hz = S.res.operating_frequency_hz; }
+  return plotSweep($('#plot-sweep'), sw, units(), S.caseA && S.caseA.sweep, S.state.view.sweep);
+}
+
+function drawTime() {
+  S.dirty.delete('transient');
+  return plotTransient($('#plot-transient'), S.time || { t_s: [] }, units(), S.caseA && S.caseA.time, S.state.view.time.duration_s);
+}
+
+async function ensureSweep(force = false) {
+  const body = sweepBody(S.state.preset, S.state.params);
+  const key = JSON.stringify(body);
+  if (!force && S.keys.sweep === key) return;
+  S.keys.sweep = key;
+  return enqueueHeavy(ch.sweep, async () => {
+    const t0 = performance.now();
+    try {
+      const acc = await streamSweep(ch.sweep, body, (a, frac) => {
+        S.sweep = a;
+        progress('#sweep-progress', frac, `${a.f_hz.length} / ${body.n_points} frequencies`);
+        setStatus('sweep', frac < 1 ? `sweep ${Math.round(frac * 100)} %` : '');
+        drawSweepSoon();
+      });
+      if (acc) progress('#sweep-progress', 1, `${acc.f_hz.length} frequencies in ${((performance.now() - t0) / 1000).toFixed(2)} s`);
+    } catch (err) {
+      if (isAbort(err)) return;
+      S.keys.sweep = null;
+      setStatus('sweep', '');
+      progress('#sweep-progress', null, `sweep failed: ${err.message}`);
+      showErrors(err, 'sweep');
+    }
+  });
+}
+
+async function ensureTime(force = false) {
+  const body = timeBody(S.state.preset, S.state.params);
+  const key = JSON.stringify(body);
+  if (!force && S.keys.time === key) return;
+  S.keys.time = key;
+  return enqueueHeavy(ch.time, async () => {
+    const t0 = performance.now();
+    try {
+      const acc = await streamTime(ch.time, body, (a, frac) => {
+        S.time = a;
+        progress('#time-progress', frac, `${a.t_s.length} / ${a.n_points} samples`);
+        setStatus('time', frac < 1 ? `transient ${Math.round(frac * 100)} %` : '');
+        drawTimeSoon();
+      });
+      if (acc) progress('#time-progress', 1, `${acc.t_s.length} samples in ${((performance.now() - t0) / 1000).toFixed(2)} s`);
+    } catch (err) {
+      if (isAbort(err)) return;
+      S.keys.time = null;
+      setStatus('time', '');
+      progress('#time-progress', null, `transient failed: ${err.message}`);
+      showErrors(err, 'transient');
+    }
+  });
+}
+
+async function ensureSweepA() {
+  const A = S.caseA;
+  const body = sweepBody(A.preset, A.params);
+  const key = JSON.stringify(body);
+  if (A.keys.sweep === key) return;
+  A.keys.sweep = key;
+  return enqueueHeavy(ch.sweepA, async () => {
+    try {
+      await streamSweep(ch.sweepA, body, (acc) => { if (S.caseA === A) { A.sweep = acc; drawSweepSoon(); } });
+    } catch (err) { if (!isAbort(err)) A.keys.sweep = null; }
+  });
+}
+
+async function ensureTimeA() {
+  const A = S.caseA;
+  const body = timeBody(A.preset, A.params);
+  const key = JSON.stringify(body);
+  if (A.keys.time === key) return;
+  A.keys.time = key;
+  return enqueueHeavy(ch.timeA, async () => {
+    try {
+      await streamTime(ch.timeA, body, (acc) => { if (S.caseA === A) { A.time = acc; drawTimeSoon(); } });
+    } catch (err) { if (!isAbort(err)) A.keys.time = null; }
+  });
+}
+
+/* ------------------------------------------------------------------ parameter study */
+
+function fieldLabel(name) {
+  const d = parseDescription(S.fields[name].description);
+  return d.symbol || name;
+}
+
+function studyBody() {
+  const st = S.state.view.study;
+  return { ...request(S.state.preset, S.state.params), field: st.field, values: st.values, f_min_hz: st.f_min_hz, f_max_hz: st.f_max_hz, n_points: st.n_points };
+}
+
+async function ensureStudy(force = false) {
+  const st = S.state.view.study;
+  const body = studyBody();
+  const key = JSON.stringify(body);
+  if (!force && S.keys.study === key) return;
+  S.keys.study = key;
+  $('#study-error').hidden = true;
+  const tk = ch.study.start();
+  const members = [];
+  S.study = { field: st.field, members, settings: clone(st) };
+  progress('#study-progress', 0, `0 / ${st.values.length} values`);
+  drawStudy();
+  try {
+    await busyRetry(() => postNDJSON('/api/study', body, (line) => {
+      if (!tk.current() || line.done) return;
+      members.push(line);
+      progress('#study-progress', members.length / st.values.length, `${members.length} / ${st.values.length} values`);
+      drawStudy();
+    }, tk.signal), tk.signal);
+    if (tk.current()) progress('#study-progress', 1, `${members.length} values`);
+  } catch (err) {
+    if (isAbort(err)) return;
+    S.keys.study = null;
+    progress('#study-progress', null, '');
+    const box = $('#study-error');
+    box.hidden = false;
+    box.textContent = (err.detail && err.detail.length ? err.detail.map((d) => `${d.field}: ${d.reason}`).join('; ') : err.message);
+  }
+}
+
+function drawStudy() {
+  S.dirty.delete('study');
+  const u = units();
+  const study = S.study;
+  if (!study) { $('#study-table').innerHTML = '<div class="muted pad">Choose a field and values, or one of the paper\'s studies, then run.</div>'; return plotStudy($('#plot-study'), [], u, S.state.view.study, S.res && S.res.operating_frequency_hz, ''); }
+  const label = fieldLabel(study.field);
+  const unit = parseDescription(S.fields[study.field].description).unit;
+  let html = `<table class="grid study" id="study-results"><thead><tr><th rowspan="2">${label} [${unit}]</th><th colspan="5">amplitude change with impact at n</th>` +
+    `<th colspan="4">amplitude with impact (${u.ampShort}) [${u.lenLabel}]</th><th colspan="2">natural freq. [${u.freqLabel}]</th></tr><tr>` +
+    DOFS.map((d) => `<th>${DOF_LABEL[d]}</th>`).join('') + LINEAR_DOFS.map((d) => `<th>${DOF_LABEL[d]}</th>`).join('') + '<th>f1</th><th>f2</th></tr></thead><tbody>';
+  study.members.forEach((m) => {
+    html += `<tr><th scope="row">${fmtNum(m.value)}</th>` +
+      DOFS.map((d) => `<td data-dof="${d}" data-q="change" data-raw="${m.amplitude_change[d] ?? ''}">${fmtPct(m.amplitude_change[d], 2)}</td>`).join('') +
+      LINEAR_DOFS.map((d) => `<td>${u.fmtDisp(d, u.ampl(d, m.with_impact[d].amplitude_mm))}</td>`).join('') +
+      `<td>${u.fmtFreq(m.natural_frequencies_hz[0])}</td><td>${u.fmtFreq(m.natural_frequencies_hz[1])}</td></tr>`;
+  });
+  html += '</tbody></table>';
+  $('#study-table').innerHTML = html;
+  return plotStudy($('#plot-study'), study.members, u, study.settings, S.res && S.res.operating_frequency_hz, label);
+}
+
+function studyCSV() {
+  if (!S.study) return;
+  const f = S.study.field;
+  const rows = [[f, ...DOFS.map((d) => `change_${d}`), ...LINEAR_DOFS.map((d) => `${d}_amplitude_with_mm`), 'phi_amplitude_with_rad', ...[1, 2, 3, 4, 5].map((i) => `f${i}_hz`)].join(',')];
+  for (const m of S.study.members) {
+    rows.push([m.value, ...DOFS.map((d) => m.amplitude_change[d] ?? ''), ...LINEAR_DOFS.map((d) => m.with_impact[d].amplitude_mm), m.with_impact.phi.amplitude_rad, ...m.natural_frequencies_hz].join(','));
+  }
+  download(`flipflow-study-${f}.csv`, rows.join('\n') + '\n');
+}
+
+function download(name, text) {
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(new Blob([text], { type: 'text/csv' }));
+  a.download = name;
+  document.body.append(a);
+  a.click();
+  a.remove();
+}
+
+function headlineCSV() {
+  if (!S.res) return;
+  const rows = ['dof,case,amplitude,offset,max,min,unit,amplitude_change'];
+  const put = (res, label) => {
+    for (const d of DOFS) {
+      const u = d === 'phi' ? 'rad' : 'mm';
+      for (const c of ['without_impact', 'with_impact']) {
+        const s = res[c][d];
+        rows.push([d, `${label}${c}`, s[`amplitude_${u}`], s[`offset_${u}`], s[`max_${u}`], s[`min_${u}`], u, c === 'with_impact' ? res.amplitude_change[d] ?? '' : ''].join(','));
+      }
+    }
+  };
+  put(S.res, '');
+  if (S.caseA && S.caseA.solve) put(S.caseA.solve, 'A:');
+  rows.push(`# natural frequencies [Hz],${S.res.natural_frequencies_hz.join(',')}`);
+  rows.push(`# P [N],${S.res.excitation_force_N}`, `# B [m],${S.res.B_m}`, `# operating frequency [Hz],${S.res.operating_frequency_hz}`);
+  download('flipflow-headline.csv', rows.join('\n') + '\n');
+}
+
+/* ------------------------------------------------------------------ UI wiring */
+
+function onParamChange(name, value, opts) {
+  S.state.params[name] = value;
+  panel.setValue(name, value);
+  updateChangedCount();
+  syncURL();
+  requestSolve(!!opts.live);
+  scheduleHeavy(opts.live ? SETTLE_MS : 60);
+}
+
+function updateChangedCount() {
+  const n = Object.keys(paramDiff(S.state.params, presetParams())).length;
+  $('#changed-count').textContent = n ? `${n} changed` : 'preset values';
+}
+
+function setPreset(name) {
+  S.state.preset = name;
+  S.state.params = clone(presetParams(name));
+  $('#preset-select').value = name;
+  const p = S.byName[name];
+  $('#preset-note').innerHTML = '';
+  const t = document.createElement('b');
+  t.textContent = `${p.title}. `;
+  $('#preset-note').append(t, p.description);
+  $('#preset-note').title = p.description;
+  panel.setValues(S.state.params, presetParams(), p.provenance);
+  updateChangedCount();
+}
+
+function applyUnits() {
+  const u = S.state.view.units;
+  for (const seg of $$('.seg')) for (const b of seg.querySelectorAll('button')) b.classList.toggle('on', b.dataset.v === u[seg.dataset.unit]);
+  for (const e of $$('.freq-unit')) e.textContent = units().freqLabel;
+  writeRangeInputs();
+}
+
+function writeRangeInputs() {
+  const u = units();
+  const sw = S.state.view.sweep;
+  const st = S.state.view.study;
+  const f = (hz) => fmtNum(u.freq_(hz), 6);
+  $('#sweep-fmin').value = f(sw.f_min_hz);
+  $('#sweep-fmax').value = f(sw.f_max_hz);
+  $('#sweep-n').value = sw.n_points;
+  $('#sweep-impact').checked = sw.with_impact;
+  $('#sweep-logy').checked = sw.logy;
+  $('#sweep-quantity').value = sw.quantity;
+  $('#study-fmin').value = f(st.f_min_hz);
+  $('#study-fmax').value = f(st.f_max_hz);
+  $('#study-n').value = st.n_points;
+  $('#study-logy').checked = !!st.logy;
+  $('#study-field').value = st.field;
+  $('#study-values').value = st.values.map((v) => fmtNum(v, 6)).join(', ');
+  $('#study-unit').textContent = S.fields[st.field] ? `[${parseDescription(S.fields[st.field].description).unit}]` : '';
+  $('#time-duration').value = S.state.view.time.duration_s;
+  $('#time-spp').value = S.state.view.time.samples_per_period;
+}
+
+async function redrawAll() {
+  await renderSolve();
+  S.dirty.add('sweep'); S.dirty.add('transient'); S.dirty.add('study');
+  await drawTab(activeTab());
+}
+
+async function drawTab(tab) {
+  if (tab === 'steady' && S.dirty.has('steady')) await drawSteady();
+  if (tab === 'sweep' && (S.dirty.has('sweep') || !$('#plot-sweep').data)) await drawSweep();
+  if (tab === 'transient' && (S.dirty.has('transient') || !$('#plot-transient').data)) await drawTime();
+  if (tab === 'study' && (S.dirty.has('study') || !$('#plot-study').data)) await drawStudy();
+}
+
+function showTab(tab, { fromUser = false } = {}) {
+  if (!$(`.tab-panel[data-tab="${tab}"]`)) tab = 'steady';
+  S.state.view.tab = tab;
+  for (const b of $$('.tabs button')) { b.classList.toggle('on', b.dataset.tab === tab); b.setAttribute('aria-selected', String(b.dataset.tab === tab)); }
+  for (const p of $$('.tab-panel')) p.hidden = p.dataset.tab !== tab;
+  drawTab(tab).then(() => { for (const gd of $$(`.tab-panel[data-tab="${tab}"] .plot`)) if (gd.data) Plotly.Plots.resize(gd); });
+  if (fromUser) {
+    syncURL();
+    if (tab === 'study' && S.state.view.study.ran) ensureStudy();
+    scheduleHeavy(0);
+  }
+}
+
+function numberIn(id, lo, hi) {
+  const v = Number($(id).value);
+  if (!Number.isFinite(v) || v < lo || v > hi) { $(id).classList.add('bad'); return null; }
+  $(id).classList.remove('bad');
+  return v;
+}
+
+function readSweepSettings() {
+  const u = units();
+  const sw = S.state.view.sweep;
+  const fmin = numberIn('#sweep-fmin', u.freq_(1e-6), u.freq_(200));
+  const fmax = numberIn('#sweep-fmax', u.freq_(1e-6), u.freq_(200));
+  const n = numberIn('#sweep-n', 2, 1000);
+  if (fmin !== null && fmax !== null && u.freqToHz(fmax) > u.freqToHz(fmin)) { sw.f_min_hz = u.freqToHz(fmin); sw.f_max_hz = u.freqToHz(fmax); }
+  else $('#sweep-fmax').classList.add('bad');
+  if (n !== null) sw.n_points = Math.round(n);
+  sw.with_impact = $('#sweep-impact').checked;
+  sw.logy = $('#sweep-logy').checked;
+  sw.quantity = $('#sweep-quantity').value;
+  syncURL();
+}
+
+function readStudySettings() {
+  const u = units();
+  const st = S.state.view.study;
+  st.field = $('#study-field').value;
+  const vals = $('#study-values').value.split(/[,;\s]+/).filter(Boolean).map(Number);
+  if (vals.length && vals.length <= 8 && vals.every(Number.isFinite)) { st.values = vals; $('#study-values').classList.remove('bad'); }
+  else $('#study-values').classList.add('bad');
+  const fmin = numberIn('#study-fmin', u.freq_(1e-6), u.freq_(200));
+  const fmax = numberIn('#study-fmax', u.freq_(1e-6), u.freq_(200));
+  if (fmin !== null && fmax !== null && u.freqToHz(fmax) > u.freqToHz(fmin)) { st.f_min_hz = u.freqToHz(fmin); st.f_max_hz = u.freqToHz(fmax); }
+  const n = numberIn('#study-n', 2, 300);
+  if (n !== null) st.n_points = Math.round(n);
+  st.logy = $('#study-logy').checked;
+  $('#study-unit').textContent = `[${parseDescription(S.fields[st.field].description).unit}]`;
+  syncURL();
+}
+
+function quickStudy(field) {
+  const st = S.state.view.study;
+  st.field = field;
+  if (field === 'material_mass_kg') st.values = [5000, 6000, 7000];
+  else if (field === 'binding_coefficient') st.values = [0.2, 0.3, 0.4];
+  else if (field === 'panel_accel_g') {
+    const T = S.state.params.panel_accel_g;
+    st.values = [0.8, 1.0, 1.2].map((k) => Number((k * T).toPrecision(6)));
+  }
+  st.ran = true;
+  writeRangeInputs();
+  syncURL();
+  ensureStudy(true);
+}
+
+async function pinA() {
+  if (!S.res) return;
+  ch.solveA.abort(); ch.sweepA.abort(); ch.timeA.abort();
+  const same = (k) => S.keys[k] === JSON.stringify(k === 'sweep' ? sweepBody(S.state.preset, S.state.params) : timeBody(S.state.preset, S.state.params));
+  S.caseA = {
+    preset: S.state.preset, params: clone(S.state.params), solve: S.res,
+    sweep: same('sweep') && S.sweep && S.sweep.complete ? S.sweep : null, time: same('time') && S.time && S.time.complete ? S.time : null,
+    keys: { sweep: null, time: null },
+  };
+  if (S.caseA.sweep) S.caseA.keys.sweep = S.keys.sweep;
+  if (S.caseA.time) S.caseA.keys.time = S.keys.time;
+  syncURL();
+  await redrawAll();
+  scheduleHeavy(0);
+}
+
+async function loadCaseA(spec) {
+  if (!spec || !S.byName[spec.preset]) return;
+  const params = { ...clone(presetParams(spec.preset)), ...spec.params };
+  const A = { preset: spec.preset, params, solve: null, sweep: null, time: null, keys: { sweep: null, time: null } };
+  S.caseA = A;
+  try {
+    A.solve = await postJSON('/api/solve', request(A.preset, A.params), ch.solveA.start().signal);
+  } catch (err) {
+    if (!isAbort(err)) showErrors(err, 'case A');
+  }
+}
+
+function clearA() {
+  ch.solveA.abort(); ch.sweepA.abort(); ch.timeA.abort();
+  S.caseA = null;
+  S.state.view.caseA = null;
+  syncURL();
+  redrawAll();
+}
+
+async function share() {
+  const btn = $('#share-btn');
+  btn.disabled = true;
+  try {
+    syncURL();
+    const view = { ...clone(S.state.view), caseA: S.caseA ? { preset: S.caseA.preset, params: paramDiff(S.caseA.params, presetParams(S.caseA.preset)) } : null };
+    const n = Object.keys(paramDiff(S.state.params, presetParams())).length;
+    const title = `${S.state.preset}${n ? ` + ${n} change${n > 1 ? 's' : ''}` : ''}`;
+    const r = await postJSON('/api/scenarios', { preset: S.state.preset, params: S.state.params, title, view });
+    const link = location.origin + r.url;
+    $('#share-box').hidden = false;
+    $('#share-link').value = link;
+    $('#share-link').select();
+    history.replaceState(null, '', r.url + encodeHash({ ...S.state, view }, presetParams()));
+    await copyLink(link);
+  } catch (err) {
+    showErrors(err, 'share');
+  } finally {
+    btn.disabled = false;
+  }
+}
+
+async function copyLink(link) {
+  const msg = $('#share-msg');
+  try {
+    if (!navigator.clipboard || !window.isSecureContext) throw new Error('no clipboard');
+    await navigator.clipboard.writeText(link);
+    msg.textContent = 'copied to the clipboard';
+  } catch (_) {
+    $('#share-link').select();
+    let ok = false;
+    try { ok = document.execCommand('copy'); } catch (_e) { ok = false; }
+    msg.textContent = ok ? 'copied to the clipboard' : 'select the link and copy it (Ctrl+C)';
+  }
+}
+
+function exportJSON() {
+  const data = {
+    flipflow: 'dashboard export', exported_at: new Date().toISOString(), page: location.href,
+    scenario: { preset: S.state.preset, params: S.state.params, changed: paramDiff(S.state.params, presetParams()) },
+    view: S.state.view,
+    results: { solve: S.res, sweep: S.sweep, time: S.time, study: S.study },
+    case_A: S.caseA ? { preset: S.caseA.preset, params: S.caseA.params, solve: S.caseA.solve, sweep: S.caseA.sweep } : null,
+  };
+  downloadJSON(data, `flipflow-${S.state.preset}`);
+}
+
+function filterFields(text) {
+  const t = text.trim().toLowerCase();
+  for (const row of $$('.field')) {
+    const name = row.dataset.field;
+    const desc = (S.fields[name].description || '').toLowerCase();
+    row.hidden = !!t && !name.toLowerCase().includes(t) && !desc.includes(t);
+  }
+  for (const g of $$('details.group')) {
+    const any = [...g.querySelectorAll('.field')].some((r) => !r.hidden);
+    g.hidden = !any;
+    if (t && any) g.open = true;
+  }
+}
+
+function wire() {
+  $('#preset-select').addEventListener('change', (e) => {
+    setPreset(e.target.value);
+    syncURL();
+    requestSolve(false);
+    scheduleHeavy(60);
+  });
+  $('#reset-all').addEventListener('click', () => {
+    setPreset(S.state.preset);
+    syncURL();
+    requestSolve(false);
+    scheduleHeavy(60);
+  });
+  for (const seg of $$('.seg')) {
+    seg.addEventListener('click', (e) => {
+      const b = e.target.closest('button');
+      if (!b) return;
+      S.state.view.units[seg.dataset.unit] = b.dataset.v;
+      applyUnits();
+      syncURL();
+      redrawAll();
+    });
+  }
+  for (const b of $$('.tabs button')) b.addEventListener('click', () => showTab(b.dataset.tab, { fromUser: true }));
+  $('#pin-a').addEventListener('click', pinA);
+  $('#clear-a').addEventListener('click', clearA);
+  $('#share-btn').addEventListener('click', share);
+  $('#share-copy').addEventListener('click', () => copyLink($('#share-link').value));
+  $('#share-close').addEventListener('click', () => { $('#share-box').hidden = true; });
+  $('#export-json').addEventListener('click', exportJSON);
+  $('#headline-csv').addEventListener('click', headlineCSV);
+  $('#study-csv-table').addEventListener('click', studyCSV);
+  $('#param-filter').addEventListener('input', (e) => filterFields(e.target.value));
+  for (const b of $$('[data-csv]')) b.addEventListener('click', () => { const gd = $(`#${b.dataset.csv}`); if (gd.data) downloadCSV(gd, `flipflow-${b.dataset.csv.replace('plot-', '')}`); });
+  for (const b of $$('[data-png]')) b.addEventListener('click', () => { const gd = $(`#${b.dataset.png}`); if (gd.data) downloadPNG(gd, `flipflow-${b.dataset.png.replace('plot-', '')}`); });
+
+  for (const id of ['#sweep-fmin', '#sweep-fmax', '#sweep-n', '#sweep-impact']) $(id).addEventListener('change', () => { readSweepSettings(); ensureSweep(); if (S.caseA) ensureSweepA(); });
+  for (const id of ['#sweep-logy', '#sweep-quantity']) $(id).addEventListener('change', () => { readSweepSettings(); drawSweep(); });
+  $('#sweep-run').addEventListener('click', () => { readSweepSettings(); ensureSweep(true); });
+  for (const id of ['#time-duration', '#time-spp']) {
+    $(id).addEventListener('change', () => {
+      const d = numberIn('#time-duration', 0.01, 60);
+      const spp = numberIn('#time-spp', 8, 512);
+      if (d !== null) S.state.view.time.duration_s = d;
+      if (spp !== null) S.state.view.time.samples_per_period = Math.round(spp);
+      syncURL();
+      ensureTime();
+      if (S.caseA) ensureTimeA();
+    });
+  }
+  $('#time-run').addEventListener('click', () => ensureTime(true));
+  for (const id of ['#study-field', '#study-values', '#study-fmin', '#study-fmax', '#study-n']) $(id).addEventListener('change', readStudySettings);
+  $('#study-logy').addEventListener('change', () => { readStudySettings(); if (S.study) S.study.settings.logy = S.state.view.study.logy; drawStudy(); });
+  $('#study-run').addEventListener('click', () => { readStudySettings(); S.state.view.study.ran = true; syncURL(); ensureStudy(true); });
+  for (const b of $$('.quick')) b.addEventListener('click', () => quickStudy(b.dataset.study));
+  window.addEventListener('resize', rafThrottle(() => { for (const gd of $$('.tab-panel:not([hidden]) .plot')) if (gd.data) Plotly.Plots.resize(gd); }));
+}
+
+async function setupViewer() {
+  const body = $('#viewer-body');
+  try {
+    const info = await getJSON('/api/viewer');
+    if (info.enabled && info.url) {
+      body.textContent = '';
+      const frame = document.createElement('iframe');
+      frame.src = info.url;
+      frame.title = 'flipflow 3D viewer';
+      frame.className = 'viewer-frame';
+      body.append(frame);
+    } else {
+      body.innerHTML = '<span class="muted">The 3D viewer is not enabled on this server (start it with the viewer enabled to see the screen body move in 3D).</span>';
+    }
+  } catch (err) {
+    body.innerHTML = `<span class="muted">3D viewer unavailable: ${err.message}</span>`;
+  }
+}
+
+async function initialState() {
+  let st = { preset: S.presets.default, params: clone(presetParams(S.presets.default)), view: mergeView({}) };
+  const m = /^\/s\/([^/]+)\/?$/.exec(location.pathname);
+  if (m) {
+    try {
+      const sc = await getJSON(`/api/scenarios/${encodeURIComponent(m[1])}`);
+      if (S.byName[sc.preset]) st = { preset: sc.preset, params: { ...clone(presetParams(sc.preset)), ...sc.params }, view: mergeView(sc.view) };
+    } catch (err) {
+      showErrors(err, 'shared scenario');
+    }
+  }
+  const fromHash = decodeHash(location.hash, S.byName, S.fields);
+  return fromHash || st;
+}
+
+async function boot() {
+  try {
+    S.presets = await getJSON('/api/presets');
+  } catch (err) {
+    document.body.innerHTML = `<div class="error-banner">flipflow: cannot load /api/presets — ${err.message}</div>`;
+    return;
+  }
+  for (const p of S.presets.presets) S.byName[p.name] = p;
+  S.fields = S.presets.fields;
+  const sel = $('#preset-select');
+  for (const p of S.presets.presets) {
+    const o = document.createElement('option');
+    o.value = p.name;
+    o.textContent = p.name;
+    o.title = p.description;
+    sel.append(o);
+  }
+  const studySel = $('#study-field');
+  for (const [name, f] of Object.entries(S.fields)) {
+    if ('choices' in f) continue;
+    const o = document.createElement('option');
+    o.value = name;
+    o.textContent = f.description;
+    studySel.append(o);
+  }
+  panel = new ParamPanel($('#param-groups'), S.fields, onParamChange, (collapsed) => { S.state.view.collapsed = collapsed; syncURL(); });
+  wire();
+  setupViewer();
+
+  const st = await initialState();
+  setPreset(st.preset);
+  S.state.params = st.params;
+  S.state.view = st.view;
+  panel.setValues(S.state.params, presetParams(), S.byName[S.state.preset].provenance);
+  panel.setCollapsed(S.state.view.collapsed || []);
+  updateChangedCount();
+  applyUnits();
+  if (st.view.caseA) await loadCaseA(st.view.caseA);
+  showTab(S.state.view.tab);
+  S.inputSeq++;
+  S.inputAt = performance.now();
+  await runSolve(); // the headline first, then the streams
+  scheduleHeavy(0);
+  if (S.state.view.study.ran) ensureStudy();
+  drawStudy();
+  syncURL();
+  window.flipflow = { S, ready: true };
+  document.documentElement.dataset.ready = '1';
+}
+
+boot();

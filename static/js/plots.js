@@ -1,0 +1,237 @@
+// Plotly figures (updated in place with Plotly.react): steady period, impact force, centroid
+// trajectories, transient from rest, amplitude–frequency sweep and the parameter study.
+
+import { DOF_LABEL, LINEAR_DOFS, DOFS } from './units.js';
+
+/* global Plotly */
+export const COLORS = { with: '#c62828', without: '#1565c0', aWith: '#424242', aWithout: '#9e9e9e', op: '#2e7d32', nat: '#8d6e63' };
+export const FAMILY = ['#1565c0', '#c62828', '#2e7d32', '#6a1b9a', '#ef6c00', '#00838f', '#ad1457', '#4e342e'];
+
+export const CONFIG = {
+  displaylogo: false, responsive: true,
+  modeBarButtonsToRemove: ['select2d', 'lasso2d', 'autoScale2d', 'toggleSpikelines', 'hoverCompareCartesian'],
+  toImageButtonOptions: { format: 'png', scale: 2 },
+};
+
+const FONT = { family: 'system-ui, -apple-system, "Segoe UI", Roboto, sans-serif', size: 10, color: '#222' };
+const AXIS = { gridcolor: '#e6e6e6', zerolinecolor: '#bdbdbd', linecolor: '#9e9e9e', mirror: true, ticks: 'outside', ticklen: 3, automargin: true };
+
+function baseLayout(extra) {
+  return {
+    font: FONT, paper_bgcolor: '#fff', plot_bgcolor: '#fff',
+    margin: { l: 58, r: 12, t: 26, b: 36 },
+    legend: { orientation: 'h', x: 0, y: 1.0, yanchor: 'bottom', font: { size: 10 }, bgcolor: 'rgba(255,255,255,0)' },
+    hovermode: 'x unified', hoverlabel: { font: { size: 10 } },
+    ...extra,
+  };
+}
+
+const ax = (n) => (n === 1 ? '' : String(n));
+
+function line(x, y, { name, color, dash = 'solid', width = 1.4, xa = 1, ya = 1, group, show = true, meta, uid }) {
+  return {
+    type: 'scatter', mode: 'lines', x, y, name, legendgroup: group || name, showlegend: show,
+    line: { color, dash, width }, xaxis: `x${ax(xa)}`, yaxis: `y${ax(ya)}`, meta, uid,
+    hovertemplate: '%{y:.5g}',
+  };
+}
+
+/** traces for "with" and "without" (and case A) of one quantity per DOF */
+function caseTraces(cases, x, yOf, dofs, axes, labels, uidPrefix) {
+  const traces = [];
+  dofs.forEach((dof, i) => {
+    const { xa, ya } = axes(i);
+    for (const c of cases) {
+      const y = yOf(c.data, c.kind, dof);
+      if (!y) continue;
+      traces.push(line(c.x || x, y, {
+        name: c.name, color: c.color, dash: c.dash, width: c.width, xa, ya, group: c.name, show: i === 0,
+        meta: { x: labels.x, y: labels.y(dof), series: `${c.name} ${dof}` }, uid: `${uidPrefix}-${c.id}-${dof}`,
+      }));
+    }
+  });
+  return traces;
+}
+
+function stackedLayout(n, yTitles, xTitle, revision) {
+  const layout = baseLayout({ uirevision: revision, grid: { rows: n, columns: 1, subplots: [], ygap: 0.12 } });
+  for (let i = 1; i <= n; i++) {
+    layout.grid.subplots.push([`xy${ax(i)}`]);
+    layout[`yaxis${ax(i)}`] = { ...AXIS, title: { text: yTitles[i - 1], font: { size: 10 }, standoff: 4 } };
+  }
+  layout.xaxis = { ...AXIS, title: { text: xTitle, font: { size: 10 }, standoff: 2 } };
+  return layout;
+}
+
+function grid2x2Layout(yTitles, xTitle, revision, logy) {
+  const layout = baseLayout({ uirevision: revision, grid: { rows: 2, columns: 2, pattern: 'independent', xgap: 0.1, ygap: 0.2 }, hovermode: 'closest' });
+  for (let i = 1; i <= 4; i++) {
+    layout[`xaxis${ax(i)}`] = { ...AXIS, title: { text: i > 2 ? xTitle : '', font: { size: 10 }, standoff: 2 } };
+    layout[`yaxis${ax(i)}`] = { ...AXIS, type: logy ? 'log' : 'linear', exponentformat: 'power', ...(logy ? { dtick: 1 } : {}), title: { text: yTitles[i - 1], font: { size: 10 }, standoff: 4 } };
+  }
+  return layout;
+}
+
+function casesFor(current, caseA, extract) {
+  const cases = [
+    { id: 'without', name: 'without impact', kind: 'without_impact', color: COLORS.without, dash: 'dash', width: 1.3, data: extract(current) },
+    { id: 'with', name: 'with impact', kind: 'with_impact', color: COLORS.with, dash: 'solid', width: 1.6, data: extract(current) },
+  ];
+  if (caseA) {
+    const d = extract(caseA);
+    if (d) {
+      cases.unshift(
+        { id: 'A-without', name: 'A · without', kind: 'without_impact', color: COLORS.aWithout, dash: 'dot', width: 1.2, data: d },
+        { id: 'A-with', name: 'A · with', kind: 'with_impact', color: COLORS.aWith, dash: 'solid', width: 1.1, data: d },
+      );
+    }
+  }
+  return cases.filter((c) => c.data);
+}
+
+const seriesKey = (dof) => (dof === 'phi' ? 'phi_rad' : `${dof}_mm`);
+
+/** steady-state period of the five DOFs (Figs 10, 11, 13 at steady state) */
+export function plotPeriod(div, res, units, resA) {
+  const ms = (p) => p.t_s.map((t) => t * 1000);
+  const cases = casesFor(res, resA, (r) => r && r.period);
+  for (const c of cases) c.x = ms(c.data);
+  const traces = caseTraces(cases, null, (p, kind, dof) => p[kind][seriesKey(dof)].map((v) => units.disp(dof, v)),
+    DOFS, (i) => ({ xa: 1, ya: i + 1 }), { x: 't [ms]', y: (d) => `${d} [${units.dispUnit(d)}]` }, 'period');
+  const layout = stackedLayout(5, DOFS.map((d) => `${DOF_LABEL[d]} [${units.dispUnit(d)}]`), 't [ms] (one period)', `period-${units.len}`);
+  return Plotly.react(div, traces, layout, CONFIG);
+}
+
+/** impact force Fx, Fy and moment M1 over one period (Fig 9) */
+export function plotForce(div, res, units, resA) {
+  const rows = [['Fx_N', 'F<sub>x</sub> [kN]', 'Fx [kN]'], ['Fy_N', 'F<sub>y</sub> [kN]', 'Fy [kN]'], ['M1_N_m', 'M₁ [kN·m]', 'M1 [kN·m]']];
+  const traces = [];
+  const sets = [];
+  if (resA && resA.period) sets.push({ p: resA.period, name: 'A · impact', color: COLORS.aWith, dash: 'dot', id: 'A' });
+  sets.push({ p: res.period, name: 'impact force', color: COLORS.with, dash: 'solid', id: 'cur' });
+  rows.forEach(([k, , plain], i) => {
+    for (const s of sets) {
+      traces.push(line(s.p.t_s.map((t) => t * 1000), s.p[k].map((v) => v / 1000), {
+        name: s.name, color: s.color, dash: s.dash, ya: i + 1, show: i === 0, group: s.name,
+        meta: { x: 't [ms]', y: plain, series: `${s.name} ${k}` }, uid: `force-${s.id}-${k}`,
+      }));
+    }
+  });
+  const layout = stackedLayout(3, rows.map((r) => r[1]), 't [ms] (one period, launch-time booking)', 'force');
+  return Plotly.react(div, traces, layout, CONFIG);
+}
+
+/** centroid trajectories of the main and the floating frame in screen axes (Fig 12) */
+export function plotTrajectory(div, res, units, resA) {
+  const traces = [];
+  const close = (a) => (a.length ? [...a, a[0]] : a);
+  const sets = [];
+  if (resA && resA.period) {
+    sets.push({ p: resA.period, kind: 'with_impact', name: 'A · with', color: COLORS.aWith, dash: 'dot', id: 'A-with' });
+  }
+  sets.push({ p: res.period, kind: 'without_impact', name: 'without impact', color: COLORS.without, dash: 'dash', id: 'without' });
+  sets.push({ p: res.period, kind: 'with_impact', name: 'with impact', color: COLORS.with, dash: 'solid', id: 'with' });
+  const L = units.lenLabel;
+  for (const s of sets) {
+    const q = s.p[s.kind];
+    const f = units.lenFactor;
+    const x1 = q.x1_mm.map((v) => v * f), y1 = q.y1_mm.map((v) => v * f);
+    const x2 = q.x2_mm.map((v, i) => (q.x1_mm[i] + v) * f), y2 = q.y2_mm.map((v, i) => (q.y1_mm[i] + v) * f);
+    traces.push({ ...line(close(x1), close(y1), { name: s.name, color: s.color, dash: s.dash, xa: 1, ya: 1, group: s.name,
+      meta: { x: `x1 [${L}]`, y: `y1 [${L}]`, series: `${s.name} main` }, uid: `traj-main-${s.id}` }), hovertemplate: '(%{x:.4g}, %{y:.4g})' });
+    traces.push({ ...line(close(x2), close(y2), { name: s.name, color: s.color, dash: s.dash, xa: 2, ya: 2, group: s.name, show: false,
+      meta: { x: `x1+x2 [${L}]`, y: `y1+y2 [${L}]`, series: `${s.name} floating` }, uid: `traj-float-${s.id}` }), hovertemplate: '(%{x:.4g}, %{y:.4g})' });
+  }
+  const layout = baseLayout({ uirevision: `traj-${units.len}`, hovermode: 'closest', grid: { rows: 1, columns: 2, pattern: 'independent', xgap: 0.2 },
+    xaxis: { ...AXIS, title: { text: `main frame x₁ [${L}]`, font: { size: 10 }, standoff: 2 } },
+    yaxis: { ...AXIS, title: { text: `y₁ [${L}]`, font: { size: 10 }, standoff: 4 }, scaleanchor: 'x', scaleratio: 1 },
+    xaxis2: { ...AXIS, title: { text: `floating frame x₁+x₂ [${L}]`, font: { size: 10 }, standoff: 2 } },
+    yaxis2: { ...AXIS, title: { text: `y₁+y₂ [${L}]`, font: { size: 10 }, standoff: 4 }, scaleanchor: 'x2', scaleratio: 1 },
+  });
+  return Plotly.react(div, traces, layout, CONFIG);
+}
+
+/** transient from rest, with and without impact (Figs 10, 11, 13) */
+export function plotTransient(div, tr, units, trA, durationS) {
+  const cases = casesFor(tr, trA, (t) => t && t.t_s && t.t_s.length ? t : null);
+  for (const c of cases) c.x = c.data.t_s;
+  const traces = caseTraces(cases, null, (t, kind, dof) => t[kind][seriesKey(dof)].map((v) => units.disp(dof, v)),
+    DOFS, (i) => ({ xa: 1, ya: i + 1 }), { x: 't [s]', y: (d) => `${d} [${units.dispUnit(d)}]` }, 'transient');
+  const layout = stackedLayout(5, DOFS.map((d) => `${DOF_LABEL[d]} [${units.dispUnit(d)}]`), 't [s] (from rest)', `transient-${units.len}-${durationS}`);
+  layout.xaxis.range = [0, durationS];
+  return Plotly.react(div, traces, layout, CONFIG);
+}
+
+function freqMarkers(layout, natHz, opHz, units, nAxes, label = true) {
+  const shapes = [];
+  const annotations = [];
+  for (let i = 1; i <= nAxes; i++) {
+    for (const f of natHz || []) {
+      shapes.push({ type: 'line', xref: `x${ax(i)}`, yref: `y${ax(i)} domain`, x0: units.freq_(f), x1: units.freq_(f), y0: 0, y1: 1,
+        line: { color: COLORS.nat, width: 1, dash: 'dot' } });
+    }
+    if (opHz) {
+      shapes.push({ type: 'line', xref: `x${ax(i)}`, yref: `y${ax(i)} domain`, x0: units.freq_(opHz), x1: units.freq_(opHz), y0: 0, y1: 1,
+        line: { color: COLORS.op, width: 1.5 } });
+    }
+  }
+  if (label) {
+    for (let i = 1; i <= Math.min(2, nAxes); i++) {
+      (natHz || []).forEach((f, k) => annotations.push({ xref: `x${ax(i)}`, yref: `y${ax(i)} domain`, x: units.freq_(f), y: 1, yanchor: 'bottom',
+        text: `f${k + 1}`, showarrow: false, font: { size: 9, color: COLORS.nat } }));
+      if (opHz) annotations.push({ xref: `x${ax(i)}`, yref: `y${ax(i)} domain`, x: units.freq_(opHz), y: 0.99, yanchor: 'top', xanchor: 'left',
+        text: ' n', showarrow: false, font: { size: 9, color: COLORS.op } });
+    }
+  }
+  layout.shapes = shapes;
+  layout.annotations = annotations;
+}
+
+/** amplitude–frequency curves of x1, y1, x2, y2 (Figs 14-16) */
+export function plotSweep(div, sw, units, swA, settings) {
+  const offset = settings.quantity === 'offset';
+  const extract = (s) => (s && s.f_hz && s.f_hz.length ? s : null);
+  const cases = casesFor(sw, swA, extract).filter((c) => !(offset && c.kind === 'without_impact'));
+  for (const c of cases) c.x = c.data.f_hz.map((f) => units.freq_(f));
+  const yOf = (s, kind, dof) => {
+    const src = offset ? s.offset_with_impact : s[kind];
+    if (!src) return null;
+    return src[seriesKey(dof)].map((v) => (offset ? units.disp(dof, v) : units.ampl(dof, v)));
+  };
+  const q = offset ? 'offset' : `amplitude ${units.ampShort}`;
+  const traces = caseTraces(cases, null, yOf, LINEAR_DOFS, (i) => ({ xa: i + 1, ya: i + 1 }),
+    { x: `f [${units.freqLabel}]`, y: (d) => `${d} ${q} [${units.lenLabel}]` }, 'sweep');
+  const layout = grid2x2Layout(LINEAR_DOFS.map((d) => `${DOF_LABEL[d]} ${q} [${units.lenLabel}]`), `f [${units.freqLabel}]`,
+    `sweep-${units.len}-${units.freq}-${units.amp}-${settings.logy}-${settings.quantity}-${settings.f_min_hz}-${settings.f_max_hz}`, settings.logy && !offset);
+  const range = [units.freq_(settings.f_min_hz), units.freq_(settings.f_max_hz)];
+  for (let i = 1; i <= 4; i++) layout[`xaxis${ax(i)}`].range = range;
+  freqMarkers(layout, sw && sw.natural_frequencies_hz, sw && sw.operating_frequency_hz, units, 4);
+  return Plotly.react(div, traces, layout, CONFIG);
+}
+
+/** parameter study: one family of curves per value (section 5) */
+export function plotStudy(div, members, units, settings, opHz, fieldLabel) {
+  const traces = [];
+  members.forEach((m, k) => {
+    const color = FAMILY[k % FAMILY.length];
+    const x = m.sweep.f_hz.map((f) => units.freq_(f));
+    LINEAR_DOFS.forEach((dof, i) => {
+      for (const [kind, dash, width, suffix] of [['with_impact', 'solid', 1.5, 'with'], ['without_impact', 'dash', 1, 'w/o']]) {
+        if (!m.sweep[kind]) continue;
+        traces.push(line(x, m.sweep[kind][seriesKey(dof)].map((v) => units.ampl(dof, v)), {
+          name: `${fieldLabel} = ${m.value} (${suffix})`, color, dash, width, xa: i + 1, ya: i + 1, show: i === 0,
+          group: `${m.value}-${suffix}`, meta: { x: `f [${units.freqLabel}]`, y: `${dof} amplitude ${units.ampShort} [${units.lenLabel}]`, series: `${m.value} ${suffix} ${dof}` },
+          uid: `study-${k}-${suffix}-${dof}`,
+        }));
+      }
+    });
+  });
+  const layout = grid2x2Layout(LINEAR_DOFS.map((d) => `${DOF_LABEL[d]} amplitude ${units.ampShort} [${units.lenLabel}]`), `f [${units.freqLabel}]`,
+    `study-${units.len}-${units.freq}-${units.amp}-${settings.logy}`, settings.logy);
+  const range = [units.freq_(settings.f_min_hz), units.freq_(settings.f_max_hz)];
+  for (let i = 1; i <= 4; i++) layout[`xaxis${ax(i)}`].range = range;
+  freqMarkers(layout, [], opHz, units, 4);
+  return Plotly.react(div, traces, layout, CONFIG);
+}
+
+export function purge(div) { if (div && div.data) Plotly.purge(div); }

@@ -1,0 +1,156 @@
+// Headline figures, the per-DOF table, natural frequencies and the case A / B difference table.
+
+import { DOFS, DOF_LABEL, fmtKN, fmtNum, fmtPct } from './units.js';
+
+const esc = (s) => String(s).replace(/[&<>"]/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;' }[c]));
+const cell = (text, attrs = {}, cls = '') => {
+  const a = Object.entries(attrs).map(([k, v]) => ` data-${k}="${esc(v)}"`).join('');
+  return `<td${cls ? ` class="${cls}"` : ''}${a}>${esc(text)}</td>`;
+};
+const Q = ['amplitude', 'offset', 'max', 'min'];
+const CASES = { without_impact: 'w/o', with_impact: 'with' };
+
+function key(dof, q) { return `${q}_${dof === 'phi' ? 'rad' : 'mm'}`; }
+
+/** a raw API value of a DOF statistic, converted for display (amplitude follows the 0-pk / p-p toggle) */
+function shown(units, dof, q, raw) {
+  return q === 'amplitude' ? units.ampl(dof, raw) : units.disp(dof, raw);
+}
+
+function dofRows(res, units, which, label) {
+  let html = '';
+  for (const dof of DOFS) {
+    const cls = which === 'A' ? 'case-a' : '';
+    html += `<tr class="${cls}" data-dofrow="${dof}" data-which="${which}">`;
+    html += `<th scope="row">${DOF_LABEL[dof]}${label ? ` <span class="case-tag case-${which}">${label}</span>` : ''}</th>`;
+    html += `<td class="u">${units.dispUnit(dof)}</td>`;
+    for (const q of Q) {
+      for (const c of Object.keys(CASES)) {
+        const raw = res[c][dof][key(dof, q)];
+        html += cell(units.fmtDisp(dof, shown(units, dof, q, raw)), { dof, case: c, q, raw, which }, c === 'with_impact' ? 'with' : '');
+      }
+      if (q === 'amplitude') {
+        const ch = res.amplitude_change[dof];
+        const cls2 = ch === null ? '' : Math.abs(ch) >= 0.5 ? 'chg big' : 'chg';
+        html += cell(fmtPct(ch, 1), { dof, q: 'change', raw: ch === null ? '' : ch, which }, cls2);
+      }
+    }
+    html += '</tr>';
+  }
+  return html;
+}
+
+export function renderHeadline(root, res, units, caseA) {
+  const amp = `amplitude (${units.ampShort})`;
+  let html = '<table class="grid headline" id="headline-table"><thead>';
+  html += `<tr><th rowspan="2">DOF</th><th rowspan="2">unit</th><th colspan="3">${amp}</th><th colspan="2">offset (mean)</th><th colspan="2">max</th><th colspan="2">min</th></tr>`;
+  html += '<tr><th>w/o</th><th class="with">with</th><th>change</th><th>w/o</th><th class="with">with</th><th>w/o</th><th class="with">with</th><th>w/o</th><th class="with">with</th></tr>';
+  html += '</thead><tbody>';
+  if (caseA && caseA.solve) {
+    // B (current) and A (pinned) interleaved, one pair of rows per DOF
+    const b = dofRows(res, units, 'current', 'B').split('</tr>').filter(Boolean);
+    const a = dofRows(caseA.solve, units, 'A', 'A').split('</tr>').filter(Boolean);
+    html += b.map((row, i) => `${row}</tr>${a[i]}</tr>`).join('');
+  } else {
+    html += dofRows(res, units, 'current', '');
+  }
+  html += '</tbody></table>';
+  html += `<div class="tnote">with = with material impact force; change = amp<sub>with</sub>/amp<sub>w/o</sub> − 1; amplitude = (max − min)/2${units.amp === 'pp' ? ' × 2 (peak-to-peak)' : ''}; offset = mean over one period.</div>`;
+  root.innerHTML = html;
+}
+
+function fig(label, value, unit, keyName, raw, title = '') {
+  return `<div class="kf" data-key="${keyName}" data-raw="${esc(raw)}"${title ? ` title="${esc(title)}"` : ''}>` +
+    `<span class="kl">${label}</span><span class="kv">${esc(value)}</span><span class="ku">${unit}</span></div>`;
+}
+
+export function renderKeyFigures(root, res, units) {
+  const f = res.impact_force;
+  const fop = res.operating_frequency_hz;
+  let html = '';
+  html += fig('n', fmtNum(res.params.speed_rpm), 'rpm', 'speed_rpm', res.params.speed_rpm, 'operating speed');
+  html += fig('f', units.fmtFreq(fop), units.freqLabel, 'operating_frequency', fop, 'operating frequency');
+  html += fig('P', fmtKN(res.excitation_force_N), 'kN', 'excitation_force_N', res.excitation_force_N, 'excitation force amplitude P = m0e·ω²');
+  html += fig('B', units.fmtDisp('x1', res.B_m * 1000 * units.lenFactor), units.lenLabel, 'B_m', res.B_m, 'B = |S|, amplitude along the excitation line used by the impact model');
+  html += fig('ψ', res.psi_rad.toFixed(4), 'rad', 'psi_rad', res.psi_rad, 'ψ = arg S');
+  html += fig('max|Fx|/P', f.Fx_max_over_P.toFixed(3), '', 'Fx_max_over_P', f.Fx_max_over_P, 'peak impact force along the screen, relative to P');
+  html += fig('max|Fy|/P', f.Fy_max_over_P.toFixed(3), '', 'Fy_max_over_P', f.Fy_max_over_P, 'peak impact force normal to the screen, relative to P');
+  html += fig('Fx', `${fmtKN(f.Fx_min_N)} … ${fmtKN(f.Fx_max_N)}`, 'kN', 'Fx_range', f.Fx_max_N, `mean ${fmtKN(f.Fx_mean_N)} kN`);
+  html += fig('Fy', `${fmtKN(f.Fy_min_N)} … ${fmtKN(f.Fy_max_N)}`, 'kN', 'Fy_range', f.Fy_max_N, `mean ${fmtKN(f.Fy_mean_N)} kN`);
+  html += fig('M1', `${fmtKN(f.M1_min_N_m)} … ${fmtKN(f.M1_max_N_m)}`, 'kN·m', 'M1_range', f.M1_max_N_m, `mean ${fmtKN(f.M1_mean_N_m)} kN·m`);
+  html += fig('flying', (f.mean_flying_fraction * 100).toFixed(1), '%', 'mean_flying_fraction', f.mean_flying_fraction, 'mean flying fraction of the arc');
+  html += fig('feedback', `${res.impact_feedback.method}${res.impact_feedback.iterations ? ` (${res.impact_feedback.iterations} it.)` : ''}`, '', 'impact_feedback', res.impact_feedback.method);
+  root.innerHTML = html;
+}
+
+export function renderModes(root, res, units, caseA) {
+  const fop = res.operating_frequency_hz;
+  let html = `<table class="grid modes" id="modes-table"><thead><tr><th>mode</th><th>f [${units.freqLabel}]</th>` +
+    `${caseA && caseA.solve ? `<th>A [${units.freqLabel}]</th>` : ''}<th>f / f<sub>op</sub></th><th>ζ</th><th>dominant</th></tr></thead><tbody>`;
+  res.modes.forEach((m, i) => {
+    const ratio = m.frequency_hz / fop;
+    let near = '';
+    for (const k of [1, 2, 3]) if (Math.abs(m.frequency_hz / (k * fop) - 1) < 0.1) near = k === 1 ? 'near' : 'near-h';
+    html += `<tr class="${near}"><th scope="row">${i + 1}</th>` +
+      cell(units.fmtFreq(m.frequency_hz), { mode: i, raw: m.frequency_hz }) +
+      (caseA && caseA.solve ? cell(units.fmtFreq(caseA.solve.modes[i].frequency_hz), { mode: i, which: 'A', raw: caseA.solve.modes[i].frequency_hz }, 'case-a') : '') +
+      cell(ratio.toFixed(3), {}) + cell(m.damping_ratio.toFixed(4), {}) + cell(DOF_LABEL[m.dominant_dof] || m.dominant_dof, {}) + '</tr>';
+  });
+  html += '</tbody></table><div class="tnote">undamped natural frequencies; rows within 10 % of the operating speed (or 2×, 3×) are highlighted.</div>';
+  root.innerHTML = html;
+}
+
+export function renderWarnings(root, warnings) {
+  if (!warnings || !warnings.length) { root.hidden = true; root.innerHTML = ''; return; }
+  root.hidden = false;
+  root.innerHTML = warnings.map((w) => `<div class="warn-item"><span class="warn-ico">⚠</span>${esc(w)}</div>`).join('');
+}
+
+/** case A / B difference tables: per-DOF headline, global figures, and the inputs that differ */
+export function renderDiff(root, a, b, units, aParams, bParams, fields) {
+  const amp = (r, c, dof) => units.ampl(dof, r[c][dof][key(dof, 'amplitude')]);
+  const off = (r, dof) => units.disp(dof, r.with_impact[dof][key(dof, 'offset')]);
+  const rel = (va, vb) => (va !== 0 && Number.isFinite(va) ? fmtPct((vb - va) / Math.abs(va), 1) : '');
+  const signed = (s) => (s.startsWith('-') ? s : `+${s}`);
+  let html = '<table class="grid diff" id="diff-table"><thead>' +
+    `<tr><th rowspan="2">DOF</th><th rowspan="2">unit</th><th colspan="3">amplitude w/o (${units.ampShort})</th>` +
+    `<th colspan="3" class="with">amplitude with (${units.ampShort})</th><th colspan="3" class="with">offset with</th><th colspan="3">change with impact</th></tr>` +
+    '<tr><th>A</th><th>B</th><th>Δ</th><th class="with">A</th><th class="with">B</th><th class="with">Δ</th><th class="with">A</th><th class="with">B</th><th class="with">B − A</th><th>A</th><th>B</th><th>B − A</th></tr></thead><tbody>';
+  for (const dof of DOFS) {
+    const fd = (v) => units.fmtDisp(dof, v);
+    const triple = (va, vb, q, cls, diffAbs) => cell(fd(va), { dof, q, which: 'A', raw: va }, cls) + cell(fd(vb), { dof, q, which: 'B', raw: vb }, cls) +
+      cell(diffAbs ? signed(fd(vb - va)) : rel(va, vb), { dof, q, which: 'delta', raw: vb - va }, `${cls} dcol`);
+    const ca = a.amplitude_change[dof], cb = b.amplitude_change[dof];
+    html += `<tr><th scope="row">${DOF_LABEL[dof]}</th><td class="u">${units.dispUnit(dof)}</td>` +
+      triple(amp(a, 'without_impact', dof), amp(b, 'without_impact', dof), 'amplitude_without', '', false) +
+      triple(amp(a, 'with_impact', dof), amp(b, 'with_impact', dof), 'amplitude_with', 'with', false) +
+      triple(off(a, dof), off(b, dof), 'offset_with', 'with', true) +
+      cell(fmtPct(ca, 1), { dof, q: 'change', which: 'A', raw: ca ?? '' }) + cell(fmtPct(cb, 1), { dof, q: 'change', which: 'B', raw: cb ?? '' }) +
+      cell(ca === null || cb === null ? '—' : `${(cb - ca) * 100 >= 0 ? '+' : ''}${((cb - ca) * 100).toFixed(1)} pt`, {}, 'dcol') + '</tr>';
+  }
+  html += '</tbody></table>';
+  const rows = [];
+  const fq = (v) => v.toFixed(units.freq === 'rpm' ? 1 : 3);
+  a.natural_frequencies_hz.forEach((fa, i) => rows.push([`f${i + 1}`, units.freqLabel, units.freq_(fa), units.freq_(b.natural_frequencies_hz[i]), fq]));
+  rows.push(['P', 'kN', a.excitation_force_N / 1000, b.excitation_force_N / 1000, (v) => v.toFixed(1)]);
+  rows.push(['B', units.lenLabel, a.B_m * 1000 * units.lenFactor, b.B_m * 1000 * units.lenFactor, (v) => units.fmtDisp('x1', v)]);
+  rows.push(['max|Fx|/P', '–', a.impact_force.Fx_max_over_P, b.impact_force.Fx_max_over_P, (v) => v.toFixed(4)]);
+  rows.push(['max|Fy|/P', '–', a.impact_force.Fy_max_over_P, b.impact_force.Fy_max_over_P, (v) => v.toFixed(4)]);
+  html += '<table class="grid diff-global" id="diff-global"><thead><tr><th>quantity</th><th>unit</th><th>A</th><th>B</th><th>B − A</th></tr></thead><tbody>';
+  for (const [label, unit, va, vb, f] of rows) {
+    html += `<tr><th scope="row">${label}</th><td class="u">${unit}</td>` + cell(f(va), { raw: va, which: 'A' }) + cell(f(vb), { raw: vb, which: 'B' }) +
+      cell(signed(f(vb - va)), { raw: vb - va }, Math.abs(vb - va) > 1e-12 ? 'dcol' : '') + '</tr>';
+  }
+  html += '</tbody></table>';
+  const changed = Object.keys(bParams).filter((k) => aParams[k] !== bParams[k]);
+  html += '<table class="grid diff-params" id="diff-params"><thead><tr><th>changed input</th><th>A</th><th>B</th></tr></thead><tbody>';
+  if (!changed.length) html += '<tr><td colspan="3" class="muted">A and B have the same inputs</td></tr>';
+  for (const k of changed) {
+    const d = fields[k] ? fields[k].description : k;
+    const f = (v) => (typeof v === 'number' ? fmtNum(v) : v);
+    html += `<tr><th scope="row" title="${esc(d)}">${esc(d.split(',')[0])} <span class="muted">${esc(k)}</span></th><td>${esc(f(aParams[k]))}</td><td>${esc(f(bParams[k]))}</td></tr>`;
+  }
+  html += '</tbody></table>';
+  root.innerHTML = html;
+}
+

@@ -1,0 +1,47 @@
+"""Shared fixtures: the real flipflow server on a free loopback port; browser availability."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Callable, Iterator
+
+import pytest
+
+from .servers import RunningServer
+
+CHROMIUM = "/usr/bin/chromium"
+
+
+@pytest.fixture(scope="session")
+def live_server_factory(tmp_path_factory) -> Iterator[Callable[..., str]]:
+    """live_server_factory(env=None) -> base URL of a running server; one server per distinct env, shared."""
+    servers: dict[tuple, RunningServer] = {}
+
+    def start(env: dict[str, str] | None = None) -> str:
+        key = tuple(sorted((env or {}).items()))
+        if key not in servers:
+            servers[key] = RunningServer(tmp_path_factory.mktemp("flipflow-server"), dict(env or {})).start()
+        return servers[key].base
+
+    yield start
+    for server in servers.values():
+        server.stop()
+
+
+@pytest.fixture(scope="session")
+def live_server(live_server_factory) -> str:
+    """Base URL (http://127.0.0.1:PORT) of the real server with the 3D viewer disabled."""
+    return live_server_factory()
+
+
+def pytest_collection_modifyitems(config, items):
+    """Browser tests need Debian's chromium; without it they skip, unless FLIPFLOW_REQUIRE_BROWSER is set (CI)."""
+    if Path(CHROMIUM).exists():
+        return
+    if os.environ.get("FLIPFLOW_REQUIRE_BROWSER"):
+        raise pytest.UsageError(f"{CHROMIUM} is missing but FLIPFLOW_REQUIRE_BROWSER is set")
+    skip = pytest.mark.skip(reason=f"{CHROMIUM} not installed (apt-get install chromium)")
+    for item in items:
+        if "browser" in item.keywords:
+            item.add_marker(skip)

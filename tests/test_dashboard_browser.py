@@ -1,0 +1,328 @@
+"""The browser dashboard, driven through Debian's chromium with Playwright against the real server.
+
+Each test opens a fresh browser context; numbers shown on the page are compared with what the API
+returns for the same inputs (the page keeps raw API values in data-raw attributes and in the
+Plotly graph divs' .data).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import urllib.request
+
+import pytest
+
+sync_api = pytest.importorskip("playwright.sync_api")
+
+pytestmark = pytest.mark.browser
+
+CHROMIUM = "/usr/bin/chromium"
+ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+        "--disable-sync", "--no-first-run", "--disable-quic"]
+DOFS = ["x1", "y1", "x2", "y2", "phi"]
+RENDER_TIMEOUT_MS = 20_000
+
+
+def api(base: str, path: str, body: dict | None = None) -> dict:
+    data = None if body is None else json.dumps(body).encode()
+    req = urllib.request.Request(base + path, data=data, headers={"content-type": "application/json"})
+    with urllib.request.urlopen(req, timeout=60) as r:
+        return json.loads(r.read())
+
+
+def close(a: float, b: float, rel: float = 1e-9, abs_: float = 1e-12) -> bool:
+    return math.isclose(a, b, rel_tol=rel, abs_tol=abs_)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS, headless=True)
+        yield b
+        b.close()
+
+
+class Page:
+    """A dashboard page with its console errors collected."""
+
+    def __init__(self, browser, base: str, path: str = "/", accept_downloads: bool = False):
+        self.context = browser.new_context(viewport={"width": 1500, "height": 950}, accept_downloads=accept_downloads)
+        self.page = self.context.new_page()
+        self.errors: list[str] = []
+        self.page.on("console", lambda m: self.errors.append(m.text) if m.type == "error" else None)
+        self.page.on("pageerror", lambda e: self.errors.append(str(e)))
+        self.base = base
+        self.page.goto(base + path)
+        self.wait_render(0)
+
+    def render_seq(self) -> int:
+        return self.page.evaluate("() => (window.__lastRender ? window.__lastRender.seq : 0)")
+
+    def wait_render(self, after: int) -> None:
+        self.page.wait_for_function("(n) => window.__lastRender && window.__lastRender.seq > n", arg=after,
+                                    timeout=RENDER_TIMEOUT_MS)
+
+    def wait_current(self) -> None:
+        """until the latest input's solve has been drawn"""
+        self.page.wait_for_function(
+            "() => window.__lastRender && window.__lastRender.seq === window.flipflow.S.inputSeq", timeout=RENDER_TIMEOUT_MS)
+
+    def params(self) -> tuple[str, dict]:
+        st = self.page.evaluate("() => ({preset: window.flipflow.S.state.preset, params: window.flipflow.S.state.params})")
+        return st["preset"], st["params"]
+
+    def headline(self) -> dict:
+        """{(which, case, dof, q): raw} from the headline table."""
+        cells = self.page.eval_on_selector_all(
+            "#headline-table td[data-q]",
+            "els => els.map(e => [e.dataset.which, e.dataset.case || '', e.dataset.dof, e.dataset.q, e.dataset.raw, e.textContent])")
+        return {(w, c, d, q): (float(raw) if raw != "" else None, text) for w, c, d, q, raw, text in cells}
+
+    def trace(self, plot_id: str, uid: str) -> dict:
+        return self.page.evaluate(
+            "([id, uid]) => { const t = document.getElementById(id).data.find(t => t.uid === uid);"
+            " return t ? {x: Array.from(t.x), y: Array.from(t.y), name: t.name} : null; }", [plot_id, uid])
+
+    def set_slider(self, name: str, pos: int) -> None:
+        self.page.evaluate(
+            "([name, pos]) => { const s = document.querySelector(`.field[data-field='${name}'] input[type=range]`);"
+            " s.value = String(pos); s.dispatchEvent(new Event('input', {bubbles: true}));"
+            " s.dispatchEvent(new Event('change', {bubbles: true})); }", [name, pos])
+
+    def set_number(self, name: str, value: str) -> None:
+        box = self.page.locator(f".field[data-field='{name}'] input.num")
+        box.fill(value)
+        box.press("Enter")
+
+    def close(self) -> None:
+        self.context.close()
+
+
+def unit_disp(dof: str, v: float, factor: float) -> float:
+    return v if dof == "phi" else v * factor
+
+
+def key_of(dof: str, q: str) -> str:
+    return f"{q}_{'rad' if dof == 'phi' else 'mm'}"
+
+
+def test_page_loads_and_headline_equals_api(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        sol = api(live_server, "/api/solve", {})
+        cells = pg.headline()
+        for dof in DOFS:
+            for case in ("without_impact", "with_impact"):
+                for q in ("amplitude", "offset", "max", "min"):
+                    raw, text = cells[("current", case, dof, q)]
+                    assert close(raw, sol[case][dof][key_of(dof, q)]), (case, dof, q)
+            raw, _ = cells[("current", "", dof, "change")]
+            assert close(raw, sol["amplitude_change"][dof])
+        # displayed text follows the raw numbers (mm, 3 decimals)
+        assert cells[("current", "with_impact", "x1", "amplitude")][1] == f"{sol['with_impact']['x1']['amplitude_mm']:.3f}"
+        shown_f = pg.page.eval_on_selector_all("#modes-table td[data-mode]:not([data-which])", "els => els.map(e => Number(e.dataset.raw))")
+        assert all(close(a, b) for a, b in zip(shown_f, sol["natural_frequencies_hz"], strict=True))
+        p_raw = float(pg.page.get_attribute(".kf[data-key=excitation_force_N]", "data-raw"))
+        b_raw = float(pg.page.get_attribute(".kf[data-key=B_m]", "data-raw"))
+        assert close(p_raw, sol["excitation_force_N"]) and close(b_raw, sol["B_m"])
+        warnings = pg.page.inner_text("#warnings")
+        assert sol["warnings"] and all(w in warnings for w in sol["warnings"])
+        assert "phi" in warnings
+        # every field has a row with its provenance badge
+        fields = api(live_server, "/api/presets")["fields"]
+        rows = pg.page.eval_on_selector_all(".field", "els => els.map(e => e.dataset.field)")
+        assert sorted(rows) == sorted(fields)
+        assert pg.page.inner_text(".field[data-field=J1_kg_m2] .badge") == "calibrated"
+        assert pg.page.inner_text(".field[data-field=speed_rpm] .badge") == "paper"
+        assert "no 3D viewer" in pg.page.inner_text("#viewer-panel") or "not enabled" in pg.page.inner_text("#viewer-panel")
+        pg.page.wait_for_function("() => document.getElementById('plot-period').data !== undefined")
+        assert pg.errors == []
+    finally:
+        pg.close()
+
+
+def test_slider_moves_plot_to_the_api_values(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        before = pg.trace("plot-period", "period-with-x1")
+        pg.set_slider("speed_rpm", 300)
+        pg.wait_current()
+        preset, params = pg.params()
+        assert params["speed_rpm"] != 813
+        shown = pg.page.input_value(".field[data-field=speed_rpm] input.num")
+        assert float(shown) == params["speed_rpm"]
+        assert pg.page.inner_text(".field[data-field=speed_rpm] .badge") == "user"
+        sol = api(live_server, "/api/solve", {"preset": preset, "params": {"speed_rpm": params["speed_rpm"]}})
+        after = pg.trace("plot-period", "period-with-x1")
+        assert after["y"] != before["y"]
+        assert len(after["y"]) == len(sol["period"]["t_s"])
+        assert all(close(a, b) for a, b in zip(after["y"], sol["period"]["with_impact"]["x1_mm"]))
+        assert all(close(a, b * 1000) for a, b in zip(after["x"], sol["period"]["t_s"]))
+        force = pg.trace("plot-force", "force-cur-Fx_N")
+        assert all(close(a, b / 1000) for a, b in zip(force["y"], sol["period"]["Fx_N"]))
+        raw, _ = pg.headline()[("current", "with_impact", "y1", "amplitude")]
+        assert close(raw, sol["with_impact"]["y1"]["amplitude_mm"])
+        assert pg.errors == []
+    finally:
+        pg.close()
+
+
+def test_invalid_input_is_reported_next_to_the_field(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        pg.set_number("centroid_angle_deg", "80")  # above arc_angle_deg = 60: a cross-field rule
+        err = pg.page.locator(".field[data-field=centroid_angle_deg] .f-err")
+        err.wait_for(state="visible", timeout=RENDER_TIMEOUT_MS)
+        assert "arc_angle_deg" in err.inner_text()
+        assert pg.page.is_visible("#global-error")
+        # the last valid results stay on the page
+        assert pg.page.locator("#headline-table td[data-q]").count() > 0
+        pg.page.click(".field[data-field=centroid_angle_deg] .reset")
+        pg.wait_current()
+        assert not pg.page.is_visible(".field[data-field=centroid_angle_deg] .f-err")
+    finally:
+        pg.close()
+
+
+def test_share_link_restores_state_in_a_fresh_browser(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        pg.set_number("k1x_N_per_m", "5e6")
+        pg.page.select_option(".field[data-field=mass_placement] select", "split")
+        pg.wait_current()
+        for unit in ("#unit-len button[data-v=um]", "#unit-freq button[data-v=rpm]", "#unit-amp button[data-v=pp]"):
+            pg.page.click(unit)
+        pg.page.click(".tabs button[data-tab=sweep]")
+        pg.page.check("#sweep-logy") if not pg.page.is_checked("#sweep-logy") else pg.page.uncheck("#sweep-logy")
+        logy = pg.page.is_checked("#sweep-logy")
+        pg.page.click("#share-btn")
+        link_box = pg.page.locator("#share-link")
+        pg.page.wait_for_function("() => document.getElementById('share-link').value.includes('/s/')")
+        link = link_box.input_value()
+        cells_a = pg.headline()
+        _, params_a = pg.params()
+        assert pg.errors == []
+    finally:
+        pg.close()
+
+    fresh = Page(browser, live_server, path=link.removeprefix(live_server))
+    try:
+        _, params_b = fresh.params()
+        assert params_b == params_a
+        assert float(fresh.page.input_value(".field[data-field=k1x_N_per_m] input.num")) == 5e6
+        assert fresh.page.input_value(".field[data-field=mass_placement] select") == "split"
+        assert fresh.page.inner_text(".field[data-field=k1x_N_per_m] .badge") == "user"
+        for sel in ("#unit-len button[data-v=um]", "#unit-freq button[data-v=rpm]", "#unit-amp button[data-v=pp]"):
+            assert "on" in fresh.page.get_attribute(sel, "class")
+        assert "on" in fresh.page.get_attribute(".tabs button[data-tab=sweep]", "class")
+        assert fresh.page.is_visible("#plot-sweep")
+        assert fresh.page.is_checked("#sweep-logy") == logy
+        cells_b = fresh.headline()
+        assert cells_b == cells_a  # same raw numbers and the same text (µm, peak-to-peak)
+        raw, text = cells_b[("current", "with_impact", "x1", "amplitude")]
+        assert text == f"{raw * 1000 * 2:.1f}"
+        # the restored page's URL follows its state: a reload keeps it
+        fresh.page.reload()
+        fresh.wait_render(0)
+        assert fresh.params()[1] == params_a
+        assert fresh.errors == []
+    finally:
+        fresh.close()
+
+
+def test_compare_shows_both_cases(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        pg.page.click("#pin-a")
+        pg.page.wait_for_selector("#compare-panel:not([hidden])")
+        pg.set_number("material_mass_kg", "7000")
+        pg.wait_current()
+        pg.page.wait_for_function(
+            "() => [...document.querySelectorAll('#diff-params th')].some(e => e.textContent.includes('material_mass_kg'))")
+        a = api(live_server, "/api/solve", {})
+        b = api(live_server, "/api/solve", {"params": {"material_mass_kg": 7000}})
+        cells = pg.headline()
+        for dof in DOFS:
+            assert close(cells[("A", "with_impact", dof, "amplitude")][0], a["with_impact"][dof][key_of(dof, "amplitude")])
+            assert close(cells[("current", "with_impact", dof, "amplitude")][0], b["with_impact"][dof][key_of(dof, "amplitude")])
+        trace_a = pg.trace("plot-period", "period-A-with-x1")
+        trace_b = pg.trace("plot-period", "period-with-x1")
+        assert all(close(v, w) for v, w in zip(trace_a["y"], a["period"]["with_impact"]["x1_mm"]))
+        assert all(close(v, w) for v, w in zip(trace_b["y"], b["period"]["with_impact"]["x1_mm"]))
+        first = pg.page.eval_on_selector("#diff-table tbody tr", "r => [...r.querySelectorAll('td')].map(td => td.dataset.raw)")
+        assert close(float(first[1]), a["without_impact"]["x1"]["amplitude_mm"])
+        assert close(float(first[2]), b["without_impact"]["x1"]["amplitude_mm"])
+        # the sweep overlays both cases once the streams are in
+        pg.page.click(".tabs button[data-tab=sweep]")
+        pg.page.wait_for_function(
+            "() => { const d = document.getElementById('plot-sweep').data || [];"
+            " const a = d.find(t => t.uid === 'sweep-A-with-x1'), b = d.find(t => t.uid === 'sweep-with-x1');"
+            " return a && b && a.x.length === 300 && b.x.length === 300; }", timeout=RENDER_TIMEOUT_MS)
+        assert pg.errors == []
+    finally:
+        pg.close()
+
+
+def test_export_csv_holds_the_plotted_numbers(browser, live_server):
+    pg = Page(browser, live_server, accept_downloads=True)
+    try:
+        with pg.page.expect_download() as info:
+            pg.page.click("button[data-csv=plot-period]")
+        text = open(info.value.path(), encoding="utf-8").read()
+        rows = list(csv.reader(io.StringIO(text)))
+        head, body = rows[0], rows[1:]
+        sol = api(live_server, "/api/solve", {})
+        assert head[0] == "t [ms]"
+        t = [float(r[0]) for r in body]
+        assert all(close(a, b * 1000) for a, b in zip(t, sol["period"]["t_s"], strict=True))
+        col = head.index("with impact x1 · x1 [mm]")
+        assert all(close(float(r[col]), v) for r, v in zip(body, sol["period"]["with_impact"]["x1_mm"], strict=True))
+        col = head.index("without impact phi · phi [rad]")
+        assert all(close(float(r[col]), v) for r, v in zip(body, sol["period"]["without_impact"]["phi_rad"], strict=True))
+        with pg.page.expect_download() as info:
+            pg.page.click("#export-json")
+        doc = json.loads(open(info.value.path(), encoding="utf-8").read())
+        assert doc["scenario"]["preset"] == sol["preset"]
+        assert close(doc["results"]["solve"]["B_m"], sol["B_m"])
+        with pg.page.expect_download() as info:
+            pg.page.click("button[data-png=plot-force]")
+        assert open(info.value.path(), "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+        assert pg.errors == []
+    finally:
+        pg.close()
+
+
+def test_paper_study_fills_table_and_curves(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        pg.page.click(".tabs button[data-tab=study]")
+        pg.page.click("button.quick[data-study=binding_coefficient]")
+        pg.page.wait_for_function("() => document.querySelectorAll('#study-results tbody tr').length === 3",
+                                  timeout=RENDER_TIMEOUT_MS)
+        raw = pg.page.eval_on_selector_all("#study-results td[data-dof=x1][data-q=change]", "els => els.map(e => Number(e.dataset.raw))")
+        want = [api(live_server, "/api/solve", {"params": {"binding_coefficient": v}})["amplitude_change"]["x1"] for v in (0.2, 0.3, 0.4)]
+        assert all(close(a, b, rel=1e-9, abs_=1e-12) for a, b in zip(raw, want, strict=True))
+        n = pg.page.evaluate("() => document.getElementById('plot-study').data.length")
+        assert n == 3 * 4 * 2
+        assert pg.errors == []
+    finally:
+        pg.close()
+
+
+def test_viewer_panel_embeds_the_viewer_when_enabled(browser, live_server):
+    ctx = browser.new_context()
+    try:
+        page = ctx.new_page()
+        page.route("**/api/viewer", lambda route: route.fulfill(
+            status=200, content_type="application/json", body=json.dumps({"enabled": True, "url": "/healthz"})))
+        page.goto(live_server + "/")
+        page.wait_for_function("() => window.__lastRender !== undefined", timeout=RENDER_TIMEOUT_MS)
+        page.click(".tabs button[data-tab=viewer]")
+        frame = page.locator("#viewer-panel iframe")
+        assert frame.get_attribute("src") == "/healthz"
+        assert frame.is_visible()
+    finally:
+        ctx.close()

@@ -1,0 +1,230 @@
+"""The 3D view in headless Debian chromium (Playwright): the canvas renders, every page gets its own
+scene, and a scenario change through POST /api/viewer/scene reaches the page within a second."""
+
+from __future__ import annotations
+
+import io
+import json
+import socket
+import threading
+import time
+import urllib.request
+from typing import Any, Iterator
+
+import numpy as np
+import pytest
+
+import app.viewer  # noqa: F401  (installs its warning filter outside pytest's per-test capture)
+
+pytestmark = pytest.mark.browser
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                 "--no-first-run", "--disable-quic"]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class _AppServer:
+    """The full flipflow app (dashboard API + 3D viewer on a free port) under uvicorn, in this process,
+    so the test can look at the viewer's server-side state."""
+
+    def __init__(self, data_dir: Any):
+        import uvicorn
+
+        from app.main import create_app
+        from app.settings import Settings
+        from app.viewer import viewer_router
+
+        self.port = _free_port()
+        self.base = f"http://127.0.0.1:{self.port}"
+        self.app = create_app(Settings(data_dir=data_dir, port=self.port, viewer_port=0))
+        if not any(getattr(r, "path", None) == "/api/viewer/scene" for r in self.app.routes):
+            self.app.include_router(viewer_router(self.app.state.viewer))
+        self.viewer = self.app.state.viewer
+        self.server = uvicorn.Server(uvicorn.Config(self.app, host="127.0.0.1", port=self.port, log_level="warning"))
+        self.thread = threading.Thread(target=self.server.run, daemon=True)
+
+    def start(self) -> "_AppServer":
+        self.thread.start()
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            try:
+                with urllib.request.urlopen(self.base + "/healthz", timeout=1) as r:
+                    if r.status == 200 and self.viewer.running:
+                        return self
+            except OSError:
+                pass
+            time.sleep(0.1)
+        raise RuntimeError("app did not start")
+
+    def stop(self) -> None:
+        self.server.should_exit = True
+        self.thread.join(timeout=20)
+
+    def get(self, path: str) -> dict:
+        with urllib.request.urlopen(self.base + path, timeout=30) as r:
+            return json.loads(r.read())
+
+    def post(self, path: str, body: dict) -> tuple[int, dict]:
+        req = urllib.request.Request(self.base + path, data=json.dumps(body).encode(), method="POST",
+                                     headers={"Content-Type": "application/json"})
+        try:
+            with urllib.request.urlopen(req, timeout=30) as r:
+                return r.status, json.loads(r.read())
+        except urllib.error.HTTPError as e:
+            return e.code, json.loads(e.read())
+
+
+@pytest.fixture(scope="module")
+def app_server(tmp_path_factory) -> Iterator[_AppServer]:
+    server = _AppServer(tmp_path_factory.mktemp("viewer-browser")).start()
+    yield server
+    server.stop()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    sync_api = pytest.importorskip("playwright.sync_api")
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
+        yield b
+        b.close()
+
+
+def _wait(pred, timeout: float = 30.0, step: float = 0.05):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        out = pred()
+        if out:
+            return out
+        time.sleep(step)
+    raise AssertionError("timed out")
+
+
+def _session_of(viewer, token: str) -> dict | None:
+    for s in viewer.sessions():
+        if s["token"] == token and s["preset"] is not None:
+            return s
+    return None
+
+
+EXPECTED_NODES = {"/main", "/main/structure", "/floating", "/floating/structure", "/springs/isolation",
+                  "/springs/rubber", "/deck/panels", "/deck/panel_edges", "/material/particles",
+                  "/material/trajectories", "/main/exciter_0/rotor", "/main/exciter_1/rotor"}
+
+
+def _open(browser, url: str):
+    page = browser.new_page(viewport={"width": 1100, "height": 760})
+    errors: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(url)
+    return page, errors
+
+
+def test_canvas_renders_the_page_scene(app_server, browser):
+    info = app_server.get("/api/viewer")
+    assert info["enabled"] and info["url"].startswith(app_server.viewer.origin())
+    token = info["token"]
+    status, body = app_server.post("/api/viewer/scene", {"token": token, "preset": "paper-calibrated",
+                                                         "params": {}, "exaggeration": 10})
+    assert status == 200, body
+    page, errors = _open(browser, info["url"])
+    try:
+        page.wait_for_selector("canvas", timeout=30_000)
+        has_webgl = page.evaluate("""() => [...document.querySelectorAll('canvas')].some(c => {
+            const gl = c.getContext('webgl2') || c.getContext('webgl');
+            return gl !== null && !gl.isContextLost();
+        })""")
+        assert has_webgl
+        # the server built this page's own scene and streams frames to it
+        s = _wait(lambda: _session_of(app_server.viewer, token))
+        assert EXPECTED_NODES <= set(s["nodes"])
+        assert s["revision"] == body["revision"] and s["exaggeration"] == 10
+        f0 = s["frames_sent"]
+        _wait(lambda: _session_of(app_server.viewer, token)["frames_sent"] >= f0 + 30)
+        page.get_by_text("paper-calibrated").first.wait_for(timeout=30_000)  # the page's GUI
+        # the canvas shows something: many distinct colours left of the control panel
+        time.sleep(2.0)
+        png = page.screenshot(clip={"x": 0, "y": 150, "width": 700, "height": 600})
+        try:
+            from PIL import Image
+        except ImportError:  # pragma: no cover
+            assert len(png) > 20_000
+        else:
+            img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
+            colours = np.unique(img.reshape(-1, 3), axis=0).shape[0]
+            assert colours > 50, f"the canvas looks blank ({colours} colours)"
+            red = (img[..., 0] > 150) & (img[..., 1] < 120) & (img[..., 2] < 120)
+            assert red.mean() > 0.002  # the (red) screen panels are on screen
+        assert not errors, errors
+    finally:
+        page.close()
+
+
+def test_scenario_change_reaches_only_its_page(app_server, browser):
+    a, b = app_server.get("/api/viewer"), app_server.get("/api/viewer")
+    assert a["token"] != b["token"]
+    pa, ea = _open(browser, a["url"])
+    pb, eb = _open(browser, b["url"])
+    try:
+        sa = _wait(lambda: _session_of(app_server.viewer, a["token"]))
+        sb = _wait(lambda: _session_of(app_server.viewer, b["token"]))
+        assert sa["client_id"] != sb["client_id"]
+        viewer = app_server.viewer
+        before_a = viewer.session(sa["client_id"]).handles["/main/structure"].points.copy()
+        before_b = viewer.session(sb["client_id"]).handles["/main/structure"].points.copy()
+        pa.get_by_text("paper-calibrated").first.wait_for(timeout=30_000)
+
+        t0 = time.monotonic()
+        status, body = app_server.post("/api/viewer/scene", {
+            "token": a["token"], "preset": "paper-printed", "params": {"arc_radius_m": 7.5}, "with_impact": False})
+        assert status == 200, body
+        assert body["clients"] == 1
+
+        def updated():
+            s = viewer.session(sa["client_id"])
+            return s is not None and s.scene.revision == body["revision"] and s.frames_sent > 0
+        _wait(updated, timeout=1.0, step=0.01)
+        assert time.monotonic() - t0 < 1.0  # within a second, server side
+        sess = viewer.session(sa["client_id"])
+        after_a = sess.handles["/main/structure"].points
+        assert after_a.shape != before_a.shape or not np.allclose(after_a, before_a)
+        assert sess.with_impact is False and sess.scene.preset == "paper-printed"
+        # ... and in the page: its control panel now describes the new scenario
+        pa.get_by_text("paper-printed").first.wait_for(timeout=10_000)
+        # the other page keeps its scene
+        other = viewer.session(sb["client_id"])
+        assert other.scene.preset == "paper-calibrated"
+        np.testing.assert_array_equal(other.handles["/main/structure"].points, before_b)
+        # a bad scenario is refused naming the field, and changes nothing
+        status, err = app_server.post("/api/viewer/scene", {"token": a["token"], "params": {"l2_m": 99.0}})
+        assert status == 422 and err["detail"][0]["field"] == "l2_m"
+        assert viewer.session(sa["client_id"]).scene.revision == body["revision"]
+        assert not ea and not eb, ea + eb
+    finally:
+        pa.close()
+        pb.close()
+    _wait(lambda: not [s for s in app_server.viewer.sessions() if s["token"] in (a["token"], b["token"])])
+
+
+def test_reload_gets_the_token_scene_back(app_server, browser):
+    info = app_server.get("/api/viewer")
+    status, body = app_server.post("/api/viewer/scene", {"token": info["token"], "preset": "paper-printed",
+                                                         "params": {"speed_rpm": 790.0}})
+    assert status == 200
+    page, errors = _open(browser, info["url"])
+    try:
+        first = _wait(lambda: _session_of(app_server.viewer, info["token"]))
+        page.reload()
+        again = _wait(lambda: [s for s in app_server.viewer.sessions()
+                               if s["token"] == info["token"] and s["client_id"] != first["client_id"]
+                               and s["preset"]])[0]
+        assert again["revision"] == body["revision"] and again["preset"] == "paper-printed"
+    finally:
+        page.close()

@@ -1,0 +1,448 @@
+"""The 3D view without a browser: scene geometry, material flights, the viewer server and its route."""
+
+from __future__ import annotations
+
+import math
+import socket
+import time
+import urllib.request
+
+import numpy as np
+import pytest
+
+from core.impact import flight_time, launch
+from core.scenario import resolve
+from core.si import G_M_S2
+
+import app.viewer  # noqa: F401  (installs its warning filter outside pytest's per-test capture)
+from app import scene3d
+from app.scene3d import PANEL_SEGMENTS, SPRING_SEGMENTS_PER_COIL, MachineLayout, build_scene_data
+
+PRESETS = ("paper-calibrated", "paper-printed")
+
+MACHINE_NODES = {
+    "/ground", "/ground/pedestals", "/main", "/main/structure", "/floating", "/floating/structure",
+    "/springs/isolation", "/springs/rubber", "/deck/panels", "/deck/panel_edges",
+    "/labels/feed", "/labels/discharge",
+} | {f"/main/exciter_{i}{s}" for i in (0, 1) for s in ("", "/housing", "/rotor", "/rotor/arm", "/rotor/mass")}
+MATERIAL_NODES = {"/material/particles", "/material/trajectories"}
+
+
+@pytest.fixture(scope="module", params=PRESETS)
+def scene(request):
+    return build_scene_data(resolve(request.param), request.param)
+
+
+CUSTOM = {"arc_radius_m": 3.0, "arc_angle_deg": 30.0, "centroid_radius_m": 3.2, "centroid_angle_deg": 15.0,
+          "l2_m": 1.9, "gamma_deg": 15.0}  # far from the presets: short tight arc, springs beyond the deck
+
+
+@pytest.fixture(scope="module", params=PRESETS + ("custom",))
+def any_scene(request):
+    if request.param == "custom":
+        return build_scene_data(resolve(None, CUSTOM), "paper-calibrated")
+    return build_scene_data(resolve(request.param), request.param)
+
+
+# --- dimensions ---------------------------------------------------------------------
+
+def test_dimensions_follow_R_delta_l2(any_scene):
+    sd = any_scene
+    m, L = sd.model.machine, sd.layout
+    d = L.dims
+    assert d.arc_length == pytest.approx(m.R * m.delta)
+    assert d.n_panels % 2 == 0 and 4 <= d.n_panels <= 40
+    assert d.n_panels * d.panel_arc == pytest.approx(m.R * m.delta)
+    assert d.n_panels == min(40, max(4, 2 * round(m.R * m.delta / 0.7)))
+    assert d.width == pytest.approx(0.45 * m.R * m.delta)
+    np.testing.assert_allclose(L.spring_x, [-m.l2, m.l2])
+    # the deck: radius R about the arc centre, angle δ, tangent to the horizontal at the discharge end
+    alpha = np.linspace(0, m.delta, 50)
+    p = L.deck_point(alpha)
+    np.testing.assert_allclose(np.linalg.norm(p - L.center, axis=1), m.R, rtol=1e-12)
+    np.testing.assert_allclose(L.deck_tangent(0.0), [1.0, 0.0], atol=1e-15)
+    assert np.argmin(p[:, 1]) == 0  # the discharge end is the lowest point
+    ends = L.deck_point(np.array([0.0, m.delta])) - L.center
+    angle = math.acos(np.dot(ends[0], ends[1]) / m.R ** 2)
+    assert angle == pytest.approx(m.delta)
+    # the centroid (world origin) lies at R1, σ1 from the arc centre, as eq 34 places it
+    assert np.linalg.norm(L.center) == pytest.approx(m.R1)
+    # beams alternate main / floating, both ends on the main frame
+    assert L.beam_alpha.shape == (d.n_panels + 1,)
+    assert not L.beam_on_floating[0] and not L.beam_on_floating[-1]
+    assert np.all(L.beam_on_floating[1:] != L.beam_on_floating[:-1])
+    # the exciter force line passes at l1 from the centroid, on the side that gives -P·l1 (eq 18)
+    e = L.exciter_center
+    moment_arm = e[0] * L.e_dir[1] - e[1] * L.e_dir[0]
+    assert moment_arm == pytest.approx(-m.l1, abs=1e-12)
+    # screen axes (MODEL.md s.1)
+    np.testing.assert_allclose(L.ex, [math.cos(m.gamma), -math.sin(m.gamma)])
+    np.testing.assert_allclose(L.ey, [math.sin(m.gamma), math.cos(m.gamma)])
+
+
+def test_node_names_and_counts(scene):
+    L = scene.layout
+    d = L.dims
+    specs = {s.name: s for s in L.node_specs()}
+    assert set(specs) == MACHINE_NODES
+    n_float = int(L.beam_on_floating.sum())
+    assert n_float == d.n_panels // 2
+    assert specs["/springs/isolation"].props["points"].shape == (
+        4 * d.spring_coils * SPRING_SEGMENTS_PER_COIL, 2, 3)
+    assert L.n_isolation == 4 and L.n_rubber == 2 * n_float
+    assert specs["/springs/rubber"].props["points"].shape == (5 * L.n_rubber, 2, 3)
+    assert specs["/deck/panels"].props["vertices"].shape == (d.n_panels * (PANEL_SEGMENTS + 1) * 2, 3)
+    assert specs["/deck/panels"].props["faces"].shape == (d.n_panels * PANEL_SEGMENTS * 2, 3)
+    assert specs["/deck/panels"].props["faces"].max() < specs["/deck/panels"].props["vertices"].shape[0]
+    assert specs["/deck/panel_edges"].props["points"].shape == (2 * d.n_panels * PANEL_SEGMENTS, 2, 3)
+    dynamic = {n for n, s in specs.items() if s.dynamic}
+    assert dynamic == {"/main", "/floating", "/main/exciter_0/rotor", "/main/exciter_1/rotor",
+                       "/springs/isolation", "/springs/rubber", "/deck/panels", "/deck/panel_edges"}
+    # isolation springs stand on the ground at x = ±l2 and end at the main frame's brackets
+    iso = specs["/springs/isolation"].props["points"]
+    n_per = d.spring_coils * SPRING_SEGMENTS_PER_COIL
+    for i, (x, w) in enumerate((x, w) for x in L.spring_x for w in L.spring_lateral):
+        spring = iso[i * n_per:(i + 1) * n_per]
+        np.testing.assert_allclose(spring[0, 0], [x, w, L.ground_z], atol=1e-12)
+        np.testing.assert_allclose(spring[-1, 1], [x, w, L.bracket_z], atol=1e-12)
+        height = spring[-1, 1, 2] - spring[0, 0, 2]
+        assert height == pytest.approx(d.spring_height)
+
+
+def test_frames_move_with_q(scene):
+    L = scene.layout
+    k = 7.0
+    lengths = L.panel_lengths(np.zeros((5, 1)), k)
+    x1, y1, x2, y2 = 1e-3, -2e-3, 3e-3, 4e-4
+    fs = L.frame(np.array([x1, y1, x2, y2, 0.0]), k, 0.0, lengths)
+    main_d = k * (x1 * L.ex + y1 * L.ey)
+    flt_d = k * ((x1 + x2) * L.ex + (y1 + y2) * L.ey)
+    np.testing.assert_allclose(fs.poses["/main"][0], [main_d[0], 0, main_d[1]], atol=1e-15)
+    np.testing.assert_allclose(fs.poses["/floating"][0], [flt_d[0], 0, flt_d[1]], atol=1e-15)
+    # rubber blocks: the floating edge is displaced by k·(x2, y2) relative to the main edge
+    rest = L.frame(np.zeros(5), k, 0.0, lengths).points["/springs/rubber"]
+    moved = fs.points["/springs/rubber"]
+    rel = (moved - rest).reshape(-1, 5, 2, 3)
+    np.testing.assert_allclose(rel[:, 0][..., [0, 2]].reshape(-1, 2), np.tile(flt_d, (2 * rel.shape[0], 1)),
+                               atol=1e-12)  # floating edge
+    np.testing.assert_allclose(rel[:, 1][..., [0, 2]].reshape(-1, 2), np.tile(main_d, (2 * rel.shape[0], 1)),
+                               atol=1e-12)  # main edge
+    # isolation springs stretch: bottoms fixed, tops follow the main frame
+    iso_rest = L.frame(np.zeros(5), k, 0.0, lengths).points["/springs/isolation"]
+    iso = fs.points["/springs/isolation"]
+    np.testing.assert_allclose(iso[0, 0], iso_rest[0, 0])
+    n_per = L.dims.spring_coils * SPRING_SEGMENTS_PER_COIL
+    np.testing.assert_allclose(iso[n_per - 1, 1] - iso_rest[n_per - 1, 1], [main_d[0], 0, main_d[1]], atol=1e-12)
+    # φ > 0 turns the body counter-clockwise in the (x, up) plane: world +X towards +Z
+    phi = 0.01
+    w = L.frame(np.array([0, 0, 0, 0, phi]), 1.0, 0.0, lengths).poses["/main"][1]
+    R = _quat_matrix(w)
+    np.testing.assert_allclose(R @ [1, 0, 0], [math.cos(phi), 0, math.sin(phi)], atol=1e-12)
+
+
+def _quat_matrix(q):
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def test_rotors_counter_rotate_and_sum_along_the_force(scene):
+    L = scene.layout
+    w = scene.omega
+    for t in np.linspace(0, scene.period, 7):
+        a = L.rotor_angles(w, t)
+        total = np.array([np.cos(a).sum(), np.sin(a).sum()]) / 2  # unit unbalance force per rotor, mean
+        np.testing.assert_allclose(total, math.sin(w * t) * L.e_dir, atol=1e-12)
+    da = L.rotor_angles(w, 1e-4) - L.rotor_angles(w, 0.0)
+    assert da[0] > 0 > da[1]
+
+
+def test_panels_flex_with_the_relative_motion(scene):
+    """Eq 23's sag from the actual shortening; neighbouring panels flex in antiphase."""
+    L = scene.layout
+    k = 10.0
+    e = 2e-3
+    states = np.array([[0, 0, s, 0, 0] for s in (-e, e)]).T
+    lengths = L.panel_lengths(states, k)
+    pts, h = L.panel_shape(np.array([0, 0, e, 0, 0]), k, lengths)
+    # x2 > 0 moves floating beams towards the discharge end: panel 0 (main -> floating) closes
+    assert h[0] > 0 and h[1] == 0
+    assert np.all(h[0::2] > 0) and np.all(h[1::2] == 0)
+    ends, _ = L.panel_ends(np.array([0, 0, e, 0, 0]), k)
+    c = np.linalg.norm(ends[1:] - ends[:-1], axis=1)
+    np.testing.assert_allclose(h, np.sqrt(4 * lengths * np.maximum(lengths - c, 0)) / np.pi)
+    # the sag is a half sine through both beam points, away from the arc centre
+    np.testing.assert_allclose(pts[:, 0], ends[:-1], atol=1e-12)
+    np.testing.assert_allclose(pts[:, -1], ends[1:], atol=1e-12)
+    mid = pts[0, PANEL_SEGMENTS // 2]
+    chord_mid = 0.5 * (ends[0] + ends[1])
+    assert np.linalg.norm(mid - chord_mid) == pytest.approx(h[0])
+    assert np.linalg.norm(mid - L.center) > np.linalg.norm(chord_mid - L.center)
+    # the drawn panel keeps its length (inextensible, to the small-sag order of eq 23)
+    arc = np.linalg.norm(np.diff(pts[0], axis=0), axis=1).sum()
+    assert arc == pytest.approx(lengths[0], rel=2e-2)
+    # y2 flexes the panels too
+    _, hy = L.panel_shape(np.array([0, 0, 0, e, 0]), k, L.panel_lengths(
+        np.array([[0, 0, 0, s, 0] for s in (-e, e)]).T, k))
+    assert np.any(hy > 0)
+
+
+# --- material ---------------------------------------------------------------------
+
+def test_particles_follow_the_impact_model(scene):
+    imp = scene.steady.impact
+    inp = imp.inputs
+    p = scene.particles(250)
+    assert p.count == 250
+    T = 2 * math.pi / inp.omega
+    assert np.all((p.alpha > 0) & (p.alpha < inp.delta))
+    assert np.all((p.tau >= 0) & (p.tau < T))
+    L = launch(p.tau, inp)
+    np.testing.assert_array_equal(p.v0, L.v0)
+    np.testing.assert_array_equal(p.theta, L.theta)
+    # flight time is core's eq 28, positive exactly where the element flies
+    np.testing.assert_array_equal(p.t2, flight_time(p.alpha, p.v0, p.theta))
+    assert np.all(p.t2 > 0)
+    assert np.all((p.alpha + p.theta > 0) & (p.alpha + p.theta < math.pi))
+    # launch on the response's clock: τ = t + ψ/ω (MODEL.md s.0 item 4)
+    np.testing.assert_allclose(np.mod(p.t_launch + imp.psi / inp.omega - p.tau + T / 2, T) - T / 2, 0, atol=1e-12)
+    # launch point on the deck, landing on the tangent plane of the launch point
+    layout = scene.layout
+    np.testing.assert_allclose(p.start, layout.deck_point(p.alpha))
+    n = layout.deck_normal(p.alpha)
+    t = layout.deck_tangent(p.alpha)
+    normal_offset = np.einsum("ij,ij->i", p.landing - p.start, n)
+    np.testing.assert_allclose(normal_offset, 0.0, atol=1e-12)
+    np.testing.assert_allclose(p.position_2d(p.t2), p.landing, atol=1e-15)
+    # mid-flight the particle is above that plane; it lands downstream of where it would on a flat floor
+    mid = np.einsum("ij,ij->i", p.position_2d(p.t2 / 2) - p.start, n)
+    assert np.all(mid > 0)
+    along = np.einsum("ij,ij->i", p.landing - p.start, t)
+    expected = p.v0 * np.cos(p.alpha + p.theta) * p.t2 + 0.5 * G_M_S2 * np.sin(p.alpha) * p.t2 ** 2
+    np.testing.assert_allclose(along, expected, rtol=1e-9, atol=1e-12)  # eq 28's c
+    # the animation: in flight on the parabola, at rest on the landing point afterwards
+    j = int(np.argmax(p.t2))
+    t_mid = p.t_launch[j] + 0.5 * p.t2[j]
+    w = p.positions(t_mid)[j]
+    np.testing.assert_allclose(w[[0, 2]], p.position_2d(np.full(p.count, 0.5 * p.t2[j]))[j], atol=1e-9)
+    assert w[1] == p.lateral[j]
+    assert np.all(p.cycle >= p.t2) and np.all(np.isclose(np.mod(p.cycle / T + 0.5, 1.0), 0.5))
+    traj = p.trajectories(10)
+    assert traj.shape == (250 * 10, 2, 3)
+
+
+def test_particle_flight_of_the_worked_sample():
+    """MODEL.md's worked sample: v0 = 0.811017, θ = 1.15916 at τ = 0 lands after t2(π/6) = 0.189728 s."""
+    L = MachineLayout(build_scene_data(resolve("paper-calibrated"), "paper-calibrated").model.machine)
+    alpha = np.array([0.5236])
+    v0, theta = np.array([0.811017]), np.array([1.15916])
+    t2 = flight_time(alpha, v0, theta)
+    assert t2[0] == pytest.approx(0.189728, abs=2e-6)
+    p = scene3d.Particles(alpha, np.zeros(1), np.zeros(1), np.zeros(1), v0, theta, t2, L.deck_point(alpha),
+                          np.zeros((1, 2)), np.ones(1), 1.0, 1)
+    end = p.position_2d(t2)
+    assert np.dot(end[0] - L.deck_point(alpha)[0], L.deck_normal(alpha)[0]) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_particles_prefix_stable_and_count_adjustable(scene):
+    a = scene.particles(40)
+    b = scene.particles(120)
+    np.testing.assert_array_equal(a.alpha, b.alpha[:40])
+    np.testing.assert_array_equal(a.tau, b.tau[:40])
+    assert scene.particles(0).count == 0
+    assert scene.particles(0).positions(0.1).shape == (0, 3)
+
+
+# --- playback tracks -----------------------------------------------------------------
+
+def test_tracks_reproduce_the_steady_state(scene):
+    for with_impact in (True, False):
+        tr = scene.track(with_impact)
+        resp = scene.response(with_impact)
+        ts = np.linspace(0, 3 * scene.period, 13) + 1e-4
+        direct = resp.at(ts)
+        got = np.stack([tr.at(t) for t in ts], axis=1)
+        scale = np.abs(direct).max(axis=1, keepdims=True)
+        assert np.all(np.abs(got - direct) <= 2e-3 * scale + 1e-12)
+
+
+def test_transient_track_starts_from_rest(scene):
+    tr = scene.transient(True, 0.5, 64)
+    assert tr.period is None and tr.duration == pytest.approx(0.5, abs=scene.period / 64)
+    np.testing.assert_allclose(tr.at(0.0), 0.0, atol=1e-12)
+    assert np.abs(tr.q).max() > 0
+
+
+def test_auto_exaggeration(scene):
+    L = scene.layout
+    q = np.concatenate([scene.track(True).q, scene.track(False).q], axis=1)
+    k = scene.auto_exaggeration
+    assert 1 <= k <= 1000
+    drawn = k * L.max_excursion(q)
+    assert drawn <= scene3d.AUTO_EXCURSION * L.dims.arc_length * (1 + 1e-9) or k == 1
+    summary = scene.summary()
+    assert summary["dimensions"]["n_panels"] == L.dims.n_panels
+    assert summary["amplitude"]["without_impact"]["x1_mm"] == pytest.approx(2.30, rel=1e-3)
+
+
+# --- the viewer server ----------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def viewer():
+    from app.viewer import Viewer
+
+    v = Viewer("127.0.0.1", 0)
+    v.start()
+    yield v
+    v.stop()
+
+
+def test_viewer_port_zero_info_and_http(viewer):
+    info = viewer.info()
+    port = info["port"]
+    assert info["enabled"] is True and info["running"] is True and info["host"] == "127.0.0.1"
+    assert isinstance(port, int) and port > 0
+    assert viewer.origin() == f"http://127.0.0.1:{port}"
+    assert info["url"] == f"http://127.0.0.1:{port}/?websocket=ws://127.0.0.1:{port}/page/{info['token']}"
+    assert info["url_template"].replace("{token}", info["token"]) == info["url"]
+    assert info["token"] != viewer.info()["token"]
+    import json
+    json.dumps(info)
+    with urllib.request.urlopen(viewer.origin() + "/", timeout=10) as r:  # viser serves its client
+        assert r.status == 200
+        body = r.read()
+    assert b"<html" in body.lower() or b"<!doctype html" in body.lower()
+
+
+def test_viewer_stop_frees_the_port():
+    from app.viewer import Viewer
+
+    v = Viewer("127.0.0.1", 0)
+    v.start()
+    port = v.port
+    with urllib.request.urlopen(v.origin() + "/", timeout=10) as r:
+        assert r.status == 200
+    v.stop()
+    assert not v.running
+    with socket.socket() as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 0)
+        s.bind(("127.0.0.1", port))  # free again
+    with pytest.raises(OSError):
+        urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=2)
+
+
+def _wait(pred, timeout=15.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        out = pred()
+        if out:
+            return out
+        time.sleep(0.05)
+    raise AssertionError("timed out")
+
+
+def test_headless_client_gets_its_token_scene(viewer):
+    """A websocket client on /page/<token> gets a per-client scene of the token's scenario, and a
+    later scenario change for the token rebuilds that client's nodes."""
+    from app.viewer import HeadlessClient
+
+    token = "pagetoken-" + "a" * 12
+    viewer.set_scene(token, "paper-printed", {"speed_rpm": 800.0})
+    ws = viewer.page_url(token).split("websocket=", 1)[1]
+    with HeadlessClient(ws) as client:
+        s = _wait(lambda: [s for s in viewer.sessions() if s["token"] == token and s["revision"]])[0]
+        assert set(s["nodes"]) == MACHINE_NODES | MATERIAL_NODES
+        assert s["preset"] == "paper-printed"
+        session = viewer.session(s["client_id"])
+        before = session.handles["/main/structure"].points.copy()
+        frames = _wait(lambda: viewer.session(s["client_id"]).frames_sent >= 10 and
+                       viewer.session(s["client_id"]).frames_sent)
+        assert frames >= 10 and client.messages > 0
+        # the nodes are client-scoped: not in the shared scene
+        assert "/main/structure" not in viewer._server.scene._handle_from_node_name
+        t0 = time.monotonic()
+        out = viewer.set_scene(token, "paper-printed", {"arc_radius_m": 12.0}, exaggeration=30, with_impact=False)
+        assert time.monotonic() - t0 < 1.0
+        assert out["clients"] == 1
+        session = viewer.session(s["client_id"])
+        assert session.scene.revision == out["revision"]
+        assert session.exaggeration == 30 and session.with_impact is False
+        after = session.handles["/main/structure"].points
+        assert after.shape != before.shape or not np.allclose(after, before)
+        assert session.gui["exaggeration"].value == 30
+        # a page with another token is untouched
+        other = "othertoken-1234"
+        with HeadlessClient(viewer.page_url(other).split("websocket=", 1)[1]):
+            o = _wait(lambda: [x for x in viewer.sessions() if x["token"] == other and x["revision"] is not None
+                               or x["token"] == other and x["preset"]])[0]
+            assert o["preset"] == "paper-calibrated"  # the default scene
+    _wait(lambda: not [x for x in viewer.sessions() if x["token"] in (token, other)])
+
+
+def test_gui_controls_drive_the_session(viewer):
+    from app.viewer import HeadlessClient
+
+    token = "guicontrols-123"
+    with HeadlessClient(viewer.page_url(token).split("websocket=", 1)[1]):
+        s = _wait(lambda: [x for x in viewer.sessions() if x["token"] == token and x["preset"]])[0]
+        session = viewer.session(s["client_id"])
+        g = session.gui
+        g["particles"].value = 60
+        assert session.particles.count == 60
+        assert session.handles["/material/trajectories"].points.shape[0] == 60 * scene3d.TRAJECTORY_SEGMENTS
+        g["play"].value = False
+        t = session.t
+        time.sleep(0.3)
+        assert session.t == t
+        g["play"].value = True
+        _wait(lambda: session.t > t)
+        g["speed"].value = 0.5
+        assert session.speed == 0.5
+        g["with_impact"].value = False
+        assert session.with_impact is False
+        session.start_transient(0.5)
+        assert session.transient is not None
+        assert session.info()["transient"] is True
+
+
+def test_set_scene_validation(viewer):
+    from pydantic import ValidationError
+
+    with pytest.raises(ValueError):
+        viewer.set_scene("bad token!", None, {})
+    with pytest.raises(ValidationError):
+        viewer.set_scene("validtoken-1", None, {"arc_radius_m": -1.0})
+    out = viewer.set_scene("validtoken-1", None, {})
+    assert viewer.scene_state("validtoken-1")["revision"] == out["revision"]
+    assert viewer.scene_state("neverseen-123") is None
+
+
+def test_route(tmp_path):
+    from fastapi.testclient import TestClient
+
+    from app.main import create_app
+    from app.settings import Settings
+    from app.viewer import viewer_router
+
+    app = create_app(Settings(data_dir=tmp_path, viewer_port=0))
+    if not any(getattr(r, "path", None) == "/api/viewer/scene" for r in app.routes):
+        app.include_router(viewer_router(app.state.viewer))
+    with TestClient(app) as http:
+        info = http.get("/api/viewer").json()
+        assert info["enabled"] and info["port"] > 0
+        token = info["token"]
+        r = http.post("/api/viewer/scene", json={"token": token, "preset": "paper-printed",
+                                                 "params": {"speed_rpm": 700.0}, "exaggeration": 12})
+        assert r.status_code == 200, r.text
+        body = r.json()
+        assert body["token"] == token and body["summary"]["speed_rpm"] == 700.0
+        state = http.get(f"/api/viewer/scene/{token}").json()
+        assert state["revision"] == body["revision"] and state["exaggeration"] == 12
+        bad = http.post("/api/viewer/scene", json={"token": token, "params": {"arc_angle_deg": 200.0}})
+        assert bad.status_code == 422 and bad.json()["detail"][0]["field"] == "arc_angle_deg"
+        assert http.post("/api/viewer/scene", json={"token": "no", "params": {}}).status_code == 422
+        assert http.post("/api/viewer/scene", json={"token": token, "preset": "nope"}).status_code == 422
+        assert http.get("/api/viewer/scene/unknowntoken-1").status_code == 404
+        csp = http.get("/api/viewer").headers["content-security-policy"]
+        assert f"frame-src 'self' http://127.0.0.1:{info['port']}" in csp
