@@ -24,6 +24,7 @@ from core.study import iter_study
 from core.transient import from_rest
 
 from . import schemas as S
+from .schemas import ScenarioRequest
 from .errors import field_errors
 from .serialize import (MM_PER_M, NotFinite, design_checks_json, ensure_finite, hz, series_json, solve_json,
                         sweep_block_json)

@@ -147,6 +147,84 @@ def cmd_springs(args: argparse.Namespace) -> int:
     return 0
 
 
+def parse_study(args: argparse.Namespace):
+    """A StudySpec from --grid / --mc flags."""
+    from .studies import StudySpec
+
+    def split(item: str, flag: str) -> tuple[str, list[str]]:
+        if "=" not in item:
+            raise BadInput(f"{flag} expects FIELD=..., got {item!r}")
+        name, spec = item.split("=", 1)
+        return name.strip(), spec.split(":")
+
+    try:
+        if args.grid:
+            axes = []
+            for item in args.grid:
+                name, parts = split(item, "--grid")
+                if len(parts) != 3:
+                    raise BadInput(f"--grid {name}: expected MIN:MAX:N")
+                axes.append({"field": name, "min": float(parts[0]), "max": float(parts[1]), "n": int(parts[2])})
+            return StudySpec(preset=args.preset, params=parse_overrides(args.set or []), kind="grid", grid=axes)
+        fields = []
+        for item in args.mc or []:
+            name, parts = split(item, "--mc")
+            if parts[0] == "uniform" and len(parts) == 3:
+                fields.append({"field": name, "dist": "uniform", "low": float(parts[1]), "high": float(parts[2])})
+            elif parts[0] == "normal" and len(parts) in (3, 5):
+                f = {"field": name, "dist": "normal", "mean": float(parts[1]), "std": float(parts[2])}
+                if len(parts) == 5:
+                    f.update(low=float(parts[3]), high=float(parts[4]))
+                fields.append(f)
+            else:
+                raise BadInput(f"--mc {name}: expected uniform:LOW:HIGH or normal:MEAN:STD[:LOW:HIGH]")
+        if not fields:
+            raise BadInput("give --grid FIELD=MIN:MAX:N (1-3 times) or --mc FIELD=DIST:... (1 or more)")
+        return StudySpec(preset=args.preset, params=parse_overrides(args.set or []), kind="monte_carlo",
+                         monte_carlo={"n": args.n, "seed": args.seed, "fields": fields})
+    except ValidationError as exc:
+        raise BadInput(validation_message(exc)) from None
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    """Grid or Monte Carlo study; in-process, or on Dask with --dask ADDRESS|local."""
+    import os
+
+    from core.designspace import METRICS, percentiles, run_dask, run_local
+
+    from .api import ApiError, scenario_of
+    from .studies import samples_of
+
+    spec = parse_study(args)
+    try:
+        scenario, _ = scenario_of(spec)
+        samples = samples_of(spec)
+    except ApiError as exc:
+        raise BadInput(exc.message) from None
+    address = args.dask or os.environ.get("FLIPFLOW_DASK_SCHEDULER")
+    base = scenario.model_dump()
+    metrics = run_dask(base, samples, address) if address else run_local(base, samples, threads=1)
+    if args.csv:
+        with open(args.csv, "w", newline="") as fh:
+            writer = csv.writer(fh)
+            names = list(samples[0])
+            writer.writerow(names + list(METRICS))
+            for sample, row in zip(samples, metrics.tolist()):
+                writer.writerow([sample[n] for n in names] + row)
+        print(f"wrote {len(samples)} samples to {args.csv}")
+    table = {m: percentiles(metrics[:, j]) for j, m in enumerate(METRICS)}
+    if args.json:
+        print(json.dumps({"samples": len(samples), "executor": address or "local", "percentiles": table}))
+        return 0
+    print(f"{len(samples)} samples ({'dask ' + address if address else 'in-process'}); SI units: m, rad")
+    print(f"{'metric':<24}" + "".join(f"{k:>13}" for k in next(iter(table.values()))))
+    for m, row in table.items():
+        print(f"{m:<24}" + "".join(f"{v:>13.5g}" if v is not None else f"{'n/a':>13}" for v in row.values()))
+    return 0
+
+
 def cmd_serve(args: argparse.Namespace) -> int:
     from .main import serve
 
@@ -184,6 +262,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--count", type=int, default=1, help="number of springs in parallel")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_springs)
+    p = sub.add_parser("study", help="design-space study: a 1-3 field grid or Monte Carlo samples")
+    add_scenario_args(p)
+    p.add_argument("--grid", action="append", metavar="FIELD=MIN:MAX:N", help="a grid axis (1-3 times)")
+    p.add_argument("--mc", action="append", metavar="FIELD=uniform:LOW:HIGH|normal:MEAN:STD[:LOW:HIGH]",
+                   help="a sampled field (Monte Carlo)")
+    p.add_argument("--n", type=int, default=1000, help="Monte Carlo samples")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--dask", metavar="ADDRESS", default=None,
+                   help="run on this Dask scheduler ('local' starts a LocalCluster); default: in-process")
+    p.add_argument("--csv", metavar="FILE", help="write every sample and its metrics here")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_study)
     p = sub.add_parser("serve", help="start the web dashboard and API")
     p.add_argument("--host", default=None, help="bind address (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=None, help="port (default 8000)")

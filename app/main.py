@@ -14,6 +14,7 @@ from fastapi.staticfiles import StaticFiles
 
 from .api import ApiError, HeavyGate, build_router, error_response
 from .report import report_router
+from .studies import study_router
 from .serialize import NotFinite
 from .settings import Settings
 from .store import ScenarioStore
@@ -100,6 +101,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     app.include_router(build_router(store, gate, viewer_info))
     app.include_router(report_router())
+    app.include_router(study_router(store))
 
     @app.exception_handler(ApiError)
     async def _api_error(request: Request, exc: ApiError) -> JSONResponse:

@@ -75,10 +75,16 @@ def test_bounds_accepted_and_just_outside_rejected(field):
 
 
 @pytest.mark.parametrize("field", sorted(RANGES))
-@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, "abc", None])
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, "abc", None, True, "1.0", [1.0]])
 def test_non_finite_and_non_numbers_rejected(field, bad):
+    """NaN/inf are refused (allow_inf_nan=False); numbers must be numbers (strict: no "1.0", no
+    bool)."""
     errs = errors_for({**base_dict(), field: bad})
     assert any(e["loc"] == (field,) for e in errs)
+
+
+def test_integers_are_numbers():
+    assert resolve(None, {"speed_rpm": 800}).speed_rpm == 800.0
 
 
 def test_unknown_field_rejected():

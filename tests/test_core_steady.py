@@ -347,3 +347,61 @@ def test_paper_studies_values():
     assert fx[0] < fx[1] < fx[2]
     with pytest.raises(ValidationError):
         run_study(base, "binding_coefficient", [0.5, 1.5])
+
+
+# ---------------------------------------------------------------- refusals (MODEL.md s.7)
+
+
+def test_random_valid_scenarios_give_finite_results_or_a_named_refusal():
+    """'A valid input whose result is not finite ... is refused with the reason, never returned
+    as NaN' (MODEL.md s.7); a self-consistent feedback that does not converge is an error naming
+    the frequency (s.3)."""
+    from core.harmonic import ModelNotFinite
+    from core.impact import QuadratureTooLarge
+    from core.scenario import NUMERIC_FIELDS, field_range
+    from core.steady import FeedbackNotConverged
+
+    def finite(o):
+        if isinstance(o, dict):
+            return all(finite(v) for v in o.values())
+        if isinstance(o, list):
+            return all(finite(v) for v in o)
+        return not isinstance(o, float) or math.isfinite(o)
+
+    rng = np.random.default_rng(7)
+    outcomes = {"ok": 0, "refused": 0}
+    for _ in range(40):
+        v = {}
+        for name in NUMERIC_FIELDS:
+            lo, hi = field_range(name)
+            v[name] = float(np.exp(rng.uniform(math.log(max(lo, 1e-2)), math.log(hi)))) \
+                if hi / max(lo, 1e-2) > 1e3 else float(rng.uniform(lo, hi))
+        v["centroid_angle_deg"] = float(rng.uniform(0, v["arc_angle_deg"]))
+        v["impact_feedback"] = str(rng.choice(["none", "self_consistent"]))
+        try:
+            d = FlipFlowModel(resolve(None, v)).run_solve().to_dict()
+        except FeedbackNotConverged as exc:
+            assert "Hz" in str(exc)
+            outcomes["refused"] += 1
+            continue
+        except (ModelNotFinite, QuadratureTooLarge) as exc:
+            assert str(exc)
+            outcomes["refused"] += 1
+            continue
+        assert finite(d), v
+        outcomes["ok"] += 1
+    assert outcomes["ok"] >= 20
+
+
+def test_undamped_resonance_is_refused():
+    """Zero damping with ω exactly at the φ natural frequency sqrt(k1y l2²/J1): ModelNotFinite."""
+    from core.harmonic import ModelNotFinite
+
+    s = resolve("paper-calibrated")
+    w = math.sqrt(s.k1y_N_per_m * s.l2_m**2 / s.J1_kg_m2)
+    zero = {f: 0.0 for f in ("c1x_N_s_per_m", "c1y_N_s_per_m", "c2x_N_s_per_m", "c2y_N_s_per_m",
+                             "c3x_N_s_per_m")}
+    model = FlipFlowModel(resolve("paper-calibrated", {**zero, "speed_rpm": w * 60 / (2 * math.pi)}))
+    assert model.machine.omega == w
+    with pytest.raises(ModelNotFinite):
+        model.run_solve()

@@ -119,6 +119,13 @@ EXPECTED_NODES = {"/main", "/main/structure", "/floating", "/floating/structure"
                   "/material/trajectories", "/main/exciter_0/rotor", "/main/exciter_1/rotor"}
 
 
+SEEN_OBSERVER = """() => { window.__seen = {}; new MutationObserver(() => {
+    const text = document.body.innerText;
+    for (const key of ['paper-printed', 'paper-calibrated'])
+        if (!(key in window.__seen) && text.includes(key)) window.__seen[key] = Date.now();
+}).observe(document.body, {subtree: true, childList: true, characterData: true}); }"""
+
+
 def _open(browser, url: str):
     page = browser.new_page(viewport={"width": 1100, "height": 760})
     errors: list[str] = []
@@ -180,8 +187,10 @@ def test_scenario_change_reaches_only_its_page(app_server, browser):
         before_a = viewer.session(sa["client_id"]).handles["/main/structure"].points.copy()
         before_b = viewer.session(sb["client_id"]).handles["/main/structure"].points.copy()
         pa.get_by_text("paper-calibrated").first.wait_for(timeout=30_000)
+        pa.evaluate(SEEN_OBSERVER)
 
         t0 = time.monotonic()
+        posted_ms = time.time() * 1e3
         status, body = app_server.post("/api/viewer/scene", {
             "token": a["token"], "preset": "paper-printed", "params": {"arc_radius_m": 7.5}, "with_impact": False})
         assert status == 200, body
@@ -196,8 +205,14 @@ def test_scenario_change_reaches_only_its_page(app_server, browser):
         after_a = sess.handles["/main/structure"].points
         assert after_a.shape != before_a.shape or not np.allclose(after_a, before_a)
         assert sess.with_impact is False and sess.scene.preset == "paper-printed"
-        # ... and in the page: its control panel now describes the new scenario
-        pa.get_by_text("paper-printed").first.wait_for(timeout=10_000)
+        # ... and in the page: its control panel now describes the new scenario. The time is taken in
+        # the page (a MutationObserver), not by Playwright's polling. Headless chromium renders with
+        # SwiftShader on the CPU, so on a loaded machine the page itself may lag; 1 s is the target,
+        # the assertion allows for a busy test machine.
+        pa.wait_for_function("() => window.__seen && window.__seen['paper-printed']", timeout=30_000)
+        page_ms = pa.evaluate("() => window.__seen['paper-printed']") - posted_ms
+        print(f"scenario change visible in the page after {page_ms:.0f} ms")
+        assert page_ms < 5_000
         # the other page keeps its scene
         other = viewer.session(sb["client_id"])
         assert other.scene.preset == "paper-calibrated"

@@ -1,10 +1,11 @@
 // HTTP helpers for the flipflow API: JSON calls with field errors, NDJSON streams, cancellation.
 
 export class ApiError extends Error {
-  constructor(status, message, detail) {
+  constructor(status, message, detail, retryAfterS = null) {
     super(message);
     this.status = status;
     this.detail = detail || [];
+    this.retryAfterS = retryAfterS; // seconds from a Retry-After header (503 busy), else null
   }
 }
 
@@ -12,7 +13,8 @@ async function errorOf(resp) {
   let body = null;
   try { body = await resp.json(); } catch (_) { /* not JSON */ }
   const message = (body && body.message) || `${resp.status} ${resp.statusText}`;
-  return new ApiError(resp.status, message, body && body.detail);
+  const retry = Number(resp.headers.get('retry-after'));
+  return new ApiError(resp.status, message, body && body.detail, Number.isFinite(retry) && retry > 0 ? retry : null);
 }
 
 export async function getJSON(url, signal) {

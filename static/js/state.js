@@ -8,6 +8,14 @@ export const DEFAULT_VIEW = {
   sweep: { f_min_hz: 1, f_max_hz: 30, n_points: 300, with_impact: true, logy: true, quantity: 'amplitude' },
   time: { duration_s: 5, samples_per_period: 64 },
   study: { field: 'material_mass_kg', values: [5000, 6000, 7000], f_min_hz: 1, f_max_hz: 30, n_points: 150, ran: false, logy: true },
+  // design checks (sent with every /api/solve); use_spring_h: take h from the spring designer
+  checks: { resonance_margin: 0.1, rubber_height_m: 0.04, allowed_shear_strain: 0.5, allowed_compression_strain: 0.15, use_spring_h: false },
+  // operating window (/api/window); amplitudes 0-peak in mm as the API takes them
+  window: { f_min_hz: 5, f_max_hz: 25, n_points: 81, main_amplitude_min_mm: 2, main_amplitude_max_mm: 6, relative_amplitude_max_mm: 5,
+    resonance_margin: 0.1, ran: false },
+  runup: { direction: 'up', ramp_time_s: 8, settle_time_s: 1, with_impact: false, points: 2000, ran: false },
+  // rubber-spring designer (/api/springs); material: 'modulus' (E, G) or 'shore' (hardness)
+  springs: { a_mm: 240, b_mm: 80, h_mm: 40, count: 12, material: 'modulus', E_MPa: 1.8, G_MPa: 0.6, shore_hs: 50 },
   collapsed: [],
   caseA: null,
 };

@@ -1,0 +1,206 @@
+"""Design-space studies at scale: grids of 2-3 fields and Monte Carlo samples.
+
+Every sample is one scenario (the base with some fields changed) and gives the
+headline figures with impact at its operating speed. Samples are evaluated in
+chunks by a pure, picklable function (`evaluate_chunk`), so the same study runs
+in-process or on a Dask cluster with identical numbers.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import threading
+from dataclasses import dataclass
+from typing import Any, Callable, Iterator, Literal
+
+import numpy as np
+from pydantic import ValidationError
+
+from .matrices import DOFS
+from .model import FlipFlowModel
+from .modal import undamped_modes
+from .scenario import NUMERIC_FIELDS, Scenario, field_range
+
+STUDY_HARMONICS = 256
+STUDY_UPSAMPLING = 4
+
+METRICS = (
+    tuple(f"amplitude_with_{d}" for d in DOFS)
+    + tuple(f"amplitude_without_{d}" for d in DOFS)
+    + tuple(f"change_{d}" for d in DOFS)
+    + ("Fx_max_over_P", "Fy_max_over_P", "resonance_margin_min")
+)
+METRIC_UNITS = {**{f"amplitude_with_{d}": ("rad" if d == "phi" else "m") for d in DOFS},
+                **{f"amplitude_without_{d}": ("rad" if d == "phi" else "m") for d in DOFS},
+                **{f"change_{d}": "-" for d in DOFS},
+                "Fx_max_over_P": "-", "Fy_max_over_P": "-", "resonance_margin_min": "-"}
+
+
+class StudyCancelled(Exception):
+    """The study was cancelled before it finished."""
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """A sampled field: uniform on [low, high], or normal(mean, std) truncated to [low, high]."""
+
+    field: str
+    kind: Literal["uniform", "normal"]
+    low: float
+    high: float
+    mean: float | None = None
+    std: float | None = None
+
+
+def grid_samples(axes: list[tuple[str, list[float]]]) -> list[dict[str, float]]:
+    """Cartesian product of 1-3 fields' values; the first field varies slowest."""
+    names = [a[0] for a in axes]
+    return [dict(zip(names, map(float, combo))) for combo in itertools.product(*[a[1] for a in axes])]
+
+
+def monte_carlo_samples(dists: list[Distribution], n: int, seed: int) -> list[dict[str, float]]:
+    """n samples; normal draws outside [low, high] are drawn again (truncated normal)."""
+    rng = np.random.default_rng(seed)
+    columns = {}
+    for d in dists:
+        if d.kind == "uniform":
+            columns[d.field] = rng.uniform(d.low, d.high, n)
+        else:
+            col = rng.normal(d.mean, d.std, n)
+            bad = (col < d.low) | (col > d.high)
+            for _ in range(1000):
+                if not bad.any():
+                    break
+                col[bad] = rng.normal(d.mean, d.std, int(bad.sum()))
+                bad = (col < d.low) | (col > d.high)
+            columns[d.field] = np.clip(col, d.low, d.high)
+    return [{f: float(columns[f][i]) for f in columns} for i in range(n)]
+
+
+def default_bounds(field: str) -> tuple[float, float]:
+    return field_range(field)
+
+
+def headline(scenario: Scenario) -> np.ndarray:
+    """The METRICS of one scenario (SI), computed at its operating speed with impact."""
+    model = FlipFlowModel(scenario)
+    st = model.steady_solver.solve(model.machine.omega, harmonics=STUDY_HARMONICS)
+    with_ = st.with_impact.stats(STUDY_UPSAMPLING)
+    amp_with = np.array([with_[d].amplitude for d in DOFS])
+    amp_without = np.abs(st.without_impact.harmonics[1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        change = np.where(amp_without > 0, amp_with / amp_without - 1, np.nan)
+    f = st.impact.forces
+    wn, _ = undamped_modes(model.matrices)
+    w = st.omega
+    margin = min(abs(n - k * w) / (k * w) for n in wn for k in (1, 2, 3))
+    return np.concatenate([amp_with, amp_without, change,
+                           [np.max(np.abs(f.Fx)) / st.P, np.max(np.abs(f.Fy)) / st.P, margin]])
+
+
+def evaluate_chunk(base: dict[str, Any], overrides: list[dict[str, float]]) -> np.ndarray:
+    """METRICS for each override of the base params, shape (n, len(METRICS)); NaN rows for invalid samples.
+
+    Module-level and pure so that Dask can ship it to workers.
+    """
+    out = np.full((len(overrides), len(METRICS)), np.nan)
+    for i, o in enumerate(overrides):
+        try:
+            out[i] = headline(Scenario.model_validate({**base, **o}))
+        except (ValidationError, ValueError):
+            pass
+    return out
+
+
+@dataclass
+class Progress:
+    done: int
+    total: int
+
+
+def chunked(items: list, size: int) -> list[list]:
+    return [items[i:i + size] for i in range(0, len(items), size)]
+
+
+def run_local(base: dict[str, Any], samples: list[dict[str, float]], chunk_size: int = 64,
+              on_chunk: Callable[[int, np.ndarray], None] | None = None,
+              cancel: threading.Event | None = None, threads: int = 2) -> np.ndarray:
+    """Evaluate in-process; chunks run in `threads` threads (the numba kernel releases the GIL)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    chunks = chunked(samples, chunk_size)
+    out = np.empty((len(samples), len(METRICS)))
+    with ThreadPoolExecutor(max(threads, 1)) as pool:
+        futures = {}
+        for k, ch in enumerate(chunks):
+            futures[k] = pool.submit(_guarded_chunk, base, ch, cancel)
+        for k in range(len(chunks)):
+            res = futures[k].result()
+            if res is None:
+                for f in futures.values():
+                    f.cancel()
+                raise StudyCancelled()
+            out[k * chunk_size:k * chunk_size + len(res)] = res
+            if on_chunk:
+                on_chunk(k * chunk_size, res)
+    return out
+
+
+def _guarded_chunk(base, chunk, cancel):
+    if cancel is not None and cancel.is_set():
+        return None
+    return evaluate_chunk(base, chunk)
+
+
+def run_dask(base: dict[str, Any], samples: list[dict[str, float]], address: str, chunk_size: int = 64,
+             on_chunk: Callable[[int, np.ndarray], None] | None = None,
+             cancel: threading.Event | None = None) -> np.ndarray:
+    """Evaluate on a Dask distributed cluster at `address` ("local": a 2-worker LocalCluster)."""
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) \
+        if address == "local" else None
+    client = Client(cluster if cluster is not None else address)
+    try:
+        chunks = chunked(samples, chunk_size)
+        futures = [client.submit(evaluate_chunk, base, ch, pure=True) for ch in chunks]
+        index = {f.key: k for k, f in enumerate(futures)}
+        out = np.empty((len(samples), len(METRICS)))
+        for fut in as_completed(futures):
+            if cancel is not None and cancel.is_set():
+                client.cancel(futures)
+                raise StudyCancelled()
+            k = index[fut.key]
+            res = fut.result()
+            out[k * chunk_size:k * chunk_size + len(res)] = res
+            if on_chunk:
+                on_chunk(k * chunk_size, res)
+        return out
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def percentiles(values: np.ndarray, qs: tuple[float, ...] = (1, 5, 50, 95, 99)) -> dict[str, float | None]:
+    v = values[np.isfinite(values)]
+    if v.size == 0:
+        return {f"p{q:g}": None for q in qs}
+    return {f"p{q:g}": float(np.percentile(v, q)) for q in qs}
+
+
+def validate_fields(fields: list[str]) -> None:
+    for f in fields:
+        if f not in NUMERIC_FIELDS:
+            raise ValueError(f"{f!r} is not a numeric scenario field")
+
+
+def sample_count_limit(n: int, limit: int) -> None:
+    if n > limit:
+        raise ValueError(f"{n} samples exceed the limit of {limit}")
+
+
+def iter_metric_rows(results: np.ndarray) -> Iterator[dict[str, float | None]]:
+    for row in results:
+        yield {m: (float(v) if math.isfinite(v) else None) for m, v in zip(METRICS, row)}

@@ -1,0 +1,196 @@
+// Tables of the design tools beyond the paper: resonance margins and indicators (design_checks of
+// /api/solve), the operating-window summary, run-up peaks and the rubber-spring designer.
+// Every number cell keeps the raw API value in data-raw (SI-ish API units), the text follows the unit toggles.
+
+import { DOFS, DOF_LABEL, fmtKN, fmtNum, fmtPct } from './units.js';
+
+const esc = (s) => String(s).replace(/[&<>"]/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;' }[c]));
+const attrs = (a) => Object.entries(a).map(([k, v]) => ` data-${k}="${esc(v)}"`).join('');
+const td = (text, a = {}, cls = '') => `<td${cls ? ` class="${cls}"` : ''}${attrs(a)}>${esc(text)}</td>`;
+const badge = (ok, okText = 'ok', badText = 'exceeded') =>
+  `<span class="chk-badge ${ok ? 'ok' : 'bad'}">${ok ? okText : badText}</span>`;
+const HARM = { 1: '1×', 2: '2×', 3: '3×' };
+
+/** design_checks.warnings not already said by the solve warnings (those add ": resonance risk" to the same text) */
+export function mergeWarnings(solveWarnings, checkWarnings) {
+  const out = [...(solveWarnings || [])];
+  for (const w of checkWarnings || []) if (!out.some((s) => s === w || s.startsWith(w))) out.push(w);
+  return out;
+}
+
+/** every mode against 1×, 2×, 3× the operating speed; flagged rows highlighted */
+export function renderResonance(root, dc, units) {
+  const m = dc.limits.resonance_margin;
+  const pct = `±${fmtNum(m * 100, 4)} %`;
+  let html = '<table class="grid resonance" id="resonance-table"><thead><tr><th>mode</th><th>dominant</th>' +
+    `<th>f<sub>n</sub> [${units.freqLabel}]</th><th>vs</th><th>k·n [${units.freqLabel}]</th><th>(f<sub>n</sub> − k·n)/(k·n)</th><th>status</th></tr></thead><tbody>`;
+  for (const r of dc.resonance_margins) {
+    const first = r.harmonic === 1;
+    html += `<tr class="${r.flagged ? 'flagged' : ''}${first ? ' first' : ''}" data-mode="${r.mode}" data-harmonic="${r.harmonic}" data-flagged="${r.flagged}">` +
+      (first ? `<th scope="row">${r.mode}</th>` : '<th scope="row"></th>') +
+      `<td class="dom">${first ? esc(DOF_LABEL[r.dominant_dof] || r.dominant_dof) : ''}</td>` +
+      td(first ? units.fmtFreq(r.natural_frequency_hz) : '', { q: 'fn', raw: r.natural_frequency_hz }) +
+      `<td class="dom">${HARM[r.harmonic] || `${r.harmonic}×`}</td>` +
+      td(units.fmtFreq(r.excitation_frequency_hz), { q: 'excitation', raw: r.excitation_frequency_hz }) +
+      td(fmtPct(r.relative_distance, 1), { q: 'distance', raw: r.relative_distance }, r.flagged ? 'hot' : '') +
+      `<td class="st">${r.flagged ? `<span class="chk-badge bad">within ${pct}</span>` : '<span class="chk-badge clear">clear</span>'}</td></tr>`;
+  }
+  html += '</tbody></table>';
+  html += `<div class="tnote">undamped natural frequencies f<sub>n</sub> against the operating speed n and its 2nd and 3rd harmonic (the impact force is not sinusoidal); flagged when |distance| &lt; ${pct}.</div>`;
+  root.innerHTML = html;
+}
+
+/** machine index, panel acceleration, relative stroke, rubber strains, transmitted force, isolation ratio */
+export function renderIndicators(root, dc, units) {
+  const mi = dc.machine_index, rs = dc.relative_stroke, ss = dc.spring_strain, tf = dc.transmitted_force, lim = dc.limits;
+  const L = units.lenLabel;
+  const len = (mm) => units.fmtDisp('x1', mm * units.lenFactor);
+  const row = (key, label, value, unit, raw, limit = '', status = '', title = '') =>
+    `<tr data-key="${key}"${title ? ` title="${esc(title)}"` : ''}><th scope="row">${label}</th>` +
+    td(value, { key, raw }) + `<td class="u">${unit}</td><td class="lim">${limit}</td><td class="st">${status}</td></tr>`;
+  let html = '<table class="grid indicators" id="indicators-table"><thead><tr><th>indicator</th><th>value</th><th>unit</th><th>allowed</th><th>status</th></tr></thead><tbody>';
+  html += row('machine_index', 'machine index K = A·ω²/g', mi.K.toFixed(3), '–', mi.K, '', '', 'throw number of the main frame along the excitation line');
+  html += row('amplitude', 'A, main frame along the excitation line (0-pk)', len(mi.amplitude_mm), L, mi.amplitude_mm, '', '',
+    'amplitude of x1·cos β + y1·sin β, with impact');
+  html += row('panel_accel_g', 'panel acceleration T/g', fmtNum(mi.panel_accel_g, 4), 'g', mi.panel_accel_g);
+  html += row('x2_pp', 'relative stroke x₂ (p-p)', len(rs.x2_pp_mm), L, rs.x2_pp_mm, '', '', 'floating frame relative to the main frame, peak-to-peak');
+  html += row('y2_pp', 'relative stroke y₂ (p-p)', len(rs.y2_pp_mm), L, rs.y2_pp_mm);
+  html += row('shear', 'rubber shear strain x₂/h', ss.shear.toFixed(3), '–', ss.shear, fmtNum(lim.allowed_shear_strain), badge(ss.shear_ok),
+    `x2 amplitude / h, h = ${fmtNum(lim.rubber_height_m * 1000)} mm`);
+  html += row('compression', 'rubber compression strain y₂/h', ss.compression.toFixed(3), '–', ss.compression, fmtNum(lim.allowed_compression_strain),
+    badge(ss.compression_ok), `y2 amplitude / h, h = ${fmtNum(lim.rubber_height_m * 1000)} mm`);
+  html += row('isolation_ratio', 'isolation ratio max|F<sub>tr</sub> − mean|/P', tf.isolation_ratio.toFixed(4), '–', tf.isolation_ratio, '', '',
+    'dynamic force of the isolation springs on the foundation relative to the excitation force');
+  html += '</tbody></table>';
+  html += '<table class="grid transmitted" id="transmitted-table"><thead><tr><th rowspan="2">side</th><th colspan="2">horizontal [kN]</th><th colspan="2">vertical [kN]</th></tr>' +
+    '<tr><th>amplitude</th><th>mean</th><th>amplitude</th><th>mean</th></tr></thead><tbody>';
+  for (const s of tf.sides) {
+    html += `<tr data-side="${esc(s.side)}"><th scope="row">${esc(s.side)}${s.side === 'feed' ? ' (+l₂)' : s.side === 'discharge' ? ' (−l₂)' : ''}</th>` +
+      ['horizontal_amplitude_N', 'horizontal_mean_N', 'vertical_amplitude_N', 'vertical_mean_N'].map((k) => td(fmtKN(s[k], 2), { side: s.side, q: k, raw: s[k] })).join('') + '</tr>';
+  }
+  html += '</tbody></table>';
+  html += `<div class="tnote">transmitted force = force of the isolation springs (k₁, c₁) on the foundation per side, screen axes, with impact; amplitude 0-peak, mean over one period. Strains use h = ${fmtNum(lim.rubber_height_m * 1000)} mm.</div>`;
+  root.innerHTML = html;
+}
+
+/** one-line verdict above the tables */
+export function checksSummary(dc) {
+  const n = dc.resonance_margins.filter((r) => r.flagged).length;
+  const ss = dc.spring_strain;
+  const parts = [];
+  parts.push(n ? `<span class="chk-badge bad">${n} resonance${n > 1 ? 's' : ''} within ±${fmtNum(dc.limits.resonance_margin * 100, 4)} %</span>`
+    : '<span class="chk-badge ok">no resonance within the margin</span>');
+  parts.push(ss.shear_ok ? '<span class="chk-badge ok">shear strain ok</span>' : '<span class="chk-badge bad">shear strain exceeded</span>');
+  parts.push(ss.compression_ok ? '<span class="chk-badge ok">compression strain ok</span>' : '<span class="chk-badge bad">compression strain exceeded</span>');
+  parts.push(`<span class="muted">K = ${dc.machine_index.K.toFixed(2)}</span>`);
+  return parts.join(' ');
+}
+
+/** CSV of the design checks (API units) */
+export function checksCSV(dc) {
+  const rows = ['# resonance margins', 'mode,dominant_dof,natural_frequency_hz,harmonic,excitation_frequency_hz,relative_distance,flagged'];
+  for (const r of dc.resonance_margins) rows.push([r.mode, r.dominant_dof, r.natural_frequency_hz, r.harmonic, r.excitation_frequency_hz, r.relative_distance, r.flagged].join(','));
+  rows.push('# indicators', 'quantity,value,unit');
+  const mi = dc.machine_index, rs = dc.relative_stroke, ss = dc.spring_strain, tf = dc.transmitted_force;
+  for (const [k, v, u] of [['machine_index_K', mi.K, '-'], ['amplitude_excitation_line_0pk', mi.amplitude_mm, 'mm'], ['panel_accel', mi.panel_accel_g, 'g'],
+    ['stroke_x2_pp', rs.x2_pp_mm, 'mm'], ['stroke_y2_pp', rs.y2_pp_mm, 'mm'], ['shear_strain', ss.shear, '-'], ['shear_ok', ss.shear_ok, ''],
+    ['compression_strain', ss.compression, '-'], ['compression_ok', ss.compression_ok, ''], ['isolation_ratio', tf.isolation_ratio, '-']]) rows.push(`${k},${v},${u}`);
+  rows.push('# transmitted force [N]', 'side,horizontal_amplitude_N,horizontal_mean_N,vertical_amplitude_N,vertical_mean_N');
+  for (const s of tf.sides) rows.push([s.side, s.horizontal_amplitude_N, s.horizontal_mean_N, s.vertical_amplitude_N, s.vertical_mean_N].join(','));
+  const l = dc.limits;
+  rows.push('# limits', `resonance_margin,${l.resonance_margin}`, `rubber_height_m,${l.rubber_height_m}`,
+    `allowed_shear_strain,${l.allowed_shear_strain}`, `allowed_compression_strain,${l.allowed_compression_strain}`);
+  return rows.join('\n') + '\n';
+}
+
+/** contiguous runs of true in flags: [[i0, i1], ...] (inclusive) */
+export function runsOf(flags) {
+  const out = [];
+  let start = null;
+  flags.forEach((f, i) => {
+    if (f && start === null) start = i;
+    if (!f && start !== null) { out.push([start, i - 1]); start = null; }
+  });
+  if (start !== null) out.push([start, flags.length - 1]);
+  return out;
+}
+
+/** operating-window verdict: recommended speed and the admissible ranges */
+export function windowSummary(win, units) {
+  if (!win) return '';
+  const runs = runsOf(win.inside);
+  const range = ([a, b]) => (a === b ? units.fmtFreq(win.f_hz[a]) : `${units.fmtFreq(win.f_hz[a])} – ${units.fmtFreq(win.f_hz[b])}`);
+  if (win.recommended_hz === null) return '<span class="chk-badge bad">no admissible speed in the scanned range</span> <span class="muted">widen the amplitude band, the speed range or lower the resonance margin</span>';
+  const rec = units.freq === 'rpm' ? `${fmtNum(win.recommended_rpm, 6)} rpm` : `${units.fmtFreq(win.recommended_hz)} Hz`;
+  return `<span class="rec" id="window-recommended" data-raw-rpm="${win.recommended_rpm}" data-raw-hz="${win.recommended_hz}">recommended: <b>${rec}</b></span>` +
+    `<span class="muted">admissible ${units.freqLabel}: ${runs.map(range).join(', ')}</span>`;
+}
+
+export function windowCSV(win) {
+  const rows = ['f_hz,speed_rpm,main_amplitude_mm,relative_amplitude_mm,resonance_clear,inside'];
+  win.f_hz.forEach((f, i) => rows.push([f, f * 60, win.main_amplitude_mm[i], win.relative_amplitude_mm[i], win.resonance_clear[i], win.inside[i]].join(',')));
+  rows.push(`# recommended_hz,${win.recommended_hz ?? ''}`, `# recommended_rpm,${win.recommended_rpm ?? ''}`);
+  return rows.join('\n') + '\n';
+}
+
+/** the speed (rpm) at the largest |value| of a series */
+function speedAtPeak(values, speedRpm) {
+  let k = 0;
+  values.forEach((v, i) => { if (Math.abs(v) > Math.abs(values[k])) k = i; });
+  return speedRpm[k];
+}
+
+/** peak |q| per DOF over the run and the speed where it occurs; peak vertical transmitted force */
+export function renderRunupPeaks(root, ru, units) {
+  if (!ru) { root.innerHTML = '<div class="muted pad">Set the ramp and run.</div>'; return; }
+  const fq = (rpm) => units.fmtFreq(rpm / 60);
+  let html = `<table class="grid runup-peaks" id="runup-peaks"><thead><tr><th>DOF</th><th>unit</th><th>max |q|</th><th>at speed [${units.freqLabel}]</th></tr></thead><tbody>`;
+  for (const d of DOFS) {
+    html += `<tr data-dof="${d}"><th scope="row">${DOF_LABEL[d]}</th><td class="u">${units.dispUnit(d)}</td>` +
+      td(units.fmtDisp(d, units.disp(d, ru.peak_amplitude[d])), { dof: d, q: 'peak', raw: ru.peak_amplitude[d] }) +
+      td(fq(ru.peak_speed_rpm[d]), { dof: d, q: 'speed', raw: ru.peak_speed_rpm[d] }) + '</tr>';
+  }
+  const atF = speedAtPeak(ru.transmitted_vertical_N, ru.speed_rpm);
+  html += `<tr data-dof="force" class="sepline"><th scope="row">F<sub>tr,y</sub></th><td class="u">kN</td>` +
+    td(fmtKN(ru.peak_transmitted_vertical_N, 1), { q: 'peak_force', raw: ru.peak_transmitted_vertical_N }) +
+    td(fq(atF), { q: 'force_speed', raw: atF }) + '</tr>';
+  html += '</tbody></table>';
+  html += `<div class="tnote">max |q| over the whole run (displacement from the static position, not an amplitude); F<sub>tr,y</sub> = total vertical force of the isolation springs k₁y·y₁ + c₁y·ẏ₁. ${ru.direction === 'up' ? 'Run-up 0 → n' : 'Run-down n → 0'}, ${ru.with_impact ? 'with the quasi-steady impact force' : 'without impact'}.</div>`;
+  root.innerHTML = html;
+}
+
+/** the spring designer's result next to the paper's printed values and the scenario's current k2x, k2y */
+export function renderSprings(root, sp, params) {
+  if (!sp) { root.innerHTML = ''; return; }
+  const pp = sp.paper_printed;
+  const rows = [
+    ['E_MPa', 'E, tensile modulus', fmtNum(sp.E_MPa, 5), 'MPa', '', ''],
+    ['G_MPa', 'G, shear modulus', fmtNum(sp.G_MPa, 5), 'MPa', '', ''],
+    ['shape_coefficient_q', 'q, shear shape coefficient (eq 3)', sp.shape_coefficient_q.toFixed(4), '–', '', ''],
+    ['area_ratio_phi', 'φ, loaded / free area (eq 7)', sp.area_ratio_phi.toFixed(4), '–', '', ''],
+    ['compression_factor_K', 'K, compression shape factor (eq 6)', sp.compression_factor_K.toFixed(4), '–', '', ''],
+    ['kx_one_kN_per_m', 'K<sub>x</sub>, one spring, shear (eq 4)', sp.kx_one_kN_per_m.toFixed(2), 'kN/m', pp.kx_one_kN_per_m, ''],
+    ['ky_one_kN_per_m', 'K<sub>y</sub>, one spring, compression (eq 9)', sp.ky_one_kN_per_m.toFixed(1), 'kN/m', pp.ky_one_kN_per_m, ''],
+    ['ratio_ky_over_kx', 'K<sub>y</sub> / K<sub>x</sub>', sp.ratio_ky_over_kx.toFixed(3), '–', pp.ratio_ky_over_kx, ''],
+    ['count', 'n, springs in parallel', String(sp.count), '', '', ''],
+    ['k2x_N_per_m', 'k<sub>2x</sub> = n·K<sub>x</sub>', fmtNum(sp.k2x_N_per_m, 5), 'N/m', '', params ? params.k2x_N_per_m : ''],
+    ['k2y_N_per_m', 'k<sub>2y</sub> = n·K<sub>y</sub>', fmtNum(sp.k2y_N_per_m, 5), 'N/m', '', params ? params.k2y_N_per_m : ''],
+  ];
+  let html = '<table class="grid springs" id="springs-table"><thead><tr><th>quantity</th><th>eqs 1–9</th><th>unit</th><th>paper prints</th><th>scenario now</th></tr></thead><tbody>';
+  for (const [key, label, text, unit, paper, now] of rows) {
+    const same = now !== '' && Math.abs(now - sp[key]) <= 1e-9 * Math.abs(now);
+    html += `<tr data-key="${key}"><th scope="row">${label}</th>` + td(text, { key, raw: sp[key] }) + `<td class="u">${unit}</td>` +
+      td(paper === '' ? '' : fmtNum(paper, 6), paper === '' ? {} : { key, q: 'paper', raw: paper }, 'paper') +
+      td(now === '' ? '' : fmtNum(now, 5), now === '' ? {} : { key, q: 'scenario', raw: now }, same ? 'same' : '') + '</tr>';
+  }
+  html += '</tbody></table>';
+  html += '<div class="tnote">K<sub>x</sub>, K<sub>y</sub> from eqs 3–9 at zero pre-compression; the paper prints 296.68 kN/m, 2529.2 kN/m and 8.525 for a = 240, b = 80, h = 40 mm, E = 1.8, G = 0.6 MPa, which no reading of eqs 3–9 reproduces (MODEL.md §7).</div>';
+  root.innerHTML = html;
+}
+
+export function springsCSV(sp) {
+  const keys = ['E_MPa', 'G_MPa', 'shape_coefficient_q', 'area_ratio_phi', 'compression_factor_K', 'kx_one_kN_per_m', 'ky_one_kN_per_m',
+    'ratio_ky_over_kx', 'count', 'k2x_N_per_m', 'k2y_N_per_m'];
+  const rows = ['quantity,value,paper_printed', ...keys.map((k) => `${k},${sp[k]},${sp.paper_printed[k] ?? ''}`)];
+  return rows.join('\n') + '\n';
+}
