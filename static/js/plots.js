@@ -188,7 +188,7 @@ function freqMarkers(layout, natHz, opHz, units, nAxes, label = true) {
 }
 
 /** amplitude–frequency curves of x1, y1, x2, y2 (Figs 14-16) */
-export function plotSweep(div, sw, units, swA, settings) {
+export function plotSweep(div, sw, units, swA, settings, win = null) {
   const offset = settings.quantity === 'offset';
   const extract = (s) => (s && s.f_hz && s.f_hz.length ? s : null);
   const cases = casesFor(sw, swA, extract).filter((c) => !(offset && c.kind === 'without_impact'));
@@ -206,6 +206,119 @@ export function plotSweep(div, sw, units, swA, settings) {
   const range = [units.freq_(settings.f_min_hz), units.freq_(settings.f_max_hz)];
   for (let i = 1; i <= 4; i++) layout[`xaxis${ax(i)}`].range = range;
   freqMarkers(layout, sw && sw.natural_frequencies_hz, sw && sw.operating_frequency_hz, units, 4);
+  if (win) for (let i = 1; i <= 4; i++) layout.shapes.push(...bands(win.f_hz, win.inside, units, `x${ax(i)}`, `y${ax(i)} domain`, WINDOW_FILL, 'window'));
+  return Plotly.react(div, traces, layout, CONFIG);
+}
+
+const WINDOW_FILL = 'rgba(46,125,50,0.11)';
+const RESONANCE_FILL = 'rgba(141,110,99,0.17)';
+const LIMIT_COLOR = '#ef6c00';
+const REC_COLOR = '#6a1b9a';
+
+/** shaded x-bands where flags[i] is true; each run is widened by half a grid step on both sides (clipped to the grid) */
+function bands(fHz, flags, units, xref, yref, fill, name) {
+  const out = [];
+  const n = fHz.length;
+  const step = n > 1 ? (fHz[n - 1] - fHz[0]) / (n - 1) : 0;
+  let start = null;
+  for (let i = 0; i <= n; i++) {
+    const on = i < n && flags[i];
+    if (on && start === null) start = i;
+    if (!on && start !== null) {
+      const x0 = Math.max(fHz[0], fHz[start] - step / 2), x1 = Math.min(fHz[n - 1], fHz[i - 1] + step / 2);
+      out.push({ type: 'rect', xref, yref, x0: units.freq_(x0), x1: units.freq_(x1), y0: 0, y1: 1, fillcolor: fill, line: { width: 0 },
+        layer: 'below', name });
+      start = null;
+    }
+  }
+  return out;
+}
+
+/** operating window: main-frame amplitude along the excitation line and relative amplitude vs speed, limits, window, resonance zones */
+export function plotWindow(div, win, units, limits, opHz) {
+  const f = (win && win.f_hz) || [];
+  const x = f.map((v) => units.freq_(v));
+  const L = units.lenLabel;
+  const q = `${units.ampShort}`;
+  const amp = (v) => units.ampl('x1', v);
+  const xl = `${units.freq === 'rpm' ? 'n' : 'f'} [${units.freqLabel}]`;
+  const traces = [
+    { ...line(x, (win ? win.main_amplitude_mm : []).map(amp), { name: 'A, main frame along the excitation line (with impact)', color: COLORS.without, width: 1.7, ya: 1,
+      meta: { x: xl, y: `A ${q} [${L}]`, series: 'main frame A' }, uid: 'window-main' }), mode: 'lines+markers', marker: { size: 3 } },
+    { ...line(x, (win ? win.relative_amplitude_mm : []).map(amp), { name: 'max(x₂, y₂), floating frame relative (with impact)', color: COLORS.with, width: 1.7, ya: 2,
+      meta: { x: xl, y: `max(x2, y2) ${q} [${L}]`, series: 'relative amplitude' }, uid: 'window-rel' }), mode: 'lines+markers', marker: { size: 3 } },
+  ];
+  const layout = stackedLayout(2, [`A ${q} [${L}]`, `max(x₂, y₂) ${q} [${L}]`], `${units.freq === 'rpm' ? 'speed n' : 'frequency f'} [${units.freqLabel}]`,
+    `window-${units.len}-${units.freq}-${units.amp}`);
+  layout.hovermode = 'x unified';
+  const shapes = [];
+  const annotations = [];
+  if (win && f.length) {
+    layout.xaxis.range = [x[0], x[x.length - 1]];
+    for (const [xa, ya] of [['x', 'y domain'], ['x', 'y2 domain']]) {
+      shapes.push(...bands(f, win.resonance_clear.map((c) => !c), units, xa, ya, RESONANCE_FILL, 'resonance'));
+      shapes.push(...bands(f, win.inside, units, xa, ya, WINDOW_FILL, 'window'));
+    }
+    const hline = (y, ya, text) => {
+      shapes.push({ type: 'line', xref: 'x domain', yref: ya, x0: 0, x1: 1, y0: y, y1: y, line: { color: LIMIT_COLOR, width: 1.3, dash: 'dash' }, name: 'limit' });
+      annotations.push({ xref: 'x domain', yref: ya, x: 1, y, xanchor: 'right', yanchor: 'bottom', text, showarrow: false, font: { size: 9, color: LIMIT_COLOR } });
+    };
+    hline(amp(limits.main_amplitude_min_mm), 'y', `A min ${units.fmtDisp('x1', amp(limits.main_amplitude_min_mm))}`);
+    hline(amp(limits.main_amplitude_max_mm), 'y', `A max ${units.fmtDisp('x1', amp(limits.main_amplitude_max_mm))}`);
+    hline(amp(limits.relative_amplitude_max_mm), 'y2', `limit ${units.fmtDisp('x2', amp(limits.relative_amplitude_max_mm))}`);
+    const vline = (hz, color, dash, width, text, y) => {
+      for (const ya of ['y domain', 'y2 domain']) shapes.push({ type: 'line', xref: 'x', yref: ya, x0: units.freq_(hz), x1: units.freq_(hz), y0: 0, y1: 1, line: { color, width, dash } });
+      annotations.push({ xref: 'x', yref: 'y domain', x: units.freq_(hz), y, yanchor: 'bottom', xanchor: 'left', text, showarrow: false, font: { size: 9.5, color } });
+    };
+    if (opHz) vline(opHz, COLORS.op, 'solid', 1.3, ` n = ${units.fmtFreq(opHz)}`, 0.9);
+    if (win.recommended_hz !== null) vline(win.recommended_hz, REC_COLOR, 'dashdot', 1.8, ` recommended ${units.fmtFreq(win.recommended_hz)} ${units.freqLabel}`, 1.0);
+    // a y range that keeps the limit lines in view
+    const top = (arr, lim) => Math.max(...arr.map(amp), ...lim.map(amp)) * 1.08;
+    layout.yaxis.range = [0, top(win.main_amplitude_mm, [limits.main_amplitude_max_mm])];
+    layout.yaxis2.range = [0, top(win.relative_amplitude_mm, [limits.relative_amplitude_max_mm])];
+  }
+  layout.shapes = shapes;
+  layout.annotations = annotations;
+  return Plotly.react(div, traces, layout, CONFIG);
+}
+
+/** run-up / run-down: speed, x1, y1, x2, y2, phi and the vertical transmitted force vs time */
+export function plotRunup(div, ru, units, natHz) {
+  const t = (ru && ru.t_s) || [];
+  const rows = [
+    { key: 'speed', title: `${units.freq === 'rpm' ? 'n' : 'f'} [${units.freqLabel}]`, plain: `speed [${units.freqLabel}]`, w: 0.55,
+      y: ru ? ru.speed_rpm.map((r) => units.freq_(r / 60)) : [], color: COLORS.op },
+    ...DOFS.map((d) => ({ key: d, title: `${DOF_LABEL[d]} [${units.dispUnit(d)}]`, plain: `${d} [${units.dispUnit(d)}]`, w: 1,
+      y: ru ? ru.series[seriesKey(d)].map((v) => units.disp(d, v)) : [], color: ru && ru.with_impact ? COLORS.with : COLORS.without })),
+    { key: 'Ftr', title: 'F<sub>tr,y</sub> [kN]', plain: 'Ftr,y [kN]', w: 0.8, y: ru ? ru.transmitted_vertical_N.map((v) => v / 1000) : [], color: '#4e342e' },
+  ];
+  const n = rows.length;
+  const gap = 0.018;
+  const total = rows.reduce((a, r) => a + r.w, 0);
+  const layout = baseLayout({ uirevision: `runup-${units.len}-${units.freq}`, showlegend: false, hovermode: 'x unified' });
+  let top = 1;
+  const usable = 1 - gap * (n - 1);
+  const traces = rows.map((r, i) => {
+    const h = usable * r.w / total;
+    layout[`yaxis${ax(i + 1)}`] = { ...AXIS, domain: [Math.max(0, top - h), top], anchor: 'x', title: { text: r.title, font: { size: 10 }, standoff: 4 } };
+    top -= h + gap;
+    return line(t, r.y, { name: r.plain, color: r.color, width: 1.1, ya: i + 1, meta: { x: 't [s]', y: r.plain, series: r.key }, uid: `runup-${r.key}` });
+  });
+  layout.xaxis = { ...AXIS, anchor: `y${ax(n)}`, title: { text: 't [s]', font: { size: 10 }, standoff: 2 }, ...(t.length ? { range: [t[0], t[t.length - 1]] } : {}) };
+  const shapes = [], annotations = [];
+  if (ru && t.length) {
+    // where the speed passes the natural frequencies
+    (natHz || []).forEach((fn, k) => {
+      const rpm = fn * 60;
+      const i = ru.speed_rpm.findIndex((v, j) => j > 0 && (ru.speed_rpm[j - 1] - rpm) * (v - rpm) <= 0 && ru.speed_rpm[j - 1] !== v);
+      if (i < 0) return;
+      for (let r = 1; r <= n; r++) shapes.push({ type: 'line', xref: 'x', yref: `y${ax(r)} domain`, x0: t[i], x1: t[i], y0: 0, y1: 1, line: { color: COLORS.nat, width: 1, dash: 'dot' } });
+      annotations.push({ xref: 'x', yref: 'y domain', x: t[i], y: 1, yanchor: 'bottom', text: `f${k + 1}`, showarrow: false, font: { size: 9, color: COLORS.nat } });
+    });
+  }
+  layout.shapes = shapes;
+  layout.annotations = annotations;
+  layout.margin = { ...layout.margin, t: 16 };
   return Plotly.react(div, traces, layout, CONFIG);
 }
 

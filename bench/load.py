@@ -1,0 +1,156 @@
+"""Load test on loopback: concurrent clients mixing solve, sweep, study, time and scenario calls.
+
+Run: python bench/load.py [--clients 16] [--seconds 60] [--url http://127.0.0.1:PORT]
+Without --url it starts its own server on a free loopback port. Bounded in count
+and time; stops by itself. Reports requests/s, p50/p99 latency, the share of
+503s (with Retry-After, under deliberate saturation: not an error), errors (any
+other 5xx, a timeout, a reset connection or a wrong result) and the server's
+memory growth.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import random
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import httpx
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from app.serialize import solve_json  # noqa: E402
+from core.model import FlipFlowModel  # noqa: E402
+from core.scenario import resolve  # noqa: E402
+
+SOLVE_VARIANTS = [{}, {"material_mass_kg": 5000.0}, {"binding_coefficient": 0.3}, {"speed_rpm": 900.0}]
+MAX_REQUESTS_PER_CLIENT = 100_000
+
+
+def expected_solutions() -> list[float]:
+    """x2 amplitude with impact [mm] of each solve variant, from the core directly."""
+    return [solve_json(FlipFlowModel(resolve(None, v)).run_solve(), "paper-calibrated")["with_impact"]["x2"]["amplitude_mm"]
+            for v in SOLVE_VARIANTS]
+
+
+@dataclass
+class Tally:
+    latencies: list[float] = field(default_factory=list)
+    ok: int = 0
+    busy: int = 0
+    errors: list[str] = field(default_factory=list)
+    lock: threading.Lock = field(default_factory=threading.Lock)
+
+    def record(self, dt: float, status: str, detail: str = "") -> None:
+        with self.lock:
+            self.latencies.append(dt)
+            if status == "ok":
+                self.ok += 1
+            elif status == "busy":
+                self.busy += 1
+            else:
+                self.errors.append(detail)
+
+
+def one_call(c: httpx.Client, rng: random.Random, expected: list[float]) -> tuple[str, str]:
+    kind = rng.choices(["solve", "sweep", "study", "time", "scenario"], weights=[6, 2, 1, 1, 2])[0]
+    if kind == "solve":
+        i = rng.randrange(len(SOLVE_VARIANTS))
+        r = c.post("/api/solve", json={"params": SOLVE_VARIANTS[i]})
+        if r.status_code == 200:
+            got = r.json()["with_impact"]["x2"]["amplitude_mm"]
+            return ("ok", "") if abs(got - expected[i]) <= 1e-9 * abs(expected[i]) else ("error", "wrong solve result")
+    elif kind == "scenario":
+        title = f"load {rng.random()}"
+        r = c.post("/api/scenarios", json={"title": title})
+        if r.status_code == 200:
+            back = c.get(f"/api/scenarios/{r.json()['id']}")
+            return ("ok", "") if back.status_code == 200 and back.json()["title"] == title else ("error", "lost scenario")
+    else:
+        body = {"sweep": ("/api/sweep", {"n_points": 60, "block": 20}),
+                "study": ("/api/study", {"field": "binding_coefficient", "values": [0.2, 0.3], "n_points": 20}),
+                "time": ("/api/time", {"duration_s": 2.0, "samples_per_period": 32})}[kind]
+        with c.stream("POST", body[0], json=body[1]) as r:
+            if r.status_code == 200:
+                lines = [l for l in r.iter_lines() if l]
+                last = json.loads(lines[-1]) if lines else {}
+                return ("ok", "") if last.get("done") else ("error", f"{kind} stream ended early: {last}")
+            r.read()
+    if r.status_code == 503 and "retry-after" in r.headers:
+        return "busy", ""
+    return "error", f"{kind}: HTTP {r.status_code}"
+
+
+def client_loop(base: str, seconds: float, seed: int, expected: list[float], tally: Tally) -> None:
+    rng = random.Random(seed)
+    deadline = time.monotonic() + seconds
+    with httpx.Client(base_url=base, timeout=60) as c:
+        for _ in range(MAX_REQUESTS_PER_CLIENT):
+            if time.monotonic() >= deadline:
+                return
+            t = time.perf_counter()
+            try:
+                status, detail = one_call(c, rng, expected)
+            except (httpx.TimeoutException, httpx.TransportError) as exc:
+                status, detail = "error", f"{type(exc).__name__}: {exc}"
+            tally.record(time.perf_counter() - t, status, detail)
+
+
+def rss_kib(pid: int) -> int:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1])
+    return 0
+
+
+def run_load(base: str, clients: int, seconds: float, server_pid: int | None = None) -> dict:
+    expected = expected_solutions()
+    with httpx.Client(base_url=base, timeout=60) as c:  # warm up the server's compiled kernels
+        c.post("/api/solve", json={})
+    rss0 = rss_kib(server_pid) if server_pid else 0
+    tally = Tally()
+    threads = [threading.Thread(target=client_loop, args=(base, seconds, k, expected, tally)) for k in range(clients)]
+    t0 = time.perf_counter()
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(seconds + 120)
+    wall = time.perf_counter() - t0
+    lat = sorted(tally.latencies) or [0.0]
+    rss1 = rss_kib(server_pid) if server_pid else 0
+    n = len(tally.latencies)
+    return {
+        "clients": clients, "seconds": round(wall, 2), "requests": n, "requests_per_s": n / wall,
+        "p50_ms": 1e3 * lat[len(lat) // 2], "p99_ms": 1e3 * lat[min(len(lat) - 1, int(0.99 * len(lat)))],
+        "share_503": tally.busy / max(n, 1), "errors": len(tally.errors), "error_samples": tally.errors[:5],
+        "rss_start_MiB": rss0 / 1024, "rss_end_MiB": rss1 / 1024,
+        "memory_growth": (rss1 - rss0) / rss0 if rss0 else None,
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--clients", type=int, default=16)
+    ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--url", default=None)
+    args = ap.parse_args()
+    if args.url:
+        print(json.dumps(run_load(args.url, args.clients, args.seconds), indent=1))
+        return
+    from tests.servers import RunningServer
+
+    with tempfile.TemporaryDirectory() as d:
+        server = RunningServer(Path(d)).start()
+        try:
+            print(json.dumps(run_load(server.base, args.clients, args.seconds, server.proc.pid), indent=1))
+        finally:
+            server.stop()
+
+
+if __name__ == "__main__":
+    main()
