@@ -15,6 +15,7 @@ from fastapi.staticfiles import StaticFiles
 from .api import ApiError, HeavyGate, build_router, error_response
 from .report import report_router
 from .studies import study_router
+from .viewer import Viewer, viewer_router
 from .serialize import NotFinite
 from .settings import Settings
 from .store import ScenarioStore
@@ -100,6 +101,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return viewer.info() if viewer is not None else {"enabled": False}
 
     app.include_router(build_router(store, gate, viewer_info))
+    if viewer is not None:
+        app.include_router(viewer_router(viewer))
     app.include_router(report_router())
     app.include_router(study_router(store))
 
@@ -155,14 +158,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     return app
 
 
-def _make_viewer(settings: Settings):
-    if not settings.viewer_enabled:
-        return None
-    try:
-        from .viewer import Viewer
-    except ImportError:
-        return None
-    return Viewer(settings.viewer_host, settings.viewer_port)
+def _make_viewer(settings: Settings) -> Viewer | None:
+    return Viewer(settings.viewer_host, settings.viewer_port) if settings.viewer_enabled else None
 
 
 def serve(host: str | None = None, port: int | None = None, data_dir: str | None = None,
