@@ -199,7 +199,7 @@ def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[[]
         freqs = frequency_grid(req.f_min_hz, req.f_max_hz, req.n_points)
 
         def lines() -> Iterator[dict[str, Any]]:
-            model = FlipFlowModel(scenario)
+            model = FlipFlowModel(scenario, req.samples_per_period)
             for block in model.iter_sweep(2 * math.pi * freqs, req.block, req.with_impact):
                 yield sweep_block_json(block)
             yield {"done": True, "natural_frequencies_hz": hz(model.run_modal().natural_frequencies_rad_s).tolist(),
@@ -299,7 +299,7 @@ def time_lines(scenario: Scenario, req: S.TimeRequest) -> Iterator[dict[str, Any
     st = model.run_steady_state()
     without = from_rest(model.matrices, st.without_impact, req.duration_s, req.samples_per_period)
     with_ = from_rest(model.matrices, st.with_impact, req.duration_s, req.samples_per_period)
-    yield ensure_finite({"kind": "meta", "n_points": int(without.t.size), "dt_s": float(without.t[1] - without.t[0]),
+    yield ensure_finite({"kind": "meta", "n_points": int(without.t.size), "dt_s": st.with_impact.period / req.samples_per_period,
                          "duration_s": req.duration_s, "period_s": st.with_impact.period})
     for start in range(0, without.t.size, req.chunk_points):
         sl = slice(start, start + req.chunk_points)

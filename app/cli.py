@@ -95,7 +95,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if not (0 < args.f_min < args.f_max <= 200) or not (2 <= args.points <= 2000):
         raise BadInput("need 0 < --f-min < --f-max <= 200 Hz and 2 <= --points <= 2000")
     freqs = np.linspace(args.f_min, args.f_max, args.points)
-    sweep = FlipFlowModel(scenario).run_sweep(2 * np.pi * freqs, with_impact=not args.no_impact)
+    if args.samples not in (512, 1024, 2048, 4096):
+        raise BadInput("--samples: one of 512, 1024, 2048, 4096")
+    sweep = FlipFlowModel(scenario, args.samples).run_sweep(2 * np.pi * freqs, with_impact=not args.no_impact)
     header = ["f_hz"] + [f"{d}_{'rad' if d == 'phi' else 'mm'}_without" for d in DOFS]
     cols = [hz(sweep.omega)] + [sweep.amplitude_without[i] * (1 if d == "phi" else MM_PER_M) for i, d in enumerate(DOFS)]
     if sweep.amplitude_with is not None:
@@ -250,6 +252,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--f-max", type=float, default=30.0, help="highest frequency [Hz]")
     p.add_argument("--points", type=int, default=200)
     p.add_argument("--no-impact", action="store_true", help="only the curves without impact")
+    p.add_argument("--samples", type=int, default=2048, help="launch times per period (2048: reference)")
     p.add_argument("--csv", metavar="FILE", help="write CSV here (default: stdout)")
     p.set_defaults(func=cmd_sweep)
     p = sub.add_parser("springs", help="rubber shear-spring stiffness (eqs 1-9)")

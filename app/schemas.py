@@ -48,8 +48,8 @@ class WindowRequest(ScenarioRequest):
 
 
 class RunUpRequest(ScenarioRequest):
-    ramp_time_s: float = Field(8.0, gt=0.1, le=60)
-    settle_time_s: float = Field(1.0, ge=0, le=30)
+    ramp_time_s: float = Field(8.0, gt=0.1, le=30)
+    settle_time_s: float = Field(1.0, ge=0, le=10)
     direction: Literal["up", "down"] = "up"
     with_impact: bool = False
     points: int = Field(2000, ge=100, le=20_000)
@@ -61,6 +61,9 @@ class SweepRequest(ScenarioRequest):
     n_points: int = Field(200, ge=2, le=MAX_SWEEP_POINTS)
     with_impact: bool = True
     block: int = Field(20, ge=1, le=200, description="frequencies per NDJSON line")
+    samples_per_period: Literal[512, 1024, 2048] = Field(
+        2048, description="launch times per period: 2048 is the reference resolution; 1024 (1.5e-4 relative) "
+                          "and 512 (1e-3) are faster for interactive use")
 
 
 class TimeRequest(ScenarioRequest):

@@ -22,6 +22,7 @@ from .api import ApiError, ScenarioRequest, scenario_of, unprocessable
 from .store import SCHEMA_VERSION, ScenarioStore, canonical_json, scenario_id
 
 MAX_SAMPLES = 20_000
+MAX_RUNNING = 2  # studies computing at once; more answer 503
 STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
@@ -165,6 +166,9 @@ def study_router(store: ScenarioStore) -> APIRouter:
         address = os.environ.get("FLIPFLOW_DASK_SCHEDULER") or None
         active = runs.get(sid)
         if studies.get(sid) is None and (active is None or active.status in ("cancelled", "failed")):
+            if sum(r.status == "running" for r in runs.values()) >= MAX_RUNNING:
+                raise ApiError(503, "two studies are already running; retry when one has finished",
+                               headers={"Retry-After": "5"})
             run = StudyRun(sid, len(samples))
             runs[sid] = run
             threading.Thread(target=execute, args=(run, {**payload, "executor_address": address},

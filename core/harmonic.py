@@ -50,6 +50,17 @@ class FrequencyResponse:
             )
         return X
 
+    def solve_many(self, Omega: np.ndarray, F: np.ndarray) -> np.ndarray:
+        """X̂ (S, H, n) for forces F (S, H, n) at Omega (S, H): many frequency sets at once."""
+        if not self._use_modal:
+            return np.stack([self.solve(o, f) for o, f in zip(Omega, F)])
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            X = ((F @ self._W) / (1j * Omega[..., None] - self._lam)) @ self._U
+        if not np.isfinite(X).all():
+            raise ModelNotFinite("the response is not finite: an undamped natural frequency coincides with "
+                                 "a harmonic of the operating speed")
+        return X
+
     def _direct(self, Omega: np.ndarray, F: np.ndarray) -> np.ndarray:
         sm = self.sm
         D = sm.K[None] - (Omega**2)[:, None, None] * sm.M[None] + 1j * Omega[:, None, None] * sm.C[None]

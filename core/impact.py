@@ -30,7 +30,7 @@ from .si import G_M_S2, Machine
 MAX_NODES_PER_PANEL = 256
 GL_SIZES = np.array(list(range(2, 33, 2)) + list(range(40, 129, 8)) + list(range(144, 257, 16)))
 MAX_PANELS_PER_LAUNCH = 200  # beyond this the arc integral is refused as unresolvable
-QUADRATURE_DIGITS = 13.0  # target: relative error about 10^-13 per panel
+QUADRATURE_DIGITS = 11.0  # target: relative error about 10^-11 per panel
 
 
 def _gauss_legendre_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -221,6 +221,15 @@ def _arc_integrals(tau, omega, B, T, t1, beta, gamma, delta, R, R1, sigma1, g,
         out[i, 5] = panels
 
 
+@numba.njit(cache=True, nogil=True)
+def _arc_integrals_many(tau, omega, B, T, t1, beta, gamma, delta, R, R1, sigma1, g,
+                        gl_x, gl_w, row_for_n, max_panels, out):
+    """`_arc_integrals` for several frequencies: tau (F, N), omega/B/T/t1 (F,), out (F, N, 6)."""
+    for f in range(tau.shape[0]):
+        _arc_integrals(tau[f], omega[f], B[f], T[f], t1[f], beta, gamma, delta, R, R1, sigma1, g,
+                       gl_x, gl_w, row_for_n, max_panels, out[f])
+
+
 @dataclass(frozen=True)
 class ImpactForces:
     """Impact force and moment per sample time (eqs 37-40), absolute and screen axes."""
@@ -259,3 +268,34 @@ def impact_forces(tau: np.ndarray, p: ImpactInputs) -> ImpactForces:
     Fx, Fy = to_screen_axes(Fx1, Fy1, p.gamma)
     return ImpactForces(Fx1, Fy1, Mx1, My1, Fx, Fy, Mx1 + My1,
                         out[:, _FRACTION], out[:, _PANELS])
+
+
+def impact_screen_forces_many(tau: np.ndarray, omega: np.ndarray, B: np.ndarray, T: np.ndarray, t1: np.ndarray,
+                              p: ImpactInputs, threads: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """F_x, F_y, M1 (each (F, N)) for F frequencies at once; geometry and mass from `p`.
+
+    Frequencies are split over `threads` threads (the kernel releases the GIL).
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    tau = np.ascontiguousarray(tau, dtype=float)
+    out = np.empty(tau.shape + (6,))
+    parts = np.array_split(np.arange(tau.shape[0]), max(1, min(threads, tau.shape[0])))
+
+    def run(idx: np.ndarray) -> None:
+        if idx.size:
+            sl = slice(int(idx[0]), int(idx[-1]) + 1)
+            _arc_integrals_many(tau[sl], omega[sl], B[sl], T[sl], t1[sl], p.beta, p.gamma, p.delta, p.R, p.R1,
+                                p.sigma1, p.g, GL_NODES, GL_WEIGHTS, GL_ROW_FOR_N, MAX_PANELS_PER_LAUNCH, out[sl])
+
+    if len(parts) == 1:
+        run(parts[0])
+    else:
+        with ThreadPoolExecutor(len(parts)) as pool:
+            list(pool.map(run, parts))
+    if np.any(out[..., _PANELS] > MAX_PANELS_PER_LAUNCH):
+        raise QuadratureTooLarge("the flight phase ω·t2 spans more quadrature panels than allowed; "
+                                 "the impact force cannot be resolved")
+    coef = p.coefficient
+    Fx, Fy = to_screen_axes(coef * out[..., _FX1], coef * out[..., _FY1], p.gamma)
+    return Fx, Fy, coef * (out[..., _MX1] + out[..., _MY1])

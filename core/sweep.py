@@ -7,18 +7,20 @@ The matrices are decomposed once for the whole sweep.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from concurrent.futures import ThreadPoolExecutor
-from typing import Iterator
+import math
 import os
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import Iterator
 
 import numpy as np
 
+from .impact import ImpactInputs, impact_screen_forces_many
 from .matrices import DOFS
 from .steady import SteadyStateSolver, motion_phase
 
 SWEEP_HARMONICS = 256  # harmonics kept per frequency: the response falls as k^-3 beyond them
-SWEEP_UPSAMPLING = 4  # extrema on 2·256·4 = 2048 samples: < 1e-6 relative for these smooth responses
+SWEEP_UPSAMPLING = 2  # extrema on 2·256·2 = 1024 samples, refined by a parabola: < 1e-7 relative
 SWEEP_THREADS = min(os.cpu_count() or 1, 4)  # the numba kernel releases the GIL
 
 
@@ -51,8 +53,59 @@ def _solve_one(solver: SteadyStateSolver, omega: float, with_impact: bool):
             [stats[d].offset for d in DOFS], st.B, st.psi)
 
 
+def _eq41_rows(share: float) -> np.ndarray:
+    """Generalized-force rows (x1, y1, x2, y2, φ) as combinations of (F_x, F_y, M1): eq 41."""
+    return np.array([[share, 0, 0], [0, share, 0], [0.5, 0, 0], [0, 0.5, 0], [0, 0, 1.0]])
+
+
+def _batched_block(solver: SteadyStateSolver, omegas: np.ndarray) -> SweepResult:
+    """All frequencies of a block at once: one kernel call (threads), batched FFT, solve and extrema.
+
+    The same steps as `SteadyStateSolver.solve` (impact_feedback `none`), vectorised over ω.
+    """
+    m, n, e = solver.m, solver.n, solver.e
+    P = np.array([m.excitation_force(w) for w in omegas])
+    X1 = solver.fr.solve(omegas, (-1j * P)[:, None] * e[None, :])
+    S = 1j * ((X1[:, 0] + X1[:, 2]) * math.cos(m.beta) + (X1[:, 1] + X1[:, 3]) * math.sin(m.beta))
+    B, psi = np.abs(S), np.angle(S)
+    T, t1 = np.array([m.panel_at(w) for w in omegas]).T
+    tau = np.arange(n)[None, :] * (2 * math.pi / omegas / n)[:, None] + (psi / omegas)[:, None]
+    Fx, Fy, M1 = impact_screen_forces_many(tau, omegas, B, T, t1, ImpactInputs.of(m, float(omegas[0]), 0.0),
+                                           SWEEP_THREADS)
+    H = min(SWEEP_HARMONICS, n // 2)
+    spectra = np.fft.rfft(np.stack([Fx, Fy, M1], axis=1), axis=2)[:, :, :H]  # eq 41's rows are combinations
+    spectra[:, :, 0] = spectra[:, :, 0].real
+    spectra *= np.where(np.arange(H) == 0, 1.0, 2.0) / n
+    share = 1.0 if m.force_split == "lagrange" else 0.5
+    F = np.einsum("fch,rc->fhr", spectra, _eq41_rows(share))
+    F[:, 1] += (-1j * P)[:, None] * e
+    X = solver.fr.solve_many(np.arange(H)[None, :] * omegas[:, None], F)
+    n_up = 2 * H * SWEEP_UPSAMPLING
+    Y = np.zeros((len(omegas), 5, n_up // 2 + 1), dtype=complex)
+    Y[:, :, 0] = n_up * X[:, 0].real
+    Y[:, :, 1:H] = (n_up / 2) * X[:, 1:].transpose(0, 2, 1)
+    q = np.fft.irfft(Y, n=n_up, axis=2)
+    amplitude = (refined_peak(q) + refined_peak(-q)) / 2
+    return SweepResult(omegas, np.abs(X1).T, amplitude.T, X[:, 0].real.T, B, psi)
+
+
+def refined_peak(q: np.ndarray) -> np.ndarray:
+    """Maximum over the last (periodic) axis, refined by the parabola through the top sample and its neighbours."""
+    i = np.argmax(q, axis=-1)[..., None]
+    n = q.shape[-1]
+    y0 = np.take_along_axis(q, (i - 1) % n, -1)[..., 0]
+    y1 = np.take_along_axis(q, i, -1)[..., 0]
+    y2 = np.take_along_axis(q, (i + 1) % n, -1)[..., 0]
+    curvature = y0 - 2 * y1 + y2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        shift = np.where(curvature < 0, 0.5 * (y0 - y2) / curvature, 0.0)
+    return y1 - 0.25 * (y0 - y2) * shift
+
+
 def _solve_block(solver: SteadyStateSolver, omegas: np.ndarray, with_impact: bool,
                  pool: ThreadPoolExecutor | None) -> SweepResult:
+    if with_impact and solver.m.impact_feedback == "none":
+        return _batched_block(solver, np.asarray(omegas, dtype=float))
     rows = list(pool.map(lambda w: _solve_one(solver, float(w), with_impact), omegas)) if pool \
         else [_solve_one(solver, float(w), with_impact) for w in omegas]
     amp_without = np.array([r[0] for r in rows]).T.reshape(5, -1)

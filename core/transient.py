@@ -62,7 +62,7 @@ def from_rest(sm: SystemMatrices, p: PeriodicResponse, duration: float,
               samples_per_period: int = 64) -> TimeResponse:
     """q(t) from rest over `duration` seconds, `samples_per_period` points per excitation period."""
     dt = p.period / samples_per_period
-    n_points = int(math.floor(duration / dt)) + 1
+    n_points = max(int(math.floor(duration / dt)) + 1, 2)
     q_p, v_p = periodic_on_grid(p, samples_per_period, n_points)
     z0 = -np.concatenate([q_p[:, 0], v_p[:, 0]])
     q_h = homogeneous(sm, z0, dt, n_points)

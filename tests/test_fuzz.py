@@ -22,7 +22,8 @@ MAX_EXAMPLES = int(os.environ.get("FLIPFLOW_FUZZ_EXAMPLES", "12"))
 
 @pytest.fixture(scope="module")
 def fuzz_server(tmp_path_factory):
-    srv = RunningServer(tmp_path_factory.mktemp("fuzz-data")).start()
+    srv = RunningServer(tmp_path_factory.mktemp("fuzz-data"),
+                        env={"FLIPFLOW_VIEWER_ENABLED": "true", "FLIPFLOW_VIEWER_PORT": "0"}).start()
     yield srv
     srv.stop()
 
@@ -58,7 +59,9 @@ def operations(base: str):
 
 OPERATIONS = ["GET /healthz", "GET /api/presets", "POST /api/solve", "POST /api/window", "POST /api/runup",
               "POST /api/sweep", "POST /api/time", "POST /api/study", "POST /api/springs", "POST /api/scenarios",
-              "GET /api/scenarios/{sid}", "GET /api/viewer", "GET /api/report"]
+              "GET /api/scenarios/{sid}", "GET /api/viewer", "GET /api/report", "POST /api/studies",
+              "GET /api/studies/{sid}", "GET /api/studies/{sid}/stream", "POST /api/studies/{sid}/cancel",
+              "POST /api/viewer/scene", "GET /api/viewer/scene/{token}"]
 
 
 @pytest.mark.parametrize("label", OPERATIONS)

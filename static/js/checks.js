@@ -121,7 +121,8 @@ export function windowSummary(win, units) {
   const runs = runsOf(win.inside);
   const range = ([a, b]) => (a === b ? units.fmtFreq(win.f_hz[a]) : `${units.fmtFreq(win.f_hz[a])} – ${units.fmtFreq(win.f_hz[b])}`);
   if (win.recommended_hz === null) return '<span class="chk-badge bad">no admissible speed in the scanned range</span> <span class="muted">widen the amplitude band, the speed range or lower the resonance margin</span>';
-  const rec = units.freq === 'rpm' ? `${fmtNum(win.recommended_rpm, 6)} rpm` : `${units.fmtFreq(win.recommended_hz)} Hz`;
+  const rpm = `${fmtNum(win.recommended_rpm, 6)} rpm`;
+  const rec = units.freq === 'rpm' ? rpm : `${units.fmtFreq(win.recommended_hz)} Hz <span class="muted">(${rpm})</span>`;
   return `<span class="rec" id="window-recommended" data-raw-rpm="${win.recommended_rpm}" data-raw-hz="${win.recommended_hz}">recommended: <b>${rec}</b></span>` +
     `<span class="muted">admissible ${units.freqLabel}: ${runs.map(range).join(', ')}</span>`;
 }

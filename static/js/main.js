@@ -4,11 +4,17 @@
 // sent as soon as the previous reply is in) -> headline tables + steady-state plots.
 // Heavy path: once the inputs settle, /api/sweep and /api/time stream (NDJSON) into their plots;
 // every stream is cancelled by a newer one (AbortController) and sequence-checked before drawing.
+// Design tools beyond the paper: the solve carries the design-check inputs (view.checks) and its
+// design_checks feed the "Design checks" tab; /api/window runs with the heavy streams once computed;
+// /api/runup runs on request (seconds; 503 busy answers are retried after Retry-After); /api/springs
+// is cheap and follows its inputs.
 
 import { Channel, getJSON, isAbort, postJSON, postNDJSON } from './api.js';
 import { downloadCSV, downloadJSON, downloadPNG } from './export.js';
 import { ParamPanel } from './params.js';
-import { plotForce, plotPeriod, plotStudy, plotSweep, plotTrajectory, plotTransient } from './plots.js';
+import { checksCSV, checksSummary, mergeWarnings, renderIndicators, renderResonance, renderRunupPeaks, renderSprings, springsCSV,
+  windowCSV, windowSummary } from './checks.js';
+import { plotForce, plotPeriod, plotRunup, plotStudy, plotSweep, plotTrajectory, plotTransient, plotWindow } from './plots.js';
 import { DEFAULT_VIEW, clone, decodeHash, encodeHash, mergeView, paramDiff } from './state.js';
 import { renderDiff, renderHeadline, renderKeyFigures, renderModes, renderWarnings } from './tables.js';
 import { DOFS, DOF_LABEL, LINEAR_DOFS, Units, fmtNum, fmtPct, parseDescription } from './units.js';
@@ -24,19 +30,29 @@ const S = {
   presets: null, byName: {}, fields: {},
   state: { preset: null, params: {}, view: clone(DEFAULT_VIEW) },
   res: null, sweep: null, time: null, study: null,
-  keys: { sweep: null, time: null, study: null },
+  window: null, runup: null, springs: null, // {key, body, res}
+  keys: { sweep: null, time: null, study: null, window: null, runup: null, springs: null },
   caseA: null, // {preset, params, solve, sweep, time, keys}
   dirty: new Set(),
   timing: {},
   inputSeq: 0, inputAt: 0,
 };
 const ch = { solve: new Channel(), sweep: new Channel(), time: new Channel(), study: new Channel(),
+  window: new Channel(), runup: new Channel(), springs: new Channel(),
   solveA: new Channel(), sweepA: new Channel(), timeA: new Channel() };
 let panel;
 
 const units = () => new Units(S.state.view.units);
 const presetParams = (name = S.state.preset) => S.byName[name].params;
 const request = (preset, params) => ({ preset, params: paramDiff(params, presetParams(preset)) });
+
+/** the design-check inputs of /api/solve; h from the spring designer when asked */
+function checksBody() {
+  const c = S.state.view.checks;
+  return { resonance_margin: c.resonance_margin, rubber_height_m: c.use_spring_h ? S.state.view.springs.h_mm / 1000 : c.rubber_height_m,
+    allowed_shear_strain: c.allowed_shear_strain, allowed_compression_strain: c.allowed_compression_strain };
+}
+const solveBody = (preset, params) => ({ ...request(preset, params), checks: checksBody() });
 
 /* ------------------------------------------------------------------ status & errors */
 
@@ -68,9 +84,21 @@ function clearErrors() {
 
 function progress(id, frac, text) {
   const p = $(id);
+  p.classList.remove('busy');
   p.classList.toggle('active', frac !== null && frac < 1);
   p.querySelector('.bar').style.width = `${Math.round(100 * (frac || 0))}%`;
   p.querySelector('.ptext').textContent = text || '';
+}
+
+/** an indeterminate progress bar with a spinner, for single replies that take a while */
+function busy(id, text) {
+  const p = $(id);
+  p.classList.add('busy');
+  const t = p.querySelector('.ptext');
+  t.textContent = '';
+  const s = document.createElement('span');
+  s.className = 'spin';
+  t.append(s, text);
 }
 
 /* ------------------------------------------------------------------ URL state */
@@ -109,7 +137,7 @@ async function runSolve() {
   const t0 = S.inputAt;
   const tk = ch.solve.start();
   solveInFlight = tk;
-  const body = request(S.state.preset, S.state.params);
+  const body = solveBody(S.state.preset, S.state.params);
   try {
     const tReq = performance.now();
     const res = await postJSON('/api/solve', body, tk.signal);
@@ -149,11 +177,17 @@ async function renderSolve() {
   if (!res) return;
   const u = units();
   const t0 = performance.now();
-  renderWarnings($('#warnings'), res.warnings);
+  renderWarnings($('#warnings'), mergeWarnings(res.warnings, res.design_checks && res.design_checks.warnings));
   renderKeyFigures($('#key-figures'), res, u);
   renderHeadline($('#headline'), res, u, S.caseA);
-  renderModes($('#modes'), res, u, S.caseA);
+  renderModes($('#modes'), res, u, S.caseA, res.design_checks ? res.design_checks.limits.resonance_margin : 0.1);
   renderCompare();
+  renderChecks();
+  if (S.springs) { renderSprings($('#springs-out'), S.springs.res, S.state.params); updateSpringsApply(); }
+  updateRunupStale();
+  S.dirty.add('runup');
+  S.dirty.add('window');
+  if (activeTab() === 'window') drawWindow(); // the operating-speed line and the recommended-speed button follow n
   S.timing.tablesMs = performance.now() - t0;
   S.dirty.add('steady');
   const t1 = performance.now();
@@ -199,6 +233,7 @@ function runHeavy() {
   const order = tab === 'transient' ? ['time', 'sweep'] : ['sweep', 'time'];
   for (const k of order) (k === 'sweep' ? ensureSweep : ensureTime)();
   if (tab === 'study' && S.state.view.study.ran) ensureStudy();
+  if (S.state.view.window.ran) ensureWindow();
   if (S.caseA) { ensureSweepA(); ensureTimeA(); }
 }
 
@@ -223,12 +258,18 @@ function enqueueHeavy(channel, run) {
 }
 
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
-/** the server answers 503 when it is busy with other computations: wait and retry */
-async function busyRetry(fn, signal) {
+/**
+ * the server answers 503 when it is busy with other computations: wait and retry;
+ * honourRetryAfter waits as long as its Retry-After header says, onWait(ms, attempt) reports it
+ */
+async function busyRetry(fn, signal, { honourRetryAfter = false, onWait = null } = {}) {
   for (let i = 0; ; i++) {
     try { return await fn(); } catch (err) {
       if (err.status !== 503 || i >= 8 || (signal && signal.aborted)) throw err;
-      await sleep(250 * (i + 1));
+      const ms = honourRetryAfter && err.retryAfterS ? err.retryAfterS * 1000 : 250 * (i + 1);
+      if (onWait) onWait(ms, i + 1);
+      await sleep(ms);
+      if (signal && signal.aborted) throw err;
     }
   }
 }
@@ -290,7 +331,7 @@ function drawSweep() {
   S.dirty.delete('sweep');
   const sw = S.sweep || { f_hz: [] };
   if (!sw.natural_frequencies_hz && S.res) { sw.natural_frequencies_hz = S.res.natural_frequencies_hz; sw.operating_frequency_hz = S.res.operating_frequency_hz; }
-  return plotSweep($('#plot-sweep'), sw, units(), S.caseA && S.caseA.sweep, S.state.view.sweep);
+  return plotSweep($('#plot-sweep'), sw, units(), S.caseA && S.caseA.sweep, S.state.view.sweep, currentWindow());
 }
 
 function drawTime() {
@@ -475,12 +516,358 @@ function headlineCSV() {
   download('flipflow-headline.csv', rows.join('\n') + '\n');
 }
 
+/* ------------------------------------------------------------------ design checks (from /api/solve) */
+
+function renderChecks() {
+  const dc = S.res && S.res.design_checks;
+  const flag = $('#checks-tab-flag');
+  if (!dc) { flag.hidden = true; return; }
+  const u = units();
+  renderResonance($('#resonance'), dc, u);
+  renderIndicators($('#indicators'), dc, u);
+  $('#checks-summary').innerHTML = checksSummary(dc);
+  const n = dc.resonance_margins.filter((r) => r.flagged).length + (dc.spring_strain.shear_ok ? 0 : 1) + (dc.spring_strain.compression_ok ? 0 : 1);
+  flag.hidden = !n;
+  flag.textContent = String(n);
+  flag.title = `${n} design check${n > 1 ? 's' : ''} flagged`;
+}
+
+function writeChecksInputs() {
+  const c = S.state.view.checks;
+  $('#chk-margin').value = fmtNum(c.resonance_margin * 100, 6);
+  const useH = c.use_spring_h;
+  $('#chk-h').value = fmtNum((useH ? S.state.view.springs.h_mm / 1000 : c.rubber_height_m) * 1000, 6);
+  $('#chk-h').disabled = useH;
+  $('#chk-h').title = useH ? 'h of the rubber-spring designer (uncheck to enter h here)' : '';
+  $('#chk-use-h').checked = useH;
+  $('#sp-use-h').checked = useH;
+  $('#chk-shear').value = fmtNum(c.allowed_shear_strain, 6);
+  $('#chk-comp').value = fmtNum(c.allowed_compression_strain, 6);
+}
+
+function readChecksSettings() {
+  const c = S.state.view.checks;
+  const m = numberIn('#chk-margin', 1e-6, 100);
+  if (m !== null && m > 0) c.resonance_margin = m / 100; else $('#chk-margin').classList.add('bad');
+  if (!c.use_spring_h) {
+    const h = numberIn('#chk-h', 1e-6, 1000);
+    if (h !== null && h > 0) c.rubber_height_m = h / 1000; else $('#chk-h').classList.add('bad');
+  }
+  const sh = numberIn('#chk-shear', 1e-9, 5);
+  if (sh !== null) c.allowed_shear_strain = sh;
+  const co = numberIn('#chk-comp', 1e-9, 5);
+  if (co !== null) c.allowed_compression_strain = co;
+  syncURL();
+  requestSolve(false);
+}
+
+function setUseSpringH(on) {
+  const c = S.state.view.checks;
+  if (on && !(S.state.view.springs.h_mm / 1000 <= 1)) { $('#sp-h').classList.add('bad'); on = false; } // the check takes h ≤ 1 m
+  c.use_spring_h = on;
+  writeChecksInputs();
+  syncURL();
+  requestSolve(false);
+}
+
+/* ------------------------------------------------------------------ operating window (/api/window) */
+
+function windowBody() {
+  const w = S.state.view.window;
+  return { ...request(S.state.preset, S.state.params), f_min_hz: w.f_min_hz, f_max_hz: w.f_max_hz, n_points: w.n_points,
+    main_amplitude_min_mm: w.main_amplitude_min_mm, main_amplitude_max_mm: w.main_amplitude_max_mm,
+    relative_amplitude_max_mm: w.relative_amplitude_max_mm, resonance_margin: w.resonance_margin };
+}
+
+/** the window result when it belongs to the current inputs, else null */
+function currentWindow() {
+  return S.window && S.window.key === JSON.stringify(windowBody()) ? S.window.res : null;
+}
+
+async function ensureWindow(force = false) {
+  const body = windowBody();
+  const key = JSON.stringify(body);
+  if (!force && S.keys.window === key) return;
+  S.keys.window = key;
+  return enqueueHeavy(ch.window, async () => {
+    const tk = ch.window.start();
+    const t0 = performance.now();
+    $('#window-error').hidden = true;
+    busy('#window-progress', `scanning ${body.n_points} speeds…`);
+    try {
+      const res = await busyRetry(() => postJSON('/api/window', body, tk.signal), tk.signal,
+        { onWait: (ms) => busy('#window-progress', `server busy, retrying in ${(ms / 1000).toFixed(1)} s…`) });
+      if (!tk.current()) return;
+      S.window = { key, body, res };
+      progress('#window-progress', 1, `${res.f_hz.length} speeds in ${((performance.now() - t0) / 1000).toFixed(2)} s`);
+      S.dirty.add('window');
+      if (activeTab() === 'window') drawWindow();
+      drawSweepSoon();
+      document.dispatchEvent(new CustomEvent('ff:window', { detail: { key } }));
+    } catch (err) {
+      if (isAbort(err) || !tk.current()) return;
+      S.keys.window = null;
+      progress('#window-progress', null, 'failed');
+      const box = $('#window-error');
+      box.hidden = false;
+      box.textContent = `operating window: ${err.detail && err.detail.length ? err.detail.map((d) => `${d.field}: ${d.reason}`).join('; ') : err.message}`;
+    }
+  });
+}
+
+function drawWindow() {
+  S.dirty.delete('window');
+  const u = units();
+  const win = S.window && S.window.res;
+  const cur = currentWindow();
+  $('#window-summary').innerHTML = win ? windowSummary(win, u) + (cur ? '' : ' <span class="stale-note">for earlier inputs — recomputing</span>')
+    : '<span class="muted">Set the speed range and the limits, then compute.</span>';
+  const rec = cur && cur.recommended_rpm;
+  const btn = $('#window-use');
+  btn.disabled = !rec || rec === S.state.params.speed_rpm;
+  btn.textContent = rec && rec === S.state.params.speed_rpm ? 'Operating at this speed' : 'Use this speed';
+  return plotWindow($('#plot-window'), win, u, win ? S.window.body : S.state.view.window, S.res && S.res.operating_frequency_hz);
+}
+
+function writeWindowInputs() {
+  const u = units();
+  const w = S.state.view.window;
+  const a = (mm) => fmtNum(u.ampl('x1', mm), 6);
+  $('#win-fmin').value = fmtNum(u.freq_(w.f_min_hz), 6);
+  $('#win-fmax').value = fmtNum(u.freq_(w.f_max_hz), 6);
+  $('#win-n').value = w.n_points;
+  $('#win-amin').value = a(w.main_amplitude_min_mm);
+  $('#win-amax').value = a(w.main_amplitude_max_mm);
+  $('#win-rel').value = a(w.relative_amplitude_max_mm);
+  $('#win-margin').value = fmtNum(w.resonance_margin * 100, 6);
+  for (const e of $$('.amp-unit')) e.textContent = `${u.lenLabel} ${u.ampShort}`;
+}
+
+/** read the window inputs into the view; false when one is invalid (it is marked) */
+function readWindowSettings() {
+  const u = units();
+  const w = S.state.view.window;
+  let ok = true;
+  const fmin = numberIn('#win-fmin', u.freq_(0.1), u.freq_(200));
+  const fmax = numberIn('#win-fmax', u.freq_(0.1), u.freq_(200));
+  if (fmin !== null && fmax !== null && u.freqToHz(fmax) > u.freqToHz(fmin)) { w.f_min_hz = u.freqToHz(fmin); w.f_max_hz = u.freqToHz(fmax); }
+  else { $('#win-fmax').classList.add('bad'); ok = false; }
+  const n = numberIn('#win-n', 2, 400);
+  if (n !== null) w.n_points = Math.round(n); else ok = false;
+  const toMm = (v) => v / (u.lenFactor * u.ampFactor);
+  const amin = numberIn('#win-amin', 0, u.ampl('x1', 1000));
+  const amax = numberIn('#win-amax', 0, u.ampl('x1', 1000));
+  if (amin !== null && amax !== null && amax >= amin) { w.main_amplitude_min_mm = toMm(amin); w.main_amplitude_max_mm = toMm(amax); }
+  else { $('#win-amax').classList.add('bad'); ok = false; }
+  const rel = numberIn('#win-rel', 0, u.ampl('x1', 1000));
+  if (rel !== null) w.relative_amplitude_max_mm = toMm(rel); else ok = false;
+  const m = numberIn('#win-margin', 0, 100);
+  if (m !== null) w.resonance_margin = m / 100; else ok = false;
+  syncURL();
+  return ok;
+}
+
+function useWindowSpeed() {
+  const cur = currentWindow();
+  if (!cur || !cur.recommended_rpm) return;
+  onParamChange('speed_rpm', cur.recommended_rpm, { live: false });
+}
+
+/* ------------------------------------------------------------------ run-up / run-down (/api/runup) */
+
+function runupBody() {
+  const r = S.state.view.runup;
+  return { ...request(S.state.preset, S.state.params), ramp_time_s: r.ramp_time_s, settle_time_s: r.settle_time_s, direction: r.direction,
+    with_impact: r.with_impact, points: r.points };
+}
+
+function updateRunupStale() {
+  const stale = !!(S.runup && S.runup.key !== JSON.stringify(runupBody()));
+  $('#runup-stale').hidden = !stale;
+  $('#plot-runup').closest('.card').classList.toggle('stale', stale);
+}
+
+let runupClock = null;
+async function runRunup() {
+  const body = runupBody();
+  const key = JSON.stringify(body);
+  S.state.view.runup.ran = true;
+  syncURL();
+  const tk = ch.runup.start();
+  S.keys.runup = key;
+  const t0 = performance.now();
+  $('#runup-error').hidden = true;
+  let note = '';
+  const tick = () => busy('#runup-progress', `computing ${body.direction === 'up' ? 'run-up' : 'run-down'}${body.with_impact ? ' with impact' : ''}… ${((performance.now() - t0) / 1000).toFixed(1)} s${note}`);
+  clearInterval(runupClock);
+  tick();
+  runupClock = setInterval(() => { if (tk.current()) tick(); }, 200);
+  setStatus('runup', 'run-up…');
+  $('#ru-run').textContent = 'Restart';
+  try {
+    const res = await busyRetry(() => postJSON('/api/runup', body, tk.signal), tk.signal, {
+      honourRetryAfter: true, onWait: (ms, k) => { note = ` · server busy, retry ${k} in ${(ms / 1000).toFixed(0)} s`; tick(); },
+    });
+    if (!tk.current()) return;
+    S.runup = { key, body, res };
+    progress('#runup-progress', 1, `${res.t_s.length} samples in ${((performance.now() - t0) / 1000).toFixed(1)} s`);
+    await drawRunup();
+    document.dispatchEvent(new CustomEvent('ff:runup', { detail: { key } }));
+  } catch (err) {
+    if (isAbort(err) || !tk.current()) return;
+    S.keys.runup = null;
+    progress('#runup-progress', null, 'failed');
+    const box = $('#runup-error');
+    box.hidden = false;
+    box.textContent = `run-up: ${err.status === 503 ? 'the server stayed busy; try again' : err.detail && err.detail.length ? err.detail.map((d) => `${d.field}: ${d.reason}`).join('; ') : err.message}`;
+  } finally {
+    if (tk.current()) {
+      clearInterval(runupClock);
+      setStatus('runup', '');
+      $('#ru-run').textContent = 'Run';
+    }
+  }
+}
+
+function drawRunup() {
+  S.dirty.delete('runup');
+  const u = units();
+  const ru = S.runup && S.runup.res;
+  renderRunupPeaks($('#runup-peaks'), ru, u);
+  updateRunupStale();
+  return plotRunup($('#plot-runup'), ru, u, S.res && S.res.natural_frequencies_hz);
+}
+
+function writeRunupInputs() {
+  const r = S.state.view.runup;
+  $('#ru-direction').value = r.direction;
+  $('#ru-ramp').value = fmtNum(r.ramp_time_s, 6);
+  $('#ru-settle').value = fmtNum(r.settle_time_s, 6);
+  $('#ru-impact').checked = r.with_impact;
+}
+
+function readRunupSettings() {
+  const r = S.state.view.runup;
+  r.direction = $('#ru-direction').value === 'down' ? 'down' : 'up';
+  const ramp = numberIn('#ru-ramp', 0.1, 60);
+  if (ramp !== null && ramp > 0.1) r.ramp_time_s = ramp; else $('#ru-ramp').classList.add('bad');
+  const settle = numberIn('#ru-settle', 0, 30);
+  if (settle !== null) r.settle_time_s = settle;
+  r.with_impact = $('#ru-impact').checked;
+  syncURL();
+  updateRunupStale();
+}
+
+function runupPeaksCSV() {
+  const ru = S.runup && S.runup.res;
+  if (!ru) return;
+  const rows = ['dof,peak_abs,unit,speed_at_peak_rpm', ...DOFS.map((d) => `${d},${ru.peak_amplitude[d]},${d === 'phi' ? 'rad' : 'mm'},${ru.peak_speed_rpm[d]}`),
+    `transmitted_vertical,${ru.peak_transmitted_vertical_N},N,`, `# direction,${ru.direction}`, `# with_impact,${ru.with_impact}`];
+  download('flipflow-runup-peaks.csv', rows.join('\n') + '\n');
+}
+
+/* ------------------------------------------------------------------ rubber-spring designer (/api/springs) */
+
+function springsBody() {
+  const sp = S.state.view.springs;
+  const body = { a_mm: sp.a_mm, b_mm: sp.b_mm, h_mm: sp.h_mm, count: sp.count };
+  if (sp.material === 'shore') body.shore_hs = sp.shore_hs;
+  else { body.E_MPa = sp.E_MPa; body.G_MPa = sp.G_MPa; }
+  return body;
+}
+
+const SPRING_INPUT = { a_mm: '#sp-a', b_mm: '#sp-b', h_mm: '#sp-h', count: '#sp-count', E_MPa: '#sp-E', G_MPa: '#sp-G', shore_hs: '#sp-hs' };
+
+async function ensureSprings(force = false) {
+  const body = springsBody();
+  const key = JSON.stringify(body);
+  if (!force && S.keys.springs === key) return;
+  S.keys.springs = key;
+  const tk = ch.springs.start();
+  $('#springs-apply').disabled = true;
+  try {
+    const res = await postJSON('/api/springs', body, tk.signal);
+    if (!tk.current()) return;
+    S.springs = { key, body, res };
+    $('#springs-error').hidden = true;
+    renderSprings($('#springs-out'), res, S.state.params);
+    updateSpringsApply();
+    document.dispatchEvent(new CustomEvent('ff:springs', { detail: { key } }));
+  } catch (err) {
+    if (isAbort(err) || !tk.current()) return;
+    S.keys.springs = null;
+    const box = $('#springs-error');
+    box.hidden = false;
+    const detail = err.detail && err.detail.length ? err.detail : [{ field: 'request', reason: err.message }];
+    for (const d of detail) if (SPRING_INPUT[d.field]) $(SPRING_INPUT[d.field]).classList.add('bad');
+    box.textContent = `springs: ${detail.map((d) => `${d.field}: ${d.reason}`).join('; ')}`;
+  }
+}
+
+function updateSpringsApply() {
+  const sp = S.springs && S.springs.key === JSON.stringify(springsBody()) ? S.springs.res : null;
+  const same = sp && sp.k2x_N_per_m === S.state.params.k2x_N_per_m && sp.k2y_N_per_m === S.state.params.k2y_N_per_m;
+  $('#springs-apply').disabled = !sp || same;
+  $('#springs-msg').textContent = same ? 'the scenario uses these springs' : '';
+}
+
+function applySprings() {
+  const sp = S.springs && S.springs.res;
+  if (!sp) return;
+  for (const [k, v] of [['k2x_N_per_m', sp.k2x_N_per_m], ['k2y_N_per_m', sp.k2y_N_per_m]]) {
+    S.state.params[k] = v;
+    panel.setValue(k, v);
+  }
+  updateChangedCount();
+  syncURL();
+  requestSolve(false);
+  scheduleHeavy(60);
+  renderSprings($('#springs-out'), sp, S.state.params);
+  updateSpringsApply();
+}
+
+function writeSpringsInputs() {
+  const sp = S.state.view.springs;
+  $('#sp-a').value = fmtNum(sp.a_mm, 6);
+  $('#sp-b').value = fmtNum(sp.b_mm, 6);
+  $('#sp-h').value = fmtNum(sp.h_mm, 6);
+  $('#sp-count').value = sp.count;
+  $('#sp-material').value = sp.material;
+  $('#sp-E').value = fmtNum(sp.E_MPa, 6);
+  $('#sp-G').value = fmtNum(sp.G_MPa, 6);
+  $('#sp-hs').value = fmtNum(sp.shore_hs, 6);
+  for (const e of $$('.sp-mod')) e.hidden = sp.material === 'shore';
+  for (const e of $$('.sp-shore')) e.hidden = sp.material !== 'shore';
+}
+
+function readSpringsSettings() {
+  const sp = S.state.view.springs;
+  const hBefore = sp.h_mm;
+  for (const [k, id, lo, hi] of [['a_mm', '#sp-a', 1, 2000], ['b_mm', '#sp-b', 1, 2000], ['h_mm', '#sp-h', 1, 2000], ['E_MPa', '#sp-E', 1e-6, 1000],
+    ['G_MPa', '#sp-G', 1e-6, 1000], ['shore_hs', '#sp-hs', 20, 90]]) {
+    const v = numberIn(id, lo, hi);
+    if (v !== null) sp[k] = v;
+  }
+  const n = numberIn('#sp-count', 1, 10000);
+  if (n !== null && Number.isInteger(n)) sp.count = n; else $('#sp-count').classList.add('bad');
+  sp.material = $('#sp-material').value === 'shore' ? 'shore' : 'modulus';
+  for (const e of $$('.sp-mod')) e.hidden = sp.material === 'shore';
+  for (const e of $$('.sp-shore')) e.hidden = sp.material !== 'shore';
+  syncURL();
+  ensureSprings();
+  if (S.state.view.checks.use_spring_h && sp.h_mm !== hBefore) {
+    if (sp.h_mm > 1000) setUseSpringH(false);
+    else { writeChecksInputs(); requestSolve(false); }
+  }
+}
+
 /* ------------------------------------------------------------------ UI wiring */
 
 function onParamChange(name, value, opts) {
   S.state.params[name] = value;
   panel.setValue(name, value);
   updateChangedCount();
+  if (name === 'k2x_N_per_m' || name === 'k2y_N_per_m') updateSpringsApply();
   syncURL();
   requestSolve(!!opts.live);
   scheduleHeavy(opts.live ? SETTLE_MS : 60);
@@ -532,11 +919,15 @@ function writeRangeInputs() {
   $('#study-unit').textContent = S.fields[st.field] ? `[${parseDescription(S.fields[st.field].description).unit}]` : '';
   $('#time-duration').value = S.state.view.time.duration_s;
   $('#time-spp').value = S.state.view.time.samples_per_period;
+  writeChecksInputs();
+  writeWindowInputs();
+  writeRunupInputs();
+  writeSpringsInputs();
 }
 
 async function redrawAll() {
   await renderSolve();
-  S.dirty.add('sweep'); S.dirty.add('transient'); S.dirty.add('study');
+  S.dirty.add('sweep'); S.dirty.add('transient'); S.dirty.add('study'); S.dirty.add('window'); S.dirty.add('runup');
   await drawTab(activeTab());
 }
 
@@ -545,6 +936,8 @@ async function drawTab(tab) {
   if (tab === 'sweep' && (S.dirty.has('sweep') || !$('#plot-sweep').data)) await drawSweep();
   if (tab === 'transient' && (S.dirty.has('transient') || !$('#plot-transient').data)) await drawTime();
   if (tab === 'study' && (S.dirty.has('study') || !$('#plot-study').data)) await drawStudy();
+  if (tab === 'window' && (S.dirty.has('window') || !$('#plot-window').data)) await drawWindow();
+  if (tab === 'runup' && (S.dirty.has('runup') || !$('#plot-runup').data)) await drawRunup();
 }
 
 function showTab(tab, { fromUser = false } = {}) {
@@ -558,6 +951,8 @@ function showTab(tab, { fromUser = false } = {}) {
     if (tab === 'study' && S.state.view.study.ran) ensureStudy();
     scheduleHeavy(0);
   }
+  if (tab === 'runup' && S.state.view.runup.ran && !S.runup && !S.keys.runup && S.res) runRunup(); // a restored view: run once
+  if (tab === 'springs') ensureSprings();
 }
 
 function numberIn(id, lo, hi) {
@@ -636,7 +1031,7 @@ async function loadCaseA(spec) {
   const A = { preset: spec.preset, params, solve: null, sweep: null, time: null, keys: { sweep: null, time: null } };
   S.caseA = A;
   try {
-    A.solve = await postJSON('/api/solve', request(A.preset, A.params), ch.solveA.start().signal);
+    A.solve = await postJSON('/api/solve', solveBody(A.preset, A.params), ch.solveA.start().signal);
   } catch (err) {
     if (!isAbort(err)) showErrors(err, 'case A');
   }
@@ -691,7 +1086,8 @@ function exportJSON() {
     flipflow: 'dashboard export', exported_at: new Date().toISOString(), page: location.href,
     scenario: { preset: S.state.preset, params: S.state.params, changed: paramDiff(S.state.params, presetParams()) },
     view: S.state.view,
-    results: { solve: S.res, sweep: S.sweep, time: S.time, study: S.study },
+    results: { solve: S.res, sweep: S.sweep, time: S.time, study: S.study,
+      window: S.window && S.window.res, runup: S.runup && S.runup.res, springs: S.springs && S.springs.res },
     case_A: S.caseA ? { preset: S.caseA.preset, params: S.caseA.params, solve: S.caseA.solve, sweep: S.caseA.sweep } : null,
   };
   downloadJSON(data, `flipflow-${S.state.preset}`);
@@ -766,6 +1162,38 @@ function wire() {
   $('#study-logy').addEventListener('change', () => { readStudySettings(); if (S.study) S.study.settings.logy = S.state.view.study.logy; drawStudy(); });
   $('#study-run').addEventListener('click', () => { readStudySettings(); S.state.view.study.ran = true; syncURL(); ensureStudy(true); });
   for (const b of $$('.quick')) b.addEventListener('click', () => quickStudy(b.dataset.study));
+
+  for (const id of ['#chk-margin', '#chk-h', '#chk-shear', '#chk-comp']) $(id).addEventListener('change', readChecksSettings);
+  $('#chk-use-h').addEventListener('change', (e) => setUseSpringH(e.target.checked));
+  $('#sp-use-h').addEventListener('change', (e) => setUseSpringH(e.target.checked));
+  $('#chk-defaults').addEventListener('click', () => {
+    S.state.view.checks = clone(DEFAULT_VIEW.checks);
+    for (const id of ['#chk-margin', '#chk-h', '#chk-shear', '#chk-comp']) $(id).classList.remove('bad');
+    writeChecksInputs();
+    syncURL();
+    requestSolve(false);
+  });
+  $('#checks-csv').addEventListener('click', () => { if (S.res && S.res.design_checks) download('flipflow-design-checks.csv', checksCSV(S.res.design_checks)); });
+
+  for (const id of ['#win-fmin', '#win-fmax', '#win-n', '#win-amin', '#win-amax', '#win-rel', '#win-margin']) {
+    $(id).addEventListener('change', () => { if (readWindowSettings() && S.state.view.window.ran) ensureWindow(); });
+  }
+  $('#win-run').addEventListener('click', () => {
+    if (!readWindowSettings()) return;
+    S.state.view.window.ran = true;
+    syncURL();
+    ensureWindow(true);
+  });
+  $('#window-use').addEventListener('click', useWindowSpeed);
+  $('#window-csv-table').addEventListener('click', () => { if (S.window) download('flipflow-window-table.csv', windowCSV(S.window.res)); });
+
+  for (const id of ['#ru-direction', '#ru-ramp', '#ru-settle', '#ru-impact']) $(id).addEventListener('change', readRunupSettings);
+  $('#ru-run').addEventListener('click', () => { readRunupSettings(); runRunup(); });
+  $('#runup-csv-peaks').addEventListener('click', runupPeaksCSV);
+
+  for (const id of ['#sp-a', '#sp-b', '#sp-h', '#sp-count', '#sp-material', '#sp-E', '#sp-G', '#sp-hs']) $(id).addEventListener('change', readSpringsSettings);
+  $('#springs-apply').addEventListener('click', applySprings);
+  $('#springs-csv').addEventListener('click', () => { if (S.springs) download('flipflow-springs.csv', springsCSV(S.springs.res)); });
   window.addEventListener('resize', rafThrottle(() => { for (const gd of $$('.tab-panel:not([hidden]) .plot')) if (gd.data) Plotly.Plots.resize(gd); }));
 }
 
@@ -847,6 +1275,8 @@ async function boot() {
   await runSolve(); // the headline first, then the streams
   scheduleHeavy(0);
   if (S.state.view.study.ran) ensureStudy();
+  ensureSprings();
+  if (activeTab() === 'runup' && S.state.view.runup.ran && !S.runup && !S.keys.runup) runRunup();
   drawStudy();
   syncURL();
   window.flipflow = { S, ready: true };

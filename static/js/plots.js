@@ -266,12 +266,12 @@ export function plotWindow(div, win, units, limits, opHz) {
     hline(amp(limits.main_amplitude_min_mm), 'y', `A min ${units.fmtDisp('x1', amp(limits.main_amplitude_min_mm))}`);
     hline(amp(limits.main_amplitude_max_mm), 'y', `A max ${units.fmtDisp('x1', amp(limits.main_amplitude_max_mm))}`);
     hline(amp(limits.relative_amplitude_max_mm), 'y2', `limit ${units.fmtDisp('x2', amp(limits.relative_amplitude_max_mm))}`);
-    const vline = (hz, color, dash, width, text, y) => {
-      for (const ya of ['y domain', 'y2 domain']) shapes.push({ type: 'line', xref: 'x', yref: ya, x0: units.freq_(hz), x1: units.freq_(hz), y0: 0, y1: 1, line: { color, width, dash } });
-      annotations.push({ xref: 'x', yref: 'y domain', x: units.freq_(hz), y, yanchor: 'bottom', xanchor: 'left', text, showarrow: false, font: { size: 9.5, color } });
+    const vline = (hz, color, dash, width, text, ya) => {
+      for (const y of ['y domain', 'y2 domain']) shapes.push({ type: 'line', xref: 'x', yref: y, x0: units.freq_(hz), x1: units.freq_(hz), y0: 0, y1: 1, line: { color, width, dash } });
+      annotations.push({ xref: 'x', yref: ya, x: units.freq_(hz), y: 1, yanchor: 'bottom', xanchor: 'center', text, showarrow: false, font: { size: 9.5, color } });
     };
-    if (opHz) vline(opHz, COLORS.op, 'solid', 1.3, ` n = ${units.fmtFreq(opHz)}`, 0.9);
-    if (win.recommended_hz !== null) vline(win.recommended_hz, REC_COLOR, 'dashdot', 1.8, ` recommended ${units.fmtFreq(win.recommended_hz)} ${units.freqLabel}`, 1.0);
+    if (opHz) vline(opHz, COLORS.op, 'solid', 1.3, `n = ${units.fmtFreq(opHz)} ${units.freqLabel}`, 'y2 domain');
+    if (win.recommended_hz !== null) vline(win.recommended_hz, REC_COLOR, 'dashdot', 1.8, `recommended ${units.fmtFreq(win.recommended_hz)} ${units.freqLabel}`, 'y domain');
     // a y range that keeps the limit lines in view
     const top = (arr, lim) => Math.max(...arr.map(amp), ...lim.map(amp)) * 1.08;
     layout.yaxis.range = [0, top(win.main_amplitude_mm, [limits.main_amplitude_max_mm])];

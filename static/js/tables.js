@@ -83,20 +83,20 @@ export function renderKeyFigures(root, res, units) {
   root.innerHTML = html;
 }
 
-export function renderModes(root, res, units, caseA) {
+export function renderModes(root, res, units, caseA, margin = 0.1) {
   const fop = res.operating_frequency_hz;
   let html = `<table class="grid modes" id="modes-table"><thead><tr><th>mode</th><th>f [${units.freqLabel}]</th>` +
     `${caseA && caseA.solve ? `<th>A [${units.freqLabel}]</th>` : ''}<th>f / f<sub>op</sub></th><th>ζ</th><th>dominant</th></tr></thead><tbody>`;
   res.modes.forEach((m, i) => {
     const ratio = m.frequency_hz / fop;
     let near = '';
-    for (const k of [1, 2, 3]) if (Math.abs(m.frequency_hz / (k * fop) - 1) < 0.1) near = k === 1 ? 'near' : 'near-h';
+    for (const k of [1, 2, 3]) if (Math.abs(m.frequency_hz / (k * fop) - 1) < margin) near = k === 1 ? 'near' : 'near-h';
     html += `<tr class="${near}"><th scope="row">${i + 1}</th>` +
       cell(units.fmtFreq(m.frequency_hz), { mode: i, raw: m.frequency_hz }) +
       (caseA && caseA.solve ? cell(units.fmtFreq(caseA.solve.modes[i].frequency_hz), { mode: i, which: 'A', raw: caseA.solve.modes[i].frequency_hz }, 'case-a') : '') +
       cell(ratio.toFixed(3), {}) + cell(m.damping_ratio.toFixed(4), {}) + cell(DOF_LABEL[m.dominant_dof] || m.dominant_dof, {}) + '</tr>';
   });
-  html += '</tbody></table><div class="tnote">undamped natural frequencies; rows within 10 % of the operating speed (or 2×, 3×) are highlighted.</div>';
+  html += `</tbody></table><div class="tnote">undamped natural frequencies; rows within ${fmtNum(margin * 100, 4)} % of the operating speed (or 2×, 3×) are highlighted.</div>`;
   root.innerHTML = html;
 }
 
