@@ -746,16 +746,19 @@ function writeRunupInputs() {
   $('#ru-impact').checked = r.with_impact;
 }
 
+/** read the run-up inputs into the view; false when one is invalid (it is marked) */
 function readRunupSettings() {
   const r = S.state.view.runup;
+  let ok = true;
   r.direction = $('#ru-direction').value === 'down' ? 'down' : 'up';
-  const ramp = numberIn('#ru-ramp', 0.1, 60);
-  if (ramp !== null && ramp > 0.1) r.ramp_time_s = ramp; else $('#ru-ramp').classList.add('bad');
-  const settle = numberIn('#ru-settle', 0, 30);
-  if (settle !== null) r.settle_time_s = settle;
+  const ramp = numberIn('#ru-ramp', 0.1, 30); // the API's bounds: 0.1 < ramp ≤ 30 s, settle ≤ 10 s
+  if (ramp !== null && ramp > 0.1) r.ramp_time_s = ramp; else { $('#ru-ramp').classList.add('bad'); ok = false; }
+  const settle = numberIn('#ru-settle', 0, 10);
+  if (settle !== null) r.settle_time_s = settle; else ok = false;
   r.with_impact = $('#ru-impact').checked;
   syncURL();
   updateRunupStale();
+  return ok;
 }
 
 function runupPeaksCSV() {
@@ -1188,7 +1191,7 @@ function wire() {
   $('#window-csv-table').addEventListener('click', () => { if (S.window) download('flipflow-window-table.csv', windowCSV(S.window.res)); });
 
   for (const id of ['#ru-direction', '#ru-ramp', '#ru-settle', '#ru-impact']) $(id).addEventListener('change', readRunupSettings);
-  $('#ru-run').addEventListener('click', () => { readRunupSettings(); runRunup(); });
+  $('#ru-run').addEventListener('click', () => { if (readRunupSettings()) runRunup(); });
   $('#runup-csv-peaks').addEventListener('click', runupPeaksCSV);
 
   for (const id of ['#sp-a', '#sp-b', '#sp-h', '#sp-count', '#sp-material', '#sp-E', '#sp-G', '#sp-hs']) $(id).addEventListener('change', readSpringsSettings);

@@ -1,0 +1,382 @@
+"""The dashboard's design tools beyond the paper, driven through Debian's chromium against the real server.
+
+Design checks (design_checks of /api/solve), the operating window (/api/window), run-up / run-down
+(/api/runup) and the rubber-spring designer (/api/springs): what the page shows is compared with what
+the API returns for the same inputs (raw API values sit in data-raw attributes and Plotly's .data).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+
+import pytest
+
+from .test_dashboard_browser import ARGS, CHROMIUM, DOFS, RENDER_TIMEOUT_MS, Page, api, close, key_of
+
+sync_api = pytest.importorskip("playwright.sync_api")
+
+pytestmark = pytest.mark.browser
+
+CHECKS_DEFAULT = {"resonance_margin": 0.1, "rubber_height_m": 0.04, "allowed_shear_strain": 0.5,
+                  "allowed_compression_strain": 0.15}
+WINDOW_DEFAULT = {"f_min_hz": 5, "f_max_hz": 25, "n_points": 81, "main_amplitude_min_mm": 2, "main_amplitude_max_mm": 6,
+                  "relative_amplitude_max_mm": 5, "resonance_margin": 0.1}
+RUNUP_DEFAULT = {"ramp_time_s": 8, "settle_time_s": 1, "direction": "up", "with_impact": False, "points": 2000}
+SPRINGS_DEFAULT = {"a_mm": 240, "b_mm": 80, "h_mm": 40, "count": 12, "E_MPa": 1.8, "G_MPa": 0.6}
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS, headless=True)
+        yield b
+        b.close()
+
+
+def set_input(pg: Page, selector: str, value: str) -> None:
+    box = pg.page.locator(selector)
+    box.fill(value)
+    box.dispatch_event("change")
+
+
+def open_tab(pg: Page, tab: str) -> None:
+    pg.page.click(f".tabs button[data-tab={tab}]")
+    pg.page.wait_for_selector(f".tab-panel[data-tab={tab}]:not([hidden])")
+
+
+def resonance_rows(pg: Page) -> list[dict]:
+    return pg.page.eval_on_selector_all("#resonance-table tbody tr", """rows => rows.map(r => ({
+        mode: Number(r.dataset.mode), harmonic: Number(r.dataset.harmonic), flagged: r.dataset.flagged === 'true',
+        highlighted: r.classList.contains('flagged'),
+        fn: Number(r.querySelector('td[data-q=fn]').dataset.raw),
+        exc: Number(r.querySelector('td[data-q=excitation]').dataset.raw),
+        d: Number(r.querySelector('td[data-q=distance]').dataset.raw),
+        text: r.querySelector('td[data-q=distance]').textContent,
+        status: r.querySelector('td.st').textContent}))""")
+
+
+def indicators(pg: Page) -> dict[str, tuple[float, str]]:
+    cells = pg.page.eval_on_selector_all("#indicators-table td[data-key]", "els => els.map(e => [e.dataset.key, e.dataset.raw, e.textContent])")
+    return {k: (float(raw), text) for k, raw, text in cells}
+
+
+def assert_checks_equal(pg: Page, dc: dict) -> None:
+    rows = resonance_rows(pg)
+    assert len(rows) == len(dc["resonance_margins"]) == 15
+    for row, want in zip(rows, dc["resonance_margins"], strict=True):
+        assert row["mode"] == want["mode"] and row["harmonic"] == want["harmonic"]
+        assert row["flagged"] is want["flagged"] and row["highlighted"] is want["flagged"]
+        assert close(row["fn"], want["natural_frequency_hz"]) and close(row["exc"], want["excitation_frequency_hz"])
+        assert close(row["d"], want["relative_distance"])
+        assert row["text"] == f"{'+' if want['relative_distance'] >= 0 else ''}{want['relative_distance'] * 100:.1f} %"
+        assert ("within" in row["status"]) is want["flagged"]
+    ind = indicators(pg)
+    mi, rs, ss, tf = dc["machine_index"], dc["relative_stroke"], dc["spring_strain"], dc["transmitted_force"]
+    for key, want in [("machine_index", mi["K"]), ("amplitude", mi["amplitude_mm"]), ("panel_accel_g", mi["panel_accel_g"]),
+                      ("x2_pp", rs["x2_pp_mm"]), ("y2_pp", rs["y2_pp_mm"]), ("shear", ss["shear"]),
+                      ("compression", ss["compression"]), ("isolation_ratio", tf["isolation_ratio"])]:
+        assert close(ind[key][0], want), key
+    for key in ("shear", "compression"):
+        badge = pg.page.inner_text(f"#indicators-table tr[data-key={key}] .chk-badge")
+        assert badge == ("ok" if ss[f"{key}_ok"] else "exceeded")
+    cells = pg.page.eval_on_selector_all("#transmitted-table td[data-side]", "els => els.map(e => [e.dataset.side, e.dataset.q, Number(e.dataset.raw), e.textContent])")
+    shown = {(side, q): (raw, text) for side, q, raw, text in cells}
+    assert len(shown) == 4 * len(tf["sides"])
+    for s in tf["sides"]:
+        for q in ("horizontal_amplitude_N", "horizontal_mean_N", "vertical_amplitude_N", "vertical_mean_N"):
+            raw, text = shown[(s["side"], q)]
+            assert close(raw, s[q]) and text == f"{s[q] / 1000:.2f}"
+
+
+def banner_items(pg: Page) -> list[str]:
+    return pg.page.eval_on_selector_all("#warnings .warn-item", "els => els.map(e => e.textContent.replace(/^⚠/, ''))")
+
+
+def merged_warnings(sol: dict) -> list[str]:
+    """the solve warnings, then the design-check warnings they do not already say (they add ': resonance risk')"""
+    out = list(sol["warnings"])
+    out += [w for w in sol["design_checks"]["warnings"] if not any(s == w or s.startswith(w) for s in sol["warnings"])]
+    return out
+
+
+def test_design_checks_tab_equals_api_for_the_default_preset(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        sol = api(live_server, "/api/solve", {"checks": CHECKS_DEFAULT})
+        dc = sol["design_checks"]
+        assert dc == api(live_server, "/api/solve", {})["design_checks"]  # the page's defaults are the API's
+        open_tab(pg, "checks")
+        assert_checks_equal(pg, dc)
+        # the phi mode lies 4 % above the operating speed: flagged and highlighted
+        phi = [r for r in resonance_rows(pg) if r["flagged"] and r["harmonic"] == 1]
+        assert len(phi) == 1 and phi[0]["mode"] == 4 and phi[0]["text"] == "+4.3 %"
+        assert pg.page.inner_text("#resonance-table tr.flagged[data-mode='4'][data-harmonic='1'] td.dom") == "φ"
+        assert pg.page.inner_text("#checks-tab-flag") == str(sum(r["flagged"] for r in dc["resonance_margins"]))
+        # design_checks.warnings merged into the banner, each said once
+        items = banner_items(pg)
+        assert items == merged_warnings(sol)
+        for w in dc["warnings"]:
+            assert sum(w in i for i in items) == 1, w
+        # the length toggle: A and the strokes in µm
+        pg.page.click("#unit-len button[data-v=um]")
+        pg.page.wait_for_function("() => document.querySelector('#indicators-table tr[data-key=amplitude] td.u').textContent === 'µm'")
+        assert indicators(pg)["amplitude"][1] == f"{dc['machine_index']['amplitude_mm'] * 1000:.1f}"
+        # a narrower margin goes with the solve: the 3x row of mode 5 (7.3 %) is no longer flagged
+        seq = pg.render_seq()
+        set_input(pg, "#chk-margin", "5")
+        pg.wait_render(seq)
+        pg.wait_current()
+        sol5 = api(live_server, "/api/solve", {"checks": {**CHECKS_DEFAULT, "resonance_margin": 0.05}})
+        dc5 = sol5["design_checks"]
+        assert dc5["limits"]["resonance_margin"] == 0.05
+        assert_checks_equal(pg, dc5)
+        assert [(r["mode"], r["harmonic"]) for r in resonance_rows(pg) if r["flagged"]] == [(4, 1)]
+        assert banner_items(pg) == merged_warnings(sol5)
+        assert pg.errors == []
+    finally:
+        pg.close()
+
+
+def test_design_checks_for_the_paper_printed_preset(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        seq = pg.render_seq()
+        pg.page.select_option("#preset-select", "paper-printed")
+        pg.wait_render(seq)
+        pg.wait_current()
+        open_tab(pg, "checks")
+        dc = api(live_server, "/api/solve", {"preset": "paper-printed", "checks": CHECKS_DEFAULT})["design_checks"]
+        assert_checks_equal(pg, dc)
+        # a natural frequency at the operating speed (y2, +1.2 %) and the compression strain exceeded
+        flagged = [r for r in resonance_rows(pg) if r["flagged"]]
+        assert [(r["mode"], r["harmonic"], r["text"]) for r in flagged] == [(5, 1, "+1.2 %")]
+        assert not dc["spring_strain"]["compression_ok"]
+        assert pg.page.inner_text("#indicators-table tr[data-key=compression] .chk-badge") == "exceeded"
+        assert "compression strain exceeded" in pg.page.inner_text("#checks-summary")
+        sol = api(live_server, "/api/solve", {"preset": "paper-printed", "checks": CHECKS_DEFAULT})
+        assert banner_items(pg) == merged_warnings(sol)
+        assert any("compression strain" in i for i in banner_items(pg))
+        # a higher allowed compression strain clears it
+        seq = pg.render_seq()
+        set_input(pg, "#chk-comp", "0.6")
+        pg.wait_render(seq)
+        pg.wait_current()
+        assert pg.page.inner_text("#indicators-table tr[data-key=compression] .chk-badge") == "ok"
+        assert not any("compression strain" in i for i in banner_items(pg))
+        assert pg.errors == []
+    finally:
+        pg.close()
+
+
+def test_operating_window_and_use_this_speed(browser, live_server):
+    pg = Page(browser, live_server, accept_downloads=True)
+    try:
+        open_tab(pg, "window")
+        pg.page.click("#win-run")
+        pg.page.wait_for_function("() => window.flipflow.S.window && document.getElementById('plot-window').data[0].x.length > 0",
+                                  timeout=RENDER_TIMEOUT_MS)
+        win = api(live_server, "/api/window", WINDOW_DEFAULT)
+        main = pg.trace("plot-window", "window-main")
+        rel = pg.trace("plot-window", "window-rel")
+        assert all(close(a, b) for a, b in zip(main["x"], win["f_hz"], strict=True))
+        assert all(close(a, b) for a, b in zip(main["y"], win["main_amplitude_mm"], strict=True))
+        assert all(close(a, b) for a, b in zip(rel["y"], win["relative_amplitude_mm"], strict=True))
+        layout = pg.page.evaluate("() => document.getElementById('plot-window').layout")
+        shapes = layout["shapes"]
+        runs = sum(1 for i, v in enumerate(win["inside"]) if v and (i == 0 or not win["inside"][i - 1]))
+        assert runs >= 1 and sum(s.get("name") == "window" for s in shapes) == 2 * runs  # both subplots
+        assert any(s.get("name") == "resonance" for s in shapes)
+        limits = sorted(s["y0"] for s in shapes if s.get("name") == "limit")
+        assert limits == sorted([2, 6, 5])
+        assert win["recommended_rpm"] == pytest.approx(1080)
+        # the Hz/rpm toggle: x in rpm, the recommended speed stated in rpm
+        pg.page.click("#unit-freq button[data-v=rpm]")
+        pg.page.wait_for_function("() => document.getElementById('plot-window').data[0].x[0] === 300")
+        assert pg.page.inner_text("#window-recommended") == "recommended: 1080 rpm"
+        assert float(pg.page.get_attribute("#window-recommended", "data-raw-rpm")) == win["recommended_rpm"]
+        assert pg.page.input_value("#win-fmin") == "300"
+        with pg.page.expect_download() as info:
+            pg.page.click("button[data-csv=plot-window]")
+        rows = list(csv.reader(io.StringIO(open(info.value.path(), encoding="utf-8").read())))
+        head, body = rows[0], rows[1:]
+        assert head[0] == "n [rpm]"
+        assert all(close(float(r[0]), f * 60) for r, f in zip(body, win["f_hz"], strict=True))
+        col = head.index("main frame A · A 0-pk [mm]")
+        assert all(close(float(r[col]), v) for r, v in zip(body, win["main_amplitude_mm"], strict=True))
+        # "use this speed" sets n and the headline follows
+        seq = pg.render_seq()
+        pg.page.click("#window-use")
+        pg.wait_render(seq)
+        pg.wait_current()
+        _, params = pg.params()
+        assert params["speed_rpm"] == win["recommended_rpm"]
+        assert pg.page.input_value(".field[data-field=speed_rpm] input.num") == "1080"
+        assert pg.page.inner_text(".field[data-field=speed_rpm] .badge") == "user"
+        assert float(pg.page.get_attribute(".kf[data-key=speed_rpm]", "data-raw")) == win["recommended_rpm"]
+        sol = api(live_server, "/api/solve", {"params": {"speed_rpm": win["recommended_rpm"]}})
+        cells = pg.headline()
+        for dof in DOFS:
+            assert close(cells[("current", "with_impact", dof, "amplitude")][0], sol["with_impact"][dof][key_of(dof, "amplitude")])
+        # the window is recomputed for the new n and shaded on the amplitude-frequency plot
+        pg.page.wait_for_function("() => document.getElementById('window-use').textContent === 'Operating at this speed'",
+                                  timeout=RENDER_TIMEOUT_MS)
+        open_tab(pg, "sweep")
+        pg.page.wait_for_function(
+            "() => { const gd = document.getElementById('plot-sweep'); return gd.layout && (gd.layout.shapes || []).some(s => s.name === 'window'); }",
+            timeout=RENDER_TIMEOUT_MS)
+        assert pg.errors == []
+    finally:
+        pg.close()
+
+
+def test_runup_peaks_equal_api_and_busy_is_retried(browser, live_server):
+    pg = Page(browser, live_server)
+    calls = []
+
+    def handle(route):
+        calls.append(route.request.post_data)
+        if len(calls) == 1:  # the first answer: busy
+            route.fulfill(status=503, headers={"Retry-After": "1", "content-type": "application/json"},
+                          body=json.dumps({"message": "the server is busy with other computations; retry shortly", "detail": []}))
+        else:
+            route.continue_()
+
+    try:
+        pg.page.route("**/api/runup", handle)
+        open_tab(pg, "runup")
+        pg.page.click("#ru-run")
+        assert "busy" in pg.page.get_attribute("#runup-progress", "class")  # the spinner while waiting
+        pg.page.wait_for_function("() => window.flipflow.S.runup", timeout=RENDER_TIMEOUT_MS * 2)
+        assert len(calls) == 2 and json.loads(calls[0]) == json.loads(calls[1])
+        body = json.loads(calls[1])
+        assert {k: body[k] for k in RUNUP_DEFAULT} == RUNUP_DEFAULT
+        ru = api(live_server, "/api/runup", RUNUP_DEFAULT)
+        cells = pg.page.eval_on_selector_all("#runup-peaks td[data-q]", "els => els.map(e => [e.dataset.dof || '', e.dataset.q, Number(e.dataset.raw)])")
+        shown = {(d, q): v for d, q, v in cells}
+        for dof in DOFS:
+            assert close(shown[(dof, "peak")], ru["peak_amplitude"][dof], rel=1e-9), dof
+            assert close(shown[(dof, "speed")], ru["peak_speed_rpm"][dof], rel=1e-9), dof
+        assert close(shown[("", "peak_force")], ru["peak_transmitted_vertical_N"], rel=1e-9)
+        x1 = pg.trace("plot-runup", "runup-x1")
+        speed = pg.trace("plot-runup", "runup-speed")
+        assert len(x1["x"]) == len(ru["t_s"]) == 2000
+        assert all(close(a, b, rel=1e-9) for a, b in zip(x1["y"], ru["series"]["x1_mm"]))
+        assert all(close(a, b / 60, rel=1e-12) for a, b in zip(speed["y"], ru["speed_rpm"]))  # Hz by default
+        assert not pg.page.is_visible("#runup-stale")
+        # a changed input marks the result stale until it is run again
+        pg.page.select_option("#ru-direction", "down")
+        assert pg.page.is_visible("#runup-stale")
+        assert pg.errors == [] or all("503" in e for e in pg.errors)  # the browser logs the refused first request
+    finally:
+        pg.close()
+
+
+def test_spring_designer_apply_sets_k2_and_resolves(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        open_tab(pg, "springs")
+        pg.page.wait_for_function("() => window.flipflow.S.springs && !document.getElementById('springs-apply').disabled",
+                                  timeout=RENDER_TIMEOUT_MS)
+        sp = api(live_server, "/api/springs", SPRINGS_DEFAULT)
+        cells = pg.page.eval_on_selector_all("#springs-table td[data-key]", "els => els.map(e => [e.dataset.key, e.dataset.q || 'value', Number(e.dataset.raw)])")
+        shown = {(k, q): v for k, q, v in cells}
+        for k in ("E_MPa", "G_MPa", "shape_coefficient_q", "area_ratio_phi", "compression_factor_K", "kx_one_kN_per_m",
+                  "ky_one_kN_per_m", "ratio_ky_over_kx", "count", "k2x_N_per_m", "k2y_N_per_m"):
+            assert close(shown[(k, "value")], sp[k]), k
+        assert shown[("kx_one_kN_per_m", "paper")] == 296.68
+        assert shown[("ky_one_kN_per_m", "paper")] == 2529.2
+        assert shown[("ratio_ky_over_kx", "paper")] == 8.525
+        before = pg.headline()
+        seq = pg.render_seq()
+        pg.page.click("#springs-apply")
+        pg.wait_render(seq)
+        pg.wait_current()
+        _, params = pg.params()
+        assert params["k2x_N_per_m"] == sp["k2x_N_per_m"] and params["k2y_N_per_m"] == sp["k2y_N_per_m"]
+        for f in ("k2x_N_per_m", "k2y_N_per_m"):
+            assert pg.page.inner_text(f".field[data-field={f}] .badge") == "user"
+        sol = api(live_server, "/api/solve", {"params": {"k2x_N_per_m": sp["k2x_N_per_m"], "k2y_N_per_m": sp["k2y_N_per_m"]}})
+        after = pg.headline()
+        assert after != before
+        for dof in DOFS:
+            assert close(after[("current", "with_impact", dof, "amplitude")][0], sol["with_impact"][dof][key_of(dof, "amplitude")])
+        assert pg.page.is_disabled("#springs-apply")
+        # Shore hardness instead of E, G; and h of the designer for the strain check
+        pg.page.select_option("#sp-material", "shore")
+        set_input(pg, "#sp-hs", "55")
+        set_input(pg, "#sp-h", "50")
+        sp55 = api(live_server, "/api/springs", {"a_mm": 240, "b_mm": 80, "h_mm": 50, "count": 12, "shore_hs": 55})
+        pg.page.wait_for_function("(e) => Math.abs(Number(document.querySelector('#springs-table td[data-key=E_MPa]').dataset.raw) - e) < 1e-9 * e",
+                                  arg=sp55["E_MPa"], timeout=RENDER_TIMEOUT_MS)
+        seq = pg.render_seq()
+        pg.page.check("#sp-use-h")
+        pg.wait_render(seq)
+        pg.wait_current()
+        limits = pg.page.evaluate("() => window.flipflow.S.res.design_checks.limits")
+        assert limits["rubber_height_m"] == 0.05
+        want = api(live_server, "/api/solve", {"params": {"k2x_N_per_m": sp["k2x_N_per_m"], "k2y_N_per_m": sp["k2y_N_per_m"]},
+                                               "checks": {**CHECKS_DEFAULT, "rubber_height_m": 0.05}})["design_checks"]
+        assert close(indicators(pg)["shear"][0], want["spring_strain"]["shear"])
+        assert pg.page.is_checked("#chk-use-h") and pg.page.is_disabled("#chk-h")
+        assert pg.page.input_value("#chk-h") == "50"
+        assert pg.errors == []
+    finally:
+        pg.close()
+
+
+def test_share_link_restores_the_checks_inputs_and_tab(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        open_tab(pg, "window")
+        set_input(pg, "#win-fmin", "6")
+        set_input(pg, "#win-rel", "4.5")
+        pg.page.click("#win-run")
+        pg.page.wait_for_function("() => window.flipflow.S.window", timeout=RENDER_TIMEOUT_MS)
+        open_tab(pg, "runup")
+        pg.page.select_option("#ru-direction", "down")
+        set_input(pg, "#ru-ramp", "5")
+        open_tab(pg, "springs")
+        set_input(pg, "#sp-count", "10")
+        open_tab(pg, "checks")
+        for sel, v in (("#chk-margin", "7"), ("#chk-h", "35"), ("#chk-shear", "0.4"), ("#chk-comp", "0.2")):
+            seq = pg.render_seq()
+            set_input(pg, sel, v)
+            pg.wait_render(seq)
+        pg.wait_current()
+        pg.page.click("#unit-len button[data-v=um]")
+        view_a = pg.page.evaluate("() => window.flipflow.S.state.view")
+        assert view_a["checks"] == {"resonance_margin": 0.07, "rubber_height_m": 0.035, "allowed_shear_strain": 0.4,
+                                    "allowed_compression_strain": 0.2, "use_spring_h": False}
+        assert view_a["window"]["f_min_hz"] == 6 and view_a["window"]["relative_amplitude_max_mm"] == 4.5 and view_a["window"]["ran"]
+        limits_a = pg.page.evaluate("() => window.flipflow.S.res.design_checks.limits")
+        pg.page.click("#share-btn")
+        pg.page.wait_for_function("() => document.getElementById('share-link').value.includes('/s/')")
+        link = pg.page.input_value("#share-link")
+        assert pg.errors == []
+    finally:
+        pg.close()
+
+    fresh = Page(browser, live_server, path=link.removeprefix(live_server))
+    try:
+        view_b = fresh.page.evaluate("() => window.flipflow.S.state.view")
+        for k in ("checks", "window", "runup", "springs", "units", "tab"):
+            assert view_b[k] == view_a[k], k
+        assert "on" in fresh.page.get_attribute(".tabs button[data-tab=checks]", "class")
+        assert fresh.page.is_visible("#resonance-table")
+        assert fresh.page.input_value("#chk-margin") == "7"
+        assert fresh.page.input_value("#chk-h") == "35"
+        assert fresh.page.input_value("#chk-shear") == "0.4"
+        assert fresh.page.input_value("#chk-comp") == "0.2"
+        assert fresh.page.evaluate("() => window.flipflow.S.res.design_checks.limits") == limits_a
+        assert fresh.page.input_value("#ru-direction") == "down" and fresh.page.input_value("#ru-ramp") == "5"
+        assert fresh.page.input_value("#sp-count") == "10"
+        # the window inputs in the display unit (µm, 0-peak), and the window recomputed as it was computed
+        assert fresh.page.input_value("#win-rel") == "4500"
+        assert fresh.page.input_value("#win-fmin") == "6"
+        fresh.page.wait_for_function("() => window.flipflow.S.window && window.flipflow.S.window.body.f_min_hz === 6",
+                                     timeout=RENDER_TIMEOUT_MS)
+        assert fresh.errors == []
+    finally:
+        fresh.close()
