@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import threading
+import time
 from typing import Any, Callable, Iterator
 
 import numpy as np
@@ -86,14 +87,24 @@ def frequency_grid(f_min_hz: float, f_max_hz: float, n: int) -> np.ndarray:
     return np.linspace(f_min_hz, f_max_hz, n)
 
 
+STREAM_TIMEOUT_S = 120.0  # a stream that computes longer than this stops with an error line
+
+
 def ndjson_stream(first: dict[str, Any], rest: Iterator[dict[str, Any]], gate: HeavyGate) -> StreamingResponse:
-    """Stream `first` (already computed, so errors before it are proper 4xx) then `rest`, line by line."""
+    """Stream `first` (already computed, so errors before it are proper 4xx) then `rest`, line by line.
+
+    The computation advances only as the client reads; a client that disconnects stops it,
+    and the gate's slot is released when the generator closes."""
 
     def lines() -> Iterator[bytes]:
+        deadline = time.monotonic() + STREAM_TIMEOUT_S
         try:
             yield (json.dumps(first, allow_nan=False) + "\n").encode()
             for item in rest:
                 yield (json.dumps(item, allow_nan=False) + "\n").encode()
+                if time.monotonic() > deadline:
+                    yield (json.dumps({"error": f"stopped after {STREAM_TIMEOUT_S:g} s"}) + "\n").encode()
+                    return
         except MODEL_ERRORS as exc:
             yield (json.dumps({"error": str(exc)}) + "\n").encode()
         finally:
@@ -146,7 +157,7 @@ def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[[]
 
         def compute() -> dict[str, Any]:
             model = FlipFlowModel(scenario)
-            result = model.run_solve()
+            result = model.run_solve(limits.resonance_margin)
             body = solve_json(result, name)
             body["design_checks"] = design_checks_json(run_design_checks(model, limits, result))
             return body
@@ -162,10 +173,16 @@ def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[[]
                               req.relative_amplitude_max_mm / MM_PER_M, req.resonance_margin)
         gate.enter()
         try:
-            w = run_model(lambda: operating_window(FlipFlowModel(scenario), 2 * math.pi * freqs, limits))
+            model = FlipFlowModel(scenario)
+            w = run_model(lambda: operating_window(model, 2 * math.pi * freqs, limits))
         finally:
             gate.leave()
         return ensure_finite({
+            "limits": {"main_amplitude_min_mm": req.main_amplitude_min_mm,
+                       "main_amplitude_max_mm": req.main_amplitude_max_mm,
+                       "relative_amplitude_max_mm": req.relative_amplitude_max_mm,
+                       "resonance_margin": req.resonance_margin},
+            "natural_frequencies_hz": hz(model.run_modal().natural_frequencies_rad_s).tolist(),
             "f_hz": freqs.tolist(), "main_amplitude_mm": (w.main_amplitude * MM_PER_M).tolist(),
             "relative_amplitude_mm": (w.relative_amplitude * MM_PER_M).tolist(),
             "resonance_clear": w.resonance_clear.tolist(), "inside": w.inside.tolist(),
@@ -188,7 +205,10 @@ def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[[]
             "series": series_json(res.q), "transmitted_vertical_N": res.transmitted_vertical.tolist(),
             "peak_amplitude": {k: v * (1 if k == "phi" else MM_PER_M) for k, v in res.peak_amplitude.items()},
             "peak_speed_rpm": {k: v * 60 / (2 * math.pi) for k, v in res.peak_speed.items()},
-            "peak_transmitted_vertical_N": res.peak_transmitted, "with_impact": res.with_impact,
+            "peak_transmitted_vertical_N": res.peak_transmitted,
+            "peak_transmitted_vertical_speed_rpm": float(
+                res.omega[int(np.argmax(np.abs(res.transmitted_vertical)))] * 60 / (2 * math.pi)),
+            "with_impact": res.with_impact,
             "direction": res.direction,
         })
 

@@ -108,10 +108,20 @@ def rss_kib(pid: int) -> int:
     return 0
 
 
-def run_load(base: str, clients: int, seconds: float, server_pid: int | None = None) -> dict:
+def run_load(base: str, clients: int, seconds: float, server_pid: int | None = None,
+             warmup_seconds: float = 0.0) -> dict:
+    """Load for `seconds`; memory growth is measured from the end of a `warmup_seconds` load
+    (thread pools and allocator arenas fill up first)."""
     expected = expected_solutions()
     with httpx.Client(base_url=base, timeout=60) as c:  # warm up the server's compiled kernels
         c.post("/api/solve", json={})
+    if warmup_seconds > 0:
+        warm = [threading.Thread(target=client_loop, args=(base, warmup_seconds, 1000 + k, expected, Tally()))
+                for k in range(clients)]
+        for t in warm:
+            t.start()
+        for t in warm:
+            t.join(warmup_seconds + 120)
     rss0 = rss_kib(server_pid) if server_pid else 0
     tally = Tally()
     threads = [threading.Thread(target=client_loop, args=(base, seconds, k, expected, tally)) for k in range(clients)]
@@ -138,16 +148,18 @@ def main() -> None:
     ap.add_argument("--clients", type=int, default=16)
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--url", default=None)
+    ap.add_argument("--warmup", type=float, default=10.0, help="seconds of load before the memory baseline")
     args = ap.parse_args()
     if args.url:
-        print(json.dumps(run_load(args.url, args.clients, args.seconds), indent=1))
+        print(json.dumps(run_load(args.url, args.clients, args.seconds, warmup_seconds=args.warmup), indent=1))
         return
     from tests.servers import RunningServer
 
     with tempfile.TemporaryDirectory() as d:
         server = RunningServer(Path(d)).start()
         try:
-            print(json.dumps(run_load(server.base, args.clients, args.seconds, server.proc.pid), indent=1))
+            print(json.dumps(run_load(server.base, args.clients, args.seconds, server.proc.pid, args.warmup),
+                             indent=1))
         finally:
             server.stop()
 

@@ -60,14 +60,16 @@ class FlipFlowModel:
         """The same sweep in blocks of frequencies, for streaming."""
         return iter_sweep(self.steady_solver, omegas, block, with_impact)
 
-    def run_solve(self) -> SolveResult:
-        """Modal analysis, impact force and both steady states at the operating speed."""
+    def run_solve(self, resonance_margin: float = RESONANCE_MARGIN) -> SolveResult:
+        """Modal analysis, impact force and both steady states at the operating speed.
+
+        Warnings flag natural frequencies within `resonance_margin` of 1-3x the speed."""
         modal = self.run_modal()
         steady = self.run_steady_state()
         without = single_harmonic_stats(steady.without_impact.harmonics[1])
         with_ = steady.with_impact.stats()
         impact = summarize_impact(steady.impact, self.steady_solver, steady.P)
-        warnings = design_warnings(modal, steady.omega, impact)
+        warnings = design_warnings(modal, steady.omega, impact, resonance_margin)
         return SolveResult(self.scenario, modal, steady, without, with_, impact, warnings)
 
 
@@ -119,10 +121,11 @@ def resonance_flags(natural_rad_s: np.ndarray, omega: float, margin: float = RES
     return flags
 
 
-def design_warnings(modal: ModalResult, omega: float, impact: ImpactSummary) -> list[str]:
+def design_warnings(modal: ModalResult, omega: float, impact: ImpactSummary,
+                    margin: float = RESONANCE_MARGIN) -> list[str]:
     """Plain-language warnings a designer must see (resonance, no material flight)."""
     out = []
-    for i, k, d in resonance_flags(modal.natural_frequencies_rad_s, omega):
+    for i, k, d in resonance_flags(modal.natural_frequencies_rad_s, omega, margin):
         where = "the operating speed" if k == 1 else f"{k}× the operating speed"
         out.append(
             f"mode {i + 1} ({modal.dominant_dof(i)}) lies {abs(d) * 100:.1f} % "
