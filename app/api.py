@@ -13,7 +13,7 @@ from fastapi import APIRouter, Request
 from fastapi.responses import JSONResponse, StreamingResponse
 from pydantic import ValidationError
 
-from core.checks import CheckLimits, WindowLimits, operating_window, run_design_checks, run_up
+from core.checks import CheckLimits, WindowLimits, operating_window, run_up
 from core.harmonic import ModelNotFinite
 from core.impact import QuadratureTooLarge
 from core.model import FlipFlowModel
@@ -27,7 +27,7 @@ from core.transient import from_rest
 from . import schemas as S
 from .schemas import ScenarioRequest
 from .errors import field_errors
-from .serialize import (MM_PER_M, NotFinite, design_checks_json, ensure_finite, hz, series_json, solve_json,
+from .serialize import (MM_PER_M, NotFinite, ensure_finite, hz, series_json, solve_json, solve_response,
                         sweep_block_json)
 from .store import SCHEMA_VERSION, ScenarioStore
 
@@ -155,14 +155,7 @@ def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[[]
         limits = CheckLimits(req.checks.resonance_margin, req.checks.rubber_height_m,
                              req.checks.allowed_shear_strain, req.checks.allowed_compression_strain)
 
-        def compute() -> dict[str, Any]:
-            model = FlipFlowModel(scenario)
-            result = model.run_solve(limits.resonance_margin)
-            body = solve_json(result, name)
-            body["design_checks"] = design_checks_json(run_design_checks(model, limits, result))
-            return body
-
-        return run_model(compute)
+        return run_model(lambda: solve_response(scenario, name, limits))
 
     @r.post("/api/window")
     def window(req: S.WindowRequest) -> dict[str, Any]:

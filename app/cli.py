@@ -17,7 +17,7 @@ from core.scenario import NUMERIC_FIELDS, Scenario, UnknownPreset, ValidationErr
 
 from .errors import field_errors
 from .report import add_paper_command
-from .serialize import MM_PER_M, NotFinite, hz, solve_json
+from .serialize import MM_PER_M, NotFinite, hz, solve_response
 
 EXIT_BAD_INPUT = 2
 
@@ -85,7 +85,7 @@ def headline_table(body: dict[str, Any]) -> str:
 
 def cmd_solve(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
-    body = solve_json(FlipFlowModel(scenario).run_solve(), args.preset or default_preset_name())
+    body = solve_response(scenario, args.preset or default_preset_name())
     print(json.dumps(body) if args.json else headline_table(body))
     return 0
 

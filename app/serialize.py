@@ -156,3 +156,16 @@ def design_checks_json(checks) -> dict[str, Any]:
             "isolation_ratio": ind.isolation_ratio},
         "warnings": list(checks.warnings),
     })
+
+
+def solve_response(scenario: Scenario, preset_name: str, limits=None) -> dict[str, Any]:
+    """POST /api/solve's body (and `flipflow solve --json`): the solve plus its design checks."""
+    from core.checks import CheckLimits, run_design_checks
+    from core.model import FlipFlowModel
+
+    limits = limits or CheckLimits()
+    model = FlipFlowModel(scenario)
+    result = model.run_solve(limits.resonance_margin)
+    body = solve_json(result, preset_name)
+    body["design_checks"] = design_checks_json(run_design_checks(model, limits, result))
+    return body
