@@ -149,6 +149,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             return JSONResponse({"message": f"no stored scenario with id {sid!r}", "detail": []}, status_code=404)
         return FileResponse(index)
 
+    @app.get("/favicon.ico", include_in_schema=False)
+    def favicon() -> FileResponse:
+        return FileResponse(STATIC_DIR / "favicon.svg", media_type="image/svg+xml")
+
     @app.get("/vendor/plotly.min.js", include_in_schema=False)
     def plotly_js() -> FileResponse:
         return FileResponse(plotly_js_path(), media_type="text/javascript")
