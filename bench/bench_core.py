@@ -126,6 +126,12 @@ def main(argv: list[str] | None = None) -> int:
     t_sweep_with, _ = median_time(lambda: FlipFlowModel(scenario).run_sweep(omegas), max(3, args.repeat // 2))
     t_sweep_without, _ = median_time(lambda: FlipFlowModel(scenario).run_sweep(omegas, with_impact=False),
                                      args.repeat)
+    fast = FlipFlowModel(scenario, n_samples=1024)
+    fast.run_sweep(omegas[:8])
+    t_sweep_1024, sweep_1024 = median_time(lambda: FlipFlowModel(scenario, n_samples=1024).run_sweep(omegas),
+                                           max(3, args.repeat // 2))
+    sweep_2048 = model.run_sweep(omegas)
+    err_1024 = float(np.max(np.abs(sweep_1024.amplitude_with / sweep_2048.amplitude_with - 1)))
     ivp_repeat = max(1, min(3, args.repeat))
     t_ivp, (t_last, q_last, nfev) = median_time(
         lambda: ivp_periodic(model, args.periods, 256, args.rtol, 1e-13), ivp_repeat)
@@ -146,6 +152,8 @@ def main(argv: list[str] | None = None) -> int:
         "a_full_solve_s": t_solve,
         "b_sweep_400_with_impact_s": t_sweep_with,
         "b_sweep_400_without_impact_s": t_sweep_without,
+        "b_sweep_400_with_impact_1024_samples_s": t_sweep_1024,
+        "b_sweep_1024_vs_2048_max_relative_difference": err_1024,
         "c_solve_ivp_periodic_start_s": t_ivp,
         "c_solve_ivp_periods": args.periods,
         "c_solve_ivp_rtol": args.rtol,
@@ -165,6 +173,8 @@ def main(argv: list[str] | None = None) -> int:
         ("(a) full solve (construction + run_solve)", f"{t_solve * 1e3:10.2f} ms"),
         ("(b) sweep 400 freqs 1-30 Hz, with impact", f"{t_sweep_with * 1e3:10.2f} ms"),
         ("(b) sweep 400 freqs 1-30 Hz, without impact", f"{t_sweep_without * 1e3:10.2f} ms"),
+        ("(b) sweep 400 freqs, with impact, 1024 samples/period", f"{t_sweep_1024 * 1e3:10.2f} ms"),
+        ("    1024 vs 2048 samples, max relative difference", f"{err_1024:10.2e}"),
         (f"(c) solve_ivp DOP853, {args.periods} periods from periodic start", f"{t_ivp * 1e3:10.2f} ms"),
         ("    RHS evaluations", f"{nfev:10d}"),
         ("    ratio (c)/(a)", f"{t_ivp / t_solve:10.1f} x"),
