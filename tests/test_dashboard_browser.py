@@ -313,16 +313,37 @@ def test_paper_study_fills_table_and_curves(browser, live_server):
 
 
 def test_viewer_panel_embeds_the_viewer_when_enabled(browser, live_server):
+    """/api/viewer mocked: the iframe loads its url as given when the tab opens, and every accepted solve
+    posts the scenario for the page's token (the real viewer: test_dashboard_viewer_browser.py)."""
     ctx = browser.new_context()
+    posted: list[dict] = []
+    token = "TestToken_0123456789"
+
+    def scene(route):
+        posted.append(json.loads(route.request.post_data))
+        route.fulfill(status=200, content_type="application/json", body=json.dumps({"token": token, "revision": len(posted), "clients": 0}))
+
     try:
         page = ctx.new_page()
         page.route("**/api/viewer", lambda route: route.fulfill(
-            status=200, content_type="application/json", body=json.dumps({"enabled": True, "url": "/healthz"})))
+            status=200, content_type="application/json",
+            body=json.dumps({"enabled": True, "url": "/healthz", "token": token})))
+        page.route("**/api/viewer/scene", scene)
         page.goto(live_server + "/")
         page.wait_for_function("() => window.__lastRender !== undefined", timeout=RENDER_TIMEOUT_MS)
+        assert page.locator("#viewer-panel iframe").count() == 0  # created when the tab is first shown
         page.click(".tabs button[data-tab=viewer]")
         frame = page.locator("#viewer-panel iframe")
         assert frame.get_attribute("src") == "/healthz"
         assert frame.is_visible()
+        assert page.get_attribute("#viewer-panel", "data-token") == token
+        assert frame.bounding_box()["height"] >= 500
+        page.wait_for_function("() => document.getElementById('viewer-panel').dataset.revision === '1'", timeout=RENDER_TIMEOUT_MS)
+        assert posted[0] == {"token": token, "preset": "paper-calibrated", "params": {}}
+        box = page.locator(".field[data-field=speed_rpm] input.num")
+        box.fill("700")
+        box.press("Enter")
+        page.wait_for_function("() => document.getElementById('viewer-panel').dataset.revision === '2'", timeout=RENDER_TIMEOUT_MS)
+        assert posted[1]["params"] == {"speed_rpm": 700}
     finally:
         ctx.close()

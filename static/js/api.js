@@ -33,17 +33,16 @@ export async function postJSON(url, body, signal) {
   return resp.json();
 }
 
-/** POST and call onLine(obj) for every NDJSON line as it arrives; resolves when the stream ends. */
-export async function postNDJSON(url, body, onLine, signal) {
-  const resp = await fetch(url, {
-    method: 'POST', signal,
-    headers: { 'content-type': 'application/json', accept: 'application/x-ndjson' },
-    body: JSON.stringify(body),
-  });
-  if (!resp.ok) throw await errorOf(resp);
+/** read an NDJSON response body, calling onLine(obj) per line; a bare {error} line throws (a line with a kind reports its own) */
+async function readNDJSON(resp, onLine) {
   const reader = resp.body.getReader();
   const decoder = new TextDecoder();
   let buf = '';
+  const emit = (text) => {
+    const obj = JSON.parse(text);
+    if (obj.error && !obj.kind) throw new ApiError(422, obj.error, [{ field: 'scenario', reason: obj.error }]);
+    onLine(obj);
+  };
   for (;;) {
     const { value, done } = await reader.read();
     if (done) break;
@@ -52,18 +51,29 @@ export async function postNDJSON(url, body, onLine, signal) {
     while ((nl = buf.indexOf('\n')) >= 0) {
       const line = buf.slice(0, nl).trim();
       buf = buf.slice(nl + 1);
-      if (!line) continue;
-      const obj = JSON.parse(line);
-      if (obj.error) throw new ApiError(422, obj.error, [{ field: 'scenario', reason: obj.error }]);
-      onLine(obj);
+      if (line) emit(line);
     }
   }
   const rest = buf.trim();
-  if (rest) {
-    const obj = JSON.parse(rest);
-    if (obj.error) throw new ApiError(422, obj.error, [{ field: 'scenario', reason: obj.error }]);
-    onLine(obj);
-  }
+  if (rest) emit(rest);
+}
+
+/** POST and call onLine(obj) for every NDJSON line as it arrives; resolves when the stream ends. */
+export async function postNDJSON(url, body, onLine, signal) {
+  const resp = await fetch(url, {
+    method: 'POST', signal,
+    headers: { 'content-type': 'application/json', accept: 'application/x-ndjson' },
+    body: JSON.stringify(body),
+  });
+  if (!resp.ok) throw await errorOf(resp);
+  await readNDJSON(resp, onLine);
+}
+
+/** GET an NDJSON stream (e.g. a study's progress), calling onLine(obj) per line. */
+export async function getNDJSON(url, onLine, signal) {
+  const resp = await fetch(url, { signal, headers: { accept: 'application/x-ndjson' } });
+  if (!resp.ok) throw await errorOf(resp);
+  await readNDJSON(resp, onLine);
 }
 
 /**

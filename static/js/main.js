@@ -8,15 +8,20 @@
 // design_checks feed the "Design checks" tab; /api/window runs with the heavy streams once computed;
 // /api/runup runs on request (seconds; 503 busy answers are retried after Retry-After); /api/springs
 // is cheap and follows its inputs.
+// Design-space studies (/api/studies) start on request, stream their progress (GET NDJSON) into the map or the
+// histograms, and are reopened by id (view.space.id, ?study=<id>). The 3D view (viser) gets one page token per
+// page load; every accepted solve posts its scenario to /api/viewer/scene for that token.
 
-import { Channel, getJSON, isAbort, postJSON, postNDJSON } from './api.js';
+import { Channel, getJSON, getNDJSON, isAbort, postJSON, postNDJSON } from './api.js';
 import { downloadCSV, downloadJSON, downloadPNG } from './export.js';
 import { ParamPanel } from './params.js';
 import { checksCSV, checksSummary, mergeWarnings, renderIndicators, renderResonance, renderRunupPeaks, renderSprings, springsCSV,
   windowCSV, windowSummary } from './checks.js';
-import { plotForce, plotPeriod, plotRunup, plotStudy, plotSweep, plotTrajectory, plotTransient, plotWindow } from './plots.js';
+import { plotForce, plotPeriod, plotRunup, plotSpaceHist, plotSpaceMap, plotStudy, plotSweep, plotTrajectory, plotTransient, plotWindow } from './plots.js';
 import { DEFAULT_VIEW, clone, decodeHash, encodeHash, mergeView, paramDiff } from './state.js';
 import { renderDiff, renderHeadline, renderKeyFigures, renderModes, renderWarnings } from './tables.js';
+import { METRICS, MAX_SAMPLES, defaultLimit, fmtMetric, gridAxes, gridIndex, gridTotal, linspace, mcFields, meets, metricInfo, percentilesOf,
+  renderPercentiles, rowsOfSpec, studyCSV as spaceCSV, toDisplay } from './studies.js';
 import { DOFS, DOF_LABEL, LINEAR_DOFS, Units, fmtNum, fmtPct, parseDescription } from './units.js';
 
 /* global Plotly */
@@ -31,6 +36,8 @@ const S = {
   state: { preset: null, params: {}, view: clone(DEFAULT_VIEW) },
   res: null, sweep: null, time: null, study: null,
   window: null, runup: null, springs: null, // {key, body, res}
+  space: null, // the design-space study shown: {id, kind, spec, total, done, status, metrics, samples, percentiles, final, ...}
+  viewer: null, // {enabled, token, url, key, revision}: the 3D view of this page
   keys: { sweep: null, time: null, study: null, window: null, runup: null, springs: null },
   caseA: null, // {preset, params, solve, sweep, time, keys}
   dirty: new Set(),
@@ -39,7 +46,7 @@ const S = {
 };
 const ch = { solve: new Channel(), sweep: new Channel(), time: new Channel(), study: new Channel(),
   window: new Channel(), runup: new Channel(), springs: new Channel(),
-  solveA: new Channel(), sweepA: new Channel(), timeA: new Channel() };
+  solveA: new Channel(), sweepA: new Channel(), timeA: new Channel(), space: new Channel(), viewer: new Channel() };
 let panel;
 
 const units = () => new Units(S.state.view.units);
@@ -146,6 +153,7 @@ async function runSolve() {
     S.res = res;
     S.invalid = false;
     clearErrors();
+    scheduleViewerScene({ preset: body.preset, params: body.params });
     await renderSolve();
     const ms = performance.now() - t0;
     setStatus('solve', `solve ${solveMs.toFixed(0)} ms · update ${ms.toFixed(0)} ms`);
@@ -185,6 +193,7 @@ async function renderSolve() {
   renderChecks();
   if (S.springs) { renderSprings($('#springs-out'), S.springs.res, S.state.params); updateSpringsApply(); }
   updateRunupStale();
+  updateSpaceNominals();
   S.dirty.add('runup');
   S.dirty.add('window');
   if (activeTab() === 'window') drawWindow(); // the operating-speed line and the recommended-speed button follow n
@@ -864,6 +873,682 @@ function readSpringsSettings() {
   }
 }
 
+/* ------------------------------------------------------------------ design-space studies (/api/studies) */
+
+const spaceView = () => S.state.view.space;
+const numericFields = () => Object.keys(S.fields).filter((k) => !('choices' in S.fields[k]));
+
+/** "n [rpm]": a field's symbol and unit for axis titles */
+function fieldTitle(name) {
+  const d = parseDescription(S.fields[name].description);
+  return `${d.symbol || name}${d.unit ? ` [${d.unit}]` : ''}`;
+}
+
+function fillSpaceSelects() {
+  const opt = (value, text, title = '') => { const o = document.createElement('option'); o.value = value; o.textContent = text; if (title) o.title = title; return o; };
+  const u = units();
+  const metric = $('#space-metric');
+  metric.textContent = '';
+  for (const m of METRICS) metric.append(opt(m, metricInfo(m, u).label, m));
+  for (const sel of $$('.space-hist')) {
+    sel.textContent = '';
+    sel.append(opt('', '—'));
+    for (const m of METRICS) sel.append(opt(m, metricInfo(m, u).label, m));
+  }
+  for (const sel of $$('#space-axes .ax-field')) {
+    sel.textContent = '';
+    for (const f of numericFields()) sel.append(opt(f, `${parseDescription(S.fields[f].description).symbol || f} · ${f}`, S.fields[f].description));
+  }
+}
+
+/** a default range for a grid axis: the nominal value ± 20 %, inside the field's range */
+function defaultAxis(field, n = 11) {
+  const { min: lo, max: hi } = S.fields[field];
+  const nom = S.state.params[field];
+  let a = nom * 0.8, b = nom * 1.2;
+  if (!(nom > 0)) { a = lo; b = hi; }
+  const r = (v) => Number(v.toPrecision(3));
+  a = Math.max(lo, r(Math.min(a, b))); b = Math.min(hi, r(Math.max(a, b)));
+  if (!(b > a)) { a = lo; b = hi; }
+  return { field, min: a, max: b, n };
+}
+
+function renderMcRows() {
+  const sp = spaceView();
+  const tb = $('#space-mc tbody');
+  tb.textContent = '';
+  sp.mc.fields.forEach((r, i) => {
+    const tr = document.createElement('tr');
+    tr.dataset.row = String(i);
+    const f = document.createElement('select');
+    f.className = 'mc-field';
+    f.setAttribute('aria-label', `Monte Carlo field ${i + 1}`);
+    for (const name of numericFields()) {
+      const o = document.createElement('option');
+      o.value = name; o.textContent = `${parseDescription(S.fields[name].description).symbol || name} · ${name}`; o.title = S.fields[name].description;
+      f.append(o);
+    }
+    f.value = r.field;
+    const d = document.createElement('select');
+    d.className = 'mc-dist';
+    d.setAttribute('aria-label', `distribution ${i + 1}`);
+    for (const [v, t] of [['normal', 'normal (± = 1 σ)'], ['uniform', 'uniform (± = half-width)']]) { const o = document.createElement('option'); o.value = v; o.textContent = t; d.append(o); }
+    d.value = r.dist;
+    const p = document.createElement('input');
+    p.type = 'number'; p.className = 'mc-pct tiny'; p.min = '0.001'; p.max = '100'; p.step = 'any'; p.value = fmtNum(r.pct, 6);
+    p.setAttribute('aria-label', `spread ${i + 1} in percent`);
+    const rm = document.createElement('button');
+    rm.type = 'button'; rm.className = 'tool mc-rm'; rm.textContent = '×'; rm.title = 'remove this field'; rm.disabled = sp.mc.fields.length <= 1;
+    const cells = [f, d, [p, ' %'], fmtNum(S.state.params[r.field], 6), parseDescription(S.fields[r.field].description).unit, rm];
+    cells.forEach((c, k) => {
+      const td = document.createElement('td');
+      if (k === 4) td.className = 'u';
+      if (k === 3) td.className = 'nom';
+      if (Array.isArray(c)) td.append(...c); else td.append(c);
+      tr.append(td);
+    });
+    tb.append(tr);
+  });
+  $('#space-mc-add').disabled = sp.mc.fields.length >= 10;
+}
+
+function writeSpaceInputs() {
+  const sp = spaceView();
+  const u = units();
+  for (const b of $$('#space-kind button')) b.classList.toggle('on', b.dataset.v === sp.kind);
+  for (const e of $$('.space-inputs, .space-out')) e.hidden = e.dataset.kind !== sp.kind;
+  $('#space-png-map').hidden = sp.kind !== 'grid';
+  $('#space-png-hist').hidden = sp.kind !== 'monte_carlo';
+  gridAxes({ ...sp, use3: true }).forEach((a, i) => {
+    const row = $(`#space-axes tr[data-axis="${i}"]`);
+    row.querySelector('.ax-field').value = a.field;
+    row.querySelector('.ax-min').value = fmtNum(a.min, 6);
+    row.querySelector('.ax-max').value = fmtNum(a.max, 6);
+    row.querySelector('.ax-n').value = a.n;
+    row.querySelector('.ax-unit').textContent = parseDescription(S.fields[a.field].description).unit;
+    row.querySelector('.ax-nom').textContent = fmtNum(S.state.params[a.field], 6);
+    row.classList.toggle('off', i === 2 && !sp.use3);
+    for (const e of row.querySelectorAll('select, input:not(#space-use3)')) e.disabled = i === 2 && !sp.use3;
+  });
+  $('#space-use3').checked = sp.use3;
+  $('#space-metric').value = sp.metric;
+  $('#space-limit-on').checked = sp.limit_on;
+  $('#space-limit-op').value = sp.limit_op;
+  const info = metricInfo(sp.metric, u);
+  $('#space-limit').value = fmtNum(toDisplay(info, sp.limit_si), 6);
+  $('#space-limit-unit').textContent = info.unit;
+  $('#space-limit').disabled = $('#space-limit-op').disabled = !sp.limit_on;
+  $('#space-mc-n').value = sp.mc.n;
+  $('#space-mc-seed').value = sp.mc.seed;
+  for (const sel of $$('.space-hist')) sel.value = sp.hist[Number(sel.dataset.i)] || '';
+  renderMcRows();
+  updateSpaceTotal();
+}
+
+/** the nominal (current) values next to the study inputs */
+function updateSpaceNominals() {
+  const sp = spaceView();
+  gridAxes({ ...sp, use3: true }).forEach((a, i) => { $(`#space-axes tr[data-axis="${i}"] .ax-nom`).textContent = fmtNum(S.state.params[a.field], 6); });
+  for (const tr of $$('#space-mc tbody tr')) {
+    const r = sp.mc.fields[Number(tr.dataset.row)];
+    if (r) tr.querySelector('td.nom').textContent = fmtNum(S.state.params[r.field], 6);
+  }
+}
+
+function updateSpaceTotal() {
+  const sp = spaceView();
+  const el = $('#space-total');
+  if (sp.kind === 'grid') {
+    const axes = gridAxes(sp);
+    const n = gridTotal(axes);
+    el.textContent = `${axes.map((a) => a.n).join(' × ')} = ${n} samples${n > MAX_SAMPLES ? ` — above the limit of ${MAX_SAMPLES}` : ''}`;
+    el.classList.toggle('bad-text', n > MAX_SAMPLES);
+  } else {
+    el.textContent = `${sp.mc.n} samples, ${sp.mc.fields.length} field${sp.mc.fields.length > 1 ? 's' : ''}`;
+    el.classList.remove('bad-text');
+  }
+}
+
+/** read the study inputs into the view; false when one is invalid (it is marked) */
+function readSpaceSettings() {
+  const sp = spaceView();
+  const u = units();
+  let ok = true;
+  const axes = [...sp.axes, sp.axis3];
+  for (let i = 0; i < 3; i++) {
+    const row = $(`#space-axes tr[data-axis="${i}"]`);
+    const field = row.querySelector('.ax-field').value;
+    const { min: lo, max: hi } = S.fields[field];
+    if (field !== axes[i].field) { // a new field: its own default range
+      Object.assign(axes[i], defaultAxis(field, axes[i].n));
+      continue;
+    }
+    const mi = row.querySelector('.ax-min'), ma = row.querySelector('.ax-max'), nn = row.querySelector('.ax-n');
+    const a = Number(mi.value), b = Number(ma.value), n = Number(nn.value);
+    const good = Number.isFinite(a) && Number.isFinite(b) && a >= lo && b <= hi && b > a;
+    mi.classList.toggle('bad', !good); ma.classList.toggle('bad', !good);
+    mi.title = ma.title = good ? '' : `need ${fmtNum(lo, 6)} ≤ from < to ≤ ${fmtNum(hi, 6)}`;
+    if (good) { axes[i].min = a; axes[i].max = b; } else if (i < 2 || sp.use3) ok = false;
+    const ngood = Number.isInteger(n) && n >= 2 && n <= 201;
+    nn.classList.toggle('bad', !ngood);
+    if (ngood) axes[i].n = n; else if (i < 2 || sp.use3) ok = false;
+  }
+  sp.use3 = $('#space-use3').checked;
+  const used = gridAxes(sp).map((a) => a.field);
+  const dup = new Set(used).size !== used.length;
+  for (const sel of $$('#space-axes .ax-field')) sel.classList.toggle('bad', dup && used.filter((f) => f === sel.value).length > 1);
+  if (dup && sp.kind === 'grid') ok = false;
+  const metric = $('#space-metric').value;
+  if (metric !== sp.metric) { // another metric: a default limit when its kind or unit differs
+    const before = sp.metric;
+    sp.metric = metric;
+    if (metricInfo(metric, u).kind !== metricInfo(before, u).kind || metric.endsWith('_phi') !== before.endsWith('_phi')) {
+      const d = defaultLimit(metric); sp.limit_op = d.op; sp.limit_si = d.si;
+    }
+  } else {
+    const info = metricInfo(sp.metric, u);
+    const L = Number($('#space-limit').value);
+    const good = $('#space-limit').value !== '' && Number.isFinite(L);
+    $('#space-limit').classList.toggle('bad', !good);
+    if (good) sp.limit_si = L / info.factor;
+    sp.limit_op = $('#space-limit-op').value === 'ge' ? 'ge' : 'le';
+  }
+  sp.limit_on = $('#space-limit-on').checked;
+  for (const tr of $$('#space-mc tbody tr')) {
+    const r = sp.mc.fields[Number(tr.dataset.row)];
+    const field = tr.querySelector('.mc-field').value;
+    r.dist = tr.querySelector('.mc-dist').value === 'uniform' ? 'uniform' : 'normal';
+    const pIn = tr.querySelector('.mc-pct');
+    const p = Number(pIn.value);
+    const good = Number.isFinite(p) && p > 0 && p <= 100;
+    pIn.classList.toggle('bad', !good);
+    if (good) r.pct = p; else if (sp.kind === 'monte_carlo') ok = false;
+    r.field = field;
+  }
+  const mcUsed = sp.mc.fields.map((r) => r.field);
+  if (new Set(mcUsed).size !== mcUsed.length && sp.kind === 'monte_carlo') ok = false;
+  for (const sel of $$('#space-mc .mc-field')) sel.classList.toggle('bad', mcUsed.filter((f) => f === sel.value).length > 1);
+  const n = numberIn('#space-mc-n', 1, MAX_SAMPLES);
+  if (n !== null && Number.isInteger(n)) sp.mc.n = n; else { $('#space-mc-n').classList.add('bad'); if (sp.kind === 'monte_carlo') ok = false; }
+  const seed = numberIn('#space-mc-seed', 0, 2 ** 32 - 1);
+  if (seed !== null && Number.isInteger(seed)) sp.mc.seed = seed; else { $('#space-mc-seed').classList.add('bad'); if (sp.kind === 'monte_carlo') ok = false; }
+  sp.hist = $$('.space-hist').map((sel) => sel.value);
+  if (sp.kind === 'grid' && gridTotal(gridAxes(sp)) > MAX_SAMPLES) ok = false;
+  syncURL();
+  return ok;
+}
+
+/** the POST /api/studies body of the view around the current scenario */
+function spaceBody() {
+  const sp = spaceView();
+  const base = request(S.state.preset, S.state.params);
+  const n = Object.keys(base.params).length;
+  if (sp.kind === 'grid') {
+    const axes = gridAxes(sp);
+    return { ...base, kind: 'grid', grid: axes.map((a) => ({ field: a.field, min: a.min, max: a.max, n: a.n })),
+      title: `${axes.map((a) => a.field).join(' × ')} · ${S.state.preset}${n ? ` + ${n}` : ''}` };
+  }
+  return { ...base, kind: 'monte_carlo', monte_carlo: { n: sp.mc.n, seed: sp.mc.seed, fields: mcFields(sp.mc.fields, S.state.params, S.fields) },
+    title: `Monte Carlo ${sp.mc.fields.map((r) => r.field).join(', ')} · ${S.state.preset}${n ? ` + ${n}` : ''}` };
+}
+
+function emptyMetrics(n) { return Object.fromEntries(METRICS.map((m) => [m, new Array(n).fill(null)])); }
+
+/** the shown study from a spec (the request or the stored one); grid axes' values as the server's linspace */
+function newSpace(id, spec, total, extra = {}) {
+  const grid = spec.kind === 'grid' ? spec.grid.map((a) => ({ field: a.field, n: a.n, values: linspace(a.min, a.max, a.n) })) : null;
+  return { id, kind: spec.kind, spec, total, done: 0, status: 'running', metrics: emptyMetrics(total), samples: null, percentiles: null,
+    units: null, valid: null, final: false, grid, selected: null, ...extra };
+}
+
+function setSpaceStatus(status) {
+  const panelEl = $('#space-panel');
+  panelEl.dataset.status = status || '';
+  panelEl.dataset.studyId = S.space ? S.space.id : '';
+  panelEl.dataset.final = S.space && S.space.final ? '1' : '';
+  $('#space-cancel').disabled = status !== 'running';
+  $('#space-csv').disabled = !(S.space && S.space.final);
+  document.dispatchEvent(new CustomEvent('ff:space', { detail: { id: S.space && S.space.id, status } }));
+}
+
+function spaceError(text) {
+  const box = $('#space-error');
+  box.hidden = !text;
+  box.textContent = text || '';
+}
+
+const errText = (err) => (err.detail && err.detail.length ? err.detail.map((d) => `${d.field}: ${d.reason}`).join('; ') : err.message);
+
+async function runSpace() {
+  if (!readSpaceSettings()) { spaceError('Fix the marked study inputs first.'); return; }
+  if (S.invalid) { spaceError('The scenario has an invalid input (see the parameter panel); the study runs around a valid scenario.'); return; }
+  spaceError('');
+  const body = spaceBody();
+  const tk = ch.space.start();
+  busy('#space-progress', 'starting…');
+  $('#space-run').disabled = true;
+  try {
+    const r = await busyRetry(() => postJSON('/api/studies', body, tk.signal), tk.signal, {
+      honourRetryAfter: true, onWait: (ms) => busy('#space-progress', `two studies are running on the server; retrying in ${(ms / 1000).toFixed(0)} s…`),
+    });
+    if (!tk.current()) return;
+    S.space = newSpace(r.id, body, r.total, { executor: r.executor, url: r.url });
+    spaceView().id = r.id;
+    spaceView().slice = 0;
+    syncURL();
+    S.dirty.add('space');
+    drawSpaceSoon();
+    await followSpace(tk);
+  } catch (err) {
+    if (isAbort(err) || !tk.current()) return;
+    progress('#space-progress', null, 'failed');
+    spaceError(`study: ${err.status === 503 ? 'the server stayed busy with two other studies; try again' : errText(err)}`);
+    setSpaceStatus('failed');
+  } finally {
+    if (tk.current()) $('#space-run').disabled = false;
+  }
+}
+
+/** follow a running study's NDJSON stream; partial metrics fill the shown study; the stored result once done */
+async function followSpace(tk) {
+  const st = S.space;
+  const t0 = performance.now();
+  setSpaceStatus('running');
+  progress('#space-progress', 0, `0 / ${st.total} samples`);
+  setStatus('space', 'study 0 %');
+  let last = null;
+  await getNDJSON(`/api/studies/${encodeURIComponent(st.id)}/stream`, (line) => {
+    if (!tk.current() || S.space !== st) return;
+    if (line.kind === 'partial') {
+      for (const m of METRICS) {
+        const src = line.metrics[m];
+        if (!src) continue;
+        const dst = st.metrics[m];
+        for (let i = 0; i < src.length; i++) dst[line.start + i] = src[i];
+      }
+      drawSpaceSoon();
+    } else if (line.kind === 'progress') {
+      last = line;
+      st.done = line.done;
+      st.status = line.status;
+      const frac = line.total ? line.done / line.total : 0;
+      progress('#space-progress', line.status === 'running' ? frac : 1, `${line.done} / ${line.total} samples`);
+      setStatus('space', line.status === 'running' ? `study ${Math.round(frac * 100)} %` : '');
+      renderSpaceSummary();
+    }
+  }, tk.signal);
+  if (!tk.current() || S.space !== st) return;
+  setStatus('space', '');
+  const status = last ? last.status : 'failed';
+  if (status === 'done') {
+    await loadSpaceResult(st.id, tk, { t0 });
+    return;
+  }
+  st.status = status;
+  if (status === 'cancelled') progress('#space-progress', null, `cancelled at ${st.done} / ${st.total}`);
+  else { progress('#space-progress', null, 'failed'); spaceError(`study failed: ${(last && last.error) || 'the stream ended early'}`); }
+  setSpaceStatus(status);
+  renderSpaceSummary();
+  drawSpaceSoon();
+}
+
+/** GET a finished study and show it (no recomputation) */
+async function loadSpaceResult(id, tk, { t0 = null, restoreInputs = false } = {}) {
+  const r = await getJSON(`/api/studies/${encodeURIComponent(id)}`, tk.signal);
+  if (!tk.current()) return;
+  if (r.status !== 'done' || !r.samples) {
+    // still running (e.g. a reload while it computes): follow it
+    const prev = S.space && S.space.id === id ? S.space : null;
+    S.space = prev || newSpace(id, r.spec || { kind: spaceView().kind, grid: gridAxes(spaceView()) }, r.total);
+    if (r.status === 'running') { await followSpace(tk); return; }
+    S.space.status = r.status;
+    progress('#space-progress', null, r.status);
+    setSpaceStatus(r.status);
+    renderSpaceSummary();
+    return;
+  }
+  const spec = r.spec;
+  const st = newSpace(id, spec, r.total, { executor: S.space && S.space.id === id ? S.space.executor : null, url: `/?study=${id}` });
+  Object.assign(st, { done: r.done, status: 'done', metrics: r.metrics, samples: r.samples, percentiles: r.percentiles, units: r.units, valid: r.valid, final: true });
+  if (st.grid) {
+    const ns = st.grid.map((a) => a.n);
+    st.grid.forEach((a, k) => { // the exact axis values, from the samples
+      a.values = a.values.map((_, i) => r.samples[gridIndex(ns, k === 0 ? i : 0, k === 1 ? i : 0, k === 2 ? i : 0)][a.field]);
+    });
+  }
+  S.space = st;
+  if (restoreInputs) restoreSpaceInputs(spec);
+  progress('#space-progress', 1, `${r.done} samples${t0 !== null ? ` in ${((performance.now() - t0) / 1000).toFixed(1)} s` : ' (stored)'}`);
+  setSpaceStatus('done');
+  S.dirty.add('space');
+  renderSpaceSummary();
+  if (activeTab() === 'space') await drawSpace();
+}
+
+/** the inputs of a reopened study: its kind, axes or sampled fields */
+function restoreSpaceInputs(spec) {
+  const sp = spaceView();
+  sp.kind = spec.kind;
+  if (spec.kind === 'grid') {
+    const g = spec.grid.map((a) => ({ field: a.field, min: a.min, max: a.max, n: a.n }));
+    sp.axes = g.slice(0, 2).concat(g.length < 2 ? [sp.axes[1]] : []);
+    sp.use3 = g.length === 3;
+    if (g.length === 3) sp.axis3 = g[2];
+  } else if (spec.monte_carlo) {
+    sp.mc = { n: spec.monte_carlo.n, seed: spec.monte_carlo.seed, fields: rowsOfSpec(spec.monte_carlo.fields) };
+  }
+  writeSpaceInputs();
+  syncURL();
+}
+
+/** reopen a study by id (share link, ?study=<id>, reload) */
+async function openStoredStudy(id) {
+  const tk = ch.space.start();
+  busy('#space-progress', 'loading the study…');
+  try {
+    const fromLink = !S.space;
+    await loadSpaceResult(id, tk, { restoreInputs: fromLink });
+  } catch (err) {
+    if (isAbort(err) || !tk.current()) return;
+    progress('#space-progress', null, '');
+    spaceError(err.status === 404 ? `study ${id} is not on this server (finished studies are stored; one that was still running when the server stopped is lost) — run it again`
+      : `study ${id}: ${errText(err)}`);
+    setSpaceStatus('missing');
+  }
+}
+
+async function cancelSpace() {
+  const st = S.space;
+  if (!st || st.status !== 'running') return;
+  $('#space-cancel').disabled = true;
+  busy('#space-progress', `cancelling at ${st.done} / ${st.total}…`);
+  try {
+    await postJSON(`/api/studies/${encodeURIComponent(st.id)}/cancel`, {});
+  } catch (err) {
+    spaceError(`cancel: ${errText(err)}`);
+  }
+}
+
+const drawSpaceSoon = rafThrottle(() => { if (activeTab() === 'space') drawSpace(); else S.dirty.add('space'); });
+
+function limitOf(info) {
+  const sp = spaceView();
+  if (!sp.limit_on) return null;
+  const v = toDisplay(info, sp.limit_si);
+  return { value: v, si: sp.limit_si, op: sp.limit_op, text: `${sp.limit_op === 'ge' ? '≥' : '≤'} ${fmtNum(v, 4)} ${info.unit}`.trim() };
+}
+
+/** the heatmap of the shown grid study: z[iy][ix] in display units for the chosen slice */
+function spaceMap() {
+  const st = S.space;
+  if (!st || st.kind !== 'grid' || !st.grid) return null;
+  const sp = spaceView();
+  const u = units();
+  const info = metricInfo(sp.metric, u);
+  const ns = st.grid.map((a) => a.n);
+  const k = ns.length === 3 ? Math.min(Math.max(0, sp.slice | 0), ns[2] - 1) : 0;
+  const [ax0, ax1] = st.grid;
+  if (!ax1) return null;
+  const col = st.metrics[sp.metric];
+  const lim = limitOf(info);
+  const z = [], veil = [];
+  for (let j = 0; j < ns[1]; j++) {
+    const row = [], vrow = [];
+    for (let i = 0; i < ns[0]; i++) {
+      const v = col[gridIndex(ns, i, j, k)];
+      row.push(toDisplay(info, v));
+      const ok = lim ? meets(v, { op: lim.op, si: lim.si }) : null;
+      vrow.push(ok === null ? null : ok ? 0 : 1);
+    }
+    z.push(row); veil.push(vrow);
+  }
+  const sel = st.selected && st.selected.k === k ? { x: ax0.values[st.selected.i], y: ax1.values[st.selected.j] } : null;
+  const slice = ns.length === 3 ? ` · ${fieldTitle(st.grid[2].field).replace(/ \[.*\]$/, '')} = ${fmtNum(st.grid[2].values[k], 5)} ${parseDescription(S.fields[st.grid[2].field].description).unit}` : '';
+  return { x: ax0.values, y: ax1.values, z, veil: lim ? veil : null, info, limit: lim, selected: sel, slice: k,
+    xTitle: fieldTitle(ax0.field), yTitle: fieldTitle(ax1.field), revision: `${st.id}-${u.len}-${u.amp}`,
+    note: `${info.label}${info.unit ? ` [${info.unit}]` : ''}${slice}${st.final ? '' : ` · ${st.status === 'running' ? 'computing' : st.status} ${st.done} / ${st.total}`}` };
+}
+
+function spaceHists() {
+  const st = S.space;
+  if (!st || st.kind !== 'monte_carlo') return null;
+  const sp = spaceView();
+  const u = units();
+  const names = [...new Set(sp.hist.filter(Boolean))];
+  return names.map((name) => {
+    const info = metricInfo(name, u);
+    const raw = st.metrics[name] || [];
+    const values = raw.filter((v) => v !== null && Number.isFinite(v)).map((v) => toDisplay(info, v));
+    const p = st.percentiles ? st.percentiles[name] : percentilesOf(raw);
+    const pct = Object.fromEntries(Object.entries(p || {}).map(([k, v]) => [k, toDisplay(info, v)]));
+    return { info, values, pct, limit: name === sp.metric ? limitOf(info) : null };
+  });
+}
+
+function renderSpaceSummary() {
+  const st = S.space;
+  const el = $('#space-summary');
+  if (!st) { el.innerHTML = '<span class="muted">Set up a grid or a Monte Carlo study and run it; the study is stored and its link reopens it.</span>'; return; }
+  const sp = spaceView();
+  const u = units();
+  const info = metricInfo(sp.metric, u);
+  const col = st.metrics[sp.metric] || [];
+  let have = 0, valid = 0, met = 0;
+  const lim = limitOf(info);
+  for (const v of col) {
+    if (v === null) continue;
+    valid++;
+    if (lim && meets(v, lim)) met++;
+  }
+  have = st.final ? st.total : st.done;
+  const badge = st.final ? '<span class="chk-badge ok">done</span>' : st.status === 'running' ? '<span class="chk-badge clear">computing</span>'
+    : `<span class="chk-badge bad">${st.status}</span>`;
+  const kind = st.kind === 'grid' ? `grid ${st.grid.map((a) => `${fieldTitle(a.field).replace(/ \[.*\]$/, '')} (${a.n})`).join(' × ')}` : `Monte Carlo, ${st.total} samples`;
+  const frac = valid ? met / valid : null;
+  const limText = lim ? `<span id="space-met" data-met="${met}" data-valid="${valid}">${info.short} ${lim.text}: <b>${met}</b> of ${valid} valid samples${frac !== null ? ` (${(100 * frac).toFixed(1)} %)` : ''}</span>` : '';
+  const invalid = st.final && st.valid !== null && st.valid < st.total ? `<span class="stale-note">${st.total - st.valid} invalid samples</span>` : '';
+  const link = st.final ? `<a class="toplink" href="/?study=${encodeURIComponent(st.id)}" target="_blank" rel="noopener" title="this study's own link (reopens it without recomputing)">study ${st.id}</a>` : `<code>${st.id}</code>`;
+  el.innerHTML = `${badge}<span>${kind}</span><span class="muted">${have} / ${st.total}</span>${limText}${invalid}${link}`;
+  const opened = st.opened ? `<span class="muted" id="space-opened">opened: ${st.opened}</span>` : '';
+  if (opened) el.insertAdjacentHTML('beforeend', opened);
+}
+
+async function drawSpace() {
+  S.dirty.delete('space');
+  const st = S.space;
+  const sp = spaceView();
+  renderSpaceSummary();
+  const row = $('#space-slice-row');
+  const three = st && st.kind === 'grid' && st.grid && st.grid.length === 3;
+  row.hidden = !three;
+  if (three) {
+    const a = st.grid[2];
+    const k = Math.min(Math.max(0, sp.slice | 0), a.n - 1);
+    const sl = $('#space-slice');
+    sl.max = String(a.n - 1);
+    sl.value = String(k);
+    $('#space-slice-label').textContent = `${fieldTitle(a.field).replace(/ \[.*\]$/, '')} = ${fmtNum(a.values[k], 6)} ${parseDescription(S.fields[a.field].description).unit} (${k + 1} / ${a.n})`;
+  }
+  if (sp.kind === 'grid') await plotSpaceMap($('#plot-space-map'), spaceMap());
+  else {
+    const u = units();
+    await plotSpaceHist($('#plot-space-hist'), spaceHists(), `${st ? st.id : ''}-${u.len}-${u.amp}`);
+    const mc = st && st.kind === 'monte_carlo';
+    const pct = mc ? (st.percentiles || Object.fromEntries(METRICS.map((m) => [m, percentilesOf(st.metrics[m])]))) : null;
+    renderPercentiles($('#space-pct'), pct, u, { provisional: mc && !st.final, valid: mc ? (st.final ? st.valid : null) : null, total: mc ? st.total : null });
+    if (!mc) $('#space-pct').innerHTML = '<div class="muted pad">The percentiles P1, P5, P50, P95 and P99 of every metric appear here.</div>';
+  }
+}
+
+/** a map cell: the study's scenario with the cell's field values, into the parameter panel and solved */
+function openSpaceCell(i, j) {
+  const st = S.space;
+  if (!st || st.kind !== 'grid') return;
+  const ns = st.grid.map((a) => a.n);
+  const k = ns.length === 3 ? Math.min(Math.max(0, spaceView().slice | 0), ns[2] - 1) : 0;
+  const idx = gridIndex(ns, i, j, k);
+  const cell = st.samples ? st.samples[idx] : Object.fromEntries(st.grid.map((a, q) => [a.field, a.values[[i, j, k][q]]]));
+  const preset = S.byName[st.spec.preset] ? st.spec.preset : S.state.preset;
+  const base = {};
+  for (const [name, v] of Object.entries(st.spec.params || {})) if (name in S.fields) base[name] = v;
+  if (preset !== S.state.preset) setPreset(preset);
+  S.state.params = { ...clone(presetParams(preset)), ...base, ...cell };
+  panel.setValues(S.state.params, presetParams(), S.byName[preset].provenance);
+  updateChangedCount();
+  updateSpringsApply();
+  st.selected = { i, j, k };
+  const info = metricInfo(spaceView().metric, units());
+  st.opened = `${Object.entries(cell).map(([f, v]) => `${fieldTitle(f).replace(/ \[.*\]$/, '')} = ${fmtNum(v, 6)}`).join(', ')} → ${info.short} = ${fmtMetric(info, st.metrics[spaceView().metric][idx])} ${info.unit}`;
+  document.getElementById('space-panel').dataset.opened = JSON.stringify(cell);
+  syncURL();
+  requestSolve(false);
+  scheduleHeavy(60);
+  drawSpaceSoon();
+}
+
+function wireSpace() {
+  $('#space-kind').addEventListener('click', (e) => {
+    const b = e.target.closest('button');
+    if (!b) return;
+    spaceView().kind = b.dataset.v === 'monte_carlo' ? 'monte_carlo' : 'grid';
+    writeSpaceInputs();
+    syncURL();
+    // the plot of the other kind was hidden: fit it to its card again
+    drawSpace().then(() => { for (const gd of $$('#space-panel .plot')) if (gd.data && gd.offsetParent) Plotly.Plots.resize(gd); });
+  });
+  const onInput = () => { readSpaceSettings(); writeSpaceInputs(); drawSpaceSoon(); };
+  for (const e of $$('#space-axes select, #space-axes input, #space-metric, #space-limit-on, #space-limit-op, #space-limit, #space-mc-n, #space-mc-seed, .space-hist')) {
+    e.addEventListener('change', onInput);
+  }
+  $('#space-mc tbody').addEventListener('change', onInput);
+  $('#space-mc tbody').addEventListener('click', (e) => {
+    const b = e.target.closest('.mc-rm');
+    if (!b) return;
+    const sp = spaceView();
+    sp.mc.fields.splice(Number(b.closest('tr').dataset.row), 1);
+    writeSpaceInputs();
+    syncURL();
+  });
+  $('#space-mc-add').addEventListener('click', () => {
+    const sp = spaceView();
+    const used = new Set(sp.mc.fields.map((r) => r.field));
+    const next = ['k2y_N_per_m', 'k1x_N_per_m', 'k1y_N_per_m', 'binding_coefficient', 'm2_kg', ...numericFields()].find((f) => !used.has(f));
+    if (next && sp.mc.fields.length < 10) sp.mc.fields.push({ field: next, dist: 'normal', pct: 10 });
+    writeSpaceInputs();
+    syncURL();
+  });
+  $('#space-slice').addEventListener('input', (e) => { spaceView().slice = Number(e.target.value); syncURL(); drawSpaceSoon(); });
+  $('#space-run').addEventListener('click', runSpace);
+  $('#space-cancel').addEventListener('click', cancelSpace);
+  $('#space-csv').addEventListener('click', () => { if (S.space && S.space.final) download(`flipflow-study-${S.space.id}.csv`, spaceCSV(S.space)); });
+  const gd = $('#plot-space-map');
+  plotSpaceMap(gd, null).then(() => {
+    gd.on('plotly_click', (ev) => {
+      const pt = ev && ev.points && ev.points.find((p) => p.data && p.data.uid === 'space-map');
+      if (pt && Array.isArray(pt.pointNumber)) openSpaceCell(pt.pointNumber[1], pt.pointNumber[0]);
+    });
+  });
+}
+
+/* ------------------------------------------------------------------ 3D view (viser, /api/viewer) */
+
+const VIEWER_DEBOUNCE_MS = 150;
+const LOOPBACK = /^(localhost|127(\.\d{1,3}){3}|\[::1\]|::1)$/;
+
+/** the viewer's URL names its bind host; a page reached through another host name asks that host */
+function viewerURL(url) {
+  if (!url || LOOPBACK.test(location.hostname)) return url;
+  try {
+    const h = new URL(url).hostname;
+    return url.split(`//${h}:`).join(`//${location.hostname}:`);
+  } catch (_) {
+    return url;
+  }
+}
+
+function viewerState(text, bad = false) {
+  const el = $('#viewer-state');
+  el.textContent = text;
+  el.classList.toggle('err-text', bad);
+}
+
+/** once per page load: a fresh page token and the iframe URL carrying it */
+async function setupViewer() {
+  const body = $('#viewer-body');
+  try {
+    const info = await getJSON('/api/viewer');
+    if (info.enabled && info.url) {
+      S.viewer = { enabled: true, token: info.token || null, url: viewerURL(info.url), key: null, revision: null, pending: null, timer: null };
+      const p = $('#viewer-panel');
+      if (S.viewer.token) p.dataset.token = S.viewer.token;
+      p.dataset.url = S.viewer.url;
+      $('#viewer-open').href = S.viewer.url;
+      $('#viewer-open').hidden = false;
+      body.innerHTML = '<span class="muted">The 3D viewer loads when this tab is shown.</span>';
+      if (activeTab() === 'viewer') mountViewer();
+      if (S.res && !S.invalid && S.lastAccepted) scheduleViewerScene(S.lastAccepted);
+    } else {
+      S.viewer = { enabled: false };
+      body.innerHTML = '<span class="muted">The 3D viewer is not enabled on this server (start it with the viewer enabled to see the screen body move in 3D).</span>';
+    }
+  } catch (err) {
+    S.viewer = { enabled: false };
+    body.innerHTML = '';
+    const m = document.createElement('span');
+    m.className = 'muted';
+    m.textContent = `3D viewer unavailable: ${err.message}`;
+    body.append(m);
+  }
+}
+
+/** the iframe, created the first time the 3D tab is shown (a hidden WebGL canvas has no size) */
+function mountViewer() {
+  const v = S.viewer;
+  if (!v || !v.enabled || $('#viewer-body iframe')) return;
+  const body = $('#viewer-body');
+  body.textContent = '';
+  const frame = document.createElement('iframe');
+  frame.src = v.url;
+  frame.title = 'flipflow 3D viewer';
+  frame.className = 'viewer-frame';
+  frame.setAttribute('allow', 'fullscreen');
+  if (v.token) frame.dataset.token = v.token;
+  body.append(frame);
+}
+
+/** after every accepted solve: post its scenario for this page's token (debounced; the newest wins) */
+function scheduleViewerScene(scenario) {
+  S.lastAccepted = scenario;
+  const v = S.viewer;
+  if (!v || !v.enabled || !v.token) return;
+  v.pending = scenario;
+  clearTimeout(v.timer);
+  v.timer = setTimeout(postViewerScene, VIEWER_DEBOUNCE_MS);
+}
+
+async function postViewerScene() {
+  const v = S.viewer;
+  if (!v || !v.pending || S.invalid) return;
+  const body = { token: v.token, preset: v.pending.preset, params: v.pending.params };
+  const key = JSON.stringify(body);
+  if (key === v.key) return;
+  const tk = ch.viewer.start();
+  try {
+    const r = await postJSON('/api/viewer/scene', body, tk.signal);
+    if (!tk.current()) return;
+    v.key = key;
+    v.revision = r.revision;
+    const n = Object.keys(body.params).length;
+    $('#viewer-panel').dataset.revision = String(r.revision);
+    viewerState(`scene: ${body.preset}${n ? ` + ${n} change${n > 1 ? 's' : ''}` : ''} · revision ${r.revision}`);
+    document.dispatchEvent(new CustomEvent('ff:viewer', { detail: { revision: r.revision, key } }));
+  } catch (err) {
+    if (isAbort(err) || !tk.current()) return;
+    v.key = null;
+    viewerState(`3D scene not updated: ${errText(err)}`, true);
+  }
+}
+
 /* ------------------------------------------------------------------ UI wiring */
 
 function onParamChange(name, value, opts) {
@@ -897,7 +1582,7 @@ function setPreset(name) {
 
 function applyUnits() {
   const u = S.state.view.units;
-  for (const seg of $$('.seg')) for (const b of seg.querySelectorAll('button')) b.classList.toggle('on', b.dataset.v === u[seg.dataset.unit]);
+  for (const seg of $$('.seg[data-unit]')) for (const b of seg.querySelectorAll('button')) b.classList.toggle('on', b.dataset.v === u[seg.dataset.unit]);
   for (const e of $$('.freq-unit')) e.textContent = units().freqLabel;
   writeRangeInputs();
 }
@@ -926,11 +1611,12 @@ function writeRangeInputs() {
   writeWindowInputs();
   writeRunupInputs();
   writeSpringsInputs();
+  writeSpaceInputs();
 }
 
 async function redrawAll() {
   await renderSolve();
-  S.dirty.add('sweep'); S.dirty.add('transient'); S.dirty.add('study'); S.dirty.add('window'); S.dirty.add('runup');
+  S.dirty.add('sweep'); S.dirty.add('transient'); S.dirty.add('study'); S.dirty.add('window'); S.dirty.add('runup'); S.dirty.add('space');
   await drawTab(activeTab());
 }
 
@@ -941,6 +1627,7 @@ async function drawTab(tab) {
   if (tab === 'study' && (S.dirty.has('study') || !$('#plot-study').data)) await drawStudy();
   if (tab === 'window' && (S.dirty.has('window') || !$('#plot-window').data)) await drawWindow();
   if (tab === 'runup' && (S.dirty.has('runup') || !$('#plot-runup').data)) await drawRunup();
+  if (tab === 'space' && (S.dirty.has('space') || !$('#plot-space-map').data || !$('#plot-space-hist').data)) await drawSpace();
 }
 
 function showTab(tab, { fromUser = false } = {}) {
@@ -956,6 +1643,7 @@ function showTab(tab, { fromUser = false } = {}) {
   }
   if (tab === 'runup' && S.state.view.runup.ran && !S.runup && !S.keys.runup && S.res) runRunup(); // a restored view: run once
   if (tab === 'springs') ensureSprings();
+  if (tab === 'viewer') mountViewer();
 }
 
 function numberIn(id, lo, hi) {
@@ -1090,6 +1778,8 @@ function exportJSON() {
     scenario: { preset: S.state.preset, params: S.state.params, changed: paramDiff(S.state.params, presetParams()) },
     view: S.state.view,
     results: { solve: S.res, sweep: S.sweep, time: S.time, study: S.study,
+      design_space: S.space && S.space.final ? { id: S.space.id, spec: S.space.spec, samples: S.space.samples, metrics: S.space.metrics, units: S.space.units,
+        percentiles: S.space.percentiles } : null,
       window: S.window && S.window.res, runup: S.runup && S.runup.res, springs: S.springs && S.springs.res },
     case_A: S.caseA ? { preset: S.caseA.preset, params: S.caseA.params, solve: S.caseA.solve, sweep: S.caseA.sweep } : null,
   };
@@ -1123,7 +1813,7 @@ function wire() {
     requestSolve(false);
     scheduleHeavy(60);
   });
-  for (const seg of $$('.seg')) {
+  for (const seg of $$('.seg[data-unit]')) {
     seg.addEventListener('click', (e) => {
       const b = e.target.closest('button');
       if (!b) return;
@@ -1197,27 +1887,11 @@ function wire() {
   for (const id of ['#sp-a', '#sp-b', '#sp-h', '#sp-count', '#sp-material', '#sp-E', '#sp-G', '#sp-hs']) $(id).addEventListener('change', readSpringsSettings);
   $('#springs-apply').addEventListener('click', applySprings);
   $('#springs-csv').addEventListener('click', () => { if (S.springs) download('flipflow-springs.csv', springsCSV(S.springs.res)); });
+  wireSpace();
   window.addEventListener('resize', rafThrottle(() => { for (const gd of $$('.tab-panel:not([hidden]) .plot')) if (gd.data) Plotly.Plots.resize(gd); }));
 }
 
-async function setupViewer() {
-  const body = $('#viewer-body');
-  try {
-    const info = await getJSON('/api/viewer');
-    if (info.enabled && info.url) {
-      body.textContent = '';
-      const frame = document.createElement('iframe');
-      frame.src = info.url;
-      frame.title = 'flipflow 3D viewer';
-      frame.className = 'viewer-frame';
-      body.append(frame);
-    } else {
-      body.innerHTML = '<span class="muted">The 3D viewer is not enabled on this server (start it with the viewer enabled to see the screen body move in 3D).</span>';
-    }
-  } catch (err) {
-    body.innerHTML = `<span class="muted">3D viewer unavailable: ${err.message}</span>`;
-  }
-}
+/* setupViewer, mountViewer, scheduleViewerScene: see the 3D view section above */
 
 async function initialState() {
   let st = { preset: S.presets.default, params: clone(presetParams(S.presets.default)), view: mergeView({}) };
@@ -1231,7 +1905,13 @@ async function initialState() {
     }
   }
   const fromHash = decodeHash(location.hash, S.byName, S.fields);
-  return fromHash || st;
+  const out = fromHash || st;
+  const study = new URLSearchParams(location.search).get('study'); // the link POST /api/studies answers: /?study=<id>
+  if (study && /^[A-Za-z0-9_-]{1,64}$/.test(study)) {
+    out.view.space = { ...out.view.space, id: study };
+    if (!fromHash) out.view.tab = 'space';
+  }
+  return out;
 }
 
 async function boot() {
@@ -1251,6 +1931,7 @@ async function boot() {
     o.title = p.description;
     sel.append(o);
   }
+  fillSpaceSelects();
   const studySel = $('#study-field');
   for (const [name, f] of Object.entries(S.fields)) {
     if ('choices' in f) continue;
@@ -1281,6 +1962,7 @@ async function boot() {
   ensureSprings();
   if (activeTab() === 'runup' && S.state.view.runup.ran && !S.runup && !S.keys.runup) runRunup();
   drawStudy();
+  if (S.state.view.space.id) openStoredStudy(S.state.view.space.id);
   syncURL();
   window.flipflow = { S, ready: true };
   document.documentElement.dataset.ready = '1';

@@ -16,6 +16,14 @@ export const DEFAULT_VIEW = {
   runup: { direction: 'up', ramp_time_s: 8, settle_time_s: 1, with_impact: false, points: 2000, ran: false },
   // rubber-spring designer (/api/springs); material: 'modulus' (E, G) or 'shore' (hardness)
   springs: { a_mm: 240, b_mm: 80, h_mm: 40, count: 12, material: 'modulus', E_MPa: 1.8, G_MPa: 0.6, shore_hs: 50 },
+  // design-space studies (/api/studies): a grid map over 2 (or 3) fields or a Monte Carlo tolerance study;
+  // axes in the fields' own units; limit on the metric in SI (m, rad, fraction); mc.fields: spread in % of the
+  // nominal value (uniform: half-width, normal: 1 σ); id: the study shown (stored on the server, reopened by id)
+  space: { kind: 'grid', axes: [{ field: 'speed_rpm', min: 600, max: 1000, n: 21 }, { field: 'binding_coefficient', min: 0.1, max: 0.4, n: 16 }],
+    use3: false, axis3: { field: 'material_mass_kg', min: 5000, max: 7000, n: 3 }, slice: 0,
+    metric: 'amplitude_with_y2', limit_on: true, limit_op: 'le', limit_si: 0.001,
+    mc: { n: 500, seed: 1, fields: [{ field: 'k2x_N_per_m', dist: 'normal', pct: 10 }, { field: 'material_mass_kg', dist: 'uniform', pct: 20 }] },
+    hist: ['amplitude_with_y2', 'amplitude_with_x2', 'amplitude_with_y1', 'change_y2'], id: null },
   collapsed: [],
   caseA: null,
 };

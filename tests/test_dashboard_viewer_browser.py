@@ -1,0 +1,151 @@
+"""The dashboard's 3D tab against the real server with the viser viewer on a free port, in Debian's chromium.
+
+The page asks GET /api/viewer once (a fresh page token), embeds the viewer's iframe for that token when the
+3D tab is shown, and posts every accepted scenario to POST /api/viewer/scene; GET /api/viewer/scene/{token}
+is what the viewer holds for the page. A share link opens a page with its own token and the same scene.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+import urllib.error
+import urllib.request
+
+import pytest
+
+from .test_dashboard_browser import CHROMIUM, RENDER_TIMEOUT_MS, Page
+
+sync_api = pytest.importorskip("playwright.sync_api")
+
+pytestmark = pytest.mark.browser
+
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                 "--no-first-run", "--disable-quic"]
+VIEWER_ENV = {"FLIPFLOW_VIEWER_ENABLED": "true", "FLIPFLOW_VIEWER_PORT": "0"}
+
+
+@pytest.fixture(scope="module")
+def viewer_server(live_server_factory) -> str:
+    return live_server_factory(VIEWER_ENV)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
+        yield b
+        b.close()
+
+
+def get(base: str, path: str) -> tuple[int, dict]:
+    try:
+        with urllib.request.urlopen(base + path, timeout=30) as r:
+            return r.status, json.loads(r.read())
+    except urllib.error.HTTPError as e:
+        return e.code, json.loads(e.read())
+
+
+def wait_scene(base: str, token: str, pred, timeout: float = 20.0) -> dict:
+    """poll GET /api/viewer/scene/{token} until pred(state) holds"""
+    deadline = time.monotonic() + timeout
+    last = None
+    while time.monotonic() < deadline:
+        status, body = get(base, f"/api/viewer/scene/{token}")
+        last = (status, body)
+        if status == 200 and pred(body):
+            return body
+        time.sleep(0.1)
+    raise AssertionError(f"viewer scene never matched: {last}")
+
+
+def page_token(pg: Page) -> str:
+    pg.page.wait_for_function("() => !!document.getElementById('viewer-panel').dataset.token", timeout=RENDER_TIMEOUT_MS)
+    return pg.page.get_attribute("#viewer-panel", "data-token")
+
+
+def own_errors(pg: Page) -> list[str]:
+    """console errors of the dashboard page itself (the viewer frame logs its own WebGL notes; a refused
+    invalid input is the browser's 422 network note)"""
+    return [e for e in pg.errors if "swiftshader" not in e.lower() and "webgl" not in e.lower()
+            and "status of 422" not in e]
+
+
+def test_3d_tab_shows_the_viewer_and_follows_the_parameters(browser, viewer_server):
+    info = get(viewer_server, "/api/viewer")[1]
+    assert info["enabled"]
+    pg = Page(browser, viewer_server)
+    try:
+        token = page_token(pg)
+        assert token != info["token"]  # one fresh token per page load
+        # the first accepted solve is posted for the token before the tab is opened
+        first = wait_scene(viewer_server, token, lambda s: s["summary"] is not None)
+        assert first["summary"]["preset"] == "paper-calibrated" and first["summary"]["speed_rpm"] == 813
+
+        pg.page.click(".tabs button[data-tab=viewer]")
+        iframe = pg.page.locator("#viewer-panel iframe")
+        iframe.wait_for(state="visible")
+        src = iframe.get_attribute("src")
+        assert src.startswith(info["origin"] + "/") and f"/page/{token}" in src
+        box = iframe.bounding_box()
+        assert box["width"] >= 900 and box["height"] >= 520
+        frame = pg.page.frame_locator("#viewer-panel iframe")
+        frame.locator("canvas").first.wait_for(timeout=30_000)
+        frame.get_by_text("paper-calibrated").first.wait_for(timeout=30_000)  # the viewer's own panel: this scene
+        # the viewer has a client for this token
+        wait_scene(viewer_server, token, lambda s: len(s["clients"]) == 1)
+
+        # a parameter change reaches the scene of this page's token
+        rev = first["revision"]
+        pg.set_number("speed_rpm", "700")
+        pg.wait_current()
+        after = wait_scene(viewer_server, token, lambda s: s["summary"]["speed_rpm"] == 700)
+        assert after["revision"] > rev
+        assert all(c["revision"] == after["revision"] for c in after["clients"])
+        pg.page.wait_for_function("(r) => document.getElementById('viewer-panel').dataset.revision === String(r)",
+                                  arg=after["revision"], timeout=RENDER_TIMEOUT_MS)
+        # an option change is posted too
+        pg.page.select_option(".field[data-field=mass_placement] select", "split")
+        pg.wait_current()
+        wait_scene(viewer_server, token, lambda s: s["revision"] > after["revision"])
+
+        # invalid input is never posted: the scene keeps the last valid scenario
+        settled = wait_scene(viewer_server, token, lambda s: True)
+        pg.set_number("centroid_angle_deg", "80")  # above arc_angle_deg: refused by /api/solve
+        pg.page.locator(".field[data-field=centroid_angle_deg] .f-err").wait_for(state="visible", timeout=RENDER_TIMEOUT_MS)
+        time.sleep(0.6)
+        assert get(viewer_server, f"/api/viewer/scene/{token}")[1]["revision"] == settled["revision"]
+        assert own_errors(pg) == []
+    finally:
+        pg.close()
+
+
+def test_share_link_opens_the_same_3d_scene(browser, viewer_server):
+    pg = Page(browser, viewer_server)
+    try:
+        token_a = page_token(pg)
+        pg.set_number("speed_rpm", "750")
+        pg.set_number("arc_radius_m", "6.5")
+        pg.wait_current()
+        scene_a = wait_scene(viewer_server, token_a, lambda s: s["summary"]["speed_rpm"] == 750
+                             and abs(s["summary"]["dimensions"]["arc_radius_m"] - 6.5) < 1e-12)
+        pg.page.click("#share-btn")
+        pg.page.wait_for_function("() => document.getElementById('share-link').value.includes('/s/')")
+        link = pg.page.input_value("#share-link")
+    finally:
+        pg.close()
+
+    fresh = Page(browser, viewer_server, path=link.removeprefix(viewer_server))
+    try:
+        token_b = page_token(fresh)
+        assert token_b != token_a
+        scene_b = wait_scene(viewer_server, token_b, lambda s: s["summary"] is not None)
+        for key in ("preset", "speed_rpm", "B_m", "amplitude", "dimensions"):
+            assert scene_b["summary"][key] == scene_a["summary"][key], key
+        fresh.page.click(".tabs button[data-tab=viewer]")
+        fresh.page.frame_locator("#viewer-panel iframe").locator("canvas").first.wait_for(timeout=30_000)
+        wait_scene(viewer_server, token_b, lambda s: len(s["clients"]) == 1 and s["clients"][0]["revision"] == scene_b["revision"])
+        assert own_errors(fresh) == []
+    finally:
+        fresh.close()
