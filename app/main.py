@@ -67,9 +67,20 @@ class _BodyTooLarge(Exception):
     pass
 
 
-def security_headers(settings: Settings, viewer_origin: str | None) -> dict[str, str]:
-    frame = f" {viewer_origin}" if viewer_origin else ""
-    ws = f" {viewer_origin.replace('http://', 'ws://')}" if viewer_origin else ""
+def viewer_origins(viewer: "Viewer | None", request_host: str | None) -> list[str]:
+    """The viewer's own origin and the same port on the host the page was opened with."""
+    if viewer is None:
+        return []
+    origins = [viewer.origin()]
+    if request_host and f"//{request_host}:" not in origins[0]:
+        host = f"[{request_host}]" if ":" in request_host else request_host
+        origins.append(f"http://{host}:{viewer.port}")
+    return origins
+
+
+def security_headers(settings: Settings, viewer_origins: list[str]) -> dict[str, str]:
+    frame = "".join(f" {o}" for o in viewer_origins)
+    ws = "".join(f" {o.replace('http://', 'ws://', 1)}" for o in viewer_origins)
     csp = ("default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; "
            f"font-src 'self' data:; connect-src 'self'{ws}; frame-src 'self'{frame}; frame-ancestors 'self'; "
            "object-src 'none'; base-uri 'self'; form-action 'self'")
@@ -132,8 +143,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     @app.middleware("http")
     async def _headers(request: Request, call_next: Any) -> Response:
         response = await call_next(request)
-        origin = viewer.origin() if viewer is not None else None
-        for k, v in security_headers(settings, origin).items():
+        origins = viewer_origins(viewer, request.url.hostname)
+        for k, v in security_headers(settings, origins).items():
             response.headers.setdefault(k, v)
         return response
 

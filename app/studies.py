@@ -97,6 +97,8 @@ def samples_of(spec: StudySpec) -> list[dict[str, float]]:
 class StudyRun:
     id: str
     total: int
+    spec: dict[str, Any] = field(default_factory=dict)
+    samples: list[dict[str, float]] = field(default_factory=list)
     done: int = 0
     status: str = "running"  # running | done | cancelled | failed
     error: str | None = None
@@ -131,6 +133,16 @@ def results_json(samples: list[dict[str, float]], metrics: np.ndarray) -> dict[s
     return {"samples": samples, "metrics": cols, "units": METRIC_UNITS,
             "percentiles": {m: percentiles(metrics[:, j]) for j, m in enumerate(METRICS)},
             "valid": int(np.isfinite(metrics[:, 0]).sum())}
+
+
+MAX_KEPT_RUNS = 50
+
+
+def prune(runs: dict[str, "StudyRun"]) -> None:
+    """Forget the oldest finished runs beyond MAX_KEPT_RUNS (finished studies stay in SQLite)."""
+    finished = [k for k, r in runs.items() if r.status != "running"]
+    for k in finished[:max(0, len(runs) - MAX_KEPT_RUNS)]:
+        del runs[k]
 
 
 def study_router(store: ScenarioStore) -> APIRouter:
@@ -169,8 +181,9 @@ def study_router(store: ScenarioStore) -> APIRouter:
             if sum(r.status == "running" for r in runs.values()) >= MAX_RUNNING:
                 raise ApiError(503, "two studies are already running; retry when one has finished",
                                headers={"Retry-After": "5"})
-            run = StudyRun(sid, len(samples))
+            run = StudyRun(sid, len(samples), payload, samples)
             runs[sid] = run
+            prune(runs)
             threading.Thread(target=execute, args=(run, {**payload, "executor_address": address},
                                                    scenario.model_dump(), samples), daemon=True).start()
         return {"id": sid, "url": f"/?study={sid}", "total": len(samples),
@@ -187,12 +200,18 @@ def study_router(store: ScenarioStore) -> APIRouter:
 
     @r.get("/api/studies/{sid}")
     def get(sid: str) -> dict[str, Any]:
-        """The study's status, and its spec and results once done."""
+        """The study's status and spec; its results once done, the finished part while running or cancelled."""
         stored = studies.get(sid)
         if stored is not None:
             spec = {k: v for k, v in stored["spec"].items() if k != "executor_address"}
             return {**status_of(sid), **stored, "spec": spec}
-        return status_of(sid)
+        status = status_of(sid)
+        run = runs[sid]
+        with run.lock:
+            metrics = np.full((run.total, len(METRICS)), np.nan)
+            for start, res in run.partial:
+                metrics[start:start + len(res)] = res
+        return {**status, "spec": run.spec, **{"partial": True}, **results_json(run.samples, metrics)}
 
     @r.get("/api/studies/{sid}/stream", response_class=StreamingResponse)
     def stream(sid: str) -> StreamingResponse:

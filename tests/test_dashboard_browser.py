@@ -45,6 +45,11 @@ def browser():
         b.close()
 
 
+def busy(message: str) -> bool:
+    """The browser logs a 503 (server saturated, Retry-After) as a resource error; the page retries it."""
+    return "status of 503" in message
+
+
 class Page:
     """A dashboard page with its console errors collected."""
 
@@ -52,7 +57,7 @@ class Page:
         self.context = browser.new_context(viewport={"width": 1500, "height": 950}, accept_downloads=accept_downloads)
         self.page = self.context.new_page()
         self.errors: list[str] = []
-        self.page.on("console", lambda m: self.errors.append(m.text) if m.type == "error" else None)
+        self.page.on("console", lambda m: self.errors.append(m.text) if m.type == "error" and not busy(m.text) else None)
         self.page.on("pageerror", lambda e: self.errors.append(str(e)))
         self.base = base
         self.page.goto(base + path)

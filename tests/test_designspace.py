@@ -130,3 +130,6 @@ def test_study_api_cancel(live_server):
                 break
             time.sleep(0.1)
         assert st["status"] == "cancelled" and st["done"] < st["total"]
+        assert st["partial"] is True and st["spec"]["kind"] == "monte_carlo"
+        finished = [v for v in st["metrics"]["amplitude_with_x1"] if v is not None]
+        assert len(finished) == st["done"] and len(st["metrics"]["amplitude_with_x1"]) == st["total"]
