@@ -13,7 +13,7 @@ from fastapi import APIRouter, Request
 from fastapi.responses import JSONResponse, StreamingResponse
 from pydantic import ValidationError
 
-from core.checks import CheckLimits, WindowLimits, operating_window, run_up
+from core.checks import CheckLimits, RunUpFailed, WindowLimits, operating_window, run_up
 from core.harmonic import ModelNotFinite
 from core.impact import QuadratureTooLarge
 from core.model import FlipFlowModel
@@ -31,7 +31,7 @@ from .serialize import (MM_PER_M, NotFinite, ensure_finite, hz, series_json, sol
                         sweep_block_json)
 from .store import SCHEMA_VERSION, ScenarioStore
 
-MODEL_ERRORS = (ModelNotFinite, QuadratureTooLarge, FeedbackNotConverged, NotFinite)
+MODEL_ERRORS = (ModelNotFinite, QuadratureTooLarge, FeedbackNotConverged, NotFinite, RunUpFailed)
 NDJSON = "application/x-ndjson"
 
 
@@ -90,11 +90,38 @@ def frequency_grid(f_min_hz: float, f_max_hz: float, n: int) -> np.ndarray:
 STREAM_TIMEOUT_S = 120.0  # a stream that computes longer than this stops with an error line
 
 
-def ndjson_stream(first: dict[str, Any], rest: Iterator[dict[str, Any]], gate: HeavyGate) -> StreamingResponse:
+class Slot:
+    """One held place of a limited resource (the heavy gate, the study streams), released exactly once."""
+
+    def __init__(self, release: Callable[[], None]):
+        self._release, self._held, self._lock = release, True, threading.Lock()
+
+    def release(self) -> None:
+        with self._lock:
+            if self._held:
+                self._held = False
+                self._release()
+
+
+class SlotStreamingResponse(StreamingResponse):
+    """A stream that gives its gate slot back when the response ends, also on a client disconnect
+    (the body generator itself may only be closed later by the garbage collector)."""
+
+    def __init__(self, content: Any, slot: Slot, **kw: Any):
+        super().__init__(content, **kw)
+        self.slot = slot
+
+    async def __call__(self, scope: Any, receive: Any, send: Any) -> None:
+        try:
+            await super().__call__(scope, receive, send)
+        finally:
+            self.slot.release()
+
+
+def ndjson_stream(first: dict[str, Any], rest: Iterator[dict[str, Any]], slot: Slot) -> StreamingResponse:
     """Stream `first` (already computed, so errors before it are proper 4xx) then `rest`, line by line.
 
-    The computation advances only as the client reads; a client that disconnects stops it,
-    and the gate's slot is released when the generator closes."""
+    The computation advances only as the client reads, so a client that disconnects stops it."""
 
     def lines() -> Iterator[bytes]:
         deadline = time.monotonic() + STREAM_TIMEOUT_S
@@ -108,24 +135,28 @@ def ndjson_stream(first: dict[str, Any], rest: Iterator[dict[str, Any]], gate: H
         except MODEL_ERRORS as exc:
             yield (json.dumps({"error": str(exc)}) + "\n").encode()
         finally:
-            gate.leave()
+            slot.release()
 
-    return StreamingResponse(lines(), media_type=NDJSON)
+    return SlotStreamingResponse(lines(), slot, media_type=NDJSON)
 
 
 def guarded_stream(gate: HeavyGate, make: Callable[[], Iterator[dict[str, Any]]]) -> StreamingResponse:
     """Enter the gate, compute the first line eagerly, stream the rest."""
     gate.enter()
+    slot = Slot(gate.leave)
     try:
         it = make()
         first = run_model(lambda: next(it))
     except BaseException:
-        gate.leave()
+        slot.release()
         raise
-    return ndjson_stream(first, it, gate)
+    return ndjson_stream(first, it, slot)
 
 
-def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[[], dict[str, Any]]) -> APIRouter:
+def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[[], dict[str, Any]],
+                 stream_timeout_s: float = STREAM_TIMEOUT_S) -> APIRouter:
+    global STREAM_TIMEOUT_S
+    STREAM_TIMEOUT_S = stream_timeout_s
     r = APIRouter()
 
     @r.get("/healthz")
@@ -276,6 +307,8 @@ def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[[]
     @r.post("/api/scenarios", response_model=S.ScenarioSaved)
     def save_scenario(req: S.ScenarioSave) -> dict[str, str]:
         scenario, name = scenario_of(req)
+        if json_depth(req.view) > MAX_VIEW_DEPTH:
+            raise unprocessable("view", f"nested deeper than {MAX_VIEW_DEPTH} levels")
         payload = {"schema_version": SCHEMA_VERSION, "preset": name, "params": scenario.model_dump(),
                    "title": req.title, "view": req.view}
         try:
@@ -296,6 +329,17 @@ def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[[]
         return viewer_info()
 
     return r
+
+
+MAX_VIEW_DEPTH = 32
+
+
+def json_depth(obj: Any, limit: int = MAX_VIEW_DEPTH + 1) -> int:
+    """Nesting depth of a JSON value, counted up to `limit`."""
+    if limit <= 0 or not isinstance(obj, (dict, list)):
+        return 0
+    children = obj.values() if isinstance(obj, dict) else obj
+    return 1 + max((json_depth(c, limit - 1) for c in children), default=0)
 
 
 def migrate(payload: dict[str, Any]) -> dict[str, Any]:

@@ -11,6 +11,7 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
+from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from .api import ApiError, HeavyGate, build_router, error_response
 from .report import report_router
@@ -43,28 +44,27 @@ class BodyLimit:
         declared = dict(scope.get("headers") or []).get(b"content-length")
         if declared is not None and (not declared.isdigit() or int(declared) > self.limit):
             return await self._too_large(send)
-        seen = 0
-
-        async def limited_receive() -> dict:
-            nonlocal seen
+        if declared is not None:
+            return await self.app(scope, receive, send)
+        # no Content-Length (chunked): read the body first, refuse it whole if too large
+        messages, seen = [], 0
+        while True:
             message = await receive()
+            messages.append(message)
             seen += len(message.get("body", b""))
             if seen > self.limit:
-                raise _BodyTooLarge()
-            return message
+                return await self._too_large(send)
+            if message["type"] != "http.request" or not message.get("more_body", False):
+                break
 
-        try:
-            await self.app(scope, limited_receive, send)
-        except _BodyTooLarge:
-            await self._too_large(send)
+        async def replay() -> dict:
+            return messages.pop(0) if messages else await receive()
+
+        await self.app(scope, replay, send)
 
     async def _too_large(self, send: Any) -> None:
         await JSONResponse({"message": f"request body exceeds {self.limit} bytes", "detail": []},
                            status_code=413)({"type": "http"}, None, send)
-
-
-class _BodyTooLarge(Exception):
-    pass
 
 
 def viewer_origins(viewer: "Viewer | None", request_host: str | None) -> list[str]:
@@ -111,7 +111,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     def viewer_info() -> dict[str, Any]:
         return viewer.info() if viewer is not None else {"enabled": False}
 
-    app.include_router(build_router(store, gate, viewer_info))
+    app.include_router(build_router(store, gate, viewer_info, settings.request_timeout_s))
     if viewer is not None:
         app.include_router(viewer_router(viewer))
     app.include_router(report_router())
@@ -130,6 +130,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             items.append({"field": field, "reason": str(err.get("msg", "invalid"))})
         return JSONResponse({"message": "; ".join(f"{i['field']}: {i['reason']}" for i in items), "detail": items},
                             status_code=422)
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http_error(request: Request, exc: StarletteHTTPException) -> JSONResponse:
+        return JSONResponse({"message": str(exc.detail), "detail": []}, status_code=exc.status_code,
+                            headers=getattr(exc, "headers", None))
 
     @app.exception_handler(NotFinite)
     async def _not_finite(request: Request, exc: NotFinite) -> JSONResponse:
@@ -180,8 +185,11 @@ def _make_viewer(settings: Settings) -> Viewer | None:
 def serve(host: str | None = None, port: int | None = None, data_dir: str | None = None,
           viewer_port: int | None = None) -> None:
     """Run the app under uvicorn (the `flipflow serve` command)."""
+    import faulthandler
+
     import uvicorn
 
+    faulthandler.enable()  # a crash in native code leaves its stack in the log
     overrides: dict[str, Any] = {k: v for k, v in
                                  {"host": host, "port": port, "data_dir": data_dir, "viewer_port": viewer_port}.items()
                                  if v is not None}

@@ -18,11 +18,12 @@ from core.designspace import (METRIC_UNITS, METRICS, Distribution, StudyCancelle
                               monte_carlo_samples, percentiles, run_dask, run_local)
 from core.scenario import NUMERIC_FIELDS, field_range
 
-from .api import ApiError, ScenarioRequest, scenario_of, unprocessable
+from .api import ApiError, ScenarioRequest, Slot, SlotStreamingResponse, scenario_of, unprocessable
 from .store import SCHEMA_VERSION, ScenarioStore, canonical_json, scenario_id
 
 MAX_SAMPLES = 20_000
 MAX_RUNNING = 2  # studies computing at once; more answer 503
+MAX_STREAMS = 16  # open progress streams
 STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
@@ -149,6 +150,8 @@ def study_router(store: ScenarioStore) -> APIRouter:
     r = APIRouter()
     studies = StudyStore(store)
     runs: dict[str, StudyRun] = {}
+    starting = threading.Lock()
+    streams = threading.BoundedSemaphore(MAX_STREAMS)
 
     def execute(run: StudyRun, spec_payload: dict[str, Any], base: dict[str, Any], samples: list[dict]) -> None:
         def on_chunk(start: int, res: np.ndarray) -> None:
@@ -176,16 +179,17 @@ def study_router(store: ScenarioStore) -> APIRouter:
                    "monte_carlo": spec.monte_carlo.model_dump() if spec.monte_carlo else None, "title": spec.title}
         sid = "st" + scenario_id(payload)[:18]
         address = os.environ.get("FLIPFLOW_DASK_SCHEDULER") or None
-        active = runs.get(sid)
-        if studies.get(sid) is None and (active is None or active.status in ("cancelled", "failed")):
-            if sum(r.status == "running" for r in runs.values()) >= MAX_RUNNING:
-                raise ApiError(503, "two studies are already running; retry when one has finished",
-                               headers={"Retry-After": "5"})
-            run = StudyRun(sid, len(samples), payload, samples)
-            runs[sid] = run
-            prune(runs)
-            threading.Thread(target=execute, args=(run, {**payload, "executor_address": address},
-                                                   scenario.model_dump(), samples), daemon=True).start()
+        with starting:
+            active = runs.get(sid)
+            if studies.get(sid) is None and (active is None or active.status in ("cancelled", "failed")):
+                if sum(r.status == "running" for r in runs.values()) >= MAX_RUNNING:
+                    raise ApiError(503, "two studies are already running; retry when one has finished",
+                                   headers={"Retry-After": "5"})
+                run = StudyRun(sid, len(samples), payload, samples)
+                runs[sid] = run
+                prune(runs)
+                threading.Thread(target=execute, args=(run, {**payload, "executor_address": address},
+                                                       scenario.model_dump(), samples), daemon=True).start()
         return {"id": sid, "url": f"/?study={sid}", "total": len(samples),
                 "executor": "dask" if address else "local"}
 
@@ -217,8 +221,17 @@ def study_router(store: ScenarioStore) -> APIRouter:
     def stream(sid: str) -> StreamingResponse:
         """NDJSON: progress with the metrics of each finished chunk, until done, cancelled or failed."""
         status_of(sid)
+        if not streams.acquire(blocking=False):
+            raise ApiError(503, "too many study streams are open; retry shortly", headers={"Retry-After": "2"})
+        slot = Slot(streams.release)
 
         def lines() -> Iterator[bytes]:
+            try:
+                yield from follow()
+            finally:
+                slot.release()
+
+        def follow() -> Iterator[bytes]:
             sent = 0
             deadline = time.monotonic() + 3600
             while time.monotonic() < deadline:
@@ -237,7 +250,7 @@ def study_router(store: ScenarioStore) -> APIRouter:
                     return
                 time.sleep(0.25)
 
-        return StreamingResponse(lines(), media_type="application/x-ndjson")
+        return SlotStreamingResponse(lines(), slot, media_type="application/x-ndjson")
 
     @r.post("/api/studies/{sid}/cancel")
     def cancel(sid: str) -> dict[str, Any]:

@@ -7,6 +7,7 @@ definition is stated in its docstring. SI in and out.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,7 +19,8 @@ from .model import FlipFlowModel
 from .modal import ModalResult
 from .results import SolveResult
 from .si import G_M_S2
-from .steady import PeriodicResponse, excitation_vector, generalized_impact_force, motion_phase
+from .steady import (PeriodicResponse, excitation_vector, generalized_impact_force, harmonic_only,
+                     motion_phase)
 
 HARMONICS_CHECKED = (1, 2, 3)
 
@@ -231,8 +233,15 @@ class RunUp:
     direction: str
 
 
+class RunUpFailed(ValueError):
+    """The run-up integration failed or exceeded its time budget."""
+
+
+RUNUP_WALL_TIME_S = 60.0
+
+
 def run_up(model: FlipFlowModel, ramp_time: float, direction: str = "up", with_impact: bool = False,
-           settle_time: float = 0.0, points: int = 4000) -> RunUp:
+           settle_time: float = 0.0, points: int = 4000, wall_time: float = RUNUP_WALL_TIME_S) -> RunUp:
     """Linear speed ramp 0 -> ω (run-up) or ω -> 0 (run-down) over `ramp_time`, integrated with solve_ivp.
 
     P(t) = m0e·ω(t)² acting along the rotor angle Θ(t) = ∫ω dt. The impact force is left
@@ -265,7 +274,11 @@ def run_up(model: FlipFlowModel, ramp_time: float, direction: str = "up", with_i
         f = impact_forces(np.array([(theta + psi) / w]), ImpactInputs.of(m, w, B))
         return generalized_impact_force(f, m.force_split)[:, 0]
 
+    deadline = time.monotonic() + wall_time
+
     def rhs(t: float, z: np.ndarray) -> np.ndarray:
+        if time.monotonic() > deadline:
+            raise RunUpFailed(f"the run-up integration exceeded {wall_time:g} s of computing time")
         w, theta = speed(t)
         force = m.excitation_force(w) * math.sin(theta) * e + impact_at(w, theta)
         return np.concatenate([z[5:], Minv @ (force - sm.C @ z[5:] - sm.K @ z[:5])])
@@ -273,12 +286,15 @@ def run_up(model: FlipFlowModel, ramp_time: float, direction: str = "up", with_i
     t_eval = np.linspace(0.0, total, points)
     z0 = np.zeros(10)
     if direction == "down":  # start from the steady state at full speed (without impact)
-        p = model.run_steady_state().without_impact
+        p = harmonic_only(w_op, model.steady_solver.no_impact_first_harmonic(w_op))
         z0 = np.concatenate([p.at(np.zeros(1))[:, 0], p.derivative().at(np.zeros(1))[:, 0]])
-    sol = solve_ivp(rhs, (0.0, total), z0, t_eval=t_eval, method="RK45", rtol=1e-7, atol=1e-10,
-                    max_step=2 * math.pi / w_op / 16)
+    A = sm.state_matrix()
+    max_step = 2 * math.pi / w_op / 16
+    stiff = float(np.max(np.abs(np.linalg.eigvals(A)))) * max_step > 2.5  # beyond RK45's stability region
+    sol = solve_ivp(rhs, (0.0, total), z0, t_eval=t_eval, method="Radau" if stiff else "RK45",
+                    rtol=1e-7, atol=1e-10, max_step=max_step, **({"jac": A} if stiff else {}))
     if not sol.success:
-        raise ValueError(f"run-up integration failed: {sol.message}")
+        raise RunUpFailed(f"run-up integration failed: {sol.message}")
     q, v = sol.y[:5], sol.y[5:]
     omega_t = np.array([speed(t)[0] for t in sol.t])
     vertical = m.k1y * q[1] + m.c1y * v[1]

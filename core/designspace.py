@@ -20,6 +20,7 @@ from pydantic import ValidationError
 from .matrices import DOFS
 from .model import FlipFlowModel
 from .modal import undamped_modes
+from .results import moving_without_impact
 from .scenario import NUMERIC_FIELDS, Scenario, field_range
 
 STUDY_HARMONICS = 256
@@ -90,7 +91,7 @@ def headline(scenario: Scenario) -> np.ndarray:
     amp_with = np.array([with_[d].amplitude for d in DOFS])
     amp_without = np.abs(st.without_impact.harmonics[1])
     with np.errstate(divide="ignore", invalid="ignore"):
-        change = np.where(amp_without > 0, amp_with / amp_without - 1, np.nan)
+        change = np.where(moving_without_impact(amp_without, model.machine.l2), amp_with / amp_without - 1, np.nan)
     f = st.impact.forces
     wn, _ = undamped_modes(model.matrices)
     w = st.omega

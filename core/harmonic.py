@@ -71,6 +71,9 @@ class FrequencyResponse:
 
 
 def direct_response(sm: SystemMatrices, Omega: float, F: np.ndarray) -> np.ndarray:
-    """X̂ = (K - Ω²M + iΩC)⁻¹ F̂ by a plain complex solve (reference and tests)."""
+    """X̂ = (K - Ω²M + iΩC)⁻¹ F̂ by a plain complex solve (DOFs that are not excited stay exactly 0)."""
     D = sm.K - Omega**2 * sm.M + 1j * Omega * sm.C
-    return np.linalg.solve(D, np.asarray(F, dtype=complex))
+    try:
+        return np.linalg.solve(D, np.asarray(F, dtype=complex))
+    except np.linalg.LinAlgError as exc:
+        raise ModelNotFinite(f"singular dynamic stiffness at {Omega:.6g} rad/s (undamped resonance)") from exc

@@ -293,9 +293,11 @@ def impact_screen_forces_many(tau: np.ndarray, omega: np.ndarray, B: np.ndarray,
     else:
         with ThreadPoolExecutor(len(parts)) as pool:
             list(pool.map(run, parts))
-    if np.any(out[..., _PANELS] > MAX_PANELS_PER_LAUNCH):
-        raise QuadratureTooLarge("the flight phase ω·t2 spans more quadrature panels than allowed; "
-                                 "the impact force cannot be resolved")
+    too_large = np.any(out[..., _PANELS] > MAX_PANELS_PER_LAUNCH, axis=1)
+    if too_large.any():
+        w = float(omega[int(np.argmax(too_large))])
+        raise QuadratureTooLarge(f"the flight phase ω·t2 at ω = {w:.6g} rad/s spans more than "
+                                 f"{MAX_PANELS_PER_LAUNCH} quadrature panels; the impact force cannot be resolved")
     coef = p.coefficient
     Fx, Fy = to_screen_axes(coef * out[..., _FX1], coef * out[..., _FY1], p.gamma)
     return Fx, Fy, coef * (out[..., _MX1] + out[..., _MY1])

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
+from scipy.optimize import linear_sum_assignment
 
 from .matrices import DOFS, SystemMatrices
 
@@ -32,31 +33,40 @@ def undamped_modes(sm: SystemMatrices) -> tuple[np.ndarray, np.ndarray]:
     return np.sqrt(w2), vecs / scale
 
 
-def _damped_poles(sm: SystemMatrices) -> tuple[np.ndarray, np.ndarray]:
-    """(ω_n, ζ) of the damped system's pole pairs, one per mode, ascending in ω_n.
+def _poles_per_mode(sm: SystemMatrices, shapes: np.ndarray) -> list[np.ndarray]:
+    """The two poles of the damped system that belong to each undamped mode.
 
-    Underdamped pairs: ω_n = |λ|, ζ = -Re λ/|λ|. Overdamped modes give two real
-    poles λa, λb: ω_n = sqrt(λa λb), ζ = -(λa + λb) / (2 ω_n).
+    A pole's eigenvector (displacement part v) is attributed by its mass-weighted
+    participation |φ_iᵀ M v| / ‖φ_i‖_M‖v‖_M; each mode takes two poles (an optimal
+    assignment), so heavy damping that makes poles real cannot swap modes.
     """
-    lam = np.linalg.eigvals(sm.state_matrix())
-    scale = max(float(np.max(np.abs(lam))), 1.0)
-    oscillating = lam[lam.imag > 1e-12 * scale]
-    real = np.sort(lam[np.abs(lam.imag) <= 1e-12 * scale].real)
-    wn = list(np.abs(oscillating))
-    zeta = list(-oscillating.real / np.abs(oscillating))
-    for a, b in zip(real[0::2], real[1::2]):
-        w = float(np.sqrt(max(a * b, 0.0)))
-        wn.append(w)
-        zeta.append(-(a + b) / (2 * w) if w > 0 else 1.0)
-    order = np.argsort(wn)
-    return np.asarray(wn)[order], np.asarray(zeta)[order]
+    n = sm.M.shape[0]
+    lam, V = np.linalg.eig(sm.state_matrix())
+    v = V[:n]
+    norm_v = np.sqrt(np.abs(np.einsum("ij,ik,kj->j", v.conj(), sm.M, v)))
+    norm_phi = np.sqrt(np.einsum("ij,ik,kj->j", shapes, sm.M, shapes))
+    participation = np.abs(shapes.T @ sm.M @ v) / np.outer(norm_phi, np.maximum(norm_v, 1e-300))
+    cost = -np.repeat(participation, 2, axis=0)  # (2n slots, 2n poles)
+    slots, poles = linear_sum_assignment(cost)
+    return [lam[poles[slots // 2 == i]] for i in range(n)]
+
+
+def _pole_pair_frequency_and_damping(pair: np.ndarray) -> tuple[float, float]:
+    """(ω_n, ζ) of one mode's pole pair: ζ = -Re λ/|λ| for complex poles (MODEL.md s.6);
+    two real poles λa, λb: ω_n = sqrt(λa λb), ζ = -(λa + λb)/(2 ω_n)."""
+    oscillating = pair[np.abs(pair.imag) > 1e-12 * max(float(np.max(np.abs(pair))), 1.0)]
+    if oscillating.size:
+        lam = oscillating[0]
+        return float(abs(lam)), float(-lam.real / abs(lam))
+    a, b = np.sort(pair.real)
+    w = float(np.sqrt(max(a * b, 0.0)))
+    return w, (float(-(a + b) / (2 * w)) if w > 0 else 1.0)
 
 
 def run_modal(sm: SystemMatrices) -> ModalResult:
-    """Modal analysis: undamped frequencies and shapes, damping ratios from complex poles."""
+    """Modal analysis: undamped frequencies and shapes, damping ratios from each mode's complex poles."""
     wn, shapes = undamped_modes(sm)
-    wd_n, zeta = _damped_poles(sm)
-    n = len(wn)
-    zeta = np.resize(zeta, n) if len(zeta) != n else zeta
-    wd = np.where(zeta < 1, wd_n[:n] * np.sqrt(np.clip(1 - zeta**2, 0, None)), 0.0)
+    pairs = [_pole_pair_frequency_and_damping(p) for p in _poles_per_mode(sm, shapes)]
+    zeta = np.array([z for _, z in pairs])
+    wd = np.array([w * np.sqrt(1 - z * z) if z < 1 else 0.0 for w, z in pairs])
     return ModalResult(wn, shapes, zeta, wd)

@@ -34,13 +34,22 @@ class ImpactSummary:
     mean_flying_fraction: float
 
 
-def amplitude_change(with_: dict[str, DofStats], without: dict[str, DofStats]) -> dict[str, float | None]:
+STILL_RELATIVE = 1e-9  # a DOF moving less than this fraction of the largest motion counts as still
+
+
+def moving_without_impact(amplitudes: np.ndarray, l2: float) -> np.ndarray:
+    """Which DOFs move without impact: amplitude (φ as l2·φ, a displacement at the springs) above
+    STILL_RELATIVE of the largest; round-off of an unexcited DOF (e.g. cos 90° = 6e-17) is not motion."""
+    displacement = np.asarray(amplitudes, dtype=float).copy()
+    displacement[4] *= l2
+    return displacement > STILL_RELATIVE * max(float(displacement.max()), 1e-300)
+
+
+def amplitude_change(with_: dict[str, DofStats], without: dict[str, DofStats], l2: float) -> dict[str, float | None]:
     """amp_with / amp_without - 1 per DOF; None where the DOF does not move without impact."""
-    out: dict[str, float | None] = {}
-    for dof in DOFS:
-        base = without[dof].amplitude
-        out[dof] = with_[dof].amplitude / base - 1 if base > 1e-300 else None
-    return out
+    moving = moving_without_impact(np.array([without[d].amplitude for d in DOFS]), l2)
+    return {dof: (with_[dof].amplitude / without[dof].amplitude - 1 if moving[i] else None)
+            for i, dof in enumerate(DOFS)}
 
 
 @dataclass(frozen=True)
@@ -65,7 +74,7 @@ class SolveResult:
 
     @property
     def amplitude_change(self) -> dict[str, float | None]:
-        return amplitude_change(self.with_impact, self.without_impact)
+        return amplitude_change(self.with_impact, self.without_impact, self.scenario.l2_m)
 
     def period_series(self, n: int = 256) -> dict[str, np.ndarray]:
         """One steady period on n samples: t, q without and with impact (5, n), F_x, F_y, M1."""

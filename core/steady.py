@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .harmonic import FrequencyResponse
+from .harmonic import FrequencyResponse, ModelNotFinite, direct_response
 from .impact import ImpactForces, ImpactInputs, impact_forces
 from .matrices import DOFS
 from .si import Machine
@@ -160,7 +160,10 @@ class SteadyStateSolver:
     def no_impact_first_harmonic(self, omega: float) -> np.ndarray:
         """X̂_1 of the steady state without impact (excitation only)."""
         P = self.m.excitation_force(omega)
-        return self.fr.solve(np.array([omega]), (-1j * P * self.e)[None, :])[0]
+        X = direct_response(self.fr.sm, omega, -1j * P * self.e)  # exact zeros where nothing is excited
+        if not np.isfinite(X).all():
+            raise ModelNotFinite(f"the response without impact at {omega:.6g} rad/s is not finite (undamped resonance)")
+        return X
 
     def impact_period(self, omega: float, B: float, psi: float, t0: float = 0.0) -> ImpactPeriod:
         """Impact force sampled at t_j, evaluated at τ_j = t_j + ψ/ω (MODEL.md s.0 item 4)."""

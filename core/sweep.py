@@ -20,7 +20,7 @@ from .matrices import DOFS
 from .steady import SteadyStateSolver, motion_phase
 
 SWEEP_HARMONICS = 256  # harmonics kept per frequency: the response falls as k^-3 beyond them
-SWEEP_UPSAMPLING = 2  # extrema on 2·256·2 = 1024 samples, refined by a parabola: < 1e-7 relative
+SWEEP_UPSAMPLING = 2  # extrema on 2·256·2 = 1024 samples, refined by a parabola (3e-6 with the truncation)
 SWEEP_THREADS = min(os.cpu_count() or 1, 4)  # the numba kernel releases the GIL
 
 

@@ -121,15 +121,15 @@ def test_model_that_cannot_be_resolved_answers_422(client):
 
 
 def test_sweep_streams_blocks_one_by_one(client):
-    lines = ndjson_lines(client, "/api/sweep", {"f_min_hz": 1, "f_max_hz": 30, "n_points": 120, "block": 10})
+    lines = ndjson_lines(client, "/api/sweep", {"f_min_hz": 1, "f_max_hz": 60, "n_points": 600, "block": 10})
     blocks = [l for _, l in lines if "f_hz" in l]
-    assert len(blocks) == 12
-    assert sum(len(b["f_hz"]) for b in blocks) == 120
+    assert len(blocks) == 60
+    assert sum(len(b["f_hz"]) for b in blocks) == 600
     assert set(blocks[0]["with_impact"]) == {"x1_mm", "y1_mm", "x2_mm", "y2_mm", "phi_rad"}
     done = lines[-1][1]
     assert done["done"] is True and len(done["natural_frequencies_hz"]) == 5
     first_at, last_at = lines[0][0], lines[-2][0]
-    assert first_at < 0.7 * last_at, "the first block must arrive well before the last"
+    assert first_at < 0.5 * last_at, "the first block must arrive well before the last"
 
 
 def test_sweep_numbers_equal_core(client):

@@ -147,3 +147,18 @@ def test_damping_ratios_from_complex_eigenvalues(preset):
     assert modal.damping_ratios[i_phi] == pytest.approx(c / (2 * math.sqrt(k * m)), rel=1e-9)
     assert 1e-3 < modal.damping_ratios.min() and modal.damping_ratios.max() < 0.3  # MODEL.md s.7
     assert set(DOFS) >= {modal.dominant_dof(i) for i in range(5)}
+
+
+def test_heavy_vertical_damping_leaves_the_decoupled_x_modes_alone():
+    """c1y acts on y1 and φ only: the x1 and x2 modes keep their damping ratios (MODEL.md s.6),
+    and the overdamped y1 and φ modes are attributed to their own modes, not swapped."""
+    from core.model import FlipFlowModel
+    from core.scenario import resolve
+
+    base = FlipFlowModel(resolve()).run_modal()
+    heavy = FlipFlowModel(resolve(None, {"c1y_N_s_per_m": 3e6})).run_modal()
+    dofs = [heavy.dominant_dof(i) for i in range(5)]
+    for dof in ("x1", "x2"):
+        i = dofs.index(dof)
+        assert heavy.damping_ratios[i] == pytest.approx(base.damping_ratios[i], rel=1e-9)
+    assert heavy.damping_ratios[dofs.index("y1")] > 1 and heavy.damping_ratios[dofs.index("phi")] > 1

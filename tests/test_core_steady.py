@@ -405,3 +405,16 @@ def test_undamped_resonance_is_refused():
     assert model.machine.omega == w
     with pytest.raises(ModelNotFinite):
         model.run_solve()
+
+
+@pytest.mark.parametrize("overrides, still", [({"l1_m": 0.0}, {"phi"}),
+                                              ({"l1_m": 0.0, "beta_deg": 0.0}, {"y1", "y2", "phi"}),
+                                              ({"l1_m": 0.0, "beta_deg": 90.0}, {"x1", "x2", "phi"})])
+def test_amplitude_change_is_none_for_a_dof_that_does_not_move(overrides, still):
+    """cos 90° = 6e-17 is not motion: the change of an unexcited DOF is undefined, never ~1e16."""
+    from core.model import FlipFlowModel
+    from core.scenario import resolve
+
+    change = FlipFlowModel(resolve(None, overrides)).run_solve().amplitude_change
+    assert {d for d, v in change.items() if v is None} == still
+    assert all(abs(v) < 10 for v in change.values() if v is not None)

@@ -99,19 +99,24 @@ def test_binds_to_loopback_by_default():
 def test_saturation_answers_503_with_retry_after_and_a_dropped_stream_frees_its_slot(tmp_path):
     server = RunningServer(tmp_path, env={"FLIPFLOW_HEAVY_CONCURRENCY": "1"}).start()
     try:
+        holder = threading.Thread(target=lambda: httpx.post(server.base + "/api/runup",
+                                                           json={"ramp_time_s": 30, "settle_time_s": 10},
+                                                           timeout=120))
+        holder.start()  # a run-up holds the only heavy slot for seconds
+        time.sleep(0.3)
+        busy = httpx.post(server.base + "/api/sweep", json={"n_points": 10})
+        assert busy.status_code == 503 and busy.headers["retry-after"]
+        holder.join(120)
         with httpx.Client(base_url=server.base, timeout=60) as c:
-            long_sweep = {"n_points": 1000, "block": 5, "f_min_hz": 1, "f_max_hz": 60}
-            with c.stream("POST", "/api/sweep", json=long_sweep) as r:
-                next(r.iter_lines())
-                busy = httpx.post(server.base + "/api/sweep", json={"n_points": 10})
-                assert busy.status_code == 503 and busy.headers["retry-after"]
-            # the first stream was dropped after one line: its slot must come back
-            deadline = time.monotonic() + 20
-            while time.monotonic() < deadline:
-                r2 = httpx.post(server.base + "/api/sweep", json={"n_points": 10, "block": 10}, timeout=60)
-                if r2.status_code == 200:
-                    break
-                time.sleep(0.2)
-            assert r2.status_code == 200
+            with c.stream("POST", "/api/sweep", json={"n_points": 1000, "block": 5, "f_max_hz": 60}) as r:
+                assert r.status_code == 200
+                next(r.iter_lines())  # then drop the connection mid-stream
+        deadline = time.monotonic() + 20  # the dropped stream's slot must come back
+        while time.monotonic() < deadline:
+            again = httpx.post(server.base + "/api/sweep", json={"n_points": 10, "block": 10}, timeout=60)
+            if again.status_code == 200:
+                break
+            time.sleep(0.2)
+        assert again.status_code == 200
     finally:
         server.stop()
