@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 from typing import Callable, Iterator
 
@@ -20,7 +21,14 @@ def live_server_factory(tmp_path_factory) -> Iterator[Callable[..., str]]:
 
     def start(env: dict[str, str] | None = None) -> str:
         key = tuple(sorted((env or {}).items()))
-        if key not in servers:
+        old = servers.get(key)
+        if old is not None and old.proc.poll() is not None:
+            # a shared server that died is reported (with its log) and replaced, so one crash
+            # shows up as a warning here instead of failing every later test with a refused connection
+            warnings.warn(f"the shared test server exited with code {old.proc.returncode}; "
+                          f"its log ends:\n{old.log()[-2000:]}")
+            old = None
+        if old is None:
             servers[key] = RunningServer(tmp_path_factory.mktemp("flipflow-server"), dict(env or {})).start()
         return servers[key].base
 
@@ -29,7 +37,7 @@ def live_server_factory(tmp_path_factory) -> Iterator[Callable[..., str]]:
         server.stop()
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture()
 def live_server(live_server_factory) -> str:
     """Base URL (http://127.0.0.1:PORT) of the real server with the 3D viewer disabled."""
     return live_server_factory()

@@ -26,7 +26,7 @@ CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--use-gl=swiftshader", "--ena
 VIEWER_ENV = {"FLIPFLOW_VIEWER_ENABLED": "true", "FLIPFLOW_VIEWER_PORT": "0"}
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture()
 def viewer_server(live_server_factory) -> str:
     return live_server_factory(VIEWER_ENV)
 
