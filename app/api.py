@@ -9,7 +9,7 @@ import time
 from typing import Any, Callable, Iterator
 
 import numpy as np
-from fastapi import APIRouter, Request
+from fastapi import APIRouter
 from fastapi.responses import JSONResponse, StreamingResponse
 from pydantic import ValidationError
 
@@ -25,7 +25,7 @@ from core.study import iter_study
 from core.transient import from_rest
 
 from . import schemas as S
-from .schemas import ScenarioRequest
+from .schemas import ScenarioRequest  # noqa: F401  (re-exported for app.studies)
 from .errors import field_errors
 from .serialize import (MM_PER_M, NotFinite, ensure_finite, hz, series_json, solve_json, solve_response,
                         sweep_block_json)

@@ -327,7 +327,6 @@ class MachineLayout:
     def main_structure(self) -> np.ndarray:
         """Segments of the main frame in its rest pose: side plates, main cross beams,
         rubber-spring brackets, isolation-spring brackets, exciter beam and struts."""
-        d = self.dims
         segs: list[np.ndarray] = []
         top, bot = self.side_top(), self.side_bottom()
         for w in (-self.main_w, self.main_w):

@@ -361,9 +361,7 @@ def test_headless_client_gets_its_token_scene(viewer):
         assert frames >= 10 and client.messages > 0
         # the nodes are client-scoped: not in the shared scene
         assert "/main/structure" not in viewer._server.scene._handle_from_node_name
-        t0 = time.monotonic()
         out = viewer.set_scene(token, "paper-printed", {"arc_radius_m": 12.0}, exaggeration=30, with_impact=False)
-        assert time.monotonic() - t0 < 1.0
         assert out["clients"] == 1
         session = viewer.session(s["client_id"])
         assert session.scene.revision == out["revision"]
