@@ -129,6 +129,12 @@ def cmd_springs(args: argparse.Namespace) -> int:
             raise BadInput(f"{name}: must lie in [1, 2000] mm")
     if args.shore is not None and not 20 <= args.shore <= 90:
         raise BadInput("shore: must lie in [20, 90] HS")
+    for name in ("E_MPa", "G_MPa"):
+        value = getattr(args, name)
+        if value is not None and not 0.01 <= value <= 1000:
+            raise BadInput(f"{name}: must lie in [0.01, 1000] MPa")
+    if not 1 <= args.count <= 10_000:
+        raise BadInput("count: must lie in [1, 10000]")
     r = rubber_spring(args.a_mm * mm, args.b_mm * mm, args.h_mm * mm,
                       E=None if args.E_MPa is None else args.E_MPa * 1e6,
                       G=None if args.G_MPa is None else args.G_MPa * 1e6,

@@ -85,8 +85,8 @@ class SpringsRequest(BaseModel):
     a_mm: float = Field(240.0, ge=1, le=2000, description="length a")
     b_mm: float = Field(80.0, ge=1, le=2000, description="width b")
     h_mm: float = Field(40.0, ge=1, le=2000, description="height h")
-    E_MPa: Optional[float] = Field(1.8, gt=0, le=1000)
-    G_MPa: Optional[float] = Field(0.6, gt=0, le=1000)
+    E_MPa: Optional[float] = Field(1.8, ge=0.01, le=1000)
+    G_MPa: Optional[float] = Field(0.6, ge=0.01, le=1000)
     shore_hs: Optional[float] = Field(None, ge=20, le=90, description="Shore hardness; overrides E and G (eqs 1-2)")
     count: int = Field(1, ge=1, le=10_000)
 
