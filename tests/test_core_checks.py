@@ -1,0 +1,82 @@
+"""Design checks against independent computations (core/checks.py) and eq 8's nonlinear term."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from core.checks import (CheckLimits, WindowLimits, operating_window, resonance_margins, run_design_checks,
+                         run_up, transmitted_forces)
+from core.model import FlipFlowModel
+from core.scenario import resolve
+from core.si import G_M_S2
+from core.springs import compression_stiffness
+
+
+@pytest.fixture(scope="module")
+def model():
+    return FlipFlowModel(resolve())
+
+
+def test_resonance_margins_are_relative_distances_to_k_omega(model):
+    modal = model.run_modal()
+    w = model.machine.omega
+    rows = resonance_margins(modal, w, 0.10)
+    assert len(rows) == 15
+    for r in rows:
+        expected = (modal.natural_frequencies_rad_s[r.mode] - r.harmonic * w) / (r.harmonic * w)
+        assert r.relative_distance == pytest.approx(expected, rel=1e-12)
+        assert r.flagged == (abs(expected) < 0.10)
+    flagged = {(r.dominant_dof, r.harmonic) for r in rows if r.flagged}
+    assert flagged == {("phi", 1), ("y2", 3)}  # the default preset: φ +4.3 %, y2 +7.3 % of 3ω
+
+
+def test_machine_index_and_strains_from_the_waveform(model):
+    checks = run_design_checks(model, CheckLimits(rubber_height=0.05))
+    st = model.run_steady_state()
+    _, q = st.with_impact.waveform(4096)
+    b = model.machine.beta
+    s = q[0] * math.cos(b) + q[1] * math.sin(b)
+    A = (s.max() - s.min()) / 2
+    ind = checks.indicators
+    assert ind.excitation_line_amplitude == pytest.approx(A, rel=1e-5)
+    assert ind.machine_index == pytest.approx(A * st.omega**2 / G_M_S2, rel=1e-5)
+    assert ind.shear_strain == pytest.approx((q[2].max() - q[2].min()) / 2 / 0.05, rel=1e-5)
+    assert ind.compression_strain == pytest.approx((q[3].max() - q[3].min()) / 2 / 0.05, rel=1e-5)
+    assert ind.panel_accel_g == pytest.approx(50.0, rel=1e-12)
+
+
+def test_transmitted_force_mean_is_the_static_spring_force(model):
+    """Mean of (k·q + c·q')/2 per side is k·offset/2 (the velocity has zero mean)."""
+    m = model.machine
+    st = model.run_steady_state()
+    sides, _ = transmitted_forces(model, st.with_impact)
+    off = st.with_impact.harmonics[0].real
+    assert sides[0].horizontal_mean == pytest.approx(m.k1x * off[0] / 2, rel=1e-9)
+    for side, sign in zip(sides, (1.0, -1.0)):
+        assert side.vertical_mean == pytest.approx(m.k1y * (off[1] + sign * m.l2 * off[4]) / 2, rel=1e-9)
+
+
+def test_operating_window_recommends_an_admissible_speed(model):
+    w = operating_window(model, 2 * np.pi * np.linspace(5, 25, 41), WindowLimits(0.002, 0.006, 0.005, 0.10))
+    assert w.inside.any()
+    assert w.recommended is not None and np.min(np.abs(w.omega[w.inside] - w.recommended)) < 2 * np.pi * 0.6
+    assert not (w.inside & ~w.resonance_clear).any()
+
+
+def test_run_up_settles_to_the_steady_state_without_impact(model):
+    """After the ramp and a long plateau the motion is the harmonic steady state (independent check)."""
+    r = run_up(model, ramp_time=4.0, settle_time=40.0, points=20000)
+    X1 = model.steady_solver.no_impact_first_harmonic(model.machine.omega)
+    tail = r.t > r.t[-1] - 1.0
+    for i in (0, 1, 2):
+        amp = (r.q[i, tail].max() - r.q[i, tail].min()) / 2
+        assert amp == pytest.approx(abs(X1[i]), rel=2e-2)
+    assert r.peak_amplitude["y1"] > 3 * abs(X1[1]), "the ramp passes through the y1 resonance"
+
+
+def test_compression_stiffness_eq8_grows_linearly_with_deflection():
+    k0 = compression_stiffness(1.8e6, 0.24, 0.08, 0.04)
+    assert compression_stiffness(1.8e6, 0.24, 0.08, 0.04, y=0.004) == pytest.approx(1.1 * k0, rel=1e-12)
