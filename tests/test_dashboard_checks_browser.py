@@ -13,7 +13,8 @@ import json
 
 import pytest
 
-from .test_dashboard_browser import ARGS, CHROMIUM, DOFS, RENDER_TIMEOUT_MS, Page, api, close, key_of
+from .test_dashboard_browser import browser  # noqa: F401  (the shared module-scoped chromium fixture)
+from .test_dashboard_browser import DOFS, RENDER_TIMEOUT_MS, Page, api, close, key_of
 
 sync_api = pytest.importorskip("playwright.sync_api")
 
@@ -25,14 +26,6 @@ WINDOW_DEFAULT = {"f_min_hz": 5, "f_max_hz": 25, "n_points": 81, "main_amplitude
                   "relative_amplitude_max_mm": 5, "resonance_margin": 0.1}
 RUNUP_DEFAULT = {"ramp_time_s": 8, "settle_time_s": 1, "direction": "up", "with_impact": False, "points": 2000}
 SPRINGS_DEFAULT = {"a_mm": 240, "b_mm": 80, "h_mm": 40, "count": 12, "E_MPa": 1.8, "G_MPa": 0.6}
-
-
-@pytest.fixture(scope="module")
-def browser():
-    with sync_api.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS, headless=True)
-        yield b
-        b.close()
 
 
 def set_input(pg: Page, selector: str, value: str) -> None:

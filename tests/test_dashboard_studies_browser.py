@@ -14,7 +14,8 @@ import urllib.request
 
 import pytest
 
-from .test_dashboard_browser import ARGS, CHROMIUM, DOFS, RENDER_TIMEOUT_MS, Page, api, close, key_of
+from .test_dashboard_browser import browser  # noqa: F401  (the shared module-scoped chromium fixture)
+from .test_dashboard_browser import busy, DOFS, RENDER_TIMEOUT_MS, Page, api, close, key_of
 
 sync_api = pytest.importorskip("playwright.sync_api")
 
@@ -26,14 +27,6 @@ METRICS = ([f"amplitude_with_{d}" for d in DOFS] + [f"amplitude_without_{d}" for
 PCTS = ["p1", "p5", "p50", "p95", "p99"]
 
 
-@pytest.fixture(scope="module")
-def browser():
-    with sync_api.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS, headless=True)
-        yield b
-        b.close()
-
-
 class WatchedPage(Page):
     """a dashboard page that records its POSTs to /api/studies from the first request on"""
 
@@ -42,7 +35,7 @@ class WatchedPage(Page):
         self.context = browser.new_context(viewport={"width": 1500, "height": 950})
         self.page = self.context.new_page()
         self.errors = []
-        self.page.on("console", lambda m: self.errors.append(m.text) if m.type == "error" else None)
+        self.page.on("console", lambda m: self.errors.append(m.text) if m.type == "error" and not busy(m.text) else None)
         self.page.on("pageerror", lambda e: self.errors.append(str(e)))
         self.page.on("request", lambda r: self.posts.append(r.url) if r.method == "POST" and "/api/studies" in r.url else None)
         self.base = base
