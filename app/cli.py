@@ -92,8 +92,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
-    if not (0 < args.f_min < args.f_max <= 200) or not (2 <= args.points <= 2000):
-        raise BadInput("need 0 < --f-min < --f-max <= 200 Hz and 2 <= --points <= 2000")
+    if not (0.1 <= args.f_min < args.f_max <= 200) or not (2 <= args.points <= 2000):
+        raise BadInput("need 0.1 <= --f-min < --f-max <= 200 Hz and 2 <= --points <= 2000")
     freqs = np.linspace(args.f_min, args.f_max, args.points)
     if args.samples not in (512, 1024, 2048, 4096):
         raise BadInput("--samples: one of 512, 1024, 2048, 4096")
@@ -236,7 +236,10 @@ def cmd_study(args: argparse.Namespace) -> int:
 def cmd_serve(args: argparse.Namespace) -> int:
     from .main import serve
 
-    serve(host=args.host, port=args.port, data_dir=args.data_dir, viewer_port=args.viewer_port)
+    try:
+        serve(host=args.host, port=args.port, data_dir=args.data_dir, viewer_port=args.viewer_port)
+    except ValidationError as exc:
+        raise BadInput(validation_message(exc)) from None
     return 0
 
 

@@ -41,6 +41,8 @@ def test_solve_table_shows_the_headline():
     (["sweep", "--points", "1"], "--points"),
     (["springs", "--h-mm", "0"], "h_mm"),
     (["study", "--grid", "gamma_deg=0:90:3"], "gamma_deg"),
+    (["sweep", "--f-min", "1e-9"], "--f-min"),
+    (["serve", "--port", "0"], "port: Input should be greater than or equal to 1"),
 ])
 def test_bad_input_names_the_field_and_exits_2(args, message):
     out = flipflow(*args)
