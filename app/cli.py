@@ -299,7 +299,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        signal.signal(signal.SIGPIPE, signal.SIG_DFL)
+        if args.func is not cmd_serve:
+            # a report piped into `head` ends quietly; the server must keep Python's SIG_IGN, or a write
+            # to a socket its peer has just closed (a page closed mid-stream) kills it without a word
+            signal.signal(signal.SIGPIPE, signal.SIG_DFL)
         return args.func(args)
     except BadInput as exc:
         print(f"flipflow: {exc}", file=sys.stderr)

@@ -22,11 +22,12 @@ def live_server_factory(tmp_path_factory) -> Iterator[Callable[..., str]]:
     def start(env: dict[str, str] | None = None) -> str:
         key = tuple(sorted((env or {}).items()))
         old = servers.get(key)
-        if old is not None and old.proc.poll() is not None:
-            # a shared server that died is reported (with its log) and replaced, so one crash
-            # shows up as a warning here instead of failing every later test with a refused connection
-            warnings.warn(f"the shared test server exited with code {old.proc.returncode}; "
+        if old is not None and not old.healthy():
+            # a shared server that died or stopped answering is reported (with its log) and replaced, so
+            # one crash shows up as a warning here instead of failing every later test with a refused connection
+            warnings.warn(f"the shared test server stopped answering (exit code {old.proc.poll()}); "
                           f"its log ends:\n{old.log()[-2000:]}")
+            old.stop(kill=True)
             old = None
         if old is None:
             servers[key] = RunningServer(tmp_path_factory.mktemp("flipflow-server"), dict(env or {})).start()

@@ -50,6 +50,19 @@ class RunningServer:
         self.stop()
         raise RuntimeError("server did not become healthy")
 
+    def healthy(self, timeout_s: float = 5.0) -> bool:
+        """the process runs and answers GET /healthz within timeout_s"""
+        deadline = time.monotonic() + timeout_s
+        while self.proc is not None and self.proc.poll() is None:
+            try:
+                with urllib.request.urlopen(self.base + "/healthz", timeout=2) as r:
+                    return r.status == 200
+            except OSError:
+                if time.monotonic() > deadline:
+                    return False
+                time.sleep(0.1)
+        return False
+
     def log(self) -> str:
         return self.log_path.read_text(errors="replace")[-5000:]
 

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import importlib.util
+import os
+import signal
 import sqlite3
 import sys
 import threading
@@ -118,5 +120,19 @@ def test_saturation_answers_503_with_retry_after_and_a_dropped_stream_frees_its_
                 break
             time.sleep(0.2)
         assert again.status_code == 200
+    finally:
+        server.stop()
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGPIPE"), reason="POSIX signal")
+def test_a_broken_pipe_does_not_kill_the_server(tmp_path):
+    """A write to a socket whose peer has just closed raises SIGPIPE; the server must ignore it (and see
+    EPIPE) like any Python program, or a page closed mid-stream ends the server without a word."""
+    server = RunningServer(tmp_path).start()
+    try:
+        os.kill(server.proc.pid, signal.SIGPIPE)
+        time.sleep(0.5)
+        assert server.proc.poll() is None, f"the server died of SIGPIPE: {server.proc.returncode}"
+        assert httpx.get(server.base + "/healthz", timeout=10).status_code == 200
     finally:
         server.stop()
