@@ -62,8 +62,9 @@ class SweepRequest(ScenarioRequest):
     with_impact: bool = True
     block: int = Field(20, ge=1, le=200, description="frequencies per NDJSON line")
     samples_per_period: Literal[512, 1024, 2048] = Field(
-        2048, description="launch times per period: 2048 is the reference resolution; 1024 (1.5e-4 relative) "
-                          "and 512 (1e-3) are faster for interactive use")
+        2048, description="launch times per period: 2048 is the reference resolution; 1024 and 512 are faster "
+                          "but coarser (1024: 1.5e-4 from 2048 on the default preset, up to 1e-3 of an "
+                          "amplitude on other scenarios)")
 
 
 class TimeRequest(ScenarioRequest):

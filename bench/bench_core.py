@@ -123,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     ivp_periodic(model, 1, 16, 1e-6, 1e-9)
 
     t_solve, result = median_time(lambda: full_solve(scenario), args.repeat)
-    t_sweep_with, _ = median_time(lambda: FlipFlowModel(scenario).run_sweep(omegas), max(3, args.repeat // 2))
+    t_sweep_with, _ = median_time(lambda: FlipFlowModel(scenario).run_sweep(omegas), args.repeat)
     t_sweep_without, _ = median_time(lambda: FlipFlowModel(scenario).run_sweep(omegas, with_impact=False),
                                      args.repeat)
     fast = FlipFlowModel(scenario, n_samples=1024)

@@ -137,19 +137,43 @@ def flight_time(alpha: np.ndarray, v0: np.ndarray, theta: np.ndarray, g: float =
 MAX_HALF_PHASE = 150.0  # half of the largest ω·t2 change that one panel resolves
 
 
+_TWO_PI_HI = 6.283185307179586  # 2π in two parts: the reduction below loses no digits
+_TWO_PI_LO = 2.4492935982947064e-16
+_INV_TWO_PI = 0.15915494309189535
+
+
+@numba.njit(cache=True, nogil=True, inline="always", fastmath={"contract"})
+def _cos(x: float) -> float:
+    """cos x for the arc quadrature's inner loop, about 15 % cheaper there than libm's: x reduced to
+    [-π, π] with a two-part 2π (fused multiply-adds), folded to [0, π/2], then the Taylor series to
+    x^22 (truncation below 2e-17; error against math.cos below 1e-15 for |x| < 1e4, tested)."""
+    k = math.floor(x * _INV_TWO_PI + 0.5)
+    r = (x - k * _TWO_PI_HI) - k * _TWO_PI_LO
+    a = abs(r)
+    flip = a > 0.5 * math.pi
+    a = math.pi - a if flip else a
+    z = a * a
+    p = ((((((((((-1.0 / 1.1240007277776077e21 * z + 1.0 / 2432902008176640000) * z
+                  - 1.0 / 6402373705728000) * z + 1.0 / 20922789888000) * z - 1.0 / 87178291200) * z
+               + 1.0 / 479001600) * z - 1.0 / 3628800) * z + 1.0 / 40320) * z - 1.0 / 720) * z
+           + 1.0 / 24) * z - 0.5) * z + 1.0
+    return -p if flip else p
+
+
 @numba.njit(cache=True, nogil=True)
 def _nodes_needed(mid: float, half: float, half_phase: float, n_max: int) -> int:
     """Gauss-Legendre nodes for one panel in u: resolve the factor 1/(1+u²), whose poles at
     ±i set the Bernstein ellipse ρ, and the oscillation cos(k·u) of half-phase k·half."""
-    z = complex(-mid, 1.0) / half
-    root = (z * z - 1.0) ** 0.5
-    rho = max(abs(z + root), abs(z - root))
+    # ρ = a + sqrt(a² - 1) for the ellipse with foci ±1 through the pole i mapped onto the panel's
+    # [-1, 1]: a is half the sum of the pole's distances to the panel ends (no complex arithmetic)
+    a = 0.5 * (math.sqrt((mid + half) ** 2 + 1.0) + math.sqrt((mid - half) ** 2 + 1.0)) / half
+    rho = a + math.sqrt(a * a - 1.0)
     n_geometry = 0.5 * QUADRATURE_DIGITS / math.log10(rho)
     n = int(math.ceil(0.62 * half_phase + n_geometry + 2.0))
     return min(max(n, 2), n_max)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, fastmath={"contract"})  # fused multiply-adds only
 def _arc_integrals(tau, omega, B, T, t1, beta, gamma, delta, R, R1, sigma1, g,
                    gl_x, gl_w, row_for_n, max_panels, out):
     """Eqs 35-38 integrated over the flying interval for every launch time."""
@@ -168,7 +192,9 @@ def _arc_integrals(tau, omega, B, T, t1, beta, gamma, delta, R, R1, sigma1, g,
         v3 = T / omega * (_pos_cos_antiderivative(wt + omega * t1) - _pos_cos_antiderivative(wt))
         vx0 = v2 * cb + v3 * sg
         vy0 = v2 * sb + v3 * cg
-        v0 = math.hypot(vx0, vy0)
+        if vy0 <= 0.0 and not (vx0 > 0.0 and -vy0 < tan_delta * vx0):
+            continue  # θ ∉ (-δ, π): nothing flies (the test below, without atan2)
+        v0 = math.sqrt(vx0 * vx0 + vy0 * vy0)
         if v0 == 0.0:
             continue
         theta = math.atan2(vy0, vx0)
@@ -191,7 +217,7 @@ def _arc_integrals(tau, omega, B, T, t1, beta, gamma, delta, R, R1, sigma1, g,
             out[i, 5] = panels
             continue
         width = (u_end - u) / panels
-        sx = sy = smx = smy = 0.0
+        i0 = ic = i_s = 0.0  # ∫ s·cp, ∫ s·cos α·cp, ∫ s·sin α·cp du: the oscillating parts, by quadrature
         for p in range(panels):
             mid = u + (p + 0.5) * width
             half = 0.5 * width
@@ -201,33 +227,54 @@ def _arc_integrals(tau, omega, B, T, t1, beta, gamma, delta, R, R1, sigma1, g,
                 if wq0 == 0.0:
                     break
                 uq = mid + half * gl_x[row, q]
-                s = 1.0 / (1.0 + uq * uq)  # dα/du
-                ca = math.sqrt(s)
-                sa = uq * ca
-                wq = half * wq0 * s
-                t2 = c * (st + ct * uq)
-                cp = math.cos(a0 + k * uq)
-                dvx = ct * (v0 - b_omega * cp)
-                dvy = v0 * st - g * t2 - b_omega * st * cp
-                sx += wq * dvx
-                sy += wq * dvy
-                smx += wq * dvx * (R * ca - y_c)
-                smy += wq * dvy * (x_c - R * sa)
-        out[i, 0] = sx
-        out[i, 1] = sy
-        out[i, 2] = smx
-        out[i, 3] = smy
+                ca = 1.0 / math.sqrt(1.0 + uq * uq)  # cos α
+                wcp = half * wq0 * ca * ca * _cos(a0 + k * uq)  # ca² = dα/du
+                i0 += wcp
+                ic += wcp * ca
+                i_s += wcp * uq * ca
+        # the rest in closed form (s = dα/du): ∫ s = Δα, ∫ s·u = Δ ln sec α, ∫ s·cos α = Δ sin α,
+        # ∫ s·sin α = ∫ s·u·cos α = -Δ cos α, ∫ s·u·sin α = Δ (asinh u - sin α)
+        ca0, ca1 = 1.0 / math.sqrt(1.0 + u * u), 1.0 / math.sqrt(1.0 + u_end * u_end)
+        sa0, sa1 = u * ca0, u_end * ca1
+        j0 = hi - lo
+        j1 = math.log(ca0 / ca1)
+        jc = sa1 - sa0
+        js = ca0 - ca1
+        jsu = math.asinh(u_end) - math.asinh(u) - jc
+        a_y = v0 * st - g * c * st  # Δv_y = a_y - g_u·u - Bω·sin θ·cp  (eq 32 with eq 28's t2)
+        g_u = g * c * ct
+        out[i, 0] = ct * (v0 * j0 - b_omega * i0)
+        out[i, 1] = a_y * j0 - g_u * j1 - b_omega * st * i0
+        out[i, 2] = ct * (v0 * (R * jc - y_c * j0) - b_omega * (R * ic - y_c * i0))
+        out[i, 3] = (a_y * (x_c * j0 - R * js) - g_u * (x_c * j1 - R * jsu)
+                     - b_omega * st * (x_c * i0 - R * i_s))
         out[i, 4] = (hi - lo) / delta
         out[i, 5] = panels
 
 
 @numba.njit(cache=True, nogil=True)
-def _arc_integrals_many(tau, omega, B, T, t1, beta, gamma, delta, R, R1, sigma1, g,
+def _screen_forces_many(omega, psi, B, T, t1, beta, gamma, delta, R, R1, sigma1, g, coef,
                         gl_x, gl_w, row_for_n, max_panels, out):
-    """`_arc_integrals` for several frequencies: tau (F, N), omega/B/T/t1 (F,), out (F, N, 6)."""
-    for f in range(tau.shape[0]):
-        _arc_integrals(tau[f], omega[f], B[f], T[f], t1[f], beta, gamma, delta, R, R1, sigma1, g,
-                       gl_x, gl_w, row_for_n, max_panels, out[f])
+    """F_x, F_y (eq 39 in screen axes) and M1 (eq 40) for several frequencies at the launch times
+    τ_j = j·T/N + ψ/ω (MODEL.md s.0 items 3-4): omega/psi/B/T/t1 (F,), out (F, 3, N).
+    Returns the most quadrature panels any launch needed, per frequency."""
+    cg, sg = math.cos(gamma), math.sin(gamma)
+    n = out.shape[2]
+    arc = np.empty((n, 6))
+    tau = np.empty(n)
+    panels = np.zeros(omega.shape[0])
+    for f in range(omega.shape[0]):
+        for i in range(n):
+            tau[i] = i * (2.0 * math.pi / omega[f] / n) + psi[f] / omega[f]
+        _arc_integrals(tau, omega[f], B[f], T[f], t1[f], beta, gamma, delta, R, R1, sigma1, g,
+                       gl_x, gl_w, row_for_n, max_panels, arc)
+        for i in range(n):
+            fx1, fy1 = coef * arc[i, 0], coef * arc[i, 1]
+            out[f, 0, i] = fx1 * cg - fy1 * sg
+            out[f, 1, i] = fx1 * sg + fy1 * cg
+            out[f, 2, i] = coef * (arc[i, 2] + arc[i, 3])
+            panels[f] = max(panels[f], arc[i, 5])
+    return panels
 
 
 @dataclass(frozen=True)
@@ -270,34 +317,19 @@ def impact_forces(tau: np.ndarray, p: ImpactInputs) -> ImpactForces:
                         out[:, _FRACTION], out[:, _PANELS])
 
 
-def impact_screen_forces_many(tau: np.ndarray, omega: np.ndarray, B: np.ndarray, T: np.ndarray, t1: np.ndarray,
-                              p: ImpactInputs, threads: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """F_x, F_y, M1 (each (F, N)) for F frequencies at once; geometry and mass from `p`.
+def impact_screen_forces_many(n: int, omega: np.ndarray, psi: np.ndarray, B: np.ndarray, T: np.ndarray,
+                              t1: np.ndarray, p: ImpactInputs) -> np.ndarray:
+    """F_x, F_y, M1 (eqs 39-40) as one (F, 3, n) array for F frequencies at once, at the n sample times
+    t_j = j·T/n of each period (τ_j = t_j + ψ/ω); geometry and mass from `p`.
 
-    Frequencies are split over `threads` threads (the kernel releases the GIL).
+    The kernel releases the GIL: callers may run blocks of frequencies in threads.
     """
-    from concurrent.futures import ThreadPoolExecutor
-
-    tau = np.ascontiguousarray(tau, dtype=float)
-    out = np.empty(tau.shape + (6,))
-    parts = np.array_split(np.arange(tau.shape[0]), max(1, min(threads, tau.shape[0])))
-
-    def run(idx: np.ndarray) -> None:
-        if idx.size:
-            sl = slice(int(idx[0]), int(idx[-1]) + 1)
-            _arc_integrals_many(tau[sl], omega[sl], B[sl], T[sl], t1[sl], p.beta, p.gamma, p.delta, p.R, p.R1,
-                                p.sigma1, p.g, GL_NODES, GL_WEIGHTS, GL_ROW_FOR_N, MAX_PANELS_PER_LAUNCH, out[sl])
-
-    if len(parts) == 1:
-        run(parts[0])
-    else:
-        with ThreadPoolExecutor(len(parts)) as pool:
-            list(pool.map(run, parts))
-    too_large = np.any(out[..., _PANELS] > MAX_PANELS_PER_LAUNCH, axis=1)
-    if too_large.any():
-        w = float(omega[int(np.argmax(too_large))])
+    out = np.empty((len(omega), 3, n))
+    panels = _screen_forces_many(*(np.ascontiguousarray(a, dtype=float) for a in (omega, psi, B, T, t1)),
+                                 p.beta, p.gamma, p.delta, p.R, p.R1, p.sigma1, p.g,
+                                 p.coefficient, GL_NODES, GL_WEIGHTS, GL_ROW_FOR_N, MAX_PANELS_PER_LAUNCH, out)
+    if np.any(panels > MAX_PANELS_PER_LAUNCH):
+        w = float(omega[int(np.argmax(panels > MAX_PANELS_PER_LAUNCH))])
         raise QuadratureTooLarge(f"the flight phase ω·t2 at ω = {w:.6g} rad/s spans more than "
                                  f"{MAX_PANELS_PER_LAUNCH} quadrature panels; the impact force cannot be resolved")
-    coef = p.coefficient
-    Fx, Fy = to_screen_axes(coef * out[..., _FX1], coef * out[..., _FY1], p.gamma)
-    return Fx, Fy, coef * (out[..., _MX1] + out[..., _MY1])
+    return out

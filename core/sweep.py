@@ -19,8 +19,9 @@ from .impact import ImpactInputs, impact_screen_forces_many
 from .matrices import DOFS
 from .steady import SteadyStateSolver, motion_phase
 
-SWEEP_HARMONICS = 256  # harmonics kept per frequency: the response falls as k^-3 beyond them
-SWEEP_UPSAMPLING = 2  # extrema on 2·256·2 = 1024 samples, refined by a parabola (3e-6 with the truncation)
+SWEEP_HARMONICS = 128  # harmonics kept per frequency: force ~ k^-2 and receptance ~ k^-2 beyond them
+SWEEP_UPSAMPLING = 4  # extrema on 2·128·4 = 1024 samples, refined by a parabola (both: 3.6e-6 of the
+                      # reference sweeps, against 2.3e-6 with 256 harmonics; MODEL.md s.6 allows 1e-3)
 SWEEP_THREADS = min(os.cpu_count() or 1, 4)  # the numba kernel releases the GIL
 
 
@@ -34,6 +35,14 @@ class SweepResult:
     offset_with: np.ndarray | None
     B: np.ndarray
     psi: np.ndarray
+
+    def take(self, idx: np.ndarray) -> "SweepResult":
+        """The frequencies at positions idx, in that order."""
+        def pick(a: np.ndarray | None) -> np.ndarray | None:
+            return None if a is None else a[..., idx]
+
+        return SweepResult(self.omega[idx], pick(self.amplitude_without), pick(self.amplitude_with),
+                           pick(self.offset_with), self.B[idx], self.psi[idx])
 
     def curve(self, dof: str, with_impact: bool = True) -> np.ndarray:
         data = self.amplitude_with if with_impact else self.amplitude_without
@@ -53,13 +62,8 @@ def _solve_one(solver: SteadyStateSolver, omega: float, with_impact: bool):
             [stats[d].offset for d in DOFS], st.B, st.psi)
 
 
-def _eq41_rows(share: float) -> np.ndarray:
-    """Generalized-force rows (x1, y1, x2, y2, φ) as combinations of (F_x, F_y, M1): eq 41."""
-    return np.array([[share, 0, 0], [0, share, 0], [0.5, 0, 0], [0, 0.5, 0], [0, 0, 1.0]])
-
-
 def _batched_block(solver: SteadyStateSolver, omegas: np.ndarray) -> SweepResult:
-    """All frequencies of a block at once: one kernel call (threads), batched FFT, solve and extrema.
+    """All frequencies of a block at once: one kernel call, batched FFT, solve and extrema.
 
     The same steps as `SteadyStateSolver.solve` (impact_feedback `none`), vectorised over ω.
     """
@@ -69,15 +73,15 @@ def _batched_block(solver: SteadyStateSolver, omegas: np.ndarray) -> SweepResult
     S = 1j * ((X1[:, 0] + X1[:, 2]) * math.cos(m.beta) + (X1[:, 1] + X1[:, 3]) * math.sin(m.beta))
     B, psi = np.abs(S), np.angle(S)
     T, t1 = np.array([m.panel_at(w) for w in omegas]).T
-    tau = np.arange(n)[None, :] * (2 * math.pi / omegas / n)[:, None] + (psi / omegas)[:, None]
-    Fx, Fy, M1 = impact_screen_forces_many(tau, omegas, B, T, t1, ImpactInputs.of(m, float(omegas[0]), 0.0),
-                                           SWEEP_THREADS)
+    forces = impact_screen_forces_many(n, omegas, psi, B, T, t1, ImpactInputs.of(m, float(omegas[0]), 0.0))
     H = min(SWEEP_HARMONICS, n // 2)
-    spectra = np.fft.rfft(np.stack([Fx, Fy, M1], axis=1), axis=2)[:, :, :H]  # eq 41's rows are combinations
+    spectra = np.fft.rfft(forces, axis=2)[:, :, :H]  # F_x, F_y, M1: eq 41's rows are combinations of them
     spectra[:, :, 0] = spectra[:, :, 0].real
     spectra *= np.where(np.arange(H) == 0, 1.0, 2.0) / n
     share = 1.0 if m.force_split == "lagrange" else 0.5
-    F = np.einsum("fch,rc->fhr", spectra, _eq41_rows(share))
+    F = np.empty((len(omegas), H, 5), dtype=complex)  # eq 41, row by row
+    F[:, :, 0], F[:, :, 1] = share * spectra[:, 0], share * spectra[:, 1]
+    F[:, :, 2], F[:, :, 3], F[:, :, 4] = 0.5 * spectra[:, 0], 0.5 * spectra[:, 1], spectra[:, 2]
     F[:, 1] += (-1j * P)[:, None] * e
     X = solver.fr.solve_many(np.arange(H)[None, :] * omegas[:, None], F)
     n_up = 2 * H * SWEEP_UPSAMPLING
@@ -103,9 +107,16 @@ def refined_peak(q: np.ndarray) -> np.ndarray:
 
 
 def _solve_block(solver: SteadyStateSolver, omegas: np.ndarray, with_impact: bool,
-                 pool: ThreadPoolExecutor | None) -> SweepResult:
+                 pool: ThreadPoolExecutor | None, threads: int = 1) -> SweepResult:
     if with_impact and solver.m.impact_feedback == "none":
-        return _batched_block(solver, np.asarray(omegas, dtype=float))
+        omegas = np.asarray(omegas, dtype=float)
+        if pool is None or len(omegas) < 2:
+            return _batched_block(solver, omegas)
+        # every step releases the GIL (numba kernel, FFT, BLAS, ufuncs): a part per thread, end to end;
+        # the parts interleave the frequencies, since the kernel's cost grows with ω
+        parts = [np.arange(j, len(omegas), threads) for j in range(min(threads, len(omegas)))]
+        joined = concatenate(list(pool.map(lambda idx: _batched_block(solver, omegas[idx]), parts)))
+        return joined.take(np.argsort(np.concatenate(parts)))
     rows = list(pool.map(lambda w: _solve_one(solver, float(w), with_impact), omegas)) if pool \
         else [_solve_one(solver, float(w), with_impact) for w in omegas]
     amp_without = np.array([r[0] for r in rows]).T.reshape(5, -1)
@@ -121,7 +132,7 @@ def iter_sweep(solver: SteadyStateSolver, omegas: np.ndarray, block: int = 20,
     omegas = np.asarray(omegas, dtype=float)
     with ThreadPoolExecutor(threads) if threads > 1 else _no_pool() as pool:
         for start in range(0, len(omegas), block):
-            yield _solve_block(solver, omegas[start:start + block], with_impact, pool)
+            yield _solve_block(solver, omegas[start:start + block], with_impact, pool, threads)
 
 
 class _no_pool:

@@ -239,3 +239,36 @@ def test_screen_axis_rotation_and_moment_sum():
     np.testing.assert_allclose(f.Fy, f.Fx1 * s + f.Fy1 * c, rtol=1e-14, atol=1e-9)
     np.testing.assert_allclose(f.M1, f.Mx1 + f.My1, rtol=1e-14, atol=1e-9)
     assert f.Fy.mean() < 0 and f.Fx.mean() > 0
+
+
+def test_fast_cosine_of_the_arc_quadrature_matches_math_cos():
+    """The kernel's branch-free cosine: error below 1e-15 against math.cos for |x| up to 1e4 rad."""
+    from core.impact import _cos
+
+    xs = np.concatenate([np.linspace(-1e4, 1e4, 200_001), np.linspace(-7, 7, 20_001),
+                         np.array([0.0, math.pi / 2, math.pi, 2 * math.pi, -math.pi / 2])])
+    err = max(abs(_cos(float(x)) - math.cos(x)) for x in xs)
+    assert err < 1e-15
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+def test_many_frequency_kernel_equals_the_single_frequency_one(preset):
+    """The sweep's batched kernel (launch times built inside, screen axes, M1) gives what
+    impact_forces gives frequency by frequency at τ_j = j·T/N + ψ/ω, to rounding."""
+    from core.impact import impact_screen_forces_many
+    from core.steady import sample_times
+
+    model = FlipFlowModel(resolve(preset))
+    m = model.machine
+    omegas = m.omega * np.array([0.6, 1.0, 1.7])
+    psi = np.array([0.3, 3.09, -1.2])
+    B = np.array([2e-3, 3.8e-3, 6e-3])
+    T, t1 = np.array([m.panel_at(w) for w in omegas]).T
+    n = 512
+    many = impact_screen_forces_many(n, omegas, psi, B, T, t1, ImpactInputs.of(m, float(omegas[0]), 0.0))
+    for f, w in enumerate(omegas):
+        p = dataclasses.replace(ImpactInputs.of(m, float(w), float(B[f])), T=float(T[f]), t1=float(t1[f]))
+        single = impact_forces(sample_times(float(w), n) + psi[f] / w, p)
+        for row, values in enumerate((single.Fx, single.Fy, single.M1)):
+            scale = max(np.max(np.abs(values)), 1.0)
+            assert np.max(np.abs(many[f, row] - values)) <= 1e-12 * scale

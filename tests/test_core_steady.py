@@ -318,7 +318,7 @@ def check_fixed_point(model, st):
 
 @pytest.mark.parametrize("preset", PRESETS)
 def test_sweep_point_at_operating_speed_equals_the_solve(preset):
-    """A sweep (256 harmonics per frequency) at ω0 gives the solve's amplitudes: without impact to
+    """A sweep (128 harmonics per frequency) at ω0 gives the solve's amplitudes: without impact to
     1e-9, with impact to 1e-3 × max(amplitude, |offset|); B, ψ identical."""
     model = FlipFlowModel(resolve(preset))
     r = model.run_solve()
@@ -418,3 +418,17 @@ def test_amplitude_change_is_none_for_a_dof_that_does_not_move(overrides, still)
     change = FlipFlowModel(resolve(None, overrides)).run_solve().amplitude_change
     assert {d for d, v in change.items() if v is None} == still
     assert all(abs(v) < 10 for v in change.values() if v is not None)
+
+
+def test_sweep_does_not_depend_on_how_it_is_split_over_threads():
+    """Frequencies split over threads (interleaved) and in blocks give the same curves, in order."""
+    from core.sweep import iter_sweep, concatenate
+
+    model = FlipFlowModel(resolve("paper-calibrated"))
+    omegas = 2 * math.pi * np.linspace(2, 25, 23)
+    one = model.steady_solver
+    serial = concatenate(list(iter_sweep(one, omegas, block=23, threads=1)))
+    split = concatenate(list(iter_sweep(one, omegas, block=7, threads=3)))
+    np.testing.assert_array_equal(split.omega, omegas)
+    np.testing.assert_allclose(split.amplitude_with, serial.amplitude_with, rtol=1e-13, atol=0)
+    np.testing.assert_allclose(split.offset_with, serial.offset_with, rtol=1e-12, atol=1e-18)
