@@ -26,14 +26,20 @@ from .scenario import NUMERIC_FIELDS, Scenario, field_range
 STUDY_HARMONICS = 256
 STUDY_UPSAMPLING = 4
 
+
+def _si_unit(dof: str) -> str:
+    return "rad" if dof == "phi" else "m"
+
+
+# names carry their SI unit; changes, force ratios and margins are dimensionless fractions
 METRICS = (
-    tuple(f"amplitude_with_{d}" for d in DOFS)
-    + tuple(f"amplitude_without_{d}" for d in DOFS)
+    tuple(f"amplitude_with_{d}_{_si_unit(d)}" for d in DOFS)
+    + tuple(f"amplitude_without_{d}_{_si_unit(d)}" for d in DOFS)
     + tuple(f"change_{d}" for d in DOFS)
     + ("Fx_max_over_P", "Fy_max_over_P", "resonance_margin_min")
 )
-METRIC_UNITS = {**{f"amplitude_with_{d}": ("rad" if d == "phi" else "m") for d in DOFS},
-                **{f"amplitude_without_{d}": ("rad" if d == "phi" else "m") for d in DOFS},
+METRIC_UNITS = {**{f"amplitude_with_{d}_{_si_unit(d)}": _si_unit(d) for d in DOFS},
+                **{f"amplitude_without_{d}_{_si_unit(d)}": _si_unit(d) for d in DOFS},
                 **{f"change_{d}": "-" for d in DOFS},
                 "Fx_max_over_P": "-", "Fy_max_over_P": "-", "resonance_margin_min": "-"}
 

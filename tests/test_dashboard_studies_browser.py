@@ -22,7 +22,7 @@ sync_api = pytest.importorskip("playwright.sync_api")
 pytestmark = pytest.mark.browser
 
 STUDY_TIMEOUT_MS = 60_000
-METRICS = ([f"amplitude_with_{d}" for d in DOFS] + [f"amplitude_without_{d}" for d in DOFS]
+METRICS = ([f"amplitude_with_{d}_{'rad' if d == 'phi' else 'm'}" for d in DOFS] + [f"amplitude_without_{d}_{'rad' if d == 'phi' else 'm'}" for d in DOFS]
            + [f"change_{d}" for d in DOFS] + ["Fx_max_over_P", "Fy_max_over_P", "resonance_margin_min"])
 PCTS = ["p1", "p5", "p50", "p95", "p99"]
 
@@ -94,7 +94,7 @@ def click_cell(pg: Page, i: int, j: int) -> None:
     pg.page.mouse.click(xy["x"], xy["y"])
 
 
-def assert_map_equals(hm: dict, study: dict, fx: str, fy: str, nx: int, ny: int, metric: str = "amplitude_with_y2",
+def assert_map_equals(hm: dict, study: dict, fx: str, fy: str, nx: int, ny: int, metric: str = "amplitude_with_y2_m",
                       factor: float = 1000.0) -> None:
     """the heatmap's z[j][i] (display units) is the API's metric of sample i·ny + j"""
     col = study["metrics"][metric]
@@ -124,7 +124,7 @@ def test_grid_map_equals_the_api_and_a_cell_opens_its_scenario(browser, live_ser
         hm = heatmap(pg)
         assert_map_equals(hm, study, "speed_rpm", "binding_coefficient", 5, 4)
         assert hm["limit"] == pytest.approx(1.0)  # y2 ≤ 1 mm, in mm
-        met = sum(v is not None and v <= 1e-3 for v in study["metrics"]["amplitude_with_y2"])
+        met = sum(v is not None and v <= 1e-3 for v in study["metrics"]["amplitude_with_y2_m"])
         assert int(pg.page.get_attribute("#space-met", "data-met")) == met
         # the study id is in the URL
         pg.page.wait_for_function("(id) => location.hash.includes('v.space.id=' + id)", arg=sid)
@@ -152,7 +152,7 @@ def test_grid_map_equals_the_api_and_a_cell_opens_its_scenario(browser, live_ser
         for dof in DOFS:
             assert close(cells[("current", "with_impact", dof, "amplitude")][0], sol["with_impact"][dof][key_of(dof, "amplitude")])
         # ... and the study's metric of that cell is the same steady state
-        assert sol["with_impact"]["y2"]["amplitude_mm"] == pytest.approx(study["metrics"]["amplitude_with_y2"][10] * 1000, rel=1e-4)
+        assert sol["with_impact"]["y2"]["amplitude_mm"] == pytest.approx(study["metrics"]["amplitude_with_y2_m"][10] * 1000, rel=1e-4)
         assert pg.page.evaluate("() => window.flipflow.S.space.selected") == {"i": 2, "j": 2, "k": 0}
         assert "speed_rpm" in pg.page.evaluate("() => location.hash")  # the opened scenario is the page's state
         assert len(posts) == 1
@@ -188,14 +188,14 @@ def test_monte_carlo_percentiles_equal_the_api(browser, live_server):
                 want = study["percentiles"][metric][p]
                 assert (raw == "") if want is None else close(float(raw), want, rel=1e-12), (metric, p, raw, want)
         # shown text: amplitudes in mm, changes in %
-        y2 = pg.page.inner_text("#space-pct-table tr[data-metric=amplitude_with_y2] td[data-p=p50]")
-        assert y2 == f"{study['percentiles']['amplitude_with_y2']['p50'] * 1000:.3f}"
+        y2 = pg.page.inner_text("#space-pct-table tr[data-metric=amplitude_with_y2_m] td[data-p=p50]")
+        assert y2 == f"{study['percentiles']['amplitude_with_y2_m']['p50'] * 1000:.3f}"
         ch = pg.page.inner_text("#space-pct-table tr[data-metric=change_y2] td[data-p=p95]")
         assert ch == f"{study['percentiles']['change_y2']['p95'] * 100:.2f}"
         # the histograms hold every valid sample, in display units
-        hist = pg.page.evaluate("() => { const t = document.getElementById('plot-space-hist').data.find(t => t.uid === 'space-hist-amplitude_with_y2');"
+        hist = pg.page.evaluate("() => { const t = document.getElementById('plot-space-hist').data.find(t => t.uid === 'space-hist-amplitude_with_y2_m');"
                                 " return Array.from(t.x); }")
-        want = [v * 1000 for v in study["metrics"]["amplitude_with_y2"] if v is not None]
+        want = [v * 1000 for v in study["metrics"]["amplitude_with_y2_m"] if v is not None]
         assert len(hist) == len(want) and all(close(a, b, rel=1e-12) for a, b in zip(hist, want))
         assert pg.errors == []
     finally:
@@ -240,7 +240,7 @@ def test_study_link_reopens_the_stored_study_without_recomputing(browser, live_s
         set_axis(pg, 1, "material_mass_kg", 5000, 7000, 4)
         pg.page.check("#space-use3")
         set_axis(pg, 2, "speed_rpm", 700, 900, 3)
-        pg.page.select_option("#space-metric", "amplitude_with_x2")
+        pg.page.select_option("#space-metric", "amplitude_with_x2_m")
         sid = run_and_wait(pg)
         study = get(live_server, f"/api/studies/{sid}")
         url = pg.page.evaluate("() => location.pathname + location.hash")
@@ -264,7 +264,7 @@ def test_study_link_reopens_the_stored_study_without_recomputing(browser, live_s
             assert fresh.page.input_value("#space-axes tr[data-axis='0'] .ax-field") == "k2x_N_per_m"
             assert fresh.page.input_value("#space-axes tr[data-axis='2'] .ax-n") == "3"
             assert fresh.page.is_checked("#space-use3")
-            metric = "amplitude_with_x2" if path == url else "amplitude_with_y2"  # ?study= alone keeps the default metric
+            metric = "amplitude_with_x2_m" if path == url else "amplitude_with_y2_m"  # ?study= alone keeps the default metric
             for k in (0, 2):
                 fresh.page.evaluate("(k) => { const s = document.getElementById('space-slice'); s.value = String(k);"
                                     " s.dispatchEvent(new Event('input', {bubbles: true})); }", k)

@@ -24,8 +24,8 @@ def base():
 def single_solve_metrics(base: dict, override: dict) -> dict[str, float]:
     """The same headline figures from a full, independent run_solve."""
     r = FlipFlowModel(resolve(None, {**base, **override})).run_solve()
-    out = {f"amplitude_with_{d}": r.with_impact[d].amplitude for d in DOFS}
-    out.update({f"amplitude_without_{d}": r.without_impact[d].amplitude for d in DOFS})
+    out = {f"amplitude_with_{d}_{'rad' if d == 'phi' else 'm'}": r.with_impact[d].amplitude for d in DOFS}
+    out.update({f"amplitude_without_{d}_{'rad' if d == 'phi' else 'm'}": r.without_impact[d].amplitude for d in DOFS})
     out["Fx_max_over_P"] = r.impact.Fx_max_over_P
     out["Fy_max_over_P"] = r.impact.Fy_max_over_P
     return out
@@ -62,7 +62,7 @@ def test_monte_carlo_equals_single_solves(base):
     metrics = evaluate_chunk(base, samples)
     for i, s in enumerate(samples):
         ref = single_solve_metrics(base, s)
-        for name in ("amplitude_with_x2", "amplitude_with_y2", "amplitude_without_phi", "Fy_max_over_P"):
+        for name in ("amplitude_with_x2_m", "amplitude_with_y2_m", "amplitude_without_phi_rad", "Fy_max_over_P"):
             assert metrics[i, METRICS.index(name)] == pytest.approx(ref[name], rel=1e-3), name
 
 
@@ -131,5 +131,5 @@ def test_study_api_cancel(live_server):
             time.sleep(0.1)
         assert st["status"] == "cancelled" and st["done"] < st["total"]
         assert st["partial"] is True and st["spec"]["kind"] == "monte_carlo"
-        finished = [v for v in st["metrics"]["amplitude_with_x1"] if v is not None]
-        assert len(finished) == st["done"] and len(st["metrics"]["amplitude_with_x1"]) == st["total"]
+        finished = [v for v in st["metrics"]["amplitude_with_x1_m"] if v is not None]
+        assert len(finished) == st["done"] and len(st["metrics"]["amplitude_with_x1_m"]) == st["total"]

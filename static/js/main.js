@@ -1042,7 +1042,7 @@ function readSpaceSettings() {
   if (metric !== sp.metric) { // another metric: a default limit when its kind or unit differs
     const before = sp.metric;
     sp.metric = metric;
-    if (metricInfo(metric, u).kind !== metricInfo(before, u).kind || metric.endsWith('_phi') !== before.endsWith('_phi')) {
+    if (metricInfo(metric, u).kind !== metricInfo(before, u).kind || /_phi(_rad)?$/.test(metric) !== /_phi(_rad)?$/.test(before)) {
       const d = defaultLimit(metric); sp.limit_op = d.op; sp.limit_si = d.si;
     }
   } else {

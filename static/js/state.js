@@ -1,5 +1,6 @@
 // The dashboard state (preset, params, view) and its compact encoding in the page URL.
 
+import { METRICS } from './studies.js';
 import { DEFAULT_UNITS } from './units.js';
 
 export const DEFAULT_VIEW = {
@@ -21,9 +22,9 @@ export const DEFAULT_VIEW = {
   // nominal value (uniform: half-width, normal: 1 σ); id: the study shown (stored on the server, reopened by id)
   space: { kind: 'grid', axes: [{ field: 'speed_rpm', min: 600, max: 1000, n: 21 }, { field: 'binding_coefficient', min: 0.1, max: 0.4, n: 16 }],
     use3: false, axis3: { field: 'material_mass_kg', min: 5000, max: 7000, n: 3 }, slice: 0,
-    metric: 'amplitude_with_y2', limit_on: true, limit_op: 'le', limit_si: 0.001,
+    metric: 'amplitude_with_y2_m', limit_on: true, limit_op: 'le', limit_si: 0.001,
     mc: { n: 500, seed: 1, fields: [{ field: 'k2x_N_per_m', dist: 'normal', pct: 10 }, { field: 'material_mass_kg', dist: 'uniform', pct: 20 }] },
-    hist: ['amplitude_with_y2', 'amplitude_with_x2', 'amplitude_with_y1', 'change_y2'], id: null },
+    hist: ['amplitude_with_y2_m', 'amplitude_with_x2_m', 'amplitude_with_y1_m', 'change_y2'], id: null },
   collapsed: [],
   caseA: null,
 };
@@ -42,6 +43,9 @@ export function mergeView(view) {
       out[k] = v;
     }
   }
+  // a view saved with metric names this version does not know falls back to the defaults
+  if (!METRICS.includes(out.space.metric)) out.space.metric = DEFAULT_VIEW.space.metric;
+  if (!Array.isArray(out.space.hist) || !out.space.hist.every((m) => METRICS.includes(m))) out.space.hist = [...DEFAULT_VIEW.space.hist];
   return out;
 }
 

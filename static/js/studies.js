@@ -5,9 +5,11 @@ import { DOFS, DOF_LABEL, fmtExp, fmtNum } from './units.js';
 
 const esc = (s) => String(s).replace(/[&<>"]/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;' }[c]));
 
-/** the metrics of a study in the API's order (core.designspace.METRICS) */
+const siUnit = (d) => (d === 'phi' ? 'rad' : 'm');
+
+/** the metrics of a study in the API's order (core.designspace.METRICS); names carry the SI unit */
 export const METRICS = [
-  ...DOFS.map((d) => `amplitude_with_${d}`), ...DOFS.map((d) => `amplitude_without_${d}`), ...DOFS.map((d) => `change_${d}`),
+  ...DOFS.map((d) => `amplitude_with_${d}_${siUnit(d)}`), ...DOFS.map((d) => `amplitude_without_${d}_${siUnit(d)}`), ...DOFS.map((d) => `change_${d}`),
   'Fx_max_over_P', 'Fy_max_over_P', 'resonance_margin_min',
 ];
 export const PCTS = ['p1', 'p5', 'p50', 'p95', 'p99'];
@@ -18,7 +20,7 @@ export const MAX_SAMPLES = 20000;
  * amplitudes follow the length and 0-pk / p-p toggles, changes and margins are shown in %
  */
 export function metricInfo(name, u) {
-  const m = /^amplitude_(with|without)_(\w+)$/.exec(name);
+  const m = /^amplitude_(with|without)_(\w+?)_(m|rad)$/.exec(name);
   if (m) {
     const d = m[2];
     const lin = d !== 'phi';
@@ -48,7 +50,7 @@ export function fmtMetric(info, v) {
 /** a sensible default limit (SI) for a metric kind */
 export function defaultLimit(name) {
   const kind = metricInfo(name, { lenLabel: 'mm', ampShort: '0-pk', lenFactor: 1, ampFactor: 1, len: 'mm' }).kind;
-  if (kind === 'amplitude') return { op: 'le', si: name.endsWith('_phi') ? 0.005 : 0.001 };
+  if (kind === 'amplitude') return { op: 'le', si: name.endsWith('_rad') ? 0.005 : 0.001 };
   if (kind === 'change') return { op: 'le', si: 0.5 };
   if (kind === 'margin') return { op: 'ge', si: 0.1 };
   return { op: 'le', si: 1 };
