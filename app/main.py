@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import threading
 from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Any
@@ -88,6 +89,23 @@ def security_headers(settings: Settings, viewer_origins: list[str]) -> dict[str,
             "Referrer-Policy": "same-origin", "X-Frame-Options": "SAMEORIGIN"}
 
 
+def warm_up() -> None:
+    """Solve the default preset once and sweep two frequencies, so that the compiled kernels are
+    loaded (or, after a fresh install, compiled) before the first page asks for them."""
+    import math
+
+    import numpy as np
+
+    from core.model import FlipFlowModel
+
+    try:
+        model = FlipFlowModel.example()
+        model.run_solve()
+        model.run_sweep(2 * math.pi * np.array([5.0, 10.0]))
+    except Exception:  # a failed warm-up only costs the first request its compile time
+        log.exception("warm-up failed")
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or Settings()
     store = ScenarioStore(settings.database_path)
@@ -96,6 +114,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
+        threading.Thread(target=warm_up, name="flipflow-warm-up", daemon=True).start()
         if viewer is not None:
             viewer.start()
         try:

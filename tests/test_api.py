@@ -121,6 +121,8 @@ def test_model_that_cannot_be_resolved_answers_422(client):
 
 
 def test_sweep_streams_blocks_one_by_one(client):
+    # a short sweep first: after a fresh install the first one also compiles the kernels
+    ndjson_lines(client, "/api/sweep", {"f_min_hz": 5, "f_max_hz": 10, "n_points": 2, "block": 1})
     lines = ndjson_lines(client, "/api/sweep", {"f_min_hz": 1, "f_max_hz": 60, "n_points": 600, "block": 10})
     blocks = [l for _, l in lines if "f_hz" in l]
     assert len(blocks) == 60
