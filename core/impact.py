@@ -193,7 +193,7 @@ def _arc_integrals(tau, omega, B, T, t1, beta, gamma, delta, R, R1, sigma1, g,
         vx0 = v2 * cb + v3 * sg
         vy0 = v2 * sb + v3 * cg
         if vy0 <= 0.0 and not (vx0 > 0.0 and -vy0 < tan_delta * vx0):
-            continue  # θ ∉ (-δ, π): nothing flies (the test below, without atan2)
+            continue  # θ ∉ (-δ, π) (δ < 90°, MODEL.md s.7): nothing flies; the test below without atan2
         v0 = math.sqrt(vx0 * vx0 + vy0 * vy0)
         if v0 == 0.0:
             continue
