@@ -144,9 +144,9 @@ _INV_TWO_PI = 0.15915494309189535
 
 @numba.njit(cache=True, nogil=True, inline="always", fastmath={"contract"})
 def _cos(x: float) -> float:
-    """cos x for the arc quadrature's inner loop, about 15 % cheaper there than libm's: x reduced to
-    [-π, π] with a two-part 2π (fused multiply-adds), folded to [0, π/2], then the Taylor series to
-    x^22 (truncation below 2e-17; error against math.cos below 1e-15 for |x| < 1e4, tested)."""
+    """cos x for the arc quadrature's inner loop (the kernel runs about 15 % faster than with libm's):
+    x reduced to [-π, π] with a two-part 2π (fused multiply-adds), folded to [0, π/2], then the Taylor
+    series to x^22 (truncation below 2e-17; error against math.cos below 1e-15 for |x| < 1e4, tested)."""
     k = math.floor(x * _INV_TWO_PI + 0.5)
     r = (x - k * _TWO_PI_HI) - k * _TWO_PI_LO
     a = abs(r)
