@@ -1,0 +1,33 @@
+"""The README's Quick start is what CI and the Dockerfile run (they must stay true on a fresh machine)."""
+
+from __future__ import annotations
+
+import re
+
+from .servers import REPO
+
+
+def quick_start_commands() -> list[str]:
+    readme = (REPO / "README.md").read_text()
+    assert readme.startswith("## Quick start\n")
+    section = readme.split("\n## ", 2)[0]
+    return re.findall(r"```sh\n(.+?)\n```", section, flags=re.S)
+
+
+def test_quick_start_has_two_one_line_commands():
+    commands = quick_start_commands()
+    assert len(commands) == 2 and all("\n" not in c for c in commands)
+    serve, test = commands
+    assert serve.endswith("flipflow serve") and test.endswith("-m pytest")
+
+
+def test_ci_runs_the_readme_test_command_verbatim():
+    ci = (REPO / ".ci" / "run").read_text().splitlines()
+    assert quick_start_commands()[1] in ci
+    assert "export FLIPFLOW_REQUIRE_BROWSER=1" in " ".join(ci)  # browser tests may not skip in CI
+
+
+def test_dockerfile_installs_like_the_readme():
+    serve = quick_start_commands()[0]
+    install = serve.removesuffix(" && .venv/bin/flipflow serve")
+    assert f"RUN {install}\n" in (REPO / "Dockerfile").read_text()
