@@ -2,7 +2,8 @@
 
 /* global Plotly */
 
-function download(name, text, type) {
+/** save text as a file (the object URL is released after the click) */
+export function download(name, text, type = 'text/csv') {
   const blob = new Blob([text], { type });
   const url = URL.createObjectURL(blob);
   const a = document.createElement('a');

@@ -13,7 +13,7 @@
 // page load; every accepted solve posts its scenario to /api/viewer/scene for that token.
 
 import { Channel, getJSON, getNDJSON, isAbort, postJSON, postNDJSON } from './api.js';
-import { downloadCSV, downloadJSON, downloadPNG } from './export.js';
+import { download, downloadCSV, downloadJSON, downloadPNG } from './export.js';
 import { ParamPanel } from './params.js';
 import { checksCSV, checksSummary, mergeWarnings, renderIndicators, renderResonance, renderRunupPeaks, renderSprings, springsCSV,
   windowCSV, windowSummary } from './checks.js';
@@ -30,6 +30,8 @@ const $$ = (sel) => [...document.querySelectorAll(sel)];
 
 const SOLVE_MIN_INTERVAL_MS = 30; // live throttle while a slider is dragged
 const SETTLE_MS = 350; // heavy requests run this long after the last change
+const F_MIN_HZ = 0.1; // sweep and study frequency bounds, as app/schemas.py
+const F_MAX_HZ = 200;
 
 const S = {
   presets: null, byName: {}, fields: {},
@@ -123,6 +125,8 @@ function syncURL() {
 /* ------------------------------------------------------------------ solve (live) */
 
 let solveInFlight = null;
+let solveJob = null; // { key, covers } of the solve in flight: a repeat of the same body joins it
+let drawnKey = null; // the body of the result on screen
 let solvePending = false;
 let solveTimer = null;
 let lastSolveSent = 0;
@@ -138,13 +142,20 @@ function requestSolve(live) {
 }
 
 async function runSolve() {
-  lastSolveSent = performance.now();
   solvePending = false;
-  const covers = S.inputSeq;
+  const body = solveBody(S.state.preset, S.state.params);
+  const key = JSON.stringify(body);
+  // a slider's release repeats the value its last drag step sent: join that solve, or, when its
+  // result is already on screen, just mark the input as rendered
+  if (solveInFlight && solveJob.key === key) { solveJob.covers = S.inputSeq; return; }
+  if (!solveInFlight && drawnKey === key && !S.invalid) { markRendered(S.inputSeq); return; }
+  lastSolveSent = performance.now();
+  const job = { key, covers: S.inputSeq };
   const t0 = S.inputAt;
   const tk = ch.solve.start();
   solveInFlight = tk;
-  const body = solveBody(S.state.preset, S.state.params);
+  solveJob = job;
+  drawnKey = null;
   try {
     const tReq = performance.now();
     const res = await postJSON('/api/solve', body, tk.signal);
@@ -155,22 +166,29 @@ async function runSolve() {
     clearErrors();
     scheduleViewerScene({ preset: body.preset, params: body.params });
     await renderSolve();
+    drawnKey = key;
     const ms = performance.now() - t0;
     setStatus('solve', `solve ${solveMs.toFixed(0)} ms · update ${ms.toFixed(0)} ms`);
-    window.__lastRender = { seq: covers, ms, solveMs, tablesMs: S.timing.tablesMs, plotsMs: S.timing.plotsMs };
-    performance.mark(`ff-render-${covers}`);
-    document.dispatchEvent(new CustomEvent('ff:rendered', { detail: { seq: covers, ms } }));
+    window.__lastRender = { seq: job.covers, ms, solveMs, tablesMs: S.timing.tablesMs, plotsMs: S.timing.plotsMs };
+    performance.mark(`ff-render-${job.covers}`);
+    document.dispatchEvent(new CustomEvent('ff:rendered', { detail: { seq: job.covers, ms } }));
   } catch (err) {
     if (isAbort(err) || !tk.current()) return;
     S.invalid = err.status === 422;
     showErrors(err, 'solve');
-    document.dispatchEvent(new CustomEvent('ff:error', { detail: { seq: covers, message: err.message } }));
+    document.dispatchEvent(new CustomEvent('ff:error', { detail: { seq: job.covers, message: err.message } }));
   } finally {
     if (solveInFlight === tk) {
       solveInFlight = null;
       if (solvePending) requestSolveQueued();
     }
   }
+}
+
+/** the input up to `seq` is on screen (its solve body equals the one drawn) */
+function markRendered(seq) {
+  window.__lastRender = { ...(window.__lastRender || {}), seq };
+  document.dispatchEvent(new CustomEvent('ff:rendered', { detail: { seq, ms: 0 } }));
 }
 
 function requestSolveQueued() {
@@ -495,15 +513,6 @@ function studyCSV() {
     rows.push([m.value, ...DOFS.map((d) => m.amplitude_change[d] ?? ''), ...LINEAR_DOFS.map((d) => m.with_impact[d].amplitude_mm), m.with_impact.phi.amplitude_rad, ...m.natural_frequencies_hz].join(','));
   }
   download(`flipflow-study-${f}.csv`, rows.join('\n') + '\n');
-}
-
-function download(name, text) {
-  const a = document.createElement('a');
-  a.href = URL.createObjectURL(new Blob([text], { type: 'text/csv' }));
-  a.download = name;
-  document.body.append(a);
-  a.click();
-  a.remove();
 }
 
 function headlineCSV() {
@@ -855,8 +864,8 @@ function writeSpringsInputs() {
 function readSpringsSettings() {
   const sp = S.state.view.springs;
   const hBefore = sp.h_mm;
-  for (const [k, id, lo, hi] of [['a_mm', '#sp-a', 1, 2000], ['b_mm', '#sp-b', 1, 2000], ['h_mm', '#sp-h', 1, 2000], ['E_MPa', '#sp-E', 1e-6, 1000],
-    ['G_MPa', '#sp-G', 1e-6, 1000], ['shore_hs', '#sp-hs', 20, 90]]) {
+  for (const [k, id, lo, hi] of [['a_mm', '#sp-a', 1, 2000], ['b_mm', '#sp-b', 1, 2000], ['h_mm', '#sp-h', 1, 2000], ['E_MPa', '#sp-E', 0.01, 1000],
+    ['G_MPa', '#sp-G', 0.01, 1000], ['shore_hs', '#sp-hs', 20, 90]]) {
     const v = numberIn(id, lo, hi);
     if (v !== null) sp[k] = v;
   }
@@ -1647,8 +1656,9 @@ function showTab(tab, { fromUser = false } = {}) {
 }
 
 function numberIn(id, lo, hi) {
-  const v = Number($(id).value);
-  if (!Number.isFinite(v) || v < lo || v > hi) { $(id).classList.add('bad'); return null; }
+  const text = $(id).value.trim();
+  const v = Number(text);
+  if (text === '' || !Number.isFinite(v) || v < lo || v > hi) { $(id).classList.add('bad'); return null; }
   $(id).classList.remove('bad');
   return v;
 }
@@ -1656,8 +1666,8 @@ function numberIn(id, lo, hi) {
 function readSweepSettings() {
   const u = units();
   const sw = S.state.view.sweep;
-  const fmin = numberIn('#sweep-fmin', u.freq_(1e-6), u.freq_(200));
-  const fmax = numberIn('#sweep-fmax', u.freq_(1e-6), u.freq_(200));
+  const fmin = numberIn('#sweep-fmin', u.freq_(F_MIN_HZ), u.freq_(F_MAX_HZ));
+  const fmax = numberIn('#sweep-fmax', u.freq_(F_MIN_HZ), u.freq_(F_MAX_HZ));
   const n = numberIn('#sweep-n', 2, 1000);
   if (fmin !== null && fmax !== null && u.freqToHz(fmax) > u.freqToHz(fmin)) { sw.f_min_hz = u.freqToHz(fmin); sw.f_max_hz = u.freqToHz(fmax); }
   else $('#sweep-fmax').classList.add('bad');
@@ -1673,11 +1683,13 @@ function readStudySettings() {
   const st = S.state.view.study;
   st.field = $('#study-field').value;
   const vals = $('#study-values').value.split(/[,;\s]+/).filter(Boolean).map(Number);
-  if (vals.length && vals.length <= 8 && vals.every(Number.isFinite)) { st.values = vals; $('#study-values').classList.remove('bad'); }
+  const fd = S.fields[st.field];
+  if (vals.length && vals.length <= 8 && vals.every((v) => Number.isFinite(v) && v >= fd.min && v <= fd.max)) { st.values = vals; $('#study-values').classList.remove('bad'); }
   else $('#study-values').classList.add('bad');
-  const fmin = numberIn('#study-fmin', u.freq_(1e-6), u.freq_(200));
-  const fmax = numberIn('#study-fmax', u.freq_(1e-6), u.freq_(200));
+  const fmin = numberIn('#study-fmin', u.freq_(F_MIN_HZ), u.freq_(F_MAX_HZ));
+  const fmax = numberIn('#study-fmax', u.freq_(F_MIN_HZ), u.freq_(F_MAX_HZ));
   if (fmin !== null && fmax !== null && u.freqToHz(fmax) > u.freqToHz(fmin)) { st.f_min_hz = u.freqToHz(fmin); st.f_max_hz = u.freqToHz(fmax); }
+  else $('#study-fmax').classList.add('bad');
   const n = numberIn('#study-n', 2, 300);
   if (n !== null) st.n_points = Math.round(n);
   st.logy = $('#study-logy').checked;

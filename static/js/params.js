@@ -78,6 +78,7 @@ export class ParamPanel {
     this.onChange = onChange;
     this.onToggleGroup = onToggleGroup;
     this.rows = {};
+    this.localErrors = {}; // name -> why the box's value was refused before sending
     this.build();
   }
 
@@ -133,16 +134,21 @@ export class ParamPanel {
         const v = scale.fromPos(Number(slider.value));
         num.value = fmtNum(v);
         num.classList.remove('bad');
+        delete this.localErrors[name];
         this.onChange(name, v, { live: true });
       });
       slider.addEventListener('change', () => this.onChange(name, scale.fromPos(Number(slider.value)), { live: false, settle: true }));
       const commit = () => {
         const text = num.value.trim().replace(',', '.');
         const v = Number(text);
-        if (text === '' || !Number.isFinite(v)) {
-          this.showError(name, `“${num.value}” is not a number`);
+        const bad = text === '' || !Number.isFinite(v) ? `“${num.value}” is not a number`
+          : v < f.min || v > f.max ? `${fmtNum(v)} is outside the valid range ${fmtNum(f.min)} … ${fmtNum(f.max)}` : null;
+        if (bad) { // never sent: the scenario keeps its last valid value
+          this.localErrors[name] = bad;
+          this.showError(name, bad);
           return;
         }
+        delete this.localErrors[name];
         slider.value = String(scale.toPos(v));
         this.onChange(name, v, { live: false });
       };
@@ -150,13 +156,17 @@ export class ParamPanel {
       row.append(head, el('div', { class: 'f-ctl' }, slider, num, el('span', { class: 'unit', text: d.unit === '-' ? '–' : d.unit })), err);
       Object.assign(r, { slider, num, scale });
     }
-    reset.addEventListener('click', () => this.onChange(name, this.presetParams[name], { live: false, reset: true }));
+    reset.addEventListener('click', () => {
+      delete this.localErrors[name];
+      this.onChange(name, this.presetParams[name], { live: false, reset: true });
+    });
     this.rows[name] = r;
     return row;
   }
 
   /** show values, provenance badges and reset buttons */
   setValues(params, presetParams, provenance) {
+    this.localErrors = {}; // every box gets a valid value
     this.presetParams = presetParams;
     this.provenance = provenance;
     for (const name of Object.keys(this.rows)) this.setValue(name, params[name]);
@@ -194,7 +204,8 @@ export class ParamPanel {
     return true;
   }
 
-  /** errors: [{field, reason}]; returns those that name no field of the panel */
+  /** errors: [{field, reason}] from the server, shown beside the boxes' own (a value refused before
+   * it was sent stays marked until it is corrected); returns those that name no field of the panel */
   setErrors(errors) {
     for (const r of Object.values(this.rows)) {
       r.err.hidden = true;
@@ -202,6 +213,7 @@ export class ParamPanel {
       r.row.classList.remove('has-error');
       (r.num || r.select).classList.remove('bad');
     }
+    for (const [name, reason] of Object.entries(this.localErrors)) this.showError(name, reason);
     const rest = [];
     for (const e of errors || []) if (!this.showError(e.field, e.reason)) rest.push(e);
     return rest;

@@ -106,7 +106,8 @@ export function decodeHash(hash, presetsByName, fields) {
       if (sub) (view[top] = view[top] || {})[sub] = decodeValue(v);
       else view[top] = decodeValue(v);
     } else if (k !== 'preset' && k in params) {
-      params[k] = fields[k] && 'choices' in fields[k] ? v : Number(v);
+      const choice = fields[k] && 'choices' in fields[k];
+      if (choice || (v.trim() !== '' && Number.isFinite(Number(v)))) params[k] = choice ? v : Number(v); // a mangled number keeps the preset's
     }
   }
   return { preset, params, view: mergeView(view) };
