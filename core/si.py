@@ -58,8 +58,8 @@ class Machine:
 
     @property
     def m3(self) -> float:
-        """m3 = η·m, the impacting mass (MODEL.md s.3; eq 29 lacks its inputs)."""
-        return self.eta * self.material_mass
+        """m3, the impacting mass: the participating η·m again (MODEL.md s.3; eq 29 lacks its inputs)."""
+        return self.m_participating
 
     def excitation_force(self, omega: float) -> float:
         """P at ω: m0e·ω² (unbalance) or fixed at the operating speed (MODEL.md s.2)."""
