@@ -200,7 +200,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     """Grid or Monte Carlo study; in-process, or on Dask with --dask ADDRESS|local."""
     import os
 
-    from core.designspace import METRICS, percentiles, run_dask, run_local
+    from core.designspace import METRICS, percentiles, refusal_reasons, run_dask, run_local
 
     from .api import ApiError, scenario_of
     from .studies import samples_of
@@ -223,10 +223,15 @@ def cmd_study(args: argparse.Namespace) -> int:
                 writer.writerow([sample[n] for n in names] + row)
         print(f"wrote {len(samples)} samples to {args.csv}")
     table = {m: percentiles(metrics[:, j]) for j, m in enumerate(METRICS)}
+    valid = int(np.isfinite(metrics[:, 0]).sum())
+    refused = refusal_reasons(base, samples, metrics)
     if args.json:
-        print(json.dumps({"samples": len(samples), "executor": address or "local", "percentiles": table}))
+        print(json.dumps({"samples": len(samples), "valid": valid, "refused": refused,
+                          "executor": address or "local", "percentiles": table}))
         return 0
-    print(f"{len(samples)} samples ({'dask ' + address if address else 'in-process'}); SI units: m, rad")
+    print(f"{len(samples)} samples, {valid} valid ({'dask ' + address if address else 'in-process'}); SI units: m, rad")
+    for r in refused:
+        print(f"  sample {r['index']} refused: {r['reason']}")
     print(f"{'metric':<24}" + "".join(f"{k:>13}" for k in next(iter(table.values()))))
     for m, row in table.items():
         print(f"{m:<24}" + "".join(f"{v:>13.5g}" if v is not None else f"{'n/a':>13}" for v in row.values()))

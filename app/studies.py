@@ -14,7 +14,7 @@ from fastapi import APIRouter
 from fastapi.responses import StreamingResponse
 from pydantic import BaseModel, ConfigDict, Field
 
-from core.designspace import (METRIC_UNITS, METRICS, Distribution, StudyCancelled, grid_samples,
+from core.designspace import (METRIC_UNITS, METRICS, Distribution, StudyCancelled, grid_samples, refusal_reasons,
                               monte_carlo_samples, percentiles, run_dask, run_local)
 from core.scenario import NUMERIC_FIELDS, field_range
 
@@ -129,7 +129,8 @@ class StudyStore:
 
 
 def results_json(samples: list[dict[str, float]], metrics: np.ndarray) -> dict[str, Any]:
-    """Samples, metric columns (None where a sample was invalid) and percentiles (SI, units listed)."""
+    """Samples, metric columns (None where a sample was refused) and percentiles over the valid ones (SI,
+    units listed); a finished study adds `refused`, the reasons for the first refused samples."""
     cols = {m: [None if not np.isfinite(v) else float(v) for v in metrics[:, j]] for j, m in enumerate(METRICS)}
     return {"samples": samples, "metrics": cols, "units": METRIC_UNITS,
             "percentiles": {m: percentiles(metrics[:, j]) for j, m in enumerate(METRICS)},
@@ -162,7 +163,8 @@ def study_router(store: ScenarioStore) -> APIRouter:
             address = spec_payload.get("executor_address")
             metrics = run_dask(base, samples, address, on_chunk=on_chunk, cancel=run.cancel) if address \
                 else run_local(base, samples, on_chunk=on_chunk, cancel=run.cancel, threads=1)
-            studies.put(run.id, spec_payload, results_json(samples, metrics))
+            studies.put(run.id, spec_payload, {**results_json(samples, metrics),
+                                               "refused": refusal_reasons(base, samples, metrics)})
             run.status = "done"
         except StudyCancelled:
             run.status = "cancelled"

@@ -17,11 +17,14 @@ from typing import Any, Callable, Iterator, Literal
 import numpy as np
 from pydantic import ValidationError
 
+from .harmonic import ModelNotFinite
+from .impact import QuadratureTooLarge
 from .matrices import DOFS
 from .model import FlipFlowModel
 from .modal import undamped_modes
 from .results import moving_without_impact
 from .scenario import NUMERIC_FIELDS, Scenario, field_range
+from .steady import FeedbackNotConverged
 
 STUDY_HARMONICS = 256
 STUDY_UPSAMPLING = 4
@@ -106,8 +109,13 @@ def headline(scenario: Scenario) -> np.ndarray:
                            [np.max(np.abs(f.Fx)) / st.P, np.max(np.abs(f.Fy)) / st.P, margin]])
 
 
+# a sample the schema refuses (a cross-field rule) or the model cannot solve (MODEL.md s.7: not
+# finite, quadrature unresolvable, feedback not converged) is a NaN row; `refusal_reasons` says why
+REFUSED = (ValidationError, ModelNotFinite, QuadratureTooLarge, FeedbackNotConverged)
+
+
 def evaluate_chunk(base: dict[str, Any], overrides: list[dict[str, float]]) -> np.ndarray:
-    """METRICS for each override of the base params, shape (n, len(METRICS)); NaN rows for invalid samples.
+    """METRICS for each override of the base params, shape (n, len(METRICS)); NaN rows for refused samples.
 
     Module-level and pure so that Dask can ship it to workers.
     """
@@ -115,8 +123,24 @@ def evaluate_chunk(base: dict[str, Any], overrides: list[dict[str, float]]) -> n
     for i, o in enumerate(overrides):
         try:
             out[i] = headline(Scenario.model_validate({**base, **o}))
-        except (ValidationError, ValueError):
+        except REFUSED:
             pass
+    return out
+
+
+def refusal_reasons(base: dict[str, Any], samples: list[dict[str, float]], metrics: np.ndarray,
+                    limit: int = 20) -> list[dict[str, Any]]:
+    """Why the first `limit` NaN rows were refused: [{index, reason}] (each one re-evaluated)."""
+    out = []
+    for i in np.flatnonzero(np.isnan(metrics).all(axis=1))[:limit]:
+        try:
+            headline(Scenario.model_validate({**base, **samples[i]}))
+            reason = "not evaluated (the study stopped before this sample)"
+        except ValidationError as exc:
+            reason = "; ".join(f"{'.'.join(map(str, e['loc'])) or 'scenario'}: {e['msg']}" for e in exc.errors())
+        except REFUSED as exc:
+            reason = str(exc)
+        out.append({"index": int(i), "reason": reason})
     return out
 
 

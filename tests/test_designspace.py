@@ -71,6 +71,33 @@ def test_invalid_samples_give_nan_rows_not_errors(base):
     assert np.isnan(out[0]).all() and np.isfinite(out[1, :10]).all()
 
 
+def test_refused_samples_say_why_and_other_errors_are_not_hidden(base, monkeypatch):
+    """A sample the model cannot solve is a NaN row whose reason is reported; a programming error
+    (any other exception) is raised, never turned into a NaN row."""
+    import core.designspace as ds
+    from core.harmonic import ModelNotFinite
+
+    real = ds.headline
+
+    def headline(scenario):
+        if scenario.speed_rpm == 700.0:
+            raise ModelNotFinite("the response at 73.3 rad/s is not finite")
+        if scenario.speed_rpm == 710.0:
+            raise RuntimeError("a bug")
+        return real(scenario)
+
+    monkeypatch.setattr(ds, "headline", headline)
+    samples = [{"speed_rpm": 813.0}, {"speed_rpm": 700.0}, {"centroid_angle_deg": 80.0}]
+    out = evaluate_chunk(base, samples)
+    assert np.isfinite(out[0, :10]).all() and np.isnan(out[1:]).all()
+    reasons = ds.refusal_reasons(base, samples, out)
+    assert [r["index"] for r in reasons] == [1, 2]
+    assert reasons[0]["reason"] == "the response at 73.3 rad/s is not finite"
+    assert "centroid_angle_deg" in reasons[1]["reason"] or "arc_angle_deg" in reasons[1]["reason"]
+    with pytest.raises(RuntimeError):
+        evaluate_chunk(base, [{"speed_rpm": 710.0}])
+
+
 def test_dask_local_cluster_equals_local(base):
     samples = grid_samples([("speed_rpm", [650.0, 813.0, 1000.0]), ("material_mass_kg", [3000.0, 6000.0])])
     local = run_local(base, samples, chunk_size=2)
