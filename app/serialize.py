@@ -10,6 +10,7 @@ import numpy as np
 from core.matrices import DOFS
 from core.results import SolveResult
 from core.scenario import Scenario, presets
+from core.si import G_M_S2
 from core.steady import DofStats
 from core.sweep import SweepResult
 
@@ -145,7 +146,7 @@ def design_checks_json(checks) -> dict[str, Any]:
              "relative_distance": r.relative_distance, "flagged": r.flagged}
             for r in checks.resonance_margins],
         "machine_index": {"K": ind.machine_index, "amplitude_mm": ind.excitation_line_amplitude * MM_PER_M,
-                          "panel_accel_g": ind.panel_accel_g},
+                          "panel_accel_g": ind.panel_accel_m_s2 / G_M_S2},
         "relative_stroke": {"x2_pp_mm": ind.stroke_x2_pp * MM_PER_M, "y2_pp_mm": ind.stroke_y2_pp * MM_PER_M},
         "spring_strain": {"shear": ind.shear_strain, "compression": ind.compression_strain,
                           "shear_ok": ind.shear_strain_ok, "compression_ok": ind.compression_strain_ok},

@@ -13,14 +13,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .impact import ImpactInputs, impact_forces
+from .impact import ImpactInputs, screen_forces_at
 from .matrices import DOFS
 from .model import FlipFlowModel
 from .modal import ModalResult
 from .results import SolveResult
 from .si import G_M_S2
-from .steady import (PeriodicResponse, excitation_vector, generalized_impact_force, harmonic_only,
-                     motion_phase)
+from .steady import PeriodicResponse, eq41_impact_rows, excitation_vector, harmonic_only, motion_of
 
 HARMONICS_CHECKED = (1, 2, 3)
 
@@ -77,7 +76,7 @@ class TransmittedForce:
 class Indicators:
     machine_index: float  # K = A·ω²/g
     excitation_line_amplitude: float  # A [m]
-    panel_accel_g: float  # T/g
+    panel_accel_m_s2: float  # T, the panel acceleration amplitude at this speed
     stroke_x2_pp: float  # peak-to-peak [m]
     stroke_y2_pp: float
     shear_strain: float  # x2 amplitude / h
@@ -92,12 +91,19 @@ def _amp_mean(x: np.ndarray) -> tuple[float, float]:
     return float((x.max() - x.min()) / 2), float(x.mean())
 
 
-def transmitted_forces(model: FlipFlowModel, response: PeriodicResponse, n: int = 2048) -> tuple[list[TransmittedForce], np.ndarray]:
+def _samples(response: PeriodicResponse) -> int:
+    """Waveform samples for the checks: 2048, or every harmonic of a finer steady state."""
+    return max(2048, 2 * response.harmonics.shape[0])
+
+
+def transmitted_forces(model: FlipFlowModel, response: PeriodicResponse,
+                       n: int | None = None) -> tuple[list[TransmittedForce], np.ndarray]:
     """Per side: horizontal (k1x·x1 + c1x·ẋ1)/2, vertical (k1y·(y1 ± l2·φ) + c1y·(ẏ1 ± l2·φ̇))/2.
 
     Returns the two sides and the total force vector over the period (2, n).
     """
     m = model.machine
+    n = n or _samples(response)
     _, q = response.waveform(n)
     v = response.velocity_waveform(n)
     horizontal = (m.k1x * q[0] + m.c1x * v[0]) / 2
@@ -111,9 +117,10 @@ def transmitted_forces(model: FlipFlowModel, response: PeriodicResponse, n: int 
 
 def indicators(model: FlipFlowModel, response: PeriodicResponse, P: float, T: float,
                limits: CheckLimits = CheckLimits()) -> Indicators:
-    """The figures a screen designer checks, from the steady state `response` (normally with impact)."""
+    """The figures a screen designer checks, from the steady state `response` (normally with impact);
+    P the excitation force [N], T the panel acceleration amplitude [m/s²] at this speed."""
     m = model.machine
-    _, q = response.waveform(2048)
+    _, q = response.waveform(_samples(response))
     A = excitation_line_amplitude(q, m.beta)
     x2_amp, _ = _amp_mean(q[2])
     y2_amp, _ = _amp_mean(q[3])
@@ -121,7 +128,7 @@ def indicators(model: FlipFlowModel, response: PeriodicResponse, P: float, T: fl
     dyn = total - total.mean(axis=1, keepdims=True)
     shear, comp = x2_amp / limits.rubber_height, y2_amp / limits.rubber_height
     return Indicators(
-        machine_index=A * response.omega**2 / G_M_S2, excitation_line_amplitude=A, panel_accel_g=T / G_M_S2,
+        machine_index=A * response.omega**2 / G_M_S2, excitation_line_amplitude=A, panel_accel_m_s2=T,
         stroke_x2_pp=2 * x2_amp, stroke_y2_pp=2 * y2_amp, shear_strain=shear, compression_strain=comp,
         shear_strain_ok=shear <= limits.allowed_shear_strain,
         compression_strain_ok=comp <= limits.allowed_compression_strain,
@@ -240,6 +247,17 @@ class RunUpFailed(ValueError):
 RUNUP_WALL_TIME_S = 60.0
 
 
+RUNUP_MOTION_POINTS = 8192  # speeds at which S = B·e^{iψ} is tabulated for the run-up's impact
+
+
+def _motion_table(model: FlipFlowModel, w_op: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(ω, Re S, Im S) of the no-impact motion S (MODEL.md s.0 item 3) from 0 to ω_op, for linear
+    interpolation: 8192 speeds resolve a resonance of damping ratio ζ to about (0.003/ζ)² relative."""
+    w = np.linspace(0.0, w_op, RUNUP_MOTION_POINTS)[1:]
+    S = motion_of(model.steady_solver.no_impact_first_harmonics(w), model.machine.beta)
+    return w, S.real, S.imag
+
+
 def run_up(model: FlipFlowModel, ramp_time: float, direction: str = "up", with_impact: bool = False,
            settle_time: float = 0.0, points: int = 4000, wall_time: float = RUNUP_WALL_TIME_S) -> RunUp:
     """Linear speed ramp 0 -> ω (run-up) or ω -> 0 (run-down) over `ramp_time`, integrated with solve_ivp.
@@ -266,13 +284,14 @@ def run_up(model: FlipFlowModel, ramp_time: float, direction: str = "up", with_i
             theta = w_op * s - 0.5 * w_op * s * s / ramp_time
         return w, theta
 
+    motion = _motion_table(model, w_op) if with_impact and m.m3 > 0 else None
+
     def impact_at(w: float, theta: float) -> np.ndarray:
-        if not with_impact or w < 0.05 * w_op or m.m3 == 0:
+        if motion is None or w < 0.05 * w_op:
             return np.zeros(5)
-        X1 = model.steady_solver.no_impact_first_harmonic(w)
-        B, psi = motion_phase(X1, m.beta)
-        f = impact_forces(np.array([(theta + psi) / w]), ImpactInputs.of(m, w, B))
-        return generalized_impact_force(f, m.force_split)[:, 0]
+        S = complex(np.interp(w, motion[0], motion[1]), np.interp(w, motion[0], motion[2]))
+        Fx, Fy, M1 = screen_forces_at((theta + math.atan2(S.imag, S.real)) / w, ImpactInputs.of(m, w, abs(S)))
+        return eq41_impact_rows(Fx, Fy, M1, m.force_split)
 
     deadline = time.monotonic() + wall_time
 

@@ -317,6 +317,20 @@ def impact_forces(tau: np.ndarray, p: ImpactInputs) -> ImpactForces:
                         out[:, _FRACTION], out[:, _PANELS])
 
 
+def screen_forces_at(tau: float, p: ImpactInputs) -> tuple[float, float, float]:
+    """F_x, F_y (eq 39, screen axes) and M1 (eq 40) at one launch time τ: `impact_forces` without
+    its per-array bookkeeping, for time integrators that ask once per step."""
+    out = np.empty((1, 6))
+    _arc_integrals(np.array([tau]), p.omega, p.B, p.T, p.t1, p.beta, p.gamma, p.delta, p.R, p.R1, p.sigma1,
+                   p.g, GL_NODES, GL_WEIGHTS, GL_ROW_FOR_N, MAX_PANELS_PER_LAUNCH, out)
+    if out[0, _PANELS] > MAX_PANELS_PER_LAUNCH:
+        raise QuadratureTooLarge(f"the flight phase ω·t2 at ω = {p.omega:.6g} rad/s spans more than "
+                                 f"{MAX_PANELS_PER_LAUNCH} quadrature panels; the impact force cannot be resolved")
+    c = p.coefficient
+    Fx, Fy = to_screen_axes(c * out[0, _FX1], c * out[0, _FY1], p.gamma)
+    return float(Fx), float(Fy), float(c * (out[0, _MX1] + out[0, _MY1]))
+
+
 def impact_screen_forces_many(n: int, omega: np.ndarray, psi: np.ndarray, B: np.ndarray, T: np.ndarray,
                               t1: np.ndarray, p: ImpactInputs) -> np.ndarray:
     """F_x, F_y, M1 (eqs 39-40) as one (F, 3, n) array for F frequencies at once, at the n sample times

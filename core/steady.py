@@ -41,15 +41,27 @@ def generalized_impact_force(f: ImpactForces, force_split: str) -> np.ndarray:
     `paper`: F_x/2 and F_y/2 on both frames, as printed. `lagrange`: F_x, F_y on
     rows 1-2 and F_x/2, F_y/2 on rows 3-4 (MODEL.md s.4).
     """
+    return eq41_impact_rows(f.Fx, f.Fy, f.M1, force_split)
+
+
+def eq41_impact_rows(Fx, Fy, M1, force_split: str) -> np.ndarray:
+    """Rows x1, y1, x2, y2, φ of eq 41's impact part from F_x, F_y, M1 (numbers or arrays, stacked
+    along a new first axis); `force_split` as in `generalized_impact_force`."""
     main = 1.0 if force_split == "lagrange" else 0.5
-    return np.stack([main * f.Fx, main * f.Fy, 0.5 * f.Fx, 0.5 * f.Fy, f.M1])
+    return np.stack([main * Fx, main * Fy, 0.5 * Fx, 0.5 * Fy, M1])
+
+
+def motion_of(X1_hat: np.ndarray, beta: float) -> np.ndarray:
+    """S = i·((X̂_x1 + X̂_x2)·cos β + (X̂_y1 + X̂_y2)·sin β) from the screen-axis components (MODEL.md
+    s.0 item 3); X1_hat of shape (..., 5), one S per row."""
+    X1_hat = np.asarray(X1_hat)
+    return 1j * ((X1_hat[..., 0] + X1_hat[..., 2]) * math.cos(beta) + (X1_hat[..., 1] + X1_hat[..., 3]) * math.sin(beta))
 
 
 def motion_phase(X1_hat: np.ndarray, beta: float) -> tuple[float, float]:
-    """B = |S|, ψ = arg S with S from the screen-axis components (MODEL.md s.0 item 3)."""
-    S_hat = (X1_hat[0] + X1_hat[2]) * math.cos(beta) + (X1_hat[1] + X1_hat[3]) * math.sin(beta)
-    S = 1j * S_hat
-    return float(abs(S)), float(np.angle(S))
+    """B = |S|, ψ = arg S of one first harmonic (MODEL.md s.0 item 3)."""
+    S = complex(motion_of(X1_hat, beta))
+    return abs(S), float(np.angle(S))
 
 
 def sample_times(omega: float, n: int = SAMPLES_PER_PERIOD, t0: float = 0.0) -> np.ndarray:
@@ -165,6 +177,12 @@ class SteadyStateSolver:
             raise ModelNotFinite(f"the response without impact at {omega:.6g} rad/s is not finite (undamped resonance)")
         return X
 
+    def no_impact_first_harmonics(self, omegas: np.ndarray) -> np.ndarray:
+        """X̂_1 (n, 5) without impact at many ω at once (the decomposed matrices)."""
+        omegas = np.asarray(omegas, dtype=float)
+        P = np.array([self.m.excitation_force(w) for w in omegas])
+        return self.fr.solve(omegas, (-1j * P)[:, None] * self.e[None, :])
+
     def impact_period(self, omega: float, B: float, psi: float, t0: float = 0.0) -> ImpactPeriod:
         """Impact force sampled at t_j, evaluated at τ_j = t_j + ψ/ω (MODEL.md s.0 item 4)."""
         t = sample_times(omega, self.n, t0)
@@ -203,7 +221,7 @@ class SteadyStateSolver:
                            self.with_impact(omega, period, harmonics), period, B0, psi0, B, psi, method, iterations)
 
     def _phase_map(self, omega: float, B: float, psi: float, t0: float) -> tuple[float, float]:
-        response = self.with_impact(omega, self.impact_period(omega, B, psi, t0))
+        response = self.with_impact(omega, self.impact_period(omega, B, psi, t0), harmonics=2)  # X̂1 only
         return motion_phase(response.harmonics[1], self.m.beta)
 
     def _self_consistent(self, omega: float, B: float, psi: float, t0: float):
@@ -228,11 +246,9 @@ class SteadyStateSolver:
 
         sol = root(residual, np.array([B * math.cos(psi), B * math.sin(psi)]), method="hybr",
                    options={"xtol": 1e-12})
-        if not sol.success or not np.all(np.abs(residual(sol.x)) <= 1e-8 * max(B, 1e-12)):
+        if not sol.success or not np.all(np.abs(sol.fun) <= 1e-8 * max(B, 1e-12)):
             raise FeedbackNotConverged(
-                f"self-consistent impact feedback did not converge at {omega / (2 * math.pi):.6g} Hz "
-                f"({sol.message})"
-            )
+                f"self-consistent impact feedback did not converge at ω = {omega:.6g} rad/s ({sol.message})")
         return float(np.hypot(*sol.x)), float(np.arctan2(sol.x[1], sol.x[0])), "root_hybr", int(sol.nfev)
 
 

@@ -7,7 +7,6 @@ The matrices are decomposed once for the whole sweep.
 
 from __future__ import annotations
 
-import math
 import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -17,7 +16,7 @@ import numpy as np
 
 from .impact import ImpactInputs, impact_screen_forces_many
 from .matrices import DOFS
-from .steady import SteadyStateSolver, motion_phase
+from .steady import SteadyStateSolver, eq41_impact_rows, motion_of, motion_phase
 
 SWEEP_HARMONICS = 128  # harmonics kept per frequency: force ~ k^-2 and receptance ~ k^-2 beyond them
 SWEEP_UPSAMPLING = 4  # extrema on 2·128·4 = 1024 samples, refined by a parabola (both: 3.6e-6 of the
@@ -69,8 +68,8 @@ def _batched_block(solver: SteadyStateSolver, omegas: np.ndarray) -> SweepResult
     """
     m, n, e = solver.m, solver.n, solver.e
     P = np.array([m.excitation_force(w) for w in omegas])
-    X1 = solver.fr.solve(omegas, (-1j * P)[:, None] * e[None, :])
-    S = 1j * ((X1[:, 0] + X1[:, 2]) * math.cos(m.beta) + (X1[:, 1] + X1[:, 3]) * math.sin(m.beta))
+    X1 = solver.no_impact_first_harmonics(omegas)
+    S = motion_of(X1, m.beta)
     B, psi = np.abs(S), np.angle(S)
     T, t1 = np.array([m.panel_at(w) for w in omegas]).T
     forces = impact_screen_forces_many(n, omegas, psi, B, T, t1, ImpactInputs.of(m, float(omegas[0]), 0.0))
@@ -78,10 +77,8 @@ def _batched_block(solver: SteadyStateSolver, omegas: np.ndarray) -> SweepResult
     spectra = np.fft.rfft(forces, axis=2)[:, :, :H]  # F_x, F_y, M1: eq 41's rows are combinations of them
     spectra[:, :, 0] = spectra[:, :, 0].real
     spectra *= np.where(np.arange(H) == 0, 1.0, 2.0) / n
-    share = 1.0 if m.force_split == "lagrange" else 0.5
-    F = np.empty((len(omegas), H, 5), dtype=complex)  # eq 41, row by row
-    F[:, :, 0], F[:, :, 1] = share * spectra[:, 0], share * spectra[:, 1]
-    F[:, :, 2], F[:, :, 3], F[:, :, 4] = 0.5 * spectra[:, 0], 0.5 * spectra[:, 1], spectra[:, 2]
+    F = eq41_impact_rows(spectra[:, 0], spectra[:, 1], spectra[:, 2], m.force_split)  # (5, F, H)
+    F = np.ascontiguousarray(np.moveaxis(F, 0, -1))
     F[:, 1] += (-1j * P)[:, None] * e
     X = solver.fr.solve_many(np.arange(H)[None, :] * omegas[:, None], F)
     n_up = 2 * H * SWEEP_UPSAMPLING

@@ -45,7 +45,7 @@ def test_machine_index_and_strains_from_the_waveform(model):
     assert ind.machine_index == pytest.approx(A * st.omega**2 / G_M_S2, rel=1e-5)
     assert ind.shear_strain == pytest.approx((q[2].max() - q[2].min()) / 2 / 0.05, rel=1e-5)
     assert ind.compression_strain == pytest.approx((q[3].max() - q[3].min()) / 2 / 0.05, rel=1e-5)
-    assert ind.panel_accel_g == pytest.approx(50.0, rel=1e-12)
+    assert ind.panel_accel_m_s2 / G_M_S2 == pytest.approx(50.0, rel=1e-12)
 
 
 def test_transmitted_force_mean_is_the_static_spring_force(model):
@@ -77,6 +77,33 @@ def test_run_up_settles_to_the_steady_state_without_impact(model):
     assert r.peak_amplitude["y1"] > 3 * abs(X1[1]), "the ramp passes through the y1 resonance"
 
 
+def test_run_up_with_impact_settles_to_the_steady_state_with_impact():
+    """With the quasi-steady impact (B, ψ of the no-impact motion at the current speed, interpolated
+    from a table) the plateau ends in the harmonic steady state with impact; damping raised so that
+    the transient is gone after 3 s."""
+    from .core_support import raised_damping
+
+    model = FlipFlowModel(raised_damping("paper-calibrated"))
+    r = run_up(model, ramp_time=1.0, settle_time=3.0, with_impact=True, points=8000)
+    steady = model.run_steady_state().with_impact.stats()
+    tail = r.t > r.t[-1] - 6 * 2 * math.pi / model.machine.omega  # six whole periods
+    for i, dof in enumerate(("x1", "y1", "x2", "y2", "phi")):
+        amp = (r.q[i, tail].max() - r.q[i, tail].min()) / 2
+        assert amp == pytest.approx(steady[dof].amplitude, rel=2e-3), dof
+        assert abs(r.q[i, tail].mean() - steady[dof].offset) <= 5e-3 * steady[dof].amplitude, dof
+
+
 def test_compression_stiffness_eq8_grows_linearly_with_deflection():
     k0 = compression_stiffness(1.8e6, 0.24, 0.08, 0.04)
     assert compression_stiffness(1.8e6, 0.24, 0.08, 0.04, y=0.004) == pytest.approx(1.1 * k0, rel=1e-12)
+
+
+def test_design_checks_follow_a_finer_steady_state():
+    """With 4096 samples per period (2048 harmonics) the checks use every harmonic and agree with
+    the default resolution to the MODEL.md s.6 tolerance."""
+    fine = FlipFlowModel(resolve("paper-calibrated"), n_samples=4096)
+    coarse = FlipFlowModel(resolve("paper-calibrated"))
+    a = run_design_checks(fine, CheckLimits(), fine.run_solve())
+    b = run_design_checks(coarse, CheckLimits(), coarse.run_solve())
+    assert a.indicators.machine_index == pytest.approx(b.indicators.machine_index, rel=1e-3)
+    assert a.indicators.stroke_y2_pp == pytest.approx(b.indicators.stroke_y2_pp, rel=1e-3)

@@ -381,7 +381,7 @@ def test_random_valid_scenarios_give_finite_results_or_a_named_refusal():
         try:
             d = FlipFlowModel(resolve(None, v)).run_solve().to_dict()
         except FeedbackNotConverged as exc:
-            assert "Hz" in str(exc)
+            assert "rad/s" in str(exc)
             outcomes["refused"] += 1
             continue
         except (ModelNotFinite, QuadratureTooLarge) as exc:
