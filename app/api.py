@@ -220,8 +220,12 @@ def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[[]
         scenario, _ = scenario_of(req)
         gate.enter()
         try:
-            res = run_model(lambda: run_up(FlipFlowModel(scenario), req.ramp_time_s, req.direction,
-                                           req.with_impact, req.settle_time_s, req.points))
+            res = run_up(FlipFlowModel(scenario), req.ramp_time_s, req.direction, req.with_impact,
+                         req.settle_time_s, req.points)
+        except RunUpFailed as exc:  # the integration's budget or failure: the ramp is what to change
+            raise unprocessable("ramp_time_s", f"{exc}; shorten ramp_time_s or settle_time_s") from None
+        except MODEL_ERRORS as exc:
+            raise unprocessable("scenario", str(exc)) from None
         finally:
             gate.leave()
         return ensure_finite({
