@@ -193,6 +193,9 @@ def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[[]
         """Operating window: speeds where the amplitudes with impact meet the limits, away from resonance."""
         scenario, _ = scenario_of(req)
         freqs = frequency_grid(req.f_min_hz, req.f_max_hz, req.n_points)
+        if req.main_amplitude_max_mm < req.main_amplitude_min_mm:
+            raise unprocessable("main_amplitude_max_mm", f"must not be below main_amplitude_min_mm "
+                                                         f"({req.main_amplitude_min_mm:g})")
         limits = WindowLimits(req.main_amplitude_min_mm / MM_PER_M, req.main_amplitude_max_mm / MM_PER_M,
                               req.relative_amplitude_max_mm / MM_PER_M, req.resonance_margin)
         gate.enter()

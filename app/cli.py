@@ -165,6 +165,12 @@ def parse_study(args: argparse.Namespace):
         name, spec = item.split("=", 1)
         return name.strip(), spec.split(":")
 
+    def number(text: str, flag: str, name: str, kind: type = float) -> float:
+        try:
+            return kind(text)
+        except ValueError:
+            raise BadInput(f"{flag} {name}: {text!r} is not {'an integer' if kind is int else 'a number'}") from None
+
     try:
         if args.grid:
             axes = []
@@ -172,17 +178,20 @@ def parse_study(args: argparse.Namespace):
                 name, parts = split(item, "--grid")
                 if len(parts) != 3:
                     raise BadInput(f"--grid {name}: expected MIN:MAX:N")
-                axes.append({"field": name, "min": float(parts[0]), "max": float(parts[1]), "n": int(parts[2])})
+                axes.append({"field": name, "min": number(parts[0], "--grid", name),
+                             "max": number(parts[1], "--grid", name), "n": number(parts[2], "--grid", name, int)})
             return StudySpec(preset=args.preset, params=parse_overrides(args.set or []), kind="grid", grid=axes)
         fields = []
         for item in args.mc or []:
             name, parts = split(item, "--mc")
             if parts[0] == "uniform" and len(parts) == 3:
-                fields.append({"field": name, "dist": "uniform", "low": float(parts[1]), "high": float(parts[2])})
+                fields.append({"field": name, "dist": "uniform", "low": number(parts[1], "--mc", name),
+                               "high": number(parts[2], "--mc", name)})
             elif parts[0] == "normal" and len(parts) in (3, 5):
-                f = {"field": name, "dist": "normal", "mean": float(parts[1]), "std": float(parts[2])}
+                f = {"field": name, "dist": "normal", "mean": number(parts[1], "--mc", name),
+                     "std": number(parts[2], "--mc", name)}
                 if len(parts) == 5:
-                    f.update(low=float(parts[3]), high=float(parts[4]))
+                    f.update(low=number(parts[3], "--mc", name), high=number(parts[4], "--mc", name))
                 fields.append(f)
             else:
                 raise BadInput(f"--mc {name}: expected uniform:LOW:HIGH or normal:MEAN:STD[:LOW:HIGH]")
@@ -314,6 +323,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except (NotFinite, ValueError) as exc:
         print(f"flipflow: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:  # e.g. --csv into a folder that does not exist
+        print(f"flipflow: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return EXIT_BAD_INPUT
 
 

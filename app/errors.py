@@ -20,6 +20,20 @@ def _reason(err: dict[str, Any], field: str) -> str:
     return str(err["msg"])
 
 
+def request_field(loc: tuple) -> str:
+    """The request field an error is about: its last name, with the list positions after it
+    (`values[0]`); "body" for the body as a whole (e.g. malformed JSON)."""
+    name, index = None, ""
+    for part in loc:
+        if part == "body":
+            continue
+        if isinstance(part, int):
+            index += f"[{part}]"
+        else:
+            name, index = str(part), ""
+    return name + index if name else "body"
+
+
 def field_errors(exc: ValidationError) -> list[dict[str, str]]:
     """[{field, reason}] for every error; a cross-field rule is reported on its field."""
     out = []

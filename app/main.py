@@ -15,6 +15,7 @@ from fastapi.staticfiles import StaticFiles
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from .api import ApiError, HeavyGate, build_router, error_response
+from .errors import request_field
 from .report import report_router
 from .studies import study_router
 from .viewer import Viewer, viewer_router
@@ -144,9 +145,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def _validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
         items = []
         for err in exc.errors():
-            loc = [str(p) for p in err.get("loc", ()) if p not in ("body",)]
-            field = loc[-1] if loc else "body"
-            items.append({"field": field, "reason": str(err.get("msg", "invalid"))})
+            items.append({"field": request_field(tuple(err.get("loc", ()))), "reason": str(err.get("msg", "invalid"))})
         return JSONResponse({"message": "; ".join(f"{i['field']}: {i['reason']}" for i in items), "detail": items},
                             status_code=422)
 

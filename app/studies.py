@@ -7,10 +7,10 @@ import os
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Any, Iterator, Literal, Optional
+from typing import Annotated, Any, Iterator, Literal, Optional
 
 import numpy as np
-from fastapi import APIRouter
+from fastapi import APIRouter, Path
 from fastapi.responses import StreamingResponse
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -90,6 +90,11 @@ def samples_of(spec: StudySpec) -> list[dict[str, float]]:
             raise unprocessable("monte_carlo", f"{f.field}: bounds must lie in [{lo:g}, {hi:g}]")
         if f.dist == "normal" and (f.mean is None or f.std is None):
             raise unprocessable("monte_carlo", f"{f.field}: a normal distribution needs mean and std")
+        if f.dist == "normal" and not low <= f.mean <= high:  # else nearly every draw would be clipped
+            raise unprocessable("monte_carlo.fields.mean", f"{f.field}: mean must lie in [{low:g}, {high:g}]")
+        if f.dist == "normal" and f.std > high - low:
+            raise unprocessable("monte_carlo.fields.std",
+                                f"{f.field}: std must not exceed the width of the bounds ({high - low:g})")
         dists.append(Distribution(f.field, f.dist, low, high, f.mean, f.std))
     return monte_carlo_samples(dists, spec.monte_carlo.n, spec.monte_carlo.seed)
 
@@ -126,6 +131,9 @@ class StudyStore:
         with self.store._connect() as db:
             row = db.execute("SELECT spec, results FROM studies WHERE id = ?", (sid,)).fetchone()
         return None if row is None else {"spec": json.loads(row[0]), **json.loads(row[1])}
+
+
+StudyId = Annotated[str, Path(pattern=r"^st[0-9a-f]{18}$", description="a study id from POST /api/studies")]
 
 
 def results_json(samples: list[dict[str, float]], metrics: np.ndarray) -> dict[str, Any]:
@@ -205,7 +213,7 @@ def study_router(store: ScenarioStore) -> APIRouter:
         return {"id": sid, "status": run.status, "done": run.done, "total": run.total, "error": run.error}
 
     @r.get("/api/studies/{sid}")
-    def get(sid: str) -> dict[str, Any]:
+    def get(sid: StudyId) -> dict[str, Any]:
         """The study's status and spec; its results once done, the finished part while running or cancelled."""
         stored = studies.get(sid)
         if stored is not None:
@@ -220,7 +228,7 @@ def study_router(store: ScenarioStore) -> APIRouter:
         return {**status, "spec": run.spec, **{"partial": True}, **results_json(run.samples, metrics)}
 
     @r.get("/api/studies/{sid}/stream", response_class=StreamingResponse)
-    def stream(sid: str) -> StreamingResponse:
+    def stream(sid: StudyId) -> StreamingResponse:
         """NDJSON: progress with the metrics of each finished chunk, until done, cancelled or failed."""
         status_of(sid)
         if not streams.acquire(blocking=False):
@@ -255,7 +263,7 @@ def study_router(store: ScenarioStore) -> APIRouter:
         return SlotStreamingResponse(lines(), slot, media_type="application/x-ndjson")
 
     @r.post("/api/studies/{sid}/cancel")
-    def cancel(sid: str) -> dict[str, Any]:
+    def cancel(sid: StudyId) -> dict[str, Any]:
         run = runs.get(sid)
         if run is None:
             status_of(sid)  # 404 for unknown ids; a finished study cannot be cancelled

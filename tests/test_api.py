@@ -176,6 +176,16 @@ def test_study_streams_one_line_per_value(client):
     assert lines[1]["amplitude_change"]["x2"] > lines[0]["amplitude_change"]["x2"]
 
 
+def test_list_items_and_cross_field_limits_are_named(client):
+    r = client.post("/api/study", json={"field": "material_mass_kg", "values": [5000, "a"]})
+    assert r.status_code == 422 and r.json()["detail"][0]["field"] == "values[1]"
+    r = client.post("/api/window", json={"main_amplitude_min_mm": 6, "main_amplitude_max_mm": 2})
+    assert r.status_code == 422 and r.json()["detail"] == [
+        {"field": "main_amplitude_max_mm", "reason": "must not be below main_amplitude_min_mm (6)"}]
+    r = client.post("/api/solve", content=b"{bad", headers={"content-type": "application/json"})
+    assert r.status_code == 422 and r.json()["detail"][0]["field"] == "body"
+
+
 def test_study_validates_field_and_values(client):
     assert client.post("/api/study", json={"field": "mass_placement", "values": [1]}).status_code == 422
     r = client.post("/api/study", json={"field": "gamma_deg", "values": [10, 99]})

@@ -43,6 +43,8 @@ def test_solve_table_shows_the_headline():
     (["study", "--grid", "gamma_deg=0:90:3"], "gamma_deg"),
     (["sweep", "--f-min", "1e-9"], "--f-min"),
     (["serve", "--port", "0"], "port: Input should be greater than or equal to 1"),
+    (["study", "--grid", "speed_rpm=100:200:x"], "--grid speed_rpm: 'x' is not an integer"),
+    (["sweep", "--points", "5", "--csv", "/nonexistent-dir/f.csv"], "No such file or directory: /nonexistent-dir/f.csv"),
 ])
 def test_bad_input_names_the_field_and_exits_2(args, message):
     out = flipflow(*args)

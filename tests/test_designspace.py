@@ -142,6 +142,20 @@ def test_study_api_round_trip_and_share(live_server):
         assert c.get("/api/studies/st0000000000000000ff").status_code == 404
         bad = c.post("/api/studies", json={"kind": "grid", "grid": [{"field": "gamma_deg", "min": 0, "max": 90}]})
         assert bad.status_code == 422 and "gamma_deg" in bad.json()["message"]
+        assert done["valid"] == 15 and done["refused"] == []
+        assert c.get("/api/studies/" + "x" * 5000).status_code == 422  # not an id: refused, not echoed as 404
+
+
+@pytest.mark.parametrize("sampled, field", [
+    ({"mean": 1e308, "std": 1.0}, "monte_carlo.fields.mean"),
+    ({"mean": 800.0, "std": 1e6}, "monte_carlo.fields.std"),
+])
+def test_normal_distributions_must_fit_their_bounds(live_server, sampled, field):
+    """A normal draw far outside the bounds would be clipped onto them: refused instead."""
+    spec = {"kind": "monte_carlo", "monte_carlo": {"n": 10, "fields": [
+        {"field": "speed_rpm", "dist": "normal", "low": 600, "high": 1000, **sampled}]}}
+    r = httpx.post(live_server + "/api/studies", json=spec, timeout=30)
+    assert r.status_code == 422 and r.json()["detail"][0]["field"] == field
 
 
 def test_study_api_cancel(live_server):
