@@ -61,7 +61,12 @@ def test_sigkill_during_concurrent_saves_loses_nothing_acknowledged(tmp_path):
     threads = [threading.Thread(target=saver, args=(k,)) for k in range(8)]
     for t in threads:
         t.start()
-    time.sleep(1.5)
+    deadline = time.monotonic() + 60  # kill once a good number of saves are acknowledged and more are in flight
+    while time.monotonic() < deadline:
+        with lock:
+            if len(acknowledged) > 20:
+                break
+        time.sleep(0.02)
     server.stop(kill=True)
     stop.set()
     for t in threads:
@@ -105,8 +110,12 @@ def test_saturation_answers_503_with_retry_after_and_a_dropped_stream_frees_its_
                                                            json={"ramp_time_s": 30, "settle_time_s": 10},
                                                            timeout=120))
         holder.start()  # a run-up holds the only heavy slot for seconds
-        time.sleep(0.3)
-        busy = httpx.post(server.base + "/api/sweep", json={"n_points": 10})
+        deadline = time.monotonic() + 20  # until the run-up has taken the slot
+        while time.monotonic() < deadline:
+            busy = httpx.post(server.base + "/api/sweep", json={"n_points": 10})
+            if busy.status_code == 503:
+                break
+            time.sleep(0.05)
         assert busy.status_code == 503 and busy.headers["retry-after"]
         holder.join(120)
         with httpx.Client(base_url=server.base, timeout=60) as c:

@@ -403,6 +403,7 @@ def test_api_report_answers_and_is_cached(web, report):
     import app.report as report_module
 
     cached = report_module._REPORT_BYTES
+    assert cached is not None and cached == r.content, "the first request filled the cache"
     again = web.get("/api/report")
     assert again.content == r.content
     assert report_module._REPORT_BYTES is cached, "the second request was not served from the cache"
