@@ -15,13 +15,12 @@ from scipy.integrate import solve_ivp
 
 from .impact import ImpactInputs, screen_forces_at
 from .matrices import DOFS
-from .model import FlipFlowModel
+from .model import HARMONICS_CHECKED, RESONANCE_MARGIN, FlipFlowModel, resonance_distances, resonance_text
 from .modal import ModalResult
 from .results import SolveResult
 from .si import G_M_S2
 from .steady import PeriodicResponse, eq41_impact_rows, excitation_vector, harmonic_only, motion_of
 
-HARMONICS_CHECKED = (1, 2, 3)
 
 
 @dataclass(frozen=True)
@@ -45,14 +44,12 @@ class ResonanceMargin:
     flagged: bool
 
 
-def resonance_margins(modal: ModalResult, omega: float, margin: float = 0.10) -> list[ResonanceMargin]:
+def resonance_margins(modal: ModalResult, omega: float, margin: float = RESONANCE_MARGIN) -> list[ResonanceMargin]:
     """Every natural frequency against ω, 2ω and 3ω (the impact force excites superharmonics)."""
-    out = []
-    for i, wn in enumerate(modal.natural_frequencies_rad_s):
-        for k in HARMONICS_CHECKED:
-            d = float((wn - k * omega) / (k * omega))
-            out.append(ResonanceMargin(i, modal.dominant_dof(i), float(wn), k, k * omega, d, abs(d) < margin))
-    return out
+    wn = modal.natural_frequencies_rad_s
+    d = resonance_distances(wn, omega)
+    return [ResonanceMargin(i, modal.dominant_dof(i), float(wn[i]), k, k * omega, float(d[i, j]), bool(abs(d[i, j]) < margin))
+            for i in range(len(wn)) for j, k in enumerate(HARMONICS_CHECKED)]
 
 
 def excitation_line_amplitude(q: np.ndarray, beta: float) -> float:
@@ -140,9 +137,7 @@ def check_warnings(margins: list[ResonanceMargin], ind: Indicators, limits: Chec
     out = []
     for r in margins:
         if r.flagged:
-            where = "the operating speed" if r.harmonic == 1 else f"{r.harmonic}× the operating speed"
-            out.append(f"mode {r.mode + 1} ({r.dominant_dof}) lies {abs(r.relative_distance) * 100:.1f} % "
-                       f"{'above' if r.relative_distance > 0 else 'below'} {where}")
+            out.append(resonance_text(r.mode, r.dominant_dof, r.harmonic, r.relative_distance))
     if not ind.shear_strain_ok:
         out.append(f"rubber shear strain {ind.shear_strain:.3f} exceeds the allowed {limits.allowed_shear_strain:g}")
     if not ind.compression_strain_ok:
@@ -206,7 +201,7 @@ def operating_window(model: FlipFlowModel, omegas: np.ndarray, limits: WindowLim
         _, q = st.with_impact.waveform(2048)
         main[j] = excitation_line_amplitude(q, model.machine.beta)
         rel[j] = max(_amp_mean(q[2])[0], _amp_mean(q[3])[0])
-        clear[j] = all(abs(n - k * w) / (k * w) >= limits.resonance_margin for n in wn for k in HARMONICS_CHECKED)
+        clear[j] = bool(np.all(np.abs(resonance_distances(wn, w)) >= limits.resonance_margin))
     inside = clear & (main >= limits.main_amplitude_min) & (main <= limits.main_amplitude_max) & \
         (rel <= limits.relative_amplitude_max)
     return OperatingWindow(omegas, main, rel, clear, inside, _widest_run_centre(omegas, inside), limits)

@@ -20,7 +20,7 @@ from pydantic import ValidationError
 from .harmonic import ModelNotFinite
 from .impact import QuadratureTooLarge
 from .matrices import DOFS
-from .model import FlipFlowModel
+from .model import FlipFlowModel, resonance_distances
 from .modal import undamped_modes
 from .results import moving_without_impact
 from .scenario import NUMERIC_FIELDS, Scenario, field_range
@@ -104,7 +104,7 @@ def headline(scenario: Scenario) -> np.ndarray:
     f = st.impact.forces
     wn, _ = undamped_modes(model.matrices)
     w = st.omega
-    margin = min(abs(n - k * w) / (k * w) for n in wn for k in (1, 2, 3))
+    margin = float(np.min(np.abs(resonance_distances(wn, w))))
     return np.concatenate([amp_with, amp_without, change,
                            [np.max(np.abs(f.Fx)) / st.P, np.max(np.abs(f.Fy)) / st.P, margin]])
 

@@ -18,6 +18,7 @@ from .steady import (SAMPLES_PER_PERIOD, ImpactPeriod, SteadyState, SteadyStateS
                      single_harmonic_stats)
 
 RESONANCE_MARGIN = 0.10  # a natural frequency this close (relative) to k·ω is flagged
+HARMONICS_CHECKED = (1, 2, 3)  # k·ω checked: the impact force excites superharmonics
 REFINE_POINTS = 129
 
 
@@ -109,15 +110,23 @@ def summarize_impact(period: ImpactPeriod, solver: SteadyStateSolver, P: float) 
     )
 
 
+def resonance_distances(natural_rad_s: np.ndarray, omega: float) -> np.ndarray:
+    """(ω_n - k·ω)/(k·ω) for every mode (rows) and k in HARMONICS_CHECKED (columns)."""
+    k = np.array(HARMONICS_CHECKED, dtype=float)
+    return (np.asarray(natural_rad_s, dtype=float)[:, None] - k * omega) / (k * omega)
+
+
 def resonance_flags(natural_rad_s: np.ndarray, omega: float, margin: float = RESONANCE_MARGIN) -> list[tuple[int, int, float]]:
     """(mode index, harmonic k, relative distance) for every ω_n within `margin` of k·ω, k = 1..3."""
-    flags = []
-    for i, wn in enumerate(natural_rad_s):
-        for k in (1, 2, 3):
-            d = (wn - k * omega) / (k * omega)
-            if abs(d) < margin:
-                flags.append((i, k, float(d)))
-    return flags
+    d = resonance_distances(natural_rad_s, omega)
+    return [(i, k, float(d[i, j])) for i in range(d.shape[0]) for j, k in enumerate(HARMONICS_CHECKED)
+            if abs(d[i, j]) < margin]
+
+
+def resonance_text(mode: int, dof: str, k: int, d: float) -> str:
+    """'mode 4 (phi) lies 4.3 % above the operating speed' for mode index `mode` at distance d from k·ω."""
+    where = "the operating speed" if k == 1 else f"{k}× the operating speed"
+    return f"mode {mode + 1} ({dof}) lies {abs(d) * 100:.1f} % {'above' if d > 0 else 'below'} {where}"
 
 
 def design_warnings(modal: ModalResult, omega: float, impact: ImpactSummary,
@@ -125,14 +134,10 @@ def design_warnings(modal: ModalResult, omega: float, impact: ImpactSummary,
     """Plain-language warnings a designer must see (resonance, no material flight)."""
     out = []
     for i, k, d in resonance_flags(modal.natural_frequencies_rad_s, omega, margin):
-        where = "the operating speed" if k == 1 else f"{k}× the operating speed"
-        out.append(
-            f"mode {i + 1} ({modal.dominant_dof(i)}) lies {abs(d) * 100:.1f} % "
-            f"{'above' if d > 0 else 'below'} {where}: resonance risk"
-        )
+        out.append(f"{resonance_text(i, modal.dominant_dof(i), k, d)}: resonance risk")
     if impact.mean_flying_fraction == 0.0:
         out.append("the material never leaves the deck: no impact force")
     return out
 
 
-__all__ = ["FlipFlowModel", "DOFS", "resonance_flags", "summarize_impact"]
+__all__ = ["FlipFlowModel", "DOFS", "HARMONICS_CHECKED", "resonance_distances", "resonance_flags", "summarize_impact"]
