@@ -125,6 +125,19 @@ def polyline_segments(points: np.ndarray) -> np.ndarray:
     return np.stack([points[:-1], points[1:]], axis=1)
 
 
+def polylines_segments(points: np.ndarray) -> np.ndarray:
+    """(..., n, 3) polylines -> (prod(...) · (n - 1), 2, 3) segments, polyline after polyline
+    (what concatenating polyline_segments of each polyline gives)."""
+    return np.stack([points[..., :-1, :], points[..., 1:, :]], axis=-2).reshape(-1, 2, 3)
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    """A read-only float array (static geometry shared by every frame and every page)."""
+    a = np.array(a, dtype=float)
+    a.flags.writeable = False
+    return a
+
+
 def nice_number(x: float) -> float:
     """The largest of 1, 2, 5 × 10^n not above x (x > 0)."""
     e = math.floor(math.log10(x))
@@ -236,6 +249,30 @@ class MachineLayout:
         self.spring_x = np.array([-m.l2, m.l2])
         self.ground_z = self.bracket_z - d.spring_height
         self.spring_lateral = np.array([-self.main_w, self.main_w])
+        self._precompute_motion()
+
+    def _precompute_motion(self) -> None:
+        """The rest geometry every frame starts from (fixed for the layout): frames then only
+        apply the displacement."""
+        d = self.dims
+        self._beam_rest = _frozen(self.deck_point(self.beam_alpha))  # beam top points (n_beams, 2)
+        self._panel_xi = _frozen(np.linspace(0.0, 1.0, PANEL_SEGMENTS + 1))
+        self._panel_sine = _frozen(np.sin(np.pi * self._panel_xi))
+        fl, ml = self.rubber_points_rest()
+        self._rubber_rest = (_frozen(fl), _frozen(ml))
+        self._rubber_lateral = _frozen(self.rubber_lateral()[:, None])
+        # isolation springs, in drawing order (x = -l2, +l2; each at both lateral positions)
+        n = d.spring_coils * SPRING_SEGMENTS_PER_COIL
+        s = np.linspace(0.0, 1.0, n + 1)
+        ang = 2 * np.pi * d.spring_coils * s
+        cos, sin = np.cos(ang), np.sin(ang)
+        cos[0] = cos[-1] = sin[0] = sin[-1] = 0.0  # the coil's ends sit on its axis
+        self._coil_s, self._coil_cos, self._coil_sin = _frozen(s), _frozen(cos), _frozen(sin)
+        xs = np.repeat(self.spring_x, self.spring_lateral.shape[0])
+        ws = np.tile(self.spring_lateral, self.spring_x.shape[0])
+        self._iso_lateral = _frozen(ws)
+        self._iso_top_rest = _frozen(np.stack([xs, np.full_like(xs, self.bracket_z)], axis=1))  # (4, 2)
+        self._iso_bottom = _frozen(to_world(np.stack([xs, np.full_like(xs, self.ground_z)], axis=1), ws))  # (4, 3)
 
     def _exciter_position(self) -> np.ndarray:
         """Centre of the exciter pair: on the force line (direction e, at l1 from the centroid,
@@ -452,7 +489,7 @@ class MachineLayout:
     def panel_ends(self, q: np.ndarray, k: float) -> tuple[np.ndarray, np.ndarray]:
         """Moved beam top points, (n_beams, 2), and the arc centre moved with the main frame."""
         R, dm, df = self.body_transforms(q, k)
-        p = self.deck_point(self.beam_alpha) @ R.T
+        p = self._beam_rest @ R.T
         p = p + np.where(self.beam_on_floating[:, None], df, dm)
         return p, R @ self.center + dm
 
@@ -478,9 +515,9 @@ class MachineLayout:
         nrm = nrm * np.where(away == 0, 1.0, away)[:, None]
         s = np.maximum(lengths - c, 0.0)
         h = np.sqrt(4.0 * lengths * s) / np.pi  # eq 23 with the actual shortening s
-        xi = np.linspace(0.0, 1.0, PANEL_SEGMENTS + 1)
+        xi = self._panel_xi
         pts = a[:, None, :] + xi[None, :, None] * chord[:, None, :] \
-            + (h[:, None] * np.sin(np.pi * xi)[None, :])[:, :, None] * nrm[:, None, :]
+            + (h[:, None] * self._panel_sine[None, :])[:, :, None] * nrm[:, None, :]
         return pts, h
 
     def panel_faces(self) -> np.ndarray:
@@ -495,38 +532,29 @@ class MachineLayout:
         return np.asarray(faces, dtype=np.uint32)
 
     def isolation_points(self, R: np.ndarray, dm: np.ndarray) -> np.ndarray:
-        d = self.dims
-        n = d.spring_coils * SPRING_SEGMENTS_PER_COIL
-        s = np.linspace(0.0, 1.0, n + 1)
-        segs = []
-        for x in self.spring_x:
-            top2 = R @ np.array([x, self.bracket_z]) + dm
-            bot2 = np.array([x, self.ground_z])
-            for w in self.spring_lateral:
-                top, bot = to_world(top2, float(w)), to_world(bot2, float(w))
-                axis = top - bot
-                ua = axis / max(np.linalg.norm(axis), 1e-12)
-                u = np.array([0.0, 1.0, 0.0])
-                v = np.cross(ua, u)
-                ang = 2 * np.pi * d.spring_coils * s
-                radial = d.spring_radius * (np.cos(ang)[:, None] * u + np.sin(ang)[:, None] * v)
-                radial[0] = radial[-1] = 0.0
-                pts = bot + s[:, None] * axis + radial
-                segs.append(polyline_segments(pts))
-        return np.concatenate(segs)
+        """Coil springs from the ground to the main frame's brackets, (4 · coils · segments, 2, 3):
+        a helix about each spring's current axis, its ends on the axis."""
+        top = to_world(self._iso_top_rest @ R.T + dm, self._iso_lateral)  # (4, 3)
+        bot = self._iso_bottom
+        axis = top - bot  # in the x-z plane: top and bottom share their lateral position
+        ua = axis / np.maximum(np.linalg.norm(axis, axis=1), 1e-12)[:, None]
+        u = np.array([0.0, 1.0, 0.0])
+        v = np.cross(ua, u)
+        radial = self.dims.spring_radius * (self._coil_cos[None, :, None] * u
+                                            + self._coil_sin[None, :, None] * v[:, None, :])
+        pts = bot[:, None, :] + self._coil_s[None, :, None] * axis[:, None, :] + radial  # (4, n + 1, 3)
+        return polylines_segments(pts)
+
+    # the five edges of a rubber block's side, as corner indices into (F0, F1, M0, M1)
+    _RUBBER_EDGES = np.array([[0, 1], [2, 3], [0, 2], [1, 3], [0, 3]])
 
     def rubber_points(self, R: np.ndarray, dm: np.ndarray, df: np.ndarray) -> np.ndarray:
-        fl, ml = self.rubber_points_rest()
+        fl, ml = self._rubber_rest
         fl = fl @ R.T + df
         ml = ml @ R.T + dm
-        lat = self.rubber_lateral()[:, None]
-        F, M = to_world(fl, lat), to_world(ml, lat)  # (n, 2, 3)
-        segs = np.stack([
-            np.stack([F[:, 0], F[:, 1]], axis=1), np.stack([M[:, 0], M[:, 1]], axis=1),
-            np.stack([F[:, 0], M[:, 0]], axis=1), np.stack([F[:, 1], M[:, 1]], axis=1),
-            np.stack([F[:, 0], M[:, 1]], axis=1),
-        ], axis=1)
-        return segs.reshape(-1, 2, 3)
+        lat = self._rubber_lateral
+        corners = np.concatenate([to_world(fl, lat), to_world(ml, lat)], axis=1)  # (n, F0 F1 M0 M1, 3)
+        return corners[:, self._RUBBER_EDGES].reshape(-1, 2, 3)
 
     def rotor_angles(self, omega: float, t: float) -> np.ndarray:
         """Counter-clockwise angles (in the main frame) of the two unbalance arms.
@@ -549,7 +577,7 @@ class MachineLayout:
         pts, _ = self.panel_shape(q, k, lengths)
         left, right = to_world(pts, -self.half_w), to_world(pts, self.half_w)
         verts = np.stack([left, right], axis=2).reshape(-1, 3)
-        edges = np.concatenate([polyline_segments(p) for p in left] + [polyline_segments(p) for p in right])
+        edges = polylines_segments(np.stack([left, right]))  # left panels, then right, each along its points
         return FrameState(poses, {
             "/springs/isolation": self.isolation_points(R, dm),
             "/springs/rubber": self.rubber_points(R, dm, df),

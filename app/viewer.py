@@ -34,7 +34,7 @@ import threading
 import time
 import warnings
 from dataclasses import dataclass
-from typing import Any, Optional
+from typing import TYPE_CHECKING, Any, Optional
 
 import numpy as np
 from fastapi import APIRouter
@@ -45,6 +45,9 @@ from core.scenario import Scenario, default_preset_name, resolve
 from . import scene3d
 from .schemas import ScenarioRequest
 from .scene3d import NodeSpec, Particles, SceneData, Track, build_scene_data
+
+if TYPE_CHECKING:
+    from .api import HeavyGate
 
 log = logging.getLogger("flipflow.viewer")
 # A frame in flight while a page closes is queued on a connection viser has already closed; it is
@@ -58,11 +61,28 @@ CATCH_UP_PERIODS = 3  # a late tick is made up if the loop is less than this man
 MAX_TOKENS = 512
 MAX_CACHED_SCENES = 32
 DEFAULT_SPEED = 0.05  # playback speed: fraction of real time (13.5 Hz is too fast to watch)
+SPEED_RANGE = (0.01, 1.0)
+EXAGGERATION_RANGE = (1.0, 1000.0)
 DEFAULT_PARTICLES = 300
 MAX_PARTICLES = 2000
 DEFAULT_TRANSIENT_S = 3.0
+TRANSIENT_RANGE_S = (0.2, 30.0)
 TRANSIENT_SAMPLES_PER_PERIOD = 128
 PARTICLE_SIZE = 0.005  # × arc length
+
+
+def _bounded(value: Any, lo: float, hi: float, fallback: float) -> float:
+    """`value` as a float clipped to [lo, hi]; `fallback` if it is not a finite number.
+
+    GUI values arrive over viser's websocket only type-converted: the sliders' and number
+    boxes' min/max hold in the browser alone, and NaN or ±inf pass as floats."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError, OverflowError):
+        return fallback
+    if not math.isfinite(v):
+        return fallback
+    return min(max(v, lo), hi)
 
 
 def _url_host(host: str) -> str:
@@ -102,6 +122,7 @@ class _Session:
         self.exaggeration_from_user = False
         self.with_impact = True
         self.n_particles = DEFAULT_PARTICLES
+        self.transient_s = DEFAULT_TRANSIENT_S
         self.show_trajectories = True
         self.t = 0.0
         self.last_wall: float | None = None
@@ -117,16 +138,18 @@ class _Session:
         gui = self.client.gui
         with gui.add_folder("Playback"):
             play = gui.add_checkbox("Play", True, hint="pause or resume the animation")
-            speed = gui.add_slider("Speed (× real time)", min=0.01, max=1.0, step=0.01, initial_value=DEFAULT_SPEED,
-                                   hint="1 = real time; the excitation runs at n/60 Hz")
+            speed = gui.add_slider("Speed (× real time)", min=SPEED_RANGE[0], max=SPEED_RANGE[1], step=0.01,
+                                   initial_value=DEFAULT_SPEED, hint="1 = real time; the excitation runs at n/60 Hz")
             status = gui.add_markdown("")
         with gui.add_folder("Motion"):
-            exag = gui.add_slider("Exaggeration ×", min=1.0, max=1000.0, step=1.0, initial_value=1.0,
+            exag = gui.add_slider("Exaggeration ×", min=EXAGGERATION_RANGE[0], max=EXAGGERATION_RANGE[1], step=1.0,
+                                  initial_value=1.0,
                                   hint="scales every displacement and the rotation φ; the real motion is mm")
             auto = gui.add_button("Auto exaggeration")
             impact = gui.add_checkbox("With material impact", True,
                                       hint="steady state with or without the impact force and moment")
-            duration = gui.add_number("Transient duration [s]", DEFAULT_TRANSIENT_S, min=0.2, max=30.0, step=0.1)
+            duration = gui.add_number("Transient duration [s]", DEFAULT_TRANSIENT_S, min=TRANSIENT_RANGE_S[0],
+                                      max=TRANSIENT_RANGE_S[1], step=0.1)
             transient = gui.add_button("Play transient from rest")
             steady = gui.add_button("Back to steady state")
         with gui.add_folder("Material"):
@@ -148,14 +171,17 @@ class _Session:
         @speed.on_update
         def _(_: Any) -> None:
             with self.lock:
-                self.speed = float(speed.value)
+                raw = speed.value
+                self._echo(speed, raw, self.set_speed(raw))
 
         @exag.on_update
         def _(event: Any) -> None:
             with self.lock:
                 if event.client is not None:
                     self.exaggeration_from_user = True
-                self.set_exaggeration(float(exag.value))
+                raw = exag.value
+                self.set_exaggeration(raw)
+                self._echo(exag, raw, self.exaggeration)
 
         @auto.on_click
         def _(_: Any) -> None:
@@ -173,9 +199,15 @@ class _Session:
                     self._refresh_lengths()
                     self.update_summary()
 
+        @duration.on_update
+        def _(_: Any) -> None:
+            with self.lock:
+                raw = duration.value
+                self._echo(duration, raw, self.set_transient_duration(raw))
+
         @transient.on_click
         def _(_: Any) -> None:
-            self.start_transient(float(duration.value))
+            self.start_transient(duration.value)
 
         @steady.on_click
         def _(_: Any) -> None:
@@ -186,10 +218,8 @@ class _Session:
         @count.on_update
         def _(_: Any) -> None:
             with self.lock:
-                n = int(count.value)
-                if n != self.n_particles:
-                    self.n_particles = n
-                    self._build_particles()
+                raw = count.value
+                self._echo(count, raw, self.set_particle_count(raw))
 
         @traj.on_update
         def _(_: Any) -> None:
@@ -198,6 +228,39 @@ class _Session:
                 h = self.handles.get("/material/trajectories")
                 if h is not None:
                     h.visible = self.show_trajectories and self.particles is not None and self.particles.count > 0
+
+    # GUI values, checked on the server -----------------------------------------
+    @staticmethod
+    def _echo(handle: Any, raw: Any, used: float) -> None:
+        """Show the value in use on the GUI when it differs from the one that arrived (clipped,
+        or not finite and ignored). In-range values are never written back, so a drag is left alone."""
+        try:
+            same = float(raw) == used
+        except (TypeError, ValueError, OverflowError):
+            same = False
+        if not same:
+            handle.value = used  # viser casts to the handle's type; its callbacks then see `used`
+
+    def set_speed(self, value: Any) -> float:
+        """Playback speed within the slider's range; a non-finite value keeps the current one."""
+        with self.lock:
+            self.speed = _bounded(value, *SPEED_RANGE, self.speed)
+            return self.speed
+
+    def set_transient_duration(self, value: Any) -> float:
+        """Duration of the next transient within the number box's range (non-finite: unchanged)."""
+        with self.lock:
+            self.transient_s = _bounded(value, *TRANSIENT_RANGE_S, self.transient_s)
+            return self.transient_s
+
+    def set_particle_count(self, value: Any) -> int:
+        """Number of particles within [0, MAX_PARTICLES] (non-finite: unchanged); rebuilds them on a change."""
+        with self.lock:
+            n = int(_bounded(value, 0, MAX_PARTICLES, self.n_particles))
+            if n != self.n_particles:
+                self.n_particles = n
+                self._build_particles()
+            return self.n_particles
 
     # scene ----------------------------------------------------------------
     def apply_scene(self, scene: SceneData, exaggeration: float | None = None,
@@ -215,14 +278,14 @@ class _Session:
                     self.gui["with_impact"].value = self.with_impact
             if exaggeration is not None:
                 self.exaggeration_from_user = True
-                k = float(exaggeration)
+                k = exaggeration
             elif self.exaggeration_from_user:
                 k = self.exaggeration
             else:
                 k = scene.auto_exaggeration
-            self.exaggeration = k
+            self.exaggeration = k = _bounded(k, *EXAGGERATION_RANGE, self.exaggeration)
             if "exaggeration" in self.gui:
-                self.gui["exaggeration"].value = float(min(max(k, 1.0), 1000.0))
+                self.gui["exaggeration"].value = k
             self._build_nodes()
             self._build_particles()
             self._refresh_lengths()
@@ -276,20 +339,24 @@ class _Session:
         self.lengths = self.scene.layout.panel_lengths(tr.q[:, ::step], self.exaggeration)
         self.dirty = True
 
-    def set_exaggeration(self, k: float, update_gui: bool = False) -> None:
+    def set_exaggeration(self, k: Any, update_gui: bool = False) -> None:
+        """Exaggeration within the slider's range; a non-finite value keeps the current one."""
         with self.lock:
-            k = float(min(max(k, 1.0), 1000.0))
+            k = _bounded(k, *EXAGGERATION_RANGE, self.exaggeration)
             if k != self.exaggeration or update_gui:
                 self.exaggeration = k
                 self._refresh_lengths()
                 self.update_summary()
             if update_gui and "exaggeration" in self.gui:
-                self.gui["exaggeration"].value = float(min(k, 1000.0))
+                self.gui["exaggeration"].value = k
 
-    def start_transient(self, duration: float) -> None:
+    def start_transient(self, duration: Any) -> None:
+        """Play the response from rest for `duration` seconds (clipped to the number box's range;
+        non-finite: the last valid duration)."""
         with self.lock:
             if self.scene is None:
                 return
+            duration = self.set_transient_duration(duration)
             scene, with_impact = self.scene, self.with_impact
         track = scene.transient(with_impact, duration, TRANSIENT_SAMPLES_PER_PERIOD)
         with self.lock:
@@ -680,17 +747,29 @@ class ViewerSceneRequest(ScenarioRequest):
     with_impact: Optional[bool] = Field(None, description="show the steady state with (or without) impact")
 
 
-def viewer_router(viewer: Viewer) -> APIRouter:
-    """POST /api/viewer/scene (set a page's scenario) and GET /api/viewer/scene/{token}."""
-    from .api import ApiError, run_model, scenario_of
+def viewer_router(viewer: Viewer, gate: "HeavyGate | None" = None) -> APIRouter:
+    """POST /api/viewer/scene (set a page's scenario) and GET /api/viewer/scene/{token}.
 
+    Setting a scene solves its scenario, so it passes the app's heavy-request gate like the other
+    solving routes: when the gate is full it answers 503 with Retry-After instead of queueing the
+    solve. Without a gate (a router built on its own) it gets one of its own, of the default size."""
+    from .api import ApiError, HeavyGate, run_model, scenario_of
+
+    if gate is None:
+        from .settings import Settings
+
+        gate = HeavyGate(Settings.model_fields["heavy_concurrency"].default)
     r = APIRouter()
 
     @r.post("/api/viewer/scene")
     def set_scene(req: ViewerSceneRequest) -> dict[str, Any]:
         scenario, name = scenario_of(req)
-        return run_model(lambda: viewer.set_scenario(req.token, scenario, name, req.exaggeration,
-                                                     req.with_impact))
+        gate.enter()
+        try:
+            return run_model(lambda: viewer.set_scenario(req.token, scenario, name, req.exaggeration,
+                                                         req.with_impact))
+        finally:
+            gate.leave()
 
     @r.get("/api/viewer/scene/{token}")
     def get_scene(token: str) -> dict[str, Any]:
@@ -725,6 +804,8 @@ class HeadlessClient:
         self._stop = threading.Event()
         self._ready = threading.Event()
         self._thread: threading.Thread | None = None
+        self._ws: Any = None
+        self._send_lock = threading.Lock()
         self.error: BaseException | None = None
 
     def __enter__(self) -> "HeadlessClient":
@@ -760,6 +841,7 @@ class HeadlessClient:
                 wxyz=(1.0, 0.0, 0.0, 0.0), position=(0.0, -10.0, 2.0), fov=1.0, near=0.01, far=1000.0,
                 image_height=480, image_width=640, look_at=(0.0, 0.0, 0.0), up_direction=(0.0, 0.0, 1.0))
             ws.send(msgspec.msgpack.encode(cam.as_serializable_dict()))
+            self._ws = ws
             self._ready.set()
             while not self._stop.is_set():
                 try:
@@ -777,6 +859,21 @@ class HeadlessClient:
                 ws.close()
             except Exception:
                 pass
+
+    def send(self, message: Any) -> None:
+        """Send one viser message (e.g. a GuiUpdateMessage) as a page would."""
+        import msgspec
+
+        if self._ws is None:
+            raise RuntimeError("not connected")
+        with self._send_lock:
+            self._ws.send(msgspec.msgpack.encode(message.as_serializable_dict()))
+
+    def send_gui_value(self, handle: Any, value: Any) -> None:
+        """Send a new value of a GUI input, exactly as the browser's GUI does (no range check)."""
+        from viser import _messages
+
+        self.send(_messages.GuiUpdateMessage(handle._impl.uuid, {"value": value}))
 
     def close(self) -> None:
         self._stop.set()

@@ -444,3 +444,174 @@ def test_route(tmp_path):
         assert http.get("/api/viewer/scene/unknowntoken-1").status_code == 404
         csp = http.get("/api/viewer").headers["content-security-policy"]
         assert f"frame-src 'self' http://127.0.0.1:{info['port']}" in csp
+
+
+# --- GUI values are checked on the server ------------------------------------------------
+
+def test_bounded():
+    from app.viewer import _bounded
+
+    assert _bounded(0.5, 0.0, 1.0, 0.25) == 0.5
+    assert _bounded(7, 0.0, 1.0, 0.25) == 1.0 and _bounded(-7.0, 0.0, 1.0, 0.25) == 0.0
+    for bad in (math.nan, math.inf, -math.inf, float("nan"), "x", None, 10 ** 400):
+        assert _bounded(bad, 0.0, 1.0, 0.25) == 0.25
+    assert _bounded("0.75", 0.0, 1.0, 0.25) == 0.75  # viser only type-converts, so accept what float() does
+
+
+BAD_FLOATS = (math.nan, math.inf, -math.inf, 1e300, -1e300, 0.0, -5.0, 1e9)
+
+
+def _assert_session_bounded(session):
+    from app.viewer import EXAGGERATION_RANGE, MAX_PARTICLES, SPEED_RANGE, TRANSIENT_RANGE_S
+
+    assert math.isfinite(session.speed) and SPEED_RANGE[0] <= session.speed <= SPEED_RANGE[1]
+    assert math.isfinite(session.exaggeration)
+    assert EXAGGERATION_RANGE[0] <= session.exaggeration <= EXAGGERATION_RANGE[1]
+    assert math.isfinite(session.transient_s) and TRANSIENT_RANGE_S[0] <= session.transient_s <= TRANSIENT_RANGE_S[1]
+    assert isinstance(session.n_particles, int) and 0 <= session.n_particles <= MAX_PARTICLES
+    assert session.particles is None or session.particles.count <= session.n_particles
+    assert np.all(np.isfinite(session.lengths))
+    if session.transient is not None:
+        assert session.transient.duration <= TRANSIENT_RANGE_S[1] + session.scene.period
+
+
+def test_gui_values_are_clipped_and_non_finite_ignored(viewer):
+    """The callbacks the GUI fires (here through the handles' server-side setters, which run the same
+    callbacks) keep every value finite and inside the control's range; the GUI shows the value in use."""
+    from app.viewer import MAX_PARTICLES, HeadlessClient
+
+    token = "guibounds-1234"
+    with HeadlessClient(viewer.page_url(token).split("websocket=", 1)[1]):
+        s = _wait(lambda: [x for x in viewer.sessions() if x["token"] == token and x["preset"]])[0]
+        session = viewer.session(s["client_id"])
+        g = session.gui
+        g["speed"].value = 0.4
+        g["exaggeration"].value = 25.0
+        g["duration"].value = 1.5
+        for bad in BAD_FLOATS:
+            before = (session.speed, session.exaggeration, session.transient_s)
+            g["speed"].value = bad
+            g["exaggeration"].value = bad
+            g["duration"].value = bad
+            _assert_session_bounded(session)
+            if not math.isfinite(bad):  # ignored: the previous value stays, on the GUI too
+                assert (session.speed, session.exaggeration, session.transient_s) == before
+            assert g["speed"].value == session.speed and g["exaggeration"].value == session.exaggeration
+            assert g["duration"].value == session.transient_s
+        g["speed"].value = 1e9
+        assert session.speed == 1.0
+        g["exaggeration"].value = -1e9
+        assert session.exaggeration == 1.0
+        g["duration"].value = 1e9
+        assert session.transient_s == 30.0
+        for bad in (10 ** 9, -10 ** 9, MAX_PARTICLES + 1, -1):
+            g["particles"].value = bad
+            _assert_session_bounded(session)
+            assert g["particles"].value == session.n_particles
+        assert session.n_particles == 0
+        g["particles"].value = 10 ** 9
+        assert session.n_particles == MAX_PARTICLES and session.particles.count <= MAX_PARTICLES
+        # the same methods the callbacks call, with what no GUI handle would hold
+        for bad in (math.nan, math.inf, -math.inf, "nan", None):
+            n, k, v, d = session.n_particles, session.exaggeration, session.speed, session.transient_s
+            assert session.set_particle_count(bad) == n
+            session.set_exaggeration(bad, update_gui=True)
+            assert session.exaggeration == k and g["exaggeration"].value == k
+            assert session.set_speed(bad) == v and session.set_transient_duration(bad) == d
+            _assert_session_bounded(session)
+        # the transient button: its duration clipped to the number box's range
+        session.set_transient_duration(0.5)
+        session.start_transient(math.nan)
+        assert session.transient is not None
+        assert session.transient.duration == pytest.approx(0.5, abs=session.scene.period / 64)
+        session.start_transient(1e9)
+        assert session.transient_s == 30.0
+        assert session.transient.duration == pytest.approx(30.0, abs=session.scene.period)
+        session.start_transient(-math.inf)
+        assert session.transient.duration == pytest.approx(30.0, abs=session.scene.period)
+        session.start_transient(0.0)
+        assert session.transient_s == 0.2
+        _assert_session_bounded(session)
+        assert session.tick(time.perf_counter()) and session.tick(time.perf_counter() + 0.1)
+        assert math.isfinite(session.t)
+
+
+def test_gui_values_from_the_websocket_are_checked(viewer):
+    """Values sent over the page's websocket, as a browser GUI (or anything else) would send them,
+    reach the server with only viser's type conversion; the session still clips them and ignores
+    non-finite ones, and shows the value in use on the page's GUI."""
+    from app.viewer import MAX_PARTICLES, HeadlessClient
+
+    token = "guiwebsocket-12"
+    with HeadlessClient(viewer.page_url(token).split("websocket=", 1)[1]) as client:
+        s = _wait(lambda: [x for x in viewer.sessions() if x["token"] == token and x["preset"]])[0]
+        session = viewer.session(s["client_id"])
+        g = session.gui
+
+        def send(name, value, expected):
+            handle = g[name]
+            t0 = handle.update_timestamp
+            client.send_gui_value(handle, value)
+            # viser stores the raw value first, then runs the callback, which writes the value in use back
+            _wait(lambda: handle.update_timestamp > t0 and handle.value == expected)
+
+        send("speed", 0.3, 0.3)
+        for bad, expected in ((math.nan, 0.3), (math.inf, 0.3), (-math.inf, 0.3), (50.0, 1.0), (-1.0, 0.01)):
+            send("speed", bad, expected)
+            assert session.speed == expected
+            _assert_session_bounded(session)
+        k = session.exaggeration
+        for bad, expected in ((math.nan, k), (math.inf, k), (1e12, 1000.0), (-math.inf, 1000.0), (0.0, 1.0)):
+            send("exaggeration", bad, expected)
+            assert session.exaggeration == expected
+            _assert_session_bounded(session)
+        for bad, expected in ((math.nan, 3.0), (1e12, 30.0), (math.inf, 30.0), (0.0, 0.2)):
+            send("duration", bad, expected)
+            assert session.transient_s == expected
+            _assert_session_bounded(session)
+        for bad, expected in ((10 ** 12, MAX_PARTICLES), (-5, 0), (120, 120)):
+            send("particles", bad, expected)
+            assert session.n_particles == expected
+            _assert_session_bounded(session)
+        assert session.particles.count <= 120
+        frames = session.frames_sent
+        _wait(lambda: session.frames_sent > frames + 3)
+        assert math.isfinite(session.t)
+        assert client.error is None
+
+
+def test_scene_route_passes_the_heavy_gate(viewer):
+    """POST /api/viewer/scene solves, so it waits for nothing: with the gate full it answers 503 with
+    Retry-After, like the other solving routes, and solves nothing; a free slot lets it through."""
+    from fastapi import FastAPI
+    from fastapi.testclient import TestClient
+
+    from app.api import ApiError, HeavyGate, error_response
+    from app.viewer import viewer_router
+
+    gate = HeavyGate(1)
+    api = FastAPI()
+    api.include_router(viewer_router(viewer, gate))
+    api.add_exception_handler(ApiError, lambda request, exc: error_response(exc))
+    token = "gatedtoken-123"
+    body = {"token": token, "preset": "paper-printed", "params": {"speed_rpm": 710.0}}
+    with TestClient(api) as http:
+        gate.enter()  # another computation holds the only slot
+        try:
+            r = http.post("/api/viewer/scene", json=body)
+            assert r.status_code == 503 and r.headers["retry-after"] == "2"
+            assert viewer.scene_state(token) is None  # nothing solved, nothing remembered
+        finally:
+            gate.leave()
+        r = http.post("/api/viewer/scene", json=body)
+        assert r.status_code == 200, r.text
+        assert r.json()["summary"]["speed_rpm"] == 710.0
+        # the slot is given back after every request, also after a refused scenario
+        bad = http.post("/api/viewer/scene", json={"token": token, "preset": "nope"})
+        assert bad.status_code == 422
+        gate.enter()  # would raise if a slot had leaked
+        gate.leave()
+        r = http.post("/api/viewer/scene", json={**body, "params": {"arc_angle_deg": 200.0}})
+        assert r.status_code == 422
+        gate.enter()
+        gate.leave()
