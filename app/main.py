@@ -133,7 +133,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     app.include_router(build_router(store, gate, viewer_info, settings.request_timeout_s))
     if viewer is not None:
-        app.include_router(viewer_router(viewer))
+        app.include_router(viewer_router(viewer, gate))  # the same heavy gate as every solving route
     app.include_router(report_router())
     app.include_router(study_router(store))
 

@@ -106,10 +106,15 @@ def test_binds_to_loopback_by_default():
 def test_saturation_answers_503_with_retry_after_and_a_dropped_stream_frees_its_slot(tmp_path):
     server = RunningServer(tmp_path, env={"FLIPFLOW_HEAVY_CONCURRENCY": "1"}).start()
     try:
-        holder = threading.Thread(target=lambda: httpx.post(server.base + "/api/runup",
-                                                           json={"ramp_time_s": 30, "settle_time_s": 10},
-                                                           timeout=120))
-        holder.start()  # a run-up holds the only heavy slot for seconds
+        def hold() -> None:  # a run-up holds the only heavy slot for seconds (retried if a probe has it)
+            for _ in range(200):
+                r = httpx.post(server.base + "/api/runup", json={"ramp_time_s": 30, "settle_time_s": 10}, timeout=120)
+                if r.status_code != 503:
+                    return
+                time.sleep(0.01)
+
+        holder = threading.Thread(target=hold)
+        holder.start()
         deadline = time.monotonic() + 20  # until the run-up has taken the slot
         while time.monotonic() < deadline:
             busy = httpx.post(server.base + "/api/sweep", json={"n_points": 10})

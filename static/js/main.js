@@ -1543,7 +1543,7 @@ async function postViewerScene() {
   if (key === v.key) return;
   const tk = ch.viewer.start();
   try {
-    const r = await postJSON('/api/viewer/scene', body, tk.signal);
+    const r = await busyRetry(() => postJSON('/api/viewer/scene', body, tk.signal), tk.signal, { honourRetryAfter: true });
     if (!tk.current()) return;
     v.key = key;
     v.revision = r.revision;
