@@ -548,29 +548,30 @@ def test_gui_values_from_the_websocket_are_checked(viewer):
         session = viewer.session(s["client_id"])
         g = session.gui
 
-        def send(name, value, expected):
+        def send(name, value, expected, attr):
             handle = g[name]
             t0 = handle.update_timestamp
             client.send_gui_value(handle, value)
-            # viser stores the raw value first, then runs the callback, which writes the value in use back
-            _wait(lambda: handle.update_timestamp > t0 and handle.value == expected)
+            # viser stores the raw value first, then runs the callback, which sets the session and writes
+            # the value in use back: wait for both
+            _wait(lambda: handle.update_timestamp > t0 and handle.value == expected and getattr(session, attr) == expected)
 
-        send("speed", 0.3, 0.3)
+        send("speed", 0.3, 0.3, "speed")
         for bad, expected in ((math.nan, 0.3), (math.inf, 0.3), (-math.inf, 0.3), (50.0, 1.0), (-1.0, 0.01)):
-            send("speed", bad, expected)
+            send("speed", bad, expected, "speed")
             assert session.speed == expected
             _assert_session_bounded(session)
         k = session.exaggeration
         for bad, expected in ((math.nan, k), (math.inf, k), (1e12, 1000.0), (-math.inf, 1000.0), (0.0, 1.0)):
-            send("exaggeration", bad, expected)
+            send("exaggeration", bad, expected, "exaggeration")
             assert session.exaggeration == expected
             _assert_session_bounded(session)
         for bad, expected in ((math.nan, 3.0), (1e12, 30.0), (math.inf, 30.0), (0.0, 0.2)):
-            send("duration", bad, expected)
+            send("duration", bad, expected, "transient_s")
             assert session.transient_s == expected
             _assert_session_bounded(session)
         for bad, expected in ((10 ** 12, MAX_PARTICLES), (-5, 0), (120, 120)):
-            send("particles", bad, expected)
+            send("particles", bad, expected, "n_particles")
             assert session.n_particles == expected
             _assert_session_bounded(session)
         assert session.particles.count <= 120
