@@ -76,6 +76,7 @@ from typing import Any
 import numpy as np
 
 from core.impact import ImpactInputs, flight_time, launch
+from core.matrices import DOFS
 from core.si import G_M_S2, Machine
 
 # --- colours (RGB 0-255) ---------------------------------------------------
@@ -790,10 +791,10 @@ class SceneData:
         """Headline figures of the scene (JSON-able, SI and mm)."""
         d = self.layout.dims
         amp = {}
-        for key, tr in self.tracks.items():
-            half = (tr.q.max(axis=1) - tr.q.min(axis=1)) / 2
-            amp[key] = {"x1_mm": half[0] * 1e3, "y1_mm": half[1] * 1e3, "x2_mm": half[2] * 1e3,
-                        "y2_mm": half[3] * 1e3, "phi_rad": half[4]}
+        for key, response in (("with_impact", self.steady.with_impact), ("without_impact", self.steady.without_impact)):
+            stats = response.stats()  # the core's amplitudes, as the solve reports them
+            amp[key] = {("phi_rad" if dof == "phi" else f"{dof}_mm"): stats[dof].amplitude * (1.0 if dof == "phi" else 1e3)
+                        for dof in DOFS}
         return {
             "preset": self.preset,
             "revision": self.revision,
