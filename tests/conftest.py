@@ -38,6 +38,23 @@ def live_server_factory(tmp_path_factory) -> Iterator[Callable[..., str]]:
         server.stop()
 
 
+# --disable-background-networking & co.: this machine's closed network refuses Chromium's own calls;
+# SwiftShader: the 3D viewer's WebGL canvas renders without a GPU
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                 "--no-first-run", "--disable-quic"]
+
+
+@pytest.fixture(scope="module")
+def browser():
+    """Debian's chromium driven by Playwright (never a downloaded browser), one per test module."""
+    sync_api = pytest.importorskip("playwright.sync_api")
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
+        yield b
+        b.close()
+
+
 @pytest.fixture()
 def live_server(live_server_factory) -> str:
     """Base URL (http://127.0.0.1:PORT) of the real server with the 3D viewer disabled."""

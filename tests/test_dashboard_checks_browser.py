@@ -13,7 +13,6 @@ import json
 
 import pytest
 
-from .test_dashboard_browser import browser  # noqa: F401  (the shared module-scoped chromium fixture)
 from .test_dashboard_browser import DOFS, RENDER_TIMEOUT_MS, Page, api, close, key_of
 
 sync_api = pytest.importorskip("playwright.sync_api")

@@ -9,12 +9,10 @@ reopens the stored study without a new POST.
 from __future__ import annotations
 
 import json
-import math
 import urllib.request
 
 import pytest
 
-from .test_dashboard_browser import browser  # noqa: F401  (the shared module-scoped chromium fixture)
 from .test_dashboard_browser import busy, DOFS, RENDER_TIMEOUT_MS, Page, api, close, key_of
 
 sync_api = pytest.importorskip("playwright.sync_api")

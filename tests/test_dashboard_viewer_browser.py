@@ -14,29 +14,18 @@ import urllib.request
 
 import pytest
 
-from .test_dashboard_browser import CHROMIUM, RENDER_TIMEOUT_MS, Page
+from .test_dashboard_browser import RENDER_TIMEOUT_MS, Page
 
 sync_api = pytest.importorskip("playwright.sync_api")
 
 pytestmark = pytest.mark.browser
 
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                 "--no-first-run", "--disable-quic"]
 VIEWER_ENV = {"FLIPFLOW_VIEWER_ENABLED": "true", "FLIPFLOW_VIEWER_PORT": "0"}
 
 
 @pytest.fixture()
 def viewer_server(live_server_factory) -> str:
     return live_server_factory(VIEWER_ENV)
-
-
-@pytest.fixture(scope="module")
-def browser():
-    with sync_api.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
-        yield b
-        b.close()
 
 
 def get(base: str, path: str) -> tuple[int, dict]:

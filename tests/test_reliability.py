@@ -9,7 +9,6 @@ import sqlite3
 import sys
 import threading
 import time
-from pathlib import Path
 
 import httpx
 import pytest

@@ -18,10 +18,6 @@ import app.viewer  # noqa: F401  (installs its warning filter outside pytest's p
 
 pytestmark = pytest.mark.browser
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                 "--no-first-run", "--disable-quic"]
 
 
 def _free_port() -> int:
@@ -86,15 +82,6 @@ def app_server(tmp_path_factory) -> Iterator[_AppServer]:
     server = _AppServer(tmp_path_factory.mktemp("viewer-browser")).start()
     yield server
     server.stop()
-
-
-@pytest.fixture(scope="module")
-def browser():
-    sync_api = pytest.importorskip("playwright.sync_api")
-    with sync_api.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
-        yield b
-        b.close()
 
 
 def _wait(pred, timeout: float = 30.0, step: float = 0.05):
