@@ -107,3 +107,32 @@ def test_design_checks_follow_a_finer_steady_state():
     b = run_design_checks(coarse, CheckLimits(), coarse.run_solve())
     assert a.indicators.machine_index == pytest.approx(b.indicators.machine_index, rel=1e-3)
     assert a.indicators.stroke_y2_pp == pytest.approx(b.indicators.stroke_y2_pp, rel=1e-3)
+
+
+def test_transmitted_force_amplitudes_without_impact_are_the_spring_and_damper_forces(model):
+    """Without impact every DOF is one harmonic X̂: per side the horizontal amplitude is
+    |k1x + iω·c1x|·|X̂_x1|/2 and the vertical one |k1y + iω·c1y|·|X̂_y1 ± l2·X̂_φ|/2."""
+    m = model.machine
+    st = model.run_steady_state()
+    X = st.without_impact.harmonics[1]
+    sides, _ = transmitted_forces(model, st.without_impact)
+    w = st.omega
+    for side, sign in zip(sides, (1.0, -1.0)):
+        assert side.horizontal_amplitude == pytest.approx(abs(m.k1x + 1j * w * m.c1x) * abs(X[0]) / 2, rel=1e-6)
+        assert side.vertical_amplitude == pytest.approx(
+            abs(m.k1y + 1j * w * m.c1y) * abs(X[1] + sign * m.l2 * X[4]) / 2, rel=1e-6)
+
+
+def test_operating_window_amplitudes_are_the_steady_states_at_each_speed(model):
+    """Each speed of the window gives the main-frame amplitude along the excitation line and the larger
+    relative stroke of the full steady state with impact at that speed (MODEL.md s.6 tolerance)."""
+    omegas = 2 * math.pi * np.array([9.0, 13.55, 18.0])
+    w = operating_window(model, omegas, WindowLimits())
+    beta = model.machine.beta
+    for j, om in enumerate(omegas):
+        _, q = model.run_steady_state(float(om)).with_impact.waveform(4096)
+        s = q[0] * math.cos(beta) + q[1] * math.sin(beta)
+        main = (s.max() - s.min()) / 2
+        rel = max((q[2].max() - q[2].min()) / 2, (q[3].max() - q[3].min()) / 2)
+        assert w.main_amplitude[j] == pytest.approx(main, rel=1e-3)
+        assert w.relative_amplitude[j] == pytest.approx(rel, rel=1e-3)

@@ -162,3 +162,17 @@ def test_heavy_vertical_damping_leaves_the_decoupled_x_modes_alone():
         i = dofs.index(dof)
         assert heavy.damping_ratios[i] == pytest.approx(base.damping_ratios[i], rel=1e-9)
     assert heavy.damping_ratios[dofs.index("y1")] > 1 and heavy.damping_ratios[dofs.index("phi")] > 1
+
+
+def test_an_overdamped_decoupled_mode_has_the_single_dof_damping_ratio():
+    """φ couples to no other DOF (checked on the independently built matrices): its two real poles
+    give ω_n = √(λa·λb) = √(K_φφ/J) and ζ = C_φφ / (2·√(K_φφ·J)) > 1."""
+    s = resolve(None, {"c1y_N_s_per_m": 3e6})
+    M, K, C = matrices(s)
+    for A in (M, K, C):
+        assert np.all(A[4, :4] == 0) and np.all(A[:4, 4] == 0)
+    zeta = C[4, 4] / (2 * math.sqrt(K[4, 4] * M[4, 4]))
+    assert zeta > 1
+    modal = FlipFlowModel(s).run_modal()
+    i = [modal.dominant_dof(j) for j in range(5)].index("phi")
+    assert modal.damping_ratios[i] == pytest.approx(zeta, rel=1e-9)

@@ -432,3 +432,17 @@ def test_sweep_does_not_depend_on_how_it_is_split_over_threads():
     np.testing.assert_array_equal(split.omega, omegas)
     np.testing.assert_allclose(split.amplitude_with, serial.amplitude_with, rtol=1e-13, atol=0)
     np.testing.assert_allclose(split.offset_with, serial.offset_with, rtol=1e-12, atol=1e-18)
+
+
+def test_self_consistent_sweep_point_equals_the_self_consistent_solve():
+    """With impact_feedback = self_consistent the sweep iterates B, ψ at every frequency (MODEL.md s.5):
+    at ω0 it gives the solve's B, ψ and amplitudes with impact (MODEL.md s.6 tolerance)."""
+    model = FlipFlowModel(resolve(None, {"impact_feedback": "self_consistent"}))
+    r = model.run_solve()
+    assert r.steady.feedback_method != "none"
+    sw = model.run_sweep(np.array([model.machine.omega]))
+    with_ = stats_dict(r.with_impact)
+    assert sw.B[0] == pytest.approx(r.steady.B, rel=1e-9)
+    assert sw.psi[0] == pytest.approx(r.steady.psi, abs=1e-9)
+    for i, dof in enumerate(DOFS):
+        assert abs(sw.amplitude_with[i, 0] - with_[dof]["amplitude"]) <= TOL_WITH_IMPACT_REL_SCALE * scale_of(with_, dof)
