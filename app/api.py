@@ -19,7 +19,6 @@ from core.impact import QuadratureTooLarge
 from core.model import FlipFlowModel
 from core.scenario import (NUMERIC_FIELDS, Scenario, UnknownPreset, default_preset_name, field_range, presets,
                            resolve)
-from core.springs import rubber_spring
 from core.steady import FeedbackNotConverged
 from core.study import iter_study
 from core.transient import from_rest
@@ -28,7 +27,7 @@ from . import schemas as S
 from .schemas import ScenarioRequest  # noqa: F401  (re-exported for app.studies)
 from .errors import field_errors
 from .serialize import (MM_PER_M, NotFinite, ensure_finite, hz, series_json, solve_json, solve_response,
-                        sweep_block_json)
+                        springs_json, sweep_block_json)
 from .store import SCHEMA_VERSION, ScenarioStore
 
 MODEL_ERRORS = (ModelNotFinite, QuadratureTooLarge, FeedbackNotConverged, NotFinite, RunUpFailed)
@@ -297,19 +296,7 @@ def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[[]
     def springs(req: S.SpringsRequest) -> dict[str, Any]:
         if req.shore_hs is None and (req.E_MPa is None or req.G_MPa is None):
             raise unprocessable("E_MPa", "give E_MPa and G_MPa, or shore_hs")
-        mm = 1e-3
-        res = rubber_spring(req.a_mm * mm, req.b_mm * mm, req.h_mm * mm,
-                            E=None if req.E_MPa is None else req.E_MPa * 1e6,
-                            G=None if req.G_MPa is None else req.G_MPa * 1e6,
-                            hardness_hs=req.shore_hs, count=req.count)
-        return ensure_finite({
-            "E_MPa": res.E / 1e6, "G_MPa": res.G / 1e6, "shape_coefficient_q": res.shape_coefficient_q,
-            "area_ratio_phi": res.area_ratio_phi, "compression_factor_K": res.compression_factor_K,
-            "kx_one_kN_per_m": res.kx_one / 1e3, "ky_one_kN_per_m": res.ky_one / 1e3,
-            "ratio_ky_over_kx": res.ratio, "count": res.count,
-            "k2x_N_per_m": res.kx_total, "k2y_N_per_m": res.ky_total,
-            "paper_printed": {"kx_one_kN_per_m": 296.68, "ky_one_kN_per_m": 2529.2, "ratio_ky_over_kx": 8.525},
-        })
+        return springs_json(req.a_mm, req.b_mm, req.h_mm, req.E_MPa, req.G_MPa, req.shore_hs, req.count)
 
     @r.post("/api/scenarios", response_model=S.ScenarioSaved)
     def save_scenario(req: S.ScenarioSave) -> dict[str, str]:

@@ -117,39 +117,27 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_springs(args: argparse.Namespace) -> int:
-    from core.springs import rubber_spring
+    """The rubber-spring calculator: the same validation (SpringsRequest) and JSON as POST /api/springs."""
+    from .schemas import SpringsRequest
+    from .serialize import springs_json
 
-    mm = 1e-3
     if args.shore is None and (args.E_MPa is None) != (args.G_MPa is None):
         raise BadInput("give --shore HS, or both --E-MPa and --G-MPa")
-    if args.shore is None and args.E_MPa is None:
-        args.E_MPa, args.G_MPa = 1.8, 0.6  # the paper's section 2
-    for name in ("a_mm", "b_mm", "h_mm"):
-        if not 1 <= getattr(args, name) <= 2000:
-            raise BadInput(f"{name}: must lie in [1, 2000] mm")
-    if args.shore is not None and not 20 <= args.shore <= 90:
-        raise BadInput("shore: must lie in [20, 90] HS")
-    for name in ("E_MPa", "G_MPa"):
-        value = getattr(args, name)
-        if value is not None and not 0.01 <= value <= 1000:
-            raise BadInput(f"{name}: must lie in [0.01, 1000] MPa")
-    if not 1 <= args.count <= 10_000:
-        raise BadInput("count: must lie in [1, 10000]")
-    r = rubber_spring(args.a_mm * mm, args.b_mm * mm, args.h_mm * mm,
-                      E=None if args.E_MPa is None else args.E_MPa * 1e6,
-                      G=None if args.G_MPa is None else args.G_MPa * 1e6,
-                      hardness_hs=args.shore, count=args.count)
-    body = {"E_MPa": r.E / 1e6, "G_MPa": r.G / 1e6, "q": r.shape_coefficient_q, "phi": r.area_ratio_phi,
-            "K": r.compression_factor_K, "kx_one_kN_per_m": r.kx_one / 1e3, "ky_one_kN_per_m": r.ky_one / 1e3,
-            "count": r.count, "kx_total_N_per_m": r.kx_total, "ky_total_N_per_m": r.ky_total, "ratio": r.ratio}
+    given = {"a_mm": args.a_mm, "b_mm": args.b_mm, "h_mm": args.h_mm, "E_MPa": args.E_MPa, "G_MPa": args.G_MPa,
+             "shore_hs": args.shore, "count": args.count}
+    try:
+        req = SpringsRequest(**{k: v for k, v in given.items() if v is not None})  # E, G default to the paper's
+    except ValidationError as exc:
+        raise BadInput(validation_message(exc)) from None
+    body = springs_json(req.a_mm, req.b_mm, req.h_mm, req.E_MPa, req.G_MPa, req.shore_hs, req.count)
     if args.json:
         print(json.dumps(body))
     else:
-        print(f"E = {body['E_MPa']:.4f} MPa, G = {body['G_MPa']:.4f} MPa (q = {r.shape_coefficient_q:.5f}, "
-              f"φ = {r.area_ratio_phi:.4f}, K = {r.compression_factor_K:.4f})")
+        print(f"E = {body['E_MPa']:.4f} MPa, G = {body['G_MPa']:.4f} MPa (q = {body['shape_coefficient_q']:.5f}, "
+              f"φ = {body['area_ratio_phi']:.4f}, K = {body['compression_factor_K']:.4f})")
         print(f"one spring: Kx = {body['kx_one_kN_per_m']:.2f} kN/m, Ky = {body['ky_one_kN_per_m']:.1f} kN/m, "
-              f"Ky/Kx = {r.ratio:.3f}")
-        print(f"{r.count} springs: k2x = {r.kx_total:.6g} N/m, k2y = {r.ky_total:.6g} N/m")
+              f"Ky/Kx = {body['ratio_ky_over_kx']:.3f}")
+        print(f"{body['count']} springs: k2x = {body['k2x_N_per_m']:.6g} N/m, k2y = {body['k2y_N_per_m']:.6g} N/m")
         print("(the paper prints 296.68 / 2529.2 kN/m and 8.525 for a=240, b=80, h=40 mm, E=1.8, G=0.6 MPa;"
               " eqs 3-9 give 285.36 / 2331.5 kN/m)")
     return 0

@@ -170,3 +170,26 @@ def solve_response(scenario: Scenario, preset_name: str, limits=None) -> dict[st
     body = solve_json(result, preset_name)
     body["design_checks"] = design_checks_json(run_design_checks(model, limits, result))
     return body
+
+
+PA_PER_MPA = 1e6
+PAPER_PRINTED_SPRING = {"kx_one_kN_per_m": 296.68, "ky_one_kN_per_m": 2529.2, "ratio_ky_over_kx": 8.525}
+
+
+def springs_json(a_mm: float, b_mm: float, h_mm: float, E_MPa: float | None, G_MPa: float | None,
+                 shore_hs: float | None, count: int) -> dict[str, Any]:
+    """The rubber-spring calculator (eqs 1-9, core.springs) in the API's units: POST /api/springs and
+    `flipflow springs --json` give the same body."""
+    from core.springs import rubber_spring
+
+    res = rubber_spring(a_mm / MM_PER_M, b_mm / MM_PER_M, h_mm / MM_PER_M,
+                        E=None if E_MPa is None else E_MPa * PA_PER_MPA, G=None if G_MPa is None else G_MPa * PA_PER_MPA,
+                        hardness_hs=shore_hs, count=count)
+    return ensure_finite({
+        "E_MPa": res.E / PA_PER_MPA, "G_MPa": res.G / PA_PER_MPA, "shape_coefficient_q": res.shape_coefficient_q,
+        "area_ratio_phi": res.area_ratio_phi, "compression_factor_K": res.compression_factor_K,
+        "kx_one_kN_per_m": res.kx_one / 1e3, "ky_one_kN_per_m": res.ky_one / 1e3,
+        "ratio_ky_over_kx": res.ratio, "count": res.count,
+        "k2x_N_per_m": res.kx_total, "k2y_N_per_m": res.ky_total,
+        "paper_printed": PAPER_PRINTED_SPRING,
+    })
