@@ -22,7 +22,6 @@ from .si import G_M_S2
 from .steady import PeriodicResponse, eq41_impact_rows, excitation_vector, harmonic_only, motion_of
 
 
-
 @dataclass(frozen=True)
 class CheckLimits:
     """Inputs of the checks (defaults: the paper's rubber height, common allowed strains)."""

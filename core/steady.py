@@ -54,8 +54,8 @@ def eq41_impact_rows(Fx, Fy, M1, force_split: str) -> np.ndarray:
 def motion_of(X1_hat: np.ndarray, beta: float) -> np.ndarray:
     """S = i·((X̂_x1 + X̂_x2)·cos β + (X̂_y1 + X̂_y2)·sin β) from the screen-axis components (MODEL.md
     s.0 item 3); X1_hat of shape (..., 5), one S per row."""
-    X1_hat = np.asarray(X1_hat)
-    return 1j * ((X1_hat[..., 0] + X1_hat[..., 2]) * math.cos(beta) + (X1_hat[..., 1] + X1_hat[..., 3]) * math.sin(beta))
+    X = np.asarray(X1_hat)
+    return 1j * ((X[..., 0] + X[..., 2]) * math.cos(beta) + (X[..., 1] + X[..., 3]) * math.sin(beta))
 
 
 def motion_phase(X1_hat: np.ndarray, beta: float) -> tuple[float, float]:
