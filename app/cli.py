@@ -5,19 +5,27 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
 import signal
 import sys
 from typing import Any, Sequence
 
 import numpy as np
 
+from core.checks import run_design_checks
+from core.designspace import METRICS, percentiles, refusal_reasons, run_dask, run_local
 from core.matrices import DOFS
 from core.model import FlipFlowModel
 from core.scenario import NUMERIC_FIELDS, Scenario, UnknownPreset, ValidationError, default_preset_name, presets, resolve
 
-from .errors import field_errors
+from .designspace import StudySpec, samples_of
+from .errors import ApiError, field_errors
+from .main import serve
 from .report import add_paper_command
-from .serialize import MM_PER_M, NotFinite, hz, solve_response
+from .routes.analysis import spring_of
+from .schemas import CliSweepRequest, SpringsRequest
+from .serialize import MM_PER_M, NotFinite, hz, solve_body, springs_json
+from .service import compute_operating_point, resolve_request
 
 EXIT_BAD_INPUT = 2
 
@@ -83,21 +91,40 @@ def headline_table(body: dict[str, Any]) -> str:
     return "\n".join(rows)
 
 
+def solve_json_of(scenario: Scenario, preset: str) -> dict[str, Any]:
+    """Exactly POST /api/solve's body for the default design-check limits."""
+    point = compute_operating_point(scenario)
+    return solve_body(point.solve, preset, run_design_checks(point.model, solved=point.solve))
+
+
 def cmd_solve(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
-    body = solve_response(scenario, args.preset or default_preset_name())
+    body = solve_json_of(scenario, args.preset or default_preset_name())
     print(json.dumps(body) if args.json else headline_table(body))
     return 0
 
 
+SWEEP_FLAGS = {"f_min_hz": "--f-min", "f_max_hz": "--f-max", "n_points": "--points", "samples_per_period": "--samples"}
+
+
+def sweep_request(args: argparse.Namespace) -> CliSweepRequest:
+    """The sweep's flags validated by the API's sweep model with the command line's limits."""
+    try:
+        req = CliSweepRequest(f_min_hz=args.f_min, f_max_hz=args.f_max, n_points=args.points,
+                              samples_per_period=args.samples, with_impact=not args.no_impact)
+    except ValidationError as exc:
+        raise BadInput("; ".join(f"{SWEEP_FLAGS.get(e['field'], e['field'])}: {e['reason']}"
+                                 for e in field_errors(exc))) from None
+    if req.f_max_hz <= req.f_min_hz:
+        raise BadInput(f"--f-max: must exceed --f-min ({req.f_min_hz:g})")
+    return req
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
-    if not (0.1 <= args.f_min < args.f_max <= 200) or not (2 <= args.points <= 2000):
-        raise BadInput("need 0.1 <= --f-min < --f-max <= 200 Hz and 2 <= --points <= 2000")
-    freqs = np.linspace(args.f_min, args.f_max, args.points)
-    if args.samples not in (512, 1024, 2048, 4096):
-        raise BadInput("--samples: one of 512, 1024, 2048, 4096")
-    sweep = FlipFlowModel(scenario, args.samples).run_sweep(2 * np.pi * freqs, with_impact=not args.no_impact)
+    req = sweep_request(args)
+    freqs = np.linspace(req.f_min_hz, req.f_max_hz, req.n_points)
+    sweep = FlipFlowModel(scenario, req.samples_per_period).run_sweep(2 * np.pi * freqs, with_impact=req.with_impact)
     header = ["f_hz"] + [f"{d}_{'rad' if d == 'phi' else 'mm'}_without" for d in DOFS]
     cols = [hz(sweep.omega)] + [sweep.amplitude_without[i] * (1 if d == "phi" else MM_PER_M) for i, d in enumerate(DOFS)]
     if sweep.amplitude_with is not None:
@@ -118,9 +145,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def cmd_springs(args: argparse.Namespace) -> int:
     """The rubber-spring calculator: the same validation (SpringsRequest) and JSON as POST /api/springs."""
-    from .schemas import SpringsRequest
-    from .serialize import springs_json
-
     if args.shore is None and (args.E_MPa is None) != (args.G_MPa is None):
         raise BadInput("give --shore HS, or both --E-MPa and --G-MPa")
     given = {"a_mm": args.a_mm, "b_mm": args.b_mm, "h_mm": args.h_mm, "E_MPa": args.E_MPa, "G_MPa": args.G_MPa,
@@ -129,7 +153,7 @@ def cmd_springs(args: argparse.Namespace) -> int:
         req = SpringsRequest(**{k: v for k, v in given.items() if v is not None})  # E, G default to the paper's
     except ValidationError as exc:
         raise BadInput(validation_message(exc)) from None
-    body = springs_json(req.a_mm, req.b_mm, req.h_mm, req.E_MPa, req.G_MPa, req.shore_hs, req.count)
+    body = springs_json(spring_of(req))
     if args.json:
         print(json.dumps(body))
     else:
@@ -145,8 +169,6 @@ def cmd_springs(args: argparse.Namespace) -> int:
 
 def parse_study(args: argparse.Namespace):
     """A StudySpec from --grid / --mc flags."""
-    from .studies import StudySpec
-
     def split(item: str, flag: str) -> tuple[str, list[str]]:
         if "=" not in item:
             raise BadInput(f"{flag} expects FIELD=..., got {item!r}")
@@ -195,16 +217,9 @@ def parse_study(args: argparse.Namespace):
 
 def cmd_study(args: argparse.Namespace) -> int:
     """Grid or Monte Carlo study; in-process, or on Dask with --dask ADDRESS|local."""
-    import os
-
-    from core.designspace import METRICS, percentiles, refusal_reasons, run_dask, run_local
-
-    from .api import ApiError, scenario_of
-    from .studies import samples_of
-
     spec = parse_study(args)
     try:
-        scenario, _ = scenario_of(spec)
+        scenario, _ = resolve_request(spec)
         samples = samples_of(spec)
     except ApiError as exc:
         raise BadInput(exc.message) from None
@@ -236,8 +251,6 @@ def cmd_study(args: argparse.Namespace) -> int:
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
-    from .main import serve
-
     try:
         serve(host=args.host, port=args.port, data_dir=args.data_dir, viewer_port=args.viewer_port)
     except ValidationError as exc:

@@ -1,12 +1,32 @@
-"""Validation errors as 'field: reason' pairs that name the valid range."""
+"""Errors in the API's one shape: {"message", "detail": [{"field", "reason"}]}, naming the valid range."""
 
 from __future__ import annotations
 
 from typing import Any
 
+from fastapi.responses import JSONResponse
 from pydantic import ValidationError
 
 from core.scenario import NUMERIC_FIELDS, field_range
+
+MAX_DETAIL_ITEMS = 20  # an error body lists this many problems, then {"more": N}
+
+
+class ApiError(Exception):
+    """An HTTP error with the API's body; raised by the service layer and the routes."""
+
+    def __init__(self, status: int, message: str, detail: list[dict[str, str]] | None = None,
+                 headers: dict[str, str] | None = None):
+        super().__init__(message)
+        self.status, self.message, self.detail, self.headers = status, message, detail or [], headers
+
+
+def unprocessable(field: str, reason: str) -> ApiError:
+    return ApiError(422, f"{field}: {reason}", [{"field": field, "reason": reason}])
+
+
+def busy(what: str, retry_after_s: int = 2) -> ApiError:
+    return ApiError(503, f"the server is busy with {what}; retry shortly", headers={"Retry-After": str(retry_after_s)})
 
 
 def _reason(err: dict[str, Any], field: str) -> str:
@@ -35,7 +55,7 @@ def request_field(loc: tuple) -> str:
 
 
 def field_errors(exc: ValidationError) -> list[dict[str, str]]:
-    """[{field, reason}] for every error; a cross-field rule is reported on its field."""
+    """[{field, reason}] for every error of a scenario validation; a cross-field rule is reported on its field."""
     out = []
     for err in exc.errors():
         loc = [str(p) for p in err["loc"] if p not in ("body", "params")]
@@ -45,3 +65,28 @@ def field_errors(exc: ValidationError) -> list[dict[str, str]]:
             field = "centroid_angle_deg"
         out.append({"field": field, "reason": reason.removeprefix("Value error, ")})
     return out
+
+
+def validation_error(exc: ValidationError) -> ApiError:
+    items = field_errors(exc)
+    return ApiError(422, "; ".join(f"{i['field']}: {i['reason']}" for i in items), items)
+
+
+def error_body(message: str, detail: list[dict[str, str]]) -> dict[str, Any]:
+    """The error body, bounded: the first MAX_DETAIL_ITEMS problems, then how many more there were."""
+    body: dict[str, Any] = {"message": message[:2000], "detail": detail[:MAX_DETAIL_ITEMS]}
+    if len(detail) > MAX_DETAIL_ITEMS:
+        body["more"] = len(detail) - MAX_DETAIL_ITEMS
+    return body
+
+
+def error_response(exc: ApiError) -> JSONResponse:
+    return JSONResponse(error_body(exc.message, exc.detail), status_code=exc.status, headers=exc.headers)
+
+
+def request_validation_response(errors: list[dict[str, Any]]) -> JSONResponse:
+    """422 for a request FastAPI could not parse or validate, each problem named by its field."""
+    items = [{"field": request_field(tuple(e.get("loc", ()))), "reason": str(e.get("msg", "invalid"))[:300]}
+             for e in errors]
+    message = "; ".join(f"{i['field']}: {i['reason']}" for i in items[:MAX_DETAIL_ITEMS])
+    return JSONResponse(error_body(message, items), status_code=422)

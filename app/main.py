@@ -1,37 +1,36 @@
-"""The ASGI application: API, dashboard files, security headers, limits, the 3D viewer's lifetime."""
+"""The ASGI application: the service, its routes, the dashboard's files, headers, limits, the 3D viewer."""
 
 from __future__ import annotations
 
+import faulthandler
 import logging
 import threading
 from contextlib import asynccontextmanager
-from pathlib import Path
 from typing import Any
 
+import numpy as np
+import uvicorn
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import FileResponse, JSONResponse, Response
-from fastapi.staticfiles import StaticFiles
+from fastapi.responses import JSONResponse, Response
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from .api import ApiError, HeavyGate, build_router, error_response
-from .errors import request_field
+from core.model import FlipFlowModel
+
+from .designspace import LIMITS as STUDY_LIMITS, StudyRunner
+from .errors import ApiError, error_body, error_response, request_validation_response
+from .metrics import Metrics, MetricsMiddleware
 from .report import report_router
-from .studies import study_router
-from .viewer import Viewer, viewer_router
+from .routes import analysis, designspace, pages, scenarios, streams, system
+from .schema_doc import schema_document
 from .serialize import NotFinite
+from .service import Service
 from .settings import Settings
 from .store import ScenarioStore
+from .viewer import Viewer, viewer_router
 
 log = logging.getLogger("flipflow")
-STATIC_DIR = Path(__file__).resolve().parent.parent / "static"
-
-
-def plotly_js_path() -> Path:
-    """Plotly.js as shipped inside the installed plotly package (served locally, no CDN)."""
-    import plotly
-
-    return Path(plotly.__file__).resolve().parent / "package_data" / "plotly.min.js"
+WARM_UP_SPEEDS = np.array([0.5, 1.0])  # relative to the operating speed
 
 
 class BodyLimit:
@@ -65,7 +64,7 @@ class BodyLimit:
         await self.app(scope, replay, send)
 
     async def _too_large(self, send: Any) -> None:
-        await JSONResponse({"message": f"request body exceeds {self.limit} bytes", "detail": []},
+        await JSONResponse(error_body(f"request body exceeds {self.limit} bytes", []),
                            status_code=413)({"type": "http"}, None, send)
 
 
@@ -80,7 +79,7 @@ def viewer_origins(viewer: "Viewer | None", request_host: str | None) -> list[st
     return origins
 
 
-def security_headers(settings: Settings, viewer_origins: list[str]) -> dict[str, str]:
+def security_headers(viewer_origins: list[str]) -> dict[str, str]:
     frame = "".join(f" {o}" for o in viewer_origins)
     ws = "".join(f" {o.replace('http://', 'ws://', 1)}" for o in viewer_origins)
     csp = ("default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; "
@@ -93,25 +92,45 @@ def security_headers(settings: Settings, viewer_origins: list[str]) -> dict[str,
 def warm_up() -> None:
     """Solve the default preset once and sweep two frequencies, so that the compiled kernels are
     loaded (or, after a fresh install, compiled) before the first page asks for them."""
-    import math
-
-    import numpy as np
-
-    from core.model import FlipFlowModel
-
     try:
         model = FlipFlowModel.example()
         model.run_solve()
-        model.run_sweep(2 * math.pi * np.array([5.0, 10.0]))
+        model.run_sweep(model.machine.omega * WARM_UP_SPEEDS)
     except Exception:  # a failed warm-up only costs the first request its compile time
         log.exception("warm-up failed")
 
 
+def install_error_handlers(app: FastAPI) -> None:
+    @app.exception_handler(ApiError)
+    async def _api_error(request: Request, exc: ApiError) -> JSONResponse:
+        return error_response(exc)
+
+    @app.exception_handler(RequestValidationError)
+    async def _validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
+        return request_validation_response(list(exc.errors()))
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http_error(request: Request, exc: StarletteHTTPException) -> JSONResponse:
+        return JSONResponse(error_body(str(exc.detail), []), status_code=exc.status_code,
+                            headers=getattr(exc, "headers", None))
+
+    @app.exception_handler(NotFinite)
+    async def _not_finite(request: Request, exc: NotFinite) -> JSONResponse:
+        return error_response(ApiError(422, f"scenario: {exc}", [{"field": "scenario", "reason": str(exc)}]))
+
+    @app.exception_handler(Exception)
+    async def _unexpected(request: Request, exc: Exception) -> JSONResponse:
+        log.error("unhandled error on %s %s", request.method, request.url.path, exc_info=exc)
+        return JSONResponse(error_body("internal error", []), status_code=500)
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or Settings()
+    metrics = Metrics()
     store = ScenarioStore(settings.database_path)
-    gate = HeavyGate(settings.heavy_concurrency)
-    viewer = _make_viewer(settings)
+    service = Service(metrics, settings.heavy_concurrency, settings.solve_concurrency, settings.solve_wait_s)
+    viewer = Viewer(settings.viewer_host, settings.viewer_port, solve=service.operating_point) \
+        if settings.viewer_enabled else None
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
@@ -126,87 +145,44 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     app = FastAPI(title="flipflow", version="0.1.0", lifespan=lifespan,
                   description="Vibrating flip-flow screens with material impact: solve, sweep, study, share.")
-    app.state.settings, app.state.store, app.state.viewer = settings, store, viewer
+    app.state.settings, app.state.store, app.state.viewer, app.state.service = settings, store, viewer, service
 
     def viewer_info() -> dict[str, Any]:
         return viewer.info() if viewer is not None else {"enabled": False}
 
-    app.include_router(build_router(store, gate, viewer_info, settings.request_timeout_s))
+    def update_viewer(token: str, point: Any, preset: str) -> dict[str, Any]:
+        return viewer.set_scenario(token, point.scenario, preset) if viewer is not None else {"enabled": False}
+
+    def schema() -> dict[str, Any]:
+        return schema_document(settings.max_body_bytes, {"api": STUDY_LIMITS})
+
+    app.include_router(system.router(metrics, schema, viewer_info))
+    app.include_router(analysis.router(service, update_viewer))
+    app.include_router(streams.router(service, settings.request_timeout_s))
+    app.include_router(scenarios.router(service, store))
+    app.include_router(designspace.router(StudyRunner(store)))
     if viewer is not None:
-        app.include_router(viewer_router(viewer, gate))  # the same heavy gate as every solving route
+        app.include_router(viewer_router(viewer, service.solves))
     app.include_router(report_router())
-    app.include_router(study_router(store))
-
-    @app.exception_handler(ApiError)
-    async def _api_error(request: Request, exc: ApiError) -> JSONResponse:
-        return error_response(exc)
-
-    @app.exception_handler(RequestValidationError)
-    async def _validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
-        items = []
-        for err in exc.errors():
-            items.append({"field": request_field(tuple(err.get("loc", ()))), "reason": str(err.get("msg", "invalid"))})
-        return JSONResponse({"message": "; ".join(f"{i['field']}: {i['reason']}" for i in items), "detail": items},
-                            status_code=422)
-
-    @app.exception_handler(StarletteHTTPException)
-    async def _http_error(request: Request, exc: StarletteHTTPException) -> JSONResponse:
-        return JSONResponse({"message": str(exc.detail), "detail": []}, status_code=exc.status_code,
-                            headers=getattr(exc, "headers", None))
-
-    @app.exception_handler(NotFinite)
-    async def _not_finite(request: Request, exc: NotFinite) -> JSONResponse:
-        return error_response(ApiError(422, f"scenario: {exc}", [{"field": "scenario", "reason": str(exc)}]))
-
-    @app.exception_handler(Exception)
-    async def _unexpected(request: Request, exc: Exception) -> JSONResponse:
-        log.error("unhandled error on %s %s", request.method, request.url.path, exc_info=exc)
-        return JSONResponse({"message": "internal error", "detail": []}, status_code=500)
+    app.include_router(pages.router(store))
+    install_error_handlers(app)
 
     @app.middleware("http")
     async def _headers(request: Request, call_next: Any) -> Response:
         response = await call_next(request)
-        origins = viewer_origins(viewer, request.url.hostname)
-        for k, v in security_headers(settings, origins).items():
+        for k, v in security_headers(viewer_origins(viewer, request.url.hostname)).items():
             response.headers.setdefault(k, v)
         return response
 
-    index = STATIC_DIR / "index.html"
-
-    @app.get("/", include_in_schema=False)
-    def dashboard() -> FileResponse:
-        return FileResponse(index)
-
-    @app.get("/s/{sid}", include_in_schema=False)
-    def shared(sid: str) -> Response:
-        if store.get(sid) is None:
-            return JSONResponse({"message": f"no stored scenario with id {sid!r}", "detail": []}, status_code=404)
-        return FileResponse(index)
-
-    @app.get("/favicon.ico", include_in_schema=False)
-    def favicon() -> FileResponse:
-        return FileResponse(STATIC_DIR / "favicon.svg", media_type="image/svg+xml")
-
-    @app.get("/vendor/plotly.min.js", include_in_schema=False)
-    def plotly_js() -> FileResponse:
-        return FileResponse(plotly_js_path(), media_type="text/javascript")
-
-    app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
+    pages.mount_static(app)
     app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
+    app.add_middleware(MetricsMiddleware, metrics=metrics)
     return app
-
-
-def _make_viewer(settings: Settings) -> Viewer | None:
-    return Viewer(settings.viewer_host, settings.viewer_port) if settings.viewer_enabled else None
 
 
 def serve(host: str | None = None, port: int | None = None, data_dir: str | None = None,
           viewer_port: int | None = None) -> None:
     """Run the app under uvicorn (the `flipflow serve` command)."""
-    import faulthandler
-
-    import uvicorn
-
     faulthandler.enable()  # a crash in native code leaves its stack in the log
     overrides: dict[str, Any] = {k: v for k, v in
                                  {"host": host, "port": port, "data_dir": data_dir, "viewer_port": viewer_port}.items()

@@ -757,6 +757,7 @@ class SceneData:
     preset: str
     model: Any  # core.model.FlipFlowModel
     steady: Any  # core.steady.SteadyState
+    solve: Any  # core.results.SolveResult: the figures the API reports for the same operating point
     layout: MachineLayout
     tracks: dict[str, Track]  # "with_impact", "without_impact"
     auto_exaggeration: float
@@ -791,8 +792,7 @@ class SceneData:
         """Headline figures of the scene (JSON-able, SI and mm)."""
         d = self.layout.dims
         amp = {}
-        for key, response in (("with_impact", self.steady.with_impact), ("without_impact", self.steady.without_impact)):
-            stats = response.stats()  # the core's amplitudes, as the solve reports them
+        for key, stats in (("with_impact", self.solve.with_impact), ("without_impact", self.solve.without_impact)):
             amp[key] = {("phi_rad" if dof == "phi" else f"{dof}_mm"): stats[dof].amplitude * (1.0 if dof == "phi" else 1e3)
                         for dof in DOFS}
         return {
@@ -809,14 +809,12 @@ class SceneData:
         }
 
 
-def build_scene_data(scenario: Any, preset: str, revision: int = 0) -> SceneData:
-    """Solve the scenario's steady state (core) and lay out its machine."""
-    from core.model import FlipFlowModel
-
-    model = FlipFlowModel(scenario)
-    steady = model.run_steady_state()
+def build_scene_data(point: Any, preset: str, revision: int = 0) -> SceneData:
+    """Lay out the machine of a solved operating point (app.service.OperatingPoint) and sample its tracks."""
+    model, steady = point.model, point.solve.steady
     layout = MachineLayout(model.machine)
     tracks = {"with_impact": periodic_track(steady.with_impact, PLAYBACK_SAMPLES),
               "without_impact": periodic_track(steady.without_impact, PLAYBACK_SAMPLES)}
     both = np.concatenate([tracks["with_impact"].q, tracks["without_impact"].q], axis=1)
-    return SceneData(scenario, preset, model, steady, layout, tracks, layout.auto_exaggeration(both), revision)
+    return SceneData(model.scenario, preset, model, steady, point.solve, layout, tracks,
+                     layout.auto_exaggeration(both), revision)

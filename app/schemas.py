@@ -8,11 +8,17 @@ from pydantic import BaseModel, ConfigDict, Field
 
 STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 
+# request limits of the HTTP API (GET /api/schema serves them under limits.api)
 MAX_SWEEP_POINTS = 1000
+SWEEP_SAMPLES = (512, 1024, 2048)
 MAX_STUDY_VALUES = 8
 MAX_STUDY_POINTS = 300
 MAX_TIME_POINTS = 200_000
 MAX_DURATION_S = 60.0
+MAX_WINDOW_POINTS = 400
+# the command line runs on the user's own machine and allows larger sweeps (limits.cli)
+CLI_MAX_SWEEP_POINTS = 2000
+CLI_SWEEP_SAMPLES = (512, 1024, 2048, 4096)
 
 
 class ScenarioRequest(BaseModel):
@@ -35,12 +41,14 @@ class ChecksInput(BaseModel):
 
 class SolveRequest(ScenarioRequest):
     checks: ChecksInput = Field(default_factory=ChecksInput)
+    viewer_token: Optional[str] = Field(None, pattern=r"^[A-Za-z0-9_-]{8,64}$",
+                                        description="a page's 3D viewer token: its scene shows this solve")
 
 
 class WindowRequest(ScenarioRequest):
     f_min_hz: float = Field(5.0, ge=0.1, le=200)
     f_max_hz: float = Field(25.0, ge=0.1, le=200)
-    n_points: int = Field(81, ge=2, le=400)
+    n_points: int = Field(81, ge=2, le=MAX_WINDOW_POINTS)
     main_amplitude_min_mm: float = Field(2.0, ge=0, le=1000)
     main_amplitude_max_mm: float = Field(6.0, ge=0, le=1000)
     relative_amplitude_max_mm: float = Field(5.0, ge=0, le=1000)
@@ -61,10 +69,18 @@ class SweepRequest(ScenarioRequest):
     n_points: int = Field(200, ge=2, le=MAX_SWEEP_POINTS)
     with_impact: bool = True
     block: int = Field(20, ge=1, le=200, description="frequencies per NDJSON line")
-    samples_per_period: Literal[512, 1024, 2048] = Field(
+    samples_per_period: Literal[SWEEP_SAMPLES] = Field(
         2048, description="launch times per period: 2048 is the reference resolution; 1024 and 512 are faster "
                           "but coarser (1024: 1.5e-4 from 2048 on the default preset, up to 1e-3 of an "
                           "amplitude on other scenarios)")
+
+
+class CliSweepRequest(SweepRequest):
+    """The command line's sweep: the same fields with the larger local limits (limits.cli)."""
+
+    n_points: int = Field(200, ge=2, le=CLI_MAX_SWEEP_POINTS)
+    samples_per_period: Literal[CLI_SWEEP_SAMPLES] = Field(2048, description=SweepRequest.model_fields[
+        "samples_per_period"].description)
 
 
 class TimeRequest(ScenarioRequest):
@@ -199,11 +215,3 @@ class SolveResponse(BaseModel):
     warnings: list[str]
 
 
-class ErrorItem(BaseModel):
-    field: str
-    reason: str
-
-
-class ErrorResponse(BaseModel):
-    message: str
-    detail: list[ErrorItem] = []

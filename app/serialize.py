@@ -7,11 +7,15 @@ from typing import Any
 
 import numpy as np
 
+from core.checks import DesignChecks, OperatingWindow, RunUp
 from core.matrices import DOFS
+from core.modal import ModalResult
 from core.results import SolveResult
 from core.scenario import Scenario, presets
 from core.si import G_M_S2
-from core.steady import DofStats
+from core.steady import DofStats, SteadyState
+from core.study import StudyMember
+from core.springs import SpringStiffness
 from core.sweep import SweepResult
 
 MM_PER_M = 1000.0
@@ -132,7 +136,7 @@ def ensure_finite(obj: Any, path: str = "") -> Any:
     return obj
 
 
-def design_checks_json(checks) -> dict[str, Any]:
+def design_checks_json(checks: DesignChecks) -> dict[str, Any]:
     """The `design_checks` object of POST /api/solve (core.checks.DesignChecks)."""
     ind = checks.indicators
     return ensure_finite({
@@ -159,32 +163,13 @@ def design_checks_json(checks) -> dict[str, Any]:
     })
 
 
-def solve_response(scenario: Scenario, preset_name: str, limits=None) -> dict[str, Any]:
-    """POST /api/solve's body (and `flipflow solve --json`): the solve plus its design checks."""
-    from core.checks import CheckLimits, run_design_checks
-    from core.model import FlipFlowModel
-
-    limits = limits or CheckLimits()
-    model = FlipFlowModel(scenario)
-    result = model.run_solve(limits.resonance_margin)
-    body = solve_json(result, preset_name)
-    body["design_checks"] = design_checks_json(run_design_checks(model, limits, result))
-    return body
-
-
 PA_PER_MPA = 1e6
 PAPER_PRINTED_SPRING = {"kx_one_kN_per_m": 296.68, "ky_one_kN_per_m": 2529.2, "ratio_ky_over_kx": 8.525}
 
 
-def springs_json(a_mm: float, b_mm: float, h_mm: float, E_MPa: float | None, G_MPa: float | None,
-                 shore_hs: float | None, count: int) -> dict[str, Any]:
-    """The rubber-spring calculator (eqs 1-9, core.springs) in the API's units: POST /api/springs and
+def springs_json(res: SpringStiffness) -> dict[str, Any]:
+    """The rubber-spring calculator's result (eqs 1-9) in the API's units: POST /api/springs and
     `flipflow springs --json` give the same body."""
-    from core.springs import rubber_spring
-
-    res = rubber_spring(a_mm / MM_PER_M, b_mm / MM_PER_M, h_mm / MM_PER_M,
-                        E=None if E_MPa is None else E_MPa * PA_PER_MPA, G=None if G_MPa is None else G_MPa * PA_PER_MPA,
-                        hardness_hs=shore_hs, count=count)
     return ensure_finite({
         "E_MPa": res.E / PA_PER_MPA, "G_MPa": res.G / PA_PER_MPA, "shape_coefficient_q": res.shape_coefficient_q,
         "area_ratio_phi": res.area_ratio_phi, "compression_factor_K": res.compression_factor_K,
@@ -192,4 +177,65 @@ def springs_json(a_mm: float, b_mm: float, h_mm: float, E_MPa: float | None, G_M
         "ratio_ky_over_kx": res.ratio, "count": res.count,
         "k2x_N_per_m": res.kx_total, "k2y_N_per_m": res.ky_total,
         "paper_printed": PAPER_PRINTED_SPRING,
+    })
+
+
+def solve_body(result: SolveResult, preset_name: str, checks: DesignChecks) -> dict[str, Any]:
+    """POST /api/solve's body (and `flipflow solve --json`): the solve plus its design checks."""
+    return {**solve_json(result, preset_name), "design_checks": design_checks_json(checks)}
+
+
+def rpm(rad_s: Any) -> Any:
+    return np.asarray(rad_s) * 60.0 / TWO_PI
+
+
+def window_json(req: Any, freqs: np.ndarray, w: OperatingWindow, modal: ModalResult) -> dict[str, Any]:
+    """POST /api/window's body: the scanned speeds, amplitudes and the recommended speed."""
+    return ensure_finite({
+        "limits": {"main_amplitude_min_mm": req.main_amplitude_min_mm,
+                   "main_amplitude_max_mm": req.main_amplitude_max_mm,
+                   "relative_amplitude_max_mm": req.relative_amplitude_max_mm,
+                   "resonance_margin": req.resonance_margin},
+        "natural_frequencies_hz": hz(modal.natural_frequencies_rad_s).tolist(),
+        "f_hz": freqs.tolist(), "main_amplitude_mm": (w.main_amplitude * MM_PER_M).tolist(),
+        "relative_amplitude_mm": (w.relative_amplitude * MM_PER_M).tolist(),
+        "resonance_clear": w.resonance_clear.tolist(), "inside": w.inside.tolist(),
+        "recommended_hz": None if w.recommended is None else float(hz(w.recommended)),
+        "recommended_rpm": None if w.recommended is None else float(rpm(w.recommended)),
+    })
+
+
+def runup_json(res: RunUp) -> dict[str, Any]:
+    """POST /api/runup's body: the run's time series, peaks and the speeds where they occur."""
+    return ensure_finite({
+        "t_s": res.t.tolist(), "speed_rpm": rpm(res.omega).tolist(),
+        "series": series_json(res.q), "transmitted_vertical_N": res.transmitted_vertical.tolist(),
+        "peak_amplitude": {k: v * (1 if k == "phi" else MM_PER_M) for k, v in res.peak_amplitude.items()},
+        "peak_speed_rpm": {k: float(rpm(v)) for k, v in res.peak_speed.items()},
+        "peak_transmitted_vertical_N": res.peak_transmitted,
+        "peak_transmitted_vertical_speed_rpm": float(rpm(res.omega[int(np.argmax(np.abs(res.transmitted_vertical)))])),
+        "with_impact": res.with_impact,
+        "direction": res.direction,
+    })
+
+
+def steady_period_json(st: SteadyState, n: int = 2048, every: int = 8) -> dict[str, Any]:
+    """The `steady_period` line of /api/time: one period of both steady states."""
+    t, q_with = st.with_impact.waveform(n)
+    _, q_without = st.without_impact.waveform(n)
+    return ensure_finite({"kind": "steady_period", "t_s": t[::every].tolist(),
+                          "without_impact": series_json(q_without[:, ::every]),
+                          "with_impact": series_json(q_with[:, ::every])})
+
+
+def paper_study_member_json(member: StudyMember, preset_name: str) -> dict[str, Any]:
+    """One line of /api/study: a value of the varied field, its headline figures and curves."""
+    sol = solve_json(member.solve, preset_name, series_points=2)
+    return ensure_finite({
+        "field": member.field, "value": member.value,
+        "amplitude_change": sol["amplitude_change"],
+        "without_impact": sol["without_impact"], "with_impact": sol["with_impact"],
+        "natural_frequencies_hz": sol["natural_frequencies_hz"],
+        "impact_force": sol["impact_force"],
+        "sweep": sweep_block_json(member.sweep),
     })

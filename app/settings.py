@@ -26,6 +26,8 @@ class Settings(BaseSettings):
     viewer_port: int = Field(8080, ge=0, le=65535)  # 0: any free port
     max_body_bytes: int = Field(256 * 1024, ge=1024)
     heavy_concurrency: int = Field(4, ge=1, le=64)  # concurrent sweeps/studies/time responses
+    solve_concurrency: int = Field(2, ge=1, le=64)  # operating points computed at once (/api/solve, 3D scenes)
+    solve_wait_s: float = Field(5.0, ge=0, le=60)  # how long a solve waits for a free place before 503
     request_timeout_s: float = Field(120.0, gt=0)
 
     @property

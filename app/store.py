@@ -42,6 +42,8 @@ class ScenarioStore:
                 "CREATE TABLE IF NOT EXISTS scenarios (id TEXT PRIMARY KEY, schema_version INTEGER NOT NULL,"
                 " body TEXT NOT NULL, created_at TEXT NOT NULL DEFAULT CURRENT_TIMESTAMP)"
             )
+            db.execute("CREATE TABLE IF NOT EXISTS studies (id TEXT PRIMARY KEY, spec TEXT NOT NULL,"
+                       " results TEXT NOT NULL, created_at TEXT NOT NULL DEFAULT CURRENT_TIMESTAMP)")
 
     def _connect(self) -> sqlite3.Connection:
         db = sqlite3.connect(self.path, timeout=30, isolation_level=None)
@@ -63,6 +65,17 @@ class ScenarioStore:
         with self._connect() as db:
             row = db.execute("SELECT body FROM scenarios WHERE id = ?", (sid,)).fetchone()
         return json.loads(row[0]) if row else None
+
+    def put_study(self, sid: str, spec: dict[str, Any], results: dict[str, Any]) -> None:
+        """Keep a finished design-space study (id: the hash of its spec) beside the scenarios."""
+        with self._lock, self._connect() as db:
+            db.execute("INSERT OR IGNORE INTO studies (id, spec, results) VALUES (?, ?, ?)",
+                       (sid, canonical_json(spec), json.dumps(results, allow_nan=False)))
+
+    def get_study(self, sid: str) -> dict[str, Any] | None:
+        with self._connect() as db:
+            row = db.execute("SELECT spec, results FROM studies WHERE id = ?", (sid,)).fetchone()
+        return None if row is None else {"spec": json.loads(row[0]), **json.loads(row[1])}
 
     def integrity_ok(self) -> bool:
         with self._connect() as db:

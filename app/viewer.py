@@ -34,7 +34,7 @@ import threading
 import time
 import warnings
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Optional
+from typing import Any, Callable, Optional
 
 import numpy as np
 from fastapi import APIRouter
@@ -43,11 +43,11 @@ from pydantic import Field
 from core.scenario import Scenario, default_preset_name, resolve
 
 from . import scene3d
+from .errors import ApiError
 from .schemas import ScenarioRequest
+from .service import Gate, OperatingPoint, compute_operating_point, resolve_request, run_model
 from .scene3d import NodeSpec, Particles, SceneData, Track, build_scene_data
 
-if TYPE_CHECKING:
-    from .api import HeavyGate
 
 log = logging.getLogger("flipflow.viewer")
 # A frame in flight while a page closes is queued on a connection viser has already closed; it is
@@ -487,7 +487,10 @@ class Viewer:
 
     `port = 0` picks a free port; `info()` then reports the real one."""
 
-    def __init__(self, host: str = "127.0.0.1", port: int = 8080, fps: float = FPS):
+    def __init__(self, host: str = "127.0.0.1", port: int = 8080, fps: float = FPS,
+                 solve: "Callable[[Scenario], OperatingPoint]" = compute_operating_point):
+        """`solve` gives a scenario's operating point: the app passes its cached one (app.service)."""
+        self.solve = solve
         self.host = host
         self.requested_port = int(port)
         self.fps = float(fps)
@@ -587,7 +590,7 @@ class Viewer:
             if hit is not None:
                 self._cache.move_to_end(key)
                 return hit
-        data = build_scene_data(scenario, preset)
+        data = build_scene_data(self.solve(scenario), preset)
         with self._lock:
             self._cache[key] = data
             while len(self._cache) > MAX_CACHED_SCENES:
@@ -609,7 +612,7 @@ class Viewer:
         with self._lock:
             self._revision += 1
             revision = self._revision
-        scene = SceneData(base.scenario, base.preset, base.model, base.steady, base.layout, base.tracks,
+        scene = SceneData(base.scenario, base.preset, base.model, base.steady, base.solve, base.layout, base.tracks,
                           base.auto_exaggeration, revision)
         with self._lock:
             self._tokens[token] = _TokenScene(scene, exaggeration, with_impact, revision, time.time())
@@ -747,29 +750,21 @@ class ViewerSceneRequest(ScenarioRequest):
     with_impact: Optional[bool] = Field(None, description="show the steady state with (or without) impact")
 
 
-def viewer_router(viewer: Viewer, gate: "HeavyGate | None" = None) -> APIRouter:
+def viewer_router(viewer: Viewer, gate: "Gate | None" = None) -> APIRouter:
     """POST /api/viewer/scene (set a page's scenario) and GET /api/viewer/scene/{token}.
 
-    Setting a scene solves its scenario, so it passes the app's heavy-request gate like the other
-    solving routes: when the gate is full it answers 503 with Retry-After instead of queueing the
-    solve. Without a gate (a router built on its own) it gets one of its own, of the default size."""
-    from .api import ApiError, HeavyGate, run_model, scenario_of
-
-    if gate is None:
-        from .settings import Settings
-
-        gate = HeavyGate(Settings.model_fields["heavy_concurrency"].default)
+    Setting a scene needs its operating point (from the service's cache, else solved), so it passes
+    the app's solve gate like the other solving routes: when the gate is full it answers 503 with
+    Retry-After instead of queueing the solve. A router built on its own gets a gate of its own."""
+    gate = gate or Gate(1, "other solves")
     r = APIRouter()
 
     @r.post("/api/viewer/scene")
     def set_scene(req: ViewerSceneRequest) -> dict[str, Any]:
-        scenario, name = scenario_of(req)
-        gate.enter()
-        try:
+        scenario, name = resolve_request(req)
+        with gate.held():
             return run_model(lambda: viewer.set_scenario(req.token, scenario, name, req.exaggeration,
                                                          req.with_impact))
-        finally:
-            gate.leave()
 
     @r.get("/api/viewer/scene/{token}")
     def get_scene(token: str) -> dict[str, Any]:

@@ -57,7 +57,7 @@ def operations(base: str):
     return [result.ok() for result in schema.get_all_operations()]
 
 
-OPERATIONS = ["GET /healthz", "GET /api/presets", "POST /api/solve", "POST /api/window", "POST /api/runup",
+OPERATIONS = ["GET /healthz", "GET /api/presets", "GET /api/schema", "POST /api/solve", "POST /api/window", "POST /api/runup",
               "POST /api/sweep", "POST /api/time", "POST /api/study", "POST /api/springs", "POST /api/scenarios",
               "GET /api/scenarios/{sid}", "GET /api/viewer", "GET /api/report", "POST /api/studies",
               "GET /api/studies/{sid}", "GET /api/studies/{sid}/stream", "POST /api/studies/{sid}/cancel",

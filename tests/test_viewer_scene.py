@@ -16,6 +16,7 @@ from core.si import G_M_S2
 
 import app.viewer  # noqa: F401  (installs its warning filter outside pytest's per-test capture)
 from app import scene3d
+from app.service import compute_operating_point
 from app.scene3d import PANEL_SEGMENTS, SPRING_SEGMENTS_PER_COIL, MachineLayout, build_scene_data
 
 PRESETS = ("paper-calibrated", "paper-printed")
@@ -30,7 +31,7 @@ MATERIAL_NODES = {"/material/particles", "/material/trajectories"}
 
 @pytest.fixture(scope="module", params=PRESETS)
 def scene(request):
-    return build_scene_data(resolve(request.param), request.param)
+    return build_scene_data(compute_operating_point(resolve(request.param)), request.param)
 
 
 CUSTOM = {"arc_radius_m": 3.0, "arc_angle_deg": 30.0, "centroid_radius_m": 3.2, "centroid_angle_deg": 15.0,
@@ -40,8 +41,8 @@ CUSTOM = {"arc_radius_m": 3.0, "arc_angle_deg": 30.0, "centroid_radius_m": 3.2, 
 @pytest.fixture(scope="module", params=PRESETS + ("custom",))
 def any_scene(request):
     if request.param == "custom":
-        return build_scene_data(resolve(None, CUSTOM), "paper-calibrated")
-    return build_scene_data(resolve(request.param), request.param)
+        return build_scene_data(compute_operating_point(resolve(None, CUSTOM)), "paper-calibrated")
+    return build_scene_data(compute_operating_point(resolve(request.param)), request.param)
 
 
 # --- dimensions ---------------------------------------------------------------------
@@ -234,7 +235,7 @@ def test_particles_follow_the_impact_model(scene):
 
 def test_particle_flight_of_the_worked_sample():
     """MODEL.md's worked sample: v0 = 0.811017, θ = 1.15916 at τ = 0 lands after t2(π/6) = 0.189728 s."""
-    L = MachineLayout(build_scene_data(resolve("paper-calibrated"), "paper-calibrated").model.machine)
+    L = MachineLayout(build_scene_data(compute_operating_point(resolve("paper-calibrated")), "paper-calibrated").model.machine)
     alpha = np.array([0.5236])
     v0, theta = np.array([0.811017]), np.array([1.15916])
     t2 = flight_time(alpha, v0, theta)
@@ -587,10 +588,11 @@ def test_scene_route_passes_the_heavy_gate(viewer):
     from fastapi import FastAPI
     from fastapi.testclient import TestClient
 
-    from app.api import ApiError, HeavyGate, error_response
+    from app.errors import ApiError, error_response
+    from app.service import Gate
     from app.viewer import viewer_router
 
-    gate = HeavyGate(1)
+    gate = Gate(1, "other solves")
     api = FastAPI()
     api.include_router(viewer_router(viewer, gate))
     api.add_exception_handler(ApiError, lambda request, exc: error_response(exc))

@@ -1,0 +1,1 @@
+"""HTTP routes grouped by concern; each module builds one APIRouter from the service layer."""

@@ -1,0 +1,87 @@
+"""The operating point and its checks: solve, operating window, run-up, rubber springs."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable
+
+import numpy as np
+from fastapi import APIRouter
+
+from core.checks import RunUpFailed, WindowLimits, operating_window, run_design_checks, run_up
+from core.springs import rubber_spring
+
+from .. import schemas as S
+from ..errors import unprocessable
+from ..serialize import MM_PER_M, PA_PER_MPA, runup_json, solve_body, springs_json, window_json
+from ..service import Service, run_model
+
+ViewerUpdate = Callable[[str, Any, str], dict[str, Any]]
+
+
+def frequency_grid(f_min_hz: float, f_max_hz: float, n: int) -> np.ndarray:
+    if f_max_hz <= f_min_hz:
+        raise unprocessable("f_max_hz", f"must exceed f_min_hz ({f_min_hz:g})")
+    return np.linspace(f_min_hz, f_max_hz, n)
+
+
+def router(service: Service, update_viewer: ViewerUpdate | None = None) -> APIRouter:
+    """`update_viewer(token, operating_point, preset)` shows a solve in a page's 3D scene."""
+    r = APIRouter()
+
+    @r.post("/api/solve", response_model=S.SolveResponse)
+    def solve(req: S.SolveRequest) -> dict[str, Any]:
+        scenario, name = service.resolve(req)
+        point = service.operating_point(scenario)
+        limits = service.check_limits(req.checks)
+        result = point.with_margin(limits.resonance_margin)
+        checks = run_model(lambda: run_design_checks(point.model, limits, result))
+        body = run_model(lambda: solve_body(result, name, checks))
+        if req.viewer_token and update_viewer is not None:
+            body["viewer"] = update_viewer(req.viewer_token, point, name)
+        return body
+
+    @r.post("/api/window")
+    def window(req: S.WindowRequest) -> dict[str, Any]:
+        """Operating window: speeds where the amplitudes with impact meet the limits, away from resonance."""
+        scenario, _ = service.resolve(req)
+        freqs = frequency_grid(req.f_min_hz, req.f_max_hz, req.n_points)
+        if req.main_amplitude_max_mm < req.main_amplitude_min_mm:
+            raise unprocessable("main_amplitude_max_mm", f"must not be below main_amplitude_min_mm "
+                                                         f"({req.main_amplitude_min_mm:g})")
+        limits = WindowLimits(req.main_amplitude_min_mm / MM_PER_M, req.main_amplitude_max_mm / MM_PER_M,
+                              req.relative_amplitude_max_mm / MM_PER_M, req.resonance_margin)
+        model = service.model(scenario)
+        with service.heavy.held():
+            w = run_model(lambda: operating_window(model, 2 * math.pi * freqs, limits))
+        return window_json(req, freqs, w, model.run_modal())
+
+    @r.post("/api/runup")
+    def runup(req: S.RunUpRequest) -> dict[str, Any]:
+        """Run-up or run-down through the resonances (solve_ivp), peaks and transmitted force."""
+        scenario, _ = service.resolve(req)
+        model = service.model(scenario)
+        with service.heavy.held():
+            try:
+                res = run_model(lambda: run_up(model, req.ramp_time_s, req.direction, req.with_impact,
+                                               req.settle_time_s, req.points))
+            except RunUpFailed as exc:  # the integration's budget or failure: the ramp is what to change
+                raise unprocessable("ramp_time_s", f"{exc}; shorten ramp_time_s or settle_time_s") from None
+        return runup_json(res)
+
+    @r.post("/api/springs", response_model=S.SpringsResponse)
+    def springs(req: S.SpringsRequest) -> dict[str, Any]:
+        if req.shore_hs is None and (req.E_MPa is None or req.G_MPa is None):
+            raise unprocessable("E_MPa", "give E_MPa and G_MPa, or shore_hs")
+        return springs_json(spring_of(req))
+
+    return r
+
+
+def spring_of(req: S.SpringsRequest):
+    """The rubber-spring calculator (eqs 1-9) for a request in mm and MPa."""
+    return rubber_spring(req.a_mm / MM_PER_M, req.b_mm / MM_PER_M, req.h_mm / MM_PER_M,
+                         E=None if req.E_MPa is None else req.E_MPa * PA_PER_MPA,
+                         G=None if req.G_MPa is None else req.G_MPa * PA_PER_MPA,
+                         hardness_hs=req.shore_hs, count=req.count)
+

@@ -1,0 +1,54 @@
+"""The dashboard's pages and files: /, share links /s/<id>, Plotly.js from the installed package, /static."""
+
+from __future__ import annotations
+
+import html
+from pathlib import Path
+
+import plotly
+from fastapi import APIRouter, FastAPI
+from fastapi.responses import FileResponse, HTMLResponse, Response
+from fastapi.staticfiles import StaticFiles
+
+from ..store import ScenarioStore
+
+STATIC_DIR = Path(__file__).resolve().parent.parent.parent / "static"
+PLOTLY_JS = Path(plotly.__file__).resolve().parent / "package_data" / "plotly.min.js"
+
+NOT_FOUND_PAGE = """<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>flipflow — link not found</title>
+<link rel="stylesheet" href="/static/css/app.css"></head>
+<body class="notfound"><main><h1>This share link does not exist</h1>
+<p>No scenario is stored under <code>{sid}</code> on this server: the link may be mistyped, or it was made on
+another flipflow server.</p><p><a href="/">Open the dashboard on the default preset</a></p></main></body></html>
+"""
+
+
+def router(store: ScenarioStore) -> APIRouter:
+    r = APIRouter(include_in_schema=False)
+    index = STATIC_DIR / "index.html"
+
+    @r.get("/")
+    def dashboard() -> FileResponse:
+        return FileResponse(index)
+
+    @r.get("/s/{sid}")
+    def shared(sid: str) -> Response:
+        if store.get(sid) is None:
+            return HTMLResponse(NOT_FOUND_PAGE.format(sid=html.escape(sid[:64])), status_code=404)
+        return FileResponse(index)
+
+    @r.get("/favicon.ico")
+    def favicon() -> FileResponse:
+        return FileResponse(STATIC_DIR / "favicon.svg", media_type="image/svg+xml")
+
+    @r.get("/vendor/plotly.min.js")
+    def plotly_js() -> FileResponse:
+        """Plotly.js as shipped inside the installed plotly package (served locally, no CDN)."""
+        return FileResponse(PLOTLY_JS, media_type="text/javascript")
+
+    return r
+
+
+def mount_static(app: FastAPI) -> None:
+    app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")

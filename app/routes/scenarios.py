@@ -1,0 +1,56 @@
+"""Share links: store a scenario with its view state, read it back by its content-addressed id."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter
+
+from .. import schemas as S
+from ..errors import ApiError, unprocessable
+from ..service import Service
+from ..store import SCHEMA_VERSION, ScenarioStore
+
+MAX_VIEW_DEPTH = 32
+
+
+def json_depth(obj: Any, limit: int = MAX_VIEW_DEPTH + 1) -> int:
+    """Nesting depth of a JSON value, counted up to `limit`."""
+    if limit <= 0 or not isinstance(obj, (dict, list)):
+        return 0
+    children = obj.values() if isinstance(obj, dict) else obj
+    return 1 + max((json_depth(c, limit - 1) for c in children), default=0)
+
+
+def migrate(payload: dict[str, Any]) -> dict[str, Any]:
+    """Bring a stored payload to the current schema (version 1 is current)."""
+    version = payload.get("schema_version")
+    if version != SCHEMA_VERSION:
+        raise ApiError(422, f"stored scenario has schema version {version}, this server reads {SCHEMA_VERSION}")
+    return payload
+
+
+def router(service: Service, store: ScenarioStore) -> APIRouter:
+    r = APIRouter()
+
+    @r.post("/api/scenarios", response_model=S.ScenarioSaved)
+    def save_scenario(req: S.ScenarioSave) -> dict[str, str]:
+        scenario, name = service.resolve(req)
+        if json_depth(req.view) > MAX_VIEW_DEPTH:
+            raise unprocessable("view", f"nested deeper than {MAX_VIEW_DEPTH} levels")
+        payload = {"schema_version": SCHEMA_VERSION, "preset": name, "params": scenario.model_dump(),
+                   "title": req.title, "view": req.view}
+        try:
+            sid = store.put(payload)
+        except ValueError as exc:  # e.g. NaN inside the view state
+            raise unprocessable("view", str(exc)) from None
+        return {"id": sid, "url": f"/s/{sid}"}
+
+    @r.get("/api/scenarios/{sid}", response_model=S.StoredScenario)
+    def get_scenario(sid: str) -> dict[str, Any]:
+        payload = store.get(sid)
+        if payload is None:
+            raise ApiError(404, f"no stored scenario with id {sid!r}")
+        return {"id": sid, **migrate(payload)}
+
+    return r

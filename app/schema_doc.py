@@ -1,0 +1,114 @@
+"""GET /api/schema: every scenario field, option, preset, request default and limit, and study metric.
+
+The dashboard builds its sliders, boxes, pickers and validation from this document and the command
+line validates through the same pydantic models, so no bound or default is written twice.
+"""
+
+from __future__ import annotations
+
+import typing
+from typing import Any
+
+import annotated_types as at
+from pydantic import BaseModel
+
+from core.designspace import METRIC_UNITS, METRICS
+from core.fields import FIELDS, GROUPS, OPTIONS
+from core.matrices import DOFS
+from core.scenario import NUMERIC_FIELDS, OPTION_FIELDS, Scenario, default_preset_name, field_range, presets
+
+from . import schemas as S
+
+LOG_DECADES = 100.0  # a positive field spanning more than this ratio gets a log slider
+DOF_LABELS = {"x1": "main frame, along the deck", "y1": "main frame, normal to the deck",
+              "x2": "floating frame relative to the main frame, along the deck",
+              "y2": "floating frame relative to the main frame, normal to the deck", "phi": "rotation of the screen body"}
+
+
+def field_doc(name: str) -> dict[str, Any]:
+    lo, hi = field_range(name)
+    info = FIELDS[name]
+    log = (lo > 0 and hi / lo > LOG_DECADES) or (lo == 0 and hi >= 1e6)
+    return {"name": name, "symbol": info.symbol, "label": info.label, "unit": info.unit, "min": lo, "max": hi,
+            "log": log, "group": info.group, "help": info.help}
+
+
+def option_doc(name: str) -> dict[str, Any]:
+    info = OPTIONS[name]
+    values = list(typing.get_args(Scenario.model_fields[name].annotation))
+    return {"values": values, "default": presets()[default_preset_name()].scenario.model_dump()[name],
+            "label": info.label, "help": info.help, "group": info.group}
+
+
+def _bounds(metadata: list[Any]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for m in metadata:
+        if isinstance(m, at.Ge):
+            out["min"] = m.ge
+        elif isinstance(m, at.Gt):
+            out["min"], out["exclusive_min"] = m.gt, True
+        elif isinstance(m, at.Le):
+            out["max"] = m.le
+        elif isinstance(m, at.Lt):
+            out["max"], out["exclusive_max"] = m.lt, True
+        elif isinstance(m, at.MaxLen):
+            out["max_length"] = m.max_length
+    return out
+
+
+def request_doc(model: type[BaseModel]) -> dict[str, dict[str, Any]]:
+    """{field: {default, min, max, exclusive_min, values, help}} of a request model's own fields."""
+    out = {}
+    for name, f in model.model_fields.items():
+        if name in ("preset", "params") or not f.is_required() and f.default_factory is not None:
+            continue
+        doc: dict[str, Any] = {"default": None if f.is_required() else f.default, **_bounds(f.metadata)}
+        args = typing.get_args(f.annotation)
+        if typing.get_origin(f.annotation) is typing.Literal:
+            doc["values"] = list(args)
+        if f.description:
+            doc["help"] = f.description
+        out[name] = doc
+    return out
+
+
+REQUESTS: dict[str, type[BaseModel]] = {
+    "checks": S.ChecksInput, "sweep": S.SweepRequest, "time": S.TimeRequest, "study": S.StudyRequest,
+    "window": S.WindowRequest, "runup": S.RunUpRequest, "springs": S.SpringsRequest,
+}
+
+
+def limits_doc(max_body_bytes: int, extra: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    api = {"body_bytes": max_body_bytes, "sweep_points": S.MAX_SWEEP_POINTS,
+           "sweep_samples_per_period": list(S.SWEEP_SAMPLES), "time_duration_s": S.MAX_DURATION_S,
+           "time_points": S.MAX_TIME_POINTS, "study_values": S.MAX_STUDY_VALUES, "study_points": S.MAX_STUDY_POINTS,
+           "window_points": S.MAX_WINDOW_POINTS}
+    cli = {"sweep_points": S.CLI_MAX_SWEEP_POINTS, "sweep_samples_per_period": list(S.CLI_SWEEP_SAMPLES)}
+    return {"api": {**api, **extra.get("api", {})}, "cli": {**cli, **extra.get("cli", {})}}
+
+
+def presets_doc() -> dict[str, Any]:
+    return {name: {"title": p.title, "description": p.description, "values": p.scenario.model_dump(),
+                   "provenance": p.provenance} for name, p in presets().items()}
+
+
+def metrics_doc() -> list[dict[str, str]]:
+    return [{"name": m, "unit": METRIC_UNITS[m]} for m in METRICS]
+
+
+def schema_document(max_body_bytes: int, extra_limits: dict[str, dict[str, Any]] | None = None,
+                    extra: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The whole document of GET /api/schema (`extra`: sections other modules own, e.g. figures, kpis)."""
+    return {
+        "fields": [field_doc(n) for n in NUMERIC_FIELDS],
+        "groups": [{"id": gid, "title": title} for gid, title in GROUPS],
+        "options": {n: option_doc(n) for n in OPTION_FIELDS},
+        "presets": presets_doc(),
+        "default_preset": default_preset_name(),
+        "dofs": [{"name": d, "label": f"{d} {DOF_LABELS[d]}", "si_unit": "rad" if d == "phi" else "m",
+                  "unit": "rad" if d == "phi" else "mm"} for d in DOFS],
+        "requests": {k: request_doc(m) for k, m in REQUESTS.items()},
+        "limits": limits_doc(max_body_bytes, extra_limits or {}),
+        "metrics": metrics_doc(),
+        **(extra or {}),
+    }

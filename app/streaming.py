@@ -1,0 +1,69 @@
+"""NDJSON streaming in one place: a held slot of a limited resource, released exactly once."""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from typing import Any, Callable, Iterator
+
+from fastapi.responses import StreamingResponse
+
+NDJSON = "application/x-ndjson"
+STREAM_TIMEOUT_S = 120.0  # a stream that computes longer than this stops with an error line
+
+
+class Slot:
+    """One held place of a limited resource (the heavy gate, the study streams), released exactly once."""
+
+    def __init__(self, release: Callable[[], None]):
+        self._release, self._held, self._lock = release, True, threading.Lock()
+
+    def release(self) -> None:
+        with self._lock:
+            if self._held:
+                self._held = False
+                self._release()
+
+
+class SlotStreamingResponse(StreamingResponse):
+    """A stream that gives its slot back when the response ends, also on a client disconnect
+    (the body generator itself may only be closed later by the garbage collector)."""
+
+    def __init__(self, content: Any, slot: Slot, **kw: Any):
+        super().__init__(content, media_type=NDJSON, **kw)
+        self.slot = slot
+
+    async def __call__(self, scope: Any, receive: Any, send: Any) -> None:
+        try:
+            await super().__call__(scope, receive, send)
+        finally:
+            self.slot.release()
+
+
+def line(obj: dict[str, Any]) -> bytes:
+    return (json.dumps(obj, allow_nan=False) + "\n").encode()
+
+
+def ndjson_stream(first: dict[str, Any], rest: Iterator[dict[str, Any]], slot: Slot,
+                  errors: tuple[type[BaseException], ...], timeout_s: float = STREAM_TIMEOUT_S) -> StreamingResponse:
+    """Stream `first` (already computed, so errors before it are proper 4xx) then `rest`, line by line.
+
+    The computation advances only as the client reads, so a client that disconnects stops it; a model
+    error or the time limit ends the stream with an {"error"} line."""
+
+    def lines() -> Iterator[bytes]:
+        deadline = time.monotonic() + timeout_s
+        try:
+            yield line(first)
+            for item in rest:
+                yield line(item)
+                if time.monotonic() > deadline:
+                    yield line({"error": f"stopped after {timeout_s:g} s"})
+                    return
+        except errors as exc:
+            yield line({"error": str(exc)})
+        finally:
+            slot.release()
+
+    return SlotStreamingResponse(lines(), slot)
