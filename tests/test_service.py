@@ -1,0 +1,126 @@
+"""The service layer against the real server: one schema for every client, metrics, the result cache."""
+
+from __future__ import annotations
+
+import re
+
+import httpx
+import pytest
+
+from app import schemas as S
+from app.designspace import LIMITS as STUDY_LIMITS
+from core.designspace import METRIC_UNITS, METRICS
+from core.fields import FIELDS
+from core.scenario import NUMERIC_FIELDS, OPTION_FIELDS, field_range, presets
+
+from .servers import RunningServer
+
+VIEWER_ENV = {"FLIPFLOW_VIEWER_ENABLED": "true", "FLIPFLOW_VIEWER_PORT": "0"}
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    srv = RunningServer(tmp_path_factory.mktemp("service-data"), VIEWER_ENV).start()
+    yield srv
+    srv.stop()
+
+
+@pytest.fixture()
+def client(server):
+    with httpx.Client(base_url=server.base, timeout=60) as c:
+        yield c
+
+
+def metric(client: httpx.Client, name: str) -> float:
+    """The value of an unlabelled counter (or the sum over its labels) in GET /metrics."""
+    text = client.get("/metrics").text
+    values = [float(m.group(1)) for m in re.finditer(rf"^{name}(?:{{[^}}]*}})? (\S+)$", text, re.M)]
+    assert values, f"{name} missing from /metrics"
+    return sum(values)
+
+
+def test_schema_serves_every_field_with_its_range_unit_and_help(client):
+    doc = client.get("/api/schema").json()
+    by_name = {f["name"]: f for f in doc["fields"]}
+    assert set(by_name) == set(NUMERIC_FIELDS)
+    for name, f in by_name.items():
+        assert (f["min"], f["max"]) == field_range(name)
+        assert f["unit"] == FIELDS[name].unit and len(f["help"]) > 20 and f["group"] in {g["id"] for g in doc["groups"]}
+    assert by_name["k2y_N_per_m"]["log"] and by_name["c1x_N_s_per_m"]["log"] and not by_name["speed_rpm"]["log"]
+    assert set(doc["options"]) == set(OPTION_FIELDS)
+    assert doc["options"]["excitation"]["values"] == ["unbalance", "constant_force"]
+    assert doc["presets"]["paper-printed"]["values"] == presets()["paper-printed"].scenario.model_dump()
+    assert doc["presets"]["paper-calibrated"]["provenance"]["speed_rpm"] == "paper"
+
+
+def test_schema_limits_defaults_and_metrics_come_from_the_models(client):
+    doc = client.get("/api/schema").json()
+    api, cli = doc["limits"]["api"], doc["limits"]["cli"]
+    assert api["sweep_points"] == S.MAX_SWEEP_POINTS == S.SweepRequest.model_json_schema()["properties"]["n_points"]["maximum"]
+    assert api["time_points"] == S.MAX_TIME_POINTS and api["body_bytes"] == 256 * 1024
+    assert api["study_samples"] == STUDY_LIMITS["study_samples"]
+    assert cli["sweep_points"] == 2000 and 4096 in cli["sweep_samples_per_period"]
+    sweep = doc["requests"]["sweep"]
+    assert sweep["n_points"] == {"default": 200, "min": 2, "max": S.MAX_SWEEP_POINTS}
+    assert sweep["samples_per_period"]["values"] == [512, 1024, 2048]
+    assert doc["requests"]["time"]["duration_s"]["exclusive_min"] is True
+    assert doc["requests"]["checks"]["rubber_height_m"]["default"] == 0.04
+    assert [m["name"] for m in doc["metrics"]] == list(METRICS)
+    assert all(m["unit"] == METRIC_UNITS[m["name"]] for m in doc["metrics"])
+    assert [d["unit"] for d in doc["dofs"]] == ["mm", "mm", "mm", "mm", "rad"]
+
+
+def test_metrics_are_prometheus_text_with_the_request_counters(client):
+    client.get("/healthz")
+    r = client.get("/metrics")
+    assert r.status_code == 200 and r.headers["content-type"].startswith("text/plain")
+    assert re.search(r'^flipflow_requests_total\{method="GET",route="/healthz",status="200"\} [1-9]', r.text, re.M)
+    assert "flipflow_request_seconds_bucket{" in r.text
+    for name in ("flipflow_cache_hits_total", "flipflow_cache_misses_total", "flipflow_operating_point_solves_total"):
+        assert re.search(rf"^{name} ", r.text, re.M), name
+
+
+def test_an_operating_point_is_computed_once_for_solve_time_and_repeats(client):
+    body = {"params": {"material_mass_kg": 6543.0}}
+    before = metric(client, "flipflow_operating_point_solves_total")
+    hits = metric(client, "flipflow_cache_hits_total")
+    first = client.post("/api/solve", json=body)
+    assert first.status_code == 200
+    assert metric(client, "flipflow_operating_point_solves_total") == before + 1
+    again = client.post("/api/solve", json={**body, "checks": {"resonance_margin": 0.05}})
+    assert again.status_code == 200 and again.json()["with_impact"] == first.json()["with_impact"]
+    with client.stream("POST", "/api/time", json={**body, "duration_s": 0.5}) as r:
+        assert r.status_code == 200 and sum(1 for _ in r.iter_lines()) >= 3
+    assert metric(client, "flipflow_operating_point_solves_total") == before + 1
+    assert metric(client, "flipflow_cache_hits_total") >= hits + 2
+    # the margin changes the warnings, not the steady state
+    assert len(again.json()["warnings"]) < len(first.json()["warnings"])
+
+
+def test_a_solve_with_a_viewer_token_updates_that_page_scene_from_the_same_result(client):
+    token = client.get("/api/viewer").json()["token"]
+    before = metric(client, "flipflow_operating_point_solves_total")
+    r = client.post("/api/solve", json={"params": {"speed_rpm": 777.0}, "viewer_token": token})
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert body["viewer"]["token"] == token and body["viewer"]["revision"] >= 1
+    assert metric(client, "flipflow_operating_point_solves_total") == before + 1
+    scene = client.get(f"/api/viewer/scene/{token}").json()
+    assert scene["summary"]["speed_rpm"] == 777.0
+    # the 3D summary shows the API's numbers, to the last digit
+    for case in ("with_impact", "without_impact"):
+        for dof in ("x1", "y1", "x2", "y2"):
+            assert scene["summary"]["amplitude"][case][f"{dof}_mm"] == body[case][dof]["amplitude_mm"]
+        assert scene["summary"]["amplitude"][case]["phi_rad"] == body[case]["phi"]["amplitude_rad"]
+
+
+def test_a_bad_viewer_token_is_refused_naming_the_field(client):
+    r = client.post("/api/solve", json={"viewer_token": "no"})
+    assert r.status_code == 422 and r.json()["detail"][0]["field"] == "viewer_token"
+
+
+def test_an_unknown_share_link_answers_an_html_page_that_says_so(client):
+    r = client.get("/s/0123456789abcdef0123")
+    assert r.status_code == 404 and r.headers["content-type"].startswith("text/html")
+    assert "does not exist" in r.text and 'href="/"' in r.text
+    assert client.get("/api/scenarios/0123456789abcdef0123").json()["message"].startswith("no stored scenario")
