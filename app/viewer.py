@@ -46,7 +46,8 @@ from . import scene3d
 from .errors import ApiError
 from .schemas import ScenarioRequest
 from .service import Gate, OperatingPoint, compute_operating_point, resolve_request, run_model
-from .scene3d import NodeSpec, Particles, SceneData, Track, build_scene_data
+from .scene3d import NodeSpec
+from .scene_motion import Particles, SceneData, Track, build_scene_data
 
 
 log = logging.getLogger("flipflow.viewer")

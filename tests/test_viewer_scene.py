@@ -17,7 +17,8 @@ from core.si import G_M_S2
 import app.viewer  # noqa: F401  (installs its warning filter outside pytest's per-test capture)
 from app import scene3d
 from app.service import compute_operating_point
-from app.scene3d import PANEL_SEGMENTS, SPRING_SEGMENTS_PER_COIL, MachineLayout, build_scene_data
+from app.scene3d import PANEL_SEGMENTS, SPRING_SEGMENTS_PER_COIL, MachineLayout
+from app.scene_motion import Particles, build_scene_data
 
 PRESETS = ("paper-calibrated", "paper-printed")
 
@@ -240,7 +241,7 @@ def test_particle_flight_of_the_worked_sample():
     v0, theta = np.array([0.811017]), np.array([1.15916])
     t2 = flight_time(alpha, v0, theta)
     assert t2[0] == pytest.approx(0.189728, abs=2e-6)
-    p = scene3d.Particles(alpha, np.zeros(1), np.zeros(1), np.zeros(1), v0, theta, t2, L.deck_point(alpha),
+    p = Particles(alpha, np.zeros(1), np.zeros(1), np.zeros(1), v0, theta, t2, L.deck_point(alpha),
                           np.zeros((1, 2)), np.ones(1), 1.0, 1)
     end = p.position_2d(t2)
     assert np.dot(end[0] - L.deck_point(alpha)[0], L.deck_normal(alpha)[0]) == pytest.approx(0.0, abs=1e-12)
