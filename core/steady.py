@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import root
 
 from .harmonic import FrequencyResponse, ModelNotFinite, direct_response
 from .impact import ImpactForces, ImpactInputs, impact_forces
@@ -237,8 +238,6 @@ class SteadyStateSolver:
         return self._root_solve(omega, B_start, psi_start, t0)
 
     def _root_solve(self, omega: float, B: float, psi: float, t0: float):
-        from scipy.optimize import root
-
         def residual(p: np.ndarray) -> np.ndarray:
             Bp, psip = float(np.hypot(*p)), float(np.arctan2(p[1], p[0]))
             Bn, psin = self._phase_map(omega, Bp, psip, t0)
