@@ -26,30 +26,39 @@ def router(metrics: Metrics, schema: Callable[[], dict[str, Any]],
     async def prometheus_metrics() -> Response:
         return Response(metrics.render(), media_type=metrics.content_type)
 
+    document = schema()  # built once: it changes only with the code
+
     @r.get("/api/schema")
-    def api_schema() -> dict[str, Any]:
+    async def api_schema() -> dict[str, Any]:
         """Every scenario field, option, preset, request default and limit, study metric and figure."""
-        return schema()
+        return document
+
+    presets_body = presets_document()
 
     @r.get("/api/presets", response_model=S.PresetsResponse)
-    def list_presets() -> dict[str, Any]:
-        fields = {}
-        for name, f in Scenario.model_fields.items():
-            info: dict[str, Any] = {"description": f.description}
-            if name in NUMERIC_FIELDS:
-                info["min"], info["max"] = field_range(name)
-            else:
-                info["choices"] = list(f.annotation.__args__)
-            fields[name] = info
-        return {
-            "default": default_preset_name(),
-            "presets": [{"name": p.name, "title": p.title, "description": p.description,
-                         "params": p.scenario.model_dump(), "provenance": p.provenance} for p in presets().values()],
-            "fields": fields,
-        }
+    async def list_presets() -> dict[str, Any]:
+        return presets_body
 
     @r.get("/api/viewer")
     def viewer() -> dict[str, Any]:
         return viewer_info()
 
     return r
+
+
+def presets_document() -> dict[str, Any]:
+    """GET /api/presets: the presets with values and provenance, and every field's range or choices."""
+    fields = {}
+    for name, f in Scenario.model_fields.items():
+        info: dict[str, Any] = {"description": f.description}
+        if name in NUMERIC_FIELDS:
+            info["min"], info["max"] = field_range(name)
+        else:
+            info["choices"] = list(f.annotation.__args__)
+        fields[name] = info
+    return {
+        "default": default_preset_name(),
+        "presets": [{"name": p.name, "title": p.title, "description": p.description,
+                     "params": p.scenario.model_dump(), "provenance": p.provenance} for p in presets().values()],
+        "fields": fields,
+    }
