@@ -124,3 +124,11 @@ def test_an_unknown_share_link_answers_an_html_page_that_says_so(client):
     assert r.status_code == 404 and r.headers["content-type"].startswith("text/html")
     assert "does not exist" in r.text and 'href="/"' in r.text
     assert client.get("/api/scenarios/0123456789abcdef0123").json()["message"].startswith("no stored scenario")
+
+
+def test_the_model_assumptions_are_a_page_of_the_dashboard(client):
+    r = client.get("/model")
+    assert r.status_code == 200 and r.headers["content-type"].startswith("text/html")
+    assert "<h1>The model and its assumptions</h1>" in r.text
+    assert "same machine at another speed" in r.text and "Arc quadrature" in r.text
+    assert "MODEL.md" not in r.text

@@ -6,6 +6,7 @@ import html
 from pathlib import Path
 
 import plotly
+from markdown_it import MarkdownIt
 from fastapi import APIRouter, FastAPI
 from fastapi.responses import FileResponse, HTMLResponse, Response
 from fastapi.staticfiles import StaticFiles
@@ -24,6 +25,19 @@ another flipflow server.</p><p><a href="/">Open the dashboard on the default pre
 """
 
 
+DOC_PAGE = """<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>flipflow — {title}</title>
+<link rel="stylesheet" href="/static/css/app.css"></head>
+<body class="doc"><main><p><a href="/">← back to the dashboard</a></p>{body}</main></body></html>
+"""
+
+
+def doc_page(name: str, title: str) -> str:
+    """One of the project's own documents (static/docs/NAME.md) as an HTML page."""
+    text = (STATIC_DIR / "docs" / f"{name}.md").read_text(encoding="utf-8")
+    return DOC_PAGE.format(title=html.escape(title), body=MarkdownIt("commonmark").enable("table").render(text))
+
+
 def router(store: ScenarioStore) -> APIRouter:
     r = APIRouter(include_in_schema=False)
     index = STATIC_DIR / "index.html"
@@ -37,6 +51,13 @@ def router(store: ScenarioStore) -> APIRouter:
         if store.get(sid) is None:
             return HTMLResponse(NOT_FOUND_PAGE.format(sid=html.escape(sid[:64])), status_code=404)
         return FileResponse(index)
+
+    model_page = doc_page("model", "the model and its assumptions")
+
+    @r.get("/model")
+    def model_assumptions() -> HTMLResponse:
+        """The model's readings of the paper and every assumption beyond it (static/docs/model.md)."""
+        return HTMLResponse(model_page)
 
     @r.get("/favicon.ico")
     def favicon() -> FileResponse:
