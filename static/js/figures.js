@@ -1,0 +1,207 @@
+// One definition per figure: Plotly {data, layout} from a figure spec of the server (GET /api/figures,
+// or GET /api/schema "figures"), the API's JSON and the page's unit choices. The spec format is
+// documented in app/figures.py; its Python builder (figure_dict) takes the same steps in the same order,
+// so the report page, the dashboard and the PNG export draw the same figure.
+//
+//   import { buildFigure, specById } from '/static/js/figures.js';
+//   const fig = buildFigure(spec, sources, units, options);   // -> {data, layout}
+//   Plotly.react(div, fig.data, fig.layout, config);
+//
+// spec     one figure spec (an element of the served list; specById(list, 'fig10') picks one)
+// sources  {impact?, steady?, transient?, sweep?, study?} in the API's shapes and units (mm, rad, N, N·m, s, Hz):
+//          impact = POST /api/solve "period" ({t_s, Fx_N, Fy_N, M1_N_m}); steady = the same "period"
+//          ({t_s, with_impact: {x1_mm, ..., phi_rad}, without_impact}); transient = /api/time's transient
+//          lines concatenated; sweep = {f_hz, with_impact, without_impact, natural_frequencies_hz,
+//          operating_frequency_hz}; study = {members: [{value, sweep}], baseline?: {value, sweep}, label?, unit?,
+//          operating_frequency_hz?}. A series is an array on the source's abscissa or {x: [...], y: [...]}.
+//          A trace whose data is missing is left out.
+// units    {len: 'mm'|'um', freq: 'Hz'|'rpm', amp: '0pk'|'pp', time: 's'|'ms'}; a units.js Units object works.
+// options  {compare: case A's sources (drawn first, grey, "A · " names), title: true|false (default true),
+//          xRange: [lo, hi] in s or Hz for the time/frequency axes, revision: Plotly uirevision}
+
+export const DEFAULT_UNITS = { len: 'mm', freq: 'Hz', amp: '0pk', time: 's' };
+const ABSCISSA = { time: 't_s', frequency: 'f_hz' };
+
+/** the spec with this id in a served list (an Error naming the known ids otherwise) */
+export function specById(specs, id) {
+  const spec = specs.find((s) => s.id === id);
+  if (!spec) throw new Error(`no figure ${id}; known: ${specs.map((s) => s.id).join(', ')}`);
+  return spec;
+}
+
+/** [factor from the API's unit, display unit] of an axis under the unit choices */
+export function unitOf(axis, units) {
+  const q = axis.quantity;
+  if (q === 'time') return units.time === 'ms' ? [1000, 'ms'] : [1, 's'];
+  if (q === 'frequency') return units.freq === 'rpm' ? [60, 'rpm'] : [1, 'Hz'];
+  if (q === 'force' || q === 'moment') return [1e-3, q === 'force' ? 'kN' : 'kN·m'];
+  let [factor, unit] = axis.dof === 'phi' ? [1, 'rad'] : (units.len === 'um' ? [1000, 'µm'] : [1, 'mm']);
+  if (q === 'amplitude' && units.amp === 'pp') factor *= 2;
+  return [factor, unit];
+}
+
+export function axisTitle(axis, units) {
+  const [, unit] = unitOf(axis, units);
+  const amp = axis.quantity === 'amplitude' ? ` amplitude ${units.amp === 'pp' ? 'p-p' : '0-pk'}` : '';
+  return `${axis.label}${amp} [${unit}]`;
+}
+
+/** 6 significant digits (Python: format_value) */
+export const formatValue = (v) => String(Number(Number(v).toPrecision(6)));
+
+function memberLabel(spec, source, value) {
+  const study = spec.study || {};
+  const label = 'label' in source ? source.label : ('label' in study ? study.label : 'value');
+  const unit = 'unit' in source ? source.unit : ('unit' in study ? study.unit : '');
+  return `${label} = ${formatValue(value)}${unit ? ` ${unit}` : ''}`;
+}
+
+/** [object holding the series, study member value] for each line the trace draws */
+function frames(source, trace) {
+  if (!source) return [];
+  if (trace.members === 'each') return (source.members || []).filter((m) => m.sweep).map((m) => [m.sweep, m.value]);
+  if (trace.members === 'baseline') {
+    const base = source.baseline;
+    return base && base.sweep ? [[base.sweep, base.value]] : [];
+  }
+  return [[source, null]];
+}
+
+function series(frame, kase, key) {
+  const holder = kase ? frame[kase] : frame;
+  return holder && holder[key] !== undefined ? holder[key] : null;
+}
+
+function summed(parts) {
+  let out = Array.from(parts[0]);
+  for (const part of parts.slice(1)) out = out.map((a, i) => a + part[i]);
+  return out;
+}
+
+function xyOf(frame, trace, abscissa) {
+  const ys = trace.y.map((k) => series(frame, trace.case, k));
+  if (ys.some((y) => y === null)) return null;
+  if (trace.x) {
+    const xs = trace.x.map((k) => series(frame, trace.case, k));
+    return xs.some((x) => x === null) ? null : [summed(xs), summed(ys)];
+  }
+  if (!Array.isArray(ys[0])) return [Array.from(ys[0].x), Array.from(ys[0].y)];
+  const x = abscissa ? frame[abscissa] : undefined;
+  return x === undefined || x === null ? null : [Array.from(x), summed(ys)];
+}
+
+const scaled = (values, factor) => (factor === 1 ? Array.from(values) : values.map((v) => v * factor));
+const unitInterval = (v) => Math.min(1, Math.max(0, Math.round(v * 1e6) / 1e6));
+const axisSuffix = (i) => (i === 0 ? '' : String(i + 1));
+
+/** [x domain, y domain] of panel `index` (row-major) in the figure's grid */
+export function panelDomains(grid, index) {
+  const rows = grid.rows, cols = grid.columns;
+  const row = Math.floor(index / cols), col = index % cols;
+  const widths = grid.column_widths || Array(cols).fill(1);
+  const total = widths.reduce((s, w) => s + w, 0);
+  const usableW = 1 - grid.horizontal_gap * (cols - 1);
+  const x0 = widths.slice(0, col).reduce((s, w) => s + w, 0) / total * usableW + col * grid.horizontal_gap;
+  const height = (1 - grid.vertical_gap * (rows - 1)) / rows;
+  const y1 = 1 - row * (height + grid.vertical_gap);
+  return [[unitInterval(x0), unitInterval(x0 + widths[col] / total * usableW)], [unitInterval(y1 - height), unitInterval(y1)]];
+}
+
+function lineStyle(trace, member, compare) {
+  if (compare) return { ...trace.compare_style };
+  if (trace.palette) return { ...trace.style, color: trace.palette[member % trace.palette.length] };
+  return { ...trace.style };
+}
+
+/** the Plotly traces of one panel (case A's when `compare`: named "A · ...", uid "A-...") */
+function traceDicts(spec, pIndex, panel, sources, units, compare) {
+  const [fx] = unitOf(panel.x, units);
+  const [fy] = unitOf(panel.y, units);
+  const a = axisSuffix(pIndex);
+  const metaX = axisTitle(panel.x, units), metaY = axisTitle(panel.y, units);
+  const out = [];
+  panel.traces.forEach((trace, tIndex) => {
+    const source = sources[trace.source];
+    frames(source, trace).forEach(([frame, value], k) => {
+      const xy = xyOf(frame, trace, ABSCISSA[panel.x.quantity]);
+      if (!xy) return;
+      let name = value === null ? trace.name : trace.name.replace('{member}', memberLabel(spec, source, value));
+      let uid = `${spec.id}-${pIndex}-${tIndex}` + (trace.members === 'each' ? `-${k}` : '');
+      if (compare) { name = `A · ${name}`; uid = `A-${uid}`; }
+      out.push({ type: 'scatter', mode: 'lines', x: scaled(xy[0], fx), y: scaled(xy[1], fy),
+        name, legendgroup: name, line: lineStyle(trace, k, compare),
+        xaxis: `x${a}`, yaxis: `y${a}`, uid,
+        meta: { x: metaX, y: metaY, series: name }, hovertemplate: '%{y:.5g}' });
+    });
+  });
+  return out;
+}
+
+/** vertical lines (shapes) and their labels (annotations) at the natural frequencies / operating speed */
+function markers(spec, pIndex, panel, sources, units) {
+  if (!panel.markers.length || !panel.traces.length) return [[], []];
+  const source = sources[panel.traces[0].source] || {};
+  const [fx] = unitOf(panel.x, units);
+  const a = axisSuffix(pIndex);
+  const lines = [];
+  if (panel.markers.includes('natural_frequencies')) {
+    (source.natural_frequencies_hz || []).forEach((f, k) => lines.push(['natural_frequencies', f, `f${k + 1}`]));
+  }
+  if (panel.markers.includes('operating_speed') && source.operating_frequency_hz !== undefined && source.operating_frequency_hz !== null) {
+    lines.push(['operating_speed', source.operating_frequency_hz, 'n']);
+  }
+  const shapes = [], notes = [];
+  for (const [kind, fHz, text] of lines) {
+    const style = spec.marker_styles[kind];
+    const x = fHz * fx;
+    shapes.push({ type: 'line', xref: `x${a}`, yref: `y${a} domain`, x0: x, x1: x, y0: 0, y1: 1, line: { ...style } });
+    notes.push({ text, xref: `x${a}`, yref: `y${a} domain`, x, y: 1, yanchor: 'bottom',
+      showarrow: false, font: { size: 9, color: style.color } });
+  }
+  return [shapes, notes];
+}
+
+/** Plotly {data, layout} of `spec` from API-shaped `sources` (see the header for the arguments) */
+export function buildFigure(spec, sources, units = DEFAULT_UNITS, options = {}) {
+  const u = { ...DEFAULT_UNITS };
+  for (const k of Object.keys(DEFAULT_UNITS)) if (units && units[k] !== undefined) u[k] = units[k];
+  const { compare = null, title = true, xRange = null, revision = null } = options;
+  const layout = { ...spec.layout, height: spec.size.height, annotations: [], shapes: [] };
+  layout.margin = { ...spec.layout.margin };
+  if (title) {
+    const number = spec.paper_figure ? `Fig. ${spec.paper_figure} — ` : '';
+    layout.title = { text: number + spec.title, x: 0.01, xanchor: 'left' };
+    layout.margin.t = spec.title_margin_top;
+  }
+  if (revision !== null) layout.uirevision = revision;
+  let data = [];
+  spec.panels.forEach((panel, i) => {
+    if (compare) data = data.concat(traceDicts(spec, i, panel, compare, u, true));
+    data = data.concat(traceDicts(spec, i, panel, sources || {}, u, false));
+    const a = axisSuffix(i);
+    const [xDom, yDom] = panelDomains(spec.grid, i);
+    const xAxis = { ...spec.axis, domain: xDom, anchor: `y${a}`, title: { text: axisTitle(panel.x, u) } };
+    const yAxis = { ...spec.axis, domain: yDom, anchor: `x${a}`, title: { text: axisTitle(panel.y, u) } };
+    if (xRange && panel.x.quantity in ABSCISSA) {
+      const [fx] = unitOf(panel.x, u);
+      xAxis.range = [xRange[0] * fx, xRange[1] * fx];
+    }
+    if (panel.log_y) Object.assign(yAxis, { type: 'log', exponentformat: 'power', dtick: 1 });
+    if (panel.equal_aspect) Object.assign(yAxis, { scaleanchor: `x${a}`, scaleratio: 1 });
+    layout[`xaxis${a}`] = xAxis;
+    layout[`yaxis${a}`] = yAxis;
+    if (panel.title) {
+      layout.annotations.push({ text: panel.title, xref: `x${a} domain`, yref: `y${a} domain`,
+        x: 0.5, y: 1, xanchor: 'center', yanchor: 'bottom', showarrow: false, font: { size: 11 } });
+    }
+    const [shapes, notes] = markers(spec, i, panel, sources || {}, u);
+    layout.shapes.push(...shapes);
+    layout.annotations.push(...notes);
+  });
+  const seen = new Set();
+  for (const trace of data) {
+    trace.showlegend = !seen.has(trace.name);
+    seen.add(trace.name);
+  }
+  return { data, layout };
+}
