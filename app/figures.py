@@ -132,7 +132,7 @@ def _from_rest_panels(dof: str) -> list[dict]:
 
 def _time_figure(fig_id: str, paper: int, title: str, caption: str, dofs: tuple[str, ...]) -> dict[str, Any]:
     panels = [p for dof in dofs for p in _from_rest_panels(dof)]
-    return _spec(fig_id, paper, title, caption, _grid(len(dofs), 3, [2, 2, 1.2], 0.06, 0.22), panels,
+    return _spec(fig_id, paper, title, caption, _grid(len(dofs), 3, [2, 2, 1.2], 0.06, 0.16), panels,
                  300 + 260 * len(dofs))
 
 

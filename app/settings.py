@@ -27,6 +27,7 @@ class Settings(BaseSettings):
     max_body_bytes: int = Field(256 * 1024, ge=1024)
     heavy_concurrency: int = Field(4, ge=1, le=64)  # concurrent sweeps/studies/time responses
     request_timeout_s: float = Field(120.0, gt=0)
+    chromium_path: Path = Path("/usr/bin/chromium")  # renders `flipflow paper --figures` PNGs (kaleido)
 
     @property
     def database_path(self) -> Path:

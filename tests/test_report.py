@@ -16,7 +16,8 @@ from pathlib import Path
 
 import pytest
 
-from app import report as R
+from app import report_build, report_cli, report_figures, report_output, report_reproduction
+from app.routes import report as report_route
 from core.scenario import paper_figures
 
 from .core_support import reference
@@ -183,7 +184,7 @@ FIGURE_IDS = [f["quantity"] for f in paper_figures()]
 @pytest.fixture(scope="module")
 def report():
     t0 = time.perf_counter()
-    body = R.build_report()
+    body = report_build.build_report()
     body["_elapsed_s"] = time.perf_counter() - t0
     return body
 
@@ -198,24 +199,24 @@ def rows(report):
 
 @pytest.mark.parametrize("quantity", FIGURE_IDS, ids=FIGURE_IDS)
 def test_every_figure_is_mapped_exactly_once(quantity):
-    fm, m = R.mapping_for(quantity)  # raises UnmappedFigure on zero or several matches
+    fm, m = report_reproduction.mapping_for(quantity)  # raises UnmappedFigure on zero or several matches
     assert re.fullmatch(fm.pattern, quantity)
 
 
 def test_every_pattern_is_used():
-    used = {R.mapping_for(q)[0].pattern for q in FIGURE_IDS}
-    unused = [fm.pattern for fm in R.FIGURE_MAP if fm.pattern not in used]
+    used = {report_reproduction.mapping_for(q)[0].pattern for q in FIGURE_IDS}
+    unused = [fm.pattern for fm in report_reproduction.FIGURE_MAP if fm.pattern not in used]
     assert not unused, f"patterns of FIGURE_MAP that match no paper figure: {unused}"
 
 
 def test_an_unknown_quantity_is_refused():
-    with pytest.raises(R.UnmappedFigure):
-        R.mapping_for("x3 amplitude of something new")
+    with pytest.raises(report_reproduction.UnmappedFigure):
+        report_reproduction.mapping_for("x3 amplitude of something new")
 
 
 def test_every_unit_has_a_tolerance():
     units = {f["unit"] for f in paper_figures()}
-    assert units <= set(R.TOLERANCES), units - set(R.TOLERANCES)
+    assert units <= set(report_reproduction.TOLERANCES), units - set(report_reproduction.TOLERANCES)
 
 
 def test_golden_covers_every_figure():
@@ -246,7 +247,7 @@ def test_verdict_agrees_with_consistent_with_model(rows, quantity):
     row = rows[quantity]
     for preset in PRESETS:
         r = row["results"][preset]
-        assert r["verdict"] in R.VERDICTS
+        assert r["verdict"] in report_reproduction.VERDICTS
         if not row["consistent_with_model"]:
             assert r["verdict"] == CONTRA
         else:
@@ -271,7 +272,7 @@ def test_not_reproduced_says_how_far(rows):
 def test_summary_counts(report):
     for preset, counts in SUMMARY.items():
         got = report["summary"][preset]
-        assert tuple(got[v] for v in R.VERDICTS) == counts, (preset, got)
+        assert tuple(got[v] for v in report_reproduction.VERDICTS) == counts, (preset, got)
         assert sum(got.values()) == len(FIGURE_IDS)
 
 
@@ -349,7 +350,7 @@ def test_report_figures_data(report):
     for case in ("with", "without"):
         for dof in ("x1", "y1", "x2", "y2", "phi"):
             tr = f["transient"][case][dof]
-            assert len(tr["t_s"]) == len(tr["value"]) <= 2 * R.WEB_TRANSIENT_BUCKETS
+            assert len(tr["t_s"]) == len(tr["value"]) <= 2 * report_figures.WEB_TRANSIENT_BUCKETS
             assert tr["t_s"] == sorted(tr["t_s"])
             assert tr["value"][0] == 0.0  # from rest
     for study in ("material_mass", "binding_coefficient", "material_acceleration"):
@@ -365,8 +366,8 @@ def test_report_figures_data(report):
 
 
 def test_text_outputs_name_every_figure(report):
-    table = R.report_table(report)
-    md = R.report_markdown(report)
+    table = report_output.report_table(report)
+    md = report_output.report_markdown(report)
     for q in FIGURE_IDS:
         assert q.replace("|", "\\|") in md
         assert q[:51] in table
@@ -384,7 +385,7 @@ def web():
     from fastapi.testclient import TestClient
 
     app = FastAPI()
-    app.include_router(R.report_router())
+    app.include_router(report_route.report_router())
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
     with TestClient(app) as client:
         yield client
@@ -399,13 +400,11 @@ def test_api_report_answers_and_is_cached(web, report):
     body = json.loads(r.text, parse_constant=refuse)
     assert body["summary"] == report["summary"]
     assert [row["quantity"] for row in body["table"]] == FIGURE_IDS
-    import app.report as report_module
-
-    cached = report_module._REPORT_BYTES
+    cached = report_route._REPORT_BYTES
     assert cached is not None and cached == r.content, "the first request filled the cache"
     again = web.get("/api/report")
     assert again.content == r.content
-    assert report_module._REPORT_BYTES is cached, "the second request was not served from the cache"
+    assert report_route._REPORT_BYTES is cached, "the second request was not served from the cache"
 
 
 def test_report_page_and_assets(web):
@@ -434,17 +433,17 @@ def test_report_page_and_assets(web):
 def _paper_args(argv):
     parser = argparse.ArgumentParser(prog="flipflow")
     sub = parser.add_subparsers(dest="command", required=True)
-    R.add_paper_command(sub)
+    report_cli.add_paper_command(sub)
     return parser.parse_args(["paper", *argv])
 
 
 def test_paper_command_writes_the_figures(tmp_path, capsys, monkeypatch, report):
-    monkeypatch.setattr(R, "build_report", lambda: report)
+    monkeypatch.setattr(report_build, "build_report", lambda: report)
     args = _paper_args(["--figures", str(tmp_path / "figs")])
     assert args.func(args) == 0
     out = capsys.readouterr()
     files = sorted(p.name for p in (tmp_path / "figs").iterdir())
-    assert files == sorted(R.FIGURE_FILES.values())
+    assert files == sorted(report_figures.FIGURE_FILES.values())
     for name in files:
         data = (tmp_path / "figs" / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000, name
@@ -453,7 +452,7 @@ def test_paper_command_writes_the_figures(tmp_path, capsys, monkeypatch, report)
 
 
 def test_paper_command_json_and_markdown(capsys, monkeypatch, report):
-    monkeypatch.setattr(R, "build_report", lambda: {k: v for k, v in report.items() if not k.startswith("_")})
+    monkeypatch.setattr(report_build, "build_report", lambda: {k: v for k, v in report.items() if not k.startswith("_")})
     args = _paper_args(["--json"])
     assert args.func(args) == 0
     body = json.loads(capsys.readouterr().out)
@@ -467,7 +466,7 @@ def test_paper_command_json_and_markdown(capsys, monkeypatch, report):
 
 def test_paper_command_fails_when_a_check_fails(capsys, monkeypatch, report):
     broken = dict(report, checks_passed=False)
-    monkeypatch.setattr(R, "build_report", lambda: broken)
+    monkeypatch.setattr(report_build, "build_report", lambda: broken)
     args = _paper_args([])
     assert args.func(args) == 1
     capsys.readouterr()
