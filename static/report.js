@@ -1,5 +1,8 @@
 // The /report page: reproduction table, live checks and Figs 9-16 from GET /api/report.
-// Plotly.js is loaded before this module by a classic script tag (/vendor/plotly.min.js).
+// Plotly.js is loaded before this module by a classic script tag (/vendor/plotly.min.js); the figures
+// are drawn from the server's figure definitions (GET /api/figures) by static/js/figures.js.
+
+import { buildFigure, DEFAULT_UNITS } from "./js/figures.js";
 
 const VERDICT_CLASS = {
   "reproduced": "reproduced",
@@ -7,14 +10,6 @@ const VERDICT_CLASS = {
   "contradicts the model": "contradicts",
   "not computable": "not-computable",
 };
-const DOF_UNIT = { x1: "mm", y1: "mm", x2: "mm", y2: "mm", phi: "rad" };
-const COLORS = { without: "#1f77b4", with: "#d62728" };
-const STUDY_LABEL = {
-  material_mass: (v) => `m = ${v} kg`,
-  binding_coefficient: (v) => `η = ${v}`,
-  material_acceleration: (v) => `T = ${v} g`,
-};
-const STUDY_COLORS = ["#1f77b4", "#ff7f0e", "#2ca02c"];
 
 function el(tag, attrs = {}, ...children) {
   const node = document.createElement(tag);
@@ -148,123 +143,56 @@ function renderIssues(report) {
   obs.replaceChildren(...items);
 }
 
-// ---------------------------------------------------------------- Plotly figures
+// ---------------------------------------------------------------- Figs 9-16 (app/figures.py"s definitions)
 
-function axisId(i) { return i === 0 ? "" : String(i + 1); }
+const SERIES_KEY = { x1: "x1_mm", y1: "y1_mm", x2: "x2_mm", y2: "y2_mm", phi: "phi_rad" };
+const dofBlock = (byDof) => Object.fromEntries(Object.entries(byDof).map(([dof, v]) => [SERIES_KEY[dof], v]));
+const newtons = (kilo) => kilo.map((v) => v * 1e3);
 
-/** A grid of panels (row-major): {traces, title, xtitle, ytitle, ylog, equal}. */
-function gridPlot(id, rows, cols, panels, widths = null) {
-  const data = [];
-  const layout = {
-    grid: { rows, columns: cols, pattern: "independent", xgap: 0.08, ygap: 0.3 },
-    margin: { t: 36, l: 64, r: 16, b: 48 }, annotations: [], legend: { orientation: "h", y: -0.08 },
-    font: { size: 11 },
+/** the sources a figure spec reads, from the report"s "figures" block (Python: report_figures.report_sources) */
+export function reportSources(figures, spec) {
+  const { fig9, steady, transient } = figures;
+  const envelopes = (byDof) => Object.fromEntries(Object.entries(byDof).map(([dof, tr]) => [SERIES_KEY[dof], { x: tr.t_s, y: tr.value }]));
+  const sources = {
+    impact: { t_s: fig9.t_s, Fx_N: newtons(fig9.Fx_kN), Fy_N: newtons(fig9.Fy_kN), M1_N_m: newtons(fig9.M1_kN_m) },
+    steady: { t_s: steady.t_s, with_impact: dofBlock(steady.with), without_impact: dofBlock(steady.without) },
+    transient: { with_impact: envelopes(transient.with), without_impact: envelopes(transient.without) },
   };
-  panels.forEach((p, i) => {
-    const a = axisId(i);
-    for (const tr of p.traces) data.push({ type: "scatter", mode: "lines", ...tr, xaxis: `x${a}`, yaxis: `y${a}` });
-    layout[`xaxis${a}`] = { title: { text: p.xtitle || "" }, automargin: true };
-    layout[`yaxis${a}`] = { title: { text: p.ytitle || "" }, type: p.ylog ? "log" : "linear", automargin: true };
-    if (p.ylog) layout[`yaxis${a}`].dtick = 1;
-    if (p.equal) layout[`yaxis${a}`].scaleanchor = `x${a}`;
-    if (widths) {
-      const col = i % cols;
-      const total = widths.reduce((s, w) => s + w, 0);
-      const gap = 0.06;
-      const usable = 1 - gap * (cols - 1);
-      let start = 0;
-      for (let c = 0; c < col; c++) start += (widths[c] / total) * usable + gap;
-      layout[`xaxis${a}`].domain = [start, start + (widths[col] / total) * usable];
-    }
-    layout.annotations.push({ text: p.title, xref: `x${a} domain`, yref: `y${a} domain`, x: 0.5, y: 1.0,
-      yanchor: "bottom", showarrow: false, font: { size: 12 } });
-  });
-  window.Plotly.newPlot(id, data, layout, { responsive: true, displaylogo: false });
+  if (spec.study) {
+    const st = figures.studies[spec.study.name];
+    sources.study = {
+      members: st.values.map((value, j) => ({ value, sweep: { f_hz: st.f_hz, with_impact: dofBlock(st.with_impact[j]) } })),
+      baseline: { value: st.baseline_value, sweep: { f_hz: st.f_hz, without_impact: dofBlock(st.baseline_without_impact) } },
+      operating_frequency_hz: figures.operating_frequency_hz,
+    };
+  }
+  return Object.fromEntries(spec.sources.filter((name) => name in sources).map((name) => [name, sources[name]]));
 }
 
-function line(x, y, name, color, extra = {}) {
-  return { x, y, name, line: { color, width: 1.2 }, legendgroup: name, ...extra };
-}
-
-function fig9(f) {
-  const d = f.fig9;
-  gridPlot("fig9", 3, 1, [
-    { title: "(A) impact force F_x", ytitle: "F_x [kN]", traces: [line(d.t_s, d.Fx_kN, "F_x", "#1f77b4")] },
-    { title: "(B) impact force F_y", ytitle: "F_y [kN]", traces: [line(d.t_s, d.Fy_kN, "F_y", "#ff7f0e")] },
-    { title: "(C) impact moment M_1", ytitle: "M_1 [kN·m]", xtitle: "t [s]", traces: [line(d.t_s, d.M1_kN_m, "M_1", "#2ca02c")] },
-  ]);
-}
-
-function timeFigure(id, f, dofs) {
-  const panels = [];
-  dofs.forEach((dof, r) => {
-    const unit = `${dof} [${DOF_UNIT[dof]}]`;
-    const first = r === 0;
-    for (const [case_, label] of [["without", "without impact"], ["with", "with impact"]]) {
-      const tr = f.transient[case_][dof];
-      panels.push({ title: `${dof}, ${label}, from rest`, ytitle: unit, xtitle: "t [s]",
-        traces: [line(tr.t_s, tr.value, `from rest, ${label}`, COLORS[case_], { showlegend: first, line: { color: COLORS[case_], width: 0.7 } })] });
-    }
-    panels.push({ title: `${dof}, steady state`, xtitle: "t [s]", traces: [
-      line(f.steady.t_s, f.steady.without[dof], "steady, without impact", COLORS.without, { showlegend: first, line: { color: COLORS.without, dash: "dot" } }),
-      line(f.steady.t_s, f.steady.with[dof], "steady, with impact", COLORS.with, { showlegend: first, line: { color: COLORS.with, dash: "dot" } }),
-    ] });
-  });
-  gridPlot(id, dofs.length, 3, panels, [2, 2, 1.2]);
-}
-
-function fig12(f) {
-  const d = f.fig12;
-  gridPlot("fig12", 1, 2, [
-    { title: "(A) floating frame (x1 + x2, y1 + y2)", xtitle: "x [mm]", ytitle: "y [mm]", equal: true, traces: [
-      line(d.floating_with.x_mm, d.floating_with.y_mm, "with impact", COLORS.with),
-      line(d.floating_without.x_mm, d.floating_without.y_mm, "without impact", COLORS.without, { line: { color: COLORS.without, dash: "dash" } }),
-    ] },
-    { title: "(B) main frame (x1, y1)", xtitle: "x [mm]", ytitle: "y [mm]", equal: true, traces: [
-      line(d.main_with.x_mm, d.main_with.y_mm, "with impact", COLORS.with, { showlegend: false }),
-      line(d.main_without.x_mm, d.main_without.y_mm, "without impact", COLORS.without, { showlegend: false, line: { color: COLORS.without, dash: "dash" } }),
-    ] },
-  ]);
-}
-
-function studyFigure(id, key, study) {
-  const label = STUDY_LABEL[key];
-  const panels = ["x1", "y1", "x2", "y2"].map((dof, k) => ({
-    title: `(${"ABCD"[k]}) ${dof}`, xtitle: "f [Hz]", ytitle: `amplitude ${dof} [mm]`, ylog: true,
-    traces: [
-      ...study.with_impact.map((curve, j) => line(study.f_hz, curve[dof], `with impact, ${label(fmt(study.values[j]))}`,
-        STUDY_COLORS[j], { showlegend: k === 0 })),
-      line(study.f_hz, study.baseline_without_impact[dof], "without impact (baseline)", "#000",
-        { showlegend: k === 0, line: { color: "#000", dash: "dash", width: 1 } }),
-    ],
-  }));
-  gridPlot(id, 2, 2, panels);
-}
-
-function renderFigures(report) {
+function renderFigures(report, specs) {
   const f = report.figures;
   document.getElementById("figures-preset").textContent = `(preset ${f.preset})`;
   if (!window.Plotly) {
     document.getElementById("fig9").textContent = "Plotly.js did not load (/vendor/plotly.min.js).";
     return;
   }
-  fig9(f);
-  timeFigure("fig10", f, ["x1", "y1"]);
-  timeFigure("fig11", f, ["x2", "y2"]);
-  fig12(f);
-  timeFigure("fig13", f, ["phi"]);
-  studyFigure("fig14", "material_mass", f.studies.material_mass);
-  studyFigure("fig15", "binding_coefficient", f.studies.binding_coefficient);
-  studyFigure("fig16", "material_acceleration", f.studies.material_acceleration);
+  for (const spec of specs.filter((s) => s.paper_figure)) {
+    const div = document.getElementById(spec.id);
+    div.before(el("h3", { text: `Fig. ${spec.paper_figure} — ${spec.title}` }));
+    div.after(el("p", { class: "muted caption", text: spec.caption }));
+    const fig = buildFigure(spec, reportSources(f, spec), DEFAULT_UNITS, { title: false });
+    window.Plotly.newPlot(div, fig.data, fig.layout, { responsive: true, displaylogo: false });
+  }
 }
 
 async function main() {
   const status = document.getElementById("status");
-  let report;
+  let report, specs;
   try {
-    const r = await fetch("/api/report");
+    const [r, s] = await Promise.all([fetch("/api/report"), fetch("/api/figures")]);
     if (!r.ok) throw new Error(`GET /api/report answered ${r.status}`);
-    report = await r.json();
+    if (!s.ok) throw new Error(`GET /api/figures answered ${s.status}`);
+    [report, specs] = await Promise.all([r.json(), s.json()]);
   } catch (err) {
     status.textContent = `The report could not be loaded: ${err.message}`;
     status.classList.add("error");
@@ -283,7 +211,7 @@ async function main() {
     + `${s["contradicts the model"]} contradict the model, ${s["not computable"]} not computable. `
     + `Live checks: ${report.checks_passed ? "all pass" : "SOME FAIL"}.`;
   document.body.setAttribute("data-report-ready", "true");
-  renderFigures(report);
+  renderFigures(report, specs);
   document.body.setAttribute("data-figures-ready", "true");
 }
 
