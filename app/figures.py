@@ -57,8 +57,8 @@ PALETTE = ["#1565c0", "#c62828", "#2e7d32", "#6a1b9a", "#ef6c00", "#00838f", "#a
 DEFAULT_UNITS = {"len": "mm", "freq": "Hz", "amp": "0pk", "time": "s"}
 # Plotly layout and axis fragments every figure starts from (both builders copy them from the spec)
 BASE_LAYOUT = {"font": {"size": 11}, "paper_bgcolor": "#fff", "plot_bgcolor": "#fff", "hovermode": "closest",
-               "margin": {"t": 28, "l": 64, "r": 16, "b": 48},
-               "legend": {"orientation": "h", "x": 0, "y": -0.07, "yanchor": "top"}}
+               "margin": {"t": 28, "l": 64, "r": 16, "b": 84},
+               "legend": {"orientation": "h", "x": 0, "y": 0, "yref": "container", "yanchor": "bottom"}}
 TITLE_MARGIN_TOP = 60  # px above the panels when the figure carries its title (PNG export)
 BASE_AXIS = {"automargin": True, "gridcolor": "#e6e6e6", "zerolinecolor": "#bdbdbd", "linecolor": "#9e9e9e",
              "mirror": True, "ticks": "outside", "ticklen": 3}
