@@ -21,7 +21,7 @@ from core.scenario import NUMERIC_FIELDS, Scenario, UnknownPreset, ValidationErr
 from .designspace import StudySpec, samples_of
 from .errors import ApiError, field_errors
 from .main import serve
-from .report import add_paper_command
+from .report_cli import add_paper_command
 from .routes.analysis import spring_of
 from .schemas import CliSweepRequest, SpringsRequest
 from .serialize import MM_PER_M, NotFinite, hz, solve_body, springs_json

@@ -18,10 +18,10 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from core.model import FlipFlowModel
 
 from .designspace import LIMITS as STUDY_LIMITS, StudyRunner
+from .figures import figure_specs
 from .errors import ApiError, error_body, error_response, request_validation_response
 from .metrics import Metrics, MetricsMiddleware
-from .report import report_router
-from .routes import analysis, designspace, pages, scenarios, streams, system
+from .routes import analysis, designspace, pages, report, scenarios, streams, system
 from .schema_doc import schema_document
 from .serialize import NotFinite
 from .service import Service
@@ -154,7 +154,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return viewer.set_scenario(token, point.scenario, preset) if viewer is not None else {"enabled": False}
 
     def schema() -> dict[str, Any]:
-        return schema_document(settings.max_body_bytes, {"api": STUDY_LIMITS})
+        return schema_document(settings.max_body_bytes, {"api": STUDY_LIMITS}, {"figures": figure_specs()})
 
     app.include_router(system.router(metrics, schema, viewer_info))
     app.include_router(analysis.router(service, update_viewer))
@@ -163,7 +163,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(designspace.router(StudyRunner(store)))
     if viewer is not None:
         app.include_router(viewer_router(viewer, service.solves))
-    app.include_router(report_router())
+    app.include_router(report.report_router())
     app.include_router(pages.router(store))
     install_error_handlers(app)
 

@@ -29,6 +29,7 @@ class Settings(BaseSettings):
     solve_concurrency: int = Field(2, ge=1, le=64)  # operating points computed at once (/api/solve, 3D scenes)
     solve_wait_s: float = Field(5.0, ge=0, le=60)  # how long a solve waits for a free place before 503
     request_timeout_s: float = Field(120.0, gt=0)
+    chromium_path: Path = Path("/usr/bin/chromium")  # renders `flipflow paper --figures` PNGs (kaleido)
 
     @property
     def database_path(self) -> Path:
