@@ -13,6 +13,8 @@ from .servers import RunningServer
 
 CHROMIUM = "/usr/bin/chromium"
 
+collect_ignore = ["bench"]  # tests/bench: benchmark scripts, run by hand (README), never collected
+
 
 @pytest.fixture(scope="session")
 def live_server_factory(tmp_path_factory) -> Iterator[Callable[..., str]]:

@@ -2,7 +2,7 @@
 
 Zero 5xx, zero non-finite numbers in any response, every invalid request a 4xx
 whose message names the problem. The example count is bounded here; the
-benchmark `bench/fuzz_long.py` runs many more.
+benchmark `tests/bench/fuzz_long.py` runs many more.
 """
 
 from __future__ import annotations

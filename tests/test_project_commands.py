@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 
+from . import conftest
 from .servers import REPO
 
 
@@ -31,3 +32,23 @@ def test_dockerfile_installs_like_the_readme():
     serve = quick_start_commands()[0]
     install = serve.removesuffix(" && .venv/bin/flipflow serve")
     assert f"RUN {install}\n" in (REPO / "Dockerfile").read_text()
+
+
+def benchmark_section_commands() -> list[str]:
+    readme = (REPO / "README.md").read_text()
+    section = readme.split("\n## Tests and benchmarks\n", 1)[1].split("\n## ", 1)[0]
+    block = re.findall(r"```sh\n(.+?)\n```", section, flags=re.S)[0]
+    return [line.split("#", 1)[0].strip() for line in block.splitlines()]
+
+
+def test_readme_benchmark_commands_run_scripts_under_tests_bench():
+    scripts = [c.split()[1] for c in benchmark_section_commands() if c.split()[1].endswith(".py")]
+    assert len(scripts) >= 5
+    for script in scripts:
+        assert script.startswith("tests/bench/") and (REPO / script).is_file(), script
+    assert not (REPO / "bench").exists(), "benchmarks live under tests/bench"
+
+
+def test_pytest_does_not_collect_the_benchmarks():
+    assert "bench" in conftest.collect_ignore
+    assert not any(p.name.startswith("test_") for p in (REPO / "tests" / "bench").glob("*.py"))

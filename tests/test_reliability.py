@@ -20,7 +20,7 @@ from .servers import REPO, RunningServer
 
 
 def load_module():
-    spec = importlib.util.spec_from_file_location("flipflow_load", REPO / "bench" / "load.py")
+    spec = importlib.util.spec_from_file_location("flipflow_load", REPO / "tests" / "bench" / "load.py")
     mod = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = mod
     spec.loader.exec_module(mod)

@@ -197,7 +197,7 @@ def test_scenario_change_reaches_only_its_page(app_server, browser):
         # (headless chromium renders with SwiftShader on the CPU, so a loaded machine lags).
         pa.wait_for_function("() => window.__seen && window.__seen['paper-printed']", timeout=30_000)
         page_ms = pa.evaluate("() => window.__seen['paper-printed']") - posted_ms
-        print(f"scenario change visible in the page after {page_ms:.0f} ms")  # speed: bench/bench_viewer.py
+        print(f"scenario change visible in the page after {page_ms:.0f} ms")  # speed: tests/bench/bench_viewer.py
         # the other page keeps its scene
         other = viewer.session(sb["client_id"])
         assert other.scene.preset == "paper-calibrated"

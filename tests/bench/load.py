@@ -1,6 +1,6 @@
 """Load test on loopback: concurrent clients mixing solve, sweep, study, time and scenario calls.
 
-Run: python bench/load.py [--clients 16] [--seconds 60] [--url http://127.0.0.1:PORT]
+Run: python tests/bench/load.py [--clients 16] [--seconds 60] [--url http://127.0.0.1:PORT]
 Without --url it starts its own server on a free loopback port. Bounded in count
 and time; stops by itself. Reports requests/s, p50/p99 latency, the share of
 503s (with Retry-After, under deliberate saturation: not an error), errors (any
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import httpx
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
 from app.serialize import solve_json  # noqa: E402
 from core.model import FlipFlowModel  # noqa: E402

@@ -1,6 +1,6 @@
 """The OpenAPI fuzzing of tests/test_fuzz.py with many more examples per operation.
 
-Run: python bench/fuzz_long.py [--examples 300]
+Run: python tests/bench/fuzz_long.py [--examples 300]
 Starts its own server on a free loopback port (through the test's fixture) and
 reports any 5xx, non-finite number or 4xx without a message, like the test.
 """
@@ -13,7 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]  # the repository root
 
 
 def main() -> int:

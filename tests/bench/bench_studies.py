@@ -1,6 +1,6 @@
 """Design-space study throughput: scenarios per second in-process and on a 2-worker Dask LocalCluster.
 
-Run: python bench/bench_studies.py [--n 10000] [--json]
+Run: python tests/bench/bench_studies.py [--n 10000] [--json]
 On a 2-core machine no speed-up is expected from Dask; the point is identical
 results (checked here to 1e-12 relative) and the overhead it adds.
 """
@@ -9,12 +9,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-from core.designspace import Distribution, monte_carlo_samples, run_dask, run_local
-from core.scenario import resolve
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
+
+from core.designspace import Distribution, monte_carlo_samples, run_dask, run_local  # noqa: E402
+from core.scenario import resolve  # noqa: E402
 
 
 def main() -> None:

@@ -1,10 +1,10 @@
 #!/usr/bin/env python
 """Does the 3D viewer's server-side animation loop hold 30 updates/s?
 
-    python bench/bench_viewer.py                    # 1 client, 200/500/1000/2000 particles
-    python bench/bench_viewer.py --clients 3        # several pages at once
-    python bench/bench_viewer.py --browser          # plus one headless chromium page
-    python bench/bench_viewer.py --json
+    python tests/bench/bench_viewer.py                    # 1 client, 200/500/1000/2000 particles
+    python tests/bench/bench_viewer.py --clients 3        # several pages at once
+    python tests/bench/bench_viewer.py --browser          # plus one headless chromium page
+    python tests/bench/bench_viewer.py --json
 
 A Viewer starts on a free loopback port. Each client is a real websocket client of the viser
 server (app.viewer.HeadlessClient: viser's subprotocol, a camera message, then it reads every
@@ -25,7 +25,7 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
 from app.viewer import HeadlessClient, Viewer  # noqa: E402
 

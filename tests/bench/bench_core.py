@@ -1,8 +1,8 @@
 #!/usr/bin/env python
 """Timings of the flipflow core, and the scipy time-integration baseline.
 
-    python bench/bench_core.py            # a small table
-    python bench/bench_core.py --json     # the same numbers as JSON
+    python tests/bench/bench_core.py            # a small table
+    python tests/bench/bench_core.py --json     # the same numbers as JSON
 
 (a) one full solve: FlipFlowModel(default preset).run_solve(), model construction included;
 (b) 400-frequency sweeps, 1-30 Hz, with and without the impact (model.run_sweep);
@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
 from core.impact import impact_forces  # noqa: E402
 from core.matrices import DOFS  # noqa: E402

@@ -5,7 +5,7 @@ Starts the real server on a free loopback port, opens the dashboard in headless 
 page reports (event `ff:rendered`) that the render covering that input is complete: headline
 tables rewritten and the three steady-state Plotly figures redrawn. Prints the median and spread.
 
-    python bench/bench_dashboard.py [--n 30] [--field speed_rpm] [--gap-ms 0] [--json]
+    python tests/bench/bench_dashboard.py [--n 30] [--field speed_rpm] [--gap-ms 0] [--json]
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from pathlib import Path
 
 from playwright.sync_api import sync_playwright
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]  # the repository root
 CHROMIUM = "/usr/bin/chromium"
 ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
         "--disable-sync", "--no-first-run", "--disable-quic"]
