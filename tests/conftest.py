@@ -11,6 +11,13 @@ import pytest
 
 from .servers import RunningServer
 
+try:
+    from playwright.sync_api import sync_playwright
+    PLAYWRIGHT_MISSING = ""
+except ImportError as exc:  # browser tests then skip, or fail the run under FLIPFLOW_REQUIRE_BROWSER
+    sync_playwright = None
+    PLAYWRIGHT_MISSING = f"Playwright cannot be imported ({exc}; pip install -e '.[test]')"
+
 CHROMIUM = "/usr/bin/chromium"
 
 collect_ignore = ["bench"]  # tests/bench: benchmark scripts, run by hand (README), never collected
@@ -50,8 +57,7 @@ CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--use-gl=swiftshader", "--ena
 @pytest.fixture(scope="module")
 def browser():
     """Debian's chromium driven by Playwright (never a downloaded browser), one per test module."""
-    sync_api = pytest.importorskip("playwright.sync_api")
-    with sync_api.sync_playwright() as p:
+    with sync_playwright() as p:
         b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
         yield b
         b.close()
@@ -63,13 +69,21 @@ def live_server(live_server_factory) -> str:
     return live_server_factory()
 
 
+def browser_missing() -> list[str]:
+    """What the browser tests lack on this machine: Debian's chromium, Playwright."""
+    missing = [] if Path(CHROMIUM).exists() else [f"{CHROMIUM} not installed (apt-get install chromium)"]
+    return missing + ([PLAYWRIGHT_MISSING] if PLAYWRIGHT_MISSING else [])
+
+
 def pytest_collection_modifyitems(config, items):
-    """Browser tests need Debian's chromium; without it they skip, unless FLIPFLOW_REQUIRE_BROWSER is set (CI)."""
-    if Path(CHROMIUM).exists():
+    """Browser tests need Debian's chromium and Playwright; without them they skip, unless
+    FLIPFLOW_REQUIRE_BROWSER is set (CI): then the run fails."""
+    missing = browser_missing()
+    if not missing:
         return
     if os.environ.get("FLIPFLOW_REQUIRE_BROWSER"):
-        raise pytest.UsageError(f"{CHROMIUM} is missing but FLIPFLOW_REQUIRE_BROWSER is set")
-    skip = pytest.mark.skip(reason=f"{CHROMIUM} not installed (apt-get install chromium)")
+        raise pytest.UsageError(f"{'; '.join(missing)} but FLIPFLOW_REQUIRE_BROWSER is set")
+    skip = pytest.mark.skip(reason="; ".join(missing))
     for item in items:
         if "browser" in item.keywords:
             item.add_marker(skip)

@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import os
 import re
+import subprocess
+import sys
+
+import pytest
 
 from . import conftest
 from .servers import REPO
@@ -52,3 +57,25 @@ def test_readme_benchmark_commands_run_scripts_under_tests_bench():
 def test_pytest_does_not_collect_the_benchmarks():
     assert "bench" in conftest.collect_ignore
     assert not any(p.name.startswith("test_") for p in (REPO / "tests" / "bench").glob("*.py"))
+
+
+def collect_without_playwright(tmp_path, require: bool) -> subprocess.CompletedProcess:
+    """pytest --collect-only of this module in a fresh interpreter where `import playwright` fails."""
+    fake = tmp_path / "playwright"
+    fake.mkdir(exist_ok=True)
+    (fake / "__init__.py").write_text('raise ImportError("Playwright removed for this test")\n')
+    env = {k: v for k, v in os.environ.items() if k != "FLIPFLOW_REQUIRE_BROWSER"}
+    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), str(REPO)])
+    if require:
+        env["FLIPFLOW_REQUIRE_BROWSER"] = "1"
+    return subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider",
+                           "tests/test_project_commands.py"], cwd=REPO, env=env, capture_output=True,
+                          text=True, timeout=120)
+
+
+def test_missing_playwright_fails_the_run_when_browsers_are_required(tmp_path):
+    required = collect_without_playwright(tmp_path, require=True)
+    assert required.returncode == pytest.ExitCode.USAGE_ERROR, required.stdout + required.stderr
+    assert "Playwright cannot be imported" in required.stderr and "FLIPFLOW_REQUIRE_BROWSER" in required.stderr
+    optional = collect_without_playwright(tmp_path, require=False)
+    assert optional.returncode == pytest.ExitCode.OK, optional.stdout + optional.stderr
