@@ -35,6 +35,11 @@ TOL_AMP_CHANGE_ABS = 1e-3
 TOL_F_OVER_P_ABS = 1e-3
 TOL_FORCE_EXTREMA_REL_P = 1e-3  # × P (moments × P·1 m)
 
+# schema-valid overrides of the default preset that the arc quadrature refuses (core.impact.QuadratureTooLarge):
+# at 314 rad/s the flight phase ω·t2 spans more than 200 panels of 300 rad; resolved below about 40 Hz
+REFUSED_BY_QUADRATURE = {"speed_rpm": 3000, "m0e_kg_m": 1e4, "panel_accel_g": 100, "panel_work_time_s": 0.1,
+                         "arc_angle_deg": 85}
+
 
 def reference() -> dict:
     """tests/data/reference-cases.json (units: mm for x/y, rad for φ, N, N·m, Hz)."""

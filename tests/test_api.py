@@ -6,12 +6,15 @@ import json
 import time
 
 import httpx
+import numpy as np
 import pytest
 
 from app.serialize import solve_json
+from core.impact import MAX_PANELS_PER_LAUNCH
 from core.model import FlipFlowModel
 from core.scenario import resolve
 
+from .core_support import REFUSED_BY_QUADRATURE
 from .servers import RunningServer
 
 
@@ -112,12 +115,26 @@ def test_non_finite_literals_are_refused(client, literal):
     assert "speed_rpm" in r.json()["message"]
 
 
-def test_model_that_cannot_be_resolved_answers_422(client):
-    body = {"params": {"speed_rpm": 3000, "panel_accel_g": 100, "panel_work_time_s": 0.1,
-                       "impact_duration_s": 1e-4, "arc_angle_deg": 85, "panel_scaling": "constant"}}
-    r = client.post("/api/solve", json=body)
-    assert r.status_code in (200, 422)
-    strict_json(r.text)
+def test_input_the_quadrature_refuses_answers_422_naming_the_reason(live_server):
+    """A schema-valid scenario whose flight phase ω·t2 needs more than 200 panels of 300 rad
+    (core.impact.QuadratureTooLarge, see test_core_branches.py): /api/solve refuses it with the reason;
+    a sweep refuses it before streaming when its first block is refused, and ends with an error line
+    when only a later block is."""
+    params = REFUSED_BY_QUADRATURE
+    with httpx.Client(base_url=live_server, timeout=60) as c:
+        r = c.post("/api/solve", json={"params": params})
+        assert r.status_code == 422, r.text
+        err = strict_json(r.text)
+        reason = f"more than {MAX_PANELS_PER_LAUNCH} quadrature panels; the impact force cannot be resolved"
+        assert err["detail"] == [{"field": "scenario", "reason": err["detail"][0]["reason"]}]
+        assert reason in err["detail"][0]["reason"] and "314.159 rad/s" in err["detail"][0]["reason"]
+        assert reason in err["message"]
+        r = c.post("/api/sweep", json={"params": params, "f_min_hz": 45, "f_max_hz": 50, "n_points": 2})
+        assert r.status_code == 422 and reason in r.json()["detail"][0]["reason"]
+        lines = ndjson_lines(c, "/api/sweep", {"params": params, "f_min_hz": 10, "f_max_hz": 50, "n_points": 5,
+                                               "block": 1})
+        assert "f_hz" in lines[0][1] and lines[0][1]["f_hz"] == [10.0]
+        assert reason in lines[-1][1]["error"]
 
 
 def test_sweep_streams_blocks_one_by_one(client):
@@ -135,12 +152,20 @@ def test_sweep_streams_blocks_one_by_one(client):
 
 
 def test_sweep_numbers_equal_core(client):
-    import numpy as np
-
     lines = ndjson_lines(client, "/api/sweep", {"f_min_hz": 5, "f_max_hz": 20, "n_points": 4, "block": 4})
     model = FlipFlowModel(resolve())
     ref = model.run_sweep(2 * np.pi * np.linspace(5, 20, 4))
     assert lines[0][1]["with_impact"]["x2_mm"] == pytest.approx((ref.amplitude_with[2] * 1e3).tolist(), rel=1e-12)
+
+
+@pytest.mark.parametrize("samples", [512, 1024])
+def test_sweep_samples_per_period_reaches_the_core(client, samples):
+    lines = ndjson_lines(client, "/api/sweep", {"f_min_hz": 5, "f_max_hz": 20, "n_points": 4, "block": 4,
+                                                "samples_per_period": samples})
+    ref = FlipFlowModel(resolve(), samples).run_sweep(2 * np.pi * np.linspace(5, 20, 4))
+    assert lines[0][1]["with_impact"]["y2_mm"] == pytest.approx((ref.amplitude_with[3] * 1e3).tolist(), rel=1e-12)
+    fine = FlipFlowModel(resolve()).run_sweep(2 * np.pi * np.linspace(5, 20, 4))
+    assert lines[0][1]["with_impact"]["y2_mm"] != pytest.approx((fine.amplitude_with[3] * 1e3).tolist(), rel=1e-12)
 
 
 def test_sweep_rejects_unbounded_requests(client):

@@ -22,7 +22,8 @@ from core.model import FlipFlowModel, design_warnings
 from core.scenario import resolve
 from core.transient import from_rest, homogeneous
 
-from .core_support import DOFS, PRESETS, TOL_AMP_NOIMPACT_REL, integrate, matrices, omega_of, raised_damping
+from .core_support import (DOFS, PRESETS, REFUSED_BY_QUADRATURE, TOL_AMP_NOIMPACT_REL, integrate, matrices,
+                           omega_of, raised_damping)
 
 
 def critically_damped_phi(factor: float = 1.0):
@@ -123,10 +124,6 @@ def test_transient_from_rest_by_expm_equals_solve_ivp(critical):
 
 
 # ---------------------------------------------------------------- quadrature refusal
-
-REFUSED_BY_QUADRATURE = {"speed_rpm": 3000, "m0e_kg_m": 1e4, "panel_accel_g": 100, "panel_work_time_s": 0.1,
-                         "arc_angle_deg": 85}  # B ≈ 0.9 m at 314 rad/s: ω·t2 spans > 200 panels of 300 rad
-
 
 def test_quadrature_refuses_an_unresolvable_flight_phase():
     model = FlipFlowModel(resolve(None, REFUSED_BY_QUADRATURE))
