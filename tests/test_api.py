@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import time
 
 import httpx
 import numpy as np
@@ -16,6 +15,7 @@ from core.scenario import resolve
 
 from .core_support import REFUSED_BY_QUADRATURE
 from .servers import RunningServer
+from .waiting import wait_until
 
 
 def strict_json(text: str):
@@ -38,17 +38,12 @@ def client(server):
         yield c
 
 
-def ndjson_lines(client: httpx.Client, path: str, body: dict) -> list[tuple[float, dict]]:
-    """(arrival time, line) for every NDJSON line of a streamed POST."""
-    out = []
-    t0 = time.perf_counter()
+def ndjson_lines(client: httpx.Client, path: str, body: dict) -> list[dict]:
+    """Every NDJSON line of a streamed POST."""
     with client.stream("POST", path, json=body) as r:
         assert r.status_code == 200, r.read()
         assert r.headers["content-type"].startswith("application/x-ndjson")
-        for line in r.iter_lines():
-            if line:
-                out.append((time.perf_counter() - t0, strict_json(line)))
-    return out
+        return [strict_json(line) for line in r.iter_lines() if line]
 
 
 def test_healthz(client):
@@ -133,29 +128,39 @@ def test_input_the_quadrature_refuses_answers_422_naming_the_reason(live_server)
         assert r.status_code == 422 and reason in r.json()["detail"][0]["reason"]
         lines = ndjson_lines(c, "/api/sweep", {"params": params, "f_min_hz": 10, "f_max_hz": 50, "n_points": 5,
                                                "block": 1})
-        assert "f_hz" in lines[0][1] and lines[0][1]["f_hz"] == [10.0]
-        assert reason in lines[-1][1]["error"]
+        assert "f_hz" in lines[0] and lines[0]["f_hz"] == [10.0]
+        assert reason in lines[-1]["error"]
 
 
-def test_sweep_streams_blocks_one_by_one(client):
-    # a short sweep first: after a fresh install the first one also compiles the kernels
-    ndjson_lines(client, "/api/sweep", {"f_min_hz": 5, "f_max_hz": 10, "n_points": 2, "block": 1})
-    lines = ndjson_lines(client, "/api/sweep", {"f_min_hz": 1, "f_max_hz": 60, "n_points": 600, "block": 10})
-    blocks = [l for _, l in lines if "f_hz" in l]
-    assert len(blocks) == 60
-    assert sum(len(b["f_hz"]) for b in blocks) == 600
-    assert set(blocks[0]["with_impact"]) == {"x1_mm", "y1_mm", "x2_mm", "y2_mm", "phi_rad"}
-    done = lines[-1][1]
-    assert done["done"] is True and len(done["natural_frequencies_hz"]) == 5
-    first_at, last_at = lines[0][0], lines[-2][0]
-    assert first_at < 0.5 * last_at, "the first block must arrive well before the last"
+def test_sweep_streams_blocks_one_by_one(live_server_factory):
+    """The first block reaches the client while the sweep still computes: with one heavy slot, a second
+    heavy request is refused (503) then; once the stream is read to its end the slot is free again."""
+    base = live_server_factory({"FLIPFLOW_HEAVY_CONCURRENCY": "1"})
+    with httpx.Client(base_url=base, timeout=60) as c:
+        # a short sweep first: after a fresh install the first one also compiles the kernels
+        ndjson_lines(c, "/api/sweep", {"f_min_hz": 5, "f_max_hz": 10, "n_points": 2, "block": 1})
+        with c.stream("POST", "/api/sweep", json={"f_min_hz": 1, "f_max_hz": 60, "n_points": 600, "block": 10}) as r:
+            assert r.status_code == 200 and r.headers["content-type"].startswith("application/x-ndjson")
+            lines = r.iter_lines()
+            first = strict_json(next(lines))
+            busy = c.post("/api/sweep", json={"n_points": 2})
+            assert busy.status_code == 503, "the first block must arrive before the sweep has finished"
+            rest = [strict_json(line) for line in lines if line]
+        blocks = [first] + [line for line in rest if "f_hz" in line]
+        assert len(blocks) == 60
+        assert sum(len(b["f_hz"]) for b in blocks) == 600
+        assert set(blocks[0]["with_impact"]) == {"x1_mm", "y1_mm", "x2_mm", "y2_mm", "phi_rad"}
+        done = rest[-1]
+        assert done["done"] is True and len(done["natural_frequencies_hz"]) == 5
+        wait_until(lambda: c.post("/api/sweep", json={"n_points": 2}).status_code == 200, timeout=30,
+                   what="the heavy slot freed after the stream")
 
 
 def test_sweep_numbers_equal_core(client):
     lines = ndjson_lines(client, "/api/sweep", {"f_min_hz": 5, "f_max_hz": 20, "n_points": 4, "block": 4})
     model = FlipFlowModel(resolve())
     ref = model.run_sweep(2 * np.pi * np.linspace(5, 20, 4))
-    assert lines[0][1]["with_impact"]["x2_mm"] == pytest.approx((ref.amplitude_with[2] * 1e3).tolist(), rel=1e-12)
+    assert lines[0]["with_impact"]["x2_mm"] == pytest.approx((ref.amplitude_with[2] * 1e3).tolist(), rel=1e-12)
 
 
 @pytest.mark.parametrize("samples", [512, 1024])
@@ -163,9 +168,9 @@ def test_sweep_samples_per_period_reaches_the_core(client, samples):
     lines = ndjson_lines(client, "/api/sweep", {"f_min_hz": 5, "f_max_hz": 20, "n_points": 4, "block": 4,
                                                 "samples_per_period": samples})
     ref = FlipFlowModel(resolve(), samples).run_sweep(2 * np.pi * np.linspace(5, 20, 4))
-    assert lines[0][1]["with_impact"]["y2_mm"] == pytest.approx((ref.amplitude_with[3] * 1e3).tolist(), rel=1e-12)
+    assert lines[0]["with_impact"]["y2_mm"] == pytest.approx((ref.amplitude_with[3] * 1e3).tolist(), rel=1e-12)
     fine = FlipFlowModel(resolve()).run_sweep(2 * np.pi * np.linspace(5, 20, 4))
-    assert lines[0][1]["with_impact"]["y2_mm"] != pytest.approx((fine.amplitude_with[3] * 1e3).tolist(), rel=1e-12)
+    assert lines[0]["with_impact"]["y2_mm"] != pytest.approx((fine.amplitude_with[3] * 1e3).tolist(), rel=1e-12)
 
 
 def test_sweep_rejects_unbounded_requests(client):
@@ -174,8 +179,7 @@ def test_sweep_rejects_unbounded_requests(client):
 
 
 def test_time_response_streams_transient_and_period(client):
-    lines = [l for _, l in ndjson_lines(client, "/api/time", {"duration_s": 2.0, "samples_per_period": 32,
-                                                              "chunk_points": 300})]
+    lines = ndjson_lines(client, "/api/time", {"duration_s": 2.0, "samples_per_period": 32, "chunk_points": 300})
     kinds = [l["kind"] for l in lines]
     assert kinds[0] == "meta" and kinds[-1] == "done" and "steady_period" in kinds
     transient = [l for l in lines if l["kind"] == "transient"]
@@ -194,8 +198,7 @@ def test_time_response_is_bounded(client):
 
 
 def test_study_streams_one_line_per_value(client):
-    lines = [l for _, l in ndjson_lines(client, "/api/study", {"field": "material_mass_kg",
-                                                               "values": [5000, 7000], "n_points": 10})]
+    lines = ndjson_lines(client, "/api/study", {"field": "material_mass_kg", "values": [5000, 7000], "n_points": 10})
     assert [l["value"] for l in lines[:-1]] == [5000, 7000]
     assert lines[-1]["done"] is True
     assert lines[1]["amplitude_change"]["x2"] > lines[0]["amplitude_change"]["x2"]
