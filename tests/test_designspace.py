@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import threading
-import time
 
 import httpx
 import numpy as np
@@ -14,6 +13,8 @@ from core.designspace import (METRICS, Distribution, StudyCancelled, evaluate_ch
 from core.matrices import DOFS
 from core.model import FlipFlowModel
 from core.scenario import resolve
+
+from .waiting import wait_until
 
 
 @pytest.fixture(scope="module")
@@ -163,13 +164,14 @@ def test_study_api_cancel(live_server):
                                                    "fields": [{"field": "k2x_N_per_m", "low": 2e6, "high": 5e6}]}}
     with httpx.Client(base_url=live_server, timeout=60) as c:
         sid = c.post("/api/studies", json=spec).json()["id"]
-        time.sleep(0.5)
+        wait_until(lambda: c.get(f"/api/studies/{sid}").json()["done"] > 0, timeout=60, what="the study's first results")
         assert c.post(f"/api/studies/{sid}/cancel").json()["status"] == "cancelling"
-        for _ in range(100):
+
+        def stopped() -> dict | None:
             st = c.get(f"/api/studies/{sid}").json()
-            if st["status"] != "running":
-                break
-            time.sleep(0.1)
+            return st if st["status"] != "running" else None
+
+        st = wait_until(stopped, timeout=30, what="the study to stop after the cancel")
         assert st["status"] == "cancelled" and st["done"] < st["total"]
         assert st["partial"] is True and st["spec"]["kind"] == "monte_carlo"
         finished = [v for v in st["metrics"]["amplitude_with_x1_m"] if v is not None]

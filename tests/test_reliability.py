@@ -144,8 +144,9 @@ def test_a_broken_pipe_does_not_kill_the_server(tmp_path):
     server = RunningServer(tmp_path).start()
     try:
         os.kill(server.proc.pid, signal.SIGPIPE)
-        time.sleep(0.5)
-        assert server.proc.poll() is None, f"the server died of SIGPIPE: {server.proc.returncode}"
-        assert httpx.get(server.base + "/healthz", timeout=10).status_code == 200
+        # a pending signal is delivered before the process runs any more of its own code, so a server
+        # that answers after the kill has received it (no sleep needed); one that dies of it does not answer
+        assert server.healthy(timeout_s=10), f"the server died of SIGPIPE: {server.proc.poll()}"
+        assert server.proc.poll() is None
     finally:
         server.stop()

@@ -390,8 +390,8 @@ def test_gui_controls_drive_the_session(viewer):
         assert session.particles.count == 60
         assert session.handles["/material/trajectories"].points.shape[0] == 60 * scene3d.TRAJECTORY_SEGMENTS
         g["play"].value = False
-        t = session.t
-        time.sleep(0.3)
+        t, ticks = session.t, viewer.ticks_total
+        _wait(lambda: viewer.ticks_total >= ticks + 5)  # five animation ticks, each of which would advance t
         assert session.t == t
         g["play"].value = True
         _wait(lambda: session.t > t)
