@@ -14,7 +14,7 @@ import urllib.request
 
 import pytest
 
-from .test_dashboard_browser import RENDER_TIMEOUT_MS, Page
+from .test_dashboard_browser import RENDER_TIMEOUT_MS, Page, api, close
 
 sync_api = pytest.importorskip("playwright.sync_api")
 
@@ -103,8 +103,16 @@ def test_3d_tab_shows_the_viewer_and_follows_the_parameters(browser, viewer_serv
         settled = wait_scene(viewer_server, token, lambda s: True)
         pg.set_number("centroid_angle_deg", "80")  # above arc_angle_deg: refused by /api/solve
         pg.page.locator(".field[data-field=centroid_angle_deg] .f-err").wait_for(state="visible", timeout=RENDER_TIMEOUT_MS)
-        time.sleep(0.6)
-        assert get(viewer_server, f"/api/viewer/scene/{token}")[1]["revision"] == settled["revision"]
+        # then a valid value: the scene's next revision is that one, and the only one since the invalid input
+        # (the page handles inputs in order, so a post of the invalid one would have come first)
+        pg.set_number("centroid_angle_deg", "30")
+        pg.wait_current()
+        preset, params = pg.params()
+        assert params["centroid_angle_deg"] == 30
+        x1 = api(viewer_server, "/api/solve", {"preset": preset, "params": params})["with_impact"]["x1"]["amplitude_mm"]
+        fixed = wait_scene(viewer_server, token,
+                           lambda s: close(s["summary"]["amplitude"]["with_impact"]["x1_mm"], x1, rel=1e-9))
+        assert fixed["revision"] == settled["revision"] + 1
         assert own_errors(pg) == []
     finally:
         pg.close()

@@ -13,6 +13,7 @@ from typing import Any, Iterator
 
 import numpy as np
 import pytest
+from PIL import Image  # installed with matplotlib
 
 import app.viewer  # noqa: F401  (installs its warning filter outside pytest's per-test capture)
 
@@ -143,19 +144,15 @@ def test_canvas_renders_the_page_scene(app_server, browser):
         f0 = s["frames_sent"]
         _wait(lambda: _session_of(app_server.viewer, token)["frames_sent"] >= f0 + 30)
         page.get_by_text("paper-calibrated").first.wait_for(timeout=30_000)  # the page's GUI
-        # the canvas shows something: many distinct colours left of the control panel
-        time.sleep(2.0)
-        png = page.screenshot(clip={"x": 0, "y": 150, "width": 700, "height": 600})
-        try:
-            from PIL import Image
-        except ImportError:  # pragma: no cover
-            assert len(png) > 20_000
-        else:
+        # the canvas shows something: many distinct colours left of the control panel, the red panels
+        def canvas_drawn() -> bool:
+            png = page.screenshot(clip={"x": 0, "y": 150, "width": 700, "height": 600})
             img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
             colours = np.unique(img.reshape(-1, 3), axis=0).shape[0]
-            assert colours > 50, f"the canvas looks blank ({colours} colours)"
             red = (img[..., 0] > 150) & (img[..., 1] < 120) & (img[..., 2] < 120)
-            assert red.mean() > 0.002  # the (red) screen panels are on screen
+            return colours > 50 and red.mean() > 0.002  # the (red) screen panels are on screen
+
+        _wait(canvas_drawn, timeout=30, step=0.25)
         assert not errors, errors
     finally:
         page.close()
