@@ -14,6 +14,7 @@ import urllib.request
 import pytest
 
 from .test_dashboard_browser import busy, DOFS, RENDER_TIMEOUT_MS, Page, api, close, key_of
+from .waiting import wait_until
 
 sync_api = pytest.importorskip("playwright.sync_api")
 
@@ -267,13 +268,14 @@ def test_study_link_reopens_the_stored_study_without_recomputing(browser, live_s
                 fresh.page.evaluate("(k) => { const s = document.getElementById('space-slice'); s.value = String(k);"
                                     " s.dispatchEvent(new Event('input', {bubbles: true})); }", k)
                 fresh.page.wait_for_function("(v) => document.getElementById('space-slice-label').textContent.includes(v)", arg=f"({k + 1} / 3)")
-                fresh.page.wait_for_timeout(100)
-                hm = heatmap(fresh)
                 col = study["metrics"][metric]
-                for i in range(3):
-                    for j in range(4):
-                        want = col[(i * 4 + j) * 3 + k]
-                        assert close(hm["z"][j][i], want * 1000, rel=1e-12)
+
+                def slice_drawn(k: int = k) -> bool:  # the heatmap redrawn with slice k's values
+                    z = heatmap(fresh)["z"]
+                    return all(z[j][i] is not None and close(z[j][i], col[(i * 4 + j) * 3 + k] * 1000, rel=1e-12)
+                               for i in range(3) for j in range(4))
+
+                wait_until(slice_drawn, timeout=RENDER_TIMEOUT_MS / 1000, what=f"slice {k + 1}'s heatmap")
             assert fresh.page.evaluate("() => window.flipflow.S.space.final") is True
             assert fresh.posts == []  # reopened by GET /api/studies/{id}, not recomputed
             assert fresh.errors == []
