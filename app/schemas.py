@@ -71,7 +71,7 @@ class SweepRequest(ScenarioRequest):
     block: int = Field(20, ge=1, le=200, description="frequencies per NDJSON line")
     samples_per_period: Literal[SWEEP_SAMPLES] = Field(
         2048, description="launch times per period: 2048 is the reference resolution; 1024 and 512 are faster "
-                          "but coarser (1024: 1.5e-4 from 2048 on the default preset, up to 1e-3 of an "
+                          "but coarser (1024: 2.3e-4 from 2048 on the default preset up to 30 Hz, up to 4e-3 of an "
                           "amplitude on other scenarios)")
 
 
