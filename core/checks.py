@@ -18,7 +18,9 @@ from .matrices import DOFS
 from .model import HARMONICS_CHECKED, RESONANCE_MARGIN, FlipFlowModel, resonance_distances, resonance_text
 from .modal import ModalResult
 from .results import SolveResult
-from .si import G_M_S2
+from .scenario import Scenario, ValidationError, validation_reason
+from .si import G_M_S2, rad_s_to_rpm
+from .speed import same_machine_at
 from .steady import PeriodicResponse, eq41_impact_rows, excitation_vector, harmonic_only, motion_of
 
 
@@ -181,15 +183,19 @@ class OperatingWindow:
     resonance_clear: np.ndarray  # bool
     inside: np.ndarray  # bool: all limits met
     recommended: float | None  # [rad/s]
+    movable: np.ndarray  # bool: the machine moved to this speed is a valid scenario (MODEL.md s.5, s.7)
+    recommended_scenario: Scenario | None  # what "use this speed" applies: the same machine moved
+    recommended_refusal: str | None  # why the recommended speed cannot be written as a scenario
     limits: WindowLimits = field(default_factory=WindowLimits)
 
 
 def operating_window(model: FlipFlowModel, omegas: np.ndarray, limits: WindowLimits = WindowLimits()) -> OperatingWindow:
     """Scan speeds; mark where amplitudes with impact meet the limits and no resonance is near.
 
-    The operating speed moves, so at each ω the checks use ω as the operating speed
-    (P = m0e·ω², T and t1 per `panel_scaling` as in a sweep). The recommended speed is
-    the centre of the widest contiguous run of admissible speeds.
+    The operating speed moves as the same machine (MODEL.md s.5: P, T and t1 as in a sweep), so at
+    each ω the checks use ω as the operating speed. The recommended speed is the centre of the
+    widest contiguous run of admissible speeds; `recommended_scenario` is that machine written out
+    at it (`core.speed.same_machine_at`), which solves to the window's figures there.
     """
     solver = model.steady_solver
     wn = model.run_modal().natural_frequencies_rad_s
@@ -203,7 +209,19 @@ def operating_window(model: FlipFlowModel, omegas: np.ndarray, limits: WindowLim
         clear[j] = bool(np.all(np.abs(resonance_distances(wn, w)) >= limits.resonance_margin))
     inside = clear & (main >= limits.main_amplitude_min) & (main <= limits.main_amplitude_max) & \
         (rel <= limits.relative_amplitude_max)
-    return OperatingWindow(omegas, main, rel, clear, inside, _widest_run_centre(omegas, inside), limits)
+    recommended = _widest_run_centre(omegas, inside)
+    moved = [_moved_or_reason(model.scenario, float(w)) for w in omegas]
+    at_recommended = (None, None) if recommended is None else _moved_or_reason(model.scenario, recommended)
+    return OperatingWindow(omegas, main, rel, clear, inside, recommended,
+                           np.array([s is not None for s, _ in moved]), *at_recommended, limits)
+
+
+def _moved_or_reason(scenario: Scenario, omega: float) -> tuple[Scenario | None, str | None]:
+    """The same machine at ω as a scenario, or why it is not a valid one (a scaled field out of range)."""
+    try:
+        return same_machine_at(scenario, rad_s_to_rpm(omega)), None
+    except ValidationError as exc:
+        return None, validation_reason(exc)
 
 
 def _widest_run_centre(x: np.ndarray, ok: np.ndarray) -> float | None:

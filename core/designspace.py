@@ -23,7 +23,7 @@ from .matrices import DOFS
 from .model import FlipFlowModel, resonance_distances
 from .modal import undamped_modes
 from .results import moving_without_impact
-from .scenario import NUMERIC_FIELDS, Scenario, field_range
+from .scenario import NUMERIC_FIELDS, Scenario, field_range, validation_reason
 from .steady import FeedbackNotConverged
 
 STUDY_HARMONICS = 256
@@ -137,7 +137,7 @@ def refusal_reasons(base: dict[str, Any], samples: list[dict[str, float]], metri
             headline(Scenario.model_validate({**base, **samples[i]}))
             reason = "not evaluated (the study stopped before this sample)"
         except ValidationError as exc:
-            reason = "; ".join(f"{'.'.join(map(str, e['loc'])) or 'scenario'}: {e['msg']}" for e in exc.errors())
+            reason = validation_reason(exc)
         except REFUSED as exc:
             reason = str(exc)
         out.append({"index": int(i), "reason": reason})

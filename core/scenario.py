@@ -155,6 +155,11 @@ def resolve(preset: str | None = None, overrides: dict[str, Any] | None = None) 
     return Scenario.model_validate({**base, **(overrides or {})})
 
 
+def validation_reason(exc: ValidationError) -> str:
+    """'field: reason; ...' for every error of a scenario validation."""
+    return "; ".join(f"{'.'.join(map(str, e['loc'])) or 'scenario'}: {e['msg']}" for e in exc.errors())
+
+
 def example_scenario() -> Scenario:
     """The default preset, ready for docstrings and tests."""
     return resolve()
@@ -170,6 +175,7 @@ __all__ = [
     "example_scenario",
     "UnknownPreset",
     "ValidationError",
+    "validation_reason",
     "NUMERIC_FIELDS",
     "OPTION_FIELDS",
     "field_range",

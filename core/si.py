@@ -9,6 +9,7 @@ import math
 from dataclasses import dataclass, replace
 
 from .scenario import Scenario
+from .speed import force_factor, panel_factors
 
 G_M_S2 = 9.81  # MODEL.md section 0, item 1
 
@@ -62,16 +63,13 @@ class Machine:
         return self.m_participating
 
     def excitation_force(self, omega: float) -> float:
-        """P at ω: m0e·ω² (unbalance) or fixed at the operating speed (MODEL.md s.2)."""
-        w = omega if self.excitation == "unbalance" else self.omega
-        return self.m0e * w * w
+        """P at ω: m0e·ω² (unbalance) or fixed at the operating speed (MODEL.md s.2, s.5)."""
+        return self.m0e * self.omega * self.omega * force_factor(omega / self.omega, self.excitation)
 
     def panel_at(self, omega: float) -> tuple[float, float]:
-        """T and t1 at ω (MODEL.md s.5, option `panel_scaling`)."""
-        if self.panel_scaling == "constant":
-            return self.panel_accel, self.panel_work_time
-        ratio = omega / self.omega
-        return self.panel_accel * ratio * ratio, self.panel_work_time / ratio
+        """T and t1 at ω > 0 (MODEL.md s.5, option `panel_scaling`)."""
+        accel, work_time = panel_factors(omega / self.omega, self.panel_scaling)
+        return self.panel_accel * accel, self.panel_work_time * work_time
 
     def with_changes(self, **changes: float | str) -> "Machine":
         return replace(self, **changes)
@@ -79,6 +77,10 @@ class Machine:
 
 def rpm_to_rad_s(speed_rpm: float) -> float:
     return speed_rpm * 2.0 * math.pi / 60.0
+
+
+def rad_s_to_rpm(omega: float) -> float:
+    return omega * 60.0 / (2.0 * math.pi)
 
 
 def to_si(s: Scenario) -> Machine:

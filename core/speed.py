@@ -1,0 +1,65 @@
+"""The same machine at another speed (MODEL.md section 5): one rule for every place that moves a speed.
+
+A scenario's panel_accel_g and panel_work_time_s are the values at its own speed n0. Moving the
+machine to n = r·n0 scales T by r² and t1 by 1/r (`panel_scaling: omega2`; unchanged with
+`constant`) and keeps P = m0e·ω² (`excitation: unbalance`) or P fixed (`constant_force`, i.e.
+m0e·(n0/n)² when written as a scenario). Sweeps (`Machine.panel_at`, `Machine.excitation_force`),
+the operating window, studies, sensitivity and optimisation all use these factors.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .scenario import Scenario
+
+
+@dataclass(frozen=True)
+class SpeedScaling:
+    """Factors that move a machine from its speed n0 to n = ratio·n0."""
+
+    panel_accel: float  # T(n) = T(n0)·panel_accel
+    panel_work_time: float  # t1(n) = t1(n0)·panel_work_time
+    force: float  # P(n) = P(n0)·force
+
+
+def panel_factors(ratio: float, panel_scaling: str) -> tuple[float, float]:
+    """T and t1 factors for n/n0 = ratio > 0: (ratio², 1/ratio) with `omega2`, (1, 1) with `constant`."""
+    if panel_scaling == "constant":
+        return 1.0, 1.0
+    return ratio * ratio, 1.0 / ratio
+
+
+def force_factor(ratio: float, excitation: str) -> float:
+    """P(n)/P(n0): ratio² for `unbalance` (P = m0e·ω²), 1 for `constant_force`."""
+    return ratio * ratio if excitation == "unbalance" else 1.0
+
+
+def speed_scaling(ratio: float, panel_scaling: str, excitation: str) -> SpeedScaling:
+    """All factors of MODEL.md s.5 for the speed ratio n/n0 = ω/ω0."""
+    return SpeedScaling(*panel_factors(ratio, panel_scaling), force_factor(ratio, excitation))
+
+
+def same_machine_at(scenario: Scenario, speed_rpm: float) -> Scenario:
+    """`scenario`'s machine moved to `speed_rpm` (MODEL.md s.5), written out as a scenario.
+
+    Solving the result at its own speed gives what a sweep of `scenario` gives at that speed.
+    Nothing is clipped: a scaled value outside its field's valid range raises pydantic's
+    ValidationError naming that field.
+    """
+    ratio = speed_rpm / scenario.speed_rpm
+    f = speed_scaling(ratio, scenario.panel_scaling, scenario.excitation)
+    return scenario.with_changes(
+        speed_rpm=float(speed_rpm),
+        panel_accel_g=scenario.panel_accel_g * f.panel_accel,
+        panel_work_time_s=scenario.panel_work_time_s * f.panel_work_time,
+        m0e_kg_m=scenario.m0e_kg_m * f.force / (ratio * ratio),  # m0e·ω² = P(n0)·force at n
+    )
+
+
+def moved_sample(base: dict, override: dict[str, float]) -> Scenario:
+    """A study sample: the base with the override's other fields applied literally, then the machine
+    moved to the override's speed_rpm (if it has one) as the same machine."""
+    literal = {k: v for k, v in override.items() if k != "speed_rpm"}
+    scenario = Scenario.model_validate({**base, **literal})
+    return same_machine_at(scenario, override["speed_rpm"]) if "speed_rpm" in override else scenario
