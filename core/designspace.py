@@ -1,7 +1,9 @@
 """Design-space studies at scale: grids of 2-3 fields and Monte Carlo samples.
 
 Every sample is one scenario (the base with some fields changed) and gives the
-headline figures with impact at its operating speed. Samples are evaluated in
+headline figures with impact at its operating speed. A sample that varies
+speed_rpm is the base machine moved to that speed (MODEL.md s.5,
+`core.speed.moved_sample`); its other fields are applied literally first. Samples are evaluated in
 chunks by a pure, picklable function (`evaluate_chunk`), so the same study runs
 in-process or on a Dask cluster with identical numbers.
 """
@@ -9,10 +11,10 @@ in-process or on a Dask cluster with identical numbers.
 from __future__ import annotations
 
 import itertools
-import math
 import threading
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Any, Callable, Iterator, Literal
+from typing import Any, Callable, Literal
 
 import numpy as np
 from pydantic import ValidationError
@@ -23,7 +25,8 @@ from .matrices import DOFS
 from .model import FlipFlowModel, resonance_distances
 from .modal import undamped_modes
 from .results import moving_without_impact
-from .scenario import NUMERIC_FIELDS, Scenario, field_range, validation_reason
+from .scenario import Scenario, validation_reason
+from .speed import moved_sample
 from .steady import FeedbackNotConverged
 
 STUDY_HARMONICS = 256
@@ -88,10 +91,6 @@ def monte_carlo_samples(dists: list[Distribution], n: int, seed: int) -> list[di
     return [{f: float(columns[f][i]) for f in columns} for i in range(n)]
 
 
-def default_bounds(field: str) -> tuple[float, float]:
-    return field_range(field)
-
-
 def headline(scenario: Scenario) -> np.ndarray:
     """The METRICS of one scenario (SI), computed at its operating speed with impact."""
     model = FlipFlowModel(scenario)
@@ -122,7 +121,7 @@ def evaluate_chunk(base: dict[str, Any], overrides: list[dict[str, float]]) -> n
     out = np.full((len(overrides), len(METRICS)), np.nan)
     for i, o in enumerate(overrides):
         try:
-            out[i] = headline(Scenario.model_validate({**base, **o}))
+            out[i] = headline(moved_sample(base, o))
         except REFUSED:
             pass
     return out
@@ -134,7 +133,7 @@ def refusal_reasons(base: dict[str, Any], samples: list[dict[str, float]], metri
     out = []
     for i in np.flatnonzero(np.isnan(metrics).all(axis=1))[:limit]:
         try:
-            headline(Scenario.model_validate({**base, **samples[i]}))
+            headline(moved_sample(base, samples[i]))
             reason = "not evaluated (the study stopped before this sample)"
         except ValidationError as exc:
             reason = validation_reason(exc)
@@ -142,12 +141,6 @@ def refusal_reasons(base: dict[str, Any], samples: list[dict[str, float]], metri
             reason = str(exc)
         out.append({"index": int(i), "reason": reason})
     return out
-
-
-@dataclass
-class Progress:
-    done: int
-    total: int
 
 
 def chunked(items: list, size: int) -> list[list]:
@@ -158,8 +151,6 @@ def run_local(base: dict[str, Any], samples: list[dict[str, float]], chunk_size:
               on_chunk: Callable[[int, np.ndarray], None] | None = None,
               cancel: threading.Event | None = None, threads: int = 2) -> np.ndarray:
     """Evaluate in-process; chunks run in `threads` threads (the numba kernel releases the GIL)."""
-    from concurrent.futures import ThreadPoolExecutor
-
     chunks = chunked(samples, chunk_size)
     out = np.empty((len(samples), len(METRICS)))
     with ThreadPoolExecutor(max(threads, 1)) as pool:
@@ -219,19 +210,3 @@ def percentiles(values: np.ndarray, qs: tuple[float, ...] = (1, 5, 50, 95, 99)) 
     if v.size == 0:
         return {f"p{q:g}": None for q in qs}
     return {f"p{q:g}": float(np.percentile(v, q)) for q in qs}
-
-
-def validate_fields(fields: list[str]) -> None:
-    for f in fields:
-        if f not in NUMERIC_FIELDS:
-            raise ValueError(f"{f!r} is not a numeric scenario field")
-
-
-def sample_count_limit(n: int, limit: int) -> None:
-    if n > limit:
-        raise ValueError(f"{n} samples exceed the limit of {limit}")
-
-
-def iter_metric_rows(results: np.ndarray) -> Iterator[dict[str, float | None]]:
-    for row in results:
-        yield {m: (float(v) if math.isfinite(v) else None) for m, v in zip(METRICS, row)}

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -116,7 +115,3 @@ class SolveResult:
             },
             "warnings": list(self.warnings),
         }
-
-
-def finite_or_none(x: float) -> float | None:
-    return x if math.isfinite(x) else None

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from core.checks import WindowLimits, operating_window
+from core.designspace import evaluate_chunk, headline, refusal_reasons
 from core.matrices import DOFS
 from core.model import FlipFlowModel
 from core.scenario import ValidationError, resolve
@@ -82,3 +83,26 @@ def test_operating_window_recommends_the_moved_machine():
     assert np.max(np.abs(own - at_w)) <= 1e-9 * np.max(np.abs(at_w))
     # 22 Hz = 1320 rpm needs 50 g·(1320/813)² = 132 g: not a valid scenario
     assert w.movable[0] and not w.movable[-1]
+
+
+@pytest.mark.parametrize("excitation", ["unbalance", "constant_force"])
+def test_a_study_sample_at_another_speed_is_the_same_machine_moved(excitation):
+    """Other varied fields are applied literally first, then the machine moves to the sample's speed."""
+    base = resolve(None, {"excitation": excitation})
+    sample = {"speed_rpm": 900.0, "panel_accel_g": 40.0, "k2x_N_per_m": 3.0e6}
+    expected = same_machine_at(base.with_changes(panel_accel_g=40.0, k2x_N_per_m=3.0e6), 900.0)
+    assert moved_sample(base.model_dump(), sample) == expected
+    assert expected.panel_accel_g == pytest.approx(40.0 * (900 / 813) ** 2, rel=1e-14)
+    rows = evaluate_chunk(base.model_dump(), [sample, {"panel_accel_g": 40.0}])
+    np.testing.assert_array_equal(rows[0], headline(expected))
+    np.testing.assert_array_equal(rows[1], headline(base.with_changes(panel_accel_g=40.0)))
+    literal = headline(base.with_changes(speed_rpm=900.0, panel_accel_g=40.0, k2x_N_per_m=3.0e6))
+    assert not np.allclose(rows[0], literal, rtol=1e-3, equal_nan=True)
+
+
+def test_a_study_sample_whose_moved_machine_is_out_of_range_is_refused_with_the_field():
+    base = resolve().model_dump()
+    samples = [{"speed_rpm": 1200.0}]
+    rows = evaluate_chunk(base, samples)
+    assert np.isnan(rows).all()
+    assert "panel_accel_g" in refusal_reasons(base, samples, rows)[0]["reason"]

@@ -14,6 +14,7 @@ from core.designspace import (METRICS, Distribution, StudyCancelled, evaluate_ch
 from core.matrices import DOFS
 from core.model import FlipFlowModel
 from core.scenario import resolve
+from core.speed import moved_sample
 
 
 @pytest.fixture(scope="module")
@@ -22,8 +23,8 @@ def base():
 
 
 def single_solve_metrics(base: dict, override: dict) -> dict[str, float]:
-    """The same headline figures from a full, independent run_solve."""
-    r = FlipFlowModel(resolve(None, {**base, **override})).run_solve()
+    """The same headline figures from a full, independent run_solve (speed moves the same machine)."""
+    r = FlipFlowModel(moved_sample(base, override)).run_solve()
     out = {f"amplitude_with_{d}_{'rad' if d == 'phi' else 'm'}": r.with_impact[d].amplitude for d in DOFS}
     out.update({f"amplitude_without_{d}_{'rad' if d == 'phi' else 'm'}": r.without_impact[d].amplitude for d in DOFS})
     out["Fx_max_over_P"] = r.impact.Fx_max_over_P
