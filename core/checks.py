@@ -72,17 +72,24 @@ class TransmittedForce:
 
 @dataclass(frozen=True)
 class Indicators:
+    """The figures a screen designer checks, over one steady period (normally with impact)."""
+
     machine_index: float  # K = A·ω²/g
-    excitation_line_amplitude: float  # A [m]
+    excitation_line_amplitude: float  # A [m], 0-peak along the excitation line
+    main_stroke_pp: float  # 2A, peak-to-peak along the excitation line [m]
     panel_accel_m_s2: float  # T, the panel acceleration amplitude at this speed
     stroke_x2_pp: float  # peak-to-peak [m]
     stroke_y2_pp: float
+    floating_accel_peak: float  # max √(ẍ2² + ÿ2²), relative to the main frame [m/s²]
     shear_strain: float  # x2 amplitude / h
     compression_strain: float  # y2 amplitude / h
     shear_strain_ok: bool
     compression_strain_ok: bool
     transmitted: list[TransmittedForce]
     isolation_ratio: float  # max |F_tr - mean| / P, F_tr the total transmitted force vector
+    side_isolation_ratio: tuple[float, ...]  # per side (order of `transmitted`): max |F_side - mean| / (P/2)
+    foundation_force: float  # the larger side's vertical dynamic amplitude [N]
+    foundation_force_ratio: float  # foundation_force / (P/2), P/2 each side's share of the excitation
 
 
 def _amp_mean(x: np.ndarray) -> tuple[float, float]:
@@ -94,43 +101,68 @@ def _samples(response: PeriodicResponse) -> int:
     return max(2048, 2 * response.harmonics.shape[0])
 
 
-def transmitted_forces(model: FlipFlowModel, response: PeriodicResponse,
-                       n: int | None = None) -> tuple[list[TransmittedForce], np.ndarray]:
-    """Per side: horizontal (k1x·x1 + c1x·ẋ1)/2, vertical (k1y·(y1 ± l2·φ) + c1y·(ẏ1 ± l2·φ̇))/2.
+SIDES = (("feed", 1.0), ("discharge", -1.0))  # at +l2 and -l2
 
-    Returns the two sides and the total force vector over the period (2, n).
-    """
+
+def _side_forces(model: FlipFlowModel, response: PeriodicResponse, n: int) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Horizontal force per side (k1x·x1 + c1x·ẋ1)/2 and each side's vertical (k1y·(y1 ± l2·φ) + c1y·(ẏ1 ± l2·φ̇))/2."""
     m = model.machine
-    n = n or _samples(response)
     _, q = response.waveform(n)
     v = response.velocity_waveform(n)
     horizontal = (m.k1x * q[0] + m.c1x * v[0]) / 2
-    sides, total_v = [], np.zeros(n)
-    for name, sign in (("feed", 1.0), ("discharge", -1.0)):
-        vertical = (m.k1y * (q[1] + sign * m.l2 * q[4]) + m.c1y * (v[1] + sign * m.l2 * v[4])) / 2
-        total_v = total_v + vertical
-        sides.append(TransmittedForce(name, *_amp_mean(horizontal), *_amp_mean(vertical)))
-    return sides, np.stack([2 * horizontal, total_v])
+    verticals = [(m.k1y * (q[1] + sign * m.l2 * q[4]) + m.c1y * (v[1] + sign * m.l2 * v[4])) / 2 for _, sign in SIDES]
+    return horizontal, verticals
+
+
+def transmitted_forces(model: FlipFlowModel, response: PeriodicResponse,
+                       n: int | None = None) -> tuple[list[TransmittedForce], np.ndarray]:
+    """Force of the isolation springs on the foundation per side (`_side_forces`), amplitudes and means.
+
+    Returns the two sides and the total force vector over the period (2, n).
+    """
+    return _summarised(*_side_forces(model, response, n or _samples(response)))
+
+
+def _summarised(horizontal: np.ndarray, verticals: list[np.ndarray]) -> tuple[list[TransmittedForce], np.ndarray]:
+    sides = [TransmittedForce(name, *_amp_mean(horizontal), *_amp_mean(v)) for (name, _), v in zip(SIDES, verticals)]
+    return sides, np.stack([2 * horizontal, sum(verticals)])
+
+
+def _dynamic_peak(vector: np.ndarray) -> float:
+    """max over the period of |F - mean F| for a force vector (2, n)."""
+    dyn = vector - vector.mean(axis=1, keepdims=True)
+    return float(np.max(np.hypot(dyn[0], dyn[1])))
 
 
 def indicators(model: FlipFlowModel, response: PeriodicResponse, P: float, T: float,
                limits: CheckLimits = CheckLimits()) -> Indicators:
     """The figures a screen designer checks, from the steady state `response` (normally with impact);
-    P the excitation force [N], T the panel acceleration amplitude [m/s²] at this speed."""
+    P the excitation force [N], T the panel acceleration amplitude [m/s²] at this speed.
+
+    Floating-frame acceleration: ẍ2, ÿ2 from the periodic response's harmonics (-k²ω² X̂_k).
+    Foundation force: each side's vertical dynamic amplitude against its share P/2 of the excitation,
+    so that rocking (opposite vertical forces at ±l2) cannot hide in the total.
+    """
     m = model.machine
-    _, q = response.waveform(_samples(response))
+    n = _samples(response)
+    horizontal, verticals = _side_forces(model, response, n)
+    sides, total = _summarised(horizontal, verticals)
+    _, q = response.waveform(n)
+    acc = response.derivative().derivative().waveform(n)[1]
     A = excitation_line_amplitude(q, m.beta)
     x2_amp, _ = _amp_mean(q[2])
     y2_amp, _ = _amp_mean(q[3])
-    sides, total = transmitted_forces(model, response)
-    dyn = total - total.mean(axis=1, keepdims=True)
     shear, comp = x2_amp / limits.rubber_height, y2_amp / limits.rubber_height
+    foundation = max(t.vertical_amplitude for t in sides)
     return Indicators(
-        machine_index=A * response.omega**2 / G_M_S2, excitation_line_amplitude=A, panel_accel_m_s2=T,
-        stroke_x2_pp=2 * x2_amp, stroke_y2_pp=2 * y2_amp, shear_strain=shear, compression_strain=comp,
+        machine_index=A * response.omega**2 / G_M_S2, excitation_line_amplitude=A, main_stroke_pp=2 * A,
+        panel_accel_m_s2=T, stroke_x2_pp=2 * x2_amp, stroke_y2_pp=2 * y2_amp,
+        floating_accel_peak=float(np.max(np.hypot(acc[2], acc[3]))), shear_strain=shear, compression_strain=comp,
         shear_strain_ok=shear <= limits.allowed_shear_strain,
         compression_strain_ok=comp <= limits.allowed_compression_strain,
-        transmitted=sides, isolation_ratio=float(np.max(np.hypot(dyn[0], dyn[1])) / P),
+        transmitted=sides, isolation_ratio=_dynamic_peak(total) / P,
+        side_isolation_ratio=tuple(_dynamic_peak(np.stack([horizontal, v])) / (P / 2) for v in verticals),
+        foundation_force=foundation, foundation_force_ratio=foundation / (P / 2),
     )
 
 

@@ -21,33 +21,10 @@ from pydantic import ValidationError
 
 from .harmonic import ModelNotFinite
 from .impact import QuadratureTooLarge
-from .matrices import DOFS
-from .model import FlipFlowModel, resonance_distances
-from .modal import undamped_modes
-from .results import moving_without_impact
-from .scenario import Scenario, validation_reason
+from .metrics import METRIC_UNITS, METRICS, headline  # noqa: F401  (METRIC_UNITS: re-exported for app.studies)
+from .scenario import validation_reason
 from .speed import moved_sample
 from .steady import FeedbackNotConverged
-
-STUDY_HARMONICS = 256
-STUDY_UPSAMPLING = 4
-
-
-def _si_unit(dof: str) -> str:
-    return "rad" if dof == "phi" else "m"
-
-
-# names carry their SI unit; changes, force ratios and margins are dimensionless fractions
-METRICS = (
-    tuple(f"amplitude_with_{d}_{_si_unit(d)}" for d in DOFS)
-    + tuple(f"amplitude_without_{d}_{_si_unit(d)}" for d in DOFS)
-    + tuple(f"change_{d}" for d in DOFS)
-    + ("Fx_max_over_P", "Fy_max_over_P", "resonance_margin_min")
-)
-METRIC_UNITS = {**{f"amplitude_with_{d}_{_si_unit(d)}": _si_unit(d) for d in DOFS},
-                **{f"amplitude_without_{d}_{_si_unit(d)}": _si_unit(d) for d in DOFS},
-                **{f"change_{d}": "-" for d in DOFS},
-                "Fx_max_over_P": "-", "Fy_max_over_P": "-", "resonance_margin_min": "-"}
 
 
 class StudyCancelled(Exception):
@@ -89,23 +66,6 @@ def monte_carlo_samples(dists: list[Distribution], n: int, seed: int) -> list[di
                 bad = (col < d.low) | (col > d.high)
             columns[d.field] = np.clip(col, d.low, d.high)
     return [{f: float(columns[f][i]) for f in columns} for i in range(n)]
-
-
-def headline(scenario: Scenario) -> np.ndarray:
-    """The METRICS of one scenario (SI), computed at its operating speed with impact."""
-    model = FlipFlowModel(scenario)
-    st = model.steady_solver.solve(model.machine.omega, harmonics=STUDY_HARMONICS)
-    with_ = st.with_impact.stats(STUDY_UPSAMPLING)
-    amp_with = np.array([with_[d].amplitude for d in DOFS])
-    amp_without = np.abs(st.without_impact.harmonics[1])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        change = np.where(moving_without_impact(amp_without, model.machine.l2), amp_with / amp_without - 1, np.nan)
-    f = st.impact.forces
-    wn, _ = undamped_modes(model.matrices)
-    w = st.omega
-    margin = float(np.min(np.abs(resonance_distances(wn, w))))
-    return np.concatenate([amp_with, amp_without, change,
-                           [np.max(np.abs(f.Fx)) / st.P, np.max(np.abs(f.Fy)) / st.P, margin]])
 
 
 # a sample the schema refuses (a cross-field rule) or the model cannot solve (MODEL.md s.7: not
