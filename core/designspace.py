@@ -18,6 +18,7 @@ from typing import Any, Callable, Literal
 
 import numpy as np
 from pydantic import ValidationError
+from scipy.stats import truncnorm
 
 from .harmonic import ModelNotFinite
 from .impact import QuadratureTooLarge
@@ -33,14 +34,24 @@ class StudyCancelled(Exception):
 
 @dataclass(frozen=True)
 class Distribution:
-    """A sampled field: uniform on [low, high], or normal(mean, std) truncated to [low, high]."""
+    """A sampled field: uniform or log-uniform on [low, high], or normal(mean, std) truncated to [low, high]."""
 
     field: str
-    kind: Literal["uniform", "normal"]
+    kind: Literal["uniform", "normal", "loguniform"]
     low: float
     high: float
     mean: float | None = None
     std: float | None = None
+
+    def ppf(self, u: np.ndarray) -> np.ndarray:
+        """The inverse CDF at u in [0, 1] (maps a unit-cube design onto this distribution)."""
+        u = np.asarray(u, dtype=float)
+        if self.kind == "uniform":
+            return self.low + u * (self.high - self.low)
+        if self.kind == "loguniform":
+            return np.exp(np.log(self.low) + u * (np.log(self.high) - np.log(self.low)))
+        a, b = (self.low - self.mean) / self.std, (self.high - self.mean) / self.std
+        return np.clip(truncnorm.ppf(u, a, b, loc=self.mean, scale=self.std), self.low, self.high)
 
 
 def grid_samples(axes: list[tuple[str, list[float]]]) -> list[dict[str, float]]:
@@ -56,6 +67,8 @@ def monte_carlo_samples(dists: list[Distribution], n: int, seed: int) -> list[di
     for d in dists:
         if d.kind == "uniform":
             columns[d.field] = rng.uniform(d.low, d.high, n)
+        elif d.kind == "loguniform":
+            columns[d.field] = d.ppf(rng.uniform(0.0, 1.0, n))
         else:
             col = rng.normal(d.mean, d.std, n)
             bad = (col < d.low) | (col > d.high)
