@@ -13,8 +13,9 @@ from __future__ import annotations
 import itertools
 import threading
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any, Callable, Literal
+from typing import Any, Callable, Iterator, Literal
 
 import numpy as np
 from pydantic import ValidationError
@@ -148,34 +149,50 @@ def _guarded_chunk(base, chunk, cancel):
     return evaluate_chunk(base, chunk)
 
 
-def run_dask(base: dict[str, Any], samples: list[dict[str, float]], address: str, chunk_size: int = 64,
-             on_chunk: Callable[[int, np.ndarray], None] | None = None,
-             cancel: threading.Event | None = None) -> np.ndarray:
-    """Evaluate on a Dask distributed cluster at `address` ("local": a 2-worker LocalCluster)."""
-    from distributed import Client, LocalCluster, as_completed
+@contextmanager
+def dask_client(address: str) -> Iterator[Any]:
+    """A Dask client for `address` ("local": a 2-worker LocalCluster), closed on exit."""
+    from distributed import Client, LocalCluster  # optional dependency (the `dask` extra)
 
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) \
         if address == "local" else None
     client = Client(cluster if cluster is not None else address)
     try:
-        chunks = chunked(samples, chunk_size)
-        futures = [client.submit(evaluate_chunk, base, ch, pure=True) for ch in chunks]
-        index = {f.key: k for k, f in enumerate(futures)}
-        out = np.empty((len(samples), len(METRICS)))
-        for fut in as_completed(futures):
-            if cancel is not None and cancel.is_set():
-                client.cancel(futures)
-                raise StudyCancelled()
-            k = index[fut.key]
-            res = fut.result()
-            out[k * chunk_size:k * chunk_size + len(res)] = res
-            if on_chunk:
-                on_chunk(k * chunk_size, res)
-        return out
+        yield client
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def run_on_client(client: Any, base: dict[str, Any], samples: list[dict[str, float]], chunk_size: int = 64,
+                  on_chunk: Callable[[int, np.ndarray], None] | None = None,
+                  cancel: threading.Event | None = None) -> np.ndarray:
+    """Evaluate the chunks on an open Dask client (see `dask_client`)."""
+    from distributed import as_completed  # optional dependency (the `dask` extra)
+
+    chunks = chunked(samples, chunk_size)
+    futures = [client.submit(evaluate_chunk, base, ch, pure=True) for ch in chunks]
+    index = {f.key: k for k, f in enumerate(futures)}
+    out = np.empty((len(samples), len(METRICS)))
+    for fut in as_completed(futures):
+        if cancel is not None and cancel.is_set():
+            client.cancel(futures)
+            raise StudyCancelled()
+        k = index[fut.key]
+        res = fut.result()
+        out[k * chunk_size:k * chunk_size + len(res)] = res
+        if on_chunk:
+            on_chunk(k * chunk_size, res)
+    return out
+
+
+def run_dask(base: dict[str, Any], samples: list[dict[str, float]], address: str, chunk_size: int = 64,
+             on_chunk: Callable[[int, np.ndarray], None] | None = None,
+             cancel: threading.Event | None = None) -> np.ndarray:
+    """Evaluate on a Dask distributed cluster at `address` ("local": a 2-worker LocalCluster)."""
+    with dask_client(address) as client:
+        return run_on_client(client, base, samples, chunk_size, on_chunk, cancel)
 
 
 def percentiles(values: np.ndarray, qs: tuple[float, ...] = (1, 5, 50, 95, 99)) -> dict[str, float | None]:
