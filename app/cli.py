@@ -15,6 +15,7 @@ from core.matrices import DOFS
 from core.model import FlipFlowModel
 from core.scenario import NUMERIC_FIELDS, Scenario, UnknownPreset, ValidationError, default_preset_name, presets, resolve
 
+from . import cli_design
 from .errors import field_errors
 from .report import add_paper_command
 from .serialize import MM_PER_M, NotFinite, hz, solve_response
@@ -22,8 +23,9 @@ from .serialize import MM_PER_M, NotFinite, hz, solve_response
 EXIT_BAD_INPUT = 2
 
 
-class BadInput(Exception):
-    """A user error: printed as one line, exit code 2."""
+class BadInput(ValueError):
+    """A user error: printed as one line, exit code 2 (a ValueError, so that `python -m app.cli`, whose commands
+    from app.cli_design raise the imported module's copy of this class, reports it the same way)."""
 
 
 def validation_message(exc: ValidationError) -> str:
@@ -295,6 +297,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--viewer-port", type=int, default=None, help="port of the 3D viewer (default 8080)")
     p.set_defaults(func=cmd_serve)
     add_paper_command(sub)
+    cli_design.register(sub)
     return parser
 
 

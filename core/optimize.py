@@ -263,6 +263,9 @@ def optimize(base: Scenario, decisions: list[Decision], objectives: list[Objecti
     infeasible problem: the result says so in words."""
     constraints = list(constraints)
     check_problem(decisions, objectives, constraints)
+    for name, value, hi in (("seed", seed, 2**63), ("popsize", popsize, 100), ("maxiter", maxiter, 1000)):
+        if not (0 if name == "seed" else 1) <= value <= hi:
+            raise ValueError(f"{name}: {value} is outside its range")
     base_params = base.model_dump()
     start_row = solved_metrics(base)
     start = [_finite(start_row[metric_index(o.metric)]) for o in objectives]

@@ -17,14 +17,14 @@ A metric that is constant over the kept runs has no variance to apportion: its i
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Callable
 
 import numpy as np
 from SALib.analyze import sobol as sobol_analyze
 from SALib.sample import sobol as sobol_sample
 
-from .designspace import Distribution, run_dask, run_local
+from .designspace import Distribution, refusal_reasons, run_dask, run_local
 from .metrics import METRICS
 from .scenario import NUMERIC_FIELDS, field_range
 
@@ -64,6 +64,8 @@ def sobol_design(dists: list[Distribution], n: int, seed: int, second_order: boo
     D = len(dists)
     if D < 1 or len({d.field for d in dists}) != D:
         raise ValueError("fields: give one or more distinct fields")
+    if seed < 0:
+        raise ValueError(f"seed: {seed} is negative")
     if n < 2 or n & (n - 1):
         raise ValueError(f"n: {n} is not a power of 2 (2, 4, ..., 512, 1024, ...)")
     if n * _step(D, second_order) > SOBOL_MAX_RUNS:
@@ -118,6 +120,7 @@ class SobolResult:
     second_order: bool
     seed: int
     metrics: dict[str, Indices]  # by metric name (METRICS order)
+    refused: tuple[dict[str, Any], ...] = ()  # ({index, reason}, ...) as in studies (the first 20)
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON of `flipflow sensitivity --json` (None for undefined indices)."""
@@ -130,8 +133,8 @@ class SobolResult:
             row["blocks_used"] = ind.blocks_used
             out[name] = row
         return {"metrics": out, "n_base": self.n_base, "n_samples": self.n_samples, "valid": self.valid,
-                "blocks_dropped": self.blocks_dropped, "fields": list(self.fields), "seed": self.seed,
-                "second_order": self.second_order}
+                "blocks_dropped": self.blocks_dropped, "refused": list(self.refused), "fields": list(self.fields),
+                "seed": self.seed, "second_order": self.second_order}
 
 
 def sobol_samples(dists: list[Distribution], n: int, seed: int, second_order: bool = False) -> list[dict[str, float]]:
@@ -163,7 +166,7 @@ def run_sobol(base: dict[str, Any], dists: list[Distribution], n: int, seed: int
         metrics = run_dask(base, samples, address, chunk_size, on_chunk, cancel)
     else:
         metrics = run_local(base, samples, chunk_size, on_chunk, cancel, threads)
-    return analyse(dists, n, seed, metrics, second_order)
+    return replace(analyse(dists, n, seed, metrics, second_order), refused=tuple(refusal_reasons(base, samples, metrics)))
 
 
 # --- one-at-a-time tornado -------------------------------------------------------------------
