@@ -13,11 +13,15 @@ from typing import Any, Sequence
 import numpy as np
 
 from core.checks import run_design_checks
-from core.designspace import METRICS, percentiles, refusal_reasons, run_dask, run_local
+from core.designspace import percentiles, refusal_reasons, run_dask, run_local
+from core.metrics import METRICS
 from core.matrices import DOFS
 from core.model import FlipFlowModel
-from core.scenario import NUMERIC_FIELDS, Scenario, UnknownPreset, ValidationError, default_preset_name, presets, resolve
+from core.scenario import Scenario, ValidationError, default_preset_name
 
+from . import cli_design
+from .cli_common import (EXIT_BAD_INPUT, BadInput, add_scenario_args, parse_overrides, scenario_from_args,
+                         validation_message)
 from .designspace import StudySpec, samples_of
 from .errors import ApiError, field_errors
 from .main import serve
@@ -26,43 +30,6 @@ from .routes.analysis import spring_of
 from .schemas import CliSweepRequest, SpringsRequest
 from .serialize import MM_PER_M, NotFinite, hz, solve_body, springs_json
 from .service import compute_operating_point, resolve_request
-
-EXIT_BAD_INPUT = 2
-
-
-class BadInput(Exception):
-    """A user error: printed as one line, exit code 2."""
-
-
-def validation_message(exc: ValidationError) -> str:
-    """'field: reason' for every error of a pydantic validation."""
-    return "; ".join(f"{e['field']}: {e['reason']}" for e in field_errors(exc))
-
-
-def parse_overrides(items: Sequence[str]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for item in items:
-        if "=" not in item:
-            raise BadInput(f"--set expects FIELD=VALUE, got {item!r}")
-        key, value = item.split("=", 1)
-        key = key.strip()
-        if key in NUMERIC_FIELDS:
-            try:
-                out[key] = float(value)
-            except ValueError:
-                raise BadInput(f"{key}: {value!r} is not a number") from None
-        else:
-            out[key] = value.strip()
-    return out
-
-
-def scenario_from_args(args: argparse.Namespace) -> Scenario:
-    try:
-        return resolve(args.preset, parse_overrides(args.set or []))
-    except UnknownPreset:
-        raise BadInput(f"preset: unknown {args.preset!r}; one of {', '.join(presets())}") from None
-    except ValidationError as exc:
-        raise BadInput(validation_message(exc)) from None
 
 
 def headline_table(body: dict[str, Any]) -> str:
@@ -258,11 +225,6 @@ def cmd_serve(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_scenario_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--preset", default=None, help=f"preset name (default {default_preset_name()})")
-    p.add_argument("--set", action="append", metavar="FIELD=VALUE", help="override a scenario field")
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="flipflow", description="Vibrating flip-flow screen design tool")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -308,6 +270,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--viewer-port", type=int, default=None, help="port of the 3D viewer (default 8080)")
     p.set_defaults(func=cmd_serve)
     add_paper_command(sub)
+    cli_design.register(sub)
     return parser
 
 

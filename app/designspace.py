@@ -14,8 +14,9 @@ from typing import Any, Iterator, Literal, Optional
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from core.designspace import (METRIC_UNITS, METRICS, Distribution, StudyCancelled, grid_samples, refusal_reasons,
-                              monte_carlo_samples, percentiles, run_dask, run_local)
+from core.designspace import (Distribution, StudyCancelled, grid_samples, monte_carlo_samples, percentiles,
+                              refusal_reasons, run_dask, run_local)
+from core.metrics import METRIC_UNITS, METRICS
 from core.scenario import NUMERIC_FIELDS, field_range
 
 from .errors import ApiError, busy, unprocessable

@@ -43,6 +43,8 @@ def _reason(err: dict[str, Any], field: str) -> str:
 def request_field(loc: tuple) -> str:
     """The request field an error is about: its last name, with the list positions after it
     (`values[0]`); "body" for the body as a whole (e.g. malformed JSON)."""
+    if "[key]" in loc and len(loc) >= 3:  # a dict key that is not allowed: name the dict and the key
+        return f"{loc[-3]}.{loc[-2]}"
     name, index = None, ""
     for part in loc:
         if part == "body":

@@ -23,7 +23,7 @@ from .errors import ApiError, error_body, error_response, request_validation_res
 from .metrics import Metrics, MetricsMiddleware
 from .routes import analysis, designspace, pages, report, scenarios, streams, system
 from .schema_doc import schema_document
-from .serialize import NotFinite
+from .serialize import NotFinite, kpis_doc
 from .service import Service
 from .settings import Settings
 from .store import ScenarioStore
@@ -154,7 +154,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return viewer.set_scenario(token, point.scenario, preset) if viewer is not None else {"enabled": False}
 
     def schema() -> dict[str, Any]:
-        return schema_document(settings.max_body_bytes, {"api": STUDY_LIMITS}, {"figures": figure_specs()})
+        return schema_document(settings.max_body_bytes, {"api": STUDY_LIMITS}, {"figures": figure_specs(), "kpis": kpis_doc()})
 
     app.include_router(system.router(metrics, schema, viewer_info))
     app.include_router(analysis.router(service, update_viewer))

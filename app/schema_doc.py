@@ -12,7 +12,7 @@ from typing import Any
 import annotated_types as at
 from pydantic import BaseModel
 
-from core.designspace import METRIC_UNITS, METRICS
+from core.metrics import METRIC_TABLE
 from core.fields import FIELDS, GROUPS, OPTIONS
 from core.matrices import DOFS
 from core.scenario import NUMERIC_FIELDS, OPTION_FIELDS, Scenario, default_preset_name, field_range, presets
@@ -93,7 +93,7 @@ def presets_doc() -> dict[str, Any]:
 
 
 def metrics_doc() -> list[dict[str, str]]:
-    return [{"name": m, "unit": METRIC_UNITS[m]} for m in METRICS]
+    return [{"name": m.name, "unit": m.unit, "help": m.help} for m in METRIC_TABLE]
 
 
 def schema_document(max_body_bytes: int, extra_limits: dict[str, dict[str, Any]] | None = None,

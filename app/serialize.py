@@ -17,6 +17,7 @@ from core.steady import DofStats, SteadyState
 from core.study import StudyMember
 from core.springs import SpringStiffness
 from core.sweep import SweepResult
+from core.verdicts import KEY_FIGURES, Band, KeyFigure, key_figure_values, status_of
 
 MM_PER_M = 1000.0
 TWO_PI = 2 * math.pi
@@ -157,8 +158,12 @@ def design_checks_json(checks: DesignChecks) -> dict[str, Any]:
         "transmitted_force": {
             "sides": [{"side": t.side, "horizontal_amplitude_N": t.horizontal_amplitude,
                        "horizontal_mean_N": t.horizontal_mean, "vertical_amplitude_N": t.vertical_amplitude,
-                       "vertical_mean_N": t.vertical_mean} for t in ind.transmitted],
-            "isolation_ratio": ind.isolation_ratio},
+                       "vertical_mean_N": t.vertical_mean, "isolation_ratio": r}
+                      for t, r in zip(ind.transmitted, ind.side_isolation_ratio)],
+            "isolation_ratio": ind.isolation_ratio,
+            "foundation_force_N": ind.foundation_force, "foundation_force_ratio": ind.foundation_force_ratio},
+        "main_stroke_mm": ind.main_stroke_pp * MM_PER_M,
+        "floating_accel_g": ind.floating_accel_peak / G_M_S2,
         "warnings": list(checks.warnings),
     })
 
@@ -180,9 +185,11 @@ def springs_json(res: SpringStiffness) -> dict[str, Any]:
     })
 
 
-def solve_body(result: SolveResult, preset_name: str, checks: DesignChecks) -> dict[str, Any]:
+def solve_body(result: SolveResult, preset_name: str, checks: DesignChecks,
+               kpi_bands: dict[str, Any] | None = None) -> dict[str, Any]:
     """POST /api/solve's body (and `flipflow solve --json`): the solve plus its design checks."""
-    return {**solve_json(result, preset_name), "design_checks": design_checks_json(checks)}
+    design = {**design_checks_json(checks), "kpis": kpis_json(checks, kpi_bands or {})}
+    return {**solve_json(result, preset_name), "design_checks": design}
 
 
 def rpm(rad_s: Any) -> Any:
@@ -202,6 +209,9 @@ def window_json(req: Any, freqs: np.ndarray, w: OperatingWindow, modal: ModalRes
         "resonance_clear": w.resonance_clear.tolist(), "inside": w.inside.tolist(),
         "recommended_hz": None if w.recommended is None else float(hz(w.recommended)),
         "recommended_rpm": None if w.recommended is None else float(rpm(w.recommended)),
+        "recommended_params": None if w.recommended_scenario is None else w.recommended_scenario.model_dump(),
+        "recommended_refusal": w.recommended_refusal,
+        "movable": w.movable.tolist(),
     })
 
 
@@ -239,3 +249,43 @@ def paper_study_member_json(member: StudyMember, preset_name: str) -> dict[str, 
         "impact_force": sol["impact_force"],
         "sweep": sweep_block_json(member.sweep),
     })
+
+
+# key figures at the API's edge: SI unit -> (API unit, factor)
+KPI_UNITS = {"m": ("mm", MM_PER_M), "m/s2": ("g", 1.0 / G_M_S2), "-": ("-", 1.0)}
+
+
+def kpi_unit(fig: KeyFigure) -> tuple[str, float]:
+    return KPI_UNITS[fig.si_unit]
+
+
+def band_json(band: Band, factor: float) -> list[float | None]:
+    """A band in the API's unit (12 significant digits: no 9.999999999999998 for 10 g)."""
+    return [None if v is None else float(f"{v * factor:.12g}") for v in band]
+
+
+def kpis_doc() -> list[dict[str, Any]]:
+    """The schema's `kpis`: each key figure with its API unit and default bands in that unit."""
+    out = []
+    for k in KEY_FIGURES:
+        unit, f = kpi_unit(k)
+        out.append({"name": k.name, "label": k.label, "unit": unit, "help": k.help, "source": k.source,
+                    "bands": {"pass": band_json(k.pass_band, f), "warn": band_json(k.warn_band, f)}})
+    return out
+
+
+def kpis_json(checks: DesignChecks, bands: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """design_checks.kpis: each key figure's value in its API unit, the bands used and its status."""
+    values = key_figure_values(checks)
+    out = {}
+    for k in KEY_FIGURES:
+        unit, f = kpi_unit(k)
+        given = bands.get(k.name)
+        pass_band = tuple(given.pass_) if given else band_json(k.pass_band, f)
+        warn_band = tuple(given.warn) if given else band_json(k.warn_band, f)
+        kv = values[k.name]
+        value = kv.value * f
+        extras = {("force_kN" if e == "force_N" else e): (v / 1e3 if e == "force_N" else v) for e, v in kv.extras.items()}
+        out[k.name] = {"value": value, "unit": unit, "status": status_of(value, pass_band, warn_band),
+                       "pass": list(pass_band), "warn": list(warn_band), **extras}
+    return ensure_finite(out)

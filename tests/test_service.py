@@ -9,7 +9,7 @@ import pytest
 
 from app import schemas as S
 from app.designspace import LIMITS as STUDY_LIMITS
-from core.designspace import METRIC_UNITS, METRICS
+from core.metrics import METRIC_UNITS, METRICS
 from core.fields import FIELDS
 from core.scenario import NUMERIC_FIELDS, OPTION_FIELDS, field_range, presets
 
@@ -132,3 +132,66 @@ def test_the_model_assumptions_are_a_page_of_the_dashboard(client):
     assert "<h1>The model and its assumptions</h1>" in r.text
     assert "same machine at another speed" in r.text and "Arc quadrature" in r.text
     assert "MODEL.md" not in r.text
+
+
+def test_key_figures_carry_value_unit_band_and_status(client):
+    body = client.post("/api/solve", json={}).json()
+    kpis, checks = body["design_checks"]["kpis"], body["design_checks"]
+    schema = {k["name"]: k for k in client.get("/api/schema").json()["kpis"]}
+    assert list(kpis) == list(schema) == ["machine_index", "main_stroke", "floating_stroke", "floating_accel",
+                                          "foundation_force", "resonance_margin"]
+    assert kpis["machine_index"]["value"] == checks["machine_index"]["K"]
+    assert kpis["main_stroke"]["value"] == pytest.approx(2 * checks["machine_index"]["amplitude_mm"], rel=1e-12)
+    assert kpis["floating_stroke"]["value"] == checks["relative_stroke"]["x2_pp_mm"]
+    assert kpis["floating_accel"]["unit"] == "g" and schema["floating_accel"]["bands"]["warn"] == [0.5, 10.0]
+    sides = checks["transmitted_force"]["sides"]
+    vertical = max(s["vertical_amplitude_N"] for s in sides)
+    assert kpis["foundation_force"]["force_kN"] == pytest.approx(vertical / 1e3, rel=1e-12)
+    assert kpis["foundation_force"]["value"] == pytest.approx(vertical / (body["excitation_force_N"] / 2), rel=1e-12)
+    nearest = min(checks["resonance_margins"], key=lambda r: abs(r["relative_distance"]))
+    assert kpis["resonance_margin"]["value"] == abs(nearest["relative_distance"])
+    assert (kpis["resonance_margin"]["mode"], kpis["resonance_margin"]["dominant_dof"]) == (4, "phi")
+    # the default design: K passes, the φ mode 4.3 % above the speed fails, rocking loads the foundation
+    assert [kpis[k]["status"] for k in kpis] == ["pass", "pass", "pass", "pass", "fail", "fail"]
+    printed = client.post("/api/solve", json={"preset": "paper-printed"}).json()["design_checks"]["kpis"]
+    assert printed["resonance_margin"]["status"] == "fail" and printed["resonance_margin"]["dominant_dof"] == "y2"
+
+
+def test_key_figure_bands_sent_with_the_solve_set_the_status(client):
+    k = 3.277176026881471
+    for band, status in (({"pass": [3, 3.1], "warn": [None, None]}, "warn"), ({"pass": [None, 3.2], "warn": [None, 3.5]}, "warn"),
+                         ({"pass": [3.3, None], "warn": [3.28, None]}, "fail"), ({"pass": [3, 4], "warn": [2, 5]}, "pass")):
+        got = client.post("/api/solve", json={"kpi_bands": {"machine_index": band}}).json()["design_checks"]["kpis"]
+        assert got["machine_index"]["value"] == pytest.approx(k, rel=1e-9)
+        assert got["machine_index"]["status"] == status and got["machine_index"]["pass"] == band["pass"]
+    bad = client.post("/api/solve", json={"kpi_bands": {"nope": {"pass": [1, 2], "warn": [0, 3]}}})
+    assert bad.status_code == 422 and bad.json()["detail"][0]["field"] == "kpi_bands.nope"
+
+
+def test_the_same_machine_at_another_speed_solves_to_what_the_sweep_showed(client):
+    moved = client.post("/api/same-machine", json={"speed_rpm": 1000.0})
+    assert moved.status_code == 200, moved.text
+    body = moved.json()
+    p = body["params"]
+    assert p["speed_rpm"] == 1000.0
+    assert p["panel_accel_g"] == pytest.approx(50.0 * (1000 / 813) ** 2, rel=1e-12)
+    assert p["panel_work_time_s"] == pytest.approx(0.001 * 813 / 1000, rel=1e-12)
+    assert set(body["changed"]) == {"speed_rpm", "panel_accel_g", "panel_work_time_s"}
+    solved = client.post("/api/solve", json={"params": p}).json()
+    with client.stream("POST", "/api/sweep", json={"f_min_hz": 1000 / 60, "f_max_hz": 1000 / 60 + 1, "n_points": 2,
+                                                   "block": 2}) as r:
+        first = next(iter(r.iter_lines()))
+    sweep = __import__("json").loads(first)
+    for dof in ("x1", "y1", "x2", "y2"):
+        amp = solved["with_impact"][dof]["amplitude_mm"]
+        assert sweep["with_impact"][f"{dof}_mm"][0] == pytest.approx(amp, abs=1e-3 * amp)
+    too_fast = client.post("/api/same-machine", json={"speed_rpm": 3000.0})
+    assert too_fast.status_code == 422 and too_fast.json()["detail"][0]["field"] == "panel_accel_g"
+
+
+def test_the_window_recommends_a_speed_written_out_as_the_same_machine(client):
+    w = client.post("/api/window", json={}).json()
+    assert w["recommended_rpm"] is not None and w["recommended_params"]["speed_rpm"] == w["recommended_rpm"]
+    moved = client.post("/api/same-machine", json={"speed_rpm": w["recommended_rpm"]}).json()["params"]
+    assert moved == w["recommended_params"]
+    assert len(w["movable"]) == len(w["f_hz"])

@@ -9,10 +9,12 @@ import numpy as np
 from fastapi import APIRouter
 
 from core.checks import RunUpFailed, WindowLimits, operating_window, run_design_checks, run_up
+from core.speed import same_machine_at
 from core.springs import rubber_spring
+from pydantic import ValidationError
 
 from .. import schemas as S
-from ..errors import unprocessable
+from ..errors import unprocessable, validation_error
 from ..serialize import MM_PER_M, PA_PER_MPA, runup_json, solve_body, springs_json, window_json
 from ..service import Service, run_model
 
@@ -36,7 +38,7 @@ def router(service: Service, update_viewer: ViewerUpdate | None = None) -> APIRo
         limits = service.check_limits(req.checks)
         result = point.with_margin(limits.resonance_margin)
         checks = run_model(lambda: run_design_checks(point.model, limits, result))
-        body = run_model(lambda: solve_body(result, name, checks))
+        body = run_model(lambda: solve_body(result, name, checks, req.kpi_bands))
         if req.viewer_token and update_viewer is not None:
             body["viewer"] = update_viewer(req.viewer_token, point, name)
         return body
@@ -55,6 +57,18 @@ def router(service: Service, update_viewer: ViewerUpdate | None = None) -> APIRo
         with service.heavy.held():
             w = run_model(lambda: operating_window(model, 2 * math.pi * freqs, limits))
         return window_json(req, freqs, w, model.run_modal())
+
+    @r.post("/api/same-machine")
+    def same_machine(req: S.SpeedMoveRequest) -> dict[str, Any]:
+        """The scenario's machine moved to another speed as a sweep moves it: T, t1 (and P) scaled."""
+        scenario, name = service.resolve(req)
+        try:
+            moved = same_machine_at(scenario, req.speed_rpm)
+        except ValidationError as exc:
+            raise validation_error(exc) from None
+        before = scenario.model_dump()
+        return {"preset": name, "params": moved.model_dump(),
+                "changed": {k: [before[k], v] for k, v in moved.model_dump().items() if before[k] != v}}
 
     @r.post("/api/runup")
     def runup(req: S.RunUpRequest) -> dict[str, Any]:
