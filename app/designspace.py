@@ -17,7 +17,9 @@ from pydantic import BaseModel, ConfigDict, Field
 from core.designspace import (Distribution, StudyCancelled, grid_samples, monte_carlo_samples, percentiles,
                               refusal_reasons, run_dask, run_local)
 from core.metrics import METRIC_UNITS, METRICS
-from core.scenario import NUMERIC_FIELDS, field_range
+from core.optimize import Constraint, Decision, Objective, check_problem, optimize
+from core.sensitivity import SOBOL_MAX_RUNS, analyse, field_distribution, run_tornado, sobol_samples
+from core.scenario import NUMERIC_FIELDS, Scenario, field_range
 
 from .errors import ApiError, busy, unprocessable
 from .schemas import ScenarioRequest
@@ -55,11 +57,68 @@ class MonteCarlo(BaseModel):
     fields: list[SampledField] = Field(..., min_length=1, max_length=10)
 
 
+class SobolField(BaseModel):
+    model_config = STRICT
+    field: str = Field(..., max_length=64)
+    dist: Literal["uniform", "normal", "loguniform"] = "uniform"
+    a: float = Field(..., description="uniform/loguniform: LOW; normal: MEAN")
+    b: float = Field(..., description="uniform/loguniform: HIGH; normal: STD (truncated to the field's range)")
+
+
+class Sobol(BaseModel):
+    """Sobol' indices: N base points (a power of 2), N·(D + 2) model runs (N·(2D + 2) with second order)."""
+
+    model_config = STRICT
+    n: int = Field(256, ge=2, le=SOBOL_MAX_RUNS)
+    seed: int = Field(1, ge=0, le=2**32 - 1)
+    second_order: bool = False
+    fields: list[SobolField] = Field(..., min_length=1, max_length=20)
+
+
+class Vary(BaseModel):
+    model_config = STRICT
+    field: str = Field(..., max_length=64)
+    min: float
+    max: float
+
+
+class Goal(BaseModel):
+    model_config = STRICT
+    metric: str = Field(..., max_length=64)
+    sense: Literal["maximize", "minimize", "target"]
+    target: Optional[float] = None
+
+
+class Limit(BaseModel):
+    model_config = STRICT
+    metric: str = Field(..., max_length=64)
+    sense: Literal[">=", "<="]
+    limit: float
+
+
+class Optimize(BaseModel):
+    """Constrained optimisation (differential evolution, seeded); two objectives give a Pareto front."""
+
+    model_config = STRICT
+    vary: list[Vary] = Field(..., min_length=1, max_length=10)
+    objectives: list[Goal] = Field(..., min_length=1, max_length=2)
+    constraints: list[Limit] = Field(default_factory=list, max_length=20)
+    seed: int = Field(1, ge=0, le=2**32 - 1)
+    popsize: int = Field(10, ge=2, le=50)
+    maxiter: int = Field(30, ge=1, le=200)
+
+
 class StudySpec(ScenarioRequest):
-    kind: Literal["grid", "monte_carlo"]
+    kind: Literal["grid", "monte_carlo", "sobol", "optimize"]
     grid: list[GridAxis] = Field(default_factory=list, max_length=3)
     monte_carlo: Optional[MonteCarlo] = None
+    sobol: Optional[Sobol] = None
+    optimize: Optional[Optimize] = None
     title: Optional[str] = Field(None, max_length=200)
+
+
+REQUESTS = {"studies_grid_axis": GridAxis, "studies_monte_carlo": MonteCarlo, "studies_sampled_field": SampledField,
+            "studies_sobol": Sobol, "studies_sobol_field": SobolField, "studies_optimize": Optimize}  # schema: requests
 
 
 def _check_field(name: str, where: str) -> tuple[float, float]:
@@ -68,8 +127,44 @@ def _check_field(name: str, where: str) -> tuple[float, float]:
     return field_range(name)
 
 
+def sobol_dists(spec: Sobol) -> list[Distribution]:
+    """The Sobol' fields as distributions (a ValueError names the field and becomes a 422)."""
+    if spec.n & (spec.n - 1):
+        raise unprocessable("sobol.n", f"{spec.n} is not a power of 2 (the Sobol' sequence needs one)")
+    try:
+        return [field_distribution(f.field, f.dist, f.a, f.b) for f in spec.fields]
+    except ValueError as exc:
+        raise unprocessable("sobol.fields", str(exc)) from None
+
+
+def optimize_problem(spec: Optimize) -> tuple[list[Decision], list[Objective], list[Constraint]]:
+    """The optimisation's decisions, objectives and constraints, checked by the core (422 in its words)."""
+    problem = ([Decision(v.field, v.min, v.max) for v in spec.vary],
+               [Objective(g.metric, g.sense, g.target) for g in spec.objectives],
+               [Constraint(c.metric, c.sense, c.limit) for c in spec.constraints])
+    try:
+        check_problem(*problem)
+    except ValueError as exc:
+        raise unprocessable("optimize", str(exc)) from None
+    return problem
+
+
 def samples_of(spec: StudySpec) -> list[dict[str, float]]:
-    """The sample overrides of a study spec, validated against the fields' ranges."""
+    """The sample overrides of a study spec, validated against the fields' ranges (none for optimize:
+    the search chooses its own)."""
+    if spec.kind == "sobol":
+        if spec.sobol is None:
+            raise unprocessable("sobol", "required for kind sobol")
+        dists = sobol_dists(spec.sobol)
+        runs = spec.sobol.n * (len(dists) * (2 if spec.sobol.second_order else 1) + 2)
+        if runs > SOBOL_MAX_RUNS:
+            raise unprocessable("sobol.n", f"{runs} model runs exceed the limit of {SOBOL_MAX_RUNS}")
+        return sobol_samples(dists, spec.sobol.n, spec.sobol.seed, spec.sobol.second_order)
+    if spec.kind == "optimize":
+        if spec.optimize is None:
+            raise unprocessable("optimize", "required for kind optimize")
+        optimize_problem(spec.optimize)
+        return []
     if spec.kind == "grid":
         if not 1 <= len(spec.grid) <= 3:
             raise unprocessable("grid", "give 1 to 3 grid axes")
@@ -118,7 +213,7 @@ class StudyRun:
 
 STUDY_ID_PATTERN = r"^st[0-9a-f]{18}$"
 LIMITS = {"grid_axes": 3, "grid_points_per_axis": 201, "study_samples": MAX_SAMPLES, "mc_fields": 10,
-          "studies_running": MAX_RUNNING}
+          "studies_running": MAX_RUNNING, "sobol_runs": SOBOL_MAX_RUNS}
 
 
 def results_json(samples: list[dict[str, float]], metrics: np.ndarray) -> dict[str, Any]:
@@ -142,7 +237,16 @@ def study_payload(spec: StudySpec) -> tuple[dict[str, Any], list[dict[str, float
     payload = {"schema_version": SCHEMA_VERSION, "preset": name, "params": scenario.model_dump(),
                "kind": spec.kind, "grid": [a.model_dump() for a in spec.grid],
                "monte_carlo": spec.monte_carlo.model_dump() if spec.monte_carlo else None, "title": spec.title}
+    for kind in ("sobol", "optimize"):  # only where given, so that the ids of grid and Monte Carlo studies stay
+        if getattr(spec, kind) is not None:
+            payload[kind] = getattr(spec, kind).model_dump()
     return payload, samples
+
+
+def evaluation_budget(spec: StudySpec) -> int:
+    """At most this many designs an optimisation evaluates: popsize·D per generation, plus the first."""
+    o = spec.optimize
+    return o.popsize * len(o.vary) * (o.maxiter + 1) if o is not None else 0
 
 
 def metric_rows(res: np.ndarray) -> dict[str, list[float | None]]:
@@ -167,34 +271,69 @@ class StudyRunner:
             if self.store.get_study(sid) is None and (active is None or active.status in ("cancelled", "failed")):
                 if sum(r.status == "running" for r in self.runs.values()) >= MAX_RUNNING:
                     raise busy("two running studies; retry when one has finished", 5)
-                run = StudyRun(sid, len(samples), payload, samples)
+                run = StudyRun(sid, len(samples) or evaluation_budget(spec), payload, samples)
                 self.runs[sid] = run
                 prune(self.runs)
                 threading.Thread(target=self._execute, args=(run, address), daemon=True).start()
-        return {"id": sid, "url": f"/?study={sid}", "total": len(samples), "executor": "dask" if address else "local"}
+        return {"id": sid, "url": f"/?study={sid}", "total": len(samples) or evaluation_budget(spec),
+                "executor": "dask" if address else "local"}
 
     def _execute(self, run: StudyRun, address: str | None) -> None:
-        def on_chunk(start: int, res: np.ndarray) -> None:
-            with run.lock:
-                run.partial.append((start, res))
-                run.done += len(res)
-        base = run.spec["params"]
         try:
-            metrics = run_dask(base, run.samples, address, on_chunk=on_chunk, cancel=run.cancel) if address \
-                else run_local(base, run.samples, on_chunk=on_chunk, cancel=run.cancel, threads=1)
-            self.store.put_study(run.id, {**run.spec, "executor_address": address},
-                                 {**results_json(run.samples, metrics),
-                                  "refused": refusal_reasons(base, run.samples, metrics)})
+            kind = run.spec["kind"]
+            results = self._optimize(run, address) if kind == "optimize" else self._sampled(run, address)
+            self.store.put_study(run.id, {**run.spec, "executor_address": address}, results)
             run.status = "done"
         except StudyCancelled:
             run.status = "cancelled"
         except Exception as exc:  # reported to the client, never a silent result
             run.status, run.error = "failed", str(exc)
 
+    def _sampled(self, run: StudyRun, address: str | None) -> dict[str, Any]:
+        """Grid, Monte Carlo and Sobol' runs: every sample's metrics, chunk by chunk (streamed as partials)."""
+        def on_chunk(start: int, res: np.ndarray) -> None:
+            with run.lock:
+                run.partial.append((start, res))
+                run.done += len(res)
+        base = run.spec["params"]
+        metrics = run_dask(base, run.samples, address, on_chunk=on_chunk, cancel=run.cancel) if address \
+            else run_local(base, run.samples, on_chunk=on_chunk, cancel=run.cancel, threads=1)
+        refused = refusal_reasons(base, run.samples, metrics)
+        if run.spec["kind"] != "sobol":
+            return {**results_json(run.samples, metrics), "refused": refused}
+        spec = Sobol(**run.spec["sobol"])
+        dists = sobol_dists(spec)
+        indices = analyse(dists, spec.n, spec.seed, metrics, spec.second_order).to_dict()
+        tornado = run_tornado(base, [d.field for d in dists], {d.field: d for d in dists}, address=address, threads=1)
+        return {"total": len(run.samples), "valid": indices["valid"], "sobol": {**indices, "refused": refused},
+                "tornado": tornado.to_dict(), "units": METRIC_UNITS}
+
+    def _optimize(self, run: StudyRun, address: str | None) -> dict[str, Any]:
+        """The search; the best design and the front's points are stored as scenarios (share links)."""
+        spec = Optimize(**run.spec["optimize"])
+        decisions, objectives, constraints = optimize_problem(spec)
+        base = Scenario.model_validate(run.spec["params"])
+
+        def on_progress(evaluations: int) -> None:
+            run.done = min(evaluations, run.total)
+        res = optimize(base, decisions, objectives, constraints, spec.seed, spec.popsize, spec.maxiter, address,
+                       threads=1, cancel=run.cancel, on_progress=on_progress).to_dict()
+        preset = run.spec["preset"]
+        if res["params"] is not None:
+            res["url"] = self._share(preset, res["params"], f"optimised design ({run.id})")
+        for point in res["front"]:
+            point["url"] = self._share(preset, point["params"], f"Pareto point ({run.id})")
+        return {"total": run.total, "valid": res["evaluations"], "optimize": res}
+
+    def _share(self, preset: str, params: dict[str, Any], title: str) -> str:
+        payload = {"schema_version": SCHEMA_VERSION, "preset": preset, "params": params, "title": title, "view": {}}
+        return f"/s/{self.store.put(payload)}"
+
     def status(self, sid: str) -> dict[str, Any]:
         stored = self.store.get_study(sid)
         if stored is not None:
-            return {"id": sid, "status": "done", "done": len(stored["samples"]), "total": len(stored["samples"])}
+            total = stored.get("total", len(stored.get("samples", ())))
+            return {"id": sid, "status": "done", "done": total, "total": total}
         run = self.runs.get(sid)
         if run is None:
             raise ApiError(404, f"no study with id {sid!r}")
@@ -208,6 +347,8 @@ class StudyRunner:
             return {**self.status(sid), **stored, "spec": spec}
         status = self.status(sid)
         run = self.runs[sid]
+        if not run.samples:  # an optimisation: its designs are known when it ends
+            return {**status, "spec": run.spec, "partial": True}
         with run.lock:
             metrics = np.full((run.total, len(METRICS)), np.nan)
             for start, res in run.partial:

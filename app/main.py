@@ -17,7 +17,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from core.model import FlipFlowModel
 
-from .designspace import LIMITS as STUDY_LIMITS, StudyRunner
+from .designspace import LIMITS as STUDY_LIMITS, REQUESTS as STUDY_REQUESTS, StudyRunner
 from .figures import figure_specs
 from .errors import ApiError, error_body, error_response, request_validation_response
 from .metrics import Metrics, MetricsMiddleware
@@ -154,7 +154,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return viewer.set_scenario(token, point.scenario, preset) if viewer is not None else {"enabled": False}
 
     def schema() -> dict[str, Any]:
-        return schema_document(settings.max_body_bytes, {"api": STUDY_LIMITS}, {"figures": figure_specs(), "kpis": kpis_doc()})
+        return schema_document(settings.max_body_bytes, {"api": STUDY_LIMITS}, {"figures": figure_specs(), "kpis": kpis_doc()},
+                               STUDY_REQUESTS)
 
     app.include_router(system.router(metrics, schema, viewer_info))
     app.include_router(analysis.router(service, update_viewer))

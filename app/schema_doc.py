@@ -97,7 +97,8 @@ def metrics_doc() -> list[dict[str, str]]:
 
 
 def schema_document(max_body_bytes: int, extra_limits: dict[str, dict[str, Any]] | None = None,
-                    extra: dict[str, Any] | None = None) -> dict[str, Any]:
+                    extra: dict[str, Any] | None = None,
+                    extra_requests: dict[str, type[BaseModel]] | None = None) -> dict[str, Any]:
     """The whole document of GET /api/schema (`extra`: sections other modules own, e.g. figures, kpis)."""
     return {
         "fields": [field_doc(n) for n in NUMERIC_FIELDS],
@@ -107,7 +108,7 @@ def schema_document(max_body_bytes: int, extra_limits: dict[str, dict[str, Any]]
         "default_preset": default_preset_name(),
         "dofs": [{"name": d, "label": f"{d} {DOF_LABELS[d]}", "si_unit": "rad" if d == "phi" else "m",
                   "unit": "rad" if d == "phi" else "mm"} for d in DOFS],
-        "requests": {k: request_doc(m) for k, m in REQUESTS.items()},
+        "requests": {k: request_doc(m) for k, m in {**REQUESTS, **(extra_requests or {})}.items()},
         "limits": limits_doc(max_body_bytes, extra_limits or {}),
         "metrics": metrics_doc(),
         **(extra or {}),
