@@ -1,0 +1,439 @@
+"""Measurements of a running machine, one measured figure per row (calibration input).
+
+A row is `speed_rpm, quantity, condition, value, unit[, sigma][, note]`:
+
+- quantity: `x1_amplitude` ... `phi_amplitude` (0-peak, (max - min)/2 as MODEL.md s.0 item 9),
+  `*_amplitude_rms` (RMS, x√2 to 0-peak), `*_stroke` (peak to peak), `*_offset` (mean), `*_max`,
+  `*_min`, `*_change`, `Fx_max_over_P`, `Fy_max_over_P`, `natural_frequency_1..5` (ascending) or
+  `natural_frequency_<dof>` (the mode that DOF dominates);
+- condition: `with_impact` (loaded, the model with impact), `without_impact` (the loaded model without
+  its impact force), `empty` (material mass 0). `_change` rows: `without_impact` is the paper's change
+  (with / without impact - 1), `empty` the measured one (loaded with impact / empty - 1);
+- unit: lengths `m, mm, um`, angles `rad, mrad`, ratios `-, %`, frequencies `Hz, rpm`; amplitudes and
+  strokes of x, y DOFs also as velocity `mm/s` or acceleration `m/s2`, `g`, converted at the row's speed
+  by ω or ω² (first-harmonic approximation);
+- sigma: standard uncertainty in the row's unit (default 2 % of |value|, at least 1e-6 of the unit).
+
+Every value is converted once into SI (m, rad, rad/s, fractions) here; the calibration compares SI.
+Time-series files are reduced to rows by `reduce_time_series`.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from dataclasses import asdict, dataclass
+from importlib import resources
+from typing import Any, Iterable
+
+import numpy as np
+
+from .matrices import DOFS
+from .scenario import field_range
+from .si import G_M_S2, rpm_to_rad_s
+
+MAX_UPLOAD_BYTES = 8 * 1024 * 1024  # a measurement or time-series file; larger uploads are refused
+DEFAULT_RELATIVE_SIGMA = 0.02
+MIN_SIGMA_OF_UNIT = 1e-6
+REQUIRED_COLUMNS = ("speed_rpm", "quantity", "condition", "value", "unit")
+OPTIONAL_COLUMNS = ("sigma", "note")
+CONDITIONS = ("with_impact", "without_impact", "empty")
+MOTION_KINDS = ("amplitude", "stroke", "offset", "max", "min", "change")
+FORCE_RATIOS = ("Fx_max_over_P", "Fy_max_over_P")
+BUILTIN_DATASETS = {"paper-section4": "data/paper-section4.json"}
+FIRST_HARMONIC_NOTE = ("velocity and acceleration amplitudes are converted to displacement at the row's "
+                       "speed by ω or ω² (first-harmonic approximation)")
+
+LENGTH_UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6}
+ANGLE_UNITS = {"rad": 1.0, "mrad": 1e-3}
+RATIO_UNITS = {"-": 1.0, "%": 0.01}
+FREQUENCY_UNITS = {"Hz": 2 * math.pi, "rpm": 2 * math.pi / 60}  # to rad/s
+VELOCITY_UNITS = {"mm/s": 1e-3}  # m/s, divided by ω
+ACCELERATION_UNITS = {"m/s2": 1.0, "g": G_M_S2}  # m/s², divided by ω²
+
+
+class MeasurementError(ValueError):
+    """A measurement file refused: which row (1-based data row), which column, why."""
+
+    def __init__(self, reason: str, row: int | None = None, column: str | None = None):
+        self.reason, self.row, self.column = reason, row, column
+        where = ", ".join(p for p in (f"row {row}" if row else "", f"column {column}" if column else "") if p)
+        super().__init__(f"{where}: {reason}" if where else reason)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"row": self.row, "column": self.column, "reason": self.reason}
+
+
+@dataclass(frozen=True)
+class Quantity:
+    """A parsed quantity name: kind (amplitude, ..., force_ratio, natural_frequency) and its DOF or mode."""
+
+    name: str
+    kind: str
+    dof: str | None = None
+    mode: int | None = None  # ascending index 0..4 of natural_frequency_<n>
+    rms: bool = False
+
+    @property
+    def key(self) -> str:
+        """The figure measured, whatever its form: rms and stroke rows are amplitudes (for duplicates)."""
+        if self.kind in ("force_ratio", "natural_frequency"):
+            return self.name
+        return f"{self.dof}_{'amplitude' if self.kind == 'stroke' else self.kind}"
+
+
+def parse_quantity(name: str) -> Quantity | None:
+    """The quantity a row's name denotes, or None if it is not one."""
+    if name in FORCE_RATIOS:
+        return Quantity(name, "force_ratio")
+    if name.startswith("natural_frequency_"):
+        tail = name.removeprefix("natural_frequency_")
+        if tail in DOFS:
+            return Quantity(name, "natural_frequency", dof=tail)
+        if tail in ("1", "2", "3", "4", "5"):
+            return Quantity(name, "natural_frequency", mode=int(tail) - 1)
+        return None
+    base, rms = (name.removesuffix("_rms"), True) if name.endswith("_rms") else (name, False)
+    dof, _, kind = base.partition("_")
+    if dof not in DOFS or kind not in MOTION_KINDS or (rms and kind != "amplitude"):
+        return None
+    return Quantity(name, kind, dof=dof, rms=rms)
+
+
+def units_of(q: Quantity) -> tuple[str, ...]:
+    """The units a quantity may be given in."""
+    if q.kind in ("change", "force_ratio"):
+        return tuple(RATIO_UNITS)
+    if q.kind == "natural_frequency":
+        return tuple(FREQUENCY_UNITS)
+    if q.dof == "phi":
+        return tuple(ANGLE_UNITS)
+    dynamic = tuple(VELOCITY_UNITS) + tuple(ACCELERATION_UNITS) if q.kind in ("amplitude", "stroke") else ()
+    return tuple(LENGTH_UNITS) + dynamic
+
+
+def to_si_factor(q: Quantity, unit: str, omega: float) -> float:
+    """SI value = row value × this factor (m, rad, rad/s or a fraction; rms to 0-peak)."""
+    rms = math.sqrt(2.0) if q.rms else 1.0
+    for table, power in ((LENGTH_UNITS, 0), (ANGLE_UNITS, 0), (RATIO_UNITS, 0), (FREQUENCY_UNITS, 0),
+                         (VELOCITY_UNITS, 1), (ACCELERATION_UNITS, 2)):
+        if unit in table:
+            return rms * table[unit] / omega**power
+    raise KeyError(unit)
+
+
+def check_condition(q: Quantity, condition: str) -> str | None:
+    """Why a quantity cannot be measured in a condition, or None."""
+    if q.kind == "change" and condition == "with_impact":
+        return ("a _change row takes condition without_impact (with / without impact - 1) "
+                "or empty (loaded with impact / empty - 1)")
+    if q.kind == "force_ratio" and condition != "with_impact":
+        return f"{q.name} exists only with condition with_impact"
+    return None
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """One validated row; `value_si`, `sigma_si` in SI (see `to_si_factor`)."""
+
+    row: int
+    speed_rpm: float
+    quantity: str
+    condition: str
+    value: float
+    unit: str
+    sigma: float
+    note: str = ""
+
+    @property
+    def parsed(self) -> Quantity:
+        q = parse_quantity(self.quantity)
+        assert q is not None  # validated on construction by `measurement_from_cells`
+        return q
+
+    @property
+    def omega(self) -> float:
+        return rpm_to_rad_s(self.speed_rpm)
+
+    @property
+    def factor(self) -> float:
+        return to_si_factor(self.parsed, self.unit, self.omega)
+
+    @property
+    def first_harmonic(self) -> bool:
+        """Converted from a velocity or an acceleration (first-harmonic approximation)."""
+        return self.unit in VELOCITY_UNITS or self.unit in ACCELERATION_UNITS
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    def preview(self) -> dict[str, Any]:
+        """The row as parsed: its SI value and uncertainty and how they were converted."""
+        q = self.parsed
+        si_unit = {"change": "-", "force_ratio": "-", "natural_frequency": "rad/s"}.get(
+            q.kind, "rad" if q.dof == "phi" else "m")
+        return {**self.to_dict(), "value_si": self.value * self.factor, "sigma_si": self.sigma * self.factor,
+                "unit_si": si_unit, "first_harmonic": self.first_harmonic}
+
+
+@dataclass(frozen=True)
+class Measurements:
+    """A named, validated data set."""
+
+    name: str
+    rows: tuple[Measurement, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "rows": [r.to_dict() for r in self.rows]}
+
+    def preview(self) -> dict[str, Any]:
+        notes = [FIRST_HARMONIC_NOTE] if any(r.first_harmonic for r in self.rows) else []
+        return {"name": self.name, "rows": [r.preview() for r in self.rows], "notes": notes}
+
+    def combined(self, other: "Measurements") -> "Measurements":
+        """Both data sets as one (rows renumbered), refused if a figure is measured twice."""
+        cells = [{k: v for k, v in r.to_dict().items() if k != "row"} for r in self.rows + other.rows]
+        return measurements_from_records(f"{self.name} + {other.name}", cells)
+
+
+def _number(cell: Any, column: str, row: int) -> float:
+    if isinstance(cell, bool) or cell is None or (isinstance(cell, str) and not cell.strip()):
+        raise MeasurementError("empty" if cell in (None, "") else f"{cell!r} is not a number", row, column)
+    try:
+        x = float(cell)
+    except (TypeError, ValueError):
+        raise MeasurementError(f"{cell!r} is not a number", row, column) from None
+    if not math.isfinite(x):
+        raise MeasurementError(f"{cell!r} is not a finite number", row, column)
+    return x
+
+
+def _text(cell: Any, column: str, row: int) -> str:
+    if not isinstance(cell, str) or not cell.strip():
+        raise MeasurementError("empty" if cell in (None, "") else f"{cell!r} is not text", row, column)
+    return cell.strip()
+
+
+def measurement_from_cells(cells: dict[str, Any], row: int) -> Measurement:
+    """One row validated: every cell, the unit against the quantity, the quantity against the condition."""
+    lo, hi = field_range("speed_rpm")
+    speed = _number(cells.get("speed_rpm"), "speed_rpm", row)
+    if not lo <= speed <= hi:
+        raise MeasurementError(f"{speed:g} is outside the valid range [{lo:g}, {hi:g}]", row, "speed_rpm")
+    name = _text(cells.get("quantity"), "quantity", row)
+    q = parse_quantity(name)
+    if q is None:
+        raise MeasurementError(f"unknown quantity {name!r}", row, "quantity")
+    condition = _text(cells.get("condition"), "condition", row)
+    if condition not in CONDITIONS:
+        raise MeasurementError(f"unknown condition {condition!r}; one of {', '.join(CONDITIONS)}", row, "condition")
+    if (why := check_condition(q, condition)) is not None:
+        raise MeasurementError(why, row, "condition")
+    value = _number(cells.get("value"), "value", row)
+    unit = _text(cells.get("unit"), "unit", row)
+    if unit not in units_of(q):
+        raise MeasurementError(f"{unit!r} does not fit {name}; use one of {', '.join(units_of(q))}", row, "unit")
+    sigma_cell = cells.get("sigma")
+    if sigma_cell is None or (isinstance(sigma_cell, str) and not sigma_cell.strip()):
+        sigma = max(DEFAULT_RELATIVE_SIGMA * abs(value), MIN_SIGMA_OF_UNIT)
+    else:
+        sigma = _number(sigma_cell, "sigma", row)
+        if sigma <= 0:
+            raise MeasurementError(f"{sigma:g} is not positive", row, "sigma")
+    note = cells.get("note") or ""
+    return Measurement(row, speed, name, condition, value, unit, sigma, str(note).strip())
+
+
+def _figure_key(m: Measurement) -> tuple:
+    """Rows measuring the same figure (natural frequencies: loaded is loaded, with or without impact)."""
+    q = m.parsed
+    condition = m.condition
+    if q.kind == "natural_frequency":
+        condition = "empty" if condition == "empty" else "loaded"
+        return (q.key, condition)
+    return (round(m.speed_rpm, 9), q.key, condition)
+
+
+def measurements_from_records(name: str, records: Iterable[dict[str, Any]]) -> Measurements:
+    """Validated rows from dicts keyed by column name (a JSON upload, or parsed CSV cells)."""
+    rows, seen = [], {}
+    for i, cells in enumerate(records, start=1):
+        if not isinstance(cells, dict):
+            raise MeasurementError("not an object with the row's columns", i)
+        unknown = sorted(set(cells) - set(REQUIRED_COLUMNS) - set(OPTIONAL_COLUMNS))
+        if unknown:
+            raise MeasurementError(f"unknown column; the columns are {', '.join(REQUIRED_COLUMNS + OPTIONAL_COLUMNS)}",
+                                   i, unknown[0])
+        for column in REQUIRED_COLUMNS:
+            if column not in cells:
+                raise MeasurementError("missing", i, column)
+        m = measurement_from_cells(cells, i)
+        key = _figure_key(m)
+        if key in seen:
+            raise MeasurementError(f"duplicate of row {seen[key]} (the same figure, speed and condition)", i, "quantity")
+        seen[key] = i
+        rows.append(m)
+    if not rows:
+        raise MeasurementError("no data rows")
+    return Measurements(name, tuple(rows))
+
+
+def decode_upload(data: bytes | str) -> str:
+    """The text of an upload: at most MAX_UPLOAD_BYTES, UTF-8 (a byte-order mark is allowed), not empty."""
+    raw = data.encode("utf-8") if isinstance(data, str) else data
+    if len(raw) > MAX_UPLOAD_BYTES:
+        raise MeasurementError(f"the file has {len(raw)} bytes, more than the limit of {MAX_UPLOAD_BYTES} bytes")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise MeasurementError(f"not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start}); "
+                               "save the file as UTF-8") from None
+    if not text.strip():
+        raise MeasurementError("the file is empty")
+    return text
+
+
+def csv_records(text: str) -> tuple[list[str], list[dict[str, str]]]:
+    """(header, rows as dicts) of CSV text; blank lines and lines starting with '#' are skipped."""
+    lines = [line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
+    if not lines:
+        raise MeasurementError("the file is empty")
+    reader = csv.reader(io.StringIO("\n".join(lines)))
+    header = [h.strip() for h in next(reader)]
+    if len(set(header)) != len(header):
+        dup = next(h for h in header if header.count(h) > 1)
+        raise MeasurementError("appears twice in the header", None, dup)
+    records = []
+    for i, cells in enumerate(reader, start=1):
+        if len(cells) > len(header):
+            raise MeasurementError(f"{len(cells)} cells for {len(header)} columns", i)
+        records.append(dict(zip(header, (c.strip() for c in cells))))
+    return header, records
+
+
+def parse_measurements(data: bytes | str, name: str, fmt: str = "csv") -> Measurements:
+    """A measurement upload (`fmt` csv, or json: a list of rows or {"rows": [...]}) validated."""
+    text = decode_upload(data)
+    if fmt == "json":
+        try:
+            doc = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise MeasurementError(f"not JSON: {exc.msg} at line {exc.lineno}") from None
+        records = doc.get("rows") if isinstance(doc, dict) else doc
+        if not isinstance(records, list):
+            raise MeasurementError('JSON measurements are a list of rows or {"rows": [...]}')
+        return measurements_from_records(name, records)
+    header, records = csv_records(text)
+    missing = [c for c in REQUIRED_COLUMNS if c not in header]
+    if missing:
+        raise MeasurementError(f"missing from the header ({', '.join(header)})", None, missing[0])
+    return measurements_from_records(name, records)
+
+
+def builtin_dataset(name: str) -> Measurements:
+    """A shipped data set by name (see BUILTIN_DATASETS)."""
+    text = resources.files("core").joinpath(BUILTIN_DATASETS[name]).read_text(encoding="utf-8")
+    return parse_measurements(text, name, "json")
+
+
+def builtin_dataset_info(name: str) -> dict[str, Any]:
+    """Title and description of a shipped data set."""
+    doc = json.loads(resources.files("core").joinpath(BUILTIN_DATASETS[name]).read_text(encoding="utf-8"))
+    return {"name": name, "title": doc["title"], "description": doc["description"]}
+
+
+SERIES_ORDERS = {"m": 0, "m_s": 1, "m_s2": 2, "rad": 0, "rad_s": 1, "rad_s2": 2}  # time derivative
+MIN_SAMPLES_PER_PERIOD = 16
+MAX_SAMPLES_PER_PERIOD = 4096
+
+
+def series_column(name: str) -> tuple[str, int] | None:
+    """(DOF, derivative order) of a time-series column such as `x1_m`, `y2_m_s2`, `phi_rad_s`."""
+    dof, _, unit = name.partition("_")
+    if dof not in DOFS or unit not in SERIES_ORDERS or (dof == "phi") != unit.startswith("rad"):
+        return None
+    return dof, SERIES_ORDERS[unit]
+
+
+def averaged_period(t: np.ndarray, y: np.ndarray, period: float, per: int, periods: int) -> np.ndarray:
+    """The mean of `periods` whole periods of y(t), on `per` equally spaced phases."""
+    grid = t[0] + np.arange(periods * per) * (period / per)
+    return np.interp(grid, t, y).reshape(periods, per).mean(axis=0)
+
+
+def displacement_period(y: np.ndarray, order: int, omega: float) -> np.ndarray:
+    """A velocity (order 1) or acceleration (2) period integrated harmonic by harmonic (mean dropped)."""
+    if order == 0:
+        return y
+    Y = np.fft.rfft(y)
+    k = np.arange(Y.size)
+    Y[0] = 0.0
+    Y[1:] /= (1j * k[1:] * omega) ** order
+    return np.fft.irfft(Y, n=y.size)
+
+
+def _series_table(header: list[str], records: list[dict[str, str]]) -> np.ndarray:
+    table = np.array([[_number(r.get(h), h, i) for h in header] for i, r in enumerate(records, start=1)])
+    if table.shape[0] < 2:
+        raise MeasurementError("a time series needs at least two samples")
+    steps = np.diff(table[:, 0])
+    if (steps <= 0).any():
+        raise MeasurementError("time does not increase", int(np.argmax(steps <= 0)) + 2, "t_s")
+    return table
+
+
+def _series_columns(header: list[str]) -> dict[str, tuple[str, int]]:
+    if "t_s" not in header:
+        raise MeasurementError("missing from the header", None, "t_s")
+    signals: dict[str, tuple[str, int]] = {}
+    for h in (h for h in header if h != "t_s"):
+        parsed = series_column(h)
+        if parsed is None:
+            raise MeasurementError("unknown column; signals are <dof>_m, <dof>_m_s, <dof>_m_s2 "
+                                   "(phi_rad, phi_rad_s, phi_rad_s2)", None, h)
+        if any(d == parsed[0] for d, _ in signals.values()):
+            raise MeasurementError(f"a second signal of {parsed[0]}; give one per DOF", None, h)
+        signals[h] = parsed
+    if not signals:
+        raise MeasurementError("no signal column besides t_s")
+    return signals
+
+
+def reduce_time_series(data: bytes | str, speed_rpm: float, condition: str, name: str) -> Measurements:
+    """Rows from one time series (`t_s` and signals, one speed and condition).
+
+    Whole periods at the running frequency are averaged; MODEL.md s.0 item 9's statistics of the
+    averaged period give amplitude, offset, max and min of a displacement; a velocity or acceleration
+    is integrated harmonic by harmonic, which gives its displacement amplitude (the offset is lost).
+    """
+    speed = _number(speed_rpm, "speed_rpm", 1)
+    omega, text = rpm_to_rad_s(speed), decode_upload(data)
+    header, records = csv_records(text)
+    signals = _series_columns(header)
+    table = _series_table(header, records)
+    t, period = table[:, 0], 2 * math.pi / omega
+    periods = int(math.floor((t[-1] - t[0]) / period + 1e-9))
+    native = period / float(np.median(np.diff(t)))
+    if periods < 1:
+        raise MeasurementError(f"the record spans {t[-1] - t[0]:.4g} s, less than one period "
+                               f"({period:.4g} s at {speed:g} rpm)", None, "t_s")
+    if native < MIN_SAMPLES_PER_PERIOD:
+        raise MeasurementError(f"{native:.1f} samples per period; at least {MIN_SAMPLES_PER_PERIOD} are needed",
+                               None, "t_s")
+    per = int(min(round(native), MAX_SAMPLES_PER_PERIOD))
+    out = []
+    for column, (dof, order) in signals.items():
+        y = averaged_period(t, table[:, header.index(column)], period, per, periods)
+        q = displacement_period(y, order, omega)
+        unit, scale = ("rad", 1.0) if dof == "phi" else ("mm", 1e3)
+        how = f"{name}: {periods} periods of {column} averaged"
+        figures = {"amplitude": (q.max() - q.min()) / 2}
+        if order == 0:
+            figures.update(offset=q.mean(), max=q.max(), min=q.min())
+        else:
+            how += ", integrated harmonic by harmonic"
+        out += [{"speed_rpm": speed, "quantity": f"{dof}_{kind}", "condition": condition, "value": float(v * scale),
+                 "unit": unit, "note": how} for kind, v in figures.items()]
+    return measurements_from_records(name, out)
