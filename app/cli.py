@@ -15,6 +15,7 @@ from core.matrices import DOFS
 from core.model import FlipFlowModel
 from core.scenario import NUMERIC_FIELDS, Scenario, UnknownPreset, ValidationError, default_preset_name, presets, resolve
 
+from .cli_calibrate import register as add_calibrate_command
 from .errors import field_errors
 from .report import add_paper_command
 from .serialize import MM_PER_M, NotFinite, hz, solve_response
@@ -295,6 +296,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--viewer-port", type=int, default=None, help="port of the 3D viewer (default 8080)")
     p.set_defaults(func=cmd_serve)
     add_paper_command(sub)
+    add_calibrate_command(sub)
     return parser
 
 

@@ -15,7 +15,7 @@ import threading
 import time
 from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Callable, Sequence
 
 import lmfit
@@ -23,7 +23,7 @@ import numpy as np
 
 from .harmonic import FrequencyResponse
 from .matrices import DOFS, SystemMatrices
-from .measurements import Measurement, Measurements
+from .measurements import MIN_SIGMA_OF_UNIT, Measurement, Measurements
 from .modal import ModalResult, run_modal
 from .model import summarize_impact
 from .scenario import NUMERIC_FIELDS, Scenario, field_range
@@ -499,7 +499,7 @@ def _run_warnings(fields: Sequence[FitField], runs: list[_Run], best: _Run, n_ro
     return out
 
 
-def check_fields(fields: Sequence[FitField], starts: int) -> None:
+def check_request(fields: Sequence[FitField], starts: int, time_budget_s: float) -> None:
     names = [f.name for f in fields]
     if not fields:
         raise CalibrationError("fit: choose at least one field")
@@ -507,6 +507,8 @@ def check_fields(fields: Sequence[FitField], starts: int) -> None:
         raise CalibrationError(f"fit: {next(n for n in names if names.count(n) > 1)} is given twice")
     if not 1 <= starts <= MAX_STARTS:
         raise CalibrationError(f"starts: {starts} is outside [1, {MAX_STARTS}]")
+    if not (math.isfinite(time_budget_s) and time_budget_s > 0):
+        raise CalibrationError(f"time budget: {time_budget_s:g} s is not a positive number of seconds")
 
 
 def calibrate(scenario: Scenario, data: Measurements, fields: Sequence[FitField],
@@ -519,7 +521,7 @@ def calibrate(scenario: Scenario, data: Measurements, fields: Sequence[FitField]
     start's best so far); `cancelled()` True stops with CalibrationCancelled; after `time_budget_s`
     the best of what ran is reported, with a warning. Starts run in `workers` threads (the impact
     kernel and the FFTs release the GIL); each start's result does not depend on them."""
-    check_fields(fields, starts)
+    check_request(fields, starts, time_budget_s)
     began = time.monotonic()
     rows = RowModel(data)
     fit = _Fit(scenario, rows, fields, began + time_budget_s, progress, cancelled)
@@ -547,3 +549,14 @@ def calibrate(scenario: Scenario, data: Measurements, fields: Sequence[FitField]
                              float(np.sum(rows.residuals(start_scenario) ** 2)), rows.in_row_units(fitted_scenario),
                              model_start, tuple(warnings), fitted_scenario, tuple(r.summary for r in runs),
                              time.monotonic() - began)
+
+
+def simulate(scenario: Scenario, data: Measurements, relative_noise: float = 0.0, seed: int | None = None,
+             name: str | None = None) -> Measurements:
+    """The rows of `data` as `scenario` gives them (the model's values, in each row's unit), with
+    Gaussian noise of `relative_noise`·|value| (seeded) and then σ = relative_noise·|model value|."""
+    exact = RowModel(data).in_row_units(scenario)
+    noisy = exact * (1.0 + relative_noise * np.random.default_rng(seed).standard_normal(exact.size))
+    rows = tuple(replace(r, value=float(v), sigma=max(relative_noise * abs(float(e)), MIN_SIGMA_OF_UNIT) if relative_noise > 0 else r.sigma)
+                 for r, v, e in zip(data.rows, noisy, exact))
+    return Measurements(name or f"{data.name} simulated", rows)

@@ -339,9 +339,10 @@ def builtin_dataset(name: str) -> Measurements:
 
 
 def builtin_dataset_info(name: str) -> dict[str, Any]:
-    """Title and description of a shipped data set."""
+    """Title, description and the suggested fit ({field: [min, max]}, with its note) of a shipped data set."""
     doc = json.loads(resources.files("core").joinpath(BUILTIN_DATASETS[name]).read_text(encoding="utf-8"))
-    return {"name": name, "title": doc["title"], "description": doc["description"]}
+    return {"name": name, "title": doc["title"], "description": doc["description"],
+            "fit": {k: tuple(v) for k, v in doc.get("fit", {}).items()}, "fit_note": doc.get("fit_note", "")}
 
 
 SERIES_ORDERS = {"m": 0, "m_s": 1, "m_s2": 2, "rad": 0, "rad_s": 1, "rad_s2": 2}  # time derivative

@@ -1,0 +1,125 @@
+"""`flipflow calibrate`: fit scenario fields to measurements of a running machine (core.calibration).
+
+    flipflow calibrate DATA --preset NAME --fit FIELD[=MIN:MAX] ... [--starts N] [--json]
+
+DATA is a measurement CSV or JSON file, or a built-in data set (paper-section4); `--series
+FILE=SPEED_RPM:CONDITION` adds the rows of a time series. Bad input raises ValueError, which
+`app.cli.main` prints as one line and exits 2 with.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from core.calibration import (DEFAULT_SEED, DEFAULT_STARTS, DEFAULT_TIME_BUDGET_S, CalibrationResult, calibrate,
+                              fit_field)
+from core.measurements import (BUILTIN_DATASETS, CONDITIONS, MAX_UPLOAD_BYTES, Measurements, MeasurementError,
+                               builtin_dataset, parse_measurements, reduce_time_series)
+from core.scenario import Scenario, default_preset_name, presets, resolve
+
+
+def read_upload(path: str) -> bytes:
+    """At most MAX_UPLOAD_BYTES + 1 bytes of a file (the limit is checked when it is decoded)."""
+    with open(path, "rb") as fh:
+        return fh.read(MAX_UPLOAD_BYTES + 1)
+
+
+def load_data(data: str | None, series: list[str]) -> Measurements:
+    """The measurement file or built-in data set, plus the rows of every time series."""
+    found: Measurements | None = None
+    if data is not None:
+        if data in BUILTIN_DATASETS and not Path(data).exists():
+            found = builtin_dataset(data)
+        else:
+            fmt = "json" if data.lower().endswith(".json") else "csv"
+            found = _refused_names_file(data, lambda: parse_measurements(read_upload(data), Path(data).name, fmt))
+    for item in series:
+        path, _, spec = item.rpartition("=")
+        speed, _, condition = spec.partition(":")
+        if not path or condition not in CONDITIONS:
+            raise ValueError(f"--series expects FILE=SPEED_RPM:CONDITION with CONDITION one of "
+                             f"{', '.join(CONDITIONS)}, got {item!r}")
+        rows = _refused_names_file(path, lambda: reduce_time_series(read_upload(path), speed, condition,
+                                                                    Path(path).name))
+        found = rows if found is None else _refused_names_file(path, lambda: found.combined(rows))
+    if found is None:
+        raise ValueError("give DATA (a file or one of " + ", ".join(BUILTIN_DATASETS) + ") or --series")
+    return found
+
+
+def _refused_names_file(path: str, load: Any) -> Any:
+    try:
+        return load()
+    except MeasurementError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+
+
+def parse_fit(scenario: Scenario, items: list[str]) -> list:
+    """--fit FIELD or FIELD=MIN:MAX, one FitField each."""
+    fields = []
+    for item in items:
+        name, _, bounds = item.partition("=")
+        if not bounds:
+            fields.append(fit_field(scenario, name.strip()))
+            continue
+        lo, _, hi = bounds.partition(":")
+        try:
+            pair = (float(lo), float(hi))
+        except ValueError:
+            raise ValueError(f"--fit {name.strip()}: expected FIELD=MIN:MAX with numbers, got {item!r}") from None
+        fields.append(fit_field(scenario, name.strip(), pair))
+    return fields
+
+
+def text_report(result: CalibrationResult, preset: str) -> str:
+    """The fit as a terminal table."""
+    d = result.to_dict()
+    out = [f"calibrated {preset} to {d['dataset']}: {len(d['rows'])} rows, {len(d['fitted'])} fields, "
+           f"{len(d['starts'])} starts, {d['elapsed_s']:.1f} s",
+           f"χ² = {d['chi_square']:.6g} (at the start {d['start_chi_square']:.6g}), reduced χ² = "
+           f"{d['reduced_chi_square']:.4g} with {d['degrees_of_freedom']} degrees of freedom", "",
+           f"{'field':<22}{'value':>13}{'± stderr':>13}{'start':>13}  bounds"]
+    for name, f in d["fitted"].items():
+        se = f"{f['stderr']:.4g}" if f["stderr"] is not None else "n/a"
+        flag = "  at bound" if f["at_bound"] else ""
+        out.append(f"{name:<22}{f['value']:>13.6g}{se:>13}{f['start']:>13.6g}  [{f['min']:g}, {f['max']:g}]{flag}")
+    out += ["", f"{'row':>4} {'speed':>7} {'quantity':<20}{'condition':<16}{'measured':>11}{'model':>11}"
+                f"{'unit':>6}{'residual':>10}"]
+    for r in d["rows"]:
+        out.append(f"{r['row']:>4} {r['speed_rpm']:>7g} {r['quantity']:<20}{r['condition']:<16}{r['value']:>11.5g}"
+                   f"{r['model']:>11.5g}{r['unit']:>6}{r['residual']:>10.3f}")
+    out += [f"note: {n}" for n in d["notes"]] + [f"warning: {w}" for w in d["warnings"]]
+    return "\n".join(out)
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    name = args.preset or default_preset_name()
+    if name not in presets():
+        raise ValueError(f"preset: unknown {name!r}; one of {', '.join(presets())}")
+    scenario = resolve(name)
+    data = load_data(args.data, args.series or [])
+    result = calibrate(scenario, data, parse_fit(scenario, args.fit), starts=args.starts, seed=args.seed,
+                       time_budget_s=args.time_budget)
+    print(json.dumps(result.to_dict()) if args.json else text_report(result, name))
+    return 0
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    """Add `flipflow calibrate` to the subparsers of app.cli.build_parser."""
+    p = subparsers.add_parser("calibrate", help="fit scenario fields to measurements of a running machine")
+    p.add_argument("data", nargs="?", metavar="DATA",
+                   help=f"measurement CSV or JSON file, or a built-in data set ({', '.join(BUILTIN_DATASETS)})")
+    p.add_argument("--preset", default=None, help=f"the scenario to start from (default {default_preset_name()})")
+    p.add_argument("--fit", action="append", required=True, metavar="FIELD[=MIN:MAX]",
+                   help="a field to fit (default bounds: its value ÷3 ... ×3 within the valid range)")
+    p.add_argument("--series", action="append", metavar="FILE=SPEED_RPM:CONDITION",
+                   help="a time series (t_s and signals such as x1_m, y1_m_s2) measured at one speed and condition")
+    p.add_argument("--starts", type=int, default=DEFAULT_STARTS, help="number of starts (the first: the preset)")
+    p.add_argument("--seed", type=int, default=DEFAULT_SEED, help="seed of the random starts")
+    p.add_argument("--time-budget", type=float, default=DEFAULT_TIME_BUDGET_S, metavar="SECONDS")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(func=cmd_calibrate)
+    return p
