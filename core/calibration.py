@@ -16,6 +16,7 @@ import time
 from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
+from functools import cached_property
 from typing import Any, Callable, Sequence
 
 import lmfit
@@ -40,6 +41,7 @@ AT_BOUND_FRACTION = 1e-3  # of the (log) width of the bounds
 CORRELATION_LIMIT = 0.95
 UNDETERMINED_RELATIVE_STDERR = 0.5
 RANK_TOLERANCE = 1e-7  # singular value of the Jacobian relative to the largest
+NULL_COMPONENT = 1e-3  # a field with this share of an undetermined direction (log coordinates) is undetermined
 MODEL_CACHE_SIZE = 4096
 DEFAULT_WORKERS = min(os.cpu_count() or 1, 2)
 
@@ -75,8 +77,14 @@ class _Machine:
 
     def __init__(self, scenario: Scenario):
         self.scenario = scenario
-        self.matrices = SystemMatrices.of(to_si(scenario))
-        self.response = FrequencyResponse(self.matrices)
+
+    @cached_property
+    def matrices(self) -> SystemMatrices:
+        return SystemMatrices.of(to_si(self.scenario))
+
+    @cached_property
+    def response(self) -> FrequencyResponse:
+        return FrequencyResponse(self.matrices)
 
     def solver_at(self, speed_rpm: float) -> SteadyStateSolver:
         return SteadyStateSolver(to_si(_same_machine_at(self.scenario, speed_rpm)), self.response)
@@ -301,7 +309,8 @@ class _Fit:
         return np.column_stack(cols)
 
     def run_or_skip(self, index: int, x0: np.ndarray) -> _Run:
-        if time.monotonic() > self.deadline:
+        """Start 0 always runs (at least one evaluation); later starts only within the time budget."""
+        if index > 0 and time.monotonic() > self.deadline:
             return _Run(x0, None, None, StartSummary(index, None, 0, "skipped: time budget"))
         return self.run(index, x0)
 
@@ -328,9 +337,10 @@ class _Fit:
             return self.was_cancelled or time.monotonic() > self.deadline
 
         try:
-            result = lmfit.Minimizer(residual, params, iter_cb=on_evaluation).minimize(
-                method="least_squares", x_scale="jac",
-                max_nfev=MAX_EVALUATIONS_PER_FIELD * (len(self.fields) + 1))
+            with np.errstate(invalid="ignore"):  # lmfit's own covariance of a singular Jacobian; see `uncertainty`
+                result = lmfit.Minimizer(residual, params, iter_cb=on_evaluation).minimize(
+                    method="least_squares", x_scale="jac",
+                    max_nfev=MAX_EVALUATIONS_PER_FIELD * (len(self.fields) + 1))
         except ValueError as exc:  # the model refused a trial (not finite, unresolvable, ...)
             chi = best["chi_square"] if math.isfinite(best["chi_square"]) else None
             return _Run(best["x"], chi, None, StartSummary(index, chi, best["evaluations"], f"failed: {exc}"))
@@ -374,7 +384,7 @@ def uncertainty(jac: np.ndarray, chi_square: float, n_rows: int) -> Uncertainty:
     small = s <= RANK_TOLERANCE * scale
     inv_s2 = np.where(small, 0.0, 1.0 / np.where(small, 1.0, s) ** 2)
     cov = (vt.T * inv_s2) @ vt * (chi_square / max(1, n_rows - k))
-    null = [i for i in range(k) if small.any() and np.abs(vt[small][:, i]).max() > 0.1]
+    null = [i for i in range(k) if small.any() and np.abs(vt[small][:, i]).max() > NULL_COMPONENT]
     regularised = (vt.T / (s**2 + (RANK_TOLERANCE * scale) ** 2)) @ vt
     d = np.sqrt(np.diag(regularised))
     stderr = [None if i in null else float(math.sqrt(max(cov[i, i], 0.0))) for i in range(k)]
