@@ -23,8 +23,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from core.calibration import DEFAULT_STARTS, DEFAULT_WORKERS, calibrate, fit_field, simulate  # noqa: E402
+from core.calibration import DEFAULT_STARTS, DEFAULT_WORKERS, calibrate, fit_field  # noqa: E402
 from core.measurements import measurements_from_records  # noqa: E402
+from core.row_model import simulate  # noqa: E402
 from core.scenario import resolve  # noqa: E402
 
 SPEEDS = (700.0, 760.0, 813.0, 870.0, 930.0)

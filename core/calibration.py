@@ -1,7 +1,6 @@
 """Calibration: fit scenario fields to measurements of a running machine.
 
-Residuals are (measured - model)/σ per row (`core.measurements`). A row at a speed other than the
-scenario's is the same machine at that speed (MODEL.md s.5). The fit is lmfit's `least_squares`
+Residuals are (measured - model)/σ per row (`core.measurements`, `core.row_model`). The fit is lmfit's `least_squares`
 (trust region reflective) inside bounds, in log coordinates for positive fields, from several seeded
 starts; the best is kept. Standard errors come from the Jacobian at the optimum, as lmfit computes
 them: covariance = (JᵀJ)⁻¹ scaled by the reduced χ².
@@ -11,25 +10,17 @@ from __future__ import annotations
 
 import math
 import os
-import threading
 import time
-from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, replace
-from functools import cached_property
+from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
 import lmfit
 import numpy as np
 
-from .harmonic import FrequencyResponse
-from .matrices import DOFS, SystemMatrices
-from .measurements import MIN_SIGMA_OF_UNIT, Measurement, Measurements
-from .modal import ModalResult, run_modal
-from .model import summarize_impact
+from .measurements import Measurements
+from .row_model import CalibrationError, RowModel
 from .scenario import NUMERIC_FIELDS, Scenario, field_range
-from .si import to_si
-from .steady import DofStats, SteadyStateSolver, single_harmonic_stats
 
 DEFAULT_STARTS = 8
 DEFAULT_SEED = 1
@@ -42,171 +33,13 @@ CORRELATION_LIMIT = 0.95
 UNDETERMINED_RELATIVE_STDERR = 0.5
 RANK_TOLERANCE = 1e-7  # singular value of the Jacobian relative to the largest
 NULL_COMPONENT = 1e-3  # a field with this share of an undetermined direction (log coordinates) is undetermined
-MODEL_CACHE_SIZE = 4096
 DEFAULT_WORKERS = min(os.cpu_count() or 1, 2)
 
 Progress = Callable[[int, int, float], None]  # (start, iteration, best χ² of the start so far)
 
 
-class CalibrationError(ValueError):
-    """A calibration request that cannot be fitted (a field, a bound, the model at a trial)."""
-
-
 class CalibrationCancelled(Exception):
     """The cancel check answered True."""
-
-
-def _same_machine_at(scenario: Scenario, speed_rpm: float) -> Scenario:
-    """The same machine moved to `speed_rpm`, written as a scenario (MODEL.md s.5).
-
-    Must match MODEL.md s.5: with `panel_scaling` omega2, T·(n/n0)² and t1·(n0/n); with `excitation`
-    constant_force, m0e·(n0/n)² (P fixed); with unbalance P = m0e·ω² follows by itself."""
-    ratio = speed_rpm / scenario.speed_rpm
-    changes: dict[str, Any] = {"speed_rpm": float(speed_rpm)}
-    if scenario.panel_scaling == "omega2":
-        changes.update(panel_accel_g=scenario.panel_accel_g * ratio**2,
-                       panel_work_time_s=scenario.panel_work_time_s / ratio)
-    if scenario.excitation == "constant_force":
-        changes["m0e_kg_m"] = scenario.m0e_kg_m / ratio**2
-    return scenario.with_changes(**changes)
-
-
-class _Machine:
-    """One machine at the speeds of the rows: the same machine moved (`_same_machine_at`), its matrices
-    (which do not depend on the speed) decomposed once."""
-
-    def __init__(self, scenario: Scenario):
-        self.scenario = scenario
-
-    @cached_property
-    def matrices(self) -> SystemMatrices:
-        return SystemMatrices.of(to_si(self.scenario))
-
-    @cached_property
-    def response(self) -> FrequencyResponse:
-        return FrequencyResponse(self.matrices)
-
-    def solver_at(self, speed_rpm: float) -> SteadyStateSolver:
-        return SteadyStateSolver(to_si(_same_machine_at(self.scenario, speed_rpm)), self.response)
-
-    def free_stats_at(self, speed_rpm: float) -> dict[str, DofStats]:
-        """The exact statistics of the steady state without impact at the speed."""
-        solver = self.solver_at(speed_rpm)
-        return single_harmonic_stats(solver.no_impact_first_harmonic(solver.m.omega))
-
-    def modal(self) -> ModalResult:
-        return run_modal(self.matrices)
-
-
-@dataclass
-class _SpeedState:
-    """What the rows at one speed need of the loaded and the empty machine, and what they got."""
-
-    impact: bool = False  # the loaded steady state with impact
-    free: bool = False  # the loaded steady state without impact
-    empty: bool = False
-    forces: bool = False
-    with_impact: dict[str, DofStats] | None = None
-    without_impact: dict[str, DofStats] | None = None
-    empty_stats: dict[str, DofStats] | None = None
-    force_ratios: dict[str, float] | None = None
-
-
-def _needs(m: Measurement) -> set[str]:
-    q = m.parsed
-    if q.kind == "natural_frequency":
-        return set()
-    if q.kind == "force_ratio":
-        return {"impact", "forces"}
-    if q.kind == "change":
-        return {"impact", "free" if m.condition == "without_impact" else "empty"}
-    return {{"with_impact": "impact", "without_impact": "free", "empty": "empty"}[m.condition]}
-
-
-class RowModel:
-    """The model's value of every row (SI) for a scenario: one steady state per speed and machine."""
-
-    def __init__(self, data: Measurements):
-        self.rows = data.rows
-        self.factors = np.array([r.factor for r in self.rows])
-        self.measured = np.array([r.value for r in self.rows]) * self.factors
-        self.sigma = np.array([r.sigma for r in self.rows]) * self.factors
-        self._plan: dict[float, set[str]] = {}
-        for r in self.rows:
-            self._plan.setdefault(r.speed_rpm, set()).update(_needs(r))
-        self._cache: OrderedDict[tuple, np.ndarray] = OrderedDict()
-        self._lock = threading.Lock()
-
-    def __call__(self, scenario: Scenario) -> np.ndarray:
-        key = tuple(scenario.model_dump().values())
-        with self._lock:
-            if key in self._cache:
-                self._cache.move_to_end(key)
-                return self._cache[key]
-        values = self._evaluate(scenario)
-        with self._lock:
-            self._cache[key] = values
-            while len(self._cache) > MODEL_CACHE_SIZE:
-                self._cache.popitem(last=False)
-        return values
-
-    def in_row_units(self, scenario: Scenario) -> np.ndarray:
-        return self(scenario) / self.factors
-
-    def residuals(self, scenario: Scenario) -> np.ndarray:
-        """(measured - model)/σ per row."""
-        return (self.measured - self(scenario)) / self.sigma
-
-    def _evaluate(self, scenario: Scenario) -> np.ndarray:
-        loaded = _Machine(scenario)
-        empty = _Machine(scenario.with_changes(material_mass_kg=0.0))
-        states = {n: self._speed_state(loaded, empty, n, needs) for n, needs in self._plan.items()}
-        modal = {c: m.modal() for c, m in (("loaded", loaded), ("empty", empty))
-                 if any(r.parsed.kind == "natural_frequency" and (r.condition == "empty") == (c == "empty")
-                        for r in self.rows)}
-        return np.array([self._value(r, states[r.speed_rpm], modal) for r in self.rows])
-
-    @staticmethod
-    def _speed_state(loaded: "_Machine", empty: "_Machine", speed_rpm: float, needs: set[str]) -> _SpeedState:
-        st = _SpeedState(**{k: True for k in needs})
-        if st.impact:
-            solver = loaded.solver_at(speed_rpm)
-            steady = solver.solve(solver.m.omega)
-            st.with_impact = steady.with_impact.stats()
-            st.without_impact = single_harmonic_stats(steady.without_impact.harmonics[1])
-            if st.forces:
-                s = summarize_impact(steady.impact, solver, steady.P)
-                st.force_ratios = {"Fx_max_over_P": s.Fx_max_over_P, "Fy_max_over_P": s.Fy_max_over_P}
-        elif st.free:
-            st.without_impact = loaded.free_stats_at(speed_rpm)
-        if st.empty:
-            st.empty_stats = empty.free_stats_at(speed_rpm)
-        return st
-
-    @staticmethod
-    def _value(r: Measurement, st: _SpeedState, modal: dict) -> float:
-        q = r.parsed
-        if q.kind == "force_ratio":
-            return st.force_ratios[q.name]
-        if q.kind == "natural_frequency":
-            result = modal["empty" if r.condition == "empty" else "loaded"]
-            if q.mode is not None:
-                return float(result.natural_frequencies_rad_s[q.mode])
-            modes = [i for i in range(len(DOFS)) if result.dominant_dof(i) == q.dof]
-            if not modes:
-                raise CalibrationError(f"row {r.row}: no mode is dominated by {q.dof}")
-            return float(result.natural_frequencies_rad_s[modes[0]])
-        if q.kind == "change":
-            base = (st.without_impact if r.condition == "without_impact" else st.empty_stats)[q.dof].amplitude
-            if base == 0.0:
-                raise CalibrationError(f"row {r.row}: {q.dof} does not move {r.condition.replace('_', ' ')} "
-                                       f"at {r.speed_rpm:g} rpm, so its change is undefined")
-            return st.with_impact[q.dof].amplitude / base - 1.0
-        stats = {"with_impact": st.with_impact, "without_impact": st.without_impact,
-                 "empty": st.empty_stats}[r.condition][q.dof]
-        if q.kind == "stroke":
-            return 2.0 * stats.amplitude
-        return float(getattr(stats, q.kind))
 
 
 @dataclass(frozen=True)
@@ -559,14 +392,3 @@ def calibrate(scenario: Scenario, data: Measurements, fields: Sequence[FitField]
                              float(np.sum(rows.residuals(start_scenario) ** 2)), rows.in_row_units(fitted_scenario),
                              model_start, tuple(warnings), fitted_scenario, tuple(r.summary for r in runs),
                              time.monotonic() - began)
-
-
-def simulate(scenario: Scenario, data: Measurements, relative_noise: float = 0.0, seed: int | None = None,
-             name: str | None = None) -> Measurements:
-    """The rows of `data` as `scenario` gives them (the model's values, in each row's unit), with
-    Gaussian noise of `relative_noise`·|value| (seeded) and then σ = relative_noise·|model value|."""
-    exact = RowModel(data).in_row_units(scenario)
-    noisy = exact * (1.0 + relative_noise * np.random.default_rng(seed).standard_normal(exact.size))
-    rows = tuple(replace(r, value=float(v), sigma=max(relative_noise * abs(float(e)), MIN_SIGMA_OF_UNIT) if relative_noise > 0 else r.sigma)
-                 for r, v, e in zip(data.rows, noisy, exact))
-    return Measurements(name or f"{data.name} simulated", rows)

@@ -272,7 +272,8 @@ def measurements_from_records(name: str, records: Iterable[dict[str, Any]]) -> M
         m = measurement_from_cells(cells, i)
         key = _figure_key(m)
         if key in seen:
-            raise MeasurementError(f"duplicate of row {seen[key]} (the same figure, speed and condition)", i, "quantity")
+            raise MeasurementError(f"duplicate of row {seen[key]} (the same figure, speed and condition)",
+                                   i, "quantity")
         seen[key] = i
         rows.append(m)
     if not rows:

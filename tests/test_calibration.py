@@ -8,8 +8,8 @@ import threading
 import numpy as np
 import pytest
 
-from core.calibration import (CalibrationCancelled, CalibrationError, RowModel, _same_machine_at, calibrate,
-                              fit_field, simulate)
+from core.calibration import CalibrationCancelled, CalibrationError, calibrate, fit_field
+from core.row_model import RowModel, _same_machine_at, simulate
 from core.matrices import DOFS
 from core.measurements import builtin_dataset, builtin_dataset_info, measurements_from_records
 from core.model import FlipFlowModel
@@ -30,7 +30,8 @@ def synthetic_template():
     """50 rows: five speeds, loaded with impact and empty (x2 instead of the empty offset, which is 0)."""
     cells = []
     for n in SPEEDS:
-        cells += [{"speed_rpm": n, "quantity": q, "condition": "with_impact", "unit": u} for q, u in SYNTHETIC_QUANTITIES]
+        cells += [{"speed_rpm": n, "quantity": q, "condition": "with_impact", "unit": u}
+                  for q, u in SYNTHETIC_QUANTITIES]
         cells += [{"speed_rpm": n, "quantity": q, "condition": "empty", "unit": u}
                   for q, u in SYNTHETIC_QUANTITIES[:4] + (("x2_amplitude", "mm"),)]
     return rows(cells)

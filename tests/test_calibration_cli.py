@@ -49,7 +49,8 @@ def test_bad_files_exit_2_naming_row_and_column(tmp_path):
     assert out.returncode == 2
     assert "bad.csv: row 2, column unit: 'mm/s' does not fit x1_offset" in out.stderr
     latin = tmp_path / "latin.csv"
-    latin.write_bytes("speed_rpm,quantity,condition,value,unit\n813,x1_amplitude,empty,2,mm # Größe\n".encode("latin-1"))
+    latin.write_bytes("speed_rpm,quantity,condition,value,unit\n813,x1_amplitude,empty,2,mm\n# Größe\n"
+                      .encode("latin-1"))
     for args, message in [([str(latin), "--fit", "J1_kg_m2"], "latin.csv: not UTF-8 text"),
                           (["paper-section4", "--fit", "J1_kg_m2=1:x"], "--fit J1_kg_m2: expected FIELD=MIN:MAX"),
                           (["paper-section4", "--fit", "gamma_deg=0:50"], "gamma_deg: bounds 0:50 must satisfy"),
