@@ -9,7 +9,6 @@ them: covariance = (JᵀJ)⁻¹ scaled by the reduced χ².
 from __future__ import annotations
 
 import math
-import os
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -33,7 +32,7 @@ CORRELATION_LIMIT = 0.95
 UNDETERMINED_RELATIVE_STDERR = 0.5
 RANK_TOLERANCE = 1e-7  # singular value of the Jacobian relative to the largest
 NULL_COMPONENT = 1e-3  # a field with this share of an undetermined direction (log coordinates) is undetermined
-DEFAULT_WORKERS = min(os.cpu_count() or 1, 2)
+DEFAULT_WORKERS = 1  # threads for the starts; 2 measured no faster on the shared 2-core machine
 
 Progress = Callable[[int, int, float], None]  # (start, iteration, best χ² of the start so far)
 
@@ -380,7 +379,10 @@ def calibrate(scenario: Scenario, data: Measurements, fields: Sequence[FitField]
     if not done:
         raise CalibrationError(f"no start could be fitted; {runs[0].summary.status}")
     best = min(done, key=lambda r: r.chi_square)
-    jac = best.jacobian if best.jacobian is not None else fit.jacobian(best.x)
+    try:
+        jac = best.jacobian if best.jacobian is not None else fit.jacobian(best.x)
+    except ValueError as exc:
+        raise CalibrationError(f"the model next to the best point: {exc}") from None
     u = uncertainty(jac, best.chi_square, len(data.rows))
     fitted_scenario, held = trial_scenario(scenario, fields, best.x)
     values = [f.external(float(v)) for f, v in zip(fields, best.x)]
