@@ -1,6 +1,7 @@
 """`flipflow calibrate`: fit scenario fields to measurements of a running machine (core.calibration).
 
     flipflow calibrate DATA --preset NAME --fit FIELD[=MIN:MAX] ... [--starts N] [--json]
+    flipflow calibrate paper-section4 --preset paper-printed --suggested-fit
 
 DATA is a measurement CSV or JSON file, or a built-in data set (paper-section4); `--series
 FILE=SPEED_RPM:CONDITION` adds the rows of a time series. Bad input raises ValueError, which
@@ -17,7 +18,7 @@ from typing import Any
 from core.calibration import (DEFAULT_SEED, DEFAULT_STARTS, DEFAULT_TIME_BUDGET_S, CalibrationResult, calibrate,
                               fit_field)
 from core.measurements import (BUILTIN_DATASETS, CONDITIONS, MAX_UPLOAD_BYTES, Measurements, MeasurementError,
-                               builtin_dataset, parse_measurements, reduce_time_series)
+                               builtin_dataset, builtin_dataset_info, parse_measurements, reduce_time_series)
 from core.scenario import Scenario, default_preset_name, presets, resolve
 
 
@@ -101,8 +102,12 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         raise ValueError(f"preset: unknown {name!r}; one of {', '.join(presets())}")
     scenario = resolve(name)
     data = load_data(args.data, args.series or [])
-    result = calibrate(scenario, data, parse_fit(scenario, args.fit), starts=args.starts, seed=args.seed,
-                       time_budget_s=args.time_budget)
+    fields = parse_fit(scenario, args.fit or [])
+    if args.suggested_fit:
+        if args.data not in BUILTIN_DATASETS:
+            raise ValueError(f"--suggested-fit: only a built-in data set ({', '.join(BUILTIN_DATASETS)}) suggests one")
+        fields += [fit_field(scenario, k, v) for k, v in builtin_dataset_info(args.data)["fit"].items()]
+    result = calibrate(scenario, data, fields, starts=args.starts, seed=args.seed, time_budget_s=args.time_budget)
     print(json.dumps(result.to_dict()) if args.json else text_report(result, name))
     return 0
 
@@ -113,8 +118,11 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("data", nargs="?", metavar="DATA",
                    help=f"measurement CSV or JSON file, or a built-in data set ({', '.join(BUILTIN_DATASETS)})")
     p.add_argument("--preset", default=None, help=f"the scenario to start from (default {default_preset_name()})")
-    p.add_argument("--fit", action="append", required=True, metavar="FIELD[=MIN:MAX]",
+    p.add_argument("--fit", action="append", metavar="FIELD[=MIN:MAX]",
                    help="a field to fit (default bounds: its value ÷3 ... ×3 within the valid range)")
+    p.add_argument("--suggested-fit", action="store_true",
+                   help="also fit the fields and bounds the built-in data set suggests (paper-section4: the fields "
+                        "and bounds paper-calibrated was fitted with)")
     p.add_argument("--series", action="append", metavar="FILE=SPEED_RPM:CONDITION",
                    help="a time series (t_s and signals such as x1_m, y1_m_s2) measured at one speed and condition")
     p.add_argument("--starts", type=int, default=DEFAULT_STARTS, help="number of starts (the first: the preset)")

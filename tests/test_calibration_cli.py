@@ -48,6 +48,7 @@ def test_bad_files_exit_2_naming_row_and_column(tmp_path):
     out = flipflow("calibrate", str(bad), "--fit", "J1_kg_m2")
     assert out.returncode == 2
     assert "bad.csv: row 2, column unit: 'mm/s' does not fit x1_offset" in out.stderr
+    (tmp_path / "good.csv").write_text("speed_rpm,quantity,condition,value,unit\n813,x1_amplitude,empty,2,mm\n")
     latin = tmp_path / "latin.csv"
     latin.write_bytes("speed_rpm,quantity,condition,value,unit\n813,x1_amplitude,empty,2,mm\n# Größe\n"
                       .encode("latin-1"))
@@ -56,6 +57,8 @@ def test_bad_files_exit_2_naming_row_and_column(tmp_path):
                           (["paper-section4", "--fit", "gamma_deg=0:50"], "gamma_deg: bounds 0:50 must satisfy"),
                           (["paper-section4", "--fit", "J1_kg_m2", "--preset", "nope"], "preset: unknown 'nope'"),
                           ([str(tmp_path / "missing.csv"), "--fit", "J1_kg_m2"], "No such file or directory"),
-                          (["--series", "run.csv=760:loaded", "--fit", "J1_kg_m2"], "--series expects")]:
+                          (["--series", "run.csv=760:loaded", "--fit", "J1_kg_m2"], "--series expects"),
+                          (["paper-section4"], "fit: choose at least one field"),
+                          ([str(tmp_path / "good.csv"), "--suggested-fit"], "--suggested-fit: only a built-in")]:
         out = flipflow("calibrate", *args)
         assert out.returncode == 2 and message in out.stderr, (args, out.stderr)
