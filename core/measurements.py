@@ -198,7 +198,7 @@ class Measurements:
         return measurements_from_records(f"{self.name} + {other.name}", cells)
 
 
-def _number(cell: Any, column: str, row: int) -> float:
+def _number(cell: Any, column: str, row: int | None) -> float:
     if isinstance(cell, bool) or cell is None or (isinstance(cell, str) and not cell.strip()):
         raise MeasurementError("empty" if cell in (None, "") else f"{cell!r} is not a number", row, column)
     try:
@@ -333,6 +333,25 @@ def parse_measurements(data: bytes | str, name: str, fmt: str = "csv") -> Measur
     return measurements_from_records(name, records)
 
 
+def schema() -> dict[str, Any]:
+    """What a measurement file may hold, for the API's schema (one source for the dashboard)."""
+    return {
+        "columns": {"required": list(REQUIRED_COLUMNS), "optional": list(OPTIONAL_COLUMNS)},
+        "conditions": list(CONDITIONS),
+        "quantities": [f"<dof>_{k}" for k in MOTION_KINDS] + ["<dof>_amplitude_rms", *FORCE_RATIOS,
+                                                             "natural_frequency_<1-5>", "natural_frequency_<dof>"],
+        "dofs": list(DOFS),
+        "units": {"length": list(LENGTH_UNITS), "angle": list(ANGLE_UNITS), "ratio": list(RATIO_UNITS),
+                  "frequency": list(FREQUENCY_UNITS), "velocity": list(VELOCITY_UNITS),
+                  "acceleration": list(ACCELERATION_UNITS)},
+        "time_series_signals": ["t_s"] + [f"<dof>_{u}" for u in SERIES_ORDERS],
+        "default_relative_sigma": DEFAULT_RELATIVE_SIGMA,
+        "max_upload_bytes": MAX_UPLOAD_BYTES,
+        "builtin_datasets": list(BUILTIN_DATASETS),
+        "notes": [FIRST_HARMONIC_NOTE],
+    }
+
+
 def builtin_dataset(name: str) -> Measurements:
     """A shipped data set by name (see BUILTIN_DATASETS)."""
     text = resources.files("core").joinpath(BUILTIN_DATASETS[name]).read_text(encoding="utf-8")
@@ -410,7 +429,11 @@ def reduce_time_series(data: bytes | str, speed_rpm: float, condition: str, name
     averaged period give amplitude, offset, max and min of a displacement; a velocity or acceleration
     is integrated harmonic by harmonic, which gives its displacement amplitude (the offset is lost).
     """
-    speed = _number(speed_rpm, "speed_rpm", 1)
+    speed, (lo, hi) = _number(speed_rpm, "speed_rpm", None), field_range("speed_rpm")
+    if not lo <= speed <= hi:
+        raise MeasurementError(f"{speed:g} is outside the valid range [{lo:g}, {hi:g}]", None, "speed_rpm")
+    if condition not in CONDITIONS:
+        raise MeasurementError(f"unknown condition {condition!r}; one of {', '.join(CONDITIONS)}", None, "condition")
     omega, text = rpm_to_rad_s(speed), decode_upload(data)
     header, records = csv_records(text)
     signals = _series_columns(header)

@@ -9,7 +9,7 @@ import pytest
 
 from core.matrices import DOFS
 from core.measurements import (MAX_UPLOAD_BYTES, MeasurementError, builtin_dataset, parse_measurements,
-                               reduce_time_series)
+                               reduce_time_series, schema)
 from core.model import FlipFlowModel
 from core.scenario import resolve
 from core.si import rpm_to_rad_s
@@ -140,3 +140,20 @@ def test_every_dof_has_its_quantities():
     text = HEADER + "".join(f"813,{d}_{k},empty,1,{'rad' if d == 'phi' else 'mm'},\n"
                             for d in DOFS for k in ("amplitude", "offset", "max", "min"))
     assert len(parse_measurements(text, "all").rows) == 20
+
+
+def test_time_series_speed_and_condition_are_checked():
+    text = "t_s,x1_m\n0,1\n0.01,2\n"
+    for speed, condition, column, reason in [(5000.0, "empty", "speed_rpm", "outside the valid range [30, 3000]"),
+                                             ("fast", "empty", "speed_rpm", "'fast' is not a number"),
+                                             (813.0, "loaded", "condition", "unknown condition 'loaded'")]:
+        with pytest.raises(MeasurementError) as err:
+            reduce_time_series(text, speed, condition, "run.csv")
+        assert (err.value.row, err.value.column) == (None, column) and reason in err.value.reason
+
+
+def test_schema_names_the_limit_and_the_vocabulary():
+    s = schema()
+    assert s["max_upload_bytes"] == MAX_UPLOAD_BYTES == 8 * 1024 * 1024
+    assert s["conditions"] == ["with_impact", "without_impact", "empty"] and "g" in s["units"]["acceleration"]
+    assert s["builtin_datasets"] == ["paper-section4"]
