@@ -22,7 +22,7 @@ from .matrices import DOFS, SystemMatrices
 from .measurements import MIN_SIGMA_OF_UNIT, Measurement, Measurements
 from .modal import ModalResult, run_modal
 from .model import summarize_impact
-from .scenario import Scenario
+from .scenario import Scenario, ValidationError
 from .si import to_si
 from .steady import DofStats, SteadyStateSolver, single_harmonic_stats
 
@@ -31,8 +31,6 @@ MODEL_CACHE_SIZE = 4096  # scenarios whose row values are kept
 
 class CalibrationError(ValueError):
     """A calibration request that cannot be fitted (a field, a bound, the model at a trial)."""
-
-
 
 
 
@@ -67,7 +65,13 @@ class _Machine:
         return FrequencyResponse(self.matrices)
 
     def solver_at(self, speed_rpm: float) -> SteadyStateSolver:
-        return SteadyStateSolver(to_si(_same_machine_at(self.scenario, speed_rpm)), self.response)
+        try:
+            moved = _same_machine_at(self.scenario, speed_rpm)
+        except ValidationError as exc:
+            err = exc.errors()[0]
+            raise CalibrationError(f"the same machine at {speed_rpm:g} rpm leaves the valid ranges: "
+                                   f"{'.'.join(str(p) for p in err['loc'])}: {err['msg']}") from None
+        return SteadyStateSolver(to_si(moved), self.response)
 
     def free_stats_at(self, speed_rpm: float) -> dict[str, DofStats]:
         """The exact statistics of the steady state without impact at the speed."""
@@ -195,6 +199,7 @@ def simulate(scenario: Scenario, data: Measurements, relative_noise: float = 0.0
     Gaussian noise of `relative_noise`·|value| (seeded) and then σ = relative_noise·|model value|."""
     exact = RowModel(data).in_row_units(scenario)
     noisy = exact * (1.0 + relative_noise * np.random.default_rng(seed).standard_normal(exact.size))
+
     def sigma(r: Measurement, e: float) -> float:
         return max(relative_noise * abs(e), MIN_SIGMA_OF_UNIT) if relative_noise > 0 else r.sigma
 

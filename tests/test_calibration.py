@@ -192,6 +192,13 @@ def test_cancel_stops_and_the_time_budget_reports_what_ran():
     assert all(f.stderr is not None for f in result.fitted)  # the Jacobian at the best point that ran
 
 
+def test_a_speed_the_same_machine_cannot_reach_is_refused_naming_it():
+    base = resolve("paper-calibrated")  # panel_accel_g 50 at 813 rpm: 109 g at 1200 rpm, beyond 100
+    data = rows([{"speed_rpm": 1200.0, "quantity": "x1_amplitude", "condition": "with_impact", "unit": "mm"}])
+    with pytest.raises(CalibrationError, match="the same machine at 1200 rpm leaves the valid ranges: panel_accel_g"):
+        calibrate(base, data, [fit_field(base, "J1_kg_m2")], starts=1)
+
+
 def test_bad_requests_are_refused():
     base = resolve("paper-calibrated")
     data = builtin_dataset("paper-section4")
