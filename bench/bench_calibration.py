@@ -23,7 +23,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from core.calibration import DEFAULT_STARTS, DEFAULT_WORKERS, calibrate, fit_field  # noqa: E402
+from core.calibration import DEFAULT_STARTS, calibrate, fit_field  # noqa: E402
 from core.measurements import measurements_from_records  # noqa: E402
 from core.row_model import simulate  # noqa: E402
 from core.scenario import resolve  # noqa: E402
@@ -49,7 +49,6 @@ def problem():
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
-    parser.add_argument("--workers", type=int, default=DEFAULT_WORKERS)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     base, truth, data = problem()
@@ -58,10 +57,10 @@ def main() -> int:
     times, result = [], None
     for _ in range(args.repeat):
         t = time.perf_counter()
-        result = calibrate(base, data, fields, starts=DEFAULT_STARTS, workers=args.workers)
+        result = calibrate(base, data, fields, starts=DEFAULT_STARTS)
         times.append(time.perf_counter() - t)
     out = {
-        "rows": len(data.rows), "fields": len(fields), "starts": DEFAULT_STARTS, "workers": args.workers,
+        "rows": len(data.rows), "fields": len(fields), "starts": DEFAULT_STARTS,
         "cpu_count": os.cpu_count(), "load_average_1min": os.getloadavg()[0],
         "seconds": times, "median_s": statistics.median(times), "target_s": TARGET_S,
         "evaluations": sum(s.evaluations for s in result.starts),
@@ -73,7 +72,7 @@ def main() -> int:
         print(json.dumps(out))
         return 0
     print(f"calibration: {out['rows']} rows, {out['fields']} fields, {out['starts']} starts, "
-          f"{out['workers']} worker threads, {out['evaluations']} model evaluations per run")
+          f"{out['evaluations']} model evaluations per run")
     print(f"wall time: median {out['median_s']:.2f} s over {args.repeat} runs "
           f"({', '.join(f'{t:.2f}' for t in times)}); target {TARGET_S:g} s; "
           f"load average {out['load_average_1min']:.1f} on {out['cpu_count']} cores")

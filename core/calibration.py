@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
@@ -32,7 +31,6 @@ CORRELATION_LIMIT = 0.95
 UNDETERMINED_RELATIVE_STDERR = 0.5
 RANK_TOLERANCE = 1e-7  # singular value of the Jacobian relative to the largest
 NULL_COMPONENT = 1e-3  # a field with this share of an undetermined direction (log coordinates) is undetermined
-DEFAULT_WORKERS = 1  # threads for the starts; 2 measured no faster on the shared 2-core machine
 
 Progress = Callable[[int, int, float], None]  # (start, iteration, best χ² of the start so far)
 
@@ -356,13 +354,13 @@ def check_request(fields: Sequence[FitField], starts: int, time_budget_s: float)
 def calibrate(scenario: Scenario, data: Measurements, fields: Sequence[FitField],
               starts: int = DEFAULT_STARTS, seed: int = DEFAULT_SEED,
               time_budget_s: float = DEFAULT_TIME_BUDGET_S, progress: Progress | None = None,
-              cancelled: Callable[[], bool] | None = None, workers: int = DEFAULT_WORKERS) -> CalibrationResult:
+              cancelled: Callable[[], bool] | None = None) -> CalibrationResult:
     """Fit `fields` of `scenario` to `data` from `starts` seeded starts; keep the best.
 
     `progress(start, iteration, chi_square)` is called after every model evaluation (χ² is the
     start's best so far); `cancelled()` True stops with CalibrationCancelled; after `time_budget_s`
-    the best of what ran is reported, with a warning. Starts run in `workers` threads (the impact
-    kernel and the FFTs release the GIL); each start's result does not depend on them."""
+    the best of what ran is reported, with a warning. The starts run one after the other (two threads
+    measured slower on two cores: the model evaluation holds the GIL for much of its time)."""
     check_request(fields, starts, time_budget_s)
     began = time.monotonic()
     rows = RowModel(data)
@@ -373,8 +371,7 @@ def calibrate(scenario: Scenario, data: Measurements, fields: Sequence[FitField]
         model_start = rows.in_row_units(start_scenario)
     except ValueError as exc:
         raise CalibrationError(f"the model at the start values: {exc}") from None
-    with ThreadPoolExecutor(max(1, min(workers, starts))) as pool:
-        runs = list(pool.map(lambda job: fit.run_or_skip(*job), enumerate(points)))
+    runs = [fit.run_or_skip(i, x0) for i, x0 in enumerate(points)]
     done = [r for r in runs if r.chi_square is not None]
     if not done:
         raise CalibrationError(f"no start could be fitted; {runs[0].summary.status}")

@@ -9,7 +9,6 @@ the scenario's full parameter set.
 
 from __future__ import annotations
 
-import threading
 from collections import OrderedDict
 from dataclasses import dataclass, replace
 from functools import cached_property
@@ -119,19 +118,16 @@ class RowModel:
         for r in self.rows:
             self._plan.setdefault(r.speed_rpm, set()).update(_needs(r))
         self._cache: OrderedDict[tuple, np.ndarray] = OrderedDict()
-        self._lock = threading.Lock()
 
     def __call__(self, scenario: Scenario) -> np.ndarray:
         key = tuple(scenario.model_dump().values())
-        with self._lock:
-            if key in self._cache:
-                self._cache.move_to_end(key)
-                return self._cache[key]
+        if key in self._cache:
+            self._cache.move_to_end(key)
+            return self._cache[key]
         values = self._evaluate(scenario)
-        with self._lock:
-            self._cache[key] = values
-            while len(self._cache) > MODEL_CACHE_SIZE:
-                self._cache.popitem(last=False)
+        self._cache[key] = values
+        if len(self._cache) > MODEL_CACHE_SIZE:
+            self._cache.popitem(last=False)
         return values
 
     def in_row_units(self, scenario: Scenario) -> np.ndarray:

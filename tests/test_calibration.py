@@ -186,7 +186,7 @@ def test_cancel_stops_and_the_time_budget_reports_what_ran():
     stop = threading.Event()
     with pytest.raises(CalibrationCancelled):
         _fit_synthetic(data, base, progress=lambda s, i, c: stop.set() if i >= 3 else None, cancelled=stop.is_set)
-    result = _fit_synthetic(data, base, starts=3, time_budget_s=0.05, workers=1)
+    result = _fit_synthetic(data, base, starts=3, time_budget_s=0.05)
     assert result.starts[0].status == "stopped: time budget" and result.starts[2].status == "skipped: time budget"
     assert any("time budget of 0.05 s ran out" in w for w in result.warnings)
     assert all(f.stderr is not None for f in result.fitted)  # the Jacobian at the best point that ran
