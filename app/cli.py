@@ -20,6 +20,7 @@ from core.model import FlipFlowModel
 from core.scenario import Scenario, ValidationError, default_preset_name
 
 from . import cli_design
+from .cli_calibrate import register as add_calibrate_command
 from .cli_common import (EXIT_BAD_INPUT, BadInput, add_scenario_args, parse_overrides, scenario_from_args,
                          validation_message)
 from .designspace import StudySpec, samples_of
@@ -271,6 +272,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_serve)
     add_paper_command(sub)
     cli_design.register(sub)
+    add_calibrate_command(sub)
     return parser
 
 
