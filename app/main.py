@@ -15,13 +15,15 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, Response
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from core.measurements import MAX_UPLOAD_BYTES, schema as measurement_schema
 from core.model import FlipFlowModel
 
 from .designspace import LIMITS as STUDY_LIMITS, REQUESTS as STUDY_REQUESTS, StudyRunner
 from .figures import figure_specs
 from .errors import ApiError, error_body, error_response, request_validation_response
 from .metrics import Metrics, MetricsMiddleware
-from .routes import analysis, designspace, pages, report, scenarios, streams, system
+from .calibration import LIMITS as CALIBRATION_LIMITS, CalibrationRunner
+from .routes import analysis, calibration, designspace, pages, report, scenarios, streams, system
 from .schema_doc import schema_document
 from .serialize import NotFinite, kpis_doc
 from .service import Service
@@ -33,18 +35,23 @@ log = logging.getLogger("flipflow")
 WARM_UP_SPEEDS = np.array([0.5, 1.0])  # relative to the operating speed
 
 
-class BodyLimit:
-    """ASGI middleware: refuse request bodies above `limit` bytes with 413."""
+UPLOAD_PATHS = ("/api/calibrations", "/api/calibrations/preview")  # bodies that carry a measurement file
+UPLOAD_OVERHEAD_BYTES = 64 * 1024  # the JSON around the file
 
-    def __init__(self, app: Any, limit: int):
-        self.app, self.limit = app, limit
+
+class BodyLimit:
+    """ASGI middleware: refuse request bodies above `limit` bytes (uploads: `upload_limit`) with 413."""
+
+    def __init__(self, app: Any, limit: int, upload_limit: int):
+        self.app, self.default_limit, self.upload_limit = app, limit, upload_limit
 
     async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
         if scope["type"] != "http":
             return await self.app(scope, receive, send)
+        limit = self.upload_limit if scope.get("path") in UPLOAD_PATHS else self.default_limit
         declared = dict(scope.get("headers") or []).get(b"content-length")
-        if declared is not None and (not declared.isdigit() or int(declared) > self.limit):
-            return await self._too_large(send)
+        if declared is not None and (not declared.isdigit() or int(declared) > limit):
+            return await self._too_large(send, limit)
         if declared is not None:
             return await self.app(scope, receive, send)
         # no Content-Length (chunked): read the body first, refuse it whole if too large
@@ -53,8 +60,8 @@ class BodyLimit:
             message = await receive()
             messages.append(message)
             seen += len(message.get("body", b""))
-            if seen > self.limit:
-                return await self._too_large(send)
+            if seen > limit:
+                return await self._too_large(send, limit)
             if message["type"] != "http.request" or not message.get("more_body", False):
                 break
 
@@ -63,8 +70,9 @@ class BodyLimit:
 
         await self.app(scope, replay, send)
 
-    async def _too_large(self, send: Any) -> None:
-        await JSONResponse(error_body(f"request body exceeds {self.limit} bytes", []),
+    async def _too_large(self, send: Any, limit: int) -> None:
+        what = "measurement uploads (upload_bytes)" if limit == self.upload_limit else "requests (body_bytes)"
+        await JSONResponse(error_body(f"request body exceeds {limit} bytes, the limit of {what}", []),
                            status_code=413)({"type": "http"}, None, send)
 
 
@@ -154,7 +162,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return viewer.set_scenario(token, point.scenario, preset) if viewer is not None else {"enabled": False}
 
     def schema() -> dict[str, Any]:
-        return schema_document(settings.max_body_bytes, {"api": STUDY_LIMITS}, {"figures": figure_specs(), "kpis": kpis_doc()},
+        return schema_document(settings.max_body_bytes, {"api": {**STUDY_LIMITS, **CALIBRATION_LIMITS}}, {"figures": figure_specs(), "kpis": kpis_doc(),
+                                                                   "measurements": measurement_schema()},
                                STUDY_REQUESTS)
 
     app.include_router(system.router(metrics, schema, viewer_info))
@@ -162,6 +171,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(streams.router(service, settings.request_timeout_s))
     app.include_router(scenarios.router(service, store))
     app.include_router(designspace.router(StudyRunner(store)))
+    app.include_router(calibration.router(CalibrationRunner(store, service.heavy)))
     if viewer is not None:
         app.include_router(viewer_router(viewer, service.solves))
     app.include_router(report.report_router())
@@ -176,7 +186,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return response
 
     pages.mount_static(app)
-    app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
+    app.add_middleware(BodyLimit, limit=settings.max_body_bytes, upload_limit=MAX_UPLOAD_BYTES + UPLOAD_OVERHEAD_BYTES)
     app.add_middleware(MetricsMiddleware, metrics=metrics)
     return app
 

@@ -57,11 +57,13 @@ def operations(base: str):
     return [result.ok() for result in schema.get_all_operations()]
 
 
-OPERATIONS = ["GET /healthz", "GET /api/presets", "GET /api/schema", "GET /api/figures", "POST /api/same-machine", "POST /api/solve", "POST /api/window", "POST /api/runup",
-              "POST /api/sweep", "POST /api/time", "POST /api/study", "POST /api/springs", "POST /api/scenarios",
-              "GET /api/scenarios/{sid}", "GET /api/viewer", "GET /api/report", "POST /api/studies",
-              "GET /api/studies/{sid}", "GET /api/studies/{sid}/stream", "POST /api/studies/{sid}/cancel",
-              "POST /api/viewer/scene", "GET /api/viewer/scene/{token}"]
+OPERATIONS = ["GET /healthz", "GET /api/presets", "GET /api/schema", "GET /api/figures", "POST /api/solve",
+              "POST /api/same-machine", "POST /api/window", "POST /api/runup", "POST /api/sweep", "POST /api/time",
+              "POST /api/study", "POST /api/springs", "POST /api/scenarios", "GET /api/scenarios/{sid}",
+              "GET /api/viewer", "GET /api/report", "POST /api/studies", "GET /api/studies/{sid}",
+              "GET /api/studies/{sid}/stream", "POST /api/studies/{sid}/cancel", "POST /api/calibrations/preview",
+              "POST /api/calibrations", "GET /api/calibrations/{cid}", "GET /api/calibrations/{cid}/stream",
+              "POST /api/calibrations/{cid}/cancel", "POST /api/viewer/scene", "GET /api/viewer/scene/{token}"]
 
 
 @pytest.mark.parametrize("label", OPERATIONS)

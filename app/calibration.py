@@ -1,0 +1,176 @@
+"""Calibration runs of the service: a fit of scenario fields to a user's measurements, in a thread,
+with progress, cancel and a time budget; finished results live in the store (id: hash of the request).
+
+The routes (app/routes/calibration.py) translate HTTP into calls of `CalibrationRunner`.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any, Iterator, Literal, Optional
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from core.calibration import (DEFAULT_SEED, DEFAULT_STARTS, MAX_STARTS, CalibrationCancelled, calibrate,
+                              fit_field)
+from core.measurements import (BUILTIN_DATASETS, MAX_UPLOAD_BYTES, MeasurementError, Measurements,
+                               builtin_dataset, parse_measurements)
+from core.row_model import CalibrationError
+from core.scenario import Scenario
+
+from .errors import ApiError, unprocessable
+from .schemas import ScenarioRequest
+from .service import Gate, resolve_request
+from .store import SCHEMA_VERSION, ScenarioStore, scenario_id
+
+STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
+MAX_FIT_FIELDS = 12
+MAX_TIME_BUDGET_S = 300.0
+CALIBRATION_ID_PATTERN = r"^ca[0-9a-f]{18}$"
+POLL_S = 0.25
+LIMITS = {"upload_bytes": MAX_UPLOAD_BYTES, "calibration_fields": MAX_FIT_FIELDS, "calibration_starts": MAX_STARTS,
+          "calibration_time_budget_s": MAX_TIME_BUDGET_S}
+
+
+class MeasurementFile(BaseModel):
+    """A measurement file's text as uploaded: CSV, or JSON rows."""
+
+    model_config = STRICT
+    name: str = Field("measurements", min_length=1, max_length=200)
+    format: Literal["csv", "json"] = "csv"
+    text: str = Field(..., max_length=MAX_UPLOAD_BYTES)
+
+
+class FitSpec(BaseModel):
+    model_config = STRICT
+    field: str = Field(..., max_length=64)
+    min: Optional[float] = None  # default: the valid range narrowed to ÷3 … ×3 around the start
+    max: Optional[float] = None
+
+
+class CalibrationRequest(ScenarioRequest):
+    """Measurements (a file, or a built-in data set), the start scenario and the fields to fit."""
+
+    measurements: Optional[MeasurementFile] = None
+    dataset: Optional[Literal[tuple(BUILTIN_DATASETS)]] = None
+    fit: list[FitSpec] = Field(..., min_length=1, max_length=MAX_FIT_FIELDS)
+    starts: int = Field(DEFAULT_STARTS, ge=1, le=MAX_STARTS)
+    seed: int = Field(DEFAULT_SEED, ge=0, le=2**32 - 1)
+    time_budget_s: float = Field(120.0, gt=0, le=MAX_TIME_BUDGET_S)
+
+
+class PreviewRequest(BaseModel):
+    model_config = STRICT
+    measurements: Optional[MeasurementFile] = None
+    dataset: Optional[Literal[tuple(BUILTIN_DATASETS)]] = None
+
+
+def measurements_of(req: PreviewRequest | CalibrationRequest) -> Measurements:
+    """The request's data set, validated; a bad file answers 422 naming its row and column."""
+    if (req.measurements is None) == (req.dataset is None):
+        raise unprocessable("measurements", "give measurements (a file's text) or a built-in dataset, not both")
+    try:
+        if req.dataset is not None:
+            return builtin_dataset(req.dataset)
+        m = req.measurements
+        return parse_measurements(m.text, m.name, m.format)
+    except MeasurementError as exc:
+        raise ApiError(422, f"measurements: {exc}", [{"field": "measurements", **exc.to_dict()}]) from None
+
+
+@dataclass
+class CalibrationRun:
+    id: str
+    request: dict[str, Any]
+    status: str = "running"  # running | done | cancelled | failed
+    error: str | None = None
+    progress: list[dict[str, Any]] = field(default_factory=list)
+    cancel: threading.Event = field(default_factory=threading.Event)
+    lock: threading.Lock = field(default_factory=threading.Lock)
+
+
+class CalibrationRunner:
+    """Starts fits (one per request hash) in threads under the heavy gate, follows and cancels them."""
+
+    def __init__(self, store: ScenarioStore, gate: Gate):
+        self.store, self.gate = store, gate
+        self.runs: dict[str, CalibrationRun] = {}
+        self._starting = threading.Lock()
+
+    def start(self, req: CalibrationRequest) -> dict[str, Any]:
+        scenario, name = resolve_request(req)
+        data = measurements_of(req)
+        try:
+            fields = [fit_field(scenario, f.field, None if f.min is None and f.max is None else (f.min, f.max))
+                      for f in req.fit]
+        except (CalibrationError, TypeError) as exc:
+            raise unprocessable("fit", str(exc)) from None
+        payload = {"schema_version": SCHEMA_VERSION, "preset": name, "params": scenario.model_dump(),
+                   "dataset": data.to_dict(), "fit": [f.model_dump() for f in req.fit], "starts": req.starts,
+                   "seed": req.seed, "time_budget_s": req.time_budget_s}
+        cid = "ca" + scenario_id(payload)[:18]
+        with self._starting:
+            active = self.runs.get(cid)
+            if self.store.get_calibration(cid) is None and (active is None or active.status in ("cancelled", "failed")):
+                slot = self.gate.slot()  # held by the fit's thread until it ends
+                run = CalibrationRun(cid, payload)
+                self.runs[cid] = run
+                threading.Thread(target=self._execute, args=(run, scenario, data, fields, req, slot), daemon=True).start()
+        return {"id": cid, "url": f"/api/calibrations/{cid}", "rows": len(data.rows)}
+
+    def _execute(self, run: CalibrationRun, scenario: Scenario, data: Measurements, fields: list, req, slot) -> None:
+        def progress(start: int, iteration: int, chi_square: float) -> None:
+            with run.lock:
+                run.progress.append({"kind": "progress", "start": start, "iteration": iteration,
+                                     "chi_square": chi_square})
+        try:
+            result = calibrate(scenario, data, fields, req.starts, req.seed, req.time_budget_s, progress,
+                               run.cancel.is_set)
+            self.store.put_calibration(run.id, run.request, result.to_dict())
+            run.status = "done"
+        except CalibrationCancelled:
+            run.status = "cancelled"
+        except Exception as exc:  # reported to the client, never a silent result
+            run.status, run.error = "failed", str(exc)
+        finally:
+            slot.release()
+
+    def status(self, cid: str) -> dict[str, Any]:
+        if self.store.get_calibration(cid) is not None:
+            return {"id": cid, "status": "done"}
+        run = self.runs.get(cid)
+        if run is None:
+            raise ApiError(404, f"no calibration with id {cid!r}")
+        return {"id": cid, "status": run.status, "error": run.error, "evaluations": len(run.progress)}
+
+    def get(self, cid: str) -> dict[str, Any]:
+        stored = self.store.get_calibration(cid)
+        if stored is not None:
+            return {"id": cid, "status": "done", "request": stored["spec"], "result": stored["results"]}
+        return {**self.status(cid), "request": self.runs[cid].request}
+
+    def follow(self, cid: str) -> Iterator[dict[str, Any]]:
+        """Progress lines ({kind: progress, start, iteration, chi_square}) until {kind: done|cancelled|failed}."""
+        sent = 0
+        while True:
+            run = self.runs.get(cid)
+            lines: list[dict[str, Any]] = []
+            if run is not None:
+                with run.lock:
+                    lines, sent = run.progress[sent:], len(run.progress)
+            yield from lines
+            st = self.status(cid)
+            if st["status"] != "running":
+                yield {"kind": st["status"], **({"error": st["error"]} if st.get("error") else {})}
+                return
+            time.sleep(POLL_S)
+
+    def cancel(self, cid: str) -> dict[str, Any]:
+        run = self.runs.get(cid)
+        if run is None:
+            self.status(cid)  # 404 for unknown ids
+            return {"id": cid, "status": "done"}
+        run.cancel.set()
+        return {"id": cid, "status": "cancelling"}
