@@ -151,7 +151,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             if viewer is not None:
                 viewer.stop()
 
-    app = FastAPI(title="flipflow", version="0.1.0", lifespan=lifespan,
+    app = FastAPI(title="flipflow", version="0.1.0", lifespan=lifespan, docs_url=None, redoc_url=None,
                   description="Vibrating flip-flow screens with material impact: solve, sweep, study, share.")
     app.state.settings, app.state.store, app.state.viewer, app.state.service = settings, store, viewer, service
 

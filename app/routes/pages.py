@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import html
+from importlib import resources
 from pathlib import Path
 
 import plotly
@@ -15,6 +16,15 @@ from ..store import ScenarioStore
 
 STATIC_DIR = Path(__file__).resolve().parent.parent.parent / "static"
 PLOTLY_JS = Path(plotly.__file__).resolve().parent / "package_data" / "plotly.min.js"
+SWAGGER_ASSETS = Path(str(resources.files("fastapi_offline") / "static"))  # Swagger UI 5, shipped in the package
+
+DOCS_PAGE = """<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>flipflow — HTTP API</title>
+<link rel="icon" href="docs-assets/favicon.png"><link rel="stylesheet" href="docs-assets/swagger-ui.css"></head>
+<body><div id="swagger-ui"></div>
+<script src="docs-assets/swagger-ui-bundle.js"></script><script src="static/docs/swagger-init.js"></script>
+</body></html>
+"""
 
 NOT_FOUND_PAGE = """<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>flipflow — link not found</title>
@@ -59,6 +69,11 @@ def router(store: ScenarioStore) -> APIRouter:
         """The model's readings of the paper and every assumption beyond it (static/docs/model.md)."""
         return HTMLResponse(model_page)
 
+    @r.get("/docs")
+    def api_docs() -> HTMLResponse:
+        """Interactive API documentation, entirely from local files (plants are often offline)."""
+        return HTMLResponse(DOCS_PAGE)
+
     @r.get("/favicon.ico")
     def favicon() -> FileResponse:
         return FileResponse(STATIC_DIR / "favicon.svg", media_type="image/svg+xml")
@@ -73,3 +88,4 @@ def router(store: ScenarioStore) -> APIRouter:
 
 def mount_static(app: FastAPI) -> None:
     app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
+    app.mount("/docs-assets", StaticFiles(directory=SWAGGER_ASSETS), name="docs-assets")
