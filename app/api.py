@@ -26,6 +26,7 @@ from core.transient import from_rest
 from . import schemas as S
 from .schemas import ScenarioRequest  # noqa: F401  (re-exported for app.studies)
 from .errors import field_errors
+from .security import bounded_error_body
 from .serialize import (MM_PER_M, NotFinite, ensure_finite, hz, series_json, solve_json, solve_response,
                         springs_json, sweep_block_json)
 from .store import SCHEMA_VERSION, ScenarioStore
@@ -366,4 +367,5 @@ def time_lines(scenario: Scenario, req: S.TimeRequest) -> Iterator[dict[str, Any
 
 
 def error_response(exc: ApiError) -> JSONResponse:
-    return JSONResponse({"message": exc.message, "detail": exc.detail}, status_code=exc.status, headers=exc.headers)
+    body = bounded_error_body(exc.detail) if exc.detail else {"message": exc.message, "detail": []}
+    return JSONResponse(body, status_code=exc.status, headers=exc.headers)

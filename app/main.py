@@ -17,6 +17,8 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from .api import ApiError, HeavyGate, build_router, error_response
 from .errors import request_field
 from .report import report_router
+from .security import bounded_error_body, install as install_security
+from .server import run as run_server
 from .studies import study_router
 from .viewer import Viewer, viewer_router
 from .serialize import NotFinite
@@ -32,62 +34,6 @@ def plotly_js_path() -> Path:
     import plotly
 
     return Path(plotly.__file__).resolve().parent / "package_data" / "plotly.min.js"
-
-
-class BodyLimit:
-    """ASGI middleware: refuse request bodies above `limit` bytes with 413."""
-
-    def __init__(self, app: Any, limit: int):
-        self.app, self.limit = app, limit
-
-    async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
-        if scope["type"] != "http":
-            return await self.app(scope, receive, send)
-        declared = dict(scope.get("headers") or []).get(b"content-length")
-        if declared is not None and (not declared.isdigit() or int(declared) > self.limit):
-            return await self._too_large(send)
-        if declared is not None:
-            return await self.app(scope, receive, send)
-        # no Content-Length (chunked): read the body first, refuse it whole if too large
-        messages, seen = [], 0
-        while True:
-            message = await receive()
-            messages.append(message)
-            seen += len(message.get("body", b""))
-            if seen > self.limit:
-                return await self._too_large(send)
-            if message["type"] != "http.request" or not message.get("more_body", False):
-                break
-
-        async def replay() -> dict:
-            return messages.pop(0) if messages else await receive()
-
-        await self.app(scope, replay, send)
-
-    async def _too_large(self, send: Any) -> None:
-        await JSONResponse({"message": f"request body exceeds {self.limit} bytes", "detail": []},
-                           status_code=413)({"type": "http"}, None, send)
-
-
-def viewer_origins(viewer: "Viewer | None", request_host: str | None) -> list[str]:
-    """The viewer's own origin and the same port on the host the page was opened with."""
-    if viewer is None:
-        return []
-    origins = [viewer.origin()]
-    if request_host and f"//{request_host}:" not in origins[0]:
-        host = f"[{request_host}]" if ":" in request_host else request_host
-        origins.append(f"http://{host}:{viewer.port}")
-    return origins
-
-
-def security_headers(settings: Settings, viewer_origins: list[str]) -> dict[str, str]:
-    frame = "".join(f" {o}" for o in viewer_origins)
-    ws = "".join(f" {o.replace('http://', 'ws://', 1)}" for o in viewer_origins)
-    csp = ("default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; "
-           f"font-src 'self' data:; connect-src 'self'{ws}; frame-src 'self'{frame}; frame-ancestors 'self'; "
-           "object-src 'none'; base-uri 'self'; form-action 'self'")
-    return {"Content-Security-Policy": csp, "X-Content-Type-Options": "nosniff",
-            "Referrer-Policy": "same-origin", "X-Frame-Options": "SAMEORIGIN"}
 
 
 def warm_up() -> None:
@@ -146,8 +92,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         items = []
         for err in exc.errors():
             items.append({"field": request_field(tuple(err.get("loc", ()))), "reason": str(err.get("msg", "invalid"))})
-        return JSONResponse({"message": "; ".join(f"{i['field']}: {i['reason']}" for i in items), "detail": items},
-                            status_code=422)
+        return JSONResponse(bounded_error_body(items), status_code=422)
 
     @app.exception_handler(StarletteHTTPException)
     async def _http_error(request: Request, exc: StarletteHTTPException) -> JSONResponse:
@@ -162,14 +107,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def _unexpected(request: Request, exc: Exception) -> JSONResponse:
         log.error("unhandled error on %s %s", request.method, request.url.path, exc_info=exc)
         return JSONResponse({"message": "internal error", "detail": []}, status_code=500)
-
-    @app.middleware("http")
-    async def _headers(request: Request, call_next: Any) -> Response:
-        response = await call_next(request)
-        origins = viewer_origins(viewer, request.url.hostname)
-        for k, v in security_headers(settings, origins).items():
-            response.headers.setdefault(k, v)
-        return response
 
     index = STATIC_DIR / "index.html"
 
@@ -192,7 +129,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return FileResponse(plotly_js_path(), media_type="text/javascript")
 
     app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
-    app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
+    install_security(app, settings, lambda: viewer.port if viewer is not None and viewer.running else None)
     return app
 
 
@@ -205,12 +142,10 @@ def serve(host: str | None = None, port: int | None = None, data_dir: str | None
     """Run the app under uvicorn (the `flipflow serve` command)."""
     import faulthandler
 
-    import uvicorn
-
     faulthandler.enable()  # a crash in native code leaves its stack in the log
     overrides: dict[str, Any] = {k: v for k, v in
                                  {"host": host, "port": port, "data_dir": data_dir, "viewer_port": viewer_port}.items()
                                  if v is not None}
     settings = Settings(**overrides)
     print(f"flipflow: dashboard on http://{settings.host}:{settings.port}  (data in {settings.data_dir})", flush=True)
-    uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level="info")
+    run_server(create_app(settings), settings)

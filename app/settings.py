@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Optional
 
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -27,6 +28,40 @@ class Settings(BaseSettings):
     max_body_bytes: int = Field(256 * 1024, ge=1024)
     heavy_concurrency: int = Field(4, ge=1, le=64)  # concurrent sweeps/studies/time responses
     request_timeout_s: float = Field(120.0, gt=0)
+
+    # --- exposure, limits and timeouts (README "Operating flipflow" lists each) ---
+    allowed_hosts: str = ""  # comma-separated Host names; empty: localhost, 127.0.0.1, ::1 and the bind hosts
+    api_token: Optional[str] = Field(None, min_length=16)  # set: every POST needs Authorization: Bearer <token>
+    read_only: bool = False  # refuse stores and studies with 403
+    header_timeout_s: float = Field(10.0, gt=0, le=300)  # a request head must arrive within this
+    body_timeout_s: float = Field(10.0, gt=0, le=300)  # each piece of a request body
+    body_total_timeout_s: float = Field(30.0, gt=0, le=600)  # the whole request body
+    send_timeout_s: float = Field(10.0, gt=0, le=300)  # a client that reads nothing for this long is dropped
+    keep_alive_s: int = Field(5, ge=1, le=300)  # idle keep-alive connections are closed after this
+    max_connections: int = Field(256, ge=8, le=65536)  # open HTTP connections; more are answered 503 and closed
+    log_interval_s: float = Field(10.0, gt=0, le=3600)  # refusals and timeouts are logged once per interval
+    cpu_concurrency: int = Field(2, ge=1, le=64)  # CPU-bound requests computing at once (solve, window, ...)
+    cpu_queue: int = Field(16, ge=0, le=4096)  # CPU-bound requests waiting; more answer 503
+    cpu_wait_s: float = Field(10.0, gt=0, le=600)  # a waiting CPU-bound request answers 503 after this
+    max_view_bytes: int = Field(32768, ge=256, le=16 * 1024 * 1024)  # a stored view state, as JSON
+    store_max_rows: int = Field(100_000, ge=1)  # stored scenarios and studies together
+    store_max_bytes: int = Field(256 * 1024 * 1024, ge=4096)  # their JSON bodies together
+    viewer_max_message_bytes: int = Field(1024 * 1024, ge=4096, le=64 * 1024 * 1024)  # one websocket message
+    viewer_max_sessions: int = Field(32, ge=1, le=4096)  # open viewer websockets
+    viewer_scene_burst: int = Field(20, ge=1, le=10_000)  # scene posts per client in a burst ...
+    viewer_scene_per_s: float = Field(2.0, gt=0, le=1000)  # ... refilled at this rate
+    viewer_tokens_per_client: int = Field(64, ge=1, le=512)  # remembered page scenes per client
+
+    @property
+    def host_names(self) -> list[str]:
+        """The Host names the servers answer (FLIPFLOW_ALLOWED_HOSTS, else the loopback names and bind hosts)."""
+        if self.allowed_hosts.strip():
+            return [h.strip().lower().strip("[]") for h in self.allowed_hosts.split(",") if h.strip()]
+        names = ["localhost", "127.0.0.1", "::1"]
+        for h in (self.host, self.viewer_host):
+            if h not in ("", "0.0.0.0", "::") and h.lower() not in names:
+                names.append(h.lower().strip("[]"))
+        return names
 
     @property
     def database_path(self) -> Path:

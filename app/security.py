@@ -1,0 +1,295 @@
+"""Admission and security layers of the HTTP app (ASGI middlewares), installed by `install()`.
+
+From the outside in:
+
+- `SecurityHeaders`: every response, also the refusals written by the layers below (400, 401, 403,
+  408, 413, 415, 503), carries the CSP and the other security headers. The CSP's origins come from
+  the settings (allowed hosts, viewer port), never from the request.
+- `HostGuard`: the Host header must name an allowed host (FLIPFLOW_ALLOWED_HOSTS), else 400: a page
+  that reaches the server through DNS rebinding sends its own name.
+- `PostGuard`: state-changing requests (every method but GET/HEAD/OPTIONS): a foreign Origin or a
+  cross-site fetch is refused (403); with FLIPFLOW_API_TOKEN the request needs `Authorization: Bearer`
+  (401); with FLIPFLOW_READ_ONLY stores and studies answer 403; and the request must carry a JSON
+  content type or the header `X-Flipflow: 1` (415), which a cross-site simple request cannot.
+- `BodyGuard`: the request body is read before the app runs, with a size cap (413) and a deadline
+  per receive and for the whole body (408).
+- `CpuGate`: CPU-bound routes compute at most n at once with a bounded queue, the rest answer 503 with
+  Retry-After; waiting requests hold no worker thread, so /healthz, /metrics and files keep answering.
+
+Refusals and timeouts are logged through `events`, at most one line per kind and interval.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import hmac
+import json
+import logging
+import threading
+import time
+from typing import Any, Callable, Iterable
+
+from .settings import Settings
+
+log = logging.getLogger("flipflow.limits")
+
+SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
+CSRF_HEADER = "x-flipflow"  # the dashboard sends `X-Flipflow: 1` with every request
+READ_ONLY_REFUSED = ("/api/scenarios", "/api/studies")  # path prefixes refused under FLIPFLOW_READ_ONLY
+CPU_BOUND_PATHS = frozenset({"/api/solve", "/api/window", "/api/runup", "/api/viewer/scene"})
+MAX_ERROR_ITEMS = 20
+MAX_ERROR_TEXT = 500
+
+
+class RateLimitedLog:
+    """Counts events per kind and logs at most one line per kind and interval (with the count since
+    the previous line), so that a flood of refusals costs a few log lines, not one per event."""
+
+    def __init__(self, logger: logging.Logger, interval_s: float = 10.0):
+        self.logger, self.interval_s = logger, interval_s
+        self._lock = threading.Lock()
+        self._count: dict[str, int] = {}
+        self._last: dict[str, float] = {}
+
+    def event(self, kind: str, message: str) -> None:
+        now = time.monotonic()
+        with self._lock:
+            n = self._count.get(kind, 0) + 1
+            if now - self._last.get(kind, -1e18) < self.interval_s:
+                self._count[kind] = n
+                return
+            self._count[kind], self._last[kind] = 0, now
+        self.logger.warning("%s (%d in the last %g s)", message, n, self.interval_s)
+
+
+events = RateLimitedLog(log)
+
+
+def bounded_error_body(items: list[dict[str, str]]) -> dict[str, Any]:
+    """A 422 body: the first 20 problems in `detail` (texts cut to 500 characters), `more`: how many
+    were left out; `message` joins the ones shown."""
+    shown = [{k: str(v)[:MAX_ERROR_TEXT] for k, v in item.items()} for item in items[:MAX_ERROR_ITEMS]]
+    body: dict[str, Any] = {"message": "; ".join(f"{i.get('field')}: {i.get('reason')}" for i in shown),
+                            "detail": shown}
+    if len(items) > MAX_ERROR_ITEMS:
+        body["more"] = len(items) - MAX_ERROR_ITEMS
+    return body
+
+
+def bearer_matches(authorization: str | None, token: str | None) -> bool:
+    """True when no token is configured or `authorization` is `Bearer <token>` (constant-time compare)."""
+    if not token:
+        return True
+    scheme, _, given = (authorization or "").partition(" ")
+    return scheme.lower() == "bearer" and hmac.compare_digest(given.strip().encode(), token.encode())
+
+
+def host_of(value: str) -> str:
+    """The host name of a Host header or an origin's authority, without port and brackets, lower case."""
+    value = value.strip().lower()
+    if value.startswith("["):
+        return value[1:].partition("]")[0]
+    return value.rpartition(":")[0] if value.count(":") == 1 else value
+
+
+def url_host(name: str) -> str:
+    return f"[{name}]" if ":" in name else name
+
+
+def origins(settings: Settings, port: int, scheme: str = "http") -> list[str]:
+    """scheme://host:port for every allowed host name (a wildcard entry adds none)."""
+    return [f"{scheme}://{url_host(h)}:{port}" for h in settings.host_names if h != "*"]
+
+
+def dashboard_csp(settings: Settings, viewer_port: int | None) -> str:
+    """The dashboard's policy; the viewer (if any) is framed and its websocket reached on its own port."""
+    frame = "".join(f" {o}" for o in origins(settings, viewer_port)) if viewer_port else ""
+    ws = "".join(f" {o}" for o in origins(settings, viewer_port, "ws")) if viewer_port else ""
+    return ("default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; "
+            f"font-src 'self' data:; connect-src 'self'{ws}; frame-src 'self'{frame}; frame-ancestors 'self'; "
+            "object-src 'none'; base-uri 'self'; form-action 'self'")
+
+
+def security_headers(csp: str) -> dict[str, str]:
+    return {"content-security-policy": csp, "x-content-type-options": "nosniff",
+            "referrer-policy": "same-origin", "x-frame-options": "SAMEORIGIN"}
+
+
+async def reply(send: Any, status: int, message: str, field: str, headers: dict[str, str] | None = None) -> None:
+    """A JSON error reply {message, detail: [{field, reason}]} written straight to the ASGI `send`."""
+    body = json.dumps({"message": message, "detail": [{"field": field, "reason": message}]}).encode()
+    raw = [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())]
+    raw += [(k.lower().encode(), v.encode()) for k, v in (headers or {}).items()]
+    await send({"type": "http.response.start", "status": status, "headers": raw})
+    await send({"type": "http.response.body", "body": body})
+
+
+def _header(scope: dict, name: bytes) -> str | None:
+    for k, v in scope.get("headers") or ():
+        if k == name:
+            return v.decode("latin-1")
+    return None
+
+
+class SecurityHeaders:
+    """Adds the security headers (CSP from the settings) to every response that lacks them."""
+
+    def __init__(self, app: Any, settings: Settings, viewer_port: Callable[[], int | None]):
+        self.app, self.settings, self.viewer_port = app, settings, viewer_port
+
+    async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        headers = security_headers(dashboard_csp(self.settings, self.viewer_port()))
+
+        async def send_with_headers(message: dict) -> None:
+            if message["type"] == "http.response.start":
+                present = {k.lower() for k, _ in message.get("headers", ())}
+                extra = [(k.encode(), v.encode()) for k, v in headers.items() if k.encode() not in present]
+                message = {**message, "headers": list(message.get("headers", ())) + extra}
+            await send(message)
+
+        await self.app(scope, receive, send_with_headers)
+
+
+class HostGuard:
+    """Refuses requests whose Host header names no allowed host (400)."""
+
+    def __init__(self, app: Any, settings: Settings):
+        self.app, self.allowed = app, set(settings.host_names)
+
+    async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
+        if scope["type"] not in ("http", "websocket"):
+            return await self.app(scope, receive, send)
+        host = _header(scope, b"host")
+        if host is None or "*" in self.allowed or host_of(host) in self.allowed:
+            return await self.app(scope, receive, send)
+        events.event("host", "refused requests for a host that is not in FLIPFLOW_ALLOWED_HOSTS")
+        if scope["type"] == "websocket":
+            return await send({"type": "websocket.close", "code": 1008})
+        await reply(send, 400, "this host name is not served here (FLIPFLOW_ALLOWED_HOSTS)", "Host",
+                    {"connection": "close"})
+
+
+class PostGuard:
+    """State-changing requests: same origin, token, read-only mode and a non-simple request (see module doc)."""
+
+    def __init__(self, app: Any, settings: Settings):
+        self.app, self.settings, self.allowed = app, settings, set(settings.host_names)
+
+    async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
+        if scope["type"] != "http" or scope["method"] in SAFE_METHODS:
+            return await self.app(scope, receive, send)
+        refusal = self.refusal(scope)
+        if refusal is None:
+            return await self.app(scope, receive, send)
+        status, message, field = refusal
+        events.event(f"post-{status}", f"refused state-changing requests: {message}")
+        headers = {"www-authenticate": "Bearer"} if status == 401 else {}
+        await reply(send, status, message, field, headers)
+
+    def refusal(self, scope: dict) -> tuple[int, str, str] | None:
+        origin = _header(scope, b"origin")
+        if origin is not None and ("*" not in self.allowed and host_of(origin.partition("://")[2]) not in self.allowed):
+            return 403, "requests from another origin are refused", "Origin"
+        if _header(scope, b"sec-fetch-site") == "cross-site":
+            return 403, "cross-site requests are refused", "Origin"
+        if not bearer_matches(_header(scope, b"authorization"), self.settings.api_token):
+            return 401, "this server needs Authorization: Bearer <FLIPFLOW_API_TOKEN> for every POST", "Authorization"
+        if self.settings.read_only and scope["path"].startswith(READ_ONLY_REFUSED):
+            return 403, "this server is read-only (FLIPFLOW_READ_ONLY): nothing is stored or started", "path"
+        media = (_header(scope, b"content-type") or "").partition(";")[0].strip().lower()
+        if media != "application/json" and _header(scope, CSRF_HEADER.encode()) != "1":
+            return 415, "send a JSON body (Content-Type: application/json) or the header X-Flipflow: 1", "Content-Type"
+        return None
+
+
+class BodyGuard:
+    """Reads the request body before the app runs: at most `limit` bytes (413), each receive within
+    `receive_s` and the whole body within `total_s` (408); the app then gets the body in one piece."""
+
+    def __init__(self, app: Any, limit: int, receive_s: float, total_s: float):
+        self.app, self.limit, self.receive_s, self.total_s = app, limit, receive_s, total_s
+
+    async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        declared = _header(scope, b"content-length")
+        if declared is not None and (not declared.isdigit() or int(declared) > self.limit):
+            return await self._too_large(send)
+        chunks, seen = [], 0
+        deadline = time.monotonic() + self.total_s
+        while True:
+            wait = min(self.receive_s, deadline - time.monotonic())
+            try:
+                message = await asyncio.wait_for(receive(), max(wait, 0.0))
+            except asyncio.TimeoutError:
+                events.event("body-timeout", "closed requests whose body did not arrive in time "
+                                             "(FLIPFLOW_BODY_TIMEOUT_S, FLIPFLOW_BODY_TOTAL_TIMEOUT_S)")
+                return await reply(send, 408, "the request body did not arrive in time", "body",
+                                   {"connection": "close"})
+            if message["type"] != "http.request":
+                return  # the client went away before its body was complete
+            chunks.append(message.get("body", b""))
+            seen += len(chunks[-1])
+            if seen > self.limit:
+                return await self._too_large(send)
+            if not message.get("more_body", False):
+                break
+        pending = [{"type": "http.request", "body": b"".join(chunks), "more_body": False}]
+
+        async def replay() -> dict:
+            return pending.pop() if pending else await receive()
+
+        await self.app(scope, replay, send)
+
+    async def _too_large(self, send: Any) -> None:
+        events.event("body-size", f"refused request bodies above {self.limit} bytes (FLIPFLOW_MAX_BODY_BYTES)")
+        await reply(send, 413, f"request body exceeds {self.limit} bytes (FLIPFLOW_MAX_BODY_BYTES)", "body",
+                    {"connection": "close"})
+
+
+class CpuGate:
+    """At most `n` requests to `paths` compute at once, `queue` more wait up to `wait_s`; the rest
+    answer 503 with Retry-After. Apply: `app.add_middleware(CpuGate, n=..., queue=..., wait_s=..., paths=...)`."""
+
+    def __init__(self, app: Any, n: int, queue: int, wait_s: float, paths: Iterable[str] = CPU_BOUND_PATHS):
+        self.app, self.n, self.queue, self.wait_s, self.paths = app, n, queue, wait_s, frozenset(paths)
+        self._sem: asyncio.Semaphore | None = None
+        self.waiting = 0
+
+    async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
+        if scope["type"] != "http" or scope["method"] != "POST" or scope["path"] not in self.paths:
+            return await self.app(scope, receive, send)
+        if self._sem is None:
+            self._sem = asyncio.Semaphore(self.n)
+        if self._sem.locked() and self.waiting >= self.queue:
+            return await self._busy(send)
+        self.waiting += 1
+        try:
+            await asyncio.wait_for(self._sem.acquire(), self.wait_s)
+        except asyncio.TimeoutError:
+            return await self._busy(send)
+        finally:
+            self.waiting -= 1
+        try:
+            await self.app(scope, receive, send)
+        finally:
+            self._sem.release()
+
+    async def _busy(self, send: Any) -> None:
+        events.event("cpu-busy", f"refused CPU-bound requests: {self.n} computing, {self.queue} waiting "
+                                 "(FLIPFLOW_CPU_CONCURRENCY, FLIPFLOW_CPU_QUEUE)")
+        await reply(send, 503, "the server is busy with other computations; retry shortly", "server",
+                    {"retry-after": "2"})
+
+
+def install(app: Any, settings: Settings, viewer_port: Callable[[], int | None]) -> None:
+    """Add the layers to a Starlette/FastAPI app (call after its other add_middleware calls: these go outside)."""
+    events.interval_s = settings.log_interval_s
+    app.add_middleware(CpuGate, n=settings.cpu_concurrency, queue=settings.cpu_queue, wait_s=settings.cpu_wait_s)
+    app.add_middleware(BodyGuard, limit=settings.max_body_bytes, receive_s=settings.body_timeout_s,
+                       total_s=settings.body_total_timeout_s)
+    app.add_middleware(PostGuard, settings=settings)
+    app.add_middleware(HostGuard, settings=settings)
+    app.add_middleware(SecurityHeaders, settings=settings, viewer_port=viewer_port)
