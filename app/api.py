@@ -13,7 +13,8 @@ from fastapi import APIRouter
 from fastapi.responses import JSONResponse, StreamingResponse
 from pydantic import ValidationError
 
-from core.checks import CheckLimits, RunUpFailed, WindowLimits, operating_window, run_up
+from core.checks import (RUNUP_MAX_EVALUATIONS, CheckLimits, RunUpFailed, WindowLimits, operating_window, run_up,
+                         run_up_evaluations)
 from core.harmonic import ModelNotFinite
 from core.impact import QuadratureTooLarge
 from core.model import FlipFlowModel
@@ -29,7 +30,7 @@ from .errors import field_errors
 from .security import bounded_error_body
 from .serialize import (MM_PER_M, NotFinite, ensure_finite, hz, series_json, solve_json, solve_response,
                         springs_json, sweep_block_json)
-from .store import SCHEMA_VERSION, ScenarioStore
+from .store import SCHEMA_VERSION, ScenarioStore, StoreRefused
 
 MODEL_ERRORS = (ModelNotFinite, QuadratureTooLarge, FeedbackNotConverged, NotFinite, RunUpFailed)
 NDJSON = "application/x-ndjson"
@@ -221,6 +222,7 @@ def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[[]
     def runup(req: S.RunUpRequest) -> dict[str, Any]:
         """Run-up or run-down through the resonances (solve_ivp), peaks and transmitted force."""
         scenario, _ = scenario_of(req)
+        refuse_costly_run_up(FlipFlowModel(scenario), req)
         gate.enter()
         try:
             res = run_up(FlipFlowModel(scenario), req.ramp_time_s, req.direction, req.with_impact,
@@ -307,7 +309,9 @@ def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[[]
         payload = {"schema_version": SCHEMA_VERSION, "preset": name, "params": scenario.model_dump(),
                    "title": req.title, "view": req.view}
         try:
-            sid = store.put(payload)
+            sid = store.put(payload, private=req.private)
+        except StoreRefused as exc:  # view too large or mistyped, store full
+            raise ApiError(exc.status, str(exc), [{"field": exc.field, "reason": exc.reason}]) from None
         except ValueError as exc:  # e.g. NaN inside the view state
             raise unprocessable("view", str(exc)) from None
         return {"id": sid, "url": f"/s/{sid}"}
@@ -324,6 +328,15 @@ def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[[]
         return viewer_info()
 
     return r
+
+
+def refuse_costly_run_up(model: FlipFlowModel, req: S.RunUpRequest) -> None:
+    """422 before integrating a run-up whose estimated cost exceeds the budget."""
+    cost = run_up_evaluations(model, req.ramp_time_s, req.settle_time_s, req.with_impact)
+    if cost > RUNUP_MAX_EVALUATIONS:
+        raise unprocessable("ramp_time_s", f"this run-up would take about {cost / RUNUP_MAX_EVALUATIONS:.1f} times "
+                                           "the computing budget; shorten ramp_time_s or settle_time_s, lower "
+                                           "speed_rpm or leave with_impact off")
 
 
 MAX_VIEW_DEPTH = 32

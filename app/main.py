@@ -55,7 +55,7 @@ def warm_up() -> None:
 
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or Settings()
-    store = ScenarioStore(settings.database_path)
+    store = ScenarioStore.from_settings(settings)
     gate = HeavyGate(settings.heavy_concurrency)
     viewer = _make_viewer(settings)
 

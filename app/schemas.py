@@ -110,6 +110,7 @@ class SpringsResponse(BaseModel):
 class ScenarioSave(ScenarioRequest):
     title: Optional[str] = Field(None, max_length=200)
     view: dict[str, Any] = Field(default_factory=dict, description="the dashboard's view state")
+    private: bool = Field(False, description="store under a random id instead of the content hash")
 
 
 class ScenarioSaved(BaseModel):

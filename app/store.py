@@ -1,18 +1,51 @@
-"""The scenario store: content-addressed, immutable records in SQLite (WAL mode)."""
+"""The scenario store: content-addressed, immutable records in SQLite (WAL mode), with a quota.
+
+Ids are the hash of the record (the same design saved twice keeps its id); a save marked private
+gets a random id of the same form instead, so that nobody can tell from a guessed design whether
+it was stored. Scenarios and studies (app.studies, same file) count against one quota of rows and
+bytes; beyond it a save is refused with 507. The dashboard's view state saved with a scenario is
+checked here: at most FLIPFLOW_MAX_VIEW_BYTES as JSON (413), and the known keys of `VIEW_TYPES` must
+have their type (422 naming the key); unknown keys are kept, for newer dashboards.
+"""
 
 from __future__ import annotations
 
 import hashlib
 import json
 import re
+import secrets
 import sqlite3
 import threading
 from pathlib import Path
 from typing import Any
 
+from .security import events
+from .settings import Settings
+
 SCHEMA_VERSION = 1
 ID_LENGTH = 20
 ID_PATTERN = re.compile(rf"^[0-9a-f]{{{ID_LENGTH}}}$")
+NUMBER = (int, float)
+# the view keys the dashboard reads, with the JSON types it needs; None: null allowed
+VIEW_TYPES: dict[str, tuple] = {
+    "units": (dict,), "tab": (str,), "sweep": (dict,), "time": (dict,), "study": (dict,), "checks": (dict,),
+    "window": (dict,), "runup": (dict,), "springs": (dict,), "space": (dict,), "collapsed": (list,),
+    "caseA": (dict, type(None)),
+}
+VIEW_MEMBER_TYPES: dict[str, dict[str, tuple]] = {
+    "units": {"len": (str,), "freq": (str,), "amp": (str,)},
+    "study": {"field": (str,), "values": (list,)},
+    "space": {"kind": (str,), "axes": (list,), "hist": (list,), "metric": (str,), "mc": (dict,)},
+}
+DEFAULTS = Settings.model_fields
+
+
+class StoreRefused(Exception):
+    """A save the store does not take: status (413, 422, 507), the field and the reason."""
+
+    def __init__(self, status: int, field: str, reason: str):
+        super().__init__(f"{field}: {reason}")
+        self.status, self.field, self.reason = status, field, reason
 
 
 def canonical_json(payload: dict[str, Any]) -> str:
@@ -29,12 +62,39 @@ def valid_id(candidate: str) -> bool:
     return bool(ID_PATTERN.match(candidate))
 
 
-class ScenarioStore:
-    """put(payload) -> id (idempotent); get(id) -> payload or None."""
+def _type_names(types: tuple) -> str:
+    names = {dict: "an object", list: "an array", str: "a string", type(None): "null", int: "a number"}
+    return " or ".join(names[t] for t in types if t is not float)
 
-    def __init__(self, path: Path):
+
+def check_view(view: Any, max_bytes: int) -> None:
+    """Raise StoreRefused unless `view` fits FLIPFLOW_MAX_VIEW_BYTES and its known keys have their types."""
+    size = len(canonical_json({"v": view})) - 6
+    if size > max_bytes:
+        raise StoreRefused(413, "view", f"{size} bytes exceed FLIPFLOW_MAX_VIEW_BYTES={max_bytes}")
+    if not isinstance(view, dict):
+        raise StoreRefused(422, "view", "must be an object")
+    for key, types in VIEW_TYPES.items():
+        if key in view and not isinstance(view[key], types):
+            raise StoreRefused(422, f"view.{key}", f"must be {_type_names(types)}")
+        for member, mtypes in VIEW_MEMBER_TYPES.get(key, {}).items():
+            value = view.get(key) or {}
+            if member in value and not isinstance(value[member], mtypes):
+                raise StoreRefused(422, f"view.{key}.{member}", f"must be {_type_names(mtypes)}")
+    values = (view.get("study") or {}).get("values", [])
+    if not all(isinstance(v, NUMBER) and not isinstance(v, bool) for v in values):
+        raise StoreRefused(422, "view.study.values", "must be an array of numbers")
+
+
+class ScenarioStore:
+    """put(payload) -> id (idempotent); get(id) -> payload or None; one quota over all its tables."""
+
+    def __init__(self, path: Path, max_rows: int = DEFAULTS["store_max_rows"].default,
+                 max_bytes: int = DEFAULTS["store_max_bytes"].default,
+                 max_view_bytes: int = DEFAULTS["max_view_bytes"].default):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.max_rows, self.max_bytes, self.max_view_bytes = max_rows, max_bytes, max_view_bytes
         self._lock = threading.Lock()
         with self._connect() as db:
             db.execute("PRAGMA journal_mode=WAL")
@@ -42,28 +102,74 @@ class ScenarioStore:
                 "CREATE TABLE IF NOT EXISTS scenarios (id TEXT PRIMARY KEY, schema_version INTEGER NOT NULL,"
                 " body TEXT NOT NULL, created_at TEXT NOT NULL DEFAULT CURRENT_TIMESTAMP)"
             )
+        self.rows, self.bytes = self._usage()
+
+    @classmethod
+    def from_settings(cls, settings: Settings) -> "ScenarioStore":
+        return cls(settings.database_path, settings.store_max_rows, settings.store_max_bytes,
+                   settings.max_view_bytes)
 
     def _connect(self) -> sqlite3.Connection:
         db = sqlite3.connect(self.path, timeout=30, isolation_level=None)
         db.execute("PRAGMA synchronous=FULL")
         return db
 
-    def put(self, payload: dict[str, Any]) -> str:
-        """Store the payload (it must carry schema_version); the same payload keeps its id."""
-        sid = scenario_id(payload)
+    def _usage(self) -> tuple[int, int]:
+        """(rows, bytes of JSON) over the scenarios and, once created, the studies."""
+        with self._connect() as db:
+            rows, size = db.execute("SELECT COUNT(*), COALESCE(SUM(LENGTH(body)), 0) FROM scenarios").fetchone()
+            if db.execute("SELECT 1 FROM sqlite_master WHERE type='table' AND name='studies'").fetchone():
+                r, s = db.execute("SELECT COUNT(*), COALESCE(SUM(LENGTH(spec) + LENGTH(results)), 0)"
+                                  " FROM studies").fetchone()
+                rows, size = rows + r, size + s
+        return int(rows), int(size)
+
+    def _admit(self, nbytes: int) -> None:
+        """Refuse (507, one log line per interval) a new row that would exceed the quota."""
+        if self.rows + 1 > self.max_rows:
+            reason = f"the store holds {self.rows} records, the limit FLIPFLOW_STORE_MAX_ROWS={self.max_rows}"
+        elif self.bytes + nbytes > self.max_bytes:
+            reason = (f"the store holds {self.bytes} bytes, {nbytes} more exceed "
+                      f"FLIPFLOW_STORE_MAX_BYTES={self.max_bytes}")
+        else:
+            return
+        events.event("store-full", f"refused saves: {reason}")
+        raise StoreRefused(507, "store", reason)
+
+    def put(self, payload: dict[str, Any], private: bool = False) -> str:
+        """Store the payload (it must carry schema_version); the same payload keeps its id, a private
+        one gets a random id. Raises StoreRefused (view too large or mistyped, store full)."""
+        check_view(payload.get("view", {}), self.max_view_bytes)
         body = canonical_json(payload)
-        with self._lock, self._connect() as db:
-            db.execute("INSERT OR IGNORE INTO scenarios (id, schema_version, body) VALUES (?, ?, ?)",
-                       (sid, int(payload["schema_version"]), body))
+        sid = secrets.token_hex(ID_LENGTH // 2) if private else scenario_id(payload)
+        self.insert("INSERT OR IGNORE INTO scenarios (id, schema_version, body) VALUES (?, ?, ?)",
+                    (sid, int(payload["schema_version"]), body), len(body), "scenarios", sid)
         return sid
 
     def get(self, sid: str) -> dict[str, Any] | None:
         if not valid_id(sid):
             return None
-        with self._connect() as db:
-            row = db.execute("SELECT body FROM scenarios WHERE id = ?", (sid,)).fetchone()
+        row = self.fetch_one("SELECT body FROM scenarios WHERE id = ?", (sid,))
         return json.loads(row[0]) if row else None
 
-    def integrity_ok(self) -> bool:
+    # --- for the other tables in the same file (app.studies) ---------------------------
+    def create_table(self, ddl: str) -> None:
+        """Run a CREATE TABLE IF NOT EXISTS statement."""
+        with self._lock, self._connect() as db:
+            db.execute(ddl)
+
+    def insert(self, sql: str, params: tuple, nbytes: int, table: str, row_id: str) -> None:
+        """Insert one row of `nbytes` under the quota (an id already present costs nothing)."""
+        with self._lock, self._connect() as db:
+            if db.execute(f"SELECT 1 FROM {table} WHERE id = ?", (row_id,)).fetchone():
+                return
+            self._admit(nbytes)
+            db.execute(sql, params)
+            self.rows, self.bytes = self.rows + 1, self.bytes + nbytes
+
+    def fetch_one(self, sql: str, params: tuple) -> tuple | None:
         with self._connect() as db:
-            return db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+            return db.execute(sql, params).fetchone()
+
+    def integrity_ok(self) -> bool:
+        return self.fetch_one("PRAGMA integrity_check", ())[0] == "ok"

@@ -118,18 +118,16 @@ class StudyStore:
 
     def __init__(self, store: ScenarioStore):
         self.store = store
-        with store._connect() as db:
-            db.execute("CREATE TABLE IF NOT EXISTS studies (id TEXT PRIMARY KEY, spec TEXT NOT NULL,"
-                       " results TEXT NOT NULL, created_at TEXT NOT NULL DEFAULT CURRENT_TIMESTAMP)")
+        store.create_table("CREATE TABLE IF NOT EXISTS studies (id TEXT PRIMARY KEY, spec TEXT NOT NULL,"
+                           " results TEXT NOT NULL, created_at TEXT NOT NULL DEFAULT CURRENT_TIMESTAMP)")
 
     def put(self, sid: str, spec: dict[str, Any], results: dict[str, Any]) -> None:
-        with self.store._lock, self.store._connect() as db:
-            db.execute("INSERT OR IGNORE INTO studies (id, spec, results) VALUES (?, ?, ?)",
-                       (sid, canonical_json(spec), json.dumps(results, allow_nan=False)))
+        spec_json, results_json = canonical_json(spec), json.dumps(results, allow_nan=False)
+        self.store.insert("INSERT OR IGNORE INTO studies (id, spec, results) VALUES (?, ?, ?)",
+                          (sid, spec_json, results_json), len(spec_json) + len(results_json), "studies", sid)
 
     def get(self, sid: str) -> dict[str, Any] | None:
-        with self.store._connect() as db:
-            row = db.execute("SELECT spec, results FROM studies WHERE id = ?", (sid,)).fetchone()
+        row = self.store.fetch_one("SELECT spec, results FROM studies WHERE id = ?", (sid,))
         return None if row is None else {"spec": json.loads(row[0]), **json.loads(row[1])}
 
 

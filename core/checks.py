@@ -314,3 +314,21 @@ def run_up(model: FlipFlowModel, ramp_time: float, direction: str = "up", with_i
     peaks = {dof: float(np.max(np.abs(q[i]))) for i, dof in enumerate(DOFS)}
     at = {dof: float(omega_t[int(np.argmax(np.abs(q[i])))]) for i, dof in enumerate(DOFS)}
     return RunUp(sol.t, omega_t, q, vertical, peaks, at, float(np.max(np.abs(vertical))), with_impact, direction)
+
+
+# Run-up cost, estimated before integrating. Calibrated on solve_ivp's RK45 at rtol 1e-7 (run_up above):
+# about 400 right-hand-side evaluations per excitation period without impact and 1500 with it, an
+# evaluation with impact costing about 3.3 plain ones (the impact model per call).
+RUNUP_EVALS_PER_PERIOD = 400
+RUNUP_EVALS_PER_PERIOD_IMPACT = 1500
+RUNUP_IMPACT_EVAL_WEIGHT = 3.3
+RUNUP_MAX_EVALUATIONS = 2_000_000  # plain evaluations, about 30 s on a 2-core reference machine
+
+
+def run_up_evaluations(model: FlipFlowModel, ramp_time: float, settle_time: float, with_impact: bool) -> int:
+    """Estimated cost of `run_up` in plain right-hand-side evaluations: excitation periods over the
+    run (ramp + plateau, at the operating speed) times the evaluations per period."""
+    periods = (ramp_time + settle_time) * model.machine.omega / (2 * math.pi)
+    impact = with_impact and model.machine.m3 > 0
+    per_period = RUNUP_EVALS_PER_PERIOD_IMPACT * RUNUP_IMPACT_EVAL_WEIGHT if impact else RUNUP_EVALS_PER_PERIOD
+    return int(periods * per_period)
