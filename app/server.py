@@ -17,7 +17,8 @@ the same choice as uvicorn's "auto") that puts timers on the asyncio transport:
 
 Body read deadlines are an ASGI layer (`app.security.BodyGuard`). When accept() hits the descriptor
 limit (EMFILE/ENFILE), asyncio pauses accepting for a second and retries; the loop's exception
-handler here logs that once per interval. Every refusal, shed connection and timeout is logged via
+handler here logs that once per interval. (The loop is asyncio's own: uvloop drops such
+connections silently, leaving nothing to log.) Every refusal, shed connection and timeout is logged via
 `app.security.events`: at most one line per kind and FLIPFLOW_LOG_INTERVAL_S, with its count.
 """
 
@@ -165,7 +166,7 @@ def run(app: Any, settings: Settings) -> None:
     configure_logging()
     events.interval_s = settings.log_interval_s
     check_descriptor_limit(settings)
-    config = uvicorn.Config(app, host=settings.host, port=settings.port, log_level="info",
+    config = uvicorn.Config(app, host=settings.host, port=settings.port, log_level="info", loop="asyncio",
                             http=guarded_protocol(AutoHTTPProtocol, Limits(settings)),
                             timeout_keep_alive=settings.keep_alive_s, backlog=min(2048, settings.max_connections * 2))
     GuardedServer(config).run()
