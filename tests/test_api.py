@@ -203,12 +203,12 @@ def test_springs_calculator(client):
 
 
 def test_scenario_ids_are_content_hashes(client):
-    a = client.post("/api/scenarios", json={"params": {"speed_rpm": 900}, "title": "A", "view": {"units": "mm"}}).json()
-    b = client.post("/api/scenarios", json={"params": {"speed_rpm": 900.0}, "title": "A", "view": {"units": "mm"}}).json()
-    c = client.post("/api/scenarios", json={"params": {"speed_rpm": 900}, "title": "B", "view": {"units": "mm"}}).json()
+    a = client.post("/api/scenarios", json={"params": {"speed_rpm": 900}, "title": "A", "view": {"units": {"len": "mm"}}}).json()
+    b = client.post("/api/scenarios", json={"params": {"speed_rpm": 900.0}, "title": "A", "view": {"units": {"len": "mm"}}}).json()
+    c = client.post("/api/scenarios", json={"params": {"speed_rpm": 900}, "title": "B", "view": {"units": {"len": "mm"}}}).json()
     assert a == b and a["id"] != c["id"] and a["url"] == f"/s/{a['id']}"
     stored = client.get(f"/api/scenarios/{a['id']}").json()
-    assert stored["params"]["speed_rpm"] == 900 and stored["view"] == {"units": "mm"}
+    assert stored["params"]["speed_rpm"] == 900 and stored["view"] == {"units": {"len": "mm"}}
     assert stored["params"]["gamma_deg"] == 22.0, "stored params are resolved"
     page = client.get(a["url"])
     assert page.status_code == 200 and "text/html" in page.headers["content-type"]
