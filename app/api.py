@@ -9,7 +9,7 @@ import time
 from typing import Any, Callable, Iterator
 
 import numpy as np
-from fastapi import APIRouter
+from fastapi import APIRouter, Request
 from fastapi.responses import JSONResponse, StreamingResponse
 from pydantic import ValidationError
 
@@ -154,7 +154,7 @@ def guarded_stream(gate: HeavyGate, make: Callable[[], Iterator[dict[str, Any]]]
     return ndjson_stream(first, it, slot)
 
 
-def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[[], dict[str, Any]],
+def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[..., dict[str, Any]],
                  stream_timeout_s: float = STREAM_TIMEOUT_S) -> APIRouter:
     global STREAM_TIMEOUT_S
     STREAM_TIMEOUT_S = stream_timeout_s
@@ -324,8 +324,8 @@ def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[[]
         return {"id": sid, **migrate(payload)}
 
     @r.get("/api/viewer")
-    def viewer() -> dict[str, Any]:
-        return viewer_info()
+    def viewer(request: Request) -> dict[str, Any]:
+        return viewer_info(request.headers.get("authorization"))  # the page key needs the API token
 
     return r
 

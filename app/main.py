@@ -74,8 +74,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                   description="Vibrating flip-flow screens with material impact: solve, sweep, study, share.")
     app.state.settings, app.state.store, app.state.viewer = settings, store, viewer
 
-    def viewer_info() -> dict[str, Any]:
-        return viewer.info() if viewer is not None else {"enabled": False}
+    def viewer_info(authorization: str | None = None) -> dict[str, Any]:
+        return viewer.info(authorization) if viewer is not None else {"enabled": False}
 
     app.include_router(build_router(store, gate, viewer_info, settings.request_timeout_s))
     if viewer is not None:
@@ -134,7 +134,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
 
 def _make_viewer(settings: Settings) -> Viewer | None:
-    return Viewer(settings.viewer_host, settings.viewer_port) if settings.viewer_enabled else None
+    return Viewer.from_settings(settings) if settings.viewer_enabled else None
 
 
 def serve(host: str | None = None, port: int | None = None, data_dir: str | None = None,

@@ -101,10 +101,16 @@ def origins(settings: Settings, port: int, scheme: str = "http") -> list[str]:
     return [f"{scheme}://{url_host(h)}:{port}" for h in settings.host_names if h != "*"]
 
 
+def csp_origins(settings: Settings, port: int, scheme: str = "http") -> list[str]:
+    """`origins` that a CSP source list can name (it has no syntax for IPv6 addresses: those pages
+    reach their own origin through 'self' only)."""
+    return [o for o in origins(settings, port, scheme) if "[" not in o]
+
+
 def dashboard_csp(settings: Settings, viewer_port: int | None) -> str:
     """The dashboard's policy; the viewer (if any) is framed and its websocket reached on its own port."""
-    frame = "".join(f" {o}" for o in origins(settings, viewer_port)) if viewer_port else ""
-    ws = "".join(f" {o}" for o in origins(settings, viewer_port, "ws")) if viewer_port else ""
+    frame = "".join(f" {o}" for o in csp_origins(settings, viewer_port)) if viewer_port else ""
+    ws = "".join(f" {o}" for o in csp_origins(settings, viewer_port, "ws")) if viewer_port else ""
     return ("default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; "
             f"font-src 'self' data:; connect-src 'self'{ws}; frame-src 'self'{frame}; frame-ancestors 'self'; "
             "object-src 'none'; base-uri 'self'; form-action 'self'")

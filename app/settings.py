@@ -57,7 +57,7 @@ class Settings(BaseSettings):
         """The Host names the servers answer (FLIPFLOW_ALLOWED_HOSTS, else the loopback names and bind hosts)."""
         if self.allowed_hosts.strip():
             return [h.strip().lower().strip("[]") for h in self.allowed_hosts.split(",") if h.strip()]
-        names = ["localhost", "127.0.0.1", "::1"]
+        names = ["127.0.0.1", "localhost", "::1"]
         for h in (self.host, self.viewer_host):
             if h not in ("", "0.0.0.0", "::") and h.lower() not in names:
                 names.append(h.lower().strip("[]"))

@@ -34,20 +34,26 @@ import threading
 import time
 import warnings
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Optional
+from typing import Any, Optional
 
 import numpy as np
-from fastapi import APIRouter
+import msgspec
+import viser
+from fastapi import APIRouter, Request
+from viser import _messages
+from websockets.exceptions import ConnectionClosed
+from websockets.sync.client import connect
 from pydantic import Field
 
 from core.scenario import Scenario, default_preset_name, resolve
 
-from . import scene3d
+from .api import ApiError, HeavyGate, run_model, scenario_of
 from .schemas import ScenarioRequest
-from .scene3d import NodeSpec, Particles, SceneData, Track, build_scene_data
-
-if TYPE_CHECKING:
-    from .api import HeavyGate
+from .scene3d import SceneData, build_scene_data
+from .security import bearer_matches, csp_origins, events, origins
+from .settings import Settings
+from .viewer_guard import PAGE_PATH, ViewerGuard, guarded_start, page_key
+from .viewer_session import PageSession
 
 log = logging.getLogger("flipflow.viewer")
 # A frame in flight while a page closes is queued on a connection viser has already closed; it is
@@ -55,34 +61,10 @@ log = logging.getLogger("flipflow.viewer")
 warnings.filterwarnings("ignore", message=r"Queued a \w+ on a closed connection", category=UserWarning)
 
 TOKEN_PATTERN = r"^[A-Za-z0-9_-]{8,64}$"
-PAGE_PATH = re.compile(r"^/page/([A-Za-z0-9_-]{8,64})/?(?:\?.*)?$")
 FPS = 30.0
 CATCH_UP_PERIODS = 3  # a late tick is made up if the loop is less than this many periods behind
 MAX_TOKENS = 512
 MAX_CACHED_SCENES = 32
-DEFAULT_SPEED = 0.05  # playback speed: fraction of real time (13.5 Hz is too fast to watch)
-SPEED_RANGE = (0.01, 1.0)
-EXAGGERATION_RANGE = (1.0, 1000.0)
-DEFAULT_PARTICLES = 300
-MAX_PARTICLES = 2000
-DEFAULT_TRANSIENT_S = 3.0
-TRANSIENT_RANGE_S = (0.2, 30.0)
-TRANSIENT_SAMPLES_PER_PERIOD = 128
-PARTICLE_SIZE = 0.005  # × arc length
-
-
-def _bounded(value: Any, lo: float, hi: float, fallback: float) -> float:
-    """`value` as a float clipped to [lo, hi]; `fallback` if it is not a finite number.
-
-    GUI values arrive over viser's websocket only type-converted: the sliders' and number
-    boxes' min/max hold in the browser alone, and NaN or ±inf pass as floats."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError, OverflowError):
-        return fallback
-    if not math.isfinite(v):
-        return fallback
-    return min(max(v, lo), hi)
 
 
 def _url_host(host: str) -> str:
@@ -103,399 +85,23 @@ class _TokenScene:
     updated: float
 
 
-class _Session:
-    """One connected page: its scene nodes, its GUI and its playback state."""
-
-    def __init__(self, viewer: "Viewer", client: Any, token: str | None):
-        self.viewer = viewer
-        self.client = client
-        self.token = token
-        self.lock = threading.RLock()
-        self.scene: SceneData | None = None
-        self.handles: dict[str, Any] = {}
-        self.particles: Particles | None = None
-        self.lengths: np.ndarray | None = None
-        self.transient: Track | None = None
-        self.playing = True
-        self.speed = DEFAULT_SPEED
-        self.exaggeration = 1.0
-        self.exaggeration_from_user = False
-        self.with_impact = True
-        self.n_particles = DEFAULT_PARTICLES
-        self.transient_s = DEFAULT_TRANSIENT_S
-        self.show_trajectories = True
-        self.t = 0.0
-        self.last_wall: float | None = None
-        self.dirty = True
-        self.frames_sent = 0
-        self.connected_at = time.time()
-        self._last_status = 0.0
-        self.closed = False  # the page's websocket is gone: send nothing more
-        self.gui: dict[str, Any] = {}
-
-    # GUI ------------------------------------------------------------------
-    def build_gui(self) -> None:
-        gui = self.client.gui
-        with gui.add_folder("Playback"):
-            play = gui.add_checkbox("Play", True, hint="pause or resume the animation")
-            speed = gui.add_slider("Speed (× real time)", min=SPEED_RANGE[0], max=SPEED_RANGE[1], step=0.01,
-                                   initial_value=DEFAULT_SPEED, hint="1 = real time; the excitation runs at n/60 Hz")
-            status = gui.add_markdown("")
-        with gui.add_folder("Motion"):
-            exag = gui.add_slider("Exaggeration ×", min=EXAGGERATION_RANGE[0], max=EXAGGERATION_RANGE[1], step=1.0,
-                                  initial_value=1.0,
-                                  hint="scales every displacement and the rotation φ; the real motion is mm")
-            auto = gui.add_button("Auto exaggeration")
-            impact = gui.add_checkbox("With material impact", True,
-                                      hint="steady state with or without the impact force and moment")
-            duration = gui.add_number("Transient duration [s]", DEFAULT_TRANSIENT_S, min=TRANSIENT_RANGE_S[0],
-                                      max=TRANSIENT_RANGE_S[1], step=0.1)
-            transient = gui.add_button("Play transient from rest")
-            steady = gui.add_button("Back to steady state")
-        with gui.add_folder("Material"):
-            count = gui.add_slider("Particles", min=0, max=MAX_PARTICLES, step=10,
-                                   initial_value=DEFAULT_PARTICLES, hint="launches drawn from the impact model")
-            traj = gui.add_checkbox("Show trajectories", True)
-        with gui.add_folder("Scenario"):
-            summary = gui.add_markdown("")
-        self.gui = {"play": play, "speed": speed, "status": status, "exaggeration": exag, "auto": auto,
-                    "with_impact": impact, "duration": duration, "transient": transient, "steady": steady,
-                    "particles": count, "trajectories": traj, "summary": summary}
-
-        @play.on_update
-        def _(_: Any) -> None:
-            with self.lock:
-                self.playing = bool(play.value)
-                self.last_wall = None
-
-        @speed.on_update
-        def _(_: Any) -> None:
-            with self.lock:
-                raw = speed.value
-                self._echo(speed, raw, self.set_speed(raw))
-
-        @exag.on_update
-        def _(event: Any) -> None:
-            with self.lock:
-                if event.client is not None:
-                    self.exaggeration_from_user = True
-                raw = exag.value
-                self.set_exaggeration(raw)
-                self._echo(exag, raw, self.exaggeration)
-
-        @auto.on_click
-        def _(_: Any) -> None:
-            with self.lock:
-                self.exaggeration_from_user = False
-                if self.scene is not None:
-                    self.set_exaggeration(self.scene.auto_exaggeration, update_gui=True)
-
-        @impact.on_update
-        def _(_: Any) -> None:
-            with self.lock:
-                if bool(impact.value) != self.with_impact:
-                    self.with_impact = bool(impact.value)
-                    self.transient = None
-                    self._refresh_lengths()
-                    self.update_summary()
-
-        @duration.on_update
-        def _(_: Any) -> None:
-            with self.lock:
-                raw = duration.value
-                self._echo(duration, raw, self.set_transient_duration(raw))
-
-        @transient.on_click
-        def _(_: Any) -> None:
-            self.start_transient(duration.value)
-
-        @steady.on_click
-        def _(_: Any) -> None:
-            with self.lock:
-                self.transient = None
-                self.dirty = True
-
-        @count.on_update
-        def _(_: Any) -> None:
-            with self.lock:
-                raw = count.value
-                self._echo(count, raw, self.set_particle_count(raw))
-
-        @traj.on_update
-        def _(_: Any) -> None:
-            with self.lock:
-                self.show_trajectories = bool(traj.value)
-                h = self.handles.get("/material/trajectories")
-                if h is not None:
-                    h.visible = self.show_trajectories and self.particles is not None and self.particles.count > 0
-
-    # GUI values, checked on the server -----------------------------------------
-    @staticmethod
-    def _echo(handle: Any, raw: Any, used: float) -> None:
-        """Show the value in use on the GUI when it differs from the one that arrived (clipped,
-        or not finite and ignored). In-range values are never written back, so a drag is left alone."""
-        try:
-            same = float(raw) == used
-        except (TypeError, ValueError, OverflowError):
-            same = False
-        if not same:
-            handle.value = used  # viser casts to the handle's type; its callbacks then see `used`
-
-    def set_speed(self, value: Any) -> float:
-        """Playback speed within the slider's range; a non-finite value keeps the current one."""
-        with self.lock:
-            self.speed = _bounded(value, *SPEED_RANGE, self.speed)
-            return self.speed
-
-    def set_transient_duration(self, value: Any) -> float:
-        """Duration of the next transient within the number box's range (non-finite: unchanged)."""
-        with self.lock:
-            self.transient_s = _bounded(value, *TRANSIENT_RANGE_S, self.transient_s)
-            return self.transient_s
-
-    def set_particle_count(self, value: Any) -> int:
-        """Number of particles within [0, MAX_PARTICLES] (non-finite: unchanged); rebuilds them on a change."""
-        with self.lock:
-            n = int(_bounded(value, 0, MAX_PARTICLES, self.n_particles))
-            if n != self.n_particles:
-                self.n_particles = n
-                self._build_particles()
-            return self.n_particles
-
-    # scene ----------------------------------------------------------------
-    def apply_scene(self, scene: SceneData, exaggeration: float | None = None,
-                    with_impact: bool | None = None, reset_camera: bool = False) -> None:
-        """Show `scene`: (re)create every node, keep the page's playback settings."""
-        with self.lock:
-            if self.scene is not None and scene.revision < self.scene.revision:
-                return  # an older scenario arriving late (connect racing a scene change)
-            first = self.scene is None
-            self.scene = scene
-            self.transient = None
-            if with_impact is not None and with_impact != self.with_impact:
-                self.with_impact = bool(with_impact)
-                if "with_impact" in self.gui:
-                    self.gui["with_impact"].value = self.with_impact
-            if exaggeration is not None:
-                self.exaggeration_from_user = True
-                k = exaggeration
-            elif self.exaggeration_from_user:
-                k = self.exaggeration
-            else:
-                k = scene.auto_exaggeration
-            self.exaggeration = k = _bounded(k, *EXAGGERATION_RANGE, self.exaggeration)
-            if "exaggeration" in self.gui:
-                self.gui["exaggeration"].value = k
-            self._build_nodes()
-            self._build_particles()
-            self._refresh_lengths()
-            self.update_summary()
-            self.dirty = True
-        if first or reset_camera:
-            self.reset_camera()
-
-    def _build_nodes(self) -> None:
-        scene = self.scene
-        assert scene is not None
-        api = self.client.scene
-        for spec in scene.layout.node_specs():
-            self.handles[spec.name] = _add_node(api, spec)
-
-    def _build_particles(self) -> None:
-        scene = self.scene
-        if scene is None:
-            return
-        api = self.client.scene
-        p = scene.particles(self.n_particles) if self.n_particles > 0 else None
-        self.particles = p
-        d = scene.layout.dims
-        t = d.line_thickness
-        if p is None or p.count == 0:
-            pts = np.zeros((1, 3), dtype=np.float32)
-            self.handles["/material/particles"] = api.add_point_cloud(
-                "/material/particles", pts, scene3d.PARTICLE_COLOR, point_size=PARTICLE_SIZE * d.arc_length,
-                point_shape="circle", precision="float32", visible=False)
-            self.handles["/material/trajectories"] = api.add_line_segments(
-                "/material/trajectories", np.zeros((1, 2, 3)), scene3d.TRAJECTORY_COLOR, thickness=0.35 * t,
-                visible=False)
-        else:
-            self.handles["/material/particles"] = api.add_point_cloud(
-                "/material/particles", p.positions(self.t).astype(np.float32), scene3d.PARTICLE_COLOR,
-                point_size=PARTICLE_SIZE * d.arc_length, point_shape="circle", precision="float32")
-            self.handles["/material/trajectories"] = api.add_line_segments(
-                "/material/trajectories", p.trajectories(), scene3d.TRAJECTORY_COLOR, thickness=0.35 * t,
-                visible=self.show_trajectories)
-        self.dirty = True
-
-    def _current_track(self) -> Track:
-        assert self.scene is not None
-        return self.transient if self.transient is not None else self.scene.track(self.with_impact)
-
-    def _refresh_lengths(self) -> None:
-        if self.scene is None:
-            return
-        tr = self.scene.track(self.with_impact)
-        step = max(1, tr.q.shape[1] // scene3d.PANEL_LENGTH_SAMPLES)
-        self.lengths = self.scene.layout.panel_lengths(tr.q[:, ::step], self.exaggeration)
-        self.dirty = True
-
-    def set_exaggeration(self, k: Any, update_gui: bool = False) -> None:
-        """Exaggeration within the slider's range; a non-finite value keeps the current one."""
-        with self.lock:
-            k = _bounded(k, *EXAGGERATION_RANGE, self.exaggeration)
-            if k != self.exaggeration or update_gui:
-                self.exaggeration = k
-                self._refresh_lengths()
-                self.update_summary()
-            if update_gui and "exaggeration" in self.gui:
-                self.gui["exaggeration"].value = k
-
-    def start_transient(self, duration: Any) -> None:
-        """Play the response from rest for `duration` seconds (clipped to the number box's range;
-        non-finite: the last valid duration)."""
-        with self.lock:
-            if self.scene is None:
-                return
-            duration = self.set_transient_duration(duration)
-            scene, with_impact = self.scene, self.with_impact
-        track = scene.transient(with_impact, duration, TRANSIENT_SAMPLES_PER_PERIOD)
-        with self.lock:
-            if self.scene is scene and self.with_impact == with_impact:
-                self.transient = track
-                self.t = 0.0
-                self.last_wall = None
-                self.dirty = True
-
-    def reset_camera(self) -> None:
-        if self.scene is None:
-            return
-        lo, hi = self.scene.layout.bounds()
-        span = float(np.max(hi - lo))
-        # aim right of the machine's centre: the control panel covers the right of the canvas
-        c = 0.5 * (lo + hi) + np.array([0.15 * span, 0.0, 0.0])
-        try:
-            # viser moves look_at along with position, so position goes first
-            self.client.camera.position = tuple(c + span * np.array([0.2, -1.05, 0.45]))
-            self.client.camera.look_at = tuple(c)
-        except Exception:  # the camera may not be known yet; viser then keeps its default
-            log.debug("camera not set", exc_info=True)
-
-    def update_summary(self) -> None:
-        s = self.scene
-        if s is None or "summary" not in self.gui:
-            return
-        a = s.summary()["amplitude"]
-        row = "| {} | {:.3f} | {:.3f} |"
-        lines = [f"**{s.preset}** · n = {s.scenario.speed_rpm:g} rpm ({s.omega / (2 * math.pi):.3f} Hz)",
-                 f"B = {s.steady.B * 1e3:.3f} mm, ψ = {s.steady.psi:.4f} rad",
-                 "", "| amplitude | without impact | with impact |", "|---|---|---|"]
-        for key in ("x1_mm", "y1_mm", "x2_mm", "y2_mm"):
-            lines.append(row.format(key.replace("_mm", " [mm]"), a["without_impact"][key], a["with_impact"][key]))
-        lines.append("| φ [mrad] | {:.3f} | {:.3f} |".format(a["without_impact"]["phi_rad"] * 1e3,
-                                                            a["with_impact"]["phi_rad"] * 1e3))
-        d = s.layout.dims
-        n = self.particles.count if self.particles is not None else 0
-        lines += ["", f"drawn ×{self.exaggeration:g} (auto ×{s.auto_exaggeration:g}); "
-                      f"{d.n_panels} panels of {d.panel_arc * 1e3:.0f} mm, deck {d.arc_length:.2f} m × "
-                      f"{d.width:.2f} m (assumed width); {n} flying particles"]
-        if self.particles is not None and self.n_particles > 0 and n == 0:
-            lines.append("the material never leaves the deck")
-        self.gui["summary"].content = "\n".join(lines)
-
-    # animation ------------------------------------------------------------
-    def tick(self, now: float) -> bool:
-        """Advance the clock and send one frame; True if a frame was sent."""
-        with self.lock:
-            if self.closed or self.scene is None or self.lengths is None:
-                return False
-            if self.playing:
-                if self.last_wall is not None:
-                    self.t += (now - self.last_wall) * self.speed
-                self.last_wall = now
-            elif not self.dirty:
-                return False
-            else:
-                self.last_wall = None
-            if self.transient is not None and self.t > self.transient.duration:
-                self.transient = None  # the transient has (nearly) reached the steady state
-            scene, k = self.scene, self.exaggeration
-            q = self._current_track().at(self.t)
-            fs = scene.layout.frame(q, k, self.t, self.lengths, scene.omega)
-            h = self.handles
-            with self.client.atomic():
-                for name, (pos, wxyz) in fs.poses.items():
-                    node = h[name]
-                    node.position = pos
-                    node.wxyz = wxyz
-                for name, pts in fs.points.items():
-                    if name == "/deck/panels":
-                        h[name].vertices = pts
-                    else:
-                        h[name].points = pts
-                if self.particles is not None and self.particles.count > 0:
-                    h["/material/particles"].points = self.particles.positions(self.t).astype(np.float32)
-            self.dirty = False
-            self.frames_sent += 1
-            if now - self._last_status > 0.5 and "status" in self.gui:
-                self._last_status = now
-                mode = "transient from rest" if self.transient is not None else "steady state"
-                imp = "with" if self.with_impact else "without"
-                self.gui["status"].content = f"t = {self.t:.3f} s · {mode}, {imp} impact"
-            return True
-
-    def info(self) -> dict[str, Any]:
-        with self.lock:
-            return {
-                "client_id": int(self.client.client_id), "token": self.token,
-                "revision": self.scene.revision if self.scene else None,
-                "preset": self.scene.preset if self.scene else None,
-                "exaggeration": self.exaggeration, "with_impact": self.with_impact,
-                "playing": self.playing, "speed": self.speed, "t": self.t,
-                "transient": self.transient is not None,
-                "particles": self.particles.count if self.particles is not None else 0,
-                "frames_sent": self.frames_sent, "nodes": sorted(self.handles),
-            }
-
-
-def _add_node(api: Any, spec: NodeSpec) -> Any:
-    """One NodeSpec as a viser scene node."""
-    p = dict(spec.props)
-    if spec.kind == "frame":
-        return api.add_frame(spec.name, show_axes=p.get("show_axes", False),
-                             position=p.get("position", (0.0, 0.0, 0.0)))
-    if spec.kind == "segments":
-        return api.add_line_segments(spec.name, np.asarray(p["points"], dtype=np.float32), p["colors"],
-                                     thickness=float(p.get("thickness", 0.01)))
-    if spec.kind == "mesh":
-        return api.add_mesh_simple(spec.name, np.asarray(p["vertices"], dtype=np.float32),
-                                   np.asarray(p["faces"], dtype=np.uint32), color=p["color"],
-                                   side=p.get("side", "front"), flat_shading=False)
-    if spec.kind == "icosphere":
-        return api.add_icosphere(spec.name, radius=float(p["radius"]), color=p["color"],
-                                 position=p.get("position", (0.0, 0.0, 0.0)), subdivisions=2)
-    if spec.kind == "grid":
-        return api.add_grid(spec.name, width=float(p["width"]), height=float(p["height"]), plane=p["plane"],
-                            cell_size=float(p["cell_size"]), section_size=float(p["section_size"]),
-                            position=p["position"])
-    if spec.kind == "label":
-        return api.add_label(spec.name, p["text"], position=p["position"])
-    raise ValueError(f"unknown node kind {spec.kind!r}")
-
-
 class Viewer:
     """The viser server of the 3D view (one per app), with per-page scenes.
 
     `port = 0` picks a free port; `info()` then reports the real one."""
 
-    def __init__(self, host: str = "127.0.0.1", port: int = 8080, fps: float = FPS):
+    def __init__(self, host: str = "127.0.0.1", port: int = 8080, fps: float = FPS, settings: Settings | None = None):
         self.host = host
         self.requested_port = int(port)
         self.fps = float(fps)
+        self.settings = settings or Settings(viewer_host=host, viewer_port=port)
+        self.scene_limits = SceneLimits(self.settings.viewer_scene_burst, self.settings.viewer_scene_per_s)
         self._server: Any = None
         self._lock = threading.RLock()
-        self._sessions: dict[int, _Session] = {}
+        self._sessions: dict[int, PageSession] = {}
         self._paths: dict[int, str] = {}
         self._tokens: collections.OrderedDict[str, _TokenScene] = collections.OrderedDict()
+        self._token_client: dict[str, str] = {}  # who set each remembered scene (for the per-client quota)
         self._cache: collections.OrderedDict[str, SceneData] = collections.OrderedDict()
         self._default: SceneData | None = None
         self._revision = 0
@@ -515,12 +121,22 @@ class Viewer:
     def port(self) -> int:
         return int(self._server.get_port()) if self._server is not None else self.requested_port
 
+    @classmethod
+    def from_settings(cls, settings: Settings) -> "Viewer":
+        return cls(settings.viewer_host, settings.viewer_port, settings=settings)
+
+    def page_origins(self) -> set[str]:
+        """Origins whose pages may open the viewer's websocket: its own page and the dashboard's."""
+        return {self.origin(), *origins(self.settings, self.port), *origins(self.settings, self.settings.port)}
+
     def start(self) -> None:
         if self._server is not None:
             return
-        import viser
-
-        server = viser.ViserServer(host=self.host, port=self.requested_port, label="flipflow 3D", verbose=False)
+        s = self.settings
+        guard = ViewerGuard(s.host_names, self.page_origins, lambda: csp_origins(s, s.port), s.viewer_max_message_bytes,
+                            s.viewer_max_sessions, s.api_token)
+        server = guarded_start(guard, lambda: viser.ViserServer(host=self.host, port=self.requested_port,
+                                                                label="flipflow 3D", verbose=False))
         server.gui.configure_theme(show_logo=False, show_share_button=False, dark_mode=False)
         server.scene.set_up_direction("+z")
         ws = server._websock_server  # viser's websocket layer: the only place the handshake path is kept
@@ -549,15 +165,18 @@ class Viewer:
         """http://host:port of the viewer (for the dashboard's CSP frame-src / connect-src)."""
         return f"http://{_url_host(self.host)}:{self.port}"
 
-    def page_url(self, token: str | None) -> str:
-        """The URL an iframe loads to show the scene of `token` (None: the default scene)."""
+    def page_url(self, token: str | None, authorization: str | None = None) -> str:
+        """The URL an iframe loads to show the scene of `token` (None: the default scene); with
+        FLIPFLOW_API_TOKEN and a matching `authorization`, its websocket path carries the page key."""
         base = self.origin() + "/"
         if token is None:
             return base
         ws = self.origin().replace("http://", "ws://", 1)
-        return f"{base}?websocket={ws}/page/{token}"
+        api_token = self.settings.api_token
+        key = f"/{page_key(api_token, token)}" if api_token and bearer_matches(authorization, api_token) else ""
+        return f"{base}?websocket={ws}/page/{token}{key}"
 
-    def info(self) -> dict[str, Any]:
+    def info(self, authorization: str | None = None) -> dict[str, Any]:
         """What the dashboard needs: a fresh page token and the iframe URL carrying it."""
         token = new_token()
         ws = self.origin().replace("http://", "ws://", 1)
@@ -570,7 +189,7 @@ class Viewer:
             "port": self.port,
             "origin": self.origin(),
             "token": token,
-            "url": self.page_url(token),
+            "url": self.page_url(token, authorization),
             "url_template": f"{self.origin()}/?websocket={ws}/page/{{token}}",
             "token_pattern": TOKEN_PATTERN,
             "scene_route": "/api/viewer/scene",
@@ -601,8 +220,9 @@ class Viewer:
         return self._default
 
     def set_scenario(self, token: str, scenario: Scenario, preset: str, exaggeration: float | None = None,
-                     with_impact: bool | None = None) -> dict[str, Any]:
-        """Remember the scenario of a page token and push it to the pages connected with it."""
+                     with_impact: bool | None = None, client: str = "local") -> dict[str, Any]:
+        """Remember the scenario of a page token (for `client`, under its quota) and push it to the pages
+        connected with it."""
         if not re.match(TOKEN_PATTERN, token):
             raise ValueError("token must match " + TOKEN_PATTERN)
         base = self.scene_for(scenario, preset)
@@ -614,8 +234,8 @@ class Viewer:
         with self._lock:
             self._tokens[token] = _TokenScene(scene, exaggeration, with_impact, revision, time.time())
             self._tokens.move_to_end(token)
-            while len(self._tokens) > MAX_TOKENS:
-                self._tokens.popitem(last=False)
+            self._token_client[token] = client
+            self._evict(client)
             targets = [s for s in self._sessions.values() if s.token == token]
         for s in targets:
             with self._lock:
@@ -630,6 +250,30 @@ class Viewer:
         """`set_scenario` from a preset name and overrides (raises core's validation errors)."""
         name = preset or default_preset_name()
         return self.set_scenario(token, resolve(name, params), name, exaggeration, with_impact)
+
+    def _evict(self, client: str) -> None:
+        """Forget the oldest scenes beyond the client's quota, then beyond MAX_TOKENS the oldest of the
+        client holding most; a scene a page is connected to stays (so no flood evicts an open page's scene)."""
+        shown = {s.token for s in self._sessions.values()}
+        by_client = collections.Counter(self._token_client[t] for t in self._tokens)
+
+        def oldest_of(who: str) -> str | None:
+            return next((t for t in self._tokens if self._token_client[t] == who and t not in shown), None)
+
+        while by_client[client] > self.settings.viewer_tokens_per_client and (victim := oldest_of(client)):
+            self._forget(victim)
+            by_client[client] -= 1
+        while len(self._tokens) > MAX_TOKENS:
+            greediest = by_client.most_common(1)[0][0]
+            victim = oldest_of(greediest) or next((t for t in self._tokens if t not in shown), None)
+            if victim is None:
+                return
+            by_client[self._token_client[victim]] -= 1
+            self._forget(victim)
+
+    def _forget(self, token: str) -> None:
+        del self._tokens[token]
+        del self._token_client[token]
 
     def scene_state(self, token: str) -> dict[str, Any] | None:
         with self._lock:
@@ -647,7 +291,7 @@ class Viewer:
             sessions = list(self._sessions.values())
         return [s.info() for s in sessions]
 
-    def session(self, client_id: int) -> _Session | None:
+    def session(self, client_id: int) -> PageSession | None:
         with self._lock:
             return self._sessions.get(client_id)
 
@@ -676,7 +320,7 @@ class Viewer:
 
     def _on_client_connect(self, client: Any) -> None:
         token = self._token_of(client.client_id)
-        session = _Session(self, client, token)
+        session = PageSession(self, client, token)
         with self._lock:
             self._sessions[client.client_id] = session
         try:
@@ -747,27 +391,30 @@ class ViewerSceneRequest(ScenarioRequest):
     with_impact: Optional[bool] = Field(None, description="show the steady state with (or without) impact")
 
 
-def viewer_router(viewer: Viewer, gate: "HeavyGate | None" = None) -> APIRouter:
+def viewer_router(viewer: Viewer, gate: HeavyGate | None = None) -> APIRouter:
     """POST /api/viewer/scene (set a page's scenario) and GET /api/viewer/scene/{token}.
 
     Setting a scene solves its scenario, so it passes the app's heavy-request gate like the other
     solving routes: when the gate is full it answers 503 with Retry-After instead of queueing the
-    solve. Without a gate (a router built on its own) it gets one of its own, of the default size."""
-    from .api import ApiError, HeavyGate, run_model, scenario_of
-
-    if gate is None:
-        from .settings import Settings
-
-        gate = HeavyGate(Settings.model_fields["heavy_concurrency"].default)
+    solve. Without a gate (a router built on its own) it gets one of its own, of the default size.
+    Each client (remote address) may post `viewer_scene_burst` scenes at once, refilled at
+    `viewer_scene_per_s`; beyond that 429 with Retry-After."""
+    gate = gate or HeavyGate(Settings.model_fields["heavy_concurrency"].default)
     r = APIRouter()
 
     @r.post("/api/viewer/scene")
-    def set_scene(req: ViewerSceneRequest) -> dict[str, Any]:
+    def set_scene(req: ViewerSceneRequest, request: Request) -> dict[str, Any]:
+        client = request.client.host if request.client else "local"
+        wait_s = viewer.scene_limits.take(client)
+        if wait_s > 0:
+            events.event("viewer-scene-rate", "refused scene posts beyond FLIPFLOW_VIEWER_SCENE_BURST/PER_S")
+            raise ApiError(429, "too many scene posts from this client; retry shortly",
+                           headers={"Retry-After": str(math.ceil(wait_s))})
         scenario, name = scenario_of(req)
         gate.enter()
         try:
             return run_model(lambda: viewer.set_scenario(req.token, scenario, name, req.exaggeration,
-                                                         req.with_impact))
+                                                         req.with_impact, client))
         finally:
             gate.leave()
 
@@ -784,6 +431,30 @@ def viewer_router(viewer: Viewer, gate: "HeavyGate | None" = None) -> APIRouter:
     return r
 
 
+class SceneLimits:
+    """Scene posts per client: a bucket of `burst` posts refilled at `per_s` posts per second."""
+
+    MAX_CLIENTS = 4096
+
+    def __init__(self, burst: int, per_s: float):
+        self.burst, self.per_s = burst, per_s
+        self._buckets: dict[str, tuple[float, float]] = {}
+        self._lock = threading.Lock()
+
+    def take(self, client: str) -> float:
+        """0 if `client` may post now (and count it), else the seconds until it may."""
+        now = time.monotonic()
+        with self._lock:
+            level, then = self._buckets.get(client, (float(self.burst), now))
+            level = min(float(self.burst), level + (now - then) * self.per_s)
+            allowed = level >= 1.0
+            self._buckets[client] = (level - 1.0 if allowed else level, now)
+            if len(self._buckets) > self.MAX_CLIENTS:  # forget the clients idle the longest
+                for k in sorted(self._buckets, key=lambda c: self._buckets[c][1])[:self.MAX_CLIENTS // 2]:
+                    del self._buckets[k]
+        return 0.0 if allowed else (1.0 - level) / self.per_s
+
+
 __all__ = ["Viewer", "viewer_router", "new_token", "HeadlessClient", "TOKEN_PATTERN"]
 
 
@@ -794,11 +465,16 @@ class HeadlessClient:
 
     It opens the websocket of a page token with viser's subprotocol, sends one
     camera message (viser registers a client only after its first camera
-    message), then reads and counts everything the server streams."""
+    message), then reads and counts everything the server streams. `headers`
+    are sent with the handshake (e.g. Origin, Authorization); `closed` is set when
+    the server ends the connection, with its close code in `close_code`."""
 
-    def __init__(self, ws_url: str, timeout: float = 10.0):
+    def __init__(self, ws_url: str, timeout: float = 10.0, headers: dict[str, str] | None = None):
         self.ws_url = ws_url
         self.timeout = timeout
+        self.headers = headers
+        self.closed = threading.Event()
+        self.close_code: int | None = None
         self.messages = 0
         self.bytes = 0
         self._stop = threading.Event()
@@ -824,14 +500,9 @@ class HeadlessClient:
             raise self.error
 
     def _run(self) -> None:
-        import msgspec
-        import viser
-        from viser import _messages
-        from websockets.sync.client import connect
-
         try:
             ws = connect(self.ws_url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None,
-                         open_timeout=self.timeout)
+                         open_timeout=self.timeout, additional_headers=self.headers)
         except BaseException as exc:  # noqa: BLE001 - reported to start()
             self.error = exc
             self._ready.set()
@@ -850,10 +521,13 @@ class HeadlessClient:
                     continue
                 self.messages += 1
                 self.bytes += len(data)
+        except ConnectionClosed as exc:
+            self.close_code = exc.rcvd.code if exc.rcvd is not None else None
         except BaseException as exc:  # noqa: BLE001
             if not self._stop.is_set():
                 self.error = exc
         finally:
+            self.closed.set()
             self._ready.set()
             try:
                 ws.close()
@@ -862,17 +536,20 @@ class HeadlessClient:
 
     def send(self, message: Any) -> None:
         """Send one viser message (e.g. a GuiUpdateMessage) as a page would."""
-        import msgspec
-
         if self._ws is None:
             raise RuntimeError("not connected")
         with self._send_lock:
             self._ws.send(msgspec.msgpack.encode(message.as_serializable_dict()))
 
+    def send_bytes(self, data: bytes) -> None:
+        """Send one raw binary message (malformed or oversized ones included)."""
+        if self._ws is None:
+            raise RuntimeError("not connected")
+        with self._send_lock:
+            self._ws.send(data)
+
     def send_gui_value(self, handle: Any, value: Any) -> None:
         """Send a new value of a GUI input, exactly as the browser's GUI does (no range check)."""
-        from viser import _messages
-
         self.send(_messages.GuiUpdateMessage(handle._impl.uuid, {"value": value}))
 
     def close(self) -> None:

@@ -426,7 +426,7 @@ def test_route(tmp_path):
     app = create_app(Settings(data_dir=tmp_path, viewer_port=0))
     if not any(getattr(r, "path", None) == "/api/viewer/scene" for r in app.routes):
         app.include_router(viewer_router(app.state.viewer))
-    with TestClient(app) as http:
+    with TestClient(app, base_url="http://127.0.0.1") as http:
         info = http.get("/api/viewer").json()
         assert info["enabled"] and info["port"] > 0
         token = info["token"]
@@ -449,7 +449,7 @@ def test_route(tmp_path):
 # --- GUI values are checked on the server ------------------------------------------------
 
 def test_bounded():
-    from app.viewer import _bounded
+    from app.viewer_session import _bounded
 
     assert _bounded(0.5, 0.0, 1.0, 0.25) == 0.5
     assert _bounded(7, 0.0, 1.0, 0.25) == 1.0 and _bounded(-7.0, 0.0, 1.0, 0.25) == 0.0
@@ -462,7 +462,7 @@ BAD_FLOATS = (math.nan, math.inf, -math.inf, 1e300, -1e300, 0.0, -5.0, 1e9)
 
 
 def _assert_session_bounded(session):
-    from app.viewer import EXAGGERATION_RANGE, MAX_PARTICLES, SPEED_RANGE, TRANSIENT_RANGE_S
+    from app.viewer_session import EXAGGERATION_RANGE, MAX_PARTICLES, SPEED_RANGE, TRANSIENT_RANGE_S
 
     assert math.isfinite(session.speed) and SPEED_RANGE[0] <= session.speed <= SPEED_RANGE[1]
     assert math.isfinite(session.exaggeration)
@@ -478,7 +478,8 @@ def _assert_session_bounded(session):
 def test_gui_values_are_clipped_and_non_finite_ignored(viewer):
     """The callbacks the GUI fires (here through the handles' server-side setters, which run the same
     callbacks) keep every value finite and inside the control's range; the GUI shows the value in use."""
-    from app.viewer import MAX_PARTICLES, HeadlessClient
+    from app.viewer import HeadlessClient
+    from app.viewer_session import MAX_PARTICLES
 
     token = "guibounds-1234"
     with HeadlessClient(viewer.page_url(token).split("websocket=", 1)[1]):
@@ -540,7 +541,8 @@ def test_gui_values_from_the_websocket_are_checked(viewer):
     """Values sent over the page's websocket, as a browser GUI (or anything else) would send them,
     reach the server with only viser's type conversion; the session still clips them and ignores
     non-finite ones, and shows the value in use on the page's GUI."""
-    from app.viewer import MAX_PARTICLES, HeadlessClient
+    from app.viewer import HeadlessClient
+    from app.viewer_session import MAX_PARTICLES
 
     token = "guiwebsocket-12"
     with HeadlessClient(viewer.page_url(token).split("websocket=", 1)[1]) as client:

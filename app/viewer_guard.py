@@ -1,0 +1,221 @@
+"""Limits of the 3D viewer's port: viser's websocket server, as flipflow runs it.
+
+viser 1.1.1 starts its server with `websockets.asyncio.server.serve(handler, ..., max_size=50 MB,
+process_request=<its file server>)` and offers no hook for either. flipflow therefore gives viser's
+infra module (`viser.infra._infra`, which calls `websockets.asyncio.server.serve` through its module
+name `websockets`) a stand-in for that name whose `serve` applies the `ViewerGuard` of the viewer
+being started (`guarded_start`); everything else passes through to the real websockets package.
+`Viewer.start` checks that the guard was applied, so a viser release that changes this path fails
+loudly instead of serving unguarded.
+
+The guard:
+- answers only allowed Host names (400) and, for the websocket, only allowed Origins: the viewer's
+  own (its page is served by viser) and the dashboard's (403); no Origin (a non-browser client) passes;
+- with FLIPFLOW_API_TOKEN, needs `Authorization: Bearer` or the page key that GET /api/viewer puts in
+  the websocket path of an authorised page (401);
+- caps open sessions (FLIPFLOW_VIEWER_MAX_SESSIONS, 503) and each message (FLIPFLOW_VIEWER_MAX_MESSAGE_BYTES:
+  a bigger one closes that socket with 1009);
+- closes a socket whose message viser cannot decode with 1007 and one rate-limited log line (viser
+  itself let the exception escape: a 13-line traceback per frame);
+- gives viser's HTTP responses a CSP of their own: the hashes of viser's inline bootstrap script and
+  of the client bundle it inserts (no other script runs), 'wasm-unsafe-eval' for its WebAssembly
+  (the zstd decoder) and 'unsafe-eval' because the bundle's embind glue builds its WebAssembly call
+  wrappers with `Function(...)`; frame-ancestors naming the dashboard's origins.
+"""
+
+from __future__ import annotations
+
+import base64
+import hashlib
+import hmac
+import http
+import re
+import threading
+from pathlib import Path
+from typing import Any, Callable
+
+import viser
+import websockets
+import websockets.asyncio.server
+import zstandard
+from viser.infra import _infra
+
+from .security import bearer_matches, events, host_of
+
+CLIENT_INDEX = Path(viser.__file__).resolve().parent / "client" / "build" / "index.html"
+BASE88 = "!#$%()*+,-./0123456789:;=?@ABCDEFGHIJKLMNOPQRSTUVWXYZ[\\]^_abcdefghijklmnopqrstuvwxyz{|}~"
+KEY_LENGTH = 32
+
+
+def base88_decode(text: str) -> bytes:
+    """The decoder of viser's bootstrap script: 5 characters -> 4 bytes, a tail of r characters -> r-1 bytes."""
+    digit = {c: i for i, c in enumerate(BASE88)}
+    out = bytearray()
+    full = len(text) - len(text) % 5
+    for i in range(0, full, 5):
+        v = 0
+        for c in text[i:i + 5]:
+            v = v * 88 + digit[c]
+        out += (v & 0xFFFFFFFF).to_bytes(4, "big")
+    tail = text[full:]
+    if tail:
+        v = 0
+        for c in tail:
+            v = v * 88 + digit[c]
+        out += (v % 256 ** (len(tail) - 1)).to_bytes(len(tail) - 1, "big")
+    return bytes(out)
+
+
+def client_script_hashes(index_html: str) -> list[str]:
+    """CSP sources of viser's client: its inline bootstrap script, and the module script that script
+    inserts (the bundle in its data-p attribute: base-88, zstd, `data-ss` bytes of CSS first)."""
+    match = re.search(r"<script([^>]*)>(.*?)</script>", index_html, re.S)
+    if match is None:
+        raise ValueError("viser's index.html has no inline script")
+    attrs = dict(re.findall(r'data-(\w+)="([^"]*)"', match.group(1)))
+    sources = [match.group(2).encode()]
+    if "p" in attrs:
+        style, code = int(attrs["ss"]), int(attrs["cs"])
+        bundle = zstandard.ZstdDecompressor().decompress(base88_decode(attrs["p"]), max_output_size=style + code)
+        sources.append(bundle[style:style + code])
+    return ["'sha256-" + base64.b64encode(hashlib.sha256(s).digest()).decode() + "'" for s in sources]
+
+
+def page_key(api_token: str, page_token: str) -> str:
+    """The key that lets a page's websocket in when FLIPFLOW_API_TOKEN is set (HMAC of the page token)."""
+    return hmac.new(api_token.encode(), page_token.encode(), hashlib.sha256).hexdigest()[:KEY_LENGTH]
+
+
+PAGE_PATH = re.compile(rf"^/page/([A-Za-z0-9_-]{{8,64}})(?:/([0-9a-f]{{{KEY_LENGTH}}}))?/?(?:\?.*)?$")
+
+
+class ViewerGuard:
+    """The limits of one viewer port (see the module docstring)."""
+
+    def __init__(self, hosts: list[str], page_origins: Callable[[], set[str]], frame_ancestors: Callable[[], list[str]],
+                 max_message_bytes: int, max_sessions: int, api_token: str | None):
+        self.hosts, self.page_origins, self.frame_ancestors = set(hosts), page_origins, frame_ancestors
+        self.max_message_bytes, self.max_sessions, self.api_token = max_message_bytes, max_sessions, api_token
+        self.sessions = 0
+        self.applied = False
+        self._script_sources = " ".join(client_script_hashes(CLIENT_INDEX.read_text(encoding="utf-8")))
+
+    def csp(self) -> str:
+        ws = " ".join(o.replace("http://", "ws://", 1) for o in sorted(self.page_origins()) if "[" not in o)
+        ancestors = " ".join(self.frame_ancestors())
+        return (f"default-src 'self'; script-src {self._script_sources} 'wasm-unsafe-eval' 'unsafe-eval'; "
+                "style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; font-src 'self' data:; "
+                f"connect-src 'self' data: blob: {ws}; worker-src 'self' blob:; frame-ancestors 'self' {ancestors}; "
+                "object-src 'none'; base-uri 'self'; form-action 'none'")
+
+    def serve_options(self, kwargs: dict[str, Any]) -> dict[str, Any]:
+        inner = kwargs.get("process_request")
+        return {**kwargs, "max_size": self.max_message_bytes, "process_request": self.process_request(inner)}
+
+    def refusal(self, request: Any) -> tuple[http.HTTPStatus, str] | None:
+        host = request.headers.get("Host")
+        if host is not None and "*" not in self.hosts and host_of(host) not in self.hosts:
+            return http.HTTPStatus.BAD_REQUEST, "this host name is not served here (FLIPFLOW_ALLOWED_HOSTS)"
+        if (request.headers.get("Upgrade") or "").lower() != "websocket":
+            return None
+        origin = request.headers.get("Origin")
+        if origin is not None and origin not in self.page_origins():
+            return http.HTTPStatus.FORBIDDEN, "websocket from another origin refused"
+        if self.api_token and not self._authorised(request):
+            return http.HTTPStatus.UNAUTHORIZED, "this viewer needs the page key or Authorization: Bearer"
+        if self.sessions >= self.max_sessions:
+            return http.HTTPStatus.SERVICE_UNAVAILABLE, "too many viewer sessions (FLIPFLOW_VIEWER_MAX_SESSIONS)"
+        return None
+
+    def _authorised(self, request: Any) -> bool:
+        if bearer_matches(request.headers.get("Authorization"), self.api_token):
+            return True
+        m = PAGE_PATH.match(request.path)
+        return bool(m and m.group(2) and hmac.compare_digest(m.group(2), page_key(self.api_token, m.group(1))))
+
+    def process_request(self, inner: Callable | None) -> Callable:
+        def guarded(connection: Any, request: Any) -> Any:
+            refused = self.refusal(request)
+            if refused is not None:
+                events.event(f"viewer-{refused[0].value}", f"viewer refused: {refused[1]}")
+                return connection.respond(refused[0], refused[1] + "\n")
+            if (request.headers.get("Upgrade") or "").lower() == "websocket" or inner is None:
+                return None
+            response = inner(connection, request)
+            if response is not None:
+                response.headers["Content-Security-Policy"] = self.csp()
+                response.headers["X-Content-Type-Options"] = "nosniff"
+                response.headers["Referrer-Policy"] = "same-origin"
+            return response
+
+        return guarded
+
+    def handler(self, inner: Callable) -> Callable:
+        async def guarded(connection: Any) -> None:
+            self.sessions += 1
+            try:
+                await inner(connection)
+            except Exception as exc:  # viser could not decode a message: close this socket, one log line
+                events.event("viewer-frame", f"viewer closed websockets after an undecodable message "
+                                             f"({type(exc).__name__})")
+                await connection.close(1007, "malformed message")
+            finally:
+                self.sessions -= 1
+
+        return guarded
+
+
+class _ServerModule:
+    """Stands in for `websockets.asyncio.server` inside viser's infra module."""
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(websockets.asyncio.server, name)
+
+    @staticmethod
+    def serve(handler: Callable, *args: Any, **kwargs: Any) -> Any:
+        guard = _Shared.guard
+        if guard is None:
+            return websockets.asyncio.server.serve(handler, *args, **kwargs)
+        guard.applied = True
+        return websockets.asyncio.server.serve(guard.handler(handler), *args, **guard.serve_options(kwargs))
+
+
+class _AsyncioPackage:
+    server = _ServerModule()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(websockets.asyncio, name)
+
+
+class _WebsocketsPackage:
+    """Stands in for the `websockets` package inside viser's infra module (see the module docstring)."""
+
+    asyncio = _AsyncioPackage()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(websockets, name)
+
+
+class _Shared:
+    """The guard of the viewer being started (viser calls serve() from its own thread)."""
+
+    guard: ViewerGuard | None = None
+
+
+_start_lock = threading.Lock()
+_infra.websockets = _WebsocketsPackage()  # type: ignore[assignment]
+
+
+def guarded_start(guard: ViewerGuard, start: Callable[[], Any]) -> Any:
+    """Call `start()` (which constructs a viser server) with `guard` applied to the server it starts."""
+    with _start_lock:
+        _Shared.guard = guard
+        try:
+            server = start()
+        finally:
+            _Shared.guard = None
+    if not guard.applied:
+        server.stop()
+        raise RuntimeError("viser's websocket server no longer starts through websockets.asyncio.server.serve: "
+                           "the viewer's limits could not be applied")
+    return server
