@@ -4,8 +4,9 @@ Run: python bench/load.py [--clients 16] [--seconds 60] [--url http://127.0.0.1:
 Without --url it starts its own server on a free loopback port. Bounded in count
 and time; stops by itself. Reports requests/s, p50/p99 latency, the share of
 503s (with Retry-After, under deliberate saturation: not an error), errors (any
-other 5xx, a timeout, a reset connection or a wrong result) and the server's
-memory growth.
+other 5xx, a timeout, a reset connection or a wrong result), the server's
+memory growth, and the latency of GET /healthz probed every 0.1 s while the
+load saturates the CPU-bound gates.
 """
 
 from __future__ import annotations
@@ -101,6 +102,27 @@ def client_loop(base: str, seconds: float, seed: int, expected: list[float], tal
             tally.record(time.perf_counter() - t, status, detail)
 
 
+def probe_healthz(base: str, stop: threading.Event, latencies: list[float], failures: list[str]) -> None:
+    """GET /healthz every 0.1 s until `stop`, recording each latency (a failure is an error too)."""
+    with httpx.Client(base_url=base, timeout=30) as c:
+        while not stop.wait(0.1):
+            t = time.perf_counter()
+            try:
+                ok = c.get("/healthz").status_code == 200
+            except httpx.TransportError as exc:
+                ok, detail = False, f"{type(exc).__name__}: {exc}"
+            else:
+                detail = "healthz: not 200"
+            latencies.append(time.perf_counter() - t)
+            if not ok:
+                failures.append(detail)
+
+
+def percentile_ms(values: list[float], q: float) -> float:
+    v = sorted(values) or [0.0]
+    return 1e3 * v[min(len(v) - 1, int(q * len(v)))]
+
+
 def rss_kib(pid: int) -> int:
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():
         if line.startswith("VmRSS:"):
@@ -125,21 +147,29 @@ def run_load(base: str, clients: int, seconds: float, server_pid: int | None = N
     rss0 = rss_kib(server_pid) if server_pid else 0
     tally = Tally()
     threads = [threading.Thread(target=client_loop, args=(base, seconds, k, expected, tally)) for k in range(clients)]
+    health: list[float] = []
+    stop = threading.Event()
+    prober = threading.Thread(target=probe_healthz, args=(base, stop, health, tally.errors))
     t0 = time.perf_counter()
     for t in threads:
         t.start()
+    prober.start()
     for t in threads:
         t.join(seconds + 120)
+    stop.set()
+    prober.join(60)
     wall = time.perf_counter() - t0
     lat = sorted(tally.latencies) or [0.0]
     rss1 = rss_kib(server_pid) if server_pid else 0
     n = len(tally.latencies)
     return {
         "clients": clients, "seconds": round(wall, 2), "requests": n, "requests_per_s": n / wall,
-        "p50_ms": 1e3 * lat[len(lat) // 2], "p99_ms": 1e3 * lat[min(len(lat) - 1, int(0.99 * len(lat)))],
+        "p50_ms": percentile_ms(lat, 0.5), "p99_ms": percentile_ms(lat, 0.99),
         "share_503": tally.busy / max(n, 1), "errors": len(tally.errors), "error_samples": tally.errors[:5],
         "rss_start_MiB": rss0 / 1024, "rss_end_MiB": rss1 / 1024,
         "memory_growth": (rss1 - rss0) / rss0 if rss0 else None,
+        "healthz_probes": len(health), "healthz_p50_ms": percentile_ms(health, 0.5),
+        "healthz_p99_ms": percentile_ms(health, 0.99), "healthz_max_ms": 1e3 * max(health, default=0.0),
     }
 
 

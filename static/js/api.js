@@ -17,14 +17,32 @@ async function errorOf(resp) {
   return new ApiError(resp.status, message, body && body.detail, Number.isFinite(retry) && retry > 0 ? retry : null);
 }
 
+const TOKEN_KEY = 'flipflow-api-token';
+
+/** every request says X-Flipflow: 1 (which no cross-site simple request can) and, once given, the API token */
+function headersWith(extra) {
+  const token = sessionStorage.getItem(TOKEN_KEY);
+  return { 'x-flipflow': '1', ...extra, ...(token ? { authorization: `Bearer ${token}` } : {}) };
+}
+
+/** fetch; on a 401 (the server has FLIPFLOW_API_TOKEN) ask once for the token, keep it for this tab, retry */
+async function send(url, init) {
+  const resp = await fetch(url, { ...init, headers: headersWith(init.headers) });
+  if (resp.status !== 401 || sessionStorage.getItem(TOKEN_KEY)) return resp;
+  const token = window.prompt('This flipflow server needs its API token:');
+  if (!token) return resp;
+  sessionStorage.setItem(TOKEN_KEY, token.trim());
+  return fetch(url, { ...init, headers: headersWith(init.headers) });
+}
+
 export async function getJSON(url, signal) {
-  const resp = await fetch(url, { signal, headers: { accept: 'application/json' } });
+  const resp = await send(url, { signal, headers: { accept: 'application/json' } });
   if (!resp.ok) throw await errorOf(resp);
   return resp.json();
 }
 
 export async function postJSON(url, body, signal) {
-  const resp = await fetch(url, {
+  const resp = await send(url, {
     method: 'POST', signal,
     headers: { 'content-type': 'application/json', accept: 'application/json' },
     body: JSON.stringify(body),
@@ -60,7 +78,7 @@ async function readNDJSON(resp, onLine) {
 
 /** POST and call onLine(obj) for every NDJSON line as it arrives; resolves when the stream ends. */
 export async function postNDJSON(url, body, onLine, signal) {
-  const resp = await fetch(url, {
+  const resp = await send(url, {
     method: 'POST', signal,
     headers: { 'content-type': 'application/json', accept: 'application/x-ndjson' },
     body: JSON.stringify(body),
@@ -71,7 +89,7 @@ export async function postNDJSON(url, body, onLine, signal) {
 
 /** GET an NDJSON stream (e.g. a study's progress), calling onLine(obj) per line. */
 export async function getNDJSON(url, onLine, signal) {
-  const resp = await fetch(url, { signal, headers: { accept: 'application/x-ndjson' } });
+  const resp = await send(url, { signal, headers: { accept: 'application/x-ndjson' } });
   if (!resp.ok) throw await errorOf(resp);
   await readNDJSON(resp, onLine);
 }
