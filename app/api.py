@@ -161,7 +161,7 @@ def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[..
     r = APIRouter()
 
     @r.get("/healthz")
-    def healthz() -> dict[str, str]:
+    async def healthz() -> dict[str, str]:
         return {"status": "ok"}
 
     @r.get("/api/presets", response_model=S.PresetsResponse)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import random
 import sys
 import tempfile
@@ -20,6 +21,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import httpx
 
@@ -102,20 +104,21 @@ def client_loop(base: str, seconds: float, seed: int, expected: list[float], tal
             tally.record(time.perf_counter() - t, status, detail)
 
 
-def probe_healthz(base: str, stop: threading.Event, latencies: list[float], failures: list[str]) -> None:
-    """GET /healthz every 0.1 s until `stop`, recording each latency (a failure is an error too)."""
+def probe_healthz(base: str, stop: Any, results: Any) -> None:
+    """GET /healthz every 0.1 s until `stop` is set; sends ([latency_s], [failure]) back. It runs in a
+    process of its own so that the load clients' JSON parsing does not delay the probe."""
+    latencies, failures = [], []
     with httpx.Client(base_url=base, timeout=30) as c:
         while not stop.wait(0.1):
             t = time.perf_counter()
             try:
-                ok = c.get("/healthz").status_code == 200
+                ok, detail = c.get("/healthz").status_code == 200, "healthz: not 200"
             except httpx.TransportError as exc:
                 ok, detail = False, f"{type(exc).__name__}: {exc}"
-            else:
-                detail = "healthz: not 200"
             latencies.append(time.perf_counter() - t)
             if not ok:
                 failures.append(detail)
+    results.send((latencies, failures))
 
 
 def percentile_ms(values: list[float], q: float) -> float:
@@ -147,17 +150,19 @@ def run_load(base: str, clients: int, seconds: float, server_pid: int | None = N
     rss0 = rss_kib(server_pid) if server_pid else 0
     tally = Tally()
     threads = [threading.Thread(target=client_loop, args=(base, seconds, k, expected, tally)) for k in range(clients)]
-    health: list[float] = []
-    stop = threading.Event()
-    prober = threading.Thread(target=probe_healthz, args=(base, stop, health, tally.errors))
+    ctx = multiprocessing.get_context("spawn")
+    stop, (receive, results) = ctx.Event(), ctx.Pipe(duplex=False)
+    prober = ctx.Process(target=probe_healthz, args=(base, stop, results))
+    prober.start()
     t0 = time.perf_counter()
     for t in threads:
         t.start()
-    prober.start()
     for t in threads:
         t.join(seconds + 120)
     stop.set()
+    health, failures = receive.recv()
     prober.join(60)
+    tally.errors.extend(failures)
     wall = time.perf_counter() - t0
     lat = sorted(tally.latencies) or [0.0]
     rss1 = rss_kib(server_pid) if server_pid else 0
