@@ -194,8 +194,8 @@ def test_hostile_stored_views_still_render_the_shared_page(tmp_path, browser):
         page.on("pageerror", lambda e: errors.append(str(e)))
         for sid in ids:
             page.goto(f"{server.base}/s/{sid}")
-            page.wait_for_function("document.querySelector('#headline') && "
-                                   "document.querySelector('#headline').textContent.trim().length > 0", timeout=30_000)
+            page.wait_for_function("() => { const h = document.querySelector('#headline');"
+                                   " return !!h && h.textContent.trim().length > 0; }", timeout=30_000)
         page.close()
         assert errors == []
     finally:
