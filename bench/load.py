@@ -13,15 +13,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import multiprocessing
 import random
+import subprocess
 import sys
 import tempfile
 import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import httpx
 
@@ -104,10 +103,12 @@ def client_loop(base: str, seconds: float, seed: int, expected: list[float], tal
             tally.record(time.perf_counter() - t, status, detail)
 
 
-def probe_healthz(base: str, stop: Any, results: Any) -> None:
-    """GET /healthz every 0.1 s until `stop` is set; sends ([latency_s], [failure]) back. It runs in a
-    process of its own so that the load clients' JSON parsing does not delay the probe."""
+def probe_healthz(base: str) -> None:
+    """`--probe URL`: GET /healthz every 0.1 s until stdin closes, then print the latencies [s] and
+    failures as JSON. A process of its own, so that the load clients' JSON parsing cannot delay it."""
     latencies, failures = [], []
+    stop = threading.Event()
+    threading.Thread(target=lambda: (sys.stdin.read(), stop.set()), daemon=True).start()
     with httpx.Client(base_url=base, timeout=30) as c:
         while not stop.wait(0.1):
             t = time.perf_counter()
@@ -118,7 +119,7 @@ def probe_healthz(base: str, stop: Any, results: Any) -> None:
             latencies.append(time.perf_counter() - t)
             if not ok:
                 failures.append(detail)
-    results.send((latencies, failures))
+    print(json.dumps({"latencies": latencies, "failures": failures}), flush=True)
 
 
 def percentile_ms(values: list[float], q: float) -> float:
@@ -150,19 +151,16 @@ def run_load(base: str, clients: int, seconds: float, server_pid: int | None = N
     rss0 = rss_kib(server_pid) if server_pid else 0
     tally = Tally()
     threads = [threading.Thread(target=client_loop, args=(base, seconds, k, expected, tally)) for k in range(clients)]
-    ctx = multiprocessing.get_context("spawn")
-    stop, (receive, results) = ctx.Event(), ctx.Pipe(duplex=False)
-    prober = ctx.Process(target=probe_healthz, args=(base, stop, results))
-    prober.start()
+    prober = subprocess.Popen([sys.executable, __file__, "--probe", base], stdin=subprocess.PIPE,
+                              stdout=subprocess.PIPE, text=True)
     t0 = time.perf_counter()
     for t in threads:
         t.start()
     for t in threads:
         t.join(seconds + 120)
-    stop.set()
-    health, failures = receive.recv()
-    prober.join(60)
-    tally.errors.extend(failures)
+    probed = json.loads(prober.communicate(input="", timeout=120)[0])
+    health = probed["latencies"]
+    tally.errors.extend(probed["failures"])
     wall = time.perf_counter() - t0
     lat = sorted(tally.latencies) or [0.0]
     rss1 = rss_kib(server_pid) if server_pid else 0
@@ -184,7 +182,11 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--url", default=None)
     ap.add_argument("--warmup", type=float, default=10.0, help="seconds of load before the memory baseline")
+    ap.add_argument("--probe", metavar="URL", help=argparse.SUPPRESS)  # the /healthz prober (see probe_healthz)
     args = ap.parse_args()
+    if args.probe:
+        probe_healthz(args.probe)
+        return
     if args.url:
         print(json.dumps(run_load(args.url, args.clients, args.seconds, warmup_seconds=args.warmup), indent=1))
         return
