@@ -222,10 +222,11 @@ def build_router(store: ScenarioStore, gate: HeavyGate, viewer_info: Callable[..
     def runup(req: S.RunUpRequest) -> dict[str, Any]:
         """Run-up or run-down through the resonances (solve_ivp), peaks and transmitted force."""
         scenario, _ = scenario_of(req)
-        refuse_costly_run_up(FlipFlowModel(scenario), req)
+        model = FlipFlowModel(scenario)
+        refuse_costly_run_up(model, req)
         gate.enter()
         try:
-            res = run_up(FlipFlowModel(scenario), req.ramp_time_s, req.direction, req.with_impact,
+            res = run_up(model, req.ramp_time_s, req.direction, req.with_impact,
                          req.settle_time_s, req.points)
         except RunUpFailed as exc:  # the integration's budget or failure: the ramp is what to change
             raise unprocessable("ramp_time_s", f"{exc}; shorten ramp_time_s or settle_time_s") from None

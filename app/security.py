@@ -16,7 +16,8 @@ From the outside in:
 - `CpuGate`: CPU-bound routes compute at most n at once with a bounded queue, the rest answer 503 with
   Retry-After; waiting requests hold no worker thread, so /healthz, /metrics and files keep answering.
 
-Refusals and timeouts are logged through `events`, at most one line per kind and interval.
+Refusals and timeouts are logged through `events`, at most one line per kind and interval. The
+deadlines below HTTP (request head, stalled writes, the connection cap) are in `app.server`.
 """
 
 from __future__ import annotations

@@ -12,7 +12,10 @@ therefore travels in the websocket path:
 The viser HTTP server serves its client for `/`; the websocket handshake for
 `/page/<token>` reaches the same server, and the viewer reads the path of that
 handshake (viser's websocket layer keeps the raw connection per client id) to
-attach the client to the token. `POST /api/viewer/scene {token, preset,
+attach the client to the token. With FLIPFLOW_API_TOKEN the path is
+`/page/<token>/<key>`: GET /api/viewer adds the page key (an HMAC of the token)
+for a request that carries the API token (see `app.viewer_guard`, which also
+holds the port's other limits). `POST /api/viewer/scene {token, preset,
 params, exaggeration?, with_impact?}` (see `viewer_router`) sets the scenario
 of a token: it is solved once, remembered for the token (so an iframe that
 connects later, or reconnects, gets it) and pushed to every page connected
