@@ -168,5 +168,6 @@ def run(app: Any, settings: Settings) -> None:
     check_descriptor_limit(settings)
     config = uvicorn.Config(app, host=settings.host, port=settings.port, log_level="info", loop="asyncio",
                             http=guarded_protocol(AutoHTTPProtocol, Limits(settings)),
-                            timeout_keep_alive=settings.keep_alive_s, backlog=min(2048, settings.max_connections * 2))
+                            timeout_keep_alive=settings.keep_alive_s, backlog=min(2048, settings.max_connections * 2),
+                            ws_max_size=settings.viewer_max_message_bytes)  # a websocket on this port, if one moves here
     GuardedServer(config).run()
