@@ -154,23 +154,17 @@ class ResultCache:
 class Service:
     """What the routes call: resolution, gates, the cache. One per app."""
 
-    def __init__(self, metrics: Metrics, heavy_concurrency: int, solve_concurrency: int, solve_wait_s: float):
+    def __init__(self, metrics: Metrics, heavy_concurrency: int):
         self.metrics = metrics
         self.cache = ResultCache(metrics)
         self.heavy = Gate(heavy_concurrency, "other computations")  # sweeps, time responses, studies, run-ups
-        self.solves = Gate(solve_concurrency, "other solves", solve_wait_s)  # operating points, scenes
 
     resolve = staticmethod(resolve_request)
 
     def operating_point(self, scenario: Scenario) -> OperatingPoint:
-        """The scenario's operating point, from the cache or computed under the solve gate."""
-        key = operating_point_key(scenario)
-        hit = self.cache.peek(key)
-        if hit is not None:
-            self.metrics.cache_hits.inc()
-            return hit
-        with self.solves.held():
-            return self.cache.get(scenario)
+        """The scenario's operating point, from the cache or computed (the CPU-bound routes that ask for
+        it are bounded by app.security.CpuGate, streams by the heavy gate)."""
+        return self.cache.get(scenario)
 
     def model(self, scenario: Scenario, n_samples: int = SAMPLES_PER_PERIOD) -> FlipFlowModel:
         """The scenario's model: the cached operating point's, or a new one (cheap: no solve yet)."""

@@ -9,7 +9,7 @@ from fastapi import APIRouter
 from .. import schemas as S
 from ..errors import ApiError, unprocessable
 from ..service import Service
-from ..store import SCHEMA_VERSION, ScenarioStore
+from ..store import SCHEMA_VERSION, ScenarioStore, StoreRefused
 
 MAX_VIEW_DEPTH = 32
 
@@ -41,7 +41,9 @@ def router(service: Service, store: ScenarioStore) -> APIRouter:
         payload = {"schema_version": SCHEMA_VERSION, "preset": name, "params": scenario.model_dump(),
                    "title": req.title, "view": req.view}
         try:
-            sid = store.put(payload)
+            sid = store.put(payload, private=req.private)
+        except StoreRefused as exc:  # view too large or mistyped, store full
+            raise ApiError(exc.status, str(exc), [{"field": exc.field, "reason": exc.reason}]) from None
         except ValueError as exc:  # e.g. NaN inside the view state
             raise unprocessable("view", str(exc)) from None
         return {"id": sid, "url": f"/s/{sid}"}

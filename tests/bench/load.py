@@ -4,8 +4,9 @@ Run: python tests/bench/load.py [--clients 16] [--seconds 60] [--url http://127.
 Without --url it starts its own server on a free loopback port. Bounded in count
 and time; stops by itself. Reports requests/s, p50/p99 latency, the share of
 503s (with Retry-After, under deliberate saturation: not an error), errors (any
-other 5xx, a timeout, a reset connection or a wrong result) and the server's
-memory growth.
+other 5xx, a timeout, a reset connection or a wrong result), the server's
+memory growth, and the latency of GET /healthz probed every 0.1 s while the
+load saturates the CPU-bound gates.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import random
+import subprocess
 import sys
 import tempfile
 import threading
@@ -101,6 +103,30 @@ def client_loop(base: str, seconds: float, seed: int, expected: list[float], tal
             tally.record(time.perf_counter() - t, status, detail)
 
 
+def probe_healthz(base: str) -> None:
+    """`--probe URL`: GET /healthz every 0.1 s until stdin closes, then print the latencies [s] and
+    failures as JSON. A process of its own, so that the load clients' JSON parsing cannot delay it."""
+    latencies, failures = [], []
+    stop = threading.Event()
+    threading.Thread(target=lambda: (sys.stdin.read(), stop.set()), daemon=True).start()
+    with httpx.Client(base_url=base, timeout=30) as c:
+        while not stop.wait(0.1):
+            t = time.perf_counter()
+            try:
+                ok, detail = c.get("/healthz").status_code == 200, "healthz: not 200"
+            except httpx.TransportError as exc:
+                ok, detail = False, f"{type(exc).__name__}: {exc}"
+            latencies.append(time.perf_counter() - t)
+            if not ok:
+                failures.append(detail)
+    print(json.dumps({"latencies": latencies, "failures": failures}), flush=True)
+
+
+def percentile_ms(values: list[float], q: float) -> float:
+    v = sorted(values) or [0.0]
+    return 1e3 * v[min(len(v) - 1, int(q * len(v)))]
+
+
 def rss_kib(pid: int) -> int:
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():
         if line.startswith("VmRSS:"):
@@ -125,21 +151,28 @@ def run_load(base: str, clients: int, seconds: float, server_pid: int | None = N
     rss0 = rss_kib(server_pid) if server_pid else 0
     tally = Tally()
     threads = [threading.Thread(target=client_loop, args=(base, seconds, k, expected, tally)) for k in range(clients)]
+    prober = subprocess.Popen([sys.executable, __file__, "--probe", base], stdin=subprocess.PIPE,
+                              stdout=subprocess.PIPE, text=True)
     t0 = time.perf_counter()
     for t in threads:
         t.start()
     for t in threads:
         t.join(seconds + 120)
+    probed = json.loads(prober.communicate(input="", timeout=120)[0])
+    health = probed["latencies"]
+    tally.errors.extend(probed["failures"])
     wall = time.perf_counter() - t0
     lat = sorted(tally.latencies) or [0.0]
     rss1 = rss_kib(server_pid) if server_pid else 0
     n = len(tally.latencies)
     return {
         "clients": clients, "seconds": round(wall, 2), "requests": n, "requests_per_s": n / wall,
-        "p50_ms": 1e3 * lat[len(lat) // 2], "p99_ms": 1e3 * lat[min(len(lat) - 1, int(0.99 * len(lat)))],
+        "p50_ms": percentile_ms(lat, 0.5), "p99_ms": percentile_ms(lat, 0.99),
         "share_503": tally.busy / max(n, 1), "errors": len(tally.errors), "error_samples": tally.errors[:5],
         "rss_start_MiB": rss0 / 1024, "rss_end_MiB": rss1 / 1024,
         "memory_growth": (rss1 - rss0) / rss0 if rss0 else None,
+        "healthz_probes": len(health), "healthz_p50_ms": percentile_ms(health, 0.5),
+        "healthz_p99_ms": percentile_ms(health, 0.99), "healthz_max_ms": 1e3 * max(health, default=0.0),
     }
 
 
@@ -149,7 +182,11 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--url", default=None)
     ap.add_argument("--warmup", type=float, default=10.0, help="seconds of load before the memory baseline")
+    ap.add_argument("--probe", metavar="URL", help=argparse.SUPPRESS)  # the /healthz prober (see probe_healthz)
     args = ap.parse_args()
+    if args.probe:
+        probe_healthz(args.probe)
+        return
     if args.url:
         print(json.dumps(run_load(args.url, args.clients, args.seconds, warmup_seconds=args.warmup), indent=1))
         return
