@@ -167,7 +167,7 @@ def test_study_api_cancel(live_server):
     with httpx.Client(base_url=live_server, timeout=60) as c:
         sid = c.post("/api/studies", json=spec).json()["id"]
         wait_until(lambda: c.get(f"/api/studies/{sid}").json()["done"] > 0, timeout=60, what="the study's first results")
-        assert c.post(f"/api/studies/{sid}/cancel").json()["status"] == "cancelling"
+        assert c.post(f"/api/studies/{sid}/cancel", headers={"X-Flipflow": "1"}).json()["status"] == "cancelling"
 
         def stopped() -> dict | None:
             st = c.get(f"/api/studies/{sid}").json()
