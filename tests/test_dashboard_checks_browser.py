@@ -310,6 +310,7 @@ def test_spring_designer_apply_sets_k2_and_resolves(browser, live_server):
         assert limits["rubber_height_m"] == 0.05
         want = api(live_server, "/api/solve", {"params": {"k2x_N_per_m": sp["k2x_N_per_m"], "k2y_N_per_m": sp["k2y_N_per_m"]},
                                                "checks": {**CHECKS_DEFAULT, "rubber_height_m": 0.05}})["design_checks"]
+        open_tab(pg, "checks")  # hidden tabs are drawn when shown
         assert close(indicators(pg)["shear"][0], want["spring_strain"]["shear"])
         assert pg.page.is_checked("#chk-use-h") and pg.page.is_disabled("#chk-h")
         assert pg.page.input_value("#chk-h") == "50"

@@ -1,4 +1,4 @@
-// Exports: CSV of the series a plot shows, JSON of scenario + results, PNG of a plot.
+// Exports: CSV of the series a plot shows, JSON of scenario + results, PNG of a plot; every file saved through download().
 
 /* global Plotly */
 

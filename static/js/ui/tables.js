@@ -1,16 +1,14 @@
 // Headline figures, the per-DOF table, natural frequencies and the case A / B difference table.
 
-import { DOFS, DOF_LABEL, fmtKN, fmtNum, fmtPct } from './units.js';
-
-const esc = (s) => String(s).replace(/[&<>"]/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;' }[c]));
+import { esc } from '../lib/dom.js';
+import { field } from '../lib/schema.js';
+import { DOFS, DOF_LABEL, fmtKN, fmtNum, fmtPct, kN, statKey as key } from '../lib/units.js';
 const cell = (text, attrs = {}, cls = '') => {
   const a = Object.entries(attrs).map(([k, v]) => ` data-${k}="${esc(v)}"`).join('');
   return `<td${cls ? ` class="${cls}"` : ''}${a}>${esc(text)}</td>`;
 };
 const Q = ['amplitude', 'offset', 'max', 'min'];
 const CASES = { without_impact: 'w/o', with_impact: 'with' };
-
-function key(dof, q) { return `${q}_${dof === 'phi' ? 'rad' : 'mm'}`; }
 
 /** a raw API value of a DOF statistic, converted for display (amplitude follows the 0-pk / p-p toggle) */
 function shown(units, dof, q, raw) {
@@ -71,7 +69,7 @@ export function renderKeyFigures(root, res, units) {
   html += fig('n', fmtNum(res.params.speed_rpm), 'rpm', 'speed_rpm', res.params.speed_rpm, 'operating speed');
   html += fig('f', units.fmtFreq(fop), units.freqLabel, 'operating_frequency', fop, 'operating frequency');
   html += fig('P', fmtKN(res.excitation_force_N), 'kN', 'excitation_force_N', res.excitation_force_N, 'excitation force amplitude P = m0e·ω²');
-  html += fig('B', units.fmtDisp('x1', res.B_m * 1000 * units.lenFactor), units.lenLabel, 'B_m', res.B_m, 'B = |S|, amplitude along the excitation line used by the impact model');
+  html += fig('B', units.fmtDisp('x1', units.lenOfM(res.B_m)), units.lenLabel, 'B_m', res.B_m, 'B = |S|, amplitude along the excitation line used by the impact model');
   html += fig('ψ', res.psi_rad.toFixed(4), 'rad', 'psi_rad', res.psi_rad, 'ψ = arg S');
   html += fig('max|Fx|/P', f.Fx_max_over_P.toFixed(3), '', 'Fx_max_over_P', f.Fx_max_over_P, 'peak impact force along the screen, relative to P');
   html += fig('max|Fy|/P', f.Fy_max_over_P.toFixed(3), '', 'Fy_max_over_P', f.Fy_max_over_P, 'peak impact force normal to the screen, relative to P');
@@ -107,7 +105,7 @@ export function renderWarnings(root, warnings) {
 }
 
 /** case A / B difference tables: per-DOF headline, global figures, and the inputs that differ */
-export function renderDiff(root, a, b, units, aParams, bParams, fields) {
+export function renderDiff(root, a, b, units, aParams, bParams) {
   const amp = (r, c, dof) => units.ampl(dof, r[c][dof][key(dof, 'amplitude')]);
   const off = (r, dof) => units.disp(dof, r.with_impact[dof][key(dof, 'offset')]);
   const rel = (va, vb) => (va !== 0 && Number.isFinite(va) ? fmtPct((vb - va) / Math.abs(va), 1) : '');
@@ -132,8 +130,8 @@ export function renderDiff(root, a, b, units, aParams, bParams, fields) {
   const rows = [];
   const fq = (v) => v.toFixed(units.freq === 'rpm' ? 1 : 3);
   a.natural_frequencies_hz.forEach((fa, i) => rows.push([`f${i + 1}`, units.freqLabel, units.freq_(fa), units.freq_(b.natural_frequencies_hz[i]), fq]));
-  rows.push(['P', 'kN', a.excitation_force_N / 1000, b.excitation_force_N / 1000, (v) => v.toFixed(1)]);
-  rows.push(['B', units.lenLabel, a.B_m * 1000 * units.lenFactor, b.B_m * 1000 * units.lenFactor, (v) => units.fmtDisp('x1', v)]);
+  rows.push(['P', 'kN', kN(a.excitation_force_N), kN(b.excitation_force_N), (v) => v.toFixed(1)]);
+  rows.push(['B', units.lenLabel, units.lenOfM(a.B_m), units.lenOfM(b.B_m), (v) => units.fmtDisp('x1', v)]);
   rows.push(['max|Fx|/P', '–', a.impact_force.Fx_max_over_P, b.impact_force.Fx_max_over_P, (v) => v.toFixed(4)]);
   rows.push(['max|Fy|/P', '–', a.impact_force.Fy_max_over_P, b.impact_force.Fy_max_over_P, (v) => v.toFixed(4)]);
   html += '<table class="grid diff-global" id="diff-global"><thead><tr><th>quantity</th><th>unit</th><th>A</th><th>B</th><th>B − A</th></tr></thead><tbody>';
@@ -146,7 +144,8 @@ export function renderDiff(root, a, b, units, aParams, bParams, fields) {
   html += '<table class="grid diff-params" id="diff-params"><thead><tr><th>changed input</th><th>A</th><th>B</th></tr></thead><tbody>';
   if (!changed.length) html += '<tr><td colspan="3" class="muted">A and B have the same inputs</td></tr>';
   for (const k of changed) {
-    const d = fields[k] ? fields[k].description : k;
+    const f0 = field(k);
+    const d = f0 ? `${f0.symbol}, ${f0.label}` : k;
     const f = (v) => (typeof v === 'number' ? fmtNum(v) : v);
     html += `<tr><th scope="row" title="${esc(d)}">${esc(d.split(',')[0])} <span class="muted">${esc(k)}</span></th><td>${esc(f(aParams[k]))}</td><td>${esc(f(bParams[k]))}</td></tr>`;
   }

@@ -1,19 +1,11 @@
 // Design-space studies (/api/studies): metric names and display units, grid axes, the study
 // request from the view, client-side percentiles while a study streams, the percentile table and CSV.
 
-import { DOFS, DOF_LABEL, fmtExp, fmtNum } from './units.js';
+import { esc } from '../lib/dom.js';
+import { field, metricNames } from '../lib/schema.js';
+import { DOF_LABEL, fmtExp, mToMm, toPercent } from '../lib/units.js';
 
-const esc = (s) => String(s).replace(/[&<>"]/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;' }[c]));
-
-const siUnit = (d) => (d === 'phi' ? 'rad' : 'm');
-
-/** the metrics of a study in the API's order (core.designspace.METRICS); names carry the SI unit */
-export const METRICS = [
-  ...DOFS.map((d) => `amplitude_with_${d}_${siUnit(d)}`), ...DOFS.map((d) => `amplitude_without_${d}_${siUnit(d)}`), ...DOFS.map((d) => `change_${d}`),
-  'Fx_max_over_P', 'Fy_max_over_P', 'resonance_margin_min',
-];
 export const PCTS = ['p1', 'p5', 'p50', 'p95', 'p99'];
-export const MAX_SAMPLES = 20000;
 
 /**
  * how a metric is shown: label, unit and the factor from the API's SI value (m, rad, fraction);
@@ -26,12 +18,12 @@ export function metricInfo(name, u) {
     const lin = d !== 'phi';
     return { name, kind: 'amplitude', dof: d, label: `${DOF_LABEL[d]} amplitude ${m[1] === 'with' ? 'with' : 'without'} impact`,
       short: `${DOF_LABEL[d]}${m[1] === 'with' ? '' : ' w/o'}`,
-      unit: lin ? `${u.lenLabel} ${u.ampShort}` : `rad ${u.ampShort}`, factor: (lin ? 1000 * u.lenFactor : 1) * u.ampFactor,
+      unit: lin ? `${u.lenLabel} ${u.ampShort}` : `rad ${u.ampShort}`, factor: (lin ? mToMm(1) * u.lenFactor : 1) * u.ampFactor,
       digits: lin ? (u.len === 'um' ? 1 : 3) : null };
   }
   const c = /^change_(\w+)$/.exec(name);
-  if (c) return { name, kind: 'change', dof: c[1], label: `${DOF_LABEL[c[1]]} amplitude change by the impact`, short: `Δ${DOF_LABEL[c[1]]}`, unit: '%', factor: 100, digits: 2 };
-  if (name === 'resonance_margin_min') return { name, kind: 'margin', label: 'smallest resonance margin (f_n vs n, 2n, 3n)', short: 'margin', unit: '%', factor: 100, digits: 2 };
+  if (c) return { name, kind: 'change', dof: c[1], label: `${DOF_LABEL[c[1]]} amplitude change by the impact`, short: `Δ${DOF_LABEL[c[1]]}`, unit: '%', factor: toPercent(1), digits: 2 };
+  if (name === 'resonance_margin_min') return { name, kind: 'margin', label: 'smallest resonance margin (f_n vs n, 2n, 3n)', short: 'margin', unit: '%', factor: toPercent(1), digits: 2 };
   const f = /^(F[xy])_max_over_P$/.exec(name);
   if (f) return { name, kind: 'ratio', label: `max |${f[1]}| of the impact / P`, short: `${f[1]}/P`, unit: '–', factor: 1, digits: 4 };
   return { name, kind: 'other', label: name, short: name, unit: '', factor: 1, digits: 4 };
@@ -76,10 +68,10 @@ export const gridTotal = (axes) => axes.reduce((a, x) => a * x.n, 1);
 export const gridIndex = (ns, i0, i1, i2 = 0) => (ns.length === 3 ? (i0 * ns[1] + i1) * ns[2] + i2 : i0 * ns[1] + i1);
 
 /** Monte Carlo fields of the view as the API takes them, around the nominal (base) values */
-export function mcFields(rows, base, fields) {
+export function mcFields(rows, base) {
   return rows.map((r) => {
     const nom = base[r.field];
-    const { min: lo, max: hi } = fields[r.field];
+    const { min: lo, max: hi } = field(r.field);
     const clamp = (v) => Math.min(hi, Math.max(lo, v));
     const half = Math.abs(nom) * r.pct / 100;
     if (r.dist === 'normal') return { field: r.field, dist: 'normal', mean: nom, std: half, low: clamp(nom - 4 * half), high: clamp(nom + 4 * half) };
@@ -123,7 +115,7 @@ export function renderPercentiles(root, percentiles, u, { provisional = false, v
   let html = `<table class="grid pct" id="space-pct-table" data-provisional="${provisional}"><thead><tr><th>metric</th><th>unit</th>` +
     PCTS.map((p) => `<th>${p.replace('p', 'P')}</th>`).join('') + '</tr></thead><tbody>';
   let group = '';
-  for (const name of METRICS) {
+  for (const name of metricNames()) {
     const info = metricInfo(name, u);
     const g = info.kind === 'amplitude' ? (name.includes('without') ? 'without' : 'with') : info.kind;
     const p = percentiles[name] || {};
@@ -140,10 +132,10 @@ export function renderPercentiles(root, percentiles, u, { provisional = false, v
 /** samples and SI metrics of a finished study as CSV */
 export function studyCSV(study) {
   const fields = study.samples.length ? Object.keys(study.samples[0]) : [];
-  const rows = [[...fields, ...METRICS.map((m) => `${m} [${study.units[m]}]`)].join(',')];
-  study.samples.forEach((s, i) => rows.push([...fields.map((f) => s[f]), ...METRICS.map((m) => study.metrics[m][i] ?? '')].join(',')));
+  const metrics = metricNames();
+  const rows = [[...fields, ...metrics.map((m) => `${m} [${study.units[m]}]`)].join(',')];
+  study.samples.forEach((s, i) => rows.push([...fields.map((f) => s[f]), ...metrics.map((m) => study.metrics[m][i] ?? '')].join(',')));
   rows.push(`# study,${study.id}`, `# kind,${study.spec.kind}`, `# preset,${study.spec.preset}`);
   return rows.join('\n') + '\n';
 }
 
-export { fmtNum };

@@ -2,9 +2,8 @@
 // /api/solve), the operating-window summary, run-up peaks and the rubber-spring designer.
 // Every number cell keeps the raw API value in data-raw (SI-ish API units), the text follows the unit toggles.
 
-import { DOFS, DOF_LABEL, fmtKN, fmtNum, fmtPct } from './units.js';
-
-const esc = (s) => String(s).replace(/[&<>"]/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;' }[c]));
+import { esc } from '../lib/dom.js';
+import { DOFS, DOF_LABEL, fmtKN, fmtNum, fmtPct, hzToRpm, mToMm, rpmToHz, toPercent } from '../lib/units.js';
 const attrs = (a) => Object.entries(a).map(([k, v]) => ` data-${k}="${esc(v)}"`).join('');
 const td = (text, a = {}, cls = '') => `<td${cls ? ` class="${cls}"` : ''}${attrs(a)}>${esc(text)}</td>`;
 const badge = (ok, okText = 'ok', badText = 'exceeded') =>
@@ -21,7 +20,7 @@ export function mergeWarnings(solveWarnings, checkWarnings) {
 /** every mode against 1×, 2×, 3× the operating speed; flagged rows highlighted */
 export function renderResonance(root, dc, units) {
   const m = dc.limits.resonance_margin;
-  const pct = `±${fmtNum(m * 100, 4)} %`;
+  const pct = `±${fmtNum(toPercent(m), 4)} %`;
   let html = '<table class="grid resonance" id="resonance-table"><thead><tr><th>mode</th><th>dominant</th>' +
     `<th>f<sub>n</sub> [${units.freqLabel}]</th><th>vs</th><th>k·n [${units.freqLabel}]</th><th>(f<sub>n</sub> − k·n)/(k·n)</th><th>status</th></tr></thead><tbody>`;
   for (const r of dc.resonance_margins) {
@@ -44,7 +43,7 @@ export function renderResonance(root, dc, units) {
 export function renderIndicators(root, dc, units) {
   const mi = dc.machine_index, rs = dc.relative_stroke, ss = dc.spring_strain, tf = dc.transmitted_force, lim = dc.limits;
   const L = units.lenLabel;
-  const len = (mm) => units.fmtDisp('x1', mm * units.lenFactor);
+  const len = (mm) => units.fmtDisp('x1', units.disp('x1', mm));
   const row = (key, label, value, unit, raw, limit = '', status = '', title = '') =>
     `<tr data-key="${key}"${title ? ` title="${esc(title)}"` : ''}><th scope="row">${label}</th>` +
     td(value, { key, raw }) + `<td class="u">${unit}</td><td class="lim">${limit}</td><td class="st">${status}</td></tr>`;
@@ -56,9 +55,9 @@ export function renderIndicators(root, dc, units) {
   html += row('x2_pp', 'relative stroke x₂ (p-p)', len(rs.x2_pp_mm), L, rs.x2_pp_mm, '', '', 'floating frame relative to the main frame, peak-to-peak');
   html += row('y2_pp', 'relative stroke y₂ (p-p)', len(rs.y2_pp_mm), L, rs.y2_pp_mm);
   html += row('shear', 'rubber shear strain x₂/h', ss.shear.toFixed(3), '–', ss.shear, fmtNum(lim.allowed_shear_strain), badge(ss.shear_ok),
-    `x2 amplitude / h, h = ${fmtNum(lim.rubber_height_m * 1000)} mm`);
+    `x2 amplitude / h, h = ${fmtNum(mToMm(lim.rubber_height_m))} mm`);
   html += row('compression', 'rubber compression strain y₂/h', ss.compression.toFixed(3), '–', ss.compression, fmtNum(lim.allowed_compression_strain),
-    badge(ss.compression_ok), `y2 amplitude / h, h = ${fmtNum(lim.rubber_height_m * 1000)} mm`);
+    badge(ss.compression_ok), `y2 amplitude / h, h = ${fmtNum(mToMm(lim.rubber_height_m))} mm`);
   html += row('isolation_ratio', 'isolation ratio max|F<sub>tr</sub> − mean|/P', tf.isolation_ratio.toFixed(4), '–', tf.isolation_ratio, '', '',
     'dynamic force of the isolation springs on the foundation relative to the excitation force');
   html += '</tbody></table>';
@@ -69,7 +68,7 @@ export function renderIndicators(root, dc, units) {
       ['horizontal_amplitude_N', 'horizontal_mean_N', 'vertical_amplitude_N', 'vertical_mean_N'].map((k) => td(fmtKN(s[k], 2), { side: s.side, q: k, raw: s[k] })).join('') + '</tr>';
   }
   html += '</tbody></table>';
-  html += `<div class="tnote">transmitted force = force of the isolation springs (k₁, c₁) on the foundation per side, screen axes, with impact; amplitude 0-peak, mean over one period. Strains use h = ${fmtNum(lim.rubber_height_m * 1000)} mm.</div>`;
+  html += `<div class="tnote">transmitted force = force of the isolation springs (k₁, c₁) on the foundation per side, screen axes, with impact; amplitude 0-peak, mean over one period. Strains use h = ${fmtNum(mToMm(lim.rubber_height_m))} mm.</div>`;
   root.innerHTML = html;
 }
 
@@ -78,7 +77,7 @@ export function checksSummary(dc) {
   const n = dc.resonance_margins.filter((r) => r.flagged).length;
   const ss = dc.spring_strain;
   const parts = [];
-  parts.push(n ? `<span class="chk-badge bad">${n} resonance${n > 1 ? 's' : ''} within ±${fmtNum(dc.limits.resonance_margin * 100, 4)} %</span>`
+  parts.push(n ? `<span class="chk-badge bad">${n} resonance${n > 1 ? 's' : ''} within ±${fmtNum(toPercent(dc.limits.resonance_margin), 4)} %</span>`
     : '<span class="chk-badge ok">no resonance within the margin</span>');
   parts.push(ss.shear_ok ? '<span class="chk-badge ok">shear strain ok</span>' : '<span class="chk-badge bad">shear strain exceeded</span>');
   parts.push(ss.compression_ok ? '<span class="chk-badge ok">compression strain ok</span>' : '<span class="chk-badge bad">compression strain exceeded</span>');
@@ -129,7 +128,7 @@ export function windowSummary(win, units) {
 
 export function windowCSV(win) {
   const rows = ['f_hz,speed_rpm,main_amplitude_mm,relative_amplitude_mm,resonance_clear,inside'];
-  win.f_hz.forEach((f, i) => rows.push([f, f * 60, win.main_amplitude_mm[i], win.relative_amplitude_mm[i], win.resonance_clear[i], win.inside[i]].join(',')));
+  win.f_hz.forEach((f, i) => rows.push([f, hzToRpm(f), win.main_amplitude_mm[i], win.relative_amplitude_mm[i], win.resonance_clear[i], win.inside[i]].join(',')));
   rows.push(`# recommended_hz,${win.recommended_hz ?? ''}`, `# recommended_rpm,${win.recommended_rpm ?? ''}`);
   return rows.join('\n') + '\n';
 }
@@ -144,7 +143,7 @@ function speedAtPeak(values, speedRpm) {
 /** peak |q| per DOF over the run and the speed where it occurs; peak vertical transmitted force */
 export function renderRunupPeaks(root, ru, units) {
   if (!ru) { root.innerHTML = '<div class="muted pad">Set the ramp and run.</div>'; return; }
-  const fq = (rpm) => units.fmtFreq(rpm / 60);
+  const fq = (rpm) => units.fmtFreq(rpmToHz(rpm));
   let html = `<table class="grid runup-peaks" id="runup-peaks"><thead><tr><th>DOF</th><th>unit</th><th>max |q|</th><th>at speed [${units.freqLabel}]</th></tr></thead><tbody>`;
   for (const d of DOFS) {
     html += `<tr data-dof="${d}"><th scope="row">${DOF_LABEL[d]}</th><td class="u">${units.dispUnit(d)}</td>` +
@@ -185,7 +184,7 @@ export function renderSprings(root, sp, params) {
       td(now === '' ? '' : fmtNum(now, 5), now === '' ? {} : { key, q: 'scenario', raw: now }, same ? 'same' : '') + '</tr>';
   }
   html += '</tbody></table>';
-  html += '<div class="tnote">K<sub>x</sub>, K<sub>y</sub> from eqs 3–9 at zero pre-compression; the paper prints 296.68 kN/m, 2529.2 kN/m and 8.525 for a = 240, b = 80, h = 40 mm, E = 1.8, G = 0.6 MPa, which no reading of eqs 3–9 reproduces (MODEL.md §7).</div>';
+  html += '<div class="tnote">K<sub>x</sub>, K<sub>y</sub> from eqs 3–9 at zero pre-compression; the paper prints 296.68 kN/m, 2529.2 kN/m and 8.525 for a = 240, b = 80, h = 40 mm, E = 1.8, G = 0.6 MPa, which no reading of eqs 3–9 reproduces; this designer follows the equations as printed.</div>';
   root.innerHTML = html;
 }
 

@@ -1,0 +1,26 @@
+// The dashboard's store: the page state (preset, params, view), the results on screen, and named events.
+//
+// Events: 'params' (a scenario input changed), 'solved' (a new /api/solve result is on S.res),
+// 'units' (a unit toggle), 'tab' (another tab shown), 'caseA' (pinned or cleared), 'view' (a tab's inputs).
+
+import { Units } from './units.js';
+
+export const S = {
+  state: { preset: null, params: {}, view: null },
+  defaults: null, // the default view
+  res: null, // the /api/solve result on screen
+  invalid: false, // the last solve was refused (422)
+  caseA: null, // {preset, params, solve, sweep, time, keys}
+  window: null, runup: null, springs: null, // {key, body, res} of the operating window, run-up and spring designer shown
+  inputSeq: 0, inputAt: 0,
+  timing: {},
+};
+
+const handlers = {};
+
+export function on(name, fn) { (handlers[name] = handlers[name] || []).push(fn); }
+
+export function emit(name, detail) { for (const fn of handlers[name] || []) fn(detail); }
+
+export const units = () => new Units(S.state.view.units);
+export const view = () => S.state.view;

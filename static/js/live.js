@@ -1,0 +1,164 @@
+// The live path: a scenario change -> /api/solve (one request in flight; the newest input sent as soon
+// as the reply is in) -> at most one redraw per animation frame of the summary and the visible tab.
+// Hidden tabs are marked out of date and drawn when shown.
+
+import { $, dispatch } from './lib/dom.js';
+import { Channel } from './lib/request.js';
+import { S } from './lib/store.js';
+import { activeTab, scenarioBody } from './lib/app.js';
+import { renderSummary } from './ui/summary.js';
+import { TAB, tabs } from './tabs/index.js';
+import { checksBody } from './tabs/checks.js';
+
+const SOLVE_MIN_INTERVAL_MS = 30; // live throttle while a slider is dragged
+const ch = new Channel('solve');
+const live = { inFlight: null, pending: false, timer: null, lastSent: 0, drawnKey: null };
+const dirty = new Set();
+let panel = null;
+let drawn = null; // the solve whose render was reported
+let chain = Promise.resolve();
+let frameReq = null;
+let solvedDirty = false;
+
+/** the POST /api/solve body of the page (the 3D view's token when the server updates the scene from it) */
+export const solveBody = (name = S.state.preset, params = S.state.params) => ({ ...scenarioBody(name, params), checks: checksBody() });
+
+export function setPanel(p) { panel = p; }
+
+/* ---------------------------------------------------------------- errors */
+
+export function showErrors(err, where = 'solve') {
+  const detail = err && err.detail && err.detail.length ? err.detail : [{ field: 'request', reason: (err && err.message) || String(err) }];
+  const rest = where === 'solve' ? panel.setErrors(detail) : detail;
+  const banner = $('#global-error');
+  if (rest.length) {
+    banner.hidden = false;
+    banner.textContent = `${where}: ` + rest.map((e) => (e.field && e.field !== 'request' ? `${e.field}: ${e.reason}` : e.reason)).join('; ');
+  } else if (where === 'solve') {
+    banner.hidden = false;
+    banner.textContent = `Invalid input — see the highlighted field${detail.length > 1 ? 's' : ''}. The results below are for the last valid input.`;
+  }
+  if (where === 'solve') $('#summary').classList.add('stale');
+}
+
+function clearErrors() {
+  panel.setErrors([]);
+  $('#global-error').hidden = true;
+  $('#summary').classList.remove('stale');
+}
+
+/* ---------------------------------------------------------------- rendering */
+
+async function drawVisible() {
+  const tab = activeTab();
+  if (dirty.has(tab) && TAB[tab]) {
+    dirty.delete(tab);
+    await TAB[tab].draw();
+  }
+}
+
+async function drawFrame() {
+  const t0 = performance.now();
+  const solve = S.solved;
+  if (solvedDirty) {
+    solvedDirty = false;
+    renderSummary();
+    for (const t of tabs()) if (t.onSolved && t.onSolved()) dirty.add(t.id);
+  }
+  S.timing.tablesMs = performance.now() - t0;
+  const t1 = performance.now();
+  await drawVisible();
+  S.timing.plotsMs = performance.now() - t1;
+  if (solve && solve !== drawn) {
+    drawn = solve;
+    reportRendered(solve.covers, performance.now() - solve.t0, solve.solveMs);
+  }
+}
+
+/** one redraw in the next animation frame (however many changes asked for it); resolves once drawn */
+function frame() {
+  if (!frameReq) {
+    frameReq = new Promise((resolve) => requestAnimationFrame(() => {
+      frameReq = null;
+      chain = chain.then(drawFrame).catch((err) => console.error(err)).then(resolve);
+    }));
+  }
+  return frameReq;
+}
+
+/** a tab's content is out of date: drawn in the next frame when shown, else when it is shown */
+export function invalidate(tab) {
+  dirty.add(tab);
+  if (tab === activeTab()) frame();
+}
+
+export function invalidateAll() {
+  solvedDirty = !!S.res;
+  for (const t of tabs()) dirty.add(t.id);
+  return frame();
+}
+
+/** the visible tab, drawn when out of date */
+export const drawShown = () => frame();
+
+function reportRendered(seq, ms, solveMs = 0) {
+  window.__lastRender = { seq, ms, solveMs, tablesMs: S.timing.tablesMs, plotsMs: S.timing.plotsMs };
+  $('#status').dataset.solveMs = String(Math.round(solveMs));
+  dispatch('ff:rendered', { seq, ms });
+}
+
+/* ---------------------------------------------------------------- solving */
+
+export function requestSolve(isLive) {
+  S.inputSeq++;
+  S.inputAt = performance.now();
+  clearTimeout(live.timer);
+  if (isLive && live.inFlight) { live.pending = true; return; }
+  if (isLive) queueSolve(); else runSolve();
+}
+
+/** the next live solve, no sooner than the throttle allows */
+function queueSolve() {
+  const wait = SOLVE_MIN_INTERVAL_MS - (performance.now() - live.lastSent);
+  if (wait > 0) live.timer = setTimeout(runSolve, wait); else runSolve();
+}
+
+export async function runSolve() {
+  live.pending = false;
+  const body = solveBody();
+  const key = JSON.stringify(body);
+  // a slider's release repeats the value its last drag step sent: join that solve, or, when its
+  // result is already on screen, just mark the input as rendered
+  if (live.inFlight && live.inFlight.key === key) { live.inFlight.covers = S.inputSeq; return; }
+  if (!live.inFlight && live.drawnKey === key && !S.invalid) { reportRendered(S.inputSeq, 0); return; }
+  live.lastSent = performance.now();
+  const job = { key, covers: S.inputSeq, t0: S.inputAt };
+  live.inFlight = job;
+  live.drawnKey = null;
+  let shown = null;
+  try {
+    const tReq = performance.now();
+    const res = await ch.run('/api/solve', { body });
+    if (res === undefined) return;
+    S.res = res;
+    S.invalid = false;
+    S.solved = { ...job, solveMs: performance.now() - tReq, scenario: { preset: body.preset, params: body.params } };
+    live.drawnKey = key;
+    clearErrors();
+    solvedDirty = true;
+    shown = frame();
+  } catch (err) {
+    S.invalid = err.status === 422;
+    showErrors(err, 'solve');
+    dispatch('ff:error', { seq: job.covers, message: err.message });
+  } finally {
+    if (live.inFlight === job) {
+      live.inFlight = null;
+      if (live.pending) queueSolve();
+    }
+  }
+  if (shown) await shown;
+}
+
+/** the last valid solve answers to the current inputs */
+export const solveIsCurrent = () => !live.inFlight && !S.invalid;

@@ -1,0 +1,137 @@
+// Share links (/s/<id> with the #preset=… hash), the page's URL kept in step with its state, the JSON
+// export and the headline CSV.
+
+import { $ } from './lib/dom.js';
+import { getJSON, postJSON } from './lib/request.js';
+import { preset } from './lib/schema.js';
+import { S, units } from './lib/store.js';
+import { presetParams } from './lib/app.js';
+import { clone, decodeHash, encodeHash, mergeView, paramDiff } from './lib/view.js';
+import { download, downloadJSON } from './lib/export.js';
+import { DOFS, apiUnit, fmtExport } from './lib/units.js';
+import { showErrors } from './live.js';
+import { sweepHolder } from './tabs/sweep.js';
+import { timeHolder } from './tabs/transient.js';
+import { studyShown } from './tabs/study.js';
+
+/** the view with case A as {preset, changed params} (what links and stored scenarios keep) */
+function viewForLink() {
+  const A = S.caseA;
+  return { ...S.state.view, caseA: A ? { preset: A.preset, params: paramDiff(A.params, presetParams(A.preset)) } : null };
+}
+
+let urlTimer = null;
+export function syncURL() {
+  clearTimeout(urlTimer);
+  urlTimer = setTimeout(() => {
+    if (!S.state.preset) return; // before the page has its state
+    const v = viewForLink();
+    S.state.view.caseA = v.caseA;
+    history.replaceState(null, '', location.pathname + encodeHash({ ...S.state, view: v }, presetParams(), S.defaults));
+  }, 120);
+}
+
+/** the page's link: the stored scenario's when it was shared, else the hash */
+export const pageLink = () => location.href;
+
+async function copyLink(link) {
+  const msg = $('#share-msg');
+  try {
+    if (!navigator.clipboard || !window.isSecureContext) throw new Error('no clipboard');
+    await navigator.clipboard.writeText(link);
+    msg.textContent = 'copied to the clipboard';
+  } catch (_) {
+    $('#share-link').select();
+    let ok = false;
+    try { ok = document.execCommand('copy'); } catch (_e) { ok = false; }
+    msg.textContent = ok ? 'copied to the clipboard' : 'select the link and copy it (Ctrl+C)';
+  }
+}
+
+async function share() {
+  const btn = $('#share-btn');
+  btn.disabled = true;
+  try {
+    syncURL();
+    const view = clone(viewForLink());
+    const n = Object.keys(paramDiff(S.state.params, presetParams())).length;
+    const title = `${S.state.preset}${n ? ` + ${n} change${n > 1 ? 's' : ''}` : ''}`;
+    const r = await postJSON('/api/scenarios', { preset: S.state.preset, params: S.state.params, title, view });
+    const link = location.origin + r.url;
+    $('#share-box').hidden = false;
+    $('#share-link').value = link;
+    $('#share-link').select();
+    history.replaceState(null, '', r.url + encodeHash({ ...S.state, view }, presetParams(), S.defaults));
+    await copyLink(link);
+  } catch (err) {
+    showErrors(err, 'share');
+  } finally {
+    btn.disabled = false;
+  }
+}
+
+function exportJSON() {
+  const space = S.space && S.space.final ? { id: S.space.id, spec: S.space.spec, samples: S.space.samples, metrics: S.space.metrics,
+    units: S.space.units, percentiles: S.space.percentiles } : null;
+  const data = {
+    flipflow: 'dashboard export', exported_at: new Date().toISOString(), page: pageLink(),
+    scenario: { preset: S.state.preset, params: S.state.params, changed: paramDiff(S.state.params, presetParams()) },
+    view: S.state.view,
+    results: { solve: S.res, sweep: sweepHolder.sweep, time: timeHolder.time, study: studyShown(), design_space: space,
+      window: S.window && S.window.res, runup: S.runup && S.runup.res, springs: S.springs && S.springs.res },
+    case_A: S.caseA ? { preset: S.caseA.preset, params: S.caseA.params, solve: S.caseA.solve, sweep: S.caseA.sweep } : null,
+  };
+  downloadJSON(data, `flipflow-${S.state.preset}`);
+}
+
+/** the headline table as CSV in the units shown, amplitude definition stated */
+function headlineCSV() {
+  if (!S.res) { $('#global-error').hidden = false; $('#global-error').textContent = 'headline: no result yet'; return; }
+  const u = units();
+  const rows = [`dof,case,amplitude ${u.ampShort},offset,max,min,unit,amplitude_change`];
+  const put = (res, label) => {
+    for (const d of DOFS) {
+      const k = apiUnit(d);
+      for (const c of ['without_impact', 'with_impact']) {
+        const s = res[c][d];
+        rows.push([d, `${label}${c}`, u.ampl(d, s[`amplitude_${k}`]), u.disp(d, s[`offset_${k}`]), u.disp(d, s[`max_${k}`]), u.disp(d, s[`min_${k}`]),
+          u.dispUnit(d), c === 'with_impact' ? res.amplitude_change[d] ?? '' : ''].map(fmtExport).join(','));
+      }
+    }
+  };
+  put(S.res, '');
+  if (S.caseA && S.caseA.solve) put(S.caseA.solve, 'A:');
+  rows.push(`# natural frequencies [${u.freqLabel}],${S.res.natural_frequencies_hz.map((f) => fmtExport(u.freq_(f))).join(',')}`);
+  rows.push(`# P [N],${fmtExport(S.res.excitation_force_N)}`, `# operating frequency [${u.freqLabel}],${fmtExport(u.freq_(S.res.operating_frequency_hz))}`);
+  download('flipflow-headline.csv', rows.join('\n') + '\n');
+}
+
+export function wireShare() {
+  $('#share-btn').addEventListener('click', share);
+  $('#share-copy').addEventListener('click', () => copyLink($('#share-link').value));
+  $('#share-close').addEventListener('click', () => { $('#share-box').hidden = true; });
+  $('#export-json').addEventListener('click', exportJSON);
+  $('#headline-csv').addEventListener('click', headlineCSV);
+}
+
+/** the state a page opens with: a stored scenario (/s/<id>), the URL hash, ?study=<id>, else the defaults */
+export async function initialState(defaultPreset) {
+  let st = { preset: defaultPreset, params: clone(preset(defaultPreset).params), view: mergeView({}, S.defaults) };
+  const m = /^\/s\/([^/]+)\/?$/.exec(location.pathname);
+  if (m) {
+    try {
+      const sc = await getJSON(`/api/scenarios/${encodeURIComponent(m[1])}`);
+      if (preset(sc.preset)) st = { preset: sc.preset, params: { ...clone(preset(sc.preset).params), ...sc.params }, view: mergeView(sc.view, S.defaults) };
+    } catch (err) {
+      showErrors(err.status === 404 ? { message: `shared scenario ${m[1]} is not on this server; showing the default preset` } : err, 'shared scenario');
+    }
+  }
+  const fromHash = decodeHash(location.hash, S.defaults);
+  const out = fromHash || st;
+  const study = new URLSearchParams(location.search).get('study'); // the link POST /api/studies answers: /?study=<id>
+  if (study && /^[A-Za-z0-9_-]{1,64}$/.test(study)) {
+    out.view.space = { ...out.view.space, id: study };
+    if (!fromHash) out.view.tab = 'space';
+  }
+  return out;
+}

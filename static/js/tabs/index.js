@@ -1,0 +1,15 @@
+// Every tab module, by the data-tab of its panel.
+
+import checks from './checks.js';
+import runup from './runup.js';
+import space from './space.js';
+import springs from './springs.js';
+import steady from './steady.js';
+import study from './study.js';
+import sweep from './sweep.js';
+import transient from './transient.js';
+import viewer from './viewer.js';
+import windowTab from './window.js';
+
+export const TAB = Object.fromEntries([steady, transient, sweep, study, checks, windowTab, runup, springs, space, viewer].map((t) => [t.id, t]));
+export const tabs = () => Object.values(TAB);

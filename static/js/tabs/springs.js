@@ -1,0 +1,114 @@
+// Rubber-spring designer tab (/api/springs): k2x, k2y of the floating frame's shear springs from their
+// geometry and rubber (eqs 1–9); "Apply" sets them in the scenario.
+
+import { $, $$, dispatch, errText, message } from '../lib/dom.js';
+import { readNumber, runnable, setValue } from '../lib/inputs.js';
+import { Channel } from '../lib/request.js';
+import { reqField } from '../lib/schema.js';
+import { S, view } from '../lib/store.js';
+import { app } from '../lib/app.js';
+import { download } from '../lib/export.js';
+import { renderSprings, springsCSV } from '../ui/checks.js';
+import { setUseSpringH } from './checks.js';
+
+const ch = new Channel('springs');
+let askedKey = null;
+const INPUT = { a_mm: '#sp-a', b_mm: '#sp-b', h_mm: '#sp-h', count: '#sp-count', E_MPa: '#sp-E', G_MPa: '#sp-G', shore_hs: '#sp-hs' };
+
+function springsBody() {
+  const sp = view().springs;
+  const body = { a_mm: sp.a_mm, b_mm: sp.b_mm, h_mm: sp.h_mm, count: sp.count };
+  if (sp.material === 'shore') body.shore_hs = sp.shore_hs;
+  else { body.E_MPa = sp.E_MPa; body.G_MPa = sp.G_MPa; }
+  return body;
+}
+
+const currentResult = () => (S.springs && S.springs.key === JSON.stringify(springsBody()) ? S.springs.res : null);
+
+function updateApply() {
+  const sp = currentResult();
+  const same = sp && sp.k2x_N_per_m === S.state.params.k2x_N_per_m && sp.k2y_N_per_m === S.state.params.k2y_N_per_m;
+  const invalid = Object.values(INPUT).some((id) => $(id).classList.contains('bad') && !$(id).closest('label').hidden);
+  $('#springs-apply').disabled = !sp || same || invalid;
+  $('#springs-msg').textContent = same ? 'the scenario uses these springs' : invalid ? 'fix the marked inputs first' : '';
+}
+
+async function ensure(force = false) {
+  const body = springsBody();
+  const key = JSON.stringify(body);
+  if (!force && askedKey === key) return;
+  askedKey = key;
+  $('#springs-apply').disabled = true;
+  try {
+    const res = await ch.run('/api/springs', { body });
+    if (res === undefined) return;
+    S.springs = { key, body, res };
+    message('#springs-error', '');
+    renderSprings($('#springs-out'), res, S.state.params);
+    updateApply();
+    dispatch('ff:springs', { key });
+  } catch (err) {
+    askedKey = null;
+    for (const d of err.detail || []) if (INPUT[d.field]) $(INPUT[d.field]).classList.add('bad');
+    message('#springs-error', `springs: ${errText(err)}`);
+  }
+}
+
+function showMaterial(material) {
+  for (const e of $$('.sp-mod')) e.hidden = material === 'shore';
+  for (const e of $$('.sp-shore')) e.hidden = material !== 'shore';
+}
+
+function read() {
+  const sp = view().springs;
+  const hBefore = sp.h_mm;
+  sp.material = $('#sp-material').value === 'shore' ? 'shore' : 'modulus';
+  showMaterial(sp.material);
+  let ok = true;
+  for (const [k, id] of Object.entries(INPUT)) {
+    const used = k === 'shore_hs' ? sp.material === 'shore' : k === 'E_MPa' || k === 'G_MPa' ? sp.material !== 'shore' : true;
+    const v = readNumber(id, reqField('springs', k), { integer: k === 'count' });
+    if (v !== null) sp[k] = v;
+    else if (used) ok = false;
+  }
+  app.syncURL();
+  if (ok) ensure();
+  else { runnable('#springs-apply', false); updateApply(); }
+  if (view().checks.use_spring_h && sp.h_mm !== hBefore) setUseSpringH(true);
+  return ok;
+}
+
+function apply() {
+  const sp = currentResult();
+  if (!sp) return;
+  app.setParams({ k2x_N_per_m: sp.k2x_N_per_m, k2y_N_per_m: sp.k2y_N_per_m }, { live: false });
+  renderSprings($('#springs-out'), sp, S.state.params);
+  updateApply();
+}
+
+export default {
+  id: 'springs',
+  init() {
+    for (const id of [...Object.values(INPUT), '#sp-material']) $(id).addEventListener('change', read);
+    $('#springs-apply').addEventListener('click', apply);
+    $('#springs-csv').addEventListener('click', () => {
+      if (S.springs) download('flipflow-springs.csv', springsCSV(S.springs.res));
+      else message('#springs-error', 'no spring result yet');
+    });
+  },
+  writeInputs() {
+    const sp = view().springs;
+    for (const [k, id] of Object.entries(INPUT)) setValue(id, sp[k]);
+    $('#sp-material').value = sp.material;
+    showMaterial(sp.material);
+  },
+  onSolved() {
+    if (S.springs) { renderSprings($('#springs-out'), S.springs.res, S.state.params); updateApply(); }
+    return false;
+  },
+  onParams() { updateApply(); },
+  onShow() { ensure(); },
+  settle() {},
+  boot() { ensure(); },
+  draw() { return null; },
+};

@@ -1,0 +1,99 @@
+// 3D tab (viser): one page token per page load (GET /api/viewer), the viewer's iframe created when the
+// tab is first shown, and the scene of that token kept on the accepted scenario.
+
+import { $, dispatch, el, errText } from '../lib/dom.js';
+import { Channel, getJSON } from '../lib/request.js';
+import { S, view } from '../lib/store.js';
+
+const ch = new Channel('viewer');
+const DEBOUNCE_MS = 150;
+const LOOPBACK = /^(localhost|127(\.\d{1,3}){3}|\[::1\]|::1)$/;
+const V = { enabled: false, token: null, url: null, key: null, pending: null, timer: null };
+
+/** the viewer's URL names its bind host; a page reached through another host name asks that host */
+function viewerURL(url) {
+  if (!url || LOOPBACK.test(location.hostname)) return url;
+  try {
+    const h = new URL(url).hostname;
+    return url.split(`//${h}:`).join(`//${location.hostname}:`);
+  } catch (_) {
+    return url;
+  }
+}
+
+function stateText(text, bad = false) {
+  const e = $('#viewer-state');
+  e.textContent = text;
+  e.classList.toggle('err-text', bad);
+}
+
+/** the iframe, created the first time the tab is shown (a hidden WebGL canvas has no size) */
+function mount() {
+  if (!V.enabled || $('#viewer-body iframe')) return;
+  const body = $('#viewer-body');
+  body.textContent = '';
+  body.append(el('iframe', { src: V.url, title: 'flipflow 3D viewer', class: 'viewer-frame', allow: 'fullscreen', 'data-token': V.token }));
+}
+
+async function postScene() {
+  if (!V.pending || S.invalid) return;
+  const body = { token: V.token, ...V.pending };
+  const key = JSON.stringify(body);
+  if (key === V.key) return;
+  try {
+    const r = await ch.run('/api/viewer/scene', { body, retryAfter: true });
+    if (r === undefined) return;
+    V.key = key;
+    shown(r.revision, body);
+  } catch (err) {
+    V.key = null;
+    stateText(`3D scene not updated: ${errText(err)}`, true);
+  }
+}
+
+/** the revision the viewer holds for this page */
+function shown(revision, scenario) {
+  const n = Object.keys(scenario.params).length;
+  $('#viewer-panel').dataset.revision = String(revision);
+  stateText(`scene: ${scenario.preset}${n ? ` + ${n} change${n > 1 ? 's' : ''}` : ''} · revision ${revision}`);
+  dispatch('ff:viewer', { revision });
+}
+
+async function setup() {
+  const body = $('#viewer-body');
+  try {
+    const info = await getJSON('/api/viewer');
+    if (!info.enabled || !info.url) {
+      body.innerHTML = '<span class="muted">The 3D viewer is not enabled on this server (start it with the viewer enabled to see the screen body move in 3D).</span>';
+      return;
+    }
+    Object.assign(V, { enabled: true, token: info.token || null, url: viewerURL(info.url) });
+    const p = $('#viewer-panel');
+    if (V.token) p.dataset.token = V.token;
+    p.dataset.url = V.url;
+    $('#viewer-open').href = V.url;
+    $('#viewer-open').hidden = false;
+    body.innerHTML = '<span class="muted">The 3D viewer loads when this tab is shown.</span>';
+    if (view().tab === 'viewer') mount();
+    if (S.res && !S.invalid) schedule();
+  } catch (err) {
+    body.textContent = '';
+    body.append(el('span', { class: 'muted', text: `3D viewer unavailable: ${err.message}` }));
+  }
+}
+
+/** after every accepted solve: post its scenario for this page's token (debounced; the newest wins) */
+function schedule() {
+  if (!V.enabled || !V.token) return;
+  V.pending = S.solved.scenario;
+  clearTimeout(V.timer);
+  V.timer = setTimeout(postScene, DEBOUNCE_MS);
+}
+
+export default {
+  id: 'viewer',
+  init() { setup(); },
+  onSolved() { if (S.res && !S.invalid) schedule(); return false; },
+  onShow() { mount(); },
+  draw() { return null; },
+};

@@ -1,0 +1,32 @@
+// The summary above the tabs: warnings, key figures, the headline table, natural frequencies and the
+// case A / B comparison, redrawn with every solve.
+
+import { $, esc } from '../lib/dom.js';
+import { S, units } from '../lib/store.js';
+import { mergeWarnings } from './checks.js';
+import { renderDiff, renderHeadline, renderKeyFigures, renderModes, renderWarnings } from './tables.js';
+
+export function renderCompare() {
+  const on = !!(S.caseA && S.caseA.solve && S.res);
+  $('#compare-panel').hidden = !on;
+  $('#compare-bar').hidden = !S.caseA;
+  $('#clear-a').hidden = !S.caseA;
+  $('#pin-a').textContent = S.caseA ? 'Re-pin A' : 'Pin as A';
+  if (!S.caseA) return;
+  const changed = Object.keys(S.state.params).filter((k) => S.caseA.params[k] !== S.state.params[k]);
+  $('#compare-bar').innerHTML = `<span class="case-tag case-A">A</span> pinned: preset <b>${esc(S.caseA.preset)}</b>` +
+    `${changed.length ? ` · <span class="case-tag case-B">B</span> (current) differs in ${changed.length} input${changed.length > 1 ? 's' : ''}: ${changed.map((k) => `<code>${esc(k)}</code>`).join(', ')}` : ' · B = A (change inputs to compare)'}` +
+    ' · A is drawn grey dotted in every plot';
+  if (on) renderDiff($('#diff'), S.caseA.solve, S.res, units(), S.caseA.params, S.state.params);
+}
+
+export function renderSummary() {
+  const res = S.res;
+  if (!res) return;
+  const u = units();
+  renderWarnings($('#warnings'), mergeWarnings(res.warnings, res.design_checks && res.design_checks.warnings));
+  renderKeyFigures($('#key-figures'), res, u);
+  renderHeadline($('#headline'), res, u, S.caseA);
+  renderModes($('#modes'), res, u, S.caseA, res.design_checks ? res.design_checks.limits.resonance_margin : S.state.view.checks.resonance_margin);
+  renderCompare();
+}
