@@ -2,7 +2,7 @@
 
 Zero 5xx, zero non-finite numbers in any response, every invalid request a 4xx
 whose message names the problem. The example count is bounded here; the
-benchmark `bench/fuzz_long.py` runs many more.
+benchmark `tests/bench/fuzz_long.py` runs many more.
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ def operations(base: str):
     return [result.ok() for result in schema.get_all_operations()]
 
 
-OPERATIONS = ["GET /healthz", "GET /api/presets", "POST /api/solve", "POST /api/window", "POST /api/runup",
+OPERATIONS = ["GET /healthz", "GET /api/presets", "GET /api/schema", "GET /api/figures", "POST /api/solve", "POST /api/window", "POST /api/runup",
               "POST /api/sweep", "POST /api/time", "POST /api/study", "POST /api/springs", "POST /api/scenarios",
               "GET /api/scenarios/{sid}", "GET /api/viewer", "GET /api/report", "POST /api/studies",
               "GET /api/studies/{sid}", "GET /api/studies/{sid}/stream", "POST /api/studies/{sid}/cancel",
