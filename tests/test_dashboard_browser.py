@@ -251,10 +251,11 @@ def test_compare_shows_both_cases(browser, live_server):
         assert close(float(first[2]), b["without_impact"]["x1"]["amplitude_mm"])
         # the sweep overlays both cases once the streams are in
         pg.page.click(".tabs button[data-tab=sweep]")
+        n_sweep = api(live_server, "/api/schema")["requests"]["sweep"]["n_points"]["default"]
         pg.page.wait_for_function(
-            "() => { const d = document.getElementById('plot-sweep').data || [];"
+            "(n) => { const d = document.getElementById('plot-sweep').data || [];"
             " const a = d.find(t => t.uid === 'sweep-A-with-x1'), b = d.find(t => t.uid === 'sweep-with-x1');"
-            " return a && b && a.x.length === 300 && b.x.length === 300; }", timeout=RENDER_TIMEOUT_MS)
+            " return a && b && a.x.length === n && b.x.length === n; }", arg=n_sweep, timeout=RENDER_TIMEOUT_MS)
         assert pg.errors == []
     finally:
         pg.close()
@@ -307,22 +308,28 @@ def test_paper_study_fills_table_and_curves(browser, live_server):
 
 
 def test_viewer_panel_embeds_the_viewer_when_enabled(browser, live_server):
-    """/api/viewer mocked: the iframe loads its url as given when the tab opens, and every accepted solve
-    posts the scenario for the page's token (the real viewer: test_dashboard_viewer_browser.py)."""
+    """/api/viewer mocked: the iframe loads its url as given when the tab opens, and every solve carries the
+    page's token (the server updates that page's scene from the same result: the answer names its revision),
+    so no scene is posted after a solve (the real viewer: test_dashboard_viewer_browser.py)."""
     ctx = browser.new_context()
-    posted: list[dict] = []
+    solves: list[dict] = []
+    scenes: list[dict] = []
     token = "TestToken_0123456789"
 
-    def scene(route):
-        posted.append(json.loads(route.request.post_data))
-        route.fulfill(status=200, content_type="application/json", body=json.dumps({"token": token, "revision": len(posted), "clients": 0}))
+    def solve(route):
+        solves.append(json.loads(route.request.post_data))
+        resp = route.fetch()
+        body = resp.json()
+        body["viewer"] = {"token": token, "revision": len(solves)}
+        route.fulfill(response=resp, body=json.dumps(body))
 
     try:
         page = ctx.new_page()
         page.route("**/api/viewer", lambda route: route.fulfill(
             status=200, content_type="application/json",
             body=json.dumps({"enabled": True, "url": "/healthz", "token": token})))
-        page.route("**/api/viewer/scene", scene)
+        page.route("**/api/viewer/scene", lambda route: (scenes.append(route.request.post_data), route.abort()))
+        page.route("**/api/solve", solve)
         page.goto(live_server + "/")
         page.wait_for_function("() => window.__lastRender !== undefined", timeout=RENDER_TIMEOUT_MS)
         assert page.locator("#viewer-panel iframe").count() == 0  # created when the tab is first shown
@@ -333,11 +340,40 @@ def test_viewer_panel_embeds_the_viewer_when_enabled(browser, live_server):
         assert page.get_attribute("#viewer-panel", "data-token") == token
         assert frame.bounding_box()["height"] >= 500
         page.wait_for_function("() => document.getElementById('viewer-panel').dataset.revision === '1'", timeout=RENDER_TIMEOUT_MS)
-        assert posted[0] == {"token": token, "preset": "paper-calibrated", "params": {}}
+        assert solves[0]["viewer_token"] == token and solves[0]["params"] == {}
         box = page.locator(".field[data-field=speed_rpm] input.num")
         box.fill("700")
         box.press("Enter")
         page.wait_for_function("() => document.getElementById('viewer-panel').dataset.revision === '2'", timeout=RENDER_TIMEOUT_MS)
-        assert posted[1]["params"] == {"speed_rpm": 700}
+        assert solves[1]["params"] == {"speed_rpm": 700} and solves[1]["viewer_token"] == token
+        assert scenes == []
     finally:
         ctx.close()
+
+
+def operating_point_solves(base: str) -> float:
+    with urllib.request.urlopen(base + "/metrics", timeout=30) as r:
+        text = r.read().decode()
+    return sum(float(line.split()[-1]) for line in text.splitlines() if line.startswith("flipflow_operating_point_solves_total"))
+
+
+def settled_speed_change(pg: Page, base: str, rpm: int) -> float:
+    """the operating-point solves the server computed for one settled speed change typed in its box"""
+    pg.page.wait_for_function("() => { const S = window.flipflow.S; return S.sweep && S.sweep.complete && S.time && S.time.complete; }",
+                              timeout=RENDER_TIMEOUT_MS)
+    before = operating_point_solves(base)
+    pg.set_number("speed_rpm", str(rpm))
+    pg.wait_current()
+    pg.page.wait_for_function(
+        "(rpm) => { const S = window.flipflow.S; return S.sweep && S.sweep.complete && Math.abs(S.sweep.operating_frequency_hz - rpm / 60) < 1e-9"
+        " && S.time && S.time.complete && Math.abs(S.time.period_s - 60 / rpm) < 1e-9; }", arg=rpm, timeout=RENDER_TIMEOUT_MS)
+    return operating_point_solves(base) - before
+
+
+def test_one_speed_change_solves_the_operating_point_once(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        assert settled_speed_change(pg, live_server, 777) == 1
+        assert pg.errors == []
+    finally:
+        pg.close()

@@ -24,7 +24,7 @@ CHECKS_DEFAULT = {"resonance_margin": 0.1, "rubber_height_m": 0.04, "allowed_she
 WINDOW_DEFAULT = {"f_min_hz": 5, "f_max_hz": 25, "n_points": 81, "main_amplitude_min_mm": 2, "main_amplitude_max_mm": 6,
                   "relative_amplitude_max_mm": 5, "resonance_margin": 0.1}
 RUNUP_DEFAULT = {"ramp_time_s": 8, "settle_time_s": 1, "direction": "up", "with_impact": False, "points": 2000}
-SPRINGS_DEFAULT = {"a_mm": 240, "b_mm": 80, "h_mm": 40, "count": 12, "E_MPa": 1.8, "G_MPa": 0.6}
+SPRINGS_DEFAULT = {"a_mm": 240, "b_mm": 80, "h_mm": 40, "E_MPa": 1.8, "G_MPa": 0.6}  # count: the schema's default
 
 
 def set_input(pg: Page, selector: str, value: str) -> None:
@@ -271,7 +271,8 @@ def test_spring_designer_apply_sets_k2_and_resolves(browser, live_server):
         open_tab(pg, "springs")
         pg.page.wait_for_function("() => window.flipflow.S.springs && !document.getElementById('springs-apply').disabled",
                                   timeout=RENDER_TIMEOUT_MS)
-        sp = api(live_server, "/api/springs", SPRINGS_DEFAULT)
+        count = api(live_server, "/api/schema")["requests"]["springs"]["count"]["default"]
+        sp = api(live_server, "/api/springs", {**SPRINGS_DEFAULT, "count": count})
         cells = pg.page.eval_on_selector_all("#springs-table td[data-key]", "els => els.map(e => [e.dataset.key, e.dataset.q || 'value', Number(e.dataset.raw)])")
         shown = {(k, q): v for k, q, v in cells}
         for k in ("E_MPa", "G_MPa", "shape_coefficient_q", "area_ratio_phi", "compression_factor_K", "kx_one_kN_per_m",
@@ -299,7 +300,7 @@ def test_spring_designer_apply_sets_k2_and_resolves(browser, live_server):
         pg.page.select_option("#sp-material", "shore")
         set_input(pg, "#sp-hs", "55")
         set_input(pg, "#sp-h", "50")
-        sp55 = api(live_server, "/api/springs", {"a_mm": 240, "b_mm": 80, "h_mm": 50, "count": 12, "shore_hs": 55})
+        sp55 = api(live_server, "/api/springs", {"a_mm": 240, "b_mm": 80, "h_mm": 50, "count": count, "shore_hs": 55})
         pg.page.wait_for_function("(e) => Math.abs(Number(document.querySelector('#springs-table td[data-key=E_MPa]').dataset.raw) - e) < 1e-9 * e",
                                   arg=sp55["E_MPa"], timeout=RENDER_TIMEOUT_MS)
         seq = pg.render_seq()

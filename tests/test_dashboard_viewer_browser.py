@@ -14,7 +14,7 @@ import urllib.request
 
 import pytest
 
-from .test_dashboard_browser import RENDER_TIMEOUT_MS, Page, api, close
+from .test_dashboard_browser import RENDER_TIMEOUT_MS, Page, settled_speed_change, api, close
 
 sync_api = pytest.importorskip("playwright.sync_api")
 
@@ -146,3 +146,17 @@ def test_share_link_opens_the_same_3d_scene(browser, viewer_server):
         assert own_errors(fresh) == []
     finally:
         fresh.close()
+
+
+def test_one_speed_change_solves_once_with_the_3d_tab_open(browser, viewer_server):
+    """the solve carries the page's token: the 3D scene is updated from the same operating point"""
+    pg = Page(browser, viewer_server)
+    try:
+        token = page_token(pg)
+        pg.page.click(".tabs button[data-tab=viewer]")
+        pg.page.frame_locator("#viewer-panel iframe").locator("canvas").first.wait_for(timeout=30_000)
+        assert settled_speed_change(pg, viewer_server, 777) == 1
+        wait_scene(viewer_server, token, lambda s: s["summary"]["speed_rpm"] == 777)
+        assert own_errors(pg) == []
+    finally:
+        pg.close()

@@ -8,8 +8,8 @@ import { S } from './lib/store.js';
 import { app } from './lib/app.js';
 import { clone } from './lib/view.js';
 import { invalidateAll, showErrors, solveBody } from './live.js';
-import sweep, { sweepBody, sweepHolder, sweepKey } from './tabs/sweep.js';
-import transient, { timeBody, timeHolder, timeKey } from './tabs/transient.js';
+import sweep, { sweepBody, sweepKey } from './tabs/sweep.js';
+import transient, { timeBody, timeKey } from './tabs/transient.js';
 
 const ch = new Channel('solveA');
 
@@ -23,7 +23,7 @@ async function pinA() {
   if (!S.res) return;
   abortA();
   const same = (key, body) => key === JSON.stringify(body);
-  const sw = sweepHolder.sweep, tr = timeHolder.time;
+  const sw = S.sweep, tr = S.time;
   const A = { preset: S.state.preset, params: clone(S.state.params), solve: S.res, sweep: null, time: null, keys: { sweep: null, time: null } };
   if (sw && sw.complete && same(sweepKey(), sweepBody(S.state.preset, S.state.params))) { A.sweep = sw; A.keys.sweep = sweepKey(); }
   if (tr && tr.complete && same(timeKey(), timeBody(S.state.preset, S.state.params))) { A.time = tr; A.keys.time = timeKey(); }

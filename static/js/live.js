@@ -1,5 +1,5 @@
-// The live path: a scenario change -> /api/solve (one request in flight; the newest input sent as soon
-// as the reply is in) -> at most one redraw per animation frame of the summary and the visible tab.
+// The live path: a scenario change -> /api/solve (one request in flight, never aborted, so the server
+// sees the solves in order; the newest input sent as soon as the reply is in) -> at most one redraw per animation frame of the summary and the visible tab.
 // Hidden tabs are marked out of date and drawn when shown.
 
 import { $, dispatch } from './lib/dom.js';
@@ -9,6 +9,7 @@ import { activeTab, scenarioBody } from './lib/app.js';
 import { renderSummary } from './ui/summary.js';
 import { TAB, tabs } from './tabs/index.js';
 import { checksBody } from './tabs/checks.js';
+import { viewerToken } from './tabs/viewer.js';
 
 const SOLVE_MIN_INTERVAL_MS = 30; // live throttle while a slider is dragged
 const ch = new Channel('solve');
@@ -22,6 +23,7 @@ let solvedDirty = false;
 
 /** the POST /api/solve body of the page (the 3D view's token when the server updates the scene from it) */
 export const solveBody = (name = S.state.preset, params = S.state.params) => ({ ...scenarioBody(name, params), checks: checksBody() });
+const pageSolveBody = () => (viewerToken() ? { ...solveBody(), viewer_token: viewerToken() } : solveBody());
 
 export function setPanel(p) { panel = p; }
 
@@ -113,7 +115,7 @@ export function requestSolve(isLive) {
   S.inputSeq++;
   S.inputAt = performance.now();
   clearTimeout(live.timer);
-  if (isLive && live.inFlight) { live.pending = true; return; }
+  if (live.inFlight) { live.pending = true; return; } // sent once the reply is in: the server sees the solves in order
   if (isLive) queueSolve(); else runSolve();
 }
 
@@ -125,7 +127,7 @@ function queueSolve() {
 
 export async function runSolve() {
   live.pending = false;
-  const body = solveBody();
+  const body = pageSolveBody();
   const key = JSON.stringify(body);
   // a slider's release repeats the value its last drag step sent: join that solve, or, when its
   // result is already on screen, just mark the input as rendered

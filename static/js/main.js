@@ -134,7 +134,8 @@ async function boot() {
   }
   const sc = schema();
   Object.assign(app, { setParams, setScenario, requestSolve, scheduleHeavy, syncURL, invalidate });
-  S.defaults = defaultView(preset(sc.default_preset).params);
+  const paper = $('.quick[data-values]'); // the paper's first study
+  S.defaults = defaultView(preset(sc.default_preset).params, { field: paper.dataset.study, values: paper.dataset.values.split(',').map(Number) });
   S.state.view = clone(S.defaults);
   window.flipflow = { S, ready: false };
   for (const name of presetNames()) $('#preset-select').append(option(name, name, preset(name).description));
@@ -150,6 +151,7 @@ async function boot() {
   applyUnits();
   if (view().caseA) await loadCaseA(view().caseA);
   showTab(view().tab);
+  await TAB.viewer.ready; // the first solve carries the page's 3D token
   S.inputSeq++;
   S.inputAt = performance.now();
   await runSolve(); // the headline first, then the streams

@@ -10,8 +10,6 @@ import { clone, decodeHash, encodeHash, mergeView, paramDiff } from './lib/view.
 import { download, downloadJSON } from './lib/export.js';
 import { DOFS, apiUnit, fmtExport } from './lib/units.js';
 import { showErrors } from './live.js';
-import { sweepHolder } from './tabs/sweep.js';
-import { timeHolder } from './tabs/transient.js';
 import { studyShown } from './tabs/study.js';
 
 /** the view with case A as {preset, changed params} (what links and stored scenarios keep) */
@@ -77,7 +75,7 @@ function exportJSON() {
     flipflow: 'dashboard export', exported_at: new Date().toISOString(), page: pageLink(),
     scenario: { preset: S.state.preset, params: S.state.params, changed: paramDiff(S.state.params, presetParams()) },
     view: S.state.view,
-    results: { solve: S.res, sweep: sweepHolder.sweep, time: timeHolder.time, study: studyShown(), design_space: space,
+    results: { solve: S.res, sweep: S.sweep, time: S.time, study: studyShown(), design_space: space,
       window: S.window && S.window.res, runup: S.runup && S.runup.res, springs: S.springs && S.springs.res },
     case_A: S.caseA ? { preset: S.caseA.preset, params: S.caseA.params, solve: S.caseA.solve, sweep: S.caseA.sweep } : null,
   };

@@ -4,8 +4,10 @@ Starts the real server on a free loopback port, opens the dashboard in headless 
 (Playwright), then, ~30 times, moves a slider by dispatching an `input` event and waits until the
 page reports (event `ff:rendered`) that the render covering that input is complete: headline
 tables rewritten and the three steady-state Plotly figures redrawn. Prints the median and spread.
+Then drags the slider for --drag-s seconds (one `input` event per animation frame, as a mouse drag
+gives) and counts the redraws the page reports per second.
 
-    python tests/bench/bench_dashboard.py [--n 30] [--field speed_rpm] [--gap-ms 0] [--json]
+    python tests/bench/bench_dashboard.py [--n 30] [--field speed_rpm] [--gap-ms 0] [--drag-s 3] [--json]
 """
 
 from __future__ import annotations
@@ -50,6 +52,32 @@ CHANGE_JS = """
 """
 
 
+# a drag: one input event per animation frame for `seconds`, back and forth; the redraws reported per second
+DRAG_JS = """
+([field, seconds]) => new Promise((resolve) => {
+  const slider = document.querySelector(`.field[data-field='${field}'] input[type=range]`);
+  const start = Number(slider.value);
+  let renders = 0, inputs = 0;
+  const count = () => { renders++; };
+  document.addEventListener('ff:rendered', count);
+  const t0 = performance.now();
+  const step = () => {
+    const t = performance.now() - t0;
+    if (t > seconds * 1000) {
+      document.removeEventListener('ff:rendered', count);
+      resolve({ renders, inputs, seconds: t / 1000 });
+      return;
+    }
+    slider.value = String(Math.round(start + 40 * Math.sin(t / 400)));
+    slider.dispatchEvent(new Event('input', { bubbles: true }));
+    inputs++;
+    requestAnimationFrame(step);
+  };
+  requestAnimationFrame(step);
+})
+"""
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -76,7 +104,7 @@ def start_server(data_dir: str) -> tuple[subprocess.Popen, str]:
     raise SystemExit("server did not become healthy")
 
 
-def run(n: int, field: str, gap_ms: int) -> dict:
+def run(n: int, field: str, gap_ms: int, drag_s: float) -> dict:
     with tempfile.TemporaryDirectory() as data_dir:
         proc, base = start_server(data_dir)
         try:
@@ -95,6 +123,7 @@ def run(n: int, field: str, gap_ms: int) -> dict:
                     samples.append(page.evaluate(CHANGE_JS, [field, max(0, min(1000, pos))]))
                     if gap_ms:
                         page.wait_for_timeout(gap_ms)
+                drag = page.evaluate(DRAG_JS, [field, drag_s]) if drag_s > 0 else None
                 browser.close()
         finally:
             proc.terminate()
@@ -107,6 +136,8 @@ def run(n: int, field: str, gap_ms: int) -> dict:
         "median_solve_roundtrip_ms": statistics.median(solve),
         "median_tables_ms": statistics.median(s["tables_ms"] for s in samples),
         "median_plots_ms": statistics.median(s["plots_ms"] for s in samples),
+        "drag_redraws_per_s": drag["renders"] / drag["seconds"] if drag else None,
+        "drag_inputs_per_s": drag["inputs"] / drag["seconds"] if drag else None,
     }
 
 
@@ -115,16 +146,19 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=30, help="slider changes to time")
     ap.add_argument("--field", default="speed_rpm", help="scenario field whose slider is moved")
     ap.add_argument("--gap-ms", type=int, default=0, help="pause between changes (above ~350 ms the sweep/time streams run in between)")
+    ap.add_argument("--drag-s", type=float, default=3.0, help="seconds of dragging the slider (0: no drag)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
-    r = run(args.n, args.field, args.gap_ms)
+    r = run(args.n, args.field, args.gap_ms, args.drag_s)
     if args.json:
         print(json.dumps(r))
     else:
         print(f"slider {r['field']}: {r['changes']} changes, input event -> headline + steady-state plots drawn")
         print(f"  median {r['median_ms']:.1f} ms   p90 {r['p90_ms']:.1f} ms   min {r['min_ms']:.1f}   max {r['max_ms']:.1f} ms")
         print(f"  medians of the parts: /api/solve round trip {r['median_solve_roundtrip_ms']:.1f} ms, "
-              f"tables {r['median_tables_ms']:.1f} ms, Plotly.react of the 3 steady-state figures {r['median_plots_ms']:.1f} ms")
+              f"tables {r['median_tables_ms']:.1f} ms, the 3 steady-state figures {r['median_plots_ms']:.1f} ms")
+        if r["drag_redraws_per_s"] is not None:
+            print(f"  drag: {r['drag_redraws_per_s']:.1f} redraws/s ({r['drag_inputs_per_s']:.0f} input events/s)")
 
 
 if __name__ == "__main__":

@@ -42,6 +42,6 @@ export function runnable(sel, ok, reason = 'fix the marked inputs first') {
 /** set an input's value only when it differs (keeps the caret of a focused box) */
 export function setValue(sel, v) {
   const input = $(sel);
-  const text = typeof v === 'number' ? fmtNum(v, 6) : String(v);
+  const text = typeof v === 'number' ? fmtNum(v, 6) : v === null || v === undefined ? '' : String(v);
   if (input.value !== text) input.value = text;
 }

@@ -3,15 +3,13 @@
 // the dashboard uses comes from here.
 
 import { getJSON } from './request.js';
-import { fallbackSchema } from './schema-fallback.js';
 import { fmtNum } from './units.js';
 
 let SCHEMA = null;
 
 /** load the schema once; presets normalised to {name, title, description, params, provenance} */
 export async function loadSchema() {
-  const served = '/api/schema' in (await getJSON('/openapi.json')).paths;
-  const raw = served ? await getJSON('/api/schema') : await fallbackSchema();
+  const raw = await getJSON('/api/schema');
   const presets = {};
   for (const [name, p] of Object.entries(raw.presets)) {
     presets[name] = { name, title: p.title || name, description: p.description || '', params: p.values, provenance: p.provenance || {} };

@@ -11,6 +11,7 @@ export const S = {
   res: null, // the /api/solve result on screen
   invalid: false, // the last solve was refused (422)
   caseA: null, // {preset, params, solve, sweep, time, keys}
+  sweep: null, time: null, // the amplitude–frequency sweep and the transient shown (accumulated from their streams)
   window: null, runup: null, springs: null, // {key, body, res} of the operating window, run-up and spring designer shown
   inputSeq: 0, inputAt: 0,
   timing: {},

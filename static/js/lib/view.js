@@ -25,8 +25,8 @@ export function defaultAxis(name, nominal, n = 11) {
 
 const pick = (req, names) => Object.fromEntries(names.map((n) => [n, reqDefault(req, n)]));
 
-/** the default view of the default preset */
-export function defaultView(presetParams) {
+/** the default view of the default preset; study: the study shown first ({field, values}) */
+export function defaultView(presetParams, study) {
   const axis = (name, n) => defaultAxis(name, presetParams[name], n);
   const nums = numericFields();
   return {
@@ -34,7 +34,7 @@ export function defaultView(presetParams) {
     tab: 'steady',
     sweep: { ...pick('sweep', ['f_min_hz', 'f_max_hz', 'n_points', 'with_impact']), logy: true, quantity: 'amplitude' },
     time: pick('time', ['duration_s', 'samples_per_period']),
-    study: { ...pick('study', ['field', 'values', 'f_min_hz', 'f_max_hz', 'n_points']), ran: false, logy: true },
+    study: { ...pick('study', ['f_min_hz', 'f_max_hz', 'n_points']), ...study, ran: false, logy: true },
     checks: { ...pick('checks', ['resonance_margin', 'rubber_height_m', 'allowed_shear_strain', 'allowed_compression_strain']), use_spring_h: false },
     window: { ...pick('window', ['f_min_hz', 'f_max_hz', 'n_points', 'main_amplitude_min_mm', 'main_amplitude_max_mm', 'relative_amplitude_max_mm',
       'resonance_margin']), ran: false },
@@ -47,7 +47,6 @@ export function defaultView(presetParams) {
         .filter((r) => nums.includes(r.field)) },
       hist: [['amplitude_with', 'y2'], ['amplitude_with', 'x2'], ['amplitude_with', 'y1'], ['change', 'y2']].map(([p, d]) => metricOf(p, d)),
       id: null },
-    viewer: { exaggeration: null, particles: null, trajectories: null, playback: null },
     kpi_bands: {},
     collapsed: [],
     caseA: null,

@@ -109,7 +109,7 @@ export function emptyNote(text) {
 
 const axisName = (ref) => (ref.length > 1 ? `${ref[0]}axis${ref.slice(1)}` : `${ref}axis`);
 const RECONCILE_MS = 500; // after the last data-only redraw, the full figure (hover data included) follows
-const HEADROOM = 0.08; // of the data's span on each side of a fast figure's axes
+const HEADROOM = 0.15; // of the data's span on each side of a fast figure's axes
 
 function extent(values) {
   let lo = Infinity, hi = -Infinity;
@@ -192,7 +192,7 @@ function redrawLines(div, traces) {
  * full figure (hover data, line simplification) drawn once the data stop changing; a fast figure's
  * full draws give its axes some headroom
  */
-export function drawPlot(div, traces, layout, { fast = false, fill = 0.6 } = {}) {
+export function drawPlot(div, traces, layout, { fast = false, fill = 0.5 } = {}) {
   const shape = shapeOf(traces, layout);
   clearTimeout(div._ffReconcile);
   if (fast && div._ffShape === shape && div.data && div.data.length === traces.length && fitsAxes(div, traces, fill) && redrawLines(div, traces)) {

@@ -112,8 +112,8 @@ export function updateSpaceTotal() {
   if (sp.kind === 'grid') {
     const axes = gridAxes(sp);
     const n = gridTotal(axes);
-    el.textContent = `${axes.map((a) => a.n).join(' × ')} = ${n} samples${n > limit('grid_samples') ? ` — above the limit of ${limit('grid_samples')}` : ''}`;
-    el.classList.toggle('bad-text', n > limit('grid_samples'));
+    el.textContent = `${axes.map((a) => a.n).join(' × ')} = ${n} samples${n > limit('study_samples') ? ` — above the limit of ${limit('study_samples')}` : ''}`;
+    el.classList.toggle('bad-text', n > limit('study_samples'));
   } else {
     el.textContent = `${sp.mc.n} samples, ${sp.mc.fields.length} field${sp.mc.fields.length > 1 ? 's' : ''}`;
     el.classList.remove('bad-text');
@@ -137,7 +137,7 @@ export function readSpaceSettings() {
     const a = readNumber(mi, schemaField(field)), b = readNumber(ma, schemaField(field));
     const good = a !== null && b !== null && ordered(a, b, ma, 'must be above “from”');
     if (good) { axes[i].min = a; axes[i].max = b; } else if (i < 2 || sp.use3) ok = false;
-    const n = readNumber(nn, { min: 2, max: limit('grid_axis_points') }, { integer: true });
+    const n = readNumber(nn, { min: 2, max: limit('grid_points_per_axis') }, { integer: true });
     if (n !== null) axes[i].n = n; else if (i < 2 || sp.use3) ok = false;
   }
   sp.use3 = $('#space-use3').checked;
@@ -170,12 +170,12 @@ export function readSpaceSettings() {
   const mcUsed = sp.mc.fields.map((r) => r.field);
   if (new Set(mcUsed).size !== mcUsed.length && sp.kind === 'monte_carlo') ok = false;
   for (const sel of $$('#space-mc .mc-field')) sel.classList.toggle('bad', mcUsed.filter((f) => f === sel.value).length > 1);
-  const n = readNumber('#space-mc-n', { min: 1, max: limit('mc_samples') }, { integer: true });
+  const n = readNumber('#space-mc-n', { min: 1, max: limit('study_samples') }, { integer: true });
   if (n !== null) sp.mc.n = n; else if (sp.kind === 'monte_carlo') ok = false;
   const seed = readNumber('#space-mc-seed', { min: 0, max: 2 ** 32 - 1 }, { integer: true });
   if (seed !== null) sp.mc.seed = seed; else if (sp.kind === 'monte_carlo') ok = false;
   sp.hist = $$('.space-hist').map((sel) => sel.value);
-  if (sp.kind === 'grid' && gridTotal(gridAxes(sp)) > limit('grid_samples')) ok = false;
+  if (sp.kind === 'grid' && gridTotal(gridAxes(sp)) > limit('study_samples')) ok = false;
   runnable('#space-run', ok);
   app.syncURL();
   return ok;

@@ -102,13 +102,12 @@ export default {
     $('#sp-material').value = sp.material;
     showMaterial(sp.material);
   },
-  onSolved() {
-    if (S.springs) { renderSprings($('#springs-out'), S.springs.res, S.state.params); updateApply(); }
-    return false;
-  },
+  onSolved() { return !!S.springs; }, // the "scenario now" column follows
   onParams() { updateApply(); },
   onShow() { ensure(); },
-  settle() {},
   boot() { ensure(); },
-  draw() { return null; },
+  draw() {
+    if (S.springs) { renderSprings($('#springs-out'), S.springs.res, S.state.params); updateApply(); }
+    return null;
+  },
 };

@@ -4,7 +4,7 @@
 import { $, progress, errText } from '../lib/dom.js';
 import { readNumber, ordered, runnable, setValue } from '../lib/inputs.js';
 import { Channel } from '../lib/request.js';
-import { limit, reqField } from '../lib/schema.js';
+import { reqField } from '../lib/schema.js';
 import { S, units, view } from '../lib/store.js';
 import { app, scenarioBody } from '../lib/app.js';
 import { plotSweep } from '../plots/freq.js';
@@ -14,7 +14,6 @@ import { currentWindow } from './window.js';
 const ch = new Channel('sweep');
 const chA = new Channel('sweepA');
 const keys = { sweep: null };
-export const sweepHolder = { sweep: null };
 
 /** the POST /api/sweep body of a scenario with the tab's settings */
 export function sweepBody(name, params) {
@@ -45,7 +44,7 @@ function read() {
 
 function ensure(force = false) {
   ensureStream(streamSweep, ch, sweepBody(S.state.preset, S.state.params), {
-    holder: sweepHolder, keys, slot: 'sweep', force,
+    holder: S, keys, slot: 'sweep', force,
     onUpdate: (a, frac) => {
       progress('#sweep-progress', frac, frac < 1 ? `${a.f_hz.length} / ${view().sweep.n_points} frequencies` : `${a.f_hz.length} frequencies`);
       app.invalidate('sweep');
@@ -65,7 +64,6 @@ export default {
     for (const id of ['#sweep-fmin', '#sweep-fmax', '#sweep-n', '#sweep-impact']) $(id).addEventListener('change', () => { if (read()) ensure(); });
     for (const id of ['#sweep-logy', '#sweep-quantity']) $(id).addEventListener('change', () => { read(); app.invalidate('sweep'); });
     $('#sweep-run').addEventListener('click', () => { if (read()) ensure(true); });
-    $('#sweep-n').max = String(limit('sweep_points') || reqField('sweep', 'n_points').max);
   },
   writeInputs() {
     const u = units();
@@ -81,7 +79,7 @@ export default {
   settle() { ensure(); },
   abortA() { chA.abort(); },
   draw() {
-    const sw = sweepHolder.sweep || { f_hz: [] };
+    const sw = S.sweep || { f_hz: [] };
     const marks = sw.natural_frequencies_hz ? sw : { ...sw, natural_frequencies_hz: S.res && S.res.natural_frequencies_hz, operating_frequency_hz: S.res && S.res.operating_frequency_hz };
     return plotSweep($('#plot-sweep'), marks, units(), S.caseA && S.caseA.sweep, view().sweep, currentWindow());
   },

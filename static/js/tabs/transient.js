@@ -12,7 +12,6 @@ import { ensureStream, streamTime } from './streams.js';
 const ch = new Channel('time');
 const chA = new Channel('timeA');
 const keys = { time: null };
-export const timeHolder = { time: null };
 const CHUNK_POINTS = 1500; // samples per NDJSON line: the plot fills in steps
 
 export function timeBody(name, params) {
@@ -35,7 +34,7 @@ function read() {
 
 function ensure(force = false) {
   ensureStream(streamTime, ch, timeBody(S.state.preset, S.state.params), {
-    holder: timeHolder, keys, slot: 'time', force,
+    holder: S, keys, slot: 'time', force,
     onUpdate: (a, frac) => {
       progress('#time-progress', frac, frac < 1 ? `${a.t_s.length} / ${a.n_points} samples` : `${a.t_s.length} samples`);
       app.invalidate('transient');
@@ -62,6 +61,6 @@ export default {
   settle() { ensure(); },
   abortA() { chA.abort(); },
   draw() {
-    return plotTransient($('#plot-transient'), timeHolder.time || { t_s: [] }, units(), S.caseA && S.caseA.time, view().time.duration_s);
+    return plotTransient($('#plot-transient'), S.time || { t_s: [] }, units(), S.caseA && S.caseA.time, view().time.duration_s);
   },
 };

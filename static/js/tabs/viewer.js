@@ -1,14 +1,13 @@
 // 3D tab (viser): one page token per page load (GET /api/viewer), the viewer's iframe created when the
-// tab is first shown, and the scene of that token kept on the accepted scenario.
+// tab is first shown; every solve carries the token, so the server shows the solved operating point in
+// this page's scene (no second solve for the 3D view).
 
-import { $, dispatch, el, errText } from '../lib/dom.js';
-import { Channel, getJSON } from '../lib/request.js';
+import { $, dispatch, el } from '../lib/dom.js';
+import { getJSON } from '../lib/request.js';
 import { S, view } from '../lib/store.js';
 
-const ch = new Channel('viewer');
-const DEBOUNCE_MS = 150;
 const LOOPBACK = /^(localhost|127(\.\d{1,3}){3}|\[::1\]|::1)$/;
-const V = { enabled: false, token: null, url: null, key: null, pending: null, timer: null };
+const V = { enabled: false, token: null, url: null };
 
 /** the viewer's URL names its bind host; a page reached through another host name asks that host */
 function viewerURL(url) {
@@ -35,22 +34,6 @@ function mount() {
   body.append(el('iframe', { src: V.url, title: 'flipflow 3D viewer', class: 'viewer-frame', allow: 'fullscreen', 'data-token': V.token }));
 }
 
-async function postScene() {
-  if (!V.pending || S.invalid) return;
-  const body = { token: V.token, ...V.pending };
-  const key = JSON.stringify(body);
-  if (key === V.key) return;
-  try {
-    const r = await ch.run('/api/viewer/scene', { body, retryAfter: true });
-    if (r === undefined) return;
-    V.key = key;
-    shown(r.revision, body);
-  } catch (err) {
-    V.key = null;
-    stateText(`3D scene not updated: ${errText(err)}`, true);
-  }
-}
-
 /** the revision the viewer holds for this page */
 function shown(revision, scenario) {
   const n = Object.keys(scenario.params).length;
@@ -75,25 +58,20 @@ async function setup() {
     $('#viewer-open').hidden = false;
     body.innerHTML = '<span class="muted">The 3D viewer loads when this tab is shown.</span>';
     if (view().tab === 'viewer') mount();
-    if (S.res && !S.invalid) schedule();
   } catch (err) {
     body.textContent = '';
     body.append(el('span', { class: 'muted', text: `3D viewer unavailable: ${err.message}` }));
   }
 }
 
-/** after every accepted solve: post its scenario for this page's token (debounced; the newest wins) */
-function schedule() {
-  if (!V.enabled || !V.token) return;
-  V.pending = S.solved.scenario;
-  clearTimeout(V.timer);
-  V.timer = setTimeout(postScene, DEBOUNCE_MS);
-}
+/** the page's token for the solve: the server shows the solved operating point in this page's 3D scene */
+export const viewerToken = () => (V.enabled && V.token) || null;
 
 export default {
   id: 'viewer',
-  init() { setup(); },
-  onSolved() { if (S.res && !S.invalid) schedule(); return false; },
+  init() { this.ready = setup(); },
+  /** the scene revision the solve's answer names */
+  onSolved() { if (S.res && S.res.viewer) shown(S.res.viewer.revision, S.solved.scenario); return false; },
   onShow() { mount(); },
   draw() { return null; },
 };
