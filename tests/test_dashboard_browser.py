@@ -21,6 +21,8 @@ pytestmark = pytest.mark.browser
 
 DOFS = ["x1", "y1", "x2", "y2", "phi"]
 RENDER_TIMEOUT_MS = 20_000
+# the steady-state period is the figure spec "period" (one panel per DOF: trace 0 without, 1 with impact)
+WITH_X1, WITHOUT_PHI = "period-0-1", "period-4-0"
 
 
 def api(base: str, path: str, body: dict | None = None) -> dict:
@@ -141,7 +143,7 @@ def test_page_loads_and_headline_equals_api(browser, live_server):
 def test_slider_moves_plot_to_the_api_values(browser, live_server):
     pg = Page(browser, live_server)
     try:
-        before = pg.trace("plot-period", "period-with-x1")
+        before = pg.trace("plot-period", WITH_X1)
         pg.set_slider("speed_rpm", 300)
         pg.wait_current()
         preset, params = pg.params()
@@ -150,12 +152,12 @@ def test_slider_moves_plot_to_the_api_values(browser, live_server):
         assert float(shown) == params["speed_rpm"]
         assert pg.page.inner_text(".field[data-field=speed_rpm] .badge") == "user"
         sol = api(live_server, "/api/solve", {"preset": preset, "params": {"speed_rpm": params["speed_rpm"]}})
-        after = pg.trace("plot-period", "period-with-x1")
+        after = pg.trace("plot-period", WITH_X1)
         assert after["y"] != before["y"]
         assert len(after["y"]) == len(sol["period"]["t_s"])
         assert all(close(a, b) for a, b in zip(after["y"], sol["period"]["with_impact"]["x1_mm"]))
         assert all(close(a, b * 1000) for a, b in zip(after["x"], sol["period"]["t_s"]))
-        force = pg.trace("plot-force", "force-cur-Fx_N")
+        force = pg.trace("plot-force", "fig9-0-0")
         assert all(close(a, b / 1000) for a, b in zip(force["y"], sol["period"]["Fx_N"]))
         raw, _ = pg.headline()[("current", "with_impact", "y1", "amplitude")]
         assert close(raw, sol["with_impact"]["y1"]["amplitude_mm"])
@@ -242,8 +244,8 @@ def test_compare_shows_both_cases(browser, live_server):
         for dof in DOFS:
             assert close(cells[("A", "with_impact", dof, "amplitude")][0], a["with_impact"][dof][key_of(dof, "amplitude")])
             assert close(cells[("current", "with_impact", dof, "amplitude")][0], b["with_impact"][dof][key_of(dof, "amplitude")])
-        trace_a = pg.trace("plot-period", "period-A-with-x1")
-        trace_b = pg.trace("plot-period", "period-with-x1")
+        trace_a = pg.trace("plot-period", "A-" + WITH_X1)
+        trace_b = pg.trace("plot-period", WITH_X1)
         assert all(close(v, w) for v, w in zip(trace_a["y"], a["period"]["with_impact"]["x1_mm"]))
         assert all(close(v, w) for v, w in zip(trace_b["y"], b["period"]["with_impact"]["x1_mm"]))
         first = pg.page.eval_on_selector("#diff-table tbody tr", "r => [...r.querySelectorAll('td')].map(td => td.dataset.raw)")
@@ -254,11 +256,17 @@ def test_compare_shows_both_cases(browser, live_server):
         n_sweep = api(live_server, "/api/schema")["requests"]["sweep"]["n_points"]["default"]
         pg.page.wait_for_function(
             "(n) => { const d = document.getElementById('plot-sweep').data || [];"
-            " const a = d.find(t => t.uid === 'sweep-A-with-x1'), b = d.find(t => t.uid === 'sweep-with-x1');"
+            " const a = d.find(t => t.uid === 'A-sweep-0-1'), b = d.find(t => t.uid === 'sweep-0-1');"
             " return a && b && a.x.length === n && b.x.length === n; }", arg=n_sweep, timeout=RENDER_TIMEOUT_MS)
         assert pg.errors == []
     finally:
         pg.close()
+
+
+def csv_head(pg: Page, plot_id: str, uid: str) -> str:
+    """the CSV column of a trace: its series and its y axis as the plot names them"""
+    meta = pg.page.evaluate("([id, uid]) => document.getElementById(id).data.find(t => t.uid === uid).meta", [plot_id, uid])
+    return f"{meta['series']} · {meta['y']}"
 
 
 def test_export_csv_holds_the_plotted_numbers(browser, live_server):
@@ -273,9 +281,9 @@ def test_export_csv_holds_the_plotted_numbers(browser, live_server):
         assert head[0] == "t [ms]"
         t = [float(r[0]) for r in body]
         assert all(close(a, b * 1000) for a, b in zip(t, sol["period"]["t_s"], strict=True))
-        col = head.index("with impact x1 · x1 [mm]")
+        col = head.index(csv_head(pg, "plot-period", WITH_X1))
         assert all(close(float(r[col]), v) for r, v in zip(body, sol["period"]["with_impact"]["x1_mm"], strict=True))
-        col = head.index("without impact phi · phi [rad]")
+        col = head.index(csv_head(pg, "plot-period", WITHOUT_PHI))
         assert all(close(float(r[col]), v) for r, v in zip(body, sol["period"]["without_impact"]["phi_rad"], strict=True))
         with pg.page.expect_download() as info:
             pg.page.click("#export-json")

@@ -104,6 +104,7 @@ export function invalidateAll() {
 export const drawShown = () => frame();
 
 function reportRendered(seq, ms, solveMs = 0) {
+  if (window.__lastRender && seq <= window.__lastRender.seq) return; // a later input is already on screen
   window.__lastRender = { seq, ms, solveMs, tablesMs: S.timing.tablesMs, plotsMs: S.timing.plotsMs };
   $('#status').dataset.solveMs = String(Math.round(solveMs));
   dispatch('ff:rendered', { seq, ms });
@@ -132,7 +133,11 @@ export async function runSolve() {
   // a slider's release repeats the value its last drag step sent: join that solve, or, when its
   // result is already on screen, just mark the input as rendered
   if (live.inFlight && live.inFlight.key === key) { live.inFlight.covers = S.inputSeq; return; }
-  if (!live.inFlight && live.drawnKey === key && !S.invalid) { reportRendered(S.inputSeq, 0); return; }
+  if (!live.inFlight && live.drawnKey === key && !S.invalid) {
+    S.solved.covers = S.inputSeq;
+    if (drawn === S.solved) reportRendered(S.inputSeq, 0); // else the frame drawing it reports it
+    return;
+  }
   live.lastSent = performance.now();
   const job = { key, covers: S.inputSeq, t0: S.inputAt };
   live.inFlight = job;

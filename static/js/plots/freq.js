@@ -1,65 +1,7 @@
-// Plots over frequency or speed: the amplitude–frequency sweep, the parameter study, the operating
-// window, the run-up and the Campbell diagram.
+// Plots over frequency or speed beyond the paper's figures: the operating window and the run-up.
 
-import { COLORS, FAMILY, LIMIT_COLOR, REC_COLOR, RESONANCE_FILL, WINDOW_FILL, ax, bands, baseLayout, drawPlot, freqMarkers, grid2x2Layout, line,
-  stackedLayout, AXIS, title } from './kit.js';
-import { casesFor } from './steady.js';
-import { DOFS, DOF_LABEL, LINEAR_DOFS, hzToRpm, kN, rpmToHz, seriesKey } from '../lib/units.js';
-
-/** amplitude–frequency curves of x1, y1, x2, y2 (Figs 14-16) */
-export function plotSweep(div, sw, units, swA, settings, win = null) {
-  const offset = settings.quantity === 'offset';
-  const extract = (s) => (s && s.f_hz && s.f_hz.length ? s : null);
-  const cases = casesFor(sw, swA, extract).filter((c) => !(offset && c.kind === 'without_impact'));
-  const q = offset ? 'offset' : `amplitude ${units.ampShort}`;
-  const L = units.lenLabel;
-  const traces = [];
-  LINEAR_DOFS.forEach((dof, i) => {
-    for (const c of cases) {
-      const src = offset ? c.data.offset_with_impact : c.data[c.kind];
-      if (!src) continue;
-      traces.push(line(c.data.f_hz.map((f) => units.freq_(f)), src[seriesKey(dof)].map((v) => (offset ? units.disp(dof, v) : units.ampl(dof, v))), {
-        name: c.name, color: c.color, dash: c.dash, width: c.width, xa: i + 1, ya: i + 1, group: c.name, show: i === 0, unit: L,
-        meta: { x: `${units.freqSym} [${units.freqLabel}]`, y: `${dof} ${q} [${L}]`, series: `${c.name} ${dof}` }, uid: `sweep-${c.id}-${dof}`,
-      }));
-    }
-  });
-  const layout = grid2x2Layout(LINEAR_DOFS.map((d) => `${DOF_LABEL[d]} ${q} [${L}]`), units.freqTitle,
-    `sweep-${units.len}-${units.freq}-${units.amp}-${settings.logy}-${settings.quantity}-${settings.f_min_hz}-${settings.f_max_hz}`, settings.logy && !offset);
-  layout.hovermode = 'x unified';
-  const range = [units.freq_(settings.f_min_hz), units.freq_(settings.f_max_hz)];
-  for (let i = 1; i <= 4; i++) layout[`xaxis${ax(i)}`].range = range;
-  freqMarkers(layout, sw && sw.natural_frequencies_hz, sw && sw.operating_frequency_hz, units, 4);
-  if (win) for (let i = 1; i <= 4; i++) layout.shapes.push(...bands(win.f_hz, win.inside, units, `x${ax(i)}`, `y${ax(i)} domain`, WINDOW_FILL, 'window'));
-  return drawPlot(div, traces, layout);
-}
-
-/** parameter study: one family of curves per value (section 5) */
-export function plotStudy(div, members, units, settings, opHz, fieldLabel) {
-  const traces = [];
-  const L = units.lenLabel;
-  members.forEach((m, k) => {
-    const color = FAMILY[k % FAMILY.length];
-    const x = m.sweep.f_hz.map((f) => units.freq_(f));
-    LINEAR_DOFS.forEach((dof, i) => {
-      for (const [kind, dash, width, suffix] of [['with_impact', 'solid', 1.5, 'with'], ['without_impact', 'dash', 1, 'w/o']]) {
-        if (!m.sweep[kind]) continue;
-        traces.push(line(x, m.sweep[kind][seriesKey(dof)].map((v) => units.ampl(dof, v)), {
-          name: `${fieldLabel} = ${m.value} (${suffix})`, color, dash, width, xa: i + 1, ya: i + 1, show: i === 0, unit: L,
-          group: `${m.value}-${suffix}`, meta: { x: `${units.freqSym} [${units.freqLabel}]`, y: `${dof} amplitude ${units.ampShort} [${L}]`, series: `${m.value} ${suffix} ${dof}` },
-          uid: `study-${k}-${suffix}-${dof}`,
-        }));
-      }
-    });
-  });
-  const layout = grid2x2Layout(LINEAR_DOFS.map((d) => `${DOF_LABEL[d]} amplitude ${units.ampShort} [${L}]`), units.freqTitle,
-    `study-${units.len}-${units.freq}-${units.amp}-${settings.logy}`, settings.logy);
-  layout.hovermode = 'x unified';
-  const range = [units.freq_(settings.f_min_hz), units.freq_(settings.f_max_hz)];
-  for (let i = 1; i <= 4; i++) layout[`xaxis${ax(i)}`].range = range;
-  freqMarkers(layout, [], opHz, units, 4);
-  return drawPlot(div, traces, layout);
-}
+import { AXIS, COLORS, LIMIT_COLOR, REC_COLOR, RESONANCE_FILL, WINDOW_FILL, ax, bands, baseLayout, drawPlot, line, stackedLayout, title } from './kit.js';
+import { DOFS, DOF_LABEL, hzToRpm, kN, rpmToHz, seriesKey } from '../lib/units.js';
 
 /** operating window: main-frame amplitude along the excitation line and relative amplitude vs speed, limits, window, resonance zones */
 export function plotWindow(div, win, units, limits, opHz) {

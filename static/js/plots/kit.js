@@ -49,40 +49,6 @@ export function stackedLayout(n, yTitles, xTitle, revision) {
   return layout;
 }
 
-export function grid2x2Layout(yTitles, xTitle, revision, logy) {
-  const layout = baseLayout({ uirevision: revision, grid: { rows: 2, columns: 2, pattern: 'independent', xgap: 0.1, ygap: 0.2 } });
-  for (let i = 1; i <= 4; i++) {
-    layout[`xaxis${ax(i)}`] = { ...AXIS, title: title(i > 2 ? xTitle : '', 2) };
-    layout[`yaxis${ax(i)}`] = { ...AXIS, type: logy ? 'log' : 'linear', exponentformat: 'power', ...(logy ? { dtick: 1 } : {}), title: title(yTitles[i - 1]) };
-  }
-  return layout;
-}
-
-/** dotted natural frequencies and the operating speed on every panel; labels on the top panels, staggered so they never overlap */
-export function freqMarkers(layout, natHz, opHz, units, nAxes) {
-  const shapes = [];
-  const annotations = [];
-  const vline = (i, f, color, width, dash, name) => shapes.push({ type: 'line', xref: `x${ax(i)}`, yref: `y${ax(i)} domain`, x0: units.freq_(f), x1: units.freq_(f),
-    y0: 0, y1: 1, line: { color, width, dash }, name });
-  for (let i = 1; i <= nAxes; i++) {
-    for (const f of natHz || []) vline(i, f, COLORS.nat, 1, 'dot', 'natural');
-    if (opHz) vline(i, opHz, COLORS.op, 1.5, 'solid', 'operating');
-  }
-  const marks = (natHz || []).map((f, k) => ({ f, text: `f${k + 1}`, color: COLORS.nat })).concat(opHz ? [{ f: opHz, text: 'n', color: COLORS.op }] : []);
-  marks.sort((a, b) => a.f - b.f);
-  for (let i = 1; i <= Math.min(2, nAxes); i++) {
-    let last = -Infinity, level = 0;
-    for (const m of marks) {
-      level = Math.abs(m.f - last) < 0.06 * Math.max(m.f, 1e-9) ? level + 1 : 0; // close neighbours step up
-      last = m.f;
-      annotations.push({ xref: `x${ax(i)}`, yref: `y${ax(i)} domain`, x: units.freq_(m.f), y: 1, yanchor: 'bottom', yshift: 10 * level,
-        text: m.text, showarrow: false, font: { size: 9, color: m.color } });
-    }
-  }
-  layout.shapes = shapes;
-  layout.annotations = annotations;
-}
-
 /** shaded x-bands where flags[i] is true; each run is widened by half a grid step on both sides (clipped to the grid) */
 export function bands(fHz, flags, units, xref, yref, fill, name) {
   const out = [];

@@ -3,7 +3,7 @@
 
 import { $ } from '../lib/dom.js';
 import { S, units } from '../lib/store.js';
-import { plotForce, plotPeriod, plotTrajectory } from '../plots/steady.js';
+import { plotForce, plotPeriod, plotTrajectory } from '../plots/figs.js';
 
 export default {
   id: 'steady',

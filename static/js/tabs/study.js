@@ -9,7 +9,7 @@ import { S, units, view } from '../lib/store.js';
 import { app, scenarioBody } from '../lib/app.js';
 import { download } from '../lib/export.js';
 import { DOFS, DOF_LABEL, LINEAR_DOFS, fmtNum, fmtPct } from '../lib/units.js';
-import { plotStudy } from '../plots/freq.js';
+import { plotStudy } from '../plots/figs.js';
 
 const ch = new Channel('study');
 let shown = null; // {field, members, settings}
@@ -150,6 +150,6 @@ export default {
       return plotStudy($('#plot-study'), [], u, view().study, opHz, '');
     }
     $('#study-table').innerHTML = table(u);
-    return plotStudy($('#plot-study'), shown.members, u, shown.settings, opHz, fieldSymbol(shown.field));
+    return plotStudy($('#plot-study'), shown.members, u, shown.settings, opHz, fieldSymbol(shown.field), fieldUnit(shown.field));
   },
 };

@@ -7,7 +7,7 @@ import { Channel } from '../lib/request.js';
 import { reqField } from '../lib/schema.js';
 import { S, units, view } from '../lib/store.js';
 import { app, scenarioBody } from '../lib/app.js';
-import { plotSweep } from '../plots/freq.js';
+import { plotSweep } from '../plots/figs.js';
 import { ensureStream, streamSweep } from './streams.js';
 import { currentWindow } from './window.js';
 

@@ -6,7 +6,7 @@ import { Channel } from '../lib/request.js';
 import { reqField } from '../lib/schema.js';
 import { S, units, view } from '../lib/store.js';
 import { app, scenarioBody } from '../lib/app.js';
-import { plotTransient } from '../plots/steady.js';
+import { plotTransient } from '../plots/figs.js';
 import { ensureStream, streamTime } from './streams.js';
 
 const ch = new Channel('time');
