@@ -7,6 +7,7 @@ import { Channel } from './lib/request.js';
 import { S } from './lib/store.js';
 import { activeTab, scenarioBody } from './lib/app.js';
 import { renderSummary } from './ui/summary.js';
+import { setDragging } from './plots/kit.js';
 import { TAB, tabs } from './tabs/index.js';
 import { checksBody } from './tabs/checks.js';
 import { viewerToken } from './tabs/viewer.js';
@@ -113,6 +114,7 @@ function reportRendered(seq, ms, solveMs = 0) {
 /* ---------------------------------------------------------------- solving */
 
 export function requestSolve(isLive) {
+  setDragging(isLive);
   S.inputSeq++;
   S.inputAt = performance.now();
   clearTimeout(live.timer);

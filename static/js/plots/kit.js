@@ -152,6 +152,10 @@ function redrawLines(div, traces) {
   return true;
 }
 
+let dragging = false;
+/** while a slider is dragged, fast figures redraw their lines on the drawn axes even when the data leave them */
+export function setDragging(on) { dragging = on; }
+
 /**
  * draw a figure: Plotly.react, or with opts.fast, when only the data changed and they fit the drawn
  * axes (filling at least opts.fill of each), the lines' paths redrawn on those axes at once and the
@@ -161,10 +165,11 @@ function redrawLines(div, traces) {
 export function drawPlot(div, traces, layout, { fast = false, fill = 0.5 } = {}) {
   const shape = shapeOf(traces, layout);
   clearTimeout(div._ffReconcile);
-  if (fast && div._ffShape === shape && div.data && div.data.length === traces.length && fitsAxes(div, traces, fill) && redrawLines(div, traces)) {
+  const fits = fast && div._ffShape === shape && div.data && div.data.length === traces.length && fitsAxes(div, traces, fill);
+  if (fast && div._ffShape === shape && div.data && div.data.length === traces.length && (fits || dragging) && redrawLines(div, traces)) {
     const drawn = { ...layout };
     for (const k of Object.keys(div.layout)) if (/^[xy]axis\d*$/.test(k)) drawn[k] = { ...layout[k], range: div.layout[k].range };
-    div._ffReconcile = setTimeout(() => Plotly.react(div, traces, drawn, CONFIG), RECONCILE_MS);
+    div._ffReconcile = setTimeout(() => Plotly.react(div, traces, fits ? drawn : withHeadroom(layout, traces), CONFIG), RECONCILE_MS);
     return Promise.resolve(div);
   }
   div._ffShape = shape;
