@@ -6,6 +6,8 @@ from typing import Any, Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from core.verdicts import KEY_FIGURE_NAMES
+
 STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 # request limits of the HTTP API (GET /api/schema serves them under limits.api)
@@ -39,8 +41,18 @@ class ChecksInput(BaseModel):
     allowed_compression_strain: float = Field(0.15, gt=0, le=5)
 
 
+class KpiBand(BaseModel):
+    """Allowed band of a key figure in its API unit (GET /api/schema: kpis); null is an open end."""
+
+    model_config = STRICT
+    pass_: tuple[Optional[float], Optional[float]] = Field(..., alias="pass")
+    warn: tuple[Optional[float], Optional[float]]
+
+
 class SolveRequest(ScenarioRequest):
     checks: ChecksInput = Field(default_factory=ChecksInput)
+    kpi_bands: dict[Literal[KEY_FIGURE_NAMES], KpiBand] = Field(
+        default_factory=dict, description="bands of the key figures overriding the defaults (schema: kpis)")
     viewer_token: Optional[str] = Field(None, pattern=r"^[A-Za-z0-9_-]{8,64}$",
                                         description="a page's 3D viewer token: its scene shows this solve")
 
@@ -53,6 +65,12 @@ class WindowRequest(ScenarioRequest):
     main_amplitude_max_mm: float = Field(6.0, ge=0, le=1000)
     relative_amplitude_max_mm: float = Field(5.0, ge=0, le=1000)
     resonance_margin: float = Field(0.10, ge=0, le=1)
+
+
+class SpeedMoveRequest(ScenarioRequest):
+    """The same machine at another speed (MODEL.md s.5): the scenario written out at `speed_rpm`."""
+
+    speed_rpm: float = Field(..., ge=30, le=3000, description="the speed to move the machine to [rpm]")
 
 
 class RunUpRequest(ScenarioRequest):

@@ -1,7 +1,9 @@
 """Design-space studies at scale: grids of 2-3 fields and Monte Carlo samples.
 
 Every sample is one scenario (the base with some fields changed) and gives the
-headline figures with impact at its operating speed. Samples are evaluated in
+headline figures with impact at its operating speed. A sample that varies
+speed_rpm is the base machine moved to that speed (MODEL.md s.5,
+`core.speed.moved_sample`); its other fields are applied literally first. Samples are evaluated in
 chunks by a pure, picklable function (`evaluate_chunk`), so the same study runs
 in-process or on a Dask cluster with identical numbers.
 """
@@ -9,42 +11,22 @@ in-process or on a Dask cluster with identical numbers.
 from __future__ import annotations
 
 import itertools
-import math
 import threading
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any, Callable, Iterator, Literal
 
 import numpy as np
 from pydantic import ValidationError
+from scipy.stats import truncnorm
 
 from .harmonic import ModelNotFinite
 from .impact import QuadratureTooLarge
-from .matrices import DOFS
-from .model import FlipFlowModel, resonance_distances
-from .modal import undamped_modes
-from .results import moving_without_impact
-from .scenario import NUMERIC_FIELDS, Scenario, field_range
+from .metrics import METRICS, headline
+from .scenario import validation_reason
+from .speed import moved_sample
 from .steady import FeedbackNotConverged
-
-STUDY_HARMONICS = 256
-STUDY_UPSAMPLING = 4
-
-
-def _si_unit(dof: str) -> str:
-    return "rad" if dof == "phi" else "m"
-
-
-# names carry their SI unit; changes, force ratios and margins are dimensionless fractions
-METRICS = (
-    tuple(f"amplitude_with_{d}_{_si_unit(d)}" for d in DOFS)
-    + tuple(f"amplitude_without_{d}_{_si_unit(d)}" for d in DOFS)
-    + tuple(f"change_{d}" for d in DOFS)
-    + ("Fx_max_over_P", "Fy_max_over_P", "resonance_margin_min")
-)
-METRIC_UNITS = {**{f"amplitude_with_{d}_{_si_unit(d)}": _si_unit(d) for d in DOFS},
-                **{f"amplitude_without_{d}_{_si_unit(d)}": _si_unit(d) for d in DOFS},
-                **{f"change_{d}": "-" for d in DOFS},
-                "Fx_max_over_P": "-", "Fy_max_over_P": "-", "resonance_margin_min": "-"}
 
 
 class StudyCancelled(Exception):
@@ -53,14 +35,24 @@ class StudyCancelled(Exception):
 
 @dataclass(frozen=True)
 class Distribution:
-    """A sampled field: uniform on [low, high], or normal(mean, std) truncated to [low, high]."""
+    """A sampled field: uniform or log-uniform on [low, high], or normal(mean, std) truncated to [low, high]."""
 
     field: str
-    kind: Literal["uniform", "normal"]
+    kind: Literal["uniform", "normal", "loguniform"]
     low: float
     high: float
     mean: float | None = None
     std: float | None = None
+
+    def ppf(self, u: np.ndarray) -> np.ndarray:
+        """The inverse CDF at u in [0, 1] (maps a unit-cube design onto this distribution)."""
+        u = np.asarray(u, dtype=float)
+        if self.kind == "uniform":
+            return self.low + u * (self.high - self.low)
+        if self.kind == "loguniform":
+            return np.exp(np.log(self.low) + u * (np.log(self.high) - np.log(self.low)))
+        a, b = (self.low - self.mean) / self.std, (self.high - self.mean) / self.std
+        return np.clip(truncnorm.ppf(u, a, b, loc=self.mean, scale=self.std), self.low, self.high)
 
 
 def grid_samples(axes: list[tuple[str, list[float]]]) -> list[dict[str, float]]:
@@ -76,6 +68,8 @@ def monte_carlo_samples(dists: list[Distribution], n: int, seed: int) -> list[di
     for d in dists:
         if d.kind == "uniform":
             columns[d.field] = rng.uniform(d.low, d.high, n)
+        elif d.kind == "loguniform":
+            columns[d.field] = d.ppf(rng.uniform(0.0, 1.0, n))
         else:
             col = rng.normal(d.mean, d.std, n)
             bad = (col < d.low) | (col > d.high)
@@ -86,27 +80,6 @@ def monte_carlo_samples(dists: list[Distribution], n: int, seed: int) -> list[di
                 bad = (col < d.low) | (col > d.high)
             columns[d.field] = np.clip(col, d.low, d.high)
     return [{f: float(columns[f][i]) for f in columns} for i in range(n)]
-
-
-def default_bounds(field: str) -> tuple[float, float]:
-    return field_range(field)
-
-
-def headline(scenario: Scenario) -> np.ndarray:
-    """The METRICS of one scenario (SI), computed at its operating speed with impact."""
-    model = FlipFlowModel(scenario)
-    st = model.steady_solver.solve(model.machine.omega, harmonics=STUDY_HARMONICS)
-    with_ = st.with_impact.stats(STUDY_UPSAMPLING)
-    amp_with = np.array([with_[d].amplitude for d in DOFS])
-    amp_without = np.abs(st.without_impact.harmonics[1])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        change = np.where(moving_without_impact(amp_without, model.machine.l2), amp_with / amp_without - 1, np.nan)
-    f = st.impact.forces
-    wn, _ = undamped_modes(model.matrices)
-    w = st.omega
-    margin = float(np.min(np.abs(resonance_distances(wn, w))))
-    return np.concatenate([amp_with, amp_without, change,
-                           [np.max(np.abs(f.Fx)) / st.P, np.max(np.abs(f.Fy)) / st.P, margin]])
 
 
 # a sample the schema refuses (a cross-field rule) or the model cannot solve (MODEL.md s.7: not
@@ -122,7 +95,7 @@ def evaluate_chunk(base: dict[str, Any], overrides: list[dict[str, float]]) -> n
     out = np.full((len(overrides), len(METRICS)), np.nan)
     for i, o in enumerate(overrides):
         try:
-            out[i] = headline(Scenario.model_validate({**base, **o}))
+            out[i] = headline(moved_sample(base, o))
         except REFUSED:
             pass
     return out
@@ -134,20 +107,14 @@ def refusal_reasons(base: dict[str, Any], samples: list[dict[str, float]], metri
     out = []
     for i in np.flatnonzero(np.isnan(metrics).all(axis=1))[:limit]:
         try:
-            headline(Scenario.model_validate({**base, **samples[i]}))
+            headline(moved_sample(base, samples[i]))
             reason = "not evaluated (the study stopped before this sample)"
         except ValidationError as exc:
-            reason = "; ".join(f"{'.'.join(map(str, e['loc'])) or 'scenario'}: {e['msg']}" for e in exc.errors())
+            reason = validation_reason(exc)
         except REFUSED as exc:
             reason = str(exc)
         out.append({"index": int(i), "reason": reason})
     return out
-
-
-@dataclass
-class Progress:
-    done: int
-    total: int
 
 
 def chunked(items: list, size: int) -> list[list]:
@@ -158,8 +125,6 @@ def run_local(base: dict[str, Any], samples: list[dict[str, float]], chunk_size:
               on_chunk: Callable[[int, np.ndarray], None] | None = None,
               cancel: threading.Event | None = None, threads: int = 2) -> np.ndarray:
     """Evaluate in-process; chunks run in `threads` threads (the numba kernel releases the GIL)."""
-    from concurrent.futures import ThreadPoolExecutor
-
     chunks = chunked(samples, chunk_size)
     out = np.empty((len(samples), len(METRICS)))
     with ThreadPoolExecutor(max(threads, 1)) as pool:
@@ -184,34 +149,50 @@ def _guarded_chunk(base, chunk, cancel):
     return evaluate_chunk(base, chunk)
 
 
-def run_dask(base: dict[str, Any], samples: list[dict[str, float]], address: str, chunk_size: int = 64,
-             on_chunk: Callable[[int, np.ndarray], None] | None = None,
-             cancel: threading.Event | None = None) -> np.ndarray:
-    """Evaluate on a Dask distributed cluster at `address` ("local": a 2-worker LocalCluster)."""
-    from distributed import Client, LocalCluster, as_completed
+@contextmanager
+def dask_client(address: str) -> Iterator[Any]:
+    """A Dask client for `address` ("local": a 2-worker LocalCluster), closed on exit."""
+    from distributed import Client, LocalCluster  # optional dependency (the `dask` extra)
 
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) \
         if address == "local" else None
     client = Client(cluster if cluster is not None else address)
     try:
-        chunks = chunked(samples, chunk_size)
-        futures = [client.submit(evaluate_chunk, base, ch, pure=True) for ch in chunks]
-        index = {f.key: k for k, f in enumerate(futures)}
-        out = np.empty((len(samples), len(METRICS)))
-        for fut in as_completed(futures):
-            if cancel is not None and cancel.is_set():
-                client.cancel(futures)
-                raise StudyCancelled()
-            k = index[fut.key]
-            res = fut.result()
-            out[k * chunk_size:k * chunk_size + len(res)] = res
-            if on_chunk:
-                on_chunk(k * chunk_size, res)
-        return out
+        yield client
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def run_on_client(client: Any, base: dict[str, Any], samples: list[dict[str, float]], chunk_size: int = 64,
+                  on_chunk: Callable[[int, np.ndarray], None] | None = None,
+                  cancel: threading.Event | None = None) -> np.ndarray:
+    """Evaluate the chunks on an open Dask client (see `dask_client`)."""
+    from distributed import as_completed  # optional dependency (the `dask` extra)
+
+    chunks = chunked(samples, chunk_size)
+    futures = [client.submit(evaluate_chunk, base, ch, pure=True) for ch in chunks]
+    index = {f.key: k for k, f in enumerate(futures)}
+    out = np.empty((len(samples), len(METRICS)))
+    for fut in as_completed(futures):
+        if cancel is not None and cancel.is_set():
+            client.cancel(futures)
+            raise StudyCancelled()
+        k = index[fut.key]
+        res = fut.result()
+        out[k * chunk_size:k * chunk_size + len(res)] = res
+        if on_chunk:
+            on_chunk(k * chunk_size, res)
+    return out
+
+
+def run_dask(base: dict[str, Any], samples: list[dict[str, float]], address: str, chunk_size: int = 64,
+             on_chunk: Callable[[int, np.ndarray], None] | None = None,
+             cancel: threading.Event | None = None) -> np.ndarray:
+    """Evaluate on a Dask distributed cluster at `address` ("local": a 2-worker LocalCluster)."""
+    with dask_client(address) as client:
+        return run_on_client(client, base, samples, chunk_size, on_chunk, cancel)
 
 
 def percentiles(values: np.ndarray, qs: tuple[float, ...] = (1, 5, 50, 95, 99)) -> dict[str, float | None]:
@@ -219,19 +200,3 @@ def percentiles(values: np.ndarray, qs: tuple[float, ...] = (1, 5, 50, 95, 99)) 
     if v.size == 0:
         return {f"p{q:g}": None for q in qs}
     return {f"p{q:g}": float(np.percentile(v, q)) for q in qs}
-
-
-def validate_fields(fields: list[str]) -> None:
-    for f in fields:
-        if f not in NUMERIC_FIELDS:
-            raise ValueError(f"{f!r} is not a numeric scenario field")
-
-
-def sample_count_limit(n: int, limit: int) -> None:
-    if n > limit:
-        raise ValueError(f"{n} samples exceed the limit of {limit}")
-
-
-def iter_metric_rows(results: np.ndarray) -> Iterator[dict[str, float | None]]:
-    for row in results:
-        yield {m: (float(v) if math.isfinite(v) else None) for m, v in zip(METRICS, row)}

@@ -11,6 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+from .checks import DesignChecks
+
 Band = tuple[float | None, float | None]
 Status = Literal["pass", "warn", "fail"]
 
@@ -68,3 +70,28 @@ def status_of(value: float, pass_band: Band, warn_band: Band) -> Status:
     if inside(value, pass_band):
         return "pass"
     return "warn" if inside(value, warn_band) else "fail"
+
+
+@dataclass(frozen=True)
+class KeyValue:
+    """A key figure's value (SI) at an operating point, and what it refers to."""
+
+    value: float
+    extras: dict
+
+
+def key_figure_values(checks: DesignChecks) -> dict[str, KeyValue]:
+    """The key figures of the design checks (with impact, one steady period), by name, in SI."""
+    ind = checks.indicators
+    nearest = min(checks.resonance_margins, key=lambda r: abs(r.relative_distance))
+    side = max(ind.transmitted, key=lambda t: t.vertical_amplitude)
+    return {
+        "machine_index": KeyValue(ind.machine_index, {}),
+        "main_stroke": KeyValue(ind.main_stroke_pp, {}),
+        "floating_stroke": KeyValue(ind.stroke_x2_pp, {}),
+        "floating_accel": KeyValue(ind.floating_accel_peak, {}),
+        "foundation_force": KeyValue(ind.foundation_force_ratio, {"force_N": ind.foundation_force, "side": side.side}),
+        "resonance_margin": KeyValue(abs(nearest.relative_distance),
+                                     {"mode": nearest.mode + 1, "dominant_dof": nearest.dominant_dof,
+                                      "harmonic": nearest.harmonic, "signed": nearest.relative_distance}),
+    }
