@@ -374,3 +374,55 @@ def test_share_link_restores_the_checks_inputs_and_tab(browser, live_server):
         assert fresh.errors == []
     finally:
         fresh.close()
+
+
+def kpi_row(pg: Page) -> dict[str, tuple[str, float]]:
+    cells = pg.page.eval_on_selector_all("#kpi-row .kpi", "els => els.map(e => [e.dataset.kpi, e.dataset.status, Number(e.dataset.value)])")
+    return {k: (status, value) for k, status, value in cells}
+
+
+def shown_kpi(k: dict, name: str) -> float:
+    """a key figure as the row shows it: ratios in %, the rest in the API's unit (mm, g, -), 4 significant digits"""
+    factor = 100 if k["unit"] == "-" and name != "machine_index" else 1
+    return float(f"{k['value'] * factor:.4g}")
+
+
+def test_kpi_row_equals_the_solve_and_follows_its_bands(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        kpis = api(live_server, "/api/solve", {})["design_checks"]["kpis"]
+        row = kpi_row(pg)
+        names = [k["name"] for k in api(live_server, "/api/schema")["kpis"]]
+        assert list(row) == names
+        for name in names:
+            assert row[name] == (kpis[name]["status"], shown_kpi(kpis[name], name)), name
+        assert row["resonance_margin"][0] == "fail" and row["machine_index"][0] == "pass"
+        assert pg.page.locator("#kpi-row").bounding_box()["y"] < 300  # on the first screen
+        # a wider band for the foundation force: the server's status follows it, the band is part of the state
+        box = "#kpi-row .kpi[data-kpi=foundation_force]"
+        pg.page.click(f"{box} summary")
+        seq = pg.render_seq()
+        for end, value in ((1, "100"),):
+            field = pg.page.locator(f"{box} input[data-band=pass][data-end='{end}']")
+            field.fill(value)
+            field.dispatch_event("change")
+        pg.wait_render(seq)
+        pg.wait_current()
+        assert kpi_row(pg)["foundation_force"][0] == "pass"
+        bands = pg.page.evaluate("() => window.flipflow.S.state.view.kpi_bands")
+        assert bands["foundation_force"]["pass"] == [None, 1]
+        want = api(live_server, "/api/solve", {"kpi_bands": bands})["design_checks"]["kpis"]["foundation_force"]
+        assert want["status"] == "pass"
+        pg.page.wait_for_function("() => location.hash.includes('kpi_bands')")
+        # the paper-printed preset: y2 at the operating speed fails the resonance margin
+        seq = pg.render_seq()
+        pg.page.select_option("#preset-select", "paper-printed")
+        pg.wait_render(seq)
+        pg.wait_current()
+        printed = api(live_server, "/api/solve", {"preset": "paper-printed", "kpi_bands": bands})["design_checks"]["kpis"]
+        row = kpi_row(pg)
+        assert row["resonance_margin"] == ("fail", shown_kpi(printed["resonance_margin"], "resonance_margin"))
+        assert printed["resonance_margin"]["dominant_dof"] == "y2"
+        assert pg.errors == []
+    finally:
+        pg.close()

@@ -23,7 +23,10 @@ let frameReq = null;
 let solvedDirty = false;
 
 /** the POST /api/solve body of the page (the 3D view's token when the server updates the scene from it) */
-export const solveBody = (name = S.state.preset, params = S.state.params) => ({ ...scenarioBody(name, params), checks: checksBody() });
+export function solveBody(name = S.state.preset, params = S.state.params) {
+  const bands = S.state.view.kpi_bands;
+  return { ...scenarioBody(name, params), checks: checksBody(), ...(Object.keys(bands).length ? { kpi_bands: bands } : {}) };
+}
 const pageSolveBody = () => (viewerToken() ? { ...solveBody(), viewer_token: viewerToken() } : solveBody());
 
 export function setPanel(p) { panel = p; }

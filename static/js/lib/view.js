@@ -3,7 +3,7 @@
 // and the compact encoding of the page state in the URL hash.
 
 import { DEFAULT_UNITS } from './units.js';
-import { field, isOption, metricNames, numericFields, preset, rangeError, reqDefault, reqField } from './schema.js';
+import { field, isOption, kpis, metricNames, numericFields, preset, rangeError, reqDefault, reqField } from './schema.js';
 
 export const TABS = ['steady', 'transient', 'sweep', 'study', 'checks', 'window', 'runup', 'springs', 'space', 'viewer'];
 export const clone = (o) => JSON.parse(JSON.stringify(o));
@@ -100,6 +100,9 @@ function sane(out, def) {
   const metrics = metricNames();
   if (!metrics.includes(sp.metric)) sp.metric = def.space.metric;
   if (!sp.hist.every((m) => m === '' || metrics.includes(m))) sp.hist = clone(def.space.hist);
+  const bandOk = (b) => Array.isArray(b) && b.length === 2 && b.every((x) => x === null || (typeof x === 'number' && Number.isFinite(x)));
+  out.kpi_bands = Object.fromEntries(Object.entries(out.kpi_bands).filter(([k, v]) => kpis().some((x) => x.name === k) && isObj(v) && bandOk(v.pass) && bandOk(v.warn))
+    .map(([k, v]) => [k, { pass: v.pass, warn: v.warn }]));
   const a = out.caseA;
   if (!(isObj(a) && typeof a.preset === 'string' && preset(a.preset) && isObj(a.params))) out.caseA = null;
   return out;

@@ -13,6 +13,10 @@ function build(id, sources, units, options = {}) {
   const fig = buildFigure(specById(schema().figures, id), sources, u, { title: false, ...rest });
   delete fig.layout.height;
   fig.layout.hovermode = 'x unified';
+  const spec = specById(schema().figures, id);
+  if (spec.grid.columns === 1) { // one column: the shared time axis named once, under the last panel
+    spec.panels.forEach((_, i) => { if (i < spec.panels.length - 1) fig.layout[`xaxis${ax(i + 1)}`].title = { text: '' }; });
+  }
   return fig;
 }
 

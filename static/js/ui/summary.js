@@ -1,9 +1,11 @@
-// The summary above the tabs: warnings, key figures, the headline table, natural frequencies and the
+// The summary above the tabs: the verdict row, warnings, key figures, the headline table, natural frequencies and the
 // case A / B comparison, redrawn with every solve.
 
 import { $, esc } from '../lib/dom.js';
 import { S, units } from '../lib/store.js';
+import { app } from '../lib/app.js';
 import { mergeWarnings } from './checks.js';
+import { renderKpis } from './kpis.js';
 import { renderDiff, renderHeadline, renderKeyFigures, renderModes, renderWarnings } from './tables.js';
 
 export function renderCompare() {
@@ -24,6 +26,7 @@ export function renderSummary() {
   const res = S.res;
   if (!res) return;
   const u = units();
+  renderKpis(() => { app.syncURL(); app.requestSolve(false); });
   renderWarnings($('#warnings'), mergeWarnings(res.warnings, res.design_checks && res.design_checks.warnings));
   renderKeyFigures($('#key-figures'), res, u);
   renderHeadline($('#headline'), res, u, S.caseA);

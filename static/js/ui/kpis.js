@@ -1,0 +1,71 @@
+// The verdict row above the tabs: each key figure of /api/solve's design_checks.kpis with its value, unit,
+// allowed band and pass / warn / fail (the server's status for the bands sent), bands editable in place.
+
+import { $, el } from '../lib/dom.js';
+import { kpis } from '../lib/schema.js';
+import { S, units, view } from '../lib/store.js';
+import { fmtNum, toPercent } from '../lib/units.js';
+
+/** how a key figure is shown: ratios in %, lengths in the length toggle's unit; factor from the API unit */
+function shownUnit(k, u) {
+  if (k.unit === '-' && k.name !== 'machine_index') return { unit: '%', factor: toPercent(1) };
+  if (k.unit === 'mm') return { unit: u.lenLabel, factor: u.lenFactor };
+  return { unit: k.unit === '-' ? '' : k.unit, factor: 1 };
+}
+
+const bandText = (b, f) => (b[0] === null ? `≤ ${fmtNum(b[1] * f, 4)}` : b[1] === null ? `≥ ${fmtNum(b[0] * f, 4)}` : `${fmtNum(b[0] * f, 4)} – ${fmtNum(b[1] * f, 4)}`);
+
+/** the figure's own note: the side and force, or the mode and harmonic */
+function why(name, v, u) {
+  if (name === 'foundation_force') return `${fmtNum(v.force_kN, 4)} kN on the ${v.side} side, of P/2`;
+  if (name === 'resonance_margin') return `mode ${v.mode} (${v.dominant_dof}) vs ${v.harmonic}× n: ${v.signed >= 0 ? 'above' : 'below'}`;
+  if (name === 'main_stroke') return 'p-p along the excitation line';
+  if (name === 'floating_stroke') return 'p-p of x₂ (relative)';
+  if (name === 'floating_accel') return 'peak, relative to the main frame';
+  return `0-pk A along the excitation line = ${u.fmtDisp('x1', u.disp('x1', S.res.design_checks.machine_index.amplitude_mm))} ${u.lenLabel}`;
+}
+
+function editor(k, v, f) {
+  const input = (which, i) => {
+    const b = v[which][i];
+    return el('input', { type: 'number', step: 'any', value: b === null ? '' : String(Number((b * f).toPrecision(6))), 'data-band': which, 'data-end': String(i),
+      'aria-label': `${k.label} ${which} ${i ? 'upper' : 'lower'} bound`, placeholder: 'open' });
+  };
+  return el('details', {}, el('summary', { text: `pass ${bandText(v.pass, f)} · warn ${bandText(v.warn, f)}` }),
+    el('div', {}, 'pass ', input('pass', 0), ' – ', input('pass', 1)), el('div', {}, 'warn ', input('warn', 0), ' – ', input('warn', 1)));
+}
+
+/** the bands edited in a KPI's box into the view (API units); the next solve uses them */
+function readBands(box, name, f) {
+  const band = { pass: [null, null], warn: [null, null] };
+  for (const input of box.querySelectorAll('input[data-band]')) {
+    const t = input.value.trim();
+    band[input.dataset.band][Number(input.dataset.end)] = t === '' || !Number.isFinite(Number(t)) ? null : Number(t) / f;
+  }
+  view().kpi_bands = { ...view().kpi_bands, [name]: band };
+}
+
+export function renderKpis(onBands) {
+  const row = $('#kpi-row');
+  const got = S.res && S.res.design_checks && S.res.design_checks.kpis;
+  row.hidden = !got;
+  if (!got) return;
+  const u = units();
+  const open = new Set([...row.querySelectorAll('.kpi details[open]')].map((d) => d.closest('.kpi').dataset.kpi));
+  row.textContent = '';
+  for (const k of kpis()) {
+    const v = got[k.name];
+    if (!v) continue;
+    const { unit, factor } = shownUnit(k, u);
+    const shown = Number((v.value * factor).toPrecision(4));
+    const box = el('div', { class: 'kpi', role: 'listitem', 'data-kpi': k.name, 'data-status': v.status, 'data-value': String(shown), title: `${k.help} Band: ${k.source}.` },
+      el('span', { class: 'k-mark', text: v.status }), el('span', { class: 'k-label', text: k.label }),
+      el('span', { class: 'k-value', text: fmtNum(shown, 4) }), el('span', { class: 'k-unit', text: unit }),
+      el('span', { class: 'k-why', text: why(k.name, v, u) }), editor(k, v, factor));
+    const details = box.querySelector('details');
+    if (open.has(k.name)) details.open = true;
+    details.addEventListener('change', () => { readBands(box, k.name, factor); onBands(); });
+    row.append(box);
+  }
+}
+
