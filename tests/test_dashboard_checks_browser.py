@@ -426,3 +426,33 @@ def test_kpi_row_equals_the_solve_and_follows_its_bands(browser, live_server):
         assert pg.errors == []
     finally:
         pg.close()
+
+
+def test_campbell_crossings_sit_at_60_fn_over_k(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        open_tab(pg, "campbell")
+        pg.page.wait_for_function("() => (document.getElementById('plot-campbell').data || []).some(t => t.uid === 'campbell-crossings')",
+                                  timeout=RENDER_TIMEOUT_MS)
+        sol = api(live_server, "/api/solve", {})
+        n = sol["params"]["speed_rpm"]
+        want = sorted((i + 1, k, 60 * f / k) for i, f in enumerate(sol["natural_frequencies_hz"]) for k in (1, 2, 3) if 60 * f / k <= 2 * n)
+        rows = pg.page.eval_on_selector_all("#campbell-table tbody tr", """rows => rows.map(r => [Number(r.dataset.mode), Number(r.dataset.k),
+            Number(r.querySelector('td[data-q=rpm]').dataset.raw), Number(r.querySelector('td[data-q=distance]').dataset.raw)])""")
+        got = sorted((m, k, rpm) for m, k, rpm, _ in rows)
+        assert [(m, k) for m, k, _ in got] == [(m, k) for m, k, _ in want]
+        assert all(close(a[2], b[2], rel=1e-12) for a, b in zip(got, want))
+        for m, k, rpm, d in rows:
+            assert close(d, (rpm - n) / n)
+        # the plotted crossings, in Hz of the shaft by default and in rpm with the toggle
+        pts = pg.trace("plot-campbell", "campbell-crossings")
+        assert sorted(pts["x"]) == pytest.approx(sorted(rpm / 60 for _, _, rpm in want), rel=1e-12)
+        pg.page.click("#unit-freq button[data-v=rpm]")
+        pg.page.wait_for_function("() => document.getElementById('plot-campbell').layout.xaxis.title.text.includes('rpm')")
+        pts = pg.trace("plot-campbell", "campbell-crossings")
+        assert sorted(pts["x"]) == pytest.approx(sorted(rpm for _, _, rpm in want), rel=1e-12)
+        # the closest crossing is the phi mode at 1x, inside the margin
+        assert rows[0][:2] == [4, 1] and pg.page.locator("#campbell-table tbody tr").first.get_attribute("class") == "flagged"
+        assert pg.errors == []
+    finally:
+        pg.close()

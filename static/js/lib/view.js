@@ -5,7 +5,7 @@
 import { DEFAULT_UNITS } from './units.js';
 import { field, isOption, kpis, metricNames, numericFields, preset, rangeError, reqDefault, reqField } from './schema.js';
 
-export const TABS = ['steady', 'transient', 'sweep', 'study', 'checks', 'window', 'runup', 'springs', 'space', 'viewer'];
+export const TABS = ['steady', 'transient', 'sweep', 'campbell', 'study', 'checks', 'window', 'runup', 'springs', 'space', 'viewer'];
 export const clone = (o) => JSON.parse(JSON.stringify(o));
 const isObj = (v) => !!v && typeof v === 'object' && !Array.isArray(v);
 
