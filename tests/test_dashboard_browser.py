@@ -151,7 +151,11 @@ def test_slider_moves_plot_to_the_api_values(browser, live_server):
         shown = pg.page.input_value(".field[data-field=speed_rpm] input.num")
         assert float(shown) == params["speed_rpm"]
         assert pg.page.inner_text(".field[data-field=speed_rpm] .badge") == "user"
-        sol = api(live_server, "/api/solve", {"preset": preset, "params": {"speed_rpm": params["speed_rpm"]}})
+        # the slider's release moved the same machine: T and t1 as the amplitude-frequency curve scales them
+        moved = api(live_server, "/api/same-machine", {"preset": preset, "speed_rpm": params["speed_rpm"]})["params"]
+        assert params == moved and params["panel_accel_g"] != api(live_server, "/api/solve", {})["params"]["panel_accel_g"]
+        changed = {k: v for k, v in params.items() if v != api(live_server, "/api/solve", {"preset": preset})["params"][k]}
+        sol = api(live_server, "/api/solve", {"preset": preset, "params": changed})
         after = pg.trace("plot-period", WITH_X1)
         assert after["y"] != before["y"]
         assert len(after["y"]) == len(sol["period"]["t_s"])
@@ -161,6 +165,12 @@ def test_slider_moves_plot_to_the_api_values(browser, live_server):
         assert all(close(a, b / 1000) for a, b in zip(force["y"], sol["period"]["Fx_N"]))
         raw, _ = pg.headline()[("current", "with_impact", "y1", "amplitude")]
         assert close(raw, sol["with_impact"]["y1"]["amplitude_mm"])
+        # "n only": T and t1 keep their values
+        pg.page.select_option("#speed-mode", "fixed")
+        pg.set_number("speed_rpm", "700")
+        pg.wait_current()
+        fixed = pg.params()[1]
+        assert fixed["speed_rpm"] == 700 and all(fixed[k] == params[k] for k in ("panel_accel_g", "panel_work_time_s"))
         assert pg.errors == []
     finally:
         pg.close()

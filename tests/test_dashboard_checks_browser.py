@@ -197,17 +197,24 @@ def test_operating_window_and_use_this_speed(browser, live_server):
         assert all(close(float(r[0]), f * 60) for r, f in zip(body, win["f_hz"], strict=True))
         col = head.index("main frame A · A 0-pk [mm]")
         assert all(close(float(r[col]), v) for r, v in zip(body, win["main_amplitude_mm"], strict=True))
-        # "use this speed" sets n and the headline follows
+        # "use this speed" moves the same machine there: the headline is what the window showed at that speed
         seq = pg.render_seq()
         pg.page.click("#window-use")
         pg.wait_render(seq)
         pg.wait_current()
         _, params = pg.params()
-        assert params["speed_rpm"] == win["recommended_rpm"]
+        moved = api(live_server, "/api/same-machine", {"speed_rpm": win["recommended_rpm"]})["params"]
+        assert params == moved and params["speed_rpm"] == win["recommended_rpm"]
         assert pg.page.input_value(".field[data-field=speed_rpm] input.num") == "1080"
         assert pg.page.inner_text(".field[data-field=speed_rpm] .badge") == "user"
         assert float(pg.page.get_attribute(".kf[data-key=speed_rpm]", "data-raw")) == win["recommended_rpm"]
-        sol = api(live_server, "/api/solve", {"params": {"speed_rpm": win["recommended_rpm"]}})
+        i = min(range(len(win["f_hz"])), key=lambda j: abs(win["f_hz"][j] * 60 - win["recommended_rpm"]))
+        dc = pg.page.evaluate("() => window.flipflow.S.res.design_checks")
+        res = pg.page.evaluate("() => window.flipflow.S.res.with_impact")
+        assert close(dc["machine_index"]["amplitude_mm"], win["main_amplitude_mm"][i], rel=1e-6)
+        assert close(max(res["x2"]["amplitude_mm"], res["y2"]["amplitude_mm"]), win["relative_amplitude_mm"][i], rel=1e-6)
+        changed = {k: v for k, v in params.items() if v != api(live_server, "/api/solve", {})["params"][k]}
+        sol = api(live_server, "/api/solve", {"params": changed})
         cells = pg.headline()
         for dof in DOFS:
             assert close(cells[("current", "with_impact", dof, "amplitude")][0], sol["with_impact"][dof][key_of(dof, "amplitude")])

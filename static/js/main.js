@@ -23,6 +23,7 @@ import { drawShown, invalidate, invalidateAll, requestSolve, runSolve, setPanel 
 import { initialState, syncURL, wireShare } from './share.js';
 import { TAB, tabs } from './tabs/index.js';
 import { loadCaseA, wireCompare } from './compare.js';
+import { dragSpeed, moveSpeed, wireSpeed, writeSpeedMode } from './speed.js';
 
 const SETTLE_MS = 350; // heavy requests run this long after the last change
 let panel;
@@ -64,6 +65,13 @@ function setParams(values, { live = false } = {}) {
   afterParams(live);
 }
 
+/** a field changed in the panel; a new speed moves the machine (speed.js) */
+function onPanel(name, value, opts) {
+  if (name !== 'speed_rpm' || opts.reset) setParams({ [name]: value }, opts);
+  else if (opts.live) dragSpeed(value);
+  else moveSpeed(value);
+}
+
 function showPreset(name) {
   S.state.preset = name;
   $('#preset-select').value = name;
@@ -87,6 +95,7 @@ function applyUnits() {
   for (const seg of $$('.seg[data-unit]')) for (const b of seg.querySelectorAll('button')) b.classList.toggle('on', b.dataset.v === u[seg.dataset.unit]);
   for (const e of $$('.freq-unit')) e.textContent = u.freq === 'rpm' ? 'rpm' : 'Hz';
   for (const t of tabs()) if (t.writeInputs) t.writeInputs();
+  writeSpeedMode();
 }
 
 function showTab(tab, { fromUser = false } = {}) {
@@ -121,6 +130,7 @@ function wire() {
   window.addEventListener('resize', () => requestAnimationFrame(() => { for (const gd of $$('.tab-panel:not([hidden]) .plot')) if (gd.data) Plotly.Plots.resize(gd); }));
   wireShare();
   wireCompare();
+  wireSpeed();
   for (const t of tabs()) t.init();
 }
 
@@ -133,13 +143,13 @@ async function boot() {
     return;
   }
   const sc = schema();
-  Object.assign(app, { setParams, setScenario, requestSolve, scheduleHeavy, syncURL, invalidate });
+  Object.assign(app, { setParams, setScenario, requestSolve, scheduleHeavy, syncURL, invalidate, moveSpeed });
   const paper = $('.quick[data-values]'); // the paper's first study
   S.defaults = defaultView(preset(sc.default_preset).params, { field: paper.dataset.study, values: paper.dataset.values.split(',').map(Number) });
   S.state.view = clone(S.defaults);
   window.flipflow = { S, ready: false };
   for (const name of presetNames()) $('#preset-select').append(option(name, name, preset(name).description));
-  panel = new ParamPanel($('#param-groups'), (name, value, opts) => setParams({ [name]: value }, opts), (collapsed) => { view().collapsed = collapsed; syncURL(); });
+  panel = new ParamPanel($('#param-groups'), onPanel, (collapsed) => { view().collapsed = collapsed; syncURL(); });
   setPanel(panel);
   wire();
 

@@ -48,6 +48,7 @@ export function defaultView(presetParams, study) {
       hist: [['amplitude_with', 'y2'], ['amplitude_with', 'x2'], ['amplitude_with', 'y1'], ['change', 'y2']].map(([p, d]) => metricOf(p, d)),
       id: null },
     kpi_bands: {},
+    speed_mode: 'same_machine',
     collapsed: [],
     caseA: null,
   };
@@ -92,6 +93,7 @@ function sane(out, def) {
     if (!values.includes(out[a][b])) out[a][b] = def[a][b];
   }
   if (!TABS.includes(out.tab)) out.tab = def.tab;
+  if (!['same_machine', 'fixed'].includes(out.speed_mode)) out.speed_mode = def.speed_mode;
   const nums = numericFields();
   const sp = out.space;
   if (!nums.includes(out.study.field)) out.study.field = def.study.field;

@@ -95,7 +95,7 @@ function read() {
 
 function useSpeed() {
   const cur = currentWindow();
-  if (cur && cur.recommended_rpm) app.setParams({ speed_rpm: cur.recommended_rpm }, { live: false });
+  if (cur && cur.recommended_rpm) app.moveSpeed(cur.recommended_rpm); // the window scanned the same machine at each speed
 }
 
 export default {
