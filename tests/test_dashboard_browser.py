@@ -36,6 +36,17 @@ def close(a: float, b: float, rel: float = 1e-9, abs_: float = 1e-12) -> bool:
     return math.isclose(a, b, rel_tol=rel, abs_tol=abs_)
 
 
+EXPORT_REL = 5e-6  # exports write 6 significant digits
+
+
+def read_csv(path: str) -> tuple[list[str], list[str], list[list[str]]]:
+    """an exported CSV: its '#' context lines, the column heads and the rows"""
+    lines = open(path, encoding="utf-8").read().splitlines()
+    notes = [line[2:] for line in lines if line.startswith("# ")]
+    rows = list(csv.reader(io.StringIO("\n".join(line for line in lines if not line.startswith("#")))))
+    return notes, rows[0], rows[1:]
+
+
 def busy(message: str) -> bool:
     """The browser logs a 503 (server saturated, Retry-After) as a resource error; the page retries it."""
     return "status of 503" in message
@@ -284,17 +295,17 @@ def test_export_csv_holds_the_plotted_numbers(browser, live_server):
     try:
         with pg.page.expect_download() as info:
             pg.page.click("button[data-csv=plot-period]")
-        text = open(info.value.path(), encoding="utf-8").read()
-        rows = list(csv.reader(io.StringIO(text)))
-        head, body = rows[0], rows[1:]
+        notes, head, body = read_csv(info.value.path())
+        assert notes[0] == "preset: paper-calibrated" and notes[1] == "changed inputs: none" and notes[2].startswith("link: http")
         sol = api(live_server, "/api/solve", {})
         assert head[0] == "t [ms]"
         t = [float(r[0]) for r in body]
-        assert all(close(a, b * 1000) for a, b in zip(t, sol["period"]["t_s"], strict=True))
+        assert all(close(a, b * 1000, rel=EXPORT_REL) for a, b in zip(t, sol["period"]["t_s"], strict=True))
         col = head.index(csv_head(pg, "plot-period", WITH_X1))
-        assert all(close(float(r[col]), v) for r, v in zip(body, sol["period"]["with_impact"]["x1_mm"], strict=True))
+        assert all(close(float(r[col]), v, rel=EXPORT_REL) for r, v in zip(body, sol["period"]["with_impact"]["x1_mm"], strict=True))
         col = head.index(csv_head(pg, "plot-period", WITHOUT_PHI))
-        assert all(close(float(r[col]), v) for r, v in zip(body, sol["period"]["without_impact"]["phi_rad"], strict=True))
+        assert all(close(float(r[col]), v, rel=EXPORT_REL) for r, v in zip(body, sol["period"]["without_impact"]["phi_rad"], strict=True))
+        assert all(len(v.replace("-", "").replace(".", "").split("e")[0].lstrip("0")) <= 6 for r in body for v in r if v)
         with pg.page.expect_download() as info:
             pg.page.click("#export-json")
         doc = json.loads(open(info.value.path(), encoding="utf-8").read())
@@ -392,6 +403,30 @@ def test_one_speed_change_solves_the_operating_point_once(browser, live_server):
     pg = Page(browser, live_server)
     try:
         assert settled_speed_change(pg, live_server, 777) == 1
+        assert pg.errors == []
+    finally:
+        pg.close()
+
+
+def test_headline_csv_follows_the_unit_toggles(browser, live_server):
+    pg = Page(browser, live_server, accept_downloads=True)
+    try:
+        pg.page.click("#unit-len button[data-v=um]")
+        pg.page.click("#unit-amp button[data-v=pp]")
+        with pg.page.expect_download() as info:
+            pg.page.click("#headline-csv")
+        notes, head, body = read_csv(info.value.path())
+        assert "lengths in µm, amplitudes peak-to-peak (p-p)" in notes[3]
+        assert "#preset=paper-calibrated" in notes[2] and "v.units.len=um" in notes[2]
+        assert head[2] == "amplitude p-p"
+        sol = api(live_server, "/api/solve", {})
+        row = next(r for r in body if r[0] == "x1" and r[1] == "with_impact")
+        assert row[6] == "µm" and close(float(row[2]), 2 * 1000 * sol["with_impact"]["x1"]["amplitude_mm"], rel=EXPORT_REL)
+        phi = next(r for r in body if r[0] == "phi" and r[1] == "with_impact")
+        assert phi[6] == "rad" and close(float(phi[2]), 2 * sol["with_impact"]["phi"]["amplitude_rad"], rel=EXPORT_REL)
+        with pg.page.expect_download() as info:
+            pg.page.click("button[data-png=plot-period]")
+        assert open(info.value.path(), "rb").read(8) == b"\x89PNG\r\n\x1a\n"
         assert pg.errors == []
     finally:
         pg.close()

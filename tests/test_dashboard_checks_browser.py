@@ -7,13 +7,11 @@ the API returns for the same inputs (raw API values sit in data-raw attributes a
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 
 import pytest
 
-from .test_dashboard_browser import DOFS, RENDER_TIMEOUT_MS, Page, api, close, key_of
+from .test_dashboard_browser import DOFS, EXPORT_REL, RENDER_TIMEOUT_MS, Page, api, close, key_of, read_csv
 
 sync_api = pytest.importorskip("playwright.sync_api")
 
@@ -191,12 +189,11 @@ def test_operating_window_and_use_this_speed(browser, live_server):
         assert pg.page.input_value("#win-fmin") == "300"
         with pg.page.expect_download() as info:
             pg.page.click("button[data-csv=plot-window]")
-        rows = list(csv.reader(io.StringIO(open(info.value.path(), encoding="utf-8").read())))
-        head, body = rows[0], rows[1:]
+        _, head, body = read_csv(info.value.path())
         assert head[0] == "n [rpm]"
-        assert all(close(float(r[0]), f * 60) for r, f in zip(body, win["f_hz"], strict=True))
+        assert all(close(float(r[0]), f * 60, rel=EXPORT_REL) for r, f in zip(body, win["f_hz"], strict=True))
         col = head.index("main frame A · A 0-pk [mm]")
-        assert all(close(float(r[col]), v) for r, v in zip(body, win["main_amplitude_mm"], strict=True))
+        assert all(close(float(r[col]), v, rel=EXPORT_REL) for r, v in zip(body, win["main_amplitude_mm"], strict=True))
         # "use this speed" moves the same machine there: the headline is what the window showed at that speed
         seq = pg.render_seq()
         pg.page.click("#window-use")

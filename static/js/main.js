@@ -126,7 +126,12 @@ function wire() {
   for (const b of $$('.tabs button')) b.addEventListener('click', () => showTab(b.dataset.tab, { fromUser: true }));
   $('#param-filter').addEventListener('input', (e) => panel.filter(e.target.value));
   for (const b of $$('[data-csv]')) b.addEventListener('click', () => { const gd = $(`#${b.dataset.csv}`); if (gd.data) downloadCSV(gd, `flipflow-${b.dataset.csv.replace('plot-', '')}`); });
-  for (const b of $$('[data-png]')) b.addEventListener('click', () => { const gd = $(`#${b.dataset.png}`); if (gd.data) downloadPNG(gd, `flipflow-${b.dataset.png.replace('plot-', '')}`); });
+  for (const b of $$('[data-png]')) {
+    b.addEventListener('click', () => {
+      const gd = $(`#${b.dataset.png}`);
+      if (gd.data) downloadPNG(gd, `flipflow-${b.dataset.png.replace('plot-', '')}`, b.closest('.card').querySelector('.card-title').textContent);
+    });
+  }
   window.addEventListener('resize', () => requestAnimationFrame(() => { for (const gd of $$('.tab-panel:not([hidden]) .plot')) if (gd.data) Plotly.Plots.resize(gd); }));
   wireShare();
   wireCompare();

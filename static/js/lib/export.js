@@ -1,9 +1,15 @@
-// Exports: CSV of the series a plot shows, JSON of scenario + results, PNG of a plot; every file saved through download().
+// Exports: CSV of the series a plot shows, JSON of scenario + results, PNG of a plot with a title and
+// caption. Every CSV starts with '#' lines naming the preset, the changed inputs, the page's link and
+// the units shown (length, 0-pk or p-p); values are written with 6 significant digits.
 
 /* global Plotly */
+import { S, units } from './store.js';
+import { presetParams } from './app.js';
+import { paramDiff } from './view.js';
+import { fmtExport, fmtNum } from './units.js';
 
 /** save text as a file (the object URL is released after the click) */
-export function download(name, text, type = 'text/csv') {
+function save(name, text, type) {
   const blob = new Blob([text], { type });
   const url = URL.createObjectURL(blob);
   const a = document.createElement('a');
@@ -13,6 +19,20 @@ export function download(name, text, type = 'text/csv') {
   a.click();
   a.remove();
   setTimeout(() => URL.revokeObjectURL(url), 5000);
+}
+
+const changedText = () => Object.entries(paramDiff(S.state.params, presetParams())).map(([k, v]) => `${k}=${typeof v === 'number' ? fmtNum(v, 6) : v}`).join('; ') || 'none';
+
+/** what every export says about itself: the preset, the changed inputs, the link, the units */
+export function context() {
+  const u = units();
+  return [`preset: ${S.state.preset}`, `changed inputs: ${changedText()}`, `link: ${location.href}`,
+    `units: lengths in ${u.lenLabel}, amplitudes ${u.ampLabel} (${u.ampShort}), frequencies in ${u.freqLabel}`];
+}
+
+/** a CSV file: the context lines, then the table */
+export function download(name, text) {
+  save(name, context().map((l) => `# ${l}`).join('\n') + '\n' + text, 'text/csv');
 }
 
 const q = (s) => (/[",\n]/.test(s) ? `"${s.replace(/"/g, '""')}"` : s);
@@ -33,14 +53,30 @@ export function plotCSV(gd) {
   }
   const n = Math.max(0, ...cols.map((c) => c.values.length));
   const lines = [cols.map((c) => q(c.head)).join(',')];
-  for (let i = 0; i < n; i++) lines.push(cols.map((c) => (i < c.values.length ? String(c.values[i]) : '')).join(','));
+  for (let i = 0; i < n; i++) lines.push(cols.map((c) => (i < c.values.length ? fmtExport(c.values[i]) : '')).join(','));
   return lines.join('\n') + '\n';
 }
 
-export function downloadCSV(gd, name) { download(`${name}.csv`, plotCSV(gd), 'text/csv'); }
+export function downloadCSV(gd, name) { download(`${name}.csv`, plotCSV(gd)); }
 
-export function downloadJSON(obj, name) { download(`${name}.json`, JSON.stringify(obj, null, 1), 'application/json'); }
+export function downloadJSON(obj, name) { save(`${name}.json`, JSON.stringify(obj, null, 1), 'application/json'); }
 
-export function downloadPNG(gd, name) {
-  return Plotly.downloadImage(gd, { format: 'png', filename: name, scale: 2, width: gd.clientWidth || 900, height: gd.clientHeight || 600 });
+/** a PNG of the plot with its card's title above and the context as caption below */
+export async function downloadPNG(gd, name, heading) {
+  const width = gd.clientWidth || 900, height = (gd.clientHeight || 600) + 110;
+  const div = document.createElement('div');
+  div.style.cssText = `position: fixed; left: -10000px; top: 0; width: ${width}px; height: ${height}px`;
+  document.body.append(div);
+  const margin = { ...(gd.layout.margin || {}) };
+  const layout = { ...gd.layout, width, height, title: { text: heading, x: 0.01, xanchor: 'left', font: { size: 13 } },
+    margin: { ...margin, t: (margin.t || 30) + 34, b: (margin.b || 40) + 76 },
+    annotations: [...(gd.layout.annotations || []), { text: context().join('<br>'), xref: 'paper', yref: 'paper', x: 0, y: 0, xanchor: 'left',
+      yanchor: 'top', yshift: -((margin.b || 40) + 6), showarrow: false, align: 'left', font: { size: 9, color: '#3b4452' } }] };
+  try {
+    await Plotly.newPlot(div, gd.data, layout, { staticPlot: true });
+    await Plotly.downloadImage(div, { format: 'png', filename: name, scale: 2, width, height });
+  } finally {
+    Plotly.purge(div);
+    div.remove();
+  }
 }
