@@ -460,3 +460,27 @@ def test_campbell_crossings_sit_at_60_fn_over_k(browser, live_server):
         assert pg.errors == []
     finally:
         pg.close()
+
+
+def test_spring_designer_flags_a_mismatch_and_previews_the_margin(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        open_tab(pg, "springs")
+        set_input(pg, "#sp-count", "12")
+        pg.page.wait_for_function("() => document.getElementById('springs-preview').dataset.margin !== undefined"
+                                  " && window.flipflow.S.springs && window.flipflow.S.springs.body.count === 12", timeout=RENDER_TIMEOUT_MS)
+        sp = api(live_server, "/api/springs", {**SPRINGS_DEFAULT, "count": 12})
+        _, params = pg.params()
+        off = [k for k in ("k2x_N_per_m", "k2y_N_per_m") if abs(sp[k] / params[k] - 1) > 0.2]
+        assert off == ["k2y_N_per_m"]  # 2.8e7 against the calibrated 3.05e8
+        box = "#springs-preview"
+        assert pg.page.get_attribute(box, "data-mismatch") == ",".join(off)
+        assert "k₂y" in pg.page.inner_text(box) and "−91 %" in pg.page.inner_text(box).replace("-", "−")
+        want = api(live_server, "/api/solve", {"params": {"k2x_N_per_m": sp["k2x_N_per_m"], "k2y_N_per_m": sp["k2y_N_per_m"]}})
+        m = want["design_checks"]["kpis"]["resonance_margin"]
+        assert close(float(pg.page.get_attribute(box, "data-margin")), m["value"])
+        assert pg.page.get_attribute(box, "data-status") == m["status"] == "fail"
+        assert pg.params()[1] == params  # nothing applied yet
+        assert pg.errors == []
+    finally:
+        pg.close()

@@ -7,7 +7,8 @@ import { preset } from './lib/schema.js';
 import { S } from './lib/store.js';
 import { app } from './lib/app.js';
 import { clone } from './lib/view.js';
-import { invalidateAll, showErrors, solveBody } from './live.js';
+import { invalidateAll, showErrors } from './live.js';
+import { solveBody } from './solvebody.js';
 import sweep, { sweepBody, sweepKey } from './tabs/sweep.js';
 import transient, { timeBody, timeKey } from './tabs/transient.js';
 

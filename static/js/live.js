@@ -5,11 +5,11 @@
 import { $, dispatch } from './lib/dom.js';
 import { Channel } from './lib/request.js';
 import { S } from './lib/store.js';
-import { activeTab, scenarioBody } from './lib/app.js';
+import { activeTab } from './lib/app.js';
 import { renderSummary } from './ui/summary.js';
 import { setDragging } from './plots/kit.js';
 import { TAB, tabs } from './tabs/index.js';
-import { checksBody } from './tabs/checks.js';
+import { solveBody } from './solvebody.js';
 import { viewerToken } from './tabs/viewer.js';
 
 const SOLVE_MIN_INTERVAL_MS = 30; // live throttle while a slider is dragged
@@ -22,11 +22,6 @@ let chain = Promise.resolve();
 let frameReq = null;
 let solvedDirty = false;
 
-/** the POST /api/solve body of the page (the 3D view's token when the server updates the scene from it) */
-export function solveBody(name = S.state.preset, params = S.state.params) {
-  const bands = S.state.view.kpi_bands;
-  return { ...scenarioBody(name, params), checks: checksBody(), ...(Object.keys(bands).length ? { kpi_bands: bands } : {}) };
-}
 const pageSolveBody = () => (viewerToken() ? { ...solveBody(), viewer_token: viewerToken() } : solveBody());
 
 export function setPanel(p) { panel = p; }
@@ -171,6 +166,3 @@ export async function runSolve() {
   }
   if (shown) await shown;
 }
-
-/** the last valid solve answers to the current inputs */
-export const solveIsCurrent = () => !live.inFlight && !S.invalid;

@@ -29,9 +29,6 @@ export function syncURL() {
   }, 120);
 }
 
-/** the page's link: the stored scenario's when it was shared, else the hash */
-export const pageLink = () => location.href;
-
 async function copyLink(link) {
   const msg = $('#share-msg');
   try {
@@ -72,7 +69,7 @@ function exportJSON() {
   const space = S.space && S.space.final ? { id: S.space.id, spec: S.space.spec, samples: S.space.samples, metrics: S.space.metrics,
     units: S.space.units, percentiles: S.space.percentiles } : null;
   const data = {
-    flipflow: 'dashboard export', exported_at: new Date().toISOString(), page: pageLink(),
+    flipflow: 'dashboard export', exported_at: new Date().toISOString(), page: location.href,
     scenario: { preset: S.state.preset, params: S.state.params, changed: paramDiff(S.state.params, presetParams()) },
     view: S.state.view,
     results: { solve: S.res, sweep: S.sweep, time: S.time, study: studyShown(), design_space: space,

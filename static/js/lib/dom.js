@@ -26,16 +26,6 @@ export const option = (value, text, title = '') => el('option', { value, text, t
 /** a page event (tests and the benchmark wait on them) */
 export const dispatch = (name, detail) => document.dispatchEvent(new CustomEvent(name, { detail }));
 
-/** fn at most once per animation frame */
-export function rafThrottle(fn) {
-  let queued = false;
-  return () => {
-    if (queued) return;
-    queued = true;
-    requestAnimationFrame(() => { queued = false; fn(); });
-  };
-}
-
 /** a determinate progress bar (frac null: idle) */
 export function progress(id, frac, text) {
   const p = $(id);

@@ -30,7 +30,6 @@ export const presetNames = () => Object.keys(SCHEMA.presets);
 
 /** a request field's metadata: {default, min, max, exclusive_min, exclusive_max, values, help} */
 export const reqField = (req, name) => ((SCHEMA.requests || {})[req] || {})[name] || null;
-export const hasReqField = (req, name) => !!reqField(req, name);
 export const reqDefault = (req, name) => reqField(req, name).default;
 export const limit = (name) => SCHEMA.limits.api[name];
 export const metricNames = () => SCHEMA.metrics.map((m) => m.name);

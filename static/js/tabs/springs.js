@@ -1,17 +1,21 @@
 // Rubber-spring designer tab (/api/springs): k2x, k2y of the floating frame's shear springs from their
 // geometry and rubber (eqs 1–9); "Apply" sets them in the scenario.
 
-import { $, $$, dispatch, errText, message } from '../lib/dom.js';
+import { $, $$, dispatch, el, errText, message } from '../lib/dom.js';
 import { readNumber, runnable, setValue } from '../lib/inputs.js';
 import { Channel } from '../lib/request.js';
 import { reqField } from '../lib/schema.js';
 import { S, view } from '../lib/store.js';
 import { app } from '../lib/app.js';
 import { download } from '../lib/export.js';
+import { fmtNum, fmtPct, toPercent } from '../lib/units.js';
 import { renderSprings, springsCSV } from '../ui/checks.js';
+import { solveBody } from '../solvebody.js';
 import { setUseSpringH } from './checks.js';
 
 const ch = new Channel('springs');
+const preview = new Channel('springs-preview');
+const MISMATCH = 0.2; // a designed stiffness this far from the scenario's is pointed out
 let askedKey = null;
 const INPUT = { a_mm: '#sp-a', b_mm: '#sp-b', h_mm: '#sp-h', count: '#sp-count', E_MPa: '#sp-E', G_MPa: '#sp-G', shore_hs: '#sp-hs' };
 
@@ -33,6 +37,28 @@ function updateApply() {
   $('#springs-msg').textContent = same ? 'the scenario uses these springs' : invalid ? 'fix the marked inputs first' : '';
 }
 
+/** the designed k2x, k2y against the scenario's, and what applying them would do to the nearest resonance margin */
+async function showPreview(sp) {
+  const box = $('#springs-preview');
+  const diffs = [['k2x_N_per_m', 'k₂x'], ['k2y_N_per_m', 'k₂y']].map(([k, label]) => ({ k, label, now: S.state.params[k], want: sp[k] }))
+    .map((d) => ({ ...d, rel: d.want / d.now - 1 }));
+  const off = diffs.filter((d) => Math.abs(d.rel) > MISMATCH);
+  box.hidden = false;
+  box.dataset.mismatch = off.map((d) => d.k).join(',');
+  box.textContent = off.length ? `${off.map((d) => `${d.label} = ${fmtNum(d.want, 4)} N/m is ${fmtPct(d.rel, 0)} from the scenario's ${fmtNum(d.now, 4)} N/m`).join('; ')}. `
+    : 'Within ±20 % of the scenario\'s k₂x and k₂y. ';
+  try {
+    const res = await preview.run('/api/solve', { body: solveBody(S.state.preset, { ...S.state.params, k2x_N_per_m: sp.k2x_N_per_m, k2y_N_per_m: sp.k2y_N_per_m }) });
+    if (res === undefined) return;
+    const m = res.design_checks.kpis.resonance_margin;
+    box.dataset.margin = String(m.value);
+    box.dataset.status = m.status;
+    box.append(el('b', { text: `Applying them: nearest resonance margin ${fmtNum(toPercent(m.value), 3)} % (mode ${m.mode}, ${m.dominant_dof}, ${m.harmonic}× n) — ${m.status}.` }));
+  } catch (err) {
+    box.append(`Applying them would be refused: ${errText(err)}`);
+  }
+}
+
 async function ensure(force = false) {
   const body = springsBody();
   const key = JSON.stringify(body);
@@ -46,6 +72,7 @@ async function ensure(force = false) {
     message('#springs-error', '');
     renderSprings($('#springs-out'), res, S.state.params);
     updateApply();
+    showPreview(res);
     dispatch('ff:springs', { key });
   } catch (err) {
     askedKey = null;
