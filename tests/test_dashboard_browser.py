@@ -257,21 +257,25 @@ def test_compare_shows_both_cases(browser, live_server):
         pg.page.wait_for_selector("#compare-panel:not([hidden])")
         pg.set_number("material_mass_kg", "7000")
         pg.wait_current()
-        pg.page.wait_for_function(
-            "() => [...document.querySelectorAll('#diff-params th')].some(e => e.textContent.includes('material_mass_kg'))")
+        pg.page.wait_for_function("() => [...document.querySelectorAll('#compare-bar code')].some(e => e.textContent === 'material_mass_kg')")
         a = api(live_server, "/api/solve", {})
         b = api(live_server, "/api/solve", {"params": {"material_mass_kg": 7000}})
         cells = pg.headline()
+        assert {w for w, *_ in cells} == {"current"}  # one headline (B); A sits in the comparison
+        diff = pg.page.eval_on_selector_all("#diff-table td[data-dof]", "els => els.map(e => [e.dataset.dof, e.dataset.q, e.dataset.which, Number(e.dataset.raw)])")
+        shown = {(d, q, w): v for d, q, w, v in diff}
         for dof in DOFS:
-            assert close(cells[("A", "with_impact", dof, "amplitude")][0], a["with_impact"][dof][key_of(dof, "amplitude")])
             assert close(cells[("current", "with_impact", dof, "amplitude")][0], b["with_impact"][dof][key_of(dof, "amplitude")])
+            for q, case in (("amplitude_with", "with_impact"), ("amplitude_without", "without_impact")):
+                assert close(shown[(dof, q, "A")], a[case][dof][key_of(dof, "amplitude")])
+                assert close(shown[(dof, q, "B")], b[case][dof][key_of(dof, "amplitude")])
+        fa = pg.page.eval_on_selector("#diff-table td[data-q=f4][data-which=A]", "e => Number(e.dataset.raw)")
+        assert close(fa, a["natural_frequencies_hz"][3])
         trace_a = pg.trace("plot-period", "A-" + WITH_X1)
         trace_b = pg.trace("plot-period", WITH_X1)
         assert all(close(v, w) for v, w in zip(trace_a["y"], a["period"]["with_impact"]["x1_mm"]))
         assert all(close(v, w) for v, w in zip(trace_b["y"], b["period"]["with_impact"]["x1_mm"]))
-        first = pg.page.eval_on_selector("#diff-table tbody tr", "r => [...r.querySelectorAll('td')].map(td => td.dataset.raw)")
-        assert close(float(first[1]), a["without_impact"]["x1"]["amplitude_mm"])
-        assert close(float(first[2]), b["without_impact"]["x1"]["amplitude_mm"])
+        assert pg.page.locator("#plot-period").bounding_box()["y"] < 950  # the plots stay in view
         # the sweep overlays both cases once the streams are in
         pg.page.click(".tabs button[data-tab=sweep]")
         n_sweep = api(live_server, "/api/schema")["requests"]["sweep"]["n_points"]["default"]

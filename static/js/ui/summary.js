@@ -11,6 +11,7 @@ import { renderDiff, renderHeadline, renderKeyFigures, renderModes, renderWarnin
 export function renderCompare() {
   const on = !!(S.caseA && S.caseA.solve && S.res);
   $('#compare-panel').hidden = !on;
+  $('.modes-card').hidden = on; // the comparison takes its place, A's frequencies in it
   $('#compare-bar').hidden = !S.caseA;
   $('#clear-a').hidden = !S.caseA;
   $('#pin-a').textContent = S.caseA ? 'Re-pin A' : 'Pin as A';
@@ -18,8 +19,8 @@ export function renderCompare() {
   const changed = Object.keys(S.state.params).filter((k) => S.caseA.params[k] !== S.state.params[k]);
   $('#compare-bar').innerHTML = `<span class="case-tag case-A">A</span> pinned: preset <b>${esc(S.caseA.preset)}</b>` +
     `${changed.length ? ` · <span class="case-tag case-B">B</span> (current) differs in ${changed.length} input${changed.length > 1 ? 's' : ''}: ${changed.map((k) => `<code>${esc(k)}</code>`).join(', ')}` : ' · B = A (change inputs to compare)'}` +
-    ' · A is drawn grey dotted in every plot';
-  if (on) renderDiff($('#diff'), S.caseA.solve, S.res, units(), S.caseA.params, S.state.params);
+    ' · A is drawn grey dotted in every plot, B in colour';
+  if (on) renderDiff($('#diff'), S.caseA.solve, S.res, units());
 }
 
 export function renderSummary() {
@@ -29,7 +30,7 @@ export function renderSummary() {
   renderKpis(() => { app.syncURL(); app.requestSolve(false); });
   renderWarnings($('#warnings'), mergeWarnings(res.warnings, res.design_checks && res.design_checks.warnings));
   renderKeyFigures($('#key-figures'), res, u);
-  renderHeadline($('#headline'), res, u, S.caseA);
+  renderHeadline($('#headline'), res, u);
   renderModes($('#modes'), res, u, S.caseA, res.design_checks ? res.design_checks.limits.resonance_margin : S.state.view.checks.resonance_margin);
   renderCompare();
 }

@@ -1,7 +1,6 @@
 // Headline figures, the per-DOF table, natural frequencies and the case A / B difference table.
 
 import { esc } from '../lib/dom.js';
-import { field } from '../lib/schema.js';
 import { DOFS, DOF_LABEL, fmtKN, fmtNum, fmtPct, kN, statKey as key } from '../lib/units.js';
 const cell = (text, attrs = {}, cls = '') => {
   const a = Object.entries(attrs).map(([k, v]) => ` data-${k}="${esc(v)}"`).join('');
@@ -15,12 +14,12 @@ function shown(units, dof, q, raw) {
   return q === 'amplitude' ? units.ampl(dof, raw) : units.disp(dof, raw);
 }
 
-function dofRows(res, units, which, label) {
+function dofRows(res, units) {
+  const which = 'current';
   let html = '';
   for (const dof of DOFS) {
-    const cls = which === 'A' ? 'case-a' : '';
-    html += `<tr class="${cls}" data-dofrow="${dof}" data-which="${which}">`;
-    html += `<th scope="row">${DOF_LABEL[dof]}${label ? ` <span class="case-tag case-${which}">${label}</span>` : ''}</th>`;
+    html += `<tr data-dofrow="${dof}" data-which="${which}">`;
+    html += `<th scope="row">${DOF_LABEL[dof]}</th>`;
     html += `<td class="u">${units.dispUnit(dof)}</td>`;
     for (const q of Q) {
       for (const c of Object.keys(CASES)) {
@@ -38,21 +37,13 @@ function dofRows(res, units, which, label) {
   return html;
 }
 
-export function renderHeadline(root, res, units, caseA) {
+/** the per-DOF table of the solve on screen (case B when A is pinned: A sits in the comparison) */
+export function renderHeadline(root, res, units) {
   const amp = `amplitude (${units.ampShort})`;
   let html = '<table class="grid headline" id="headline-table"><thead>';
   html += `<tr><th rowspan="2">DOF</th><th rowspan="2">unit</th><th colspan="3">${amp}</th><th colspan="2">offset (mean)</th><th colspan="2">max</th><th colspan="2">min</th></tr>`;
   html += '<tr><th>w/o</th><th class="with">with</th><th>change</th><th>w/o</th><th class="with">with</th><th>w/o</th><th class="with">with</th><th>w/o</th><th class="with">with</th></tr>';
-  html += '</thead><tbody>';
-  if (caseA && caseA.solve) {
-    // B (current) and A (pinned) interleaved, one pair of rows per DOF
-    const b = dofRows(res, units, 'current', 'B').split('</tr>').filter(Boolean);
-    const a = dofRows(caseA.solve, units, 'A', 'A').split('</tr>').filter(Boolean);
-    html += b.map((row, i) => `${row}</tr>${a[i]}</tr>`).join('');
-  } else {
-    html += dofRows(res, units, 'current', '');
-  }
-  html += '</tbody></table>';
+  html += `</thead><tbody>${dofRows(res, units)}</tbody></table>`;
   html += `<div class="tnote">with = with material impact force; change = amp<sub>with</sub>/amp<sub>w/o</sub> − 1; amplitude = (max − min)/2${units.amp === 'pp' ? ' × 2 (peak-to-peak)' : ''}; offset = mean over one period.</div>`;
   root.innerHTML = html;
 }
@@ -81,7 +72,7 @@ export function renderKeyFigures(root, res, units) {
   root.innerHTML = html;
 }
 
-export function renderModes(root, res, units, caseA, margin = 0.1) {
+export function renderModes(root, res, units, caseA, margin) {
   const fop = res.operating_frequency_hz;
   let html = `<table class="grid modes" id="modes-table"><thead><tr><th>mode</th><th>f [${units.freqLabel}]</th>` +
     `${caseA && caseA.solve ? `<th>A [${units.freqLabel}]</th>` : ''}<th>f / f<sub>op</sub></th><th>ζ</th><th>dominant</th></tr></thead><tbody>`;
@@ -104,52 +95,26 @@ export function renderWarnings(root, warnings) {
   root.innerHTML = warnings.map((w) => `<div class="warn-item"><span class="warn-ico">⚠</span>${esc(w)}</div>`).join('');
 }
 
-/** case A / B difference tables: per-DOF headline, global figures, and the inputs that differ */
-export function renderDiff(root, a, b, units, aParams, bParams) {
+/** case A / B in one table: amplitudes with and without impact per DOF, then f1…f5 and P; A, B and Δ columns */
+export function renderDiff(root, a, b, units) {
   const amp = (r, c, dof) => units.ampl(dof, r[c][dof][key(dof, 'amplitude')]);
-  const off = (r, dof) => units.disp(dof, r.with_impact[dof][key(dof, 'offset')]);
   const rel = (va, vb) => (va !== 0 && Number.isFinite(va) ? fmtPct((vb - va) / Math.abs(va), 1) : '');
-  const signed = (s) => (s.startsWith('-') ? s : `+${s}`);
+  const triple = (va, vb, f, attrs, cls = '') => cell(f(va), { ...attrs, which: 'A', raw: va }, `${cls} case-a`) + cell(f(vb), { ...attrs, which: 'B', raw: vb }, cls) +
+    cell(rel(va, vb), { ...attrs, which: 'delta', raw: vb - va }, `${cls} dcol`);
   let html = '<table class="grid diff" id="diff-table"><thead>' +
-    `<tr><th rowspan="2">DOF</th><th rowspan="2">unit</th><th colspan="3">amplitude w/o (${units.ampShort})</th>` +
-    `<th colspan="3" class="with">amplitude with (${units.ampShort})</th><th colspan="3" class="with">offset with</th><th colspan="3">change with impact</th></tr>` +
-    '<tr><th>A</th><th>B</th><th>Δ</th><th class="with">A</th><th class="with">B</th><th class="with">Δ</th><th class="with">A</th><th class="with">B</th><th class="with">B − A</th><th>A</th><th>B</th><th>B − A</th></tr></thead><tbody>';
+    `<tr><th rowspan="2"></th><th rowspan="2">unit</th><th colspan="3" class="with">amplitude with impact (${units.ampShort})</th><th colspan="3">without (${units.ampShort})</th></tr>` +
+    '<tr><th class="with">A</th><th class="with">B</th><th class="with">Δ</th><th>A</th><th>B</th><th>Δ</th></tr></thead><tbody>';
   for (const dof of DOFS) {
     const fd = (v) => units.fmtDisp(dof, v);
-    const triple = (va, vb, q, cls, diffAbs) => cell(fd(va), { dof, q, which: 'A', raw: va }, cls) + cell(fd(vb), { dof, q, which: 'B', raw: vb }, cls) +
-      cell(diffAbs ? signed(fd(vb - va)) : rel(va, vb), { dof, q, which: 'delta', raw: vb - va }, `${cls} dcol`);
-    const ca = a.amplitude_change[dof], cb = b.amplitude_change[dof];
     html += `<tr><th scope="row">${DOF_LABEL[dof]}</th><td class="u">${units.dispUnit(dof)}</td>` +
-      triple(amp(a, 'without_impact', dof), amp(b, 'without_impact', dof), 'amplitude_without', '', false) +
-      triple(amp(a, 'with_impact', dof), amp(b, 'with_impact', dof), 'amplitude_with', 'with', false) +
-      triple(off(a, dof), off(b, dof), 'offset_with', 'with', true) +
-      cell(fmtPct(ca, 1), { dof, q: 'change', which: 'A', raw: ca ?? '' }) + cell(fmtPct(cb, 1), { dof, q: 'change', which: 'B', raw: cb ?? '' }) +
-      cell(ca === null || cb === null ? '—' : `${(cb - ca) * 100 >= 0 ? '+' : ''}${((cb - ca) * 100).toFixed(1)} pt`, {}, 'dcol') + '</tr>';
+      triple(amp(a, 'with_impact', dof), amp(b, 'with_impact', dof), fd, { dof, q: 'amplitude_with' }, 'with') +
+      triple(amp(a, 'without_impact', dof), amp(b, 'without_impact', dof), fd, { dof, q: 'amplitude_without' }) + '</tr>';
   }
-  html += '</tbody></table>';
-  const rows = [];
   const fq = (v) => v.toFixed(units.freq === 'rpm' ? 1 : 3);
-  a.natural_frequencies_hz.forEach((fa, i) => rows.push([`f${i + 1}`, units.freqLabel, units.freq_(fa), units.freq_(b.natural_frequencies_hz[i]), fq]));
-  rows.push(['P', 'kN', kN(a.excitation_force_N), kN(b.excitation_force_N), (v) => v.toFixed(1)]);
-  rows.push(['B', units.lenLabel, units.lenOfM(a.B_m), units.lenOfM(b.B_m), (v) => units.fmtDisp('x1', v)]);
-  rows.push(['max|Fx|/P', '–', a.impact_force.Fx_max_over_P, b.impact_force.Fx_max_over_P, (v) => v.toFixed(4)]);
-  rows.push(['max|Fy|/P', '–', a.impact_force.Fy_max_over_P, b.impact_force.Fy_max_over_P, (v) => v.toFixed(4)]);
-  html += '<table class="grid diff-global" id="diff-global"><thead><tr><th>quantity</th><th>unit</th><th>A</th><th>B</th><th>B − A</th></tr></thead><tbody>';
-  for (const [label, unit, va, vb, f] of rows) {
-    html += `<tr><th scope="row">${label}</th><td class="u">${unit}</td>` + cell(f(va), { raw: va, which: 'A' }) + cell(f(vb), { raw: vb, which: 'B' }) +
-      cell(signed(f(vb - va)), { raw: vb - va }, Math.abs(vb - va) > 1e-12 ? 'dcol' : '') + '</tr>';
+  const rows = a.natural_frequencies_hz.map((fa, i) => [`f${i + 1}`, units.freqLabel, units.freq_(fa), units.freq_(b.natural_frequencies_hz[i]), fq, `f${i + 1}`]);
+  rows.push(['P', 'kN', kN(a.excitation_force_N), kN(b.excitation_force_N), (v) => v.toFixed(1), 'P']);
+  for (const [label, unit, va, vb, f, q] of rows) {
+    html += `<tr class="glob"><th scope="row">${label}</th><td class="u">${unit}</td>${triple(va, vb, f, { q })}<td colspan="3"></td></tr>`;
   }
-  html += '</tbody></table>';
-  const changed = Object.keys(bParams).filter((k) => aParams[k] !== bParams[k]);
-  html += '<table class="grid diff-params" id="diff-params"><thead><tr><th>changed input</th><th>A</th><th>B</th></tr></thead><tbody>';
-  if (!changed.length) html += '<tr><td colspan="3" class="muted">A and B have the same inputs</td></tr>';
-  for (const k of changed) {
-    const f0 = field(k);
-    const d = f0 ? `${f0.symbol}, ${f0.label}` : k;
-    const f = (v) => (typeof v === 'number' ? fmtNum(v) : v);
-    html += `<tr><th scope="row" title="${esc(d)}">${esc(d.split(',')[0])} <span class="muted">${esc(k)}</span></th><td>${esc(f(aParams[k]))}</td><td>${esc(f(bParams[k]))}</td></tr>`;
-  }
-  html += '</tbody></table>';
-  root.innerHTML = html;
+  root.innerHTML = `${html}</tbody></table>`;
 }
-
