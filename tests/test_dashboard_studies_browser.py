@@ -21,8 +21,6 @@ sync_api = pytest.importorskip("playwright.sync_api")
 pytestmark = pytest.mark.browser
 
 STUDY_TIMEOUT_MS = 60_000
-METRICS = ([f"amplitude_with_{d}_{'rad' if d == 'phi' else 'm'}" for d in DOFS] + [f"amplitude_without_{d}_{'rad' if d == 'phi' else 'm'}" for d in DOFS]
-           + [f"change_{d}" for d in DOFS] + ["Fx_max_over_P", "Fy_max_over_P", "resonance_margin_min"])
 PCTS = ["p1", "p5", "p50", "p95", "p99"]
 
 
@@ -146,7 +144,11 @@ def test_grid_map_equals_the_api_and_a_cell_opens_its_scenario(browser, live_ser
         assert params["binding_coefficient"] == cell["binding_coefficient"] == pytest.approx(0.3)
         assert float(pg.page.input_value(".field[data-field=speed_rpm] input.num")) == 800
         assert pg.page.inner_text(".field[data-field=binding_coefficient] .badge") == "user"
-        sol = api(live_server, "/api/solve", {"preset": preset, "params": {"speed_rpm": 800, "binding_coefficient": params["binding_coefficient"]}})
+        # a sample at another speed is the same machine moved there (T, t1 scaled), as the study computed it
+        moved = api(live_server, "/api/same-machine", {"preset": preset, "params": {"binding_coefficient": params["binding_coefficient"]}, "speed_rpm": 800})
+        assert params == moved["params"]
+        changed = {k: v for k, v in params.items() if v != api(live_server, "/api/solve", {"preset": preset})["params"][k]}
+        sol = api(live_server, "/api/solve", {"preset": preset, "params": changed})
         cells = pg.headline()
         for dof in DOFS:
             assert close(cells[("current", "with_impact", dof, "amplitude")][0], sol["with_impact"][dof][key_of(dof, "amplitude")])
@@ -180,7 +182,7 @@ def test_monte_carlo_percentiles_equal_the_api(browser, live_server):
         table = pg.page.eval_on_selector_all(
             "#space-pct-table tbody tr", "rows => rows.map(r => [r.dataset.metric, [...r.querySelectorAll('td[data-p]')].map(td => [td.dataset.p, td.dataset.raw])])")
         assert pg.page.get_attribute("#space-pct-table", "data-provisional") == "false"
-        assert [m for m, _ in table] == METRICS
+        assert [m for m, _ in table] == [m["name"] for m in api(live_server, "/api/schema")["metrics"]]
         for metric, cells in table:
             assert [p for p, _ in cells] == PCTS
             for p, raw in cells:

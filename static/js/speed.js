@@ -3,11 +3,10 @@
 // to change n only. While a slider is dragged only n moves; the release moves the machine from where
 // the drag started.
 
-import { $ } from './lib/dom.js';
+import { $, errText, message } from './lib/dom.js';
 import { Channel } from './lib/request.js';
 import { S, view } from './lib/store.js';
 import { app, scenarioBody } from './lib/app.js';
-import { showErrors } from './live.js';
 
 const ch = new Channel('same-machine');
 let base = null; // the params where a drag of the speed started
@@ -18,17 +17,22 @@ export function dragSpeed(rpm) {
   app.setParams({ speed_rpm: rpm }, { live: true });
 }
 
+/** the params of a scenario's machine moved to `rpm` (undefined when superseded) */
+export async function machineAt(preset, params, rpm) {
+  const r = await ch.run('/api/same-machine', { body: { ...scenarioBody(preset, params), speed_rpm: rpm } });
+  return r === undefined ? undefined : { ...params, ...r.params };
+}
+
 /** the machine (as it was before this change or drag) at `rpm`; n only when the page says so */
 export async function moveSpeed(rpm) {
   const from = base || { ...S.state.params };
   base = null;
   if (view().speed_mode !== 'same_machine') { app.setParams({ speed_rpm: rpm }, { live: false }); return; }
   try {
-    const r = await ch.run('/api/same-machine', { body: { ...scenarioBody(S.state.preset, from), speed_rpm: rpm } });
-    if (r === undefined) return;
-    app.setParams({ ...from, ...r.params }, { live: false });
+    const moved = await machineAt(S.state.preset, from, rpm);
+    if (moved) app.setParams(moved, { live: false });
   } catch (err) {
-    showErrors(err, 'solve');
+    message('#global-error', `speed ${rpm} rpm: ${errText(err)}`);
   }
 }
 

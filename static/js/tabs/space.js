@@ -12,6 +12,7 @@ import { download } from '../lib/export.js';
 import { fmtNum } from '../lib/units.js';
 import { fmtMetric, gridAxes, gridIndex, linspace, meets, metricInfo, percentilesOf, renderPercentiles, rowsOfSpec, studyCSV, toDisplay } from '../ui/studies.js';
 import { plotSpaceHist, plotSpaceMap } from '../plots/space.js';
+import { machineAt } from '../speed.js';
 import { fillSpaceSelects, readSpaceSettings, spaceBody, updateSpaceNominals, writeSpaceInputs } from './space-inputs.js';
 
 const ch = new Channel('space');
@@ -316,7 +317,12 @@ function openSpaceCell(i, j) {
   const preset = presetNames().includes(st.spec.preset) ? st.spec.preset : S.state.preset;
   const base = {};
   for (const [name, v] of Object.entries(st.spec.params || {})) if (fieldNames().includes(name)) base[name] = v;
-  app.setScenario(preset, { ...clone(presetParams(preset)), ...base, ...cell });
+  const params = { ...clone(presetParams(preset)), ...base, ...cell };
+  if ('speed_rpm' in cell) { // the study moved the machine to the sample's speed (T, t1 scaled): open it so
+    const { speed_rpm: rpm, ...rest } = cell;
+    machineAt(preset, { ...clone(presetParams(preset)), ...base, ...rest }, rpm).then((moved) => { if (moved) app.setScenario(preset, moved); })
+      .catch((err) => message('#space-error', `opening the cell: ${errText(err)}`));
+  } else app.setScenario(preset, params);
   st.selected = { i, j, k };
   const info = metricInfo(view().space.metric, units());
   st.opened = `${Object.entries(cell).map(([f, v]) => `${fieldTitle(f).replace(/ \[.*\]$/, '')} = ${fmtNum(v, 6)}`).join(', ')} → ${info.short} = ${fmtMetric(info, st.metrics[view().space.metric][idx])} ${info.unit}`;

@@ -72,7 +72,7 @@ async function ensure(force = false) {
     message('#springs-error', '');
     renderSprings($('#springs-out'), res, S.state.params);
     updateApply();
-    showPreview(res);
+    if (view().tab === 'springs') showPreview(res);
     dispatch('ff:springs', { key });
   } catch (err) {
     askedKey = null;
@@ -131,7 +131,7 @@ export default {
   },
   onSolved() { return !!S.springs; }, // the "scenario now" column follows
   onParams() { updateApply(); },
-  onShow() { ensure(); },
+  onShow() { if (S.springs) showPreview(S.springs.res); ensure(); },
   boot() { ensure(); },
   draw() {
     if (S.springs) { renderSprings($('#springs-out'), S.springs.res, S.state.params); updateApply(); }
