@@ -10,6 +10,7 @@ from pydantic import ValidationError
 from core.scenario import NUMERIC_FIELDS, field_range
 
 MAX_DETAIL_ITEMS = 20  # an error body lists this many problems, then {"more": N}
+MAX_TEXT = 500  # characters of one field name or reason
 
 
 class ApiError(Exception):
@@ -76,7 +77,9 @@ def validation_error(exc: ValidationError) -> ApiError:
 
 def error_body(message: str, detail: list[dict[str, str]]) -> dict[str, Any]:
     """The error body, bounded: the first MAX_DETAIL_ITEMS problems, then how many more there were."""
-    body: dict[str, Any] = {"message": message[:2000], "detail": detail[:MAX_DETAIL_ITEMS]}
+    shown = [{k: v if isinstance(v, (int, type(None))) else str(v)[:MAX_TEXT] for k, v in item.items()}
+             for item in detail[:MAX_DETAIL_ITEMS]]
+    body: dict[str, Any] = {"message": message[:2000], "detail": shown}
     if len(detail) > MAX_DETAIL_ITEMS:
         body["more"] = len(detail) - MAX_DETAIL_ITEMS
     return body

@@ -434,3 +434,20 @@ def test_headline_csv_follows_the_unit_toggles(browser, live_server):
         assert pg.errors == []
     finally:
         pg.close()
+
+
+def test_a_linked_view_with_wrong_types_opens_with_the_defaults(browser, live_server):
+    """stored views are checked by the server; a link's hash reaches the page as it is"""
+    hostile = ("v.units=null&v.study.values=x&v.study.field=no_such_field&v.sweep.n_points=-5&v.sweep.logy=yes"
+               "&v.space.axes=3&v.tab=7&v.kpi_bands.machine_index={\"pass\":\"wide\"}&v.future_key=1")
+    pg = Page(browser, live_server, path=f"/#preset=paper-calibrated&{hostile}")
+    try:
+        got = pg.page.evaluate("() => window.flipflow.S.state.view")
+        want = pg.page.evaluate("() => window.flipflow.S.defaults")
+        for key in ("units", "study", "sweep", "space", "tab", "kpi_bands"):
+            assert got[key] == want[key], key
+        assert "future_key" not in got
+        assert pg.headline()[("current", "with_impact", "x1", "amplitude")][0] > 0
+        assert pg.errors == []
+    finally:
+        pg.close()

@@ -36,7 +36,7 @@ class _AppServer:
 
         from app.main import create_app
         from app.settings import Settings
-        from app.viewer import viewer_router
+        from app.routes.viewer import viewer_router
 
         self.port = _free_port()
         self.base = f"http://127.0.0.1:{self.port}"

@@ -8,7 +8,9 @@ from typing import Any, Callable
 import numpy as np
 from fastapi import APIRouter
 
-from core.checks import RunUpFailed, WindowLimits, operating_window, run_design_checks, run_up
+from core.checks import (RUNUP_MAX_EVALUATIONS, RunUpFailed, WindowLimits, operating_window, run_design_checks,
+                         run_up, run_up_evaluations)
+from core.model import FlipFlowModel
 from core.speed import same_machine_at
 from core.springs import rubber_spring
 from pydantic import ValidationError
@@ -75,6 +77,7 @@ def router(service: Service, update_viewer: ViewerUpdate | None = None) -> APIRo
         """Run-up or run-down through the resonances (solve_ivp), peaks and transmitted force."""
         scenario, _ = service.resolve(req)
         model = service.model(scenario)
+        refuse_costly_run_up(model, req)
         with service.heavy.held():
             try:
                 res = run_model(lambda: run_up(model, req.ramp_time_s, req.direction, req.with_impact,
@@ -90,6 +93,15 @@ def router(service: Service, update_viewer: ViewerUpdate | None = None) -> APIRo
         return springs_json(spring_of(req))
 
     return r
+
+
+def refuse_costly_run_up(model: FlipFlowModel, req: S.RunUpRequest) -> None:
+    """422 before integrating a run-up whose estimated cost exceeds the budget."""
+    cost = run_up_evaluations(model, req.ramp_time_s, req.settle_time_s, req.with_impact)
+    if cost > RUNUP_MAX_EVALUATIONS:
+        raise unprocessable("ramp_time_s", f"this run-up would take about {cost / RUNUP_MAX_EVALUATIONS:.1f} times "
+                                           "the computing budget; shorten ramp_time_s or settle_time_s, lower "
+                                           "speed_rpm or leave with_impact off")
 
 
 def spring_of(req: S.SpringsRequest):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any, Callable
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Request
 from fastapi.responses import Response
 
 from core.scenario import NUMERIC_FIELDS, Scenario, default_preset_name, field_range, presets
@@ -40,8 +40,8 @@ def router(metrics: Metrics, schema: Callable[[], dict[str, Any]],
         return presets_body
 
     @r.get("/api/viewer")
-    def viewer() -> dict[str, Any]:
-        return viewer_info()
+    def viewer(request: Request) -> dict[str, Any]:
+        return viewer_info(request.headers.get("authorization"))  # the page key needs the API token
 
     return r
 

@@ -1,4 +1,5 @@
-// The one request helper of the dashboard: JSON or NDJSON over fetch with the X-Flipflow header,
+// The one request helper of the dashboard: JSON or NDJSON over fetch with the X-Flipflow header (and the
+// API token once a 401 asked for it),
 // one channel per logical request (a newer request aborts the superseded one), retry on 503 with
 // Retry-After, and a serial queue for the heavy streams.
 
@@ -21,16 +22,31 @@ async function errorOf(resp) {
   return new ApiError(resp.status, message, body && body.detail, Number.isFinite(retry) && retry > 0 ? retry : null);
 }
 
-/** fetch with the dashboard's headers; POST bodies always JSON */
+const TOKEN_KEY = 'flipflow-api-token';
+
+/** every request says X-Flipflow: 1 (which no cross-site simple request can) and, once given, the API token */
+function headersWith(extra) {
+  const token = sessionStorage.getItem(TOKEN_KEY);
+  return { 'x-flipflow': '1', ...extra, ...(token ? { authorization: `Bearer ${token}` } : {}) };
+}
+
+/** fetch with the dashboard's headers (POST bodies always JSON); on a 401 (the server has an API token) ask once, keep it for this tab, retry */
 async function send(url, body, accept, signal) {
-  const headers = { accept, 'x-flipflow': '1' };
-  const init = { signal, headers };
+  const init = { signal };
+  const headers = { accept };
   if (body !== undefined) {
     init.method = 'POST';
     headers['content-type'] = 'application/json';
     init.body = JSON.stringify(body);
   }
-  const resp = await fetch(url, init);
+  let resp = await fetch(url, { ...init, headers: headersWith(headers) });
+  if (resp.status === 401 && !sessionStorage.getItem(TOKEN_KEY)) {
+    const token = window.prompt('This flipflow server needs its API token:');
+    if (token) {
+      sessionStorage.setItem(TOKEN_KEY, token.trim());
+      resp = await fetch(url, { ...init, headers: headersWith(headers) });
+    }
+  }
   if (!resp.ok) throw await errorOf(resp);
   return resp;
 }
