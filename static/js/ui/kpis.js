@@ -45,27 +45,41 @@ function readBands(box, name, f) {
   view().kpi_bands = { ...view().kpi_bands, [name]: band };
 }
 
+/** the figure's box: created once, then its value, status, note and band updated in place */
+function boxOf(row, k, onBands) {
+  let box = row.querySelector(`.kpi[data-kpi="${k.name}"]`);
+  if (box) return box;
+  box = el('div', { class: 'kpi', role: 'listitem', 'data-kpi': k.name, title: `${k.help} Band: ${k.source}.` },
+    el('span', { class: 'k-mark' }), el('span', { class: 'k-label', text: k.label }), el('span', { class: 'k-value' }), el('span', { class: 'k-unit' }),
+    el('span', { class: 'k-why' }));
+  box.addEventListener('change', () => { readBands(box, k.name, Number(box.dataset.factor)); onBands(); });
+  row.append(box);
+  return box;
+}
+
 export function renderKpis(onBands) {
   const row = $('#kpi-row');
   const got = S.res && S.res.design_checks && S.res.design_checks.kpis;
   row.hidden = !got;
   if (!got) return;
   const u = units();
-  const open = new Set([...row.querySelectorAll('.kpi details[open]')].map((d) => d.closest('.kpi').dataset.kpi));
-  row.textContent = '';
   for (const k of kpis()) {
     const v = got[k.name];
     if (!v) continue;
     const { unit, factor } = shownUnit(k, u);
     const shown = Number((v.value * factor).toPrecision(4));
-    const box = el('div', { class: 'kpi', role: 'listitem', 'data-kpi': k.name, 'data-status': v.status, 'data-value': String(shown), title: `${k.help} Band: ${k.source}.` },
-      el('span', { class: 'k-mark', text: v.status }), el('span', { class: 'k-label', text: k.label }),
-      el('span', { class: 'k-value', text: fmtNum(shown, 4) }), el('span', { class: 'k-unit', text: unit }),
-      el('span', { class: 'k-why', text: why(k.name, v, u) }), editor(k, v, factor));
-    const details = box.querySelector('details');
-    if (open.has(k.name)) details.open = true;
-    details.addEventListener('change', () => { readBands(box, k.name, factor); onBands(); });
-    row.append(box);
+    const box = boxOf(row, k, onBands);
+    Object.assign(box.dataset, { status: v.status, value: String(shown), factor: String(factor) });
+    box.querySelector('.k-mark').textContent = v.status;
+    box.querySelector('.k-value').textContent = fmtNum(shown, 4);
+    box.querySelector('.k-unit').textContent = unit;
+    box.querySelector('.k-why').textContent = why(k.name, v, u);
+    const old = box.querySelector('details');
+    const bands = JSON.stringify([v.pass, v.warn, factor]);
+    if (!old || (old.dataset.bands !== bands && !old.contains(document.activeElement))) {
+      const next = editor(k, v, factor);
+      next.dataset.bands = bands;
+      if (old) { next.open = old.open; old.replaceWith(next); } else box.append(next);
+    }
   }
 }
-

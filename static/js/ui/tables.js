@@ -37,6 +37,28 @@ function dofRows(res, units) {
   return html;
 }
 
+/** a table rewritten only when its shape changes (`shape`); otherwise the texts and data-raw of its cells */
+function patchOrWrite(root, kind, html) {
+  const shape = `${kind}|${(html.match(/<tr[^>]*>/g) || []).join('')}`;
+  if (root.dataset.shape === shape) {
+    const fresh = document.createElement('template');
+    fresh.innerHTML = html;
+    const now = root.querySelectorAll('td');
+    const next = fresh.content.querySelectorAll('td');
+    if (now.length === next.length) {
+      next.forEach((td, i) => {
+        const old = now[i];
+        if (old.textContent !== td.textContent) old.textContent = td.textContent;
+        if (old.dataset.raw !== td.dataset.raw) old.dataset.raw = td.dataset.raw;
+        if (old.className !== td.className) old.className = td.className;
+      });
+      return;
+    }
+  }
+  root.dataset.shape = shape;
+  root.innerHTML = html;
+}
+
 /** the per-DOF table of the solve on screen (case B when A is pinned: A sits in the comparison) */
 export function renderHeadline(root, res, units) {
   const amp = `amplitude (${units.ampShort})`;
@@ -45,7 +67,7 @@ export function renderHeadline(root, res, units) {
   html += '<tr><th>w/o</th><th class="with">with</th><th>change</th><th>w/o</th><th class="with">with</th><th>w/o</th><th class="with">with</th><th>w/o</th><th class="with">with</th></tr>';
   html += `</thead><tbody>${dofRows(res, units)}</tbody></table>`;
   html += `<div class="tnote">with = with material impact force; change = amp<sub>with</sub>/amp<sub>w/o</sub> − 1; amplitude = (max − min)/2${units.amp === 'pp' ? ' × 2 (peak-to-peak)' : ''}; offset = mean over one period.</div>`;
-  root.innerHTML = html;
+  patchOrWrite(root, `${units.len}-${units.amp}`, html);
 }
 
 function fig(label, value, unit, keyName, raw, title = '') {
@@ -86,13 +108,14 @@ export function renderModes(root, res, units, caseA, margin) {
       cell(ratio.toFixed(3), {}) + cell(m.damping_ratio.toFixed(4), {}) + cell(DOF_LABEL[m.dominant_dof] || m.dominant_dof, {}) + '</tr>';
   });
   html += `</tbody></table><div class="tnote">undamped natural frequencies; rows within ${fmtNum(margin * 100, 4)} % of the operating speed (or 2×, 3×) are highlighted.</div>`;
-  root.innerHTML = html;
+  patchOrWrite(root, `${units.freq}-${!!(caseA && caseA.solve)}-${margin}`, html);
 }
 
 export function renderWarnings(root, warnings) {
   if (!warnings || !warnings.length) { root.hidden = true; root.innerHTML = ''; return; }
   root.hidden = false;
-  root.innerHTML = warnings.map((w) => `<div class="warn-item"><span class="warn-ico">⚠</span>${esc(w)}</div>`).join('');
+  const html = warnings.map((w) => `<div class="warn-item"><span class="warn-ico">⚠</span>${esc(w)}</div>`).join('');
+  if (root.innerHTML !== html) root.innerHTML = html;
 }
 
 /** case A / B in one table: amplitudes with and without impact per DOF, then f1…f5 and P; A, B and Δ columns */
