@@ -484,3 +484,32 @@ def test_spring_designer_flags_a_mismatch_and_previews_the_margin(browser, live_
         assert pg.errors == []
     finally:
         pg.close()
+
+
+def test_an_invalid_tab_input_says_why_and_disables_its_run(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        schema = api(live_server, "/api/schema")["requests"]
+        open_tab(pg, "window")
+        set_input(pg, "#win-amin", "7")  # above "to" (6 mm)
+        assert pg.page.is_disabled("#win-run") and pg.page.is_disabled("#window-use")
+        assert "must not be below" in pg.page.inner_text("label:has(#win-amax) .in-err")
+        set_input(pg, "#win-amin", "2")
+        assert pg.page.is_enabled("#win-run") and pg.page.locator("label:has(#win-amax) .in-err").count() == 0
+        open_tab(pg, "sweep")
+        set_input(pg, "#sweep-n", "100000")
+        assert pg.page.is_disabled("#sweep-run")
+        assert f"{schema['sweep']['n_points']['max']:g}" in pg.page.inner_text("label:has(#sweep-n) .in-err")
+        open_tab(pg, "runup")
+        set_input(pg, "#ru-ramp", "1000")
+        assert pg.page.is_disabled("#ru-run") and "30" in pg.page.inner_text("label:has(#ru-ramp) .in-err")
+        open_tab(pg, "transient")
+        set_input(pg, "#time-duration", "1000")
+        assert pg.page.is_disabled("#time-run") and "60" in pg.page.inner_text("label:has(#time-duration) .in-err")
+        open_tab(pg, "springs")
+        pg.page.wait_for_function("() => window.flipflow.S.springs", timeout=RENDER_TIMEOUT_MS)
+        set_input(pg, "#sp-h", "-4")
+        assert pg.page.is_disabled("#springs-apply") and "1" in pg.page.inner_text("label:has(#sp-h) .in-err")
+        assert pg.errors == []
+    finally:
+        pg.close()
