@@ -21,6 +21,8 @@ pytestmark = pytest.mark.browser
 
 DOFS = ["x1", "y1", "x2", "y2", "phi"]
 RENDER_TIMEOUT_MS = 20_000
+# the steady-state period is the figure spec "period" (one panel per DOF: trace 0 without, 1 with impact)
+WITH_X1, WITHOUT_PHI = "period-0-1", "period-4-0"
 
 
 def api(base: str, path: str, body: dict | None = None) -> dict:
@@ -32,6 +34,17 @@ def api(base: str, path: str, body: dict | None = None) -> dict:
 
 def close(a: float, b: float, rel: float = 1e-9, abs_: float = 1e-12) -> bool:
     return math.isclose(a, b, rel_tol=rel, abs_tol=abs_)
+
+
+EXPORT_REL = 5e-6  # exports write 6 significant digits
+
+
+def read_csv(path: str) -> tuple[list[str], list[str], list[list[str]]]:
+    """an exported CSV: its '#' context lines, the column heads and the rows"""
+    lines = open(path, encoding="utf-8").read().splitlines()
+    notes = [line[2:] for line in lines if line.startswith("# ")]
+    rows = list(csv.reader(io.StringIO("\n".join(line for line in lines if not line.startswith("#")))))
+    return notes, rows[0], rows[1:]
 
 
 def busy(message: str) -> bool:
@@ -141,7 +154,7 @@ def test_page_loads_and_headline_equals_api(browser, live_server):
 def test_slider_moves_plot_to_the_api_values(browser, live_server):
     pg = Page(browser, live_server)
     try:
-        before = pg.trace("plot-period", "period-with-x1")
+        before = pg.trace("plot-period", WITH_X1)
         pg.set_slider("speed_rpm", 300)
         pg.wait_current()
         preset, params = pg.params()
@@ -149,16 +162,26 @@ def test_slider_moves_plot_to_the_api_values(browser, live_server):
         shown = pg.page.input_value(".field[data-field=speed_rpm] input.num")
         assert float(shown) == params["speed_rpm"]
         assert pg.page.inner_text(".field[data-field=speed_rpm] .badge") == "user"
-        sol = api(live_server, "/api/solve", {"preset": preset, "params": {"speed_rpm": params["speed_rpm"]}})
-        after = pg.trace("plot-period", "period-with-x1")
+        # the slider's release moved the same machine: T and t1 as the amplitude-frequency curve scales them
+        moved = api(live_server, "/api/same-machine", {"preset": preset, "speed_rpm": params["speed_rpm"]})["params"]
+        assert params == moved and params["panel_accel_g"] != api(live_server, "/api/solve", {})["params"]["panel_accel_g"]
+        changed = {k: v for k, v in params.items() if v != api(live_server, "/api/solve", {"preset": preset})["params"][k]}
+        sol = api(live_server, "/api/solve", {"preset": preset, "params": changed})
+        after = pg.trace("plot-period", WITH_X1)
         assert after["y"] != before["y"]
         assert len(after["y"]) == len(sol["period"]["t_s"])
         assert all(close(a, b) for a, b in zip(after["y"], sol["period"]["with_impact"]["x1_mm"]))
         assert all(close(a, b * 1000) for a, b in zip(after["x"], sol["period"]["t_s"]))
-        force = pg.trace("plot-force", "force-cur-Fx_N")
+        force = pg.trace("plot-force", "fig9-0-0")
         assert all(close(a, b / 1000) for a, b in zip(force["y"], sol["period"]["Fx_N"]))
         raw, _ = pg.headline()[("current", "with_impact", "y1", "amplitude")]
         assert close(raw, sol["with_impact"]["y1"]["amplitude_mm"])
+        # "n only": T and t1 keep their values
+        pg.page.select_option("#speed-mode", "fixed")
+        pg.set_number("speed_rpm", "700")
+        pg.wait_current()
+        fixed = pg.params()[1]
+        assert fixed["speed_rpm"] == 700 and all(fixed[k] == params[k] for k in ("panel_accel_g", "panel_work_time_s"))
         assert pg.errors == []
     finally:
         pg.close()
@@ -234,30 +257,41 @@ def test_compare_shows_both_cases(browser, live_server):
         pg.page.wait_for_selector("#compare-panel:not([hidden])")
         pg.set_number("material_mass_kg", "7000")
         pg.wait_current()
-        pg.page.wait_for_function(
-            "() => [...document.querySelectorAll('#diff-params th')].some(e => e.textContent.includes('material_mass_kg'))")
+        pg.page.wait_for_function("() => [...document.querySelectorAll('#compare-bar code')].some(e => e.textContent === 'material_mass_kg')")
         a = api(live_server, "/api/solve", {})
         b = api(live_server, "/api/solve", {"params": {"material_mass_kg": 7000}})
         cells = pg.headline()
+        assert {w for w, *_ in cells} == {"current"}  # one headline (B); A sits in the comparison
+        diff = pg.page.eval_on_selector_all("#diff-table td[data-dof]", "els => els.map(e => [e.dataset.dof, e.dataset.q, e.dataset.which, Number(e.dataset.raw)])")
+        shown = {(d, q, w): v for d, q, w, v in diff}
         for dof in DOFS:
-            assert close(cells[("A", "with_impact", dof, "amplitude")][0], a["with_impact"][dof][key_of(dof, "amplitude")])
             assert close(cells[("current", "with_impact", dof, "amplitude")][0], b["with_impact"][dof][key_of(dof, "amplitude")])
-        trace_a = pg.trace("plot-period", "period-A-with-x1")
-        trace_b = pg.trace("plot-period", "period-with-x1")
+            for q, case in (("amplitude_with", "with_impact"), ("amplitude_without", "without_impact")):
+                assert close(shown[(dof, q, "A")], a[case][dof][key_of(dof, "amplitude")])
+                assert close(shown[(dof, q, "B")], b[case][dof][key_of(dof, "amplitude")])
+        fa = pg.page.eval_on_selector("#diff-table td[data-q=f4][data-which=A]", "e => Number(e.dataset.raw)")
+        assert close(fa, a["natural_frequencies_hz"][3])
+        trace_a = pg.trace("plot-period", "A-" + WITH_X1)
+        trace_b = pg.trace("plot-period", WITH_X1)
         assert all(close(v, w) for v, w in zip(trace_a["y"], a["period"]["with_impact"]["x1_mm"]))
         assert all(close(v, w) for v, w in zip(trace_b["y"], b["period"]["with_impact"]["x1_mm"]))
-        first = pg.page.eval_on_selector("#diff-table tbody tr", "r => [...r.querySelectorAll('td')].map(td => td.dataset.raw)")
-        assert close(float(first[1]), a["without_impact"]["x1"]["amplitude_mm"])
-        assert close(float(first[2]), b["without_impact"]["x1"]["amplitude_mm"])
+        assert pg.page.locator("#plot-period").bounding_box()["y"] < 950  # the plots stay in view
         # the sweep overlays both cases once the streams are in
         pg.page.click(".tabs button[data-tab=sweep]")
+        n_sweep = api(live_server, "/api/schema")["requests"]["sweep"]["n_points"]["default"]
         pg.page.wait_for_function(
-            "() => { const d = document.getElementById('plot-sweep').data || [];"
-            " const a = d.find(t => t.uid === 'sweep-A-with-x1'), b = d.find(t => t.uid === 'sweep-with-x1');"
-            " return a && b && a.x.length === 300 && b.x.length === 300; }", timeout=RENDER_TIMEOUT_MS)
+            "(n) => { const d = document.getElementById('plot-sweep').data || [];"
+            " const a = d.find(t => t.uid === 'A-sweep-0-1'), b = d.find(t => t.uid === 'sweep-0-1');"
+            " return a && b && a.x.length === n && b.x.length === n; }", arg=n_sweep, timeout=RENDER_TIMEOUT_MS)
         assert pg.errors == []
     finally:
         pg.close()
+
+
+def csv_head(pg: Page, plot_id: str, uid: str) -> str:
+    """the CSV column of a trace: its series and its y axis as the plot names them"""
+    meta = pg.page.evaluate("([id, uid]) => document.getElementById(id).data.find(t => t.uid === uid).meta", [plot_id, uid])
+    return f"{meta['series']} · {meta['y']}"
 
 
 def test_export_csv_holds_the_plotted_numbers(browser, live_server):
@@ -265,17 +299,17 @@ def test_export_csv_holds_the_plotted_numbers(browser, live_server):
     try:
         with pg.page.expect_download() as info:
             pg.page.click("button[data-csv=plot-period]")
-        text = open(info.value.path(), encoding="utf-8").read()
-        rows = list(csv.reader(io.StringIO(text)))
-        head, body = rows[0], rows[1:]
+        notes, head, body = read_csv(info.value.path())
+        assert notes[0] == "preset: paper-calibrated" and notes[1] == "changed inputs: none" and notes[2].startswith("link: http")
         sol = api(live_server, "/api/solve", {})
         assert head[0] == "t [ms]"
         t = [float(r[0]) for r in body]
-        assert all(close(a, b * 1000) for a, b in zip(t, sol["period"]["t_s"], strict=True))
-        col = head.index("with impact x1 · x1 [mm]")
-        assert all(close(float(r[col]), v) for r, v in zip(body, sol["period"]["with_impact"]["x1_mm"], strict=True))
-        col = head.index("without impact phi · phi [rad]")
-        assert all(close(float(r[col]), v) for r, v in zip(body, sol["period"]["without_impact"]["phi_rad"], strict=True))
+        assert all(close(a, b * 1000, rel=EXPORT_REL) for a, b in zip(t, sol["period"]["t_s"], strict=True))
+        col = head.index(csv_head(pg, "plot-period", WITH_X1))
+        assert all(close(float(r[col]), v, rel=EXPORT_REL) for r, v in zip(body, sol["period"]["with_impact"]["x1_mm"], strict=True))
+        col = head.index(csv_head(pg, "plot-period", WITHOUT_PHI))
+        assert all(close(float(r[col]), v, rel=EXPORT_REL) for r, v in zip(body, sol["period"]["without_impact"]["phi_rad"], strict=True))
+        assert all(len(v.replace("-", "").replace(".", "").split("e")[0].lstrip("0")) <= 6 for r in body for v in r if v)
         with pg.page.expect_download() as info:
             pg.page.click("#export-json")
         doc = json.loads(open(info.value.path(), encoding="utf-8").read())
@@ -307,22 +341,28 @@ def test_paper_study_fills_table_and_curves(browser, live_server):
 
 
 def test_viewer_panel_embeds_the_viewer_when_enabled(browser, live_server):
-    """/api/viewer mocked: the iframe loads its url as given when the tab opens, and every accepted solve
-    posts the scenario for the page's token (the real viewer: test_dashboard_viewer_browser.py)."""
+    """/api/viewer mocked: the iframe loads its url as given when the tab opens, and every solve carries the
+    page's token (the server updates that page's scene from the same result: the answer names its revision),
+    so no scene is posted after a solve (the real viewer: test_dashboard_viewer_browser.py)."""
     ctx = browser.new_context()
-    posted: list[dict] = []
+    solves: list[dict] = []
+    scenes: list[dict] = []
     token = "TestToken_0123456789"
 
-    def scene(route):
-        posted.append(json.loads(route.request.post_data))
-        route.fulfill(status=200, content_type="application/json", body=json.dumps({"token": token, "revision": len(posted), "clients": 0}))
+    def solve(route):
+        solves.append(json.loads(route.request.post_data))
+        resp = route.fetch()
+        body = resp.json()
+        body["viewer"] = {"token": token, "revision": len(solves)}
+        route.fulfill(response=resp, body=json.dumps(body))
 
     try:
         page = ctx.new_page()
         page.route("**/api/viewer", lambda route: route.fulfill(
             status=200, content_type="application/json",
             body=json.dumps({"enabled": True, "url": "/healthz", "token": token})))
-        page.route("**/api/viewer/scene", scene)
+        page.route("**/api/viewer/scene", lambda route: (scenes.append(route.request.post_data), route.abort()))
+        page.route("**/api/solve", solve)
         page.goto(live_server + "/")
         page.wait_for_function("() => window.__lastRender !== undefined", timeout=RENDER_TIMEOUT_MS)
         assert page.locator("#viewer-panel iframe").count() == 0  # created when the tab is first shown
@@ -333,11 +373,81 @@ def test_viewer_panel_embeds_the_viewer_when_enabled(browser, live_server):
         assert page.get_attribute("#viewer-panel", "data-token") == token
         assert frame.bounding_box()["height"] >= 500
         page.wait_for_function("() => document.getElementById('viewer-panel').dataset.revision === '1'", timeout=RENDER_TIMEOUT_MS)
-        assert posted[0] == {"token": token, "preset": "paper-calibrated", "params": {}}
+        assert solves[0]["viewer_token"] == token and solves[0]["params"] == {}
         box = page.locator(".field[data-field=speed_rpm] input.num")
         box.fill("700")
         box.press("Enter")
         page.wait_for_function("() => document.getElementById('viewer-panel').dataset.revision === '2'", timeout=RENDER_TIMEOUT_MS)
-        assert posted[1]["params"] == {"speed_rpm": 700}
+        assert solves[1]["params"]["speed_rpm"] == 700 and solves[1]["viewer_token"] == token
+        assert scenes == []
     finally:
         ctx.close()
+
+
+def operating_point_solves(base: str) -> float:
+    with urllib.request.urlopen(base + "/metrics", timeout=30) as r:
+        text = r.read().decode()
+    return sum(float(line.split()[-1]) for line in text.splitlines() if line.startswith("flipflow_operating_point_solves_total"))
+
+
+def settled_speed_change(pg: Page, base: str, rpm: int) -> float:
+    """the operating-point solves the server computed for one settled speed change typed in its box"""
+    pg.page.wait_for_function("() => { const S = window.flipflow.S; return S.sweep && S.sweep.complete && S.time && S.time.complete; }",
+                              timeout=RENDER_TIMEOUT_MS)
+    before = operating_point_solves(base)
+    pg.set_number("speed_rpm", str(rpm))
+    pg.wait_current()
+    pg.page.wait_for_function(
+        "(rpm) => { const S = window.flipflow.S; return S.sweep && S.sweep.complete && Math.abs(S.sweep.operating_frequency_hz - rpm / 60) < 1e-9"
+        " && S.time && S.time.complete && Math.abs(S.time.period_s - 60 / rpm) < 1e-9; }", arg=rpm, timeout=RENDER_TIMEOUT_MS)
+    return operating_point_solves(base) - before
+
+
+def test_one_speed_change_solves_the_operating_point_once(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        assert settled_speed_change(pg, live_server, 777) == 1
+        assert pg.errors == []
+    finally:
+        pg.close()
+
+
+def test_headline_csv_follows_the_unit_toggles(browser, live_server):
+    pg = Page(browser, live_server, accept_downloads=True)
+    try:
+        pg.page.click("#unit-len button[data-v=um]")
+        pg.page.click("#unit-amp button[data-v=pp]")
+        with pg.page.expect_download() as info:
+            pg.page.click("#headline-csv")
+        notes, head, body = read_csv(info.value.path())
+        assert "lengths in µm, amplitudes peak-to-peak (p-p)" in notes[3]
+        assert "#preset=paper-calibrated" in notes[2] and "v.units.len=um" in notes[2]
+        assert head[2] == "amplitude p-p"
+        sol = api(live_server, "/api/solve", {})
+        row = next(r for r in body if r[0] == "x1" and r[1] == "with_impact")
+        assert row[6] == "µm" and close(float(row[2]), 2 * 1000 * sol["with_impact"]["x1"]["amplitude_mm"], rel=EXPORT_REL)
+        phi = next(r for r in body if r[0] == "phi" and r[1] == "with_impact")
+        assert phi[6] == "rad" and close(float(phi[2]), 2 * sol["with_impact"]["phi"]["amplitude_rad"], rel=EXPORT_REL)
+        with pg.page.expect_download() as info:
+            pg.page.click("button[data-png=plot-period]")
+        assert open(info.value.path(), "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+        assert pg.errors == []
+    finally:
+        pg.close()
+
+
+def test_a_linked_view_with_wrong_types_opens_with_the_defaults(browser, live_server):
+    """stored views are checked by the server; a link's hash reaches the page as it is"""
+    hostile = ("v.units=null&v.study.values=x&v.study.field=no_such_field&v.sweep.n_points=-5&v.sweep.logy=yes"
+               "&v.space.axes=3&v.tab=7&v.kpi_bands.machine_index={\"pass\":\"wide\"}&v.future_key=1")
+    pg = Page(browser, live_server, path=f"/#preset=paper-calibrated&{hostile}")
+    try:
+        got = pg.page.evaluate("() => window.flipflow.S.state.view")
+        want = pg.page.evaluate("() => window.flipflow.S.defaults")
+        for key in ("units", "study", "sweep", "space", "tab", "kpi_bands"):
+            assert got[key] == want[key], key
+        assert "future_key" not in got
+        assert pg.headline()[("current", "with_impact", "x1", "amplitude")][0] > 0
+        assert pg.errors == []
+    finally:
+        pg.close()

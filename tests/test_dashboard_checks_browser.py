@@ -7,13 +7,11 @@ the API returns for the same inputs (raw API values sit in data-raw attributes a
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 
 import pytest
 
-from .test_dashboard_browser import DOFS, RENDER_TIMEOUT_MS, Page, api, close, key_of
+from .test_dashboard_browser import DOFS, EXPORT_REL, RENDER_TIMEOUT_MS, Page, api, close, key_of, read_csv
 
 sync_api = pytest.importorskip("playwright.sync_api")
 
@@ -24,7 +22,7 @@ CHECKS_DEFAULT = {"resonance_margin": 0.1, "rubber_height_m": 0.04, "allowed_she
 WINDOW_DEFAULT = {"f_min_hz": 5, "f_max_hz": 25, "n_points": 81, "main_amplitude_min_mm": 2, "main_amplitude_max_mm": 6,
                   "relative_amplitude_max_mm": 5, "resonance_margin": 0.1}
 RUNUP_DEFAULT = {"ramp_time_s": 8, "settle_time_s": 1, "direction": "up", "with_impact": False, "points": 2000}
-SPRINGS_DEFAULT = {"a_mm": 240, "b_mm": 80, "h_mm": 40, "count": 12, "E_MPa": 1.8, "G_MPa": 0.6}
+SPRINGS_DEFAULT = {"a_mm": 240, "b_mm": 80, "h_mm": 40, "E_MPa": 1.8, "G_MPa": 0.6}  # count: the schema's default
 
 
 def set_input(pg: Page, selector: str, value: str) -> None:
@@ -191,23 +189,29 @@ def test_operating_window_and_use_this_speed(browser, live_server):
         assert pg.page.input_value("#win-fmin") == "300"
         with pg.page.expect_download() as info:
             pg.page.click("button[data-csv=plot-window]")
-        rows = list(csv.reader(io.StringIO(open(info.value.path(), encoding="utf-8").read())))
-        head, body = rows[0], rows[1:]
+        _, head, body = read_csv(info.value.path())
         assert head[0] == "n [rpm]"
-        assert all(close(float(r[0]), f * 60) for r, f in zip(body, win["f_hz"], strict=True))
+        assert all(close(float(r[0]), f * 60, rel=EXPORT_REL) for r, f in zip(body, win["f_hz"], strict=True))
         col = head.index("main frame A · A 0-pk [mm]")
-        assert all(close(float(r[col]), v) for r, v in zip(body, win["main_amplitude_mm"], strict=True))
-        # "use this speed" sets n and the headline follows
+        assert all(close(float(r[col]), v, rel=EXPORT_REL) for r, v in zip(body, win["main_amplitude_mm"], strict=True))
+        # "use this speed" moves the same machine there: the headline is what the window showed at that speed
         seq = pg.render_seq()
         pg.page.click("#window-use")
         pg.wait_render(seq)
         pg.wait_current()
         _, params = pg.params()
-        assert params["speed_rpm"] == win["recommended_rpm"]
+        moved = api(live_server, "/api/same-machine", {"speed_rpm": win["recommended_rpm"]})["params"]
+        assert params == moved and params["speed_rpm"] == win["recommended_rpm"]
         assert pg.page.input_value(".field[data-field=speed_rpm] input.num") == "1080"
         assert pg.page.inner_text(".field[data-field=speed_rpm] .badge") == "user"
         assert float(pg.page.get_attribute(".kf[data-key=speed_rpm]", "data-raw")) == win["recommended_rpm"]
-        sol = api(live_server, "/api/solve", {"params": {"speed_rpm": win["recommended_rpm"]}})
+        i = min(range(len(win["f_hz"])), key=lambda j: abs(win["f_hz"][j] * 60 - win["recommended_rpm"]))
+        dc = pg.page.evaluate("() => window.flipflow.S.res.design_checks")
+        res = pg.page.evaluate("() => window.flipflow.S.res.with_impact")
+        assert close(dc["machine_index"]["amplitude_mm"], win["main_amplitude_mm"][i], rel=1e-6)
+        assert close(max(res["x2"]["amplitude_mm"], res["y2"]["amplitude_mm"]), win["relative_amplitude_mm"][i], rel=1e-6)
+        changed = {k: v for k, v in params.items() if v != api(live_server, "/api/solve", {})["params"][k]}
+        sol = api(live_server, "/api/solve", {"params": changed})
         cells = pg.headline()
         for dof in DOFS:
             assert close(cells[("current", "with_impact", dof, "amplitude")][0], sol["with_impact"][dof][key_of(dof, "amplitude")])
@@ -271,7 +275,8 @@ def test_spring_designer_apply_sets_k2_and_resolves(browser, live_server):
         open_tab(pg, "springs")
         pg.page.wait_for_function("() => window.flipflow.S.springs && !document.getElementById('springs-apply').disabled",
                                   timeout=RENDER_TIMEOUT_MS)
-        sp = api(live_server, "/api/springs", SPRINGS_DEFAULT)
+        count = api(live_server, "/api/schema")["requests"]["springs"]["count"]["default"]
+        sp = api(live_server, "/api/springs", {**SPRINGS_DEFAULT, "count": count})
         cells = pg.page.eval_on_selector_all("#springs-table td[data-key]", "els => els.map(e => [e.dataset.key, e.dataset.q || 'value', Number(e.dataset.raw)])")
         shown = {(k, q): v for k, q, v in cells}
         for k in ("E_MPa", "G_MPa", "shape_coefficient_q", "area_ratio_phi", "compression_factor_K", "kx_one_kN_per_m",
@@ -299,7 +304,7 @@ def test_spring_designer_apply_sets_k2_and_resolves(browser, live_server):
         pg.page.select_option("#sp-material", "shore")
         set_input(pg, "#sp-hs", "55")
         set_input(pg, "#sp-h", "50")
-        sp55 = api(live_server, "/api/springs", {"a_mm": 240, "b_mm": 80, "h_mm": 50, "count": 12, "shore_hs": 55})
+        sp55 = api(live_server, "/api/springs", {"a_mm": 240, "b_mm": 80, "h_mm": 50, "count": count, "shore_hs": 55})
         pg.page.wait_for_function("(e) => Math.abs(Number(document.querySelector('#springs-table td[data-key=E_MPa]').dataset.raw) - e) < 1e-9 * e",
                                   arg=sp55["E_MPa"], timeout=RENDER_TIMEOUT_MS)
         seq = pg.render_seq()
@@ -310,6 +315,7 @@ def test_spring_designer_apply_sets_k2_and_resolves(browser, live_server):
         assert limits["rubber_height_m"] == 0.05
         want = api(live_server, "/api/solve", {"params": {"k2x_N_per_m": sp["k2x_N_per_m"], "k2y_N_per_m": sp["k2y_N_per_m"]},
                                                "checks": {**CHECKS_DEFAULT, "rubber_height_m": 0.05}})["design_checks"]
+        open_tab(pg, "checks")  # hidden tabs are drawn when shown
         assert close(indicators(pg)["shear"][0], want["spring_strain"]["shear"])
         assert pg.page.is_checked("#chk-use-h") and pg.page.is_disabled("#chk-h")
         assert pg.page.input_value("#chk-h") == "50"
@@ -372,3 +378,138 @@ def test_share_link_restores_the_checks_inputs_and_tab(browser, live_server):
         assert fresh.errors == []
     finally:
         fresh.close()
+
+
+def kpi_row(pg: Page) -> dict[str, tuple[str, float]]:
+    cells = pg.page.eval_on_selector_all("#kpi-row .kpi", "els => els.map(e => [e.dataset.kpi, e.dataset.status, Number(e.dataset.value)])")
+    return {k: (status, value) for k, status, value in cells}
+
+
+def shown_kpi(k: dict, name: str) -> float:
+    """a key figure as the row shows it: ratios in %, the rest in the API's unit (mm, g, -), 4 significant digits"""
+    factor = 100 if k["unit"] == "-" and name != "machine_index" else 1
+    return float(f"{k['value'] * factor:.4g}")
+
+
+def test_kpi_row_equals_the_solve_and_follows_its_bands(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        kpis = api(live_server, "/api/solve", {})["design_checks"]["kpis"]
+        row = kpi_row(pg)
+        names = [k["name"] for k in api(live_server, "/api/schema")["kpis"]]
+        assert list(row) == names
+        for name in names:
+            assert row[name] == (kpis[name]["status"], shown_kpi(kpis[name], name)), name
+        assert row["resonance_margin"][0] == "fail" and row["machine_index"][0] == "pass"
+        assert pg.page.locator("#kpi-row").bounding_box()["y"] < 300  # on the first screen
+        # a wider band for the foundation force: the server's status follows it, the band is part of the state
+        box = "#kpi-row .kpi[data-kpi=foundation_force]"
+        pg.page.click(f"{box} summary")
+        seq = pg.render_seq()
+        for end, value in ((1, "100"),):
+            field = pg.page.locator(f"{box} input[data-band=pass][data-end='{end}']")
+            field.fill(value)
+            field.dispatch_event("change")
+        pg.wait_render(seq)
+        pg.wait_current()
+        assert kpi_row(pg)["foundation_force"][0] == "pass"
+        bands = pg.page.evaluate("() => window.flipflow.S.state.view.kpi_bands")
+        assert bands["foundation_force"]["pass"] == [None, 1]
+        want = api(live_server, "/api/solve", {"kpi_bands": bands})["design_checks"]["kpis"]["foundation_force"]
+        assert want["status"] == "pass"
+        pg.page.wait_for_function("() => location.hash.includes('kpi_bands')")
+        # the paper-printed preset: y2 at the operating speed fails the resonance margin
+        seq = pg.render_seq()
+        pg.page.select_option("#preset-select", "paper-printed")
+        pg.wait_render(seq)
+        pg.wait_current()
+        printed = api(live_server, "/api/solve", {"preset": "paper-printed", "kpi_bands": bands})["design_checks"]["kpis"]
+        row = kpi_row(pg)
+        assert row["resonance_margin"] == ("fail", shown_kpi(printed["resonance_margin"], "resonance_margin"))
+        assert printed["resonance_margin"]["dominant_dof"] == "y2"
+        assert pg.errors == []
+    finally:
+        pg.close()
+
+
+def test_campbell_crossings_sit_at_60_fn_over_k(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        open_tab(pg, "campbell")
+        pg.page.wait_for_function("() => (document.getElementById('plot-campbell').data || []).some(t => t.uid === 'campbell-crossings')",
+                                  timeout=RENDER_TIMEOUT_MS)
+        sol = api(live_server, "/api/solve", {})
+        n = sol["params"]["speed_rpm"]
+        want = sorted((i + 1, k, 60 * f / k) for i, f in enumerate(sol["natural_frequencies_hz"]) for k in (1, 2, 3) if 60 * f / k <= 2 * n)
+        rows = pg.page.eval_on_selector_all("#campbell-table tbody tr", """rows => rows.map(r => [Number(r.dataset.mode), Number(r.dataset.k),
+            Number(r.querySelector('td[data-q=rpm]').dataset.raw), Number(r.querySelector('td[data-q=distance]').dataset.raw)])""")
+        got = sorted((m, k, rpm) for m, k, rpm, _ in rows)
+        assert [(m, k) for m, k, _ in got] == [(m, k) for m, k, _ in want]
+        assert all(close(a[2], b[2], rel=1e-12) for a, b in zip(got, want))
+        for m, k, rpm, d in rows:
+            assert close(d, (rpm - n) / n)
+        # the plotted crossings, in Hz of the shaft by default and in rpm with the toggle
+        pts = pg.trace("plot-campbell", "campbell-crossings")
+        assert sorted(pts["x"]) == pytest.approx(sorted(rpm / 60 for _, _, rpm in want), rel=1e-12)
+        pg.page.click("#unit-freq button[data-v=rpm]")
+        pg.page.wait_for_function("() => document.getElementById('plot-campbell').layout.xaxis.title.text.includes('rpm')")
+        pts = pg.trace("plot-campbell", "campbell-crossings")
+        assert sorted(pts["x"]) == pytest.approx(sorted(rpm for _, _, rpm in want), rel=1e-12)
+        # the closest crossing is the phi mode at 1x, inside the margin
+        assert rows[0][:2] == [4, 1] and pg.page.locator("#campbell-table tbody tr").first.get_attribute("class") == "flagged"
+        assert pg.errors == []
+    finally:
+        pg.close()
+
+
+def test_spring_designer_flags_a_mismatch_and_previews_the_margin(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        open_tab(pg, "springs")
+        set_input(pg, "#sp-count", "12")
+        pg.page.wait_for_function("() => document.getElementById('springs-preview').dataset.margin !== undefined"
+                                  " && window.flipflow.S.springs && window.flipflow.S.springs.body.count === 12", timeout=RENDER_TIMEOUT_MS)
+        sp = api(live_server, "/api/springs", {**SPRINGS_DEFAULT, "count": 12})
+        _, params = pg.params()
+        off = [k for k in ("k2x_N_per_m", "k2y_N_per_m") if abs(sp[k] / params[k] - 1) > 0.2]
+        assert off == ["k2y_N_per_m"]  # 2.8e7 against the calibrated 3.05e8
+        box = "#springs-preview"
+        assert pg.page.get_attribute(box, "data-mismatch") == ",".join(off)
+        assert "k₂y" in pg.page.inner_text(box) and "−91 %" in pg.page.inner_text(box).replace("-", "−")
+        want = api(live_server, "/api/solve", {"params": {"k2x_N_per_m": sp["k2x_N_per_m"], "k2y_N_per_m": sp["k2y_N_per_m"]}})
+        m = want["design_checks"]["kpis"]["resonance_margin"]
+        assert close(float(pg.page.get_attribute(box, "data-margin")), m["value"])
+        assert pg.page.get_attribute(box, "data-status") == m["status"] == "fail"
+        assert pg.params()[1] == params  # nothing applied yet
+        assert pg.errors == []
+    finally:
+        pg.close()
+
+
+def test_an_invalid_tab_input_says_why_and_disables_its_run(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        schema = api(live_server, "/api/schema")["requests"]
+        open_tab(pg, "window")
+        set_input(pg, "#win-amin", "7")  # above "to" (6 mm)
+        assert pg.page.is_disabled("#win-run") and pg.page.is_disabled("#window-use")
+        assert "must not be below" in pg.page.inner_text("label:has(#win-amax) .in-err")
+        set_input(pg, "#win-amin", "2")
+        assert pg.page.is_enabled("#win-run") and pg.page.locator("label:has(#win-amax) .in-err").count() == 0
+        open_tab(pg, "sweep")
+        set_input(pg, "#sweep-n", "100000")
+        assert pg.page.is_disabled("#sweep-run")
+        assert f"{schema['sweep']['n_points']['max']:g}" in pg.page.inner_text("label:has(#sweep-n) .in-err")
+        open_tab(pg, "runup")
+        set_input(pg, "#ru-ramp", "1000")
+        assert pg.page.is_disabled("#ru-run") and "30" in pg.page.inner_text("label:has(#ru-ramp) .in-err")
+        open_tab(pg, "transient")
+        set_input(pg, "#time-duration", "1000")
+        assert pg.page.is_disabled("#time-run") and "60" in pg.page.inner_text("label:has(#time-duration) .in-err")
+        open_tab(pg, "springs")
+        pg.page.wait_for_function("() => window.flipflow.S.springs", timeout=RENDER_TIMEOUT_MS)
+        set_input(pg, "#sp-h", "-4")
+        assert pg.page.is_disabled("#springs-apply") and "1" in pg.page.inner_text("label:has(#sp-h) .in-err")
+        assert pg.errors == []
+    finally:
+        pg.close()

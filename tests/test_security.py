@@ -181,8 +181,6 @@ HOSTILE_VIEWS = [{"units": None}, {"study": {"values": "x"}}, {"space": {"axes":
 
 
 @pytest.mark.browser
-@pytest.mark.xfail(strict=True, reason="the dashboard's mergeView must fall back to defaults for mistyped entries "
-                                       "(static/js/state.js, dashboard work)")
 def test_hostile_stored_views_still_render_the_shared_page(tmp_path, browser):
     """Finding 7: `/s/<id>` threw ("reading 'len'", "st.values.map is not a function") and the headline never rendered."""
     server = RunningServer(tmp_path)

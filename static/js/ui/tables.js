@@ -1,8 +1,7 @@
 // Headline figures, the per-DOF table, natural frequencies and the case A / B difference table.
 
-import { DOFS, DOF_LABEL, fmtKN, fmtNum, fmtPct } from './units.js';
-
-const esc = (s) => String(s).replace(/[&<>"]/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;' }[c]));
+import { esc } from '../lib/dom.js';
+import { DOFS, DOF_LABEL, fmtKN, fmtNum, fmtPct, kN, statKey as key } from '../lib/units.js';
 const cell = (text, attrs = {}, cls = '') => {
   const a = Object.entries(attrs).map(([k, v]) => ` data-${k}="${esc(v)}"`).join('');
   return `<td${cls ? ` class="${cls}"` : ''}${a}>${esc(text)}</td>`;
@@ -10,19 +9,17 @@ const cell = (text, attrs = {}, cls = '') => {
 const Q = ['amplitude', 'offset', 'max', 'min'];
 const CASES = { without_impact: 'w/o', with_impact: 'with' };
 
-function key(dof, q) { return `${q}_${dof === 'phi' ? 'rad' : 'mm'}`; }
-
 /** a raw API value of a DOF statistic, converted for display (amplitude follows the 0-pk / p-p toggle) */
 function shown(units, dof, q, raw) {
   return q === 'amplitude' ? units.ampl(dof, raw) : units.disp(dof, raw);
 }
 
-function dofRows(res, units, which, label) {
+function dofRows(res, units) {
+  const which = 'current';
   let html = '';
   for (const dof of DOFS) {
-    const cls = which === 'A' ? 'case-a' : '';
-    html += `<tr class="${cls}" data-dofrow="${dof}" data-which="${which}">`;
-    html += `<th scope="row">${DOF_LABEL[dof]}${label ? ` <span class="case-tag case-${which}">${label}</span>` : ''}</th>`;
+    html += `<tr data-dofrow="${dof}" data-which="${which}">`;
+    html += `<th scope="row">${DOF_LABEL[dof]}</th>`;
     html += `<td class="u">${units.dispUnit(dof)}</td>`;
     for (const q of Q) {
       for (const c of Object.keys(CASES)) {
@@ -40,23 +37,37 @@ function dofRows(res, units, which, label) {
   return html;
 }
 
-export function renderHeadline(root, res, units, caseA) {
+/** a table rewritten only when its shape changes (`shape`); otherwise the texts and data-raw of its cells */
+function patchOrWrite(root, kind, html) {
+  const shape = `${kind}|${(html.match(/<tr[^>]*>/g) || []).join('')}`;
+  if (root.dataset.shape === shape) {
+    const fresh = document.createElement('template');
+    fresh.innerHTML = html;
+    const now = root.querySelectorAll('td');
+    const next = fresh.content.querySelectorAll('td');
+    if (now.length === next.length) {
+      next.forEach((td, i) => {
+        const old = now[i];
+        if (old.textContent !== td.textContent) old.textContent = td.textContent;
+        if (old.dataset.raw !== td.dataset.raw) old.dataset.raw = td.dataset.raw;
+        if (old.className !== td.className) old.className = td.className;
+      });
+      return;
+    }
+  }
+  root.dataset.shape = shape;
+  root.innerHTML = html;
+}
+
+/** the per-DOF table of the solve on screen (case B when A is pinned: A sits in the comparison) */
+export function renderHeadline(root, res, units) {
   const amp = `amplitude (${units.ampShort})`;
   let html = '<table class="grid headline" id="headline-table"><thead>';
   html += `<tr><th rowspan="2">DOF</th><th rowspan="2">unit</th><th colspan="3">${amp}</th><th colspan="2">offset (mean)</th><th colspan="2">max</th><th colspan="2">min</th></tr>`;
   html += '<tr><th>w/o</th><th class="with">with</th><th>change</th><th>w/o</th><th class="with">with</th><th>w/o</th><th class="with">with</th><th>w/o</th><th class="with">with</th></tr>';
-  html += '</thead><tbody>';
-  if (caseA && caseA.solve) {
-    // B (current) and A (pinned) interleaved, one pair of rows per DOF
-    const b = dofRows(res, units, 'current', 'B').split('</tr>').filter(Boolean);
-    const a = dofRows(caseA.solve, units, 'A', 'A').split('</tr>').filter(Boolean);
-    html += b.map((row, i) => `${row}</tr>${a[i]}</tr>`).join('');
-  } else {
-    html += dofRows(res, units, 'current', '');
-  }
-  html += '</tbody></table>';
+  html += `</thead><tbody>${dofRows(res, units)}</tbody></table>`;
   html += `<div class="tnote">with = with material impact force; change = amp<sub>with</sub>/amp<sub>w/o</sub> − 1; amplitude = (max − min)/2${units.amp === 'pp' ? ' × 2 (peak-to-peak)' : ''}; offset = mean over one period.</div>`;
-  root.innerHTML = html;
+  patchOrWrite(root, `${units.len}-${units.amp}`, html);
 }
 
 function fig(label, value, unit, keyName, raw, title = '') {
@@ -71,7 +82,7 @@ export function renderKeyFigures(root, res, units) {
   html += fig('n', fmtNum(res.params.speed_rpm), 'rpm', 'speed_rpm', res.params.speed_rpm, 'operating speed');
   html += fig('f', units.fmtFreq(fop), units.freqLabel, 'operating_frequency', fop, 'operating frequency');
   html += fig('P', fmtKN(res.excitation_force_N), 'kN', 'excitation_force_N', res.excitation_force_N, 'excitation force amplitude P = m0e·ω²');
-  html += fig('B', units.fmtDisp('x1', res.B_m * 1000 * units.lenFactor), units.lenLabel, 'B_m', res.B_m, 'B = |S|, amplitude along the excitation line used by the impact model');
+  html += fig('B', units.fmtDisp('x1', units.lenOfM(res.B_m)), units.lenLabel, 'B_m', res.B_m, 'B = |S|, amplitude along the excitation line used by the impact model');
   html += fig('ψ', res.psi_rad.toFixed(4), 'rad', 'psi_rad', res.psi_rad, 'ψ = arg S');
   html += fig('max|Fx|/P', f.Fx_max_over_P.toFixed(3), '', 'Fx_max_over_P', f.Fx_max_over_P, 'peak impact force along the screen, relative to P');
   html += fig('max|Fy|/P', f.Fy_max_over_P.toFixed(3), '', 'Fy_max_over_P', f.Fy_max_over_P, 'peak impact force normal to the screen, relative to P');
@@ -83,7 +94,7 @@ export function renderKeyFigures(root, res, units) {
   root.innerHTML = html;
 }
 
-export function renderModes(root, res, units, caseA, margin = 0.1) {
+export function renderModes(root, res, units, caseA, margin) {
   const fop = res.operating_frequency_hz;
   let html = `<table class="grid modes" id="modes-table"><thead><tr><th>mode</th><th>f [${units.freqLabel}]</th>` +
     `${caseA && caseA.solve ? `<th>A [${units.freqLabel}]</th>` : ''}<th>f / f<sub>op</sub></th><th>ζ</th><th>dominant</th></tr></thead><tbody>`;
@@ -97,60 +108,36 @@ export function renderModes(root, res, units, caseA, margin = 0.1) {
       cell(ratio.toFixed(3), {}) + cell(m.damping_ratio.toFixed(4), {}) + cell(DOF_LABEL[m.dominant_dof] || m.dominant_dof, {}) + '</tr>';
   });
   html += `</tbody></table><div class="tnote">undamped natural frequencies; rows within ${fmtNum(margin * 100, 4)} % of the operating speed (or 2×, 3×) are highlighted.</div>`;
-  root.innerHTML = html;
+  patchOrWrite(root, `${units.freq}-${!!(caseA && caseA.solve)}-${margin}`, html);
 }
 
 export function renderWarnings(root, warnings) {
   if (!warnings || !warnings.length) { root.hidden = true; root.innerHTML = ''; return; }
   root.hidden = false;
-  root.innerHTML = warnings.map((w) => `<div class="warn-item"><span class="warn-ico">⚠</span>${esc(w)}</div>`).join('');
+  const html = warnings.map((w) => `<div class="warn-item"><span class="warn-ico">⚠</span>${esc(w)}</div>`).join('');
+  if (root.innerHTML !== html) root.innerHTML = html;
 }
 
-/** case A / B difference tables: per-DOF headline, global figures, and the inputs that differ */
-export function renderDiff(root, a, b, units, aParams, bParams, fields) {
+/** case A / B in one table: amplitudes with and without impact per DOF, then f1…f5 and P; A, B and Δ columns */
+export function renderDiff(root, a, b, units) {
   const amp = (r, c, dof) => units.ampl(dof, r[c][dof][key(dof, 'amplitude')]);
-  const off = (r, dof) => units.disp(dof, r.with_impact[dof][key(dof, 'offset')]);
   const rel = (va, vb) => (va !== 0 && Number.isFinite(va) ? fmtPct((vb - va) / Math.abs(va), 1) : '');
-  const signed = (s) => (s.startsWith('-') ? s : `+${s}`);
+  const triple = (va, vb, f, attrs, cls = '') => cell(f(va), { ...attrs, which: 'A', raw: va }, `${cls} case-a`) + cell(f(vb), { ...attrs, which: 'B', raw: vb }, cls) +
+    cell(rel(va, vb), { ...attrs, which: 'delta', raw: vb - va }, `${cls} dcol`);
   let html = '<table class="grid diff" id="diff-table"><thead>' +
-    `<tr><th rowspan="2">DOF</th><th rowspan="2">unit</th><th colspan="3">amplitude w/o (${units.ampShort})</th>` +
-    `<th colspan="3" class="with">amplitude with (${units.ampShort})</th><th colspan="3" class="with">offset with</th><th colspan="3">change with impact</th></tr>` +
-    '<tr><th>A</th><th>B</th><th>Δ</th><th class="with">A</th><th class="with">B</th><th class="with">Δ</th><th class="with">A</th><th class="with">B</th><th class="with">B − A</th><th>A</th><th>B</th><th>B − A</th></tr></thead><tbody>';
+    `<tr><th rowspan="2"></th><th rowspan="2">unit</th><th colspan="3" class="with">amplitude with impact (${units.ampShort})</th><th colspan="3">without (${units.ampShort})</th></tr>` +
+    '<tr><th class="with">A</th><th class="with">B</th><th class="with">Δ</th><th>A</th><th>B</th><th>Δ</th></tr></thead><tbody>';
   for (const dof of DOFS) {
     const fd = (v) => units.fmtDisp(dof, v);
-    const triple = (va, vb, q, cls, diffAbs) => cell(fd(va), { dof, q, which: 'A', raw: va }, cls) + cell(fd(vb), { dof, q, which: 'B', raw: vb }, cls) +
-      cell(diffAbs ? signed(fd(vb - va)) : rel(va, vb), { dof, q, which: 'delta', raw: vb - va }, `${cls} dcol`);
-    const ca = a.amplitude_change[dof], cb = b.amplitude_change[dof];
     html += `<tr><th scope="row">${DOF_LABEL[dof]}</th><td class="u">${units.dispUnit(dof)}</td>` +
-      triple(amp(a, 'without_impact', dof), amp(b, 'without_impact', dof), 'amplitude_without', '', false) +
-      triple(amp(a, 'with_impact', dof), amp(b, 'with_impact', dof), 'amplitude_with', 'with', false) +
-      triple(off(a, dof), off(b, dof), 'offset_with', 'with', true) +
-      cell(fmtPct(ca, 1), { dof, q: 'change', which: 'A', raw: ca ?? '' }) + cell(fmtPct(cb, 1), { dof, q: 'change', which: 'B', raw: cb ?? '' }) +
-      cell(ca === null || cb === null ? '—' : `${(cb - ca) * 100 >= 0 ? '+' : ''}${((cb - ca) * 100).toFixed(1)} pt`, {}, 'dcol') + '</tr>';
+      triple(amp(a, 'with_impact', dof), amp(b, 'with_impact', dof), fd, { dof, q: 'amplitude_with' }, 'with') +
+      triple(amp(a, 'without_impact', dof), amp(b, 'without_impact', dof), fd, { dof, q: 'amplitude_without' }) + '</tr>';
   }
-  html += '</tbody></table>';
-  const rows = [];
   const fq = (v) => v.toFixed(units.freq === 'rpm' ? 1 : 3);
-  a.natural_frequencies_hz.forEach((fa, i) => rows.push([`f${i + 1}`, units.freqLabel, units.freq_(fa), units.freq_(b.natural_frequencies_hz[i]), fq]));
-  rows.push(['P', 'kN', a.excitation_force_N / 1000, b.excitation_force_N / 1000, (v) => v.toFixed(1)]);
-  rows.push(['B', units.lenLabel, a.B_m * 1000 * units.lenFactor, b.B_m * 1000 * units.lenFactor, (v) => units.fmtDisp('x1', v)]);
-  rows.push(['max|Fx|/P', '–', a.impact_force.Fx_max_over_P, b.impact_force.Fx_max_over_P, (v) => v.toFixed(4)]);
-  rows.push(['max|Fy|/P', '–', a.impact_force.Fy_max_over_P, b.impact_force.Fy_max_over_P, (v) => v.toFixed(4)]);
-  html += '<table class="grid diff-global" id="diff-global"><thead><tr><th>quantity</th><th>unit</th><th>A</th><th>B</th><th>B − A</th></tr></thead><tbody>';
-  for (const [label, unit, va, vb, f] of rows) {
-    html += `<tr><th scope="row">${label}</th><td class="u">${unit}</td>` + cell(f(va), { raw: va, which: 'A' }) + cell(f(vb), { raw: vb, which: 'B' }) +
-      cell(signed(f(vb - va)), { raw: vb - va }, Math.abs(vb - va) > 1e-12 ? 'dcol' : '') + '</tr>';
+  const rows = a.natural_frequencies_hz.map((fa, i) => [`f${i + 1}`, units.freqLabel, units.freq_(fa), units.freq_(b.natural_frequencies_hz[i]), fq, `f${i + 1}`]);
+  rows.push(['P', 'kN', kN(a.excitation_force_N), kN(b.excitation_force_N), (v) => v.toFixed(1), 'P']);
+  for (const [label, unit, va, vb, f, q] of rows) {
+    html += `<tr class="glob"><th scope="row">${label}</th><td class="u">${unit}</td>${triple(va, vb, f, { q })}<td colspan="3"></td></tr>`;
   }
-  html += '</tbody></table>';
-  const changed = Object.keys(bParams).filter((k) => aParams[k] !== bParams[k]);
-  html += '<table class="grid diff-params" id="diff-params"><thead><tr><th>changed input</th><th>A</th><th>B</th></tr></thead><tbody>';
-  if (!changed.length) html += '<tr><td colspan="3" class="muted">A and B have the same inputs</td></tr>';
-  for (const k of changed) {
-    const d = fields[k] ? fields[k].description : k;
-    const f = (v) => (typeof v === 'number' ? fmtNum(v) : v);
-    html += `<tr><th scope="row" title="${esc(d)}">${esc(d.split(',')[0])} <span class="muted">${esc(k)}</span></th><td>${esc(f(aParams[k]))}</td><td>${esc(f(bParams[k]))}</td></tr>`;
-  }
-  html += '</tbody></table>';
-  root.innerHTML = html;
+  root.innerHTML = `${html}</tbody></table>`;
 }
-
