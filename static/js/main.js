@@ -155,6 +155,7 @@ async function boot() {
   window.flipflow = { S, ready: false };
   for (const name of presetNames()) $('#preset-select').append(option(name, name, preset(name).description));
   panel = new ParamPanel($('#param-groups'), onPanel, (collapsed) => { view().collapsed = collapsed; syncURL(); });
+  panel.ownProvenance = () => view().provenance;
   setPanel(panel);
   wire();
 

@@ -5,7 +5,7 @@
 import { DEFAULT_UNITS } from './units.js';
 import { field, isOption, kpis, metricNames, numericFields, preset, rangeError, reqDefault, reqField } from './schema.js';
 
-export const TABS = ['steady', 'transient', 'sweep', 'campbell', 'study', 'checks', 'window', 'runup', 'springs', 'space', 'viewer'];
+export const TABS = ['steady', 'transient', 'sweep', 'campbell', 'study', 'checks', 'window', 'runup', 'springs', 'space', 'calibrate', 'assistant', 'viewer'];
 export const clone = (o) => JSON.parse(JSON.stringify(o));
 const isObj = (v) => !!v && typeof v === 'object' && !Array.isArray(v);
 
@@ -47,6 +47,16 @@ export function defaultView(presetParams, study) {
         .filter((r) => nums.includes(r.field)) },
       hist: [['amplitude_with', 'y2'], ['amplitude_with', 'x2'], ['amplitude_with', 'y1'], ['change', 'y2']].map(([p, d]) => metricOf(p, d)),
       id: null },
+    calibrate: { name: 'measurements', dataset: '', starts: 4, seed: 1, fit: [{ field: 'm0e_kg_m', min: null, max: null }].filter((r) => nums.includes(r.field)) },
+    assistant: {
+      sobol: { n: reqDefault('studies_sobol', 'n'), seed: reqDefault('studies_sobol', 'seed'), metric: metricOf('amplitude_with', 'x2'),
+        fields: ['k2x_N_per_m', 'm0e_kg_m'].filter((f) => nums.includes(f)).map((f) => ({ field: f, dist: 'uniform', a: axis(f).min, b: axis(f).max })) },
+      opt: { vary: [axis('speed_rpm')].map(({ field: f, min, max }) => ({ field: f, min, max })),
+        objectives: [{ metric: 'main_stroke_m', sense: 'maximize', target: 0 }, { metric: 'foundation_force_N', sense: 'minimize', target: 0 }],
+        two: false, constraints: [{ metric: 'resonance_margin_min', sense: '>=', limit: 0.1 }],
+        popsize: reqDefault('studies_optimize', 'popsize'), maxiter: reqDefault('studies_optimize', 'maxiter'), seed: reqDefault('studies_optimize', 'seed') },
+    },
+    provenance: {}, // {field: {value, text}}: a fitted value's provenance ("calibrated: to … (v ± s)") while the field keeps that value
     kpi_bands: {},
     speed_mode: 'same_machine',
     collapsed: [],
@@ -105,6 +115,15 @@ function sane(out, def) {
   const bandOk = (b) => Array.isArray(b) && b.length === 2 && b.every((x) => x === null || (typeof x === 'number' && Number.isFinite(x)));
   out.kpi_bands = Object.fromEntries(Object.entries(out.kpi_bands).filter(([k, v]) => kpis().some((x) => x.name === k) && isObj(v) && bandOk(v.pass) && bandOk(v.warn))
     .map(([k, v]) => [k, { pass: v.pass, warn: v.warn }]));
+  out.provenance = Object.fromEntries(Object.entries(out.provenance).filter(([k, v]) => nums.includes(k) && isObj(v)
+    && typeof v.value === 'number' && typeof v.text === 'string').map(([k, v]) => [k, { value: v.value, text: v.text }]));
+  const known = (rows, key, names) => rows.every((r) => names.includes(r[key]));
+  if (!known(out.calibrate.fit, 'field', nums)) out.calibrate.fit = clone(def.calibrate.fit);
+  const as = out.assistant;
+  if (!known(as.sobol.fields, 'field', nums)) as.sobol.fields = clone(def.assistant.sobol.fields);
+  if (!metrics.includes(as.sobol.metric)) as.sobol.metric = def.assistant.sobol.metric;
+  if (!known(as.opt.vary, 'field', nums) || as.opt.objectives.length !== 2 || !known(as.opt.objectives, 'metric', metrics)
+    || !known(as.opt.constraints, 'metric', metrics)) as.opt = clone(def.assistant.opt);
   const a = out.caseA;
   if (!(isObj(a) && typeof a.preset === 'string' && preset(a.preset) && isObj(a.params))) out.caseA = null;
   return out;

@@ -162,10 +162,11 @@ export class ParamPanel {
     const base = this.presetParams[name];
     const changed = base !== v;
     const prov = this.provenance[name] || '';
-    const kind = changed ? 'user' : (prov.split(':')[0].trim() || 'paper');
+    const own = this.ownProvenance ? this.ownProvenance()[name] : null; // e.g. calibrated, while the field keeps the fitted value
+    const kind = own && own.value === v ? own.text.split(':')[0].trim() : changed ? 'user' : (prov.split(':')[0].trim() || 'paper');
     r.badge.className = `badge b-${kind}`;
     r.badge.textContent = kind;
-    r.badge.title = changed ? `user: changed from the preset value ${fmtNum(base)} (preset: ${prov})` : prov;
+    r.badge.title = own && own.value === v ? own.text : changed ? `user: changed from the preset value ${fmtNum(base)} (preset: ${prov})` : prov;
     r.row.classList.toggle('changed', changed);
     r.reset.disabled = !changed;
     r.reset.title = changed ? `reset to the preset value ${r.options ? base : fmtNum(base)}` : 'preset value';
