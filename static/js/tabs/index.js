@@ -1,5 +1,6 @@
 // Every tab module, by the data-tab of its panel.
 
+import assistant from './assistant.js';
 import calibrate from './calibrate.js';
 import campbell from './campbell.js';
 import checks from './checks.js';
@@ -13,5 +14,5 @@ import transient from './transient.js';
 import viewer from './viewer.js';
 import windowTab from './window.js';
 
-export const TAB = Object.fromEntries([steady, transient, sweep, campbell, study, checks, windowTab, runup, springs, space, calibrate, viewer].map((t) => [t.id, t]));
+export const TAB = Object.fromEntries([steady, transient, sweep, campbell, study, checks, windowTab, runup, springs, space, calibrate, assistant, viewer].map((t) => [t.id, t]));
 export const tabs = () => Object.values(TAB);
