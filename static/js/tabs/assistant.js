@@ -144,5 +144,6 @@ export default {
   writeInputs: writeAssistantInputs,
   onParams() { writeAssistantInputs(); },
   onSolved() { return RUNS.optimize.result !== null; }, // the diff follows the current design
+  onShow() { app.invalidate('assistant'); },
   draw,
 };

@@ -249,6 +249,6 @@ export default {
   writeInputs,
   onParams() { if (!(cal.run && cal.run.status === 'running')) renderFitRows(); },
   onSolved() { return false; },
-  onShow() { read(); },
+  onShow() { read(); app.invalidate('calibrate'); },
   draw: drawResult,
 };
