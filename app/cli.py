@@ -23,7 +23,7 @@ from . import cli_design
 from .cli_calibrate import register as add_calibrate_command
 from .cli_common import (EXIT_BAD_INPUT, BadInput, add_scenario_args, parse_overrides, scenario_from_args,
                          validation_message)
-from .designspace import StudySpec, samples_of
+from .designspace import MonteCarlo, StudySpec, samples_of
 from .errors import ApiError, field_errors
 from .main import serve
 from .report_cli import add_paper_command
@@ -235,21 +235,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_solve)
     p = sub.add_parser("sweep", help="amplitude-frequency curves")
     add_scenario_args(p)
-    p.add_argument("--f-min", type=float, default=1.0, help="lowest frequency [Hz]")
-    p.add_argument("--f-max", type=float, default=30.0, help="highest frequency [Hz]")
-    p.add_argument("--points", type=int, default=200)
+    sweep = CliSweepRequest.model_fields
+    p.add_argument("--f-min", type=float, default=sweep["f_min_hz"].default, help="lowest frequency [Hz]")
+    p.add_argument("--f-max", type=float, default=sweep["f_max_hz"].default, help="highest frequency [Hz]")
+    p.add_argument("--points", type=int, default=sweep["n_points"].default)
     p.add_argument("--no-impact", action="store_true", help="only the curves without impact")
-    p.add_argument("--samples", type=int, default=2048, help="launch times per period (2048: reference)")
+    p.add_argument("--samples", type=int, default=sweep["samples_per_period"].default,
+                   help="launch times per period (2048: reference)")
     p.add_argument("--csv", metavar="FILE", help="write CSV here (default: stdout)")
     p.set_defaults(func=cmd_sweep)
     p = sub.add_parser("springs", help="rubber shear-spring stiffness (eqs 1-9)")
-    p.add_argument("--a-mm", type=float, default=240.0, help="length a [mm]")
-    p.add_argument("--b-mm", type=float, default=80.0, help="width b [mm]")
-    p.add_argument("--h-mm", type=float, default=40.0, help="height h [mm]")
+    spring = SpringsRequest.model_fields
+    p.add_argument("--a-mm", type=float, default=spring["a_mm"].default, help="length a [mm]")
+    p.add_argument("--b-mm", type=float, default=spring["b_mm"].default, help="width b [mm]")
+    p.add_argument("--h-mm", type=float, default=spring["h_mm"].default, help="height h [mm]")
     p.add_argument("--E-MPa", type=float, default=None, help="tensile modulus [MPa]")
     p.add_argument("--G-MPa", type=float, default=None, help="shear modulus [MPa]")
     p.add_argument("--shore", type=float, default=None, help="Shore hardness HS (eqs 1-2)")
-    p.add_argument("--count", type=int, default=1, help="number of springs in parallel")
+    p.add_argument("--count", type=int, default=spring["count"].default, help="number of springs in parallel")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_springs)
     p = sub.add_parser("study", help="design-space study: a 1-3 field grid or Monte Carlo samples")
@@ -257,8 +260,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--grid", action="append", metavar="FIELD=MIN:MAX:N", help="a grid axis (1-3 times)")
     p.add_argument("--mc", action="append", metavar="FIELD=uniform:LOW:HIGH|normal:MEAN:STD[:LOW:HIGH]",
                    help="a sampled field (Monte Carlo)")
-    p.add_argument("--n", type=int, default=1000, help="Monte Carlo samples")
-    p.add_argument("--seed", type=int, default=1)
+    mc = MonteCarlo.model_fields
+    p.add_argument("--n", type=int, default=mc["n"].default, help="Monte Carlo samples")
+    p.add_argument("--seed", type=int, default=mc["seed"].default)
     p.add_argument("--dask", metavar="ADDRESS", default=None,
                    help="run on this Dask scheduler ('local' starts a LocalCluster); default: in-process")
     p.add_argument("--csv", metavar="FILE", help="write every sample and its metrics here")

@@ -14,6 +14,7 @@ from core.optimize import Decision, Objective, optimize, parse_constraint
 from core.sensitivity import field_distribution, run_sobol, run_tornado
 
 from .cli_common import BadInput, add_scenario_args, scenario_from_args
+from .designspace import Optimize, Sobol
 
 
 def _split(item: str, flag: str) -> tuple[str, list[str]]:
@@ -154,8 +155,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_scenario_args(p)
     p.add_argument("--field", action="append", metavar="FIELD=uniform:LOW:HIGH|normal:MEAN:STD|loguniform:LOW:HIGH",
                    help="an uncertain field and its distribution (normal: truncated to the field's bounds)")
-    p.add_argument("--n", type=int, default=256, help="base points N, a power of 2: N·(D + 2) runs")
-    p.add_argument("--seed", type=int, default=1)
+    sobol, opt = Sobol.model_fields, Optimize.model_fields  # the API's defaults
+    p.add_argument("--n", type=int, default=sobol["n"].default, help="base points N, a power of 2: N·(D + 2) runs")
+    p.add_argument("--seed", type=int, default=sobol["seed"].default)
     p.add_argument("--second-order", action="store_true", help="also S2 (N·(2D + 2) runs)")
     p.add_argument("--tornado", action="store_true", help="also a one-at-a-time tornado over the fields' bands")
     p.add_argument("--dask", metavar="ADDRESS", default=None, help="Dask scheduler ('local': a LocalCluster)")
@@ -168,9 +170,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         p.add_argument(flag, dest="objectives", action="append", metavar="METRIC=VALUE" if sense == "target" else "METRIC",
                        type=lambda text, sense=sense: (sense, text), help=f"objective: {sense} a study metric")
     p.add_argument("--constraint", action="append", metavar="METRIC>=V|METRIC<=V", help="a limit on a study metric")
-    p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--popsize", type=int, default=10, help="population per decision field")
-    p.add_argument("--maxiter", type=int, default=30, help="generations")
+    p.add_argument("--seed", type=int, default=opt["seed"].default)
+    p.add_argument("--popsize", type=int, default=opt["popsize"].default, help="population per decision field")
+    p.add_argument("--maxiter", type=int, default=opt["maxiter"].default, help="generations")
     p.add_argument("--dask", metavar="ADDRESS", default=None, help="Dask scheduler ('local': a LocalCluster)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_optimize)
