@@ -81,3 +81,22 @@ def test_an_upload_beyond_its_limit_answers_413_naming_it(client):
     r = client.post("/api/solve", content=json.dumps({"params": {}, "pad": "x" * 300_000}),
                     headers={"content-type": "application/json"})
     assert r.status_code == 413 and "body_bytes" in r.json()["message"]
+
+
+def test_a_share_link_carries_the_calibration_and_with_it_the_data_set(client):
+    body = {"measurements": {"name": "synthetic", "text": synthetic_csv(115.0)},
+            "fit": [{"field": "m0e_kg_m"}], "starts": 1, "seed": 2}
+    cid = client.post("/api/calibrations", json=body).json()["id"]
+    wait_until(lambda: client.get(f"/api/calibrations/{cid}").json()["status"] != "running", timeout=120,
+               what="the fit to finish")
+    fitted = client.get(f"/api/calibrations/{cid}").json()["result"]["fitted"]["m0e_kg_m"]["value"]
+    view = {"provenance": {"m0e_kg_m": {"value": fitted, "text": "calibrated: to synthetic", "calibration": cid}}}
+    saved = client.post("/api/scenarios", json={"params": {"m0e_kg_m": fitted}, "view": view})
+    assert saved.status_code == 200, saved.text
+    stored = client.get(f"/api/scenarios/{saved.json()['id']}").json()
+    link = stored["view"]["provenance"]["m0e_kg_m"]["calibration"]
+    dataset = client.get(f"/api/calibrations/{link}").json()["request"]["dataset"]
+    assert dataset["name"] == "synthetic" and len(dataset["rows"]) == 6
+    bad = client.post("/api/scenarios", json={"params": {}, "view": {"provenance": {"m0e_kg_m": {
+        "value": 1.0, "text": "x", "calibration": "ca000000000000000000"}}}})
+    assert bad.status_code == 422 and bad.json()["detail"][0]["field"] == "view.provenance.m0e_kg_m.calibration"

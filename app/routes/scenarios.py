@@ -30,6 +30,18 @@ def migrate(payload: dict[str, Any]) -> dict[str, Any]:
     return payload
 
 
+def check_calibrations(store: ScenarioStore, view: dict[str, Any]) -> None:
+    """A calibrated value's provenance names its calibration, whose stored record holds the data set:
+    refuse a link to one that does not exist (the share link must carry both)."""
+    provenance = view.get("provenance")
+    if not isinstance(provenance, dict):
+        return
+    for name, entry in provenance.items():
+        cid = entry.get("calibration") if isinstance(entry, dict) else None
+        if cid is not None and (not isinstance(cid, str) or store.get_calibration(cid) is None):
+            raise unprocessable(f"view.provenance.{name}.calibration", f"no finished calibration with id {cid!r}")
+
+
 def router(service: Service, store: ScenarioStore) -> APIRouter:
     r = APIRouter()
 
@@ -38,6 +50,7 @@ def router(service: Service, store: ScenarioStore) -> APIRouter:
         scenario, name = service.resolve(req)
         if json_depth(req.view) > MAX_VIEW_DEPTH:
             raise unprocessable("view", f"nested deeper than {MAX_VIEW_DEPTH} levels")
+        check_calibrations(store, req.view)
         payload = {"schema_version": SCHEMA_VERSION, "preset": name, "params": scenario.model_dump(),
                    "title": req.title, "view": req.view}
         try:

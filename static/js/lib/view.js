@@ -56,7 +56,7 @@ export function defaultView(presetParams, study) {
         two: false, constraints: [{ metric: 'resonance_margin_min', sense: '>=', limit: 0.1 }],
         popsize: reqDefault('studies_optimize', 'popsize'), maxiter: reqDefault('studies_optimize', 'maxiter'), seed: reqDefault('studies_optimize', 'seed') },
     },
-    provenance: {}, // {field: {value, text}}: a fitted value's provenance ("calibrated: to … (v ± s)") while the field keeps that value
+    provenance: {}, // {field: {value, text, calibration}}: a fitted value's provenance ("calibrated: to … (v ± s)", the calibration's id) while the field keeps that value
     kpi_bands: {},
     speed_mode: 'same_machine',
     collapsed: [],
@@ -116,7 +116,8 @@ function sane(out, def) {
   out.kpi_bands = Object.fromEntries(Object.entries(out.kpi_bands).filter(([k, v]) => kpis().some((x) => x.name === k) && isObj(v) && bandOk(v.pass) && bandOk(v.warn))
     .map(([k, v]) => [k, { pass: v.pass, warn: v.warn }]));
   out.provenance = Object.fromEntries(Object.entries(out.provenance).filter(([k, v]) => nums.includes(k) && isObj(v)
-    && typeof v.value === 'number' && typeof v.text === 'string').map(([k, v]) => [k, { value: v.value, text: v.text }]));
+    && typeof v.value === 'number' && typeof v.text === 'string')
+    .map(([k, v]) => [k, { value: v.value, text: v.text, ...(typeof v.calibration === 'string' ? { calibration: v.calibration } : {}) }]));
   const known = (rows, key, names) => rows.every((r) => names.includes(r[key]));
   if (!known(out.calibrate.fit, 'field', nums)) out.calibrate.fit = clone(def.calibrate.fit);
   const as = out.assistant;

@@ -184,7 +184,9 @@ function apply() {
   for (const [name, f] of Object.entries(res.fitted)) {
     values[name] = f.value;
     const unit = fieldUnit(name) && fieldUnit(name) !== '-' ? ` ${fieldUnit(name)}` : '';
-    view().provenance[name] = { value: f.value, text: `calibrated: to ${cal.name} (${fmtNum(f.value, 6)} ± ${f.stderr === null ? '—' : fmtNum(f.stderr, 3)}${unit})` };
+    // the calibration's id: its stored record holds the data set, so a share link carries both
+    view().provenance[name] = { value: f.value, calibration: cal.run.id,
+      text: `calibrated: to ${cal.name} (${fmtNum(f.value, 6)} ± ${f.stderr === null ? '—' : fmtNum(f.stderr, 3)}${unit})` };
   }
   app.setParams(values);
   $('#cal-apply').textContent = 'Applied';
