@@ -283,10 +283,6 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        if args.func is not cmd_serve:
-            # a report piped into `head` ends quietly; the server must keep Python's SIG_IGN, or a write
-            # to a socket its peer has just closed (a page closed mid-stream) kills it without a word
-            signal.signal(signal.SIGPIPE, signal.SIG_DFL)
         return args.func(args)
     except BadInput as exc:
         print(f"flipflow: {exc}", file=sys.stderr)
@@ -299,5 +295,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
 
 
+def entry() -> None:
+    """The `flipflow` command. A report piped into `head` ends quietly (the default SIGPIPE); `serve`
+    keeps Python's SIG_IGN, or a write to a socket its peer has just closed would kill the server. Only
+    the command changes the signal: `main()` called in-process (tests, notebooks) leaves it alone."""
+    argv = sys.argv[1:]
+    if argv[:1] != ["serve"] and hasattr(signal, "SIGPIPE"):
+        signal.signal(signal.SIGPIPE, signal.SIG_DFL)
+    sys.exit(main(argv))
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()
