@@ -30,7 +30,7 @@ from .server import run as run_server
 from .service import Service
 from .settings import Settings
 from .store import ScenarioStore
-from .routes.viewer import viewer_router
+from .routes.viewer import ViewerSettings, viewer_router
 from .viewer import Viewer
 
 log = logging.getLogger("flipflow")
@@ -103,7 +103,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     def schema() -> dict[str, Any]:
         return schema_document(settings.max_body_bytes, {"api": {**STUDY_LIMITS, **CALIBRATION_LIMITS}}, {"figures": figure_specs(), "kpis": kpis_doc(),
                                                                    "measurements": measurement_schema()},
-                               STUDY_REQUESTS)
+                               {**STUDY_REQUESTS, "viewer_scene": ViewerSettings})
 
     app.include_router(system.router(metrics, schema, viewer_info))
     app.include_router(analysis.router(service, update_viewer))

@@ -31,7 +31,7 @@ NUMBER = (int, float)
 VIEW_TYPES: dict[str, tuple] = {
     "units": (dict,), "tab": (str,), "sweep": (dict,), "time": (dict,), "study": (dict,), "checks": (dict,),
     "window": (dict,), "runup": (dict,), "springs": (dict,), "space": (dict,), "collapsed": (list,),
-    "caseA": (dict, type(None)),
+    "viewer": (dict,), "caseA": (dict, type(None)),
 }
 VIEW_MEMBER_TYPES: dict[str, dict[str, tuple]] = {
     "units": {"len": (str,), "freq": (str,), "amp": (str,)},

@@ -16,10 +16,13 @@ attach the client to the token. With FLIPFLOW_API_TOKEN the path is
 `/page/<token>/<key>`: GET /api/viewer adds the page key (an HMAC of the token)
 for a request that carries the API token (see `app.viewer_guard`, which also
 holds the port's other limits). `POST /api/viewer/scene {token, preset,
-params, exaggeration?, with_impact?}` (app/routes/viewer.py) sets the scenario
+params, exaggeration?, particles?, trajectories?, playback_speed?,
+with_impact?, transient_duration_s?}` (app/routes/viewer.py) sets the scenario
 of a token: it is solved once, remembered for the token (so an iframe that
 connects later, or reconnects, gets it) and pushed to every page connected
-with that token. A page without a token shows the default preset.
+with that token; the view settings given are remembered too (a later scenario
+keeps them) and applied to those pages. A page without a token shows the
+default preset.
 
 Everything viser-specific lives here; the geometry and the material motion
 come from `app.scene3d` and `app.scene_motion`, the physics from `core` through
@@ -74,8 +77,7 @@ def _url_host(host: str) -> str:
 @dataclass
 class _TokenScene:
     scene: SceneData
-    exaggeration: float | None
-    with_impact: bool | None
+    settings: dict[str, Any]  # the view settings requested for the token (DEFAULT_SETTINGS' keys)
     revision: int
     updated: float
 
@@ -218,10 +220,12 @@ class Viewer:
             self._default = self.scene_for(resolve(name), name)
         return self._default
 
-    def set_scenario(self, token: str, scenario: Scenario, preset: str, exaggeration: float | None = None,
-                     with_impact: bool | None = None, client: str = "local") -> dict[str, Any]:
+    def set_scenario(self, token: str, scenario: Scenario, preset: str, settings: dict[str, Any] | None = None,
+                     client: str = "local") -> dict[str, Any]:
         """Remember the scenario of a page token (for `client`, under its quota) and push it to the pages
-        connected with it."""
+        connected with it; `settings` (view settings, None: unchanged) join the token's earlier ones
+        and are applied to those pages."""
+        given = {k: v for k, v in (settings or {}).items() if v is not None}
         if not re.match(TOKEN_PATTERN, token):
             raise ValueError("token must match " + TOKEN_PATTERN)
         base = self.scene_for(scenario, preset)
@@ -231,7 +235,9 @@ class Viewer:
         scene = SceneData(base.scenario, base.preset, base.model, base.steady, base.solve, base.layout, base.tracks,
                           base.auto_exaggeration, revision)
         with self._lock:
-            self._tokens[token] = _TokenScene(scene, exaggeration, with_impact, revision, time.time())
+            old = self._tokens.get(token)
+            kept = {**(old.settings if old else {}), **given}
+            self._tokens[token] = _TokenScene(scene, kept, revision, time.time())
             self._tokens.move_to_end(token)
             self._token_client[token] = client
             self._evict(client)
@@ -241,14 +247,14 @@ class Viewer:
                 current = self._tokens.get(token)
             if current is None or current.revision != revision:
                 break  # a newer request for this token has taken over
-            s.apply_scene(scene, exaggeration, with_impact)
+            s.apply_scene(scene, given)
         return {"token": token, "revision": revision, "clients": len(targets), "summary": scene.summary()}
 
     def set_scene(self, token: str, preset: str | None = None, params: dict[str, Any] | None = None,
-                  exaggeration: float | None = None, with_impact: bool | None = None) -> dict[str, Any]:
-        """`set_scenario` from a preset name and overrides (raises core's validation errors)."""
+                  **settings: Any) -> dict[str, Any]:
+        """`set_scenario` from a preset name, overrides and view settings (raises core's validation errors)."""
         name = preset or default_preset_name()
-        return self.set_scenario(token, resolve(name, params), name, exaggeration, with_impact)
+        return self.set_scenario(token, resolve(name, params), name, settings)
 
     def _evict(self, client: str) -> None:
         """Forget the oldest scenes beyond the client's quota, then beyond MAX_TOKENS the oldest of the
@@ -280,10 +286,14 @@ class Viewer:
             sessions = [s for s in self._sessions.values() if s.token == token]
         if ts is None and not sessions:
             return None
+        clients = [s.info() for s in sessions]
+        requested = ts.settings if ts else {}
         return {"token": token, "revision": ts.revision if ts else None,
                 "summary": ts.scene.summary() if ts else None,
-                "exaggeration": ts.exaggeration if ts else None, "with_impact": ts.with_impact if ts else None,
-                "clients": [s.info() for s in sessions]}
+                "exaggeration": requested.get("exaggeration"), "with_impact": requested.get("with_impact"),
+                # what the page's view shows now: its first connected client's, else the requested ones
+                "settings": clients[0]["settings"] if clients else dict(requested),
+                "clients": clients}
 
     def sessions(self) -> list[dict[str, Any]]:
         with self._lock:
@@ -327,7 +337,7 @@ class Viewer:
             with self._lock:
                 ts = self._tokens.get(token) if token else None
             if ts is not None:
-                session.apply_scene(ts.scene, ts.exaggeration, ts.with_impact)
+                session.apply_scene(ts.scene, ts.settings)
             else:
                 session.apply_scene(self.default_scene())
         except Exception:

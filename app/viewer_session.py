@@ -29,6 +29,10 @@ DEFAULT_TRANSIENT_S = 3.0
 TRANSIENT_RANGE_S = (0.2, 30.0)
 TRANSIENT_SAMPLES_PER_PERIOD = 128
 PARTICLE_SIZE = 0.005  # × arc length
+# a page's view settings (what a share link keeps) and their defaults; exaggeration None: automatic
+DEFAULT_SETTINGS: dict[str, Any] = {"exaggeration": None, "particles": DEFAULT_PARTICLES, "trajectories": True,
+                                    "playback_speed": DEFAULT_SPEED, "with_impact": True,
+                                    "transient_duration_s": DEFAULT_TRANSIENT_S}
 
 
 def _bounded(value: Any, lo: float, hi: float, fallback: float) -> float:
@@ -205,20 +209,53 @@ class PageSession:
                 self._build_particles()
             return self.n_particles
 
+    # view settings ---------------------------------------------------------------
+    def settings(self) -> dict[str, Any]:
+        """The view settings of this page that differ from DEFAULT_SETTINGS (exaggeration: only one
+        chosen by the user or a request, not the automatic one)."""
+        with self.lock:
+            now = {"exaggeration": self.exaggeration if self.exaggeration_from_user else None,
+                   "particles": self.n_particles, "trajectories": self.show_trajectories,
+                   "playback_speed": self.speed, "with_impact": self.with_impact,
+                   "transient_duration_s": self.transient_s}
+        return {k: v for k, v in now.items() if v != DEFAULT_SETTINGS[k]}
+
+    def _take_settings(self, settings: dict[str, Any]) -> None:
+        """Use the given settings (None: keep), bounded as the GUI's values are."""
+        if settings.get("with_impact") is not None:
+            self.with_impact = bool(settings["with_impact"])
+        if settings.get("trajectories") is not None:
+            self.show_trajectories = bool(settings["trajectories"])
+        if settings.get("particles") is not None:
+            self.n_particles = int(_bounded(settings["particles"], 0, MAX_PARTICLES, self.n_particles))
+        if settings.get("playback_speed") is not None:
+            self.set_speed(settings["playback_speed"])
+        if settings.get("transient_duration_s") is not None:
+            self.set_transient_duration(settings["transient_duration_s"])
+
+    def _show_settings(self) -> None:
+        """The GUI shows the settings in use (its callbacks then see the values already taken)."""
+        values = {"with_impact": self.with_impact, "trajectories": self.show_trajectories,
+                  "particles": self.n_particles, "speed": self.speed, "duration": self.transient_s,
+                  "exaggeration": self.exaggeration}
+        for name, value in values.items():
+            if name in self.gui and self.gui[name].value != value:
+                self.gui[name].value = value
+
     # scene ----------------------------------------------------------------
-    def apply_scene(self, scene: SceneData, exaggeration: float | None = None,
-                    with_impact: bool | None = None, reset_camera: bool = False) -> None:
-        """Show `scene`: (re)create every node, keep the page's playback settings."""
+    def apply_scene(self, scene: SceneData, settings: dict[str, Any] | None = None,
+                    reset_camera: bool = False) -> None:
+        """Show `scene`: (re)create every node; `settings` (DEFAULT_SETTINGS' keys, None or absent:
+        keep) change the page's view settings, the others stay."""
+        settings = settings or {}
         with self.lock:
             if self.scene is not None and scene.revision < self.scene.revision:
                 return  # an older scenario arriving late (connect racing a scene change)
             first = self.scene is None
             self.scene = scene
             self.transient = None
-            if with_impact is not None and with_impact != self.with_impact:
-                self.with_impact = bool(with_impact)
-                if "with_impact" in self.gui:
-                    self.gui["with_impact"].value = self.with_impact
+            self._take_settings(settings)
+            exaggeration = settings.get("exaggeration")
             if exaggeration is not None:
                 self.exaggeration_from_user = True
                 k = exaggeration
@@ -226,12 +263,11 @@ class PageSession:
                 k = self.exaggeration
             else:
                 k = scene.auto_exaggeration
-            self.exaggeration = k = _bounded(k, *EXAGGERATION_RANGE, self.exaggeration)
-            if "exaggeration" in self.gui:
-                self.gui["exaggeration"].value = k
+            self.exaggeration = _bounded(k, *EXAGGERATION_RANGE, self.exaggeration)
             self._build_nodes()
             self._build_particles()
             self._refresh_lengths()
+            self._show_settings()
             self.update_summary()
             self.dirty = True
         if first or reset_camera:
@@ -396,6 +432,7 @@ class PageSession:
                 "playing": self.playing, "speed": self.speed, "t": self.t,
                 "transient": self.transient is not None,
                 "particles": self.particles.count if self.particles is not None else 0,
+                "settings": self.settings(),
                 "frames_sent": self.frames_sent, "nodes": sorted(self.handles),
             }
 

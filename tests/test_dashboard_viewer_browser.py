@@ -160,3 +160,53 @@ def test_one_speed_change_solves_once_with_the_3d_tab_open(browser, viewer_serve
         assert own_errors(pg) == []
     finally:
         pg.close()
+
+
+def test_share_link_restores_the_3d_settings(browser, viewer_server):
+    """3D settings changed for the page's token (exaggeration 20, 800 particles, no trajectories, speed 0.2)
+    are read back by the dashboard before it saves the link; the linked page sends them to its own token."""
+    pg = Page(browser, viewer_server)
+    try:
+        token_a = page_token(pg)
+        pg.page.click(".tabs button[data-tab=viewer]")
+        pg.page.frame_locator("#viewer-panel iframe").locator("canvas").first.wait_for(timeout=30_000)
+        wait_scene(viewer_server, token_a, lambda s: len(s["clients"]) == 1)
+        preset, params = pg.params()
+        api(viewer_server, "/api/viewer/scene", {"token": token_a, "preset": preset, "params": params,
+                                                 "exaggeration": 20, "particles": 800, "trajectories": False,
+                                                 "playback_speed": 0.2})
+        wanted = {"exaggeration": 20, "particles": 800, "trajectories": False, "playback_speed": 0.2}
+        wait_scene(viewer_server, token_a, lambda s: s["clients"][0]["settings"] == wanted)
+        pg.page.click("#share-btn")
+        pg.page.wait_for_function("() => document.getElementById('share-link').value.includes('/s/')")
+        link = pg.page.input_value("#share-link")
+        assert "v.viewer.particles=800" in pg.page.evaluate("() => location.hash")
+    finally:
+        pg.close()
+
+    sid = link.rsplit("/s/", 1)[1].split("#")[0].strip("/")
+    stored = get(viewer_server, f"/api/scenarios/{sid}")[1]
+    assert stored["view"]["viewer"] == wanted
+    fresh = Page(browser, viewer_server, path=link.removeprefix(viewer_server))
+    try:
+        token_b = page_token(fresh)
+        assert fresh.page.evaluate("() => window.flipflow.S.state.view.viewer") == wanted
+        state = wait_scene(viewer_server, token_b, lambda s: s["settings"] == wanted)
+        assert state["exaggeration"] == 20
+        fresh.page.click(".tabs button[data-tab=viewer]")
+        fresh.page.frame_locator("#viewer-panel iframe").locator("canvas").first.wait_for(timeout=30_000)
+        shown = wait_scene(viewer_server, token_b, lambda s: len(s["clients"]) == 1 and s["clients"][0]["settings"] == wanted)
+        c = shown["clients"][0]
+        assert c["exaggeration"] == 20 and c["speed"] == 0.2
+        assert 0 < c["particles"] <= 800  # the launches drawn: those that leave the deck fly
+        assert own_errors(fresh) == []
+    finally:
+        fresh.close()
+
+    # an out-of-range setting is refused with the field named, in the viewer's own bounds
+    status = None
+    try:
+        api(viewer_server, "/api/viewer/scene", {"token": token_b, "particles": 10 ** 6})
+    except urllib.error.HTTPError as e:
+        status, body = e.code, json.loads(e.read())
+    assert status == 422 and body["detail"][0]["field"] == "particles"

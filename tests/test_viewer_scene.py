@@ -406,6 +406,33 @@ def test_gui_controls_drive_the_session(viewer):
         assert session.info()["transient"] is True
 
 
+def test_gui_changes_are_the_tokens_settings(viewer):
+    """What the page's GUI changes (values over its websocket) is what GET /api/viewer/scene/{token} reports
+    as the page's settings (the dashboard keeps them in its links); settings given with a scene reach the GUI."""
+    from .viewer_client import HeadlessClient
+
+    token = "guisettings-123"
+    viewer.set_scene(token, None, {}, particles=500)
+    with HeadlessClient(viewer.page_url(token).split("websocket=", 1)[1]) as client:
+        s = _wait(lambda: [x for x in viewer.sessions() if x["token"] == token and x["preset"]])[0]
+        session = viewer.session(s["client_id"])
+        g = session.gui
+        assert session.n_particles == 500 and g["particles"].value == 500
+        assert viewer.scene_state(token)["settings"] == {"particles": 500}
+        for name, value in (("exaggeration", 20.0), ("particles", 800), ("trajectories", False), ("speed", 0.25)):
+            t0 = g[name].update_timestamp
+            client.send_gui_value(g[name], value)
+            _wait(lambda: g[name].update_timestamp > t0 and g[name].value == value)
+        want = {"exaggeration": 20.0, "particles": 800, "trajectories": False, "playback_speed": 0.25}
+        _wait(lambda: viewer.scene_state(token)["settings"] == want)
+        # a new scenario for the token (a solve) leaves the GUI's choices alone
+        viewer.set_scene(token, None, {"speed_rpm": 700.0})
+        assert session.settings() == want and g["particles"].value == 800
+        viewer.set_scene(token, None, {}, exaggeration=7, with_impact=False)
+        assert session.settings() == {**want, "exaggeration": 7, "with_impact": False}
+        assert g["exaggeration"].value == 7 and g["with_impact"].value is False
+
+
 def test_set_scene_validation(viewer):
     from pydantic import ValidationError
 
@@ -420,6 +447,7 @@ def test_set_scene_validation(viewer):
 
 def test_route(tmp_path):
     from fastapi.testclient import TestClient
+    from app.viewer_session import EXAGGERATION_RANGE, MAX_PARTICLES, SPEED_RANGE, TRANSIENT_RANGE_S
 
     from app.main import create_app
     from app.settings import Settings
@@ -439,6 +467,21 @@ def test_route(tmp_path):
         assert body["token"] == token and body["summary"]["speed_rpm"] == 700.0
         state = http.get(f"/api/viewer/scene/{token}").json()
         assert state["revision"] == body["revision"] and state["exaggeration"] == 12
+        # the view settings are kept for the token: a later scenario (a solve) without them keeps them
+        r = http.post("/api/viewer/scene", json={"token": token, "particles": 800, "trajectories": False,
+                                                 "playback_speed": 0.5, "transient_duration_s": 2.0})
+        assert r.status_code == 200, r.text
+        http.post("/api/viewer/scene", json={"token": token, "params": {"speed_rpm": 720.0}})
+        state = http.get(f"/api/viewer/scene/{token}").json()
+        assert state["settings"] == {"exaggeration": 12, "particles": 800, "trajectories": False,
+                                     "playback_speed": 0.5, "transient_duration_s": 2.0}
+        # bounds: the ones the viewer's own controls have (one place: app.viewer_session)
+        for name, bad in (("particles", MAX_PARTICLES + 1), ("particles", -1), ("playback_speed", SPEED_RANGE[1] * 2),
+                          ("exaggeration", EXAGGERATION_RANGE[0] / 2), ("transient_duration_s", TRANSIENT_RANGE_S[1] + 1)):
+            r = http.post("/api/viewer/scene", json={"token": token, name: bad})
+            assert r.status_code == 422 and r.json()["detail"][0]["field"] == name, (name, r.text)
+        doc = http.get("/api/schema").json()["requests"]["viewer_scene"]
+        assert doc["particles"]["max"] == MAX_PARTICLES and doc["playback_speed"]["min"] == SPEED_RANGE[0]
         bad = http.post("/api/viewer/scene", json={"token": token, "params": {"arc_angle_deg": 200.0}})
         assert bad.status_code == 422 and bad.json()["detail"][0]["field"] == "arc_angle_deg"
         assert http.post("/api/viewer/scene", json={"token": "no", "params": {}}).status_code == 422

@@ -7,7 +7,7 @@ import re
 from typing import Any, Optional
 
 from fastapi import APIRouter, Request
-from pydantic import Field
+from pydantic import BaseModel, Field
 
 from ..errors import ApiError
 from ..schemas import ScenarioRequest
@@ -15,14 +15,28 @@ from ..security import events
 from ..service import Gate, resolve_request, run_model
 from ..settings import Settings
 from ..viewer import TOKEN_PATTERN, Viewer
+from ..viewer_session import EXAGGERATION_RANGE, MAX_PARTICLES, SPEED_RANGE, TRANSIENT_RANGE_S
 
 
-class ViewerSceneRequest(ScenarioRequest):
-    """POST /api/viewer/scene: the scenario (preset + params, as everywhere) of one page token."""
+class ViewerSettings(BaseModel):
+    """A page's 3D view settings (None: unchanged), in the ranges of the viewer's own controls."""
+
+    exaggeration: Optional[float] = Field(None, ge=EXAGGERATION_RANGE[0], le=EXAGGERATION_RANGE[1],
+                                          description="motion exaggeration factor (None: automatic)")
+    particles: Optional[int] = Field(None, ge=0, le=MAX_PARTICLES, description="number of flying particles drawn")
+    trajectories: Optional[bool] = Field(None, description="draw the particles' trajectories")
+    playback_speed: Optional[float] = Field(None, ge=SPEED_RANGE[0], le=SPEED_RANGE[1],
+                                            description="playback speed as a fraction of real time")
+    with_impact: Optional[bool] = Field(None, description="show the steady state with (or without) impact")
+    transient_duration_s: Optional[float] = Field(None, ge=TRANSIENT_RANGE_S[0], le=TRANSIENT_RANGE_S[1],
+                                                  description="duration of the transient from rest [s]")
+
+
+class ViewerSceneRequest(ScenarioRequest, ViewerSettings):
+    """POST /api/viewer/scene: the scenario (preset + params, as everywhere) of one page token, and
+    optionally its view settings."""
 
     token: str = Field(..., pattern=TOKEN_PATTERN, description="page token from GET /api/viewer")
-    exaggeration: Optional[float] = Field(None, ge=1, le=1000, description="motion exaggeration factor")
-    with_impact: Optional[bool] = Field(None, description="show the steady state with (or without) impact")
 
 
 def viewer_router(viewer: Viewer, gate: Gate | None = None) -> APIRouter:
@@ -46,8 +60,8 @@ def viewer_router(viewer: Viewer, gate: Gate | None = None) -> APIRouter:
                            headers={"Retry-After": str(math.ceil(wait_s))})
         scenario, name = resolve_request(req)
         with gate.held():
-            return run_model(lambda: viewer.set_scenario(req.token, scenario, name, req.exaggeration,
-                                                         req.with_impact, client))
+            settings = req.model_dump(include=set(ViewerSettings.model_fields))
+            return run_model(lambda: viewer.set_scenario(req.token, scenario, name, settings, client))
 
     @r.get("/api/viewer/scene/{token}")
     def get_scene(token: str) -> dict[str, Any]:

@@ -22,6 +22,7 @@ import { ParamPanel } from './ui/params.js';
 import { drawShown, invalidate, invalidateAll, requestSolve, runSolve, setPanel } from './live.js';
 import { initialState, syncURL, wireShare } from './share.js';
 import { TAB, tabs } from './tabs/index.js';
+import { pullViewerSettings } from './tabs/viewer.js';
 import { loadCaseA, wireCompare } from './compare.js';
 import { dragSpeed, moveSpeed, wireSpeed, writeSpeedMode } from './speed.js';
 
@@ -100,6 +101,7 @@ function applyUnits() {
 
 function showTab(tab, { fromUser = false } = {}) {
   if (!TABS.includes(tab) || !$(`.tab-panel[data-tab="${tab}"]`)) tab = 'steady';
+  if (fromUser && view().tab === 'viewer' && tab !== 'viewer') pullViewerSettings().then(syncURL); // the 3D GUI's settings into the URL
   view().tab = tab;
   for (const b of $$('.tabs button')) { b.classList.toggle('on', b.dataset.tab === tab); b.setAttribute('aria-selected', String(b.dataset.tab === tab)); }
   for (const p of $$('.tab-panel')) p.hidden = p.dataset.tab !== tab;

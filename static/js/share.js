@@ -11,6 +11,7 @@ import { download, downloadJSON } from './lib/export.js';
 import { DOFS, apiUnit, fmtExport } from './lib/units.js';
 import { showErrors } from './live.js';
 import { studyShown } from './tabs/study.js';
+import { pullViewerSettings } from './tabs/viewer.js';
 
 /** the view with case A as {preset, changed params} (what links and stored scenarios keep) */
 function viewForLink() {
@@ -47,6 +48,7 @@ async function share() {
   const btn = $('#share-btn');
   btn.disabled = true;
   try {
+    await pullViewerSettings();
     syncURL();
     const view = clone(viewForLink());
     const n = Object.keys(paramDiff(S.state.params, presetParams())).length;

@@ -58,6 +58,7 @@ export function defaultView(presetParams, study) {
     },
     provenance: {}, // {field: {value, text}}: a fitted value's provenance ("calibrated: to … (v ± s)") while the field keeps that value
     kpi_bands: {},
+    viewer: {}, // the 3D view's settings changed from the viewer's defaults (GET /api/viewer/scene/{token} .settings)
     speed_mode: 'same_machine',
     collapsed: [],
     caseA: null,
@@ -115,6 +116,7 @@ function sane(out, def) {
   const bandOk = (b) => Array.isArray(b) && b.length === 2 && b.every((x) => x === null || (typeof x === 'number' && Number.isFinite(x)));
   out.kpi_bands = Object.fromEntries(Object.entries(out.kpi_bands).filter(([k, v]) => kpis().some((x) => x.name === k) && isObj(v) && bandOk(v.pass) && bandOk(v.warn))
     .map(([k, v]) => [k, { pass: v.pass, warn: v.warn }]));
+  out.viewer = Object.fromEntries(Object.entries(out.viewer).filter(([k, v]) => viewerSettingOk(k, v)));
   out.provenance = Object.fromEntries(Object.entries(out.provenance).filter(([k, v]) => nums.includes(k) && isObj(v)
     && typeof v.value === 'number' && typeof v.text === 'string').map(([k, v]) => [k, { value: v.value, text: v.text }]));
   const known = (rows, key, names) => rows.every((r) => names.includes(r[key]));
@@ -127,6 +129,13 @@ function sane(out, def) {
   const a = out.caseA;
   if (!(isObj(a) && typeof a.preset === 'string' && preset(a.preset) && isObj(a.params))) out.caseA = null;
   return out;
+}
+
+/** a 3D view setting of POST /api/viewer/scene in its range (booleans: the fields without bounds) */
+function viewerSettingOk(name, v) {
+  const meta = reqField('viewer_scene', name);
+  if (!meta) return false;
+  return meta.min === undefined ? typeof v === 'boolean' : typeof v === 'number' && !rangeError(meta, v);
 }
 
 /** a stored / decoded view over the defaults; never throws */

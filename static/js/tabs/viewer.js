@@ -3,7 +3,7 @@
 // this page's scene (no second solve for the 3D view).
 
 import { $, dispatch, el } from '../lib/dom.js';
-import { getJSON } from '../lib/request.js';
+import { getJSON, postJSON } from '../lib/request.js';
 import { S, view } from '../lib/store.js';
 
 const LOOPBACK = /^(localhost|127(\.\d{1,3}){3}|\[::1\]|::1)$/;
@@ -67,11 +67,35 @@ async function setup() {
 /** the page's token for the solve: the server shows the solved operating point in this page's 3D scene */
 export const viewerToken = () => (V.enabled && V.token) || null;
 
+/** the 3D view's settings as the viewer holds them for this page (the iframe's GUI changes them there)
+ * into the page's view, so links and stored scenarios keep them */
+export async function pullViewerSettings() {
+  if (!viewerToken()) return;
+  try {
+    const state = await getJSON(`/api/viewer/scene/${encodeURIComponent(V.token)}`);
+    if (state && state.settings) view().viewer = { ...state.settings };
+  } catch (_) {
+    // no scene for the token yet: the page's view keeps what it has
+  }
+}
+
+/** a linked page's 3D settings, sent to the viewer for this page's token with its scenario */
+async function pushViewerSettings() {
+  const settings = view().viewer;
+  if (!viewerToken() || !Object.keys(settings).length) return;
+  try {
+    await postJSON('/api/viewer/scene', { token: V.token, preset: S.state.preset, params: S.state.params, ...settings });
+  } catch (err) {
+    stateText(`3D settings not applied: ${err.message}`, true);
+  }
+}
+
 export default {
   id: 'viewer',
   init() { this.ready = setup(); },
   /** the scene revision the solve's answer names */
   onSolved() { if (S.res && S.res.viewer) shown(S.res.viewer.revision, S.solved.scenario); return false; },
+  boot() { pushViewerSettings(); },
   onShow() { mount(); },
   draw() { return null; },
 };
