@@ -66,18 +66,28 @@ def assert_checks_equal(pg: Page, dc: dict) -> None:
     mi, rs, ss, tf = dc["machine_index"], dc["relative_stroke"], dc["spring_strain"], dc["transmitted_force"]
     for key, want in [("machine_index", mi["K"]), ("amplitude", mi["amplitude_mm"]), ("panel_accel_g", mi["panel_accel_g"]),
                       ("x2_pp", rs["x2_pp_mm"]), ("y2_pp", rs["y2_pp_mm"]), ("shear", ss["shear"]),
-                      ("compression", ss["compression"]), ("isolation_ratio", tf["isolation_ratio"])]:
+                      ("compression", ss["compression"]), ("isolation_ratio", tf["isolation_ratio"]),
+                      ("foundation_force", tf["foundation_force_N"]), ("foundation_force_ratio", tf["foundation_force_ratio"])]:
         assert close(ind[key][0], want), key
     for key in ("shear", "compression"):
         badge = pg.page.inner_text(f"#indicators-table tr[data-key={key}] .chk-badge")
         assert badge == ("ok" if ss[f"{key}_ok"] else "exceeded")
     cells = pg.page.eval_on_selector_all("#transmitted-table td[data-side]", "els => els.map(e => [e.dataset.side, e.dataset.q, Number(e.dataset.raw), e.textContent])")
     shown = {(side, q): (raw, text) for side, q, raw, text in cells}
-    assert len(shown) == 4 * len(tf["sides"])
+    assert len(shown) == 6 * len(tf["sides"])
+    half_P = tf["foundation_force_N"] / tf["foundation_force_ratio"]  # the API's P/2
     for s in tf["sides"]:
         for q in ("horizontal_amplitude_N", "horizontal_mean_N", "vertical_amplitude_N", "vertical_mean_N"):
             raw, text = shown[(s["side"], q)]
             assert close(raw, s[q]) and text == f"{s[q] / 1000:.2f}"
+        raw, text = shown[(s["side"], "isolation_ratio")]  # per side: rocking cannot hide in the total
+        assert close(raw, s["isolation_ratio"]) and text == f"{s['isolation_ratio']:.4f}"
+        raw, text = shown[(s["side"], "vertical_ratio")]
+        assert close(raw, s["vertical_amplitude_N"] / half_P) and text == f"{raw:.4f}"
+    larger = max(tf["sides"], key=lambda s: s["vertical_amplitude_N"])
+    assert close(shown[(larger["side"], "vertical_ratio")][0], tf["foundation_force_ratio"])
+    total = pg.page.get_attribute("#transmitted-table td[data-q=total_isolation_ratio]", "data-raw")
+    assert close(float(total), tf["isolation_ratio"])
 
 
 def banner_items(pg: Page) -> list[str]:

@@ -95,7 +95,7 @@ export default {
     if (!dc) return null;
     const u = units();
     renderResonance($('#resonance'), dc, u);
-    renderIndicators($('#indicators'), dc, u);
+    renderIndicators($('#indicators'), dc, u, S.res.excitation_force_N);
     $('#checks-summary').innerHTML = checksSummary(dc);
     return null;
   },

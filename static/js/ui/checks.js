@@ -39,8 +39,9 @@ export function renderResonance(root, dc, units) {
   root.innerHTML = html;
 }
 
-/** machine index, panel acceleration, relative stroke, rubber strains, transmitted force, isolation ratio */
-export function renderIndicators(root, dc, units) {
+/** machine index, panel acceleration, relative stroke, rubber strains, transmitted force, isolation ratio
+ * (total and per side: rocking shows per side, the sides' forces partly cancel in the total); P the excitation force [N] */
+export function renderIndicators(root, dc, units, P) {
   const mi = dc.machine_index, rs = dc.relative_stroke, ss = dc.spring_strain, tf = dc.transmitted_force, lim = dc.limits;
   const L = units.lenLabel;
   const len = (mm) => units.fmtDisp('x1', units.disp('x1', mm));
@@ -59,16 +60,25 @@ export function renderIndicators(root, dc, units) {
   html += row('compression', 'rubber compression strain y₂/h', ss.compression.toFixed(3), '–', ss.compression, fmtNum(lim.allowed_compression_strain),
     badge(ss.compression_ok), `y2 amplitude / h, h = ${fmtNum(mToMm(lim.rubber_height_m))} mm`);
   html += row('isolation_ratio', 'isolation ratio max|F<sub>tr</sub> − mean|/P', tf.isolation_ratio.toFixed(4), '–', tf.isolation_ratio, '', '',
-    'dynamic force of the isolation springs on the foundation relative to the excitation force');
+    'dynamic force of the isolation springs on the foundation (both sides together) relative to the excitation force');
+  html += row('foundation_force', 'foundation force, larger side, vertical (0-pk)', fmtKN(tf.foundation_force_N, 2), 'kN', tf.foundation_force_N, '', '',
+    "dynamic vertical force amplitude of the larger side's isolation springs on the foundation");
+  html += row('foundation_force_ratio', 'foundation force / (P/2)', tf.foundation_force_ratio.toFixed(4), '–', tf.foundation_force_ratio, '', '',
+    "the larger side's vertical force amplitude relative to its share P/2 of the excitation force");
   html += '</tbody></table>';
-  html += '<table class="grid transmitted" id="transmitted-table"><thead><tr><th rowspan="2">side</th><th colspan="2">horizontal [kN]</th><th colspan="2">vertical [kN]</th></tr>' +
-    '<tr><th>amplitude</th><th>mean</th><th>amplitude</th><th>mean</th></tr></thead><tbody>';
+  html += '<table class="grid transmitted" id="transmitted-table"><thead><tr><th rowspan="2">side</th><th colspan="2">horizontal [kN]</th><th colspan="3">vertical</th>' +
+    '<th rowspan="2" title="max |F_side − mean| / (P/2), horizontal and vertical together">isolation ratio<br>|F − mean|/(P/2)</th></tr>' +
+    '<tr><th>amplitude</th><th>mean</th><th>amplitude [kN]</th><th>mean [kN]</th><th>amplitude/(P/2)</th></tr></thead><tbody>';
   for (const s of tf.sides) {
+    const a = { side: s.side };
     html += `<tr data-side="${esc(s.side)}"><th scope="row">${esc(s.side)}${s.side === 'feed' ? ' (+l₂)' : s.side === 'discharge' ? ' (−l₂)' : ''}</th>` +
-      ['horizontal_amplitude_N', 'horizontal_mean_N', 'vertical_amplitude_N', 'vertical_mean_N'].map((k) => td(fmtKN(s[k], 2), { side: s.side, q: k, raw: s[k] })).join('') + '</tr>';
+      ['horizontal_amplitude_N', 'horizontal_mean_N', 'vertical_amplitude_N', 'vertical_mean_N'].map((k) => td(fmtKN(s[k], 2), { ...a, q: k, raw: s[k] })).join('') +
+      td((s.vertical_amplitude_N / (P / 2)).toFixed(4), { ...a, q: 'vertical_ratio', raw: s.vertical_amplitude_N / (P / 2) }) +
+      td(s.isolation_ratio.toFixed(4), { ...a, q: 'isolation_ratio', raw: s.isolation_ratio }) + '</tr>';
   }
+  html += `<tr data-total="1"><th scope="row">total (both sides)</th><td colspan="5" class="muted">|F − mean|/P of the sum</td>${td(tf.isolation_ratio.toFixed(4), { q: 'total_isolation_ratio', raw: tf.isolation_ratio })}</tr>`;
   html += '</tbody></table>';
-  html += `<div class="tnote">transmitted force = force of the isolation springs (k₁, c₁) on the foundation per side, screen axes, with impact; amplitude 0-peak, mean over one period. Strains use h = ${fmtNum(mToMm(lim.rubber_height_m))} mm.</div>`;
+  html += `<div class="tnote">transmitted force = force of the isolation springs (k₁, c₁) on the foundation per side, screen axes, with impact; amplitude 0-peak, mean over one period; P = ${fmtKN(P, 2)} kN, P/2 each side's share. The sides' forces partly cancel in the total when the screen rocks (φ): the per-side ratios show what each foundation side carries. Strains use h = ${fmtNum(mToMm(lim.rubber_height_m))} mm.</div>`;
   root.innerHTML = html;
 }
 
@@ -93,9 +103,10 @@ export function checksCSV(dc) {
   const mi = dc.machine_index, rs = dc.relative_stroke, ss = dc.spring_strain, tf = dc.transmitted_force;
   for (const [k, v, u] of [['machine_index_K', mi.K, '-'], ['amplitude_excitation_line_0pk', mi.amplitude_mm, 'mm'], ['panel_accel', mi.panel_accel_g, 'g'],
     ['stroke_x2_pp', rs.x2_pp_mm, 'mm'], ['stroke_y2_pp', rs.y2_pp_mm, 'mm'], ['shear_strain', ss.shear, '-'], ['shear_ok', ss.shear_ok, ''],
-    ['compression_strain', ss.compression, '-'], ['compression_ok', ss.compression_ok, ''], ['isolation_ratio', tf.isolation_ratio, '-']]) rows.push(`${k},${v},${u}`);
-  rows.push('# transmitted force [N]', 'side,horizontal_amplitude_N,horizontal_mean_N,vertical_amplitude_N,vertical_mean_N');
-  for (const s of tf.sides) rows.push([s.side, s.horizontal_amplitude_N, s.horizontal_mean_N, s.vertical_amplitude_N, s.vertical_mean_N].join(','));
+    ['compression_strain', ss.compression, '-'], ['compression_ok', ss.compression_ok, ''], ['isolation_ratio', tf.isolation_ratio, '-'],
+    ['foundation_force', tf.foundation_force_N, 'N'], ['foundation_force_ratio', tf.foundation_force_ratio, '-']]) rows.push(`${k},${v},${u}`);
+  rows.push('# transmitted force [N]', 'side,horizontal_amplitude_N,horizontal_mean_N,vertical_amplitude_N,vertical_mean_N,isolation_ratio_side');
+  for (const s of tf.sides) rows.push([s.side, s.horizontal_amplitude_N, s.horizontal_mean_N, s.vertical_amplitude_N, s.vertical_mean_N, s.isolation_ratio].join(','));
   const l = dc.limits;
   rows.push('# limits', `resonance_margin,${l.resonance_margin}`, `rubber_height_m,${l.rubber_height_m}`,
     `allowed_shear_strain,${l.allowed_shear_strain}`, `allowed_compression_strain,${l.allowed_compression_strain}`);
