@@ -13,8 +13,9 @@ Spec format (every key always present):
      "grid": {"rows", "columns", "column_widths": [..] | None, "horizontal_gap", "vertical_gap"},
      "size": {"width", "height"},                  # px, for the page and the PNG
      "panels": [{"title": str,
-                 "x": {"quantity": "time" | "frequency" | "displacement", "dof": None | "x1", "label": str},
-                 "y": {"quantity": "displacement" | "amplitude" | "force" | "moment", "dof": .., "label": str},
+                 "x": {"quantity": "time" | "frequency" | "displacement", "dof": None | "x1", "label": str,
+                       "name": str, "rpm_name": None | str},   # the axis title: "<name> <label> [unit]",
+                 "y": {"quantity": "displacement" | "amplitude" | "force" | "moment", ...},  # in rpm "<rpm_name> [rpm]"
                  "log_y": bool, "equal_aspect": bool,
                  "markers": [] | ["natural_frequencies", "operating_speed"],
                  "traces": [TRACE, ...]}, ...]}
@@ -59,6 +60,9 @@ DEFAULT_UNITS = {"len": "mm", "freq": "Hz", "amp": "0pk", "time": "s"}
 BASE_LAYOUT = {"font": {"size": 11}, "paper_bgcolor": "#fff", "plot_bgcolor": "#fff", "hovermode": "closest",
                "margin": {"t": 28, "l": 64, "r": 16, "b": 84},
                "legend": {"orientation": "h", "x": 0, "y": 0, "yref": "container", "yanchor": "bottom"}}
+MARKER_LABEL_GAP = 0.04  # labels of markers closer than this fraction of the frequency span are staggered
+MARKER_LABEL_ROWS = 2
+MARKER_LABEL_SHIFT_PX = 11  # one label row (9 px font)
 TITLE_MARGIN_TOP = 60  # px above the panels when the figure carries its title (PNG export)
 BASE_AXIS = {"automargin": True, "gridcolor": "#e6e6e6", "zerolinecolor": "#bdbdbd", "linecolor": "#9e9e9e",
              "mirror": True, "ticks": "outside", "ticklen": 3}
@@ -87,7 +91,9 @@ def _trace(name: str, source: str, y: list[str], style: dict[str, Any], case: st
 
 def _axis(quantity: str, dof: str | None = None, label: str | None = None) -> dict[str, Any]:
     default = {"time": "t", "frequency": "f"}.get(quantity, DOF_SYMBOL.get(dof or "", ""))
-    return {"quantity": quantity, "dof": dof, "label": label or default}
+    name = "rotation" if dof == "phi" and quantity == "displacement" else quantity
+    return {"quantity": quantity, "dof": dof, "label": label or default, "name": name,
+            "rpm_name": "speed n" if quantity == "frequency" else None}
 
 
 def _panel(title: str, x: dict, y: dict, traces: list[dict], log_y: bool = False, equal_aspect: bool = False,
@@ -260,9 +266,14 @@ def unit_of(axis: dict[str, Any], units: dict[str, str]) -> tuple[float, str]:
 
 
 def axis_title(axis: dict[str, Any], units: dict[str, str]) -> str:
+    """The quantity, its symbol and the unit in brackets: "frequency f [Hz]", "speed n [rpm]",
+    "x₁ amplitude 0-pk [mm]"."""
     _, unit = unit_of(axis, units)
-    amp = f" amplitude {'p-p' if units['amp'] == 'pp' else '0-pk'}" if axis["quantity"] == "amplitude" else ""
-    return f"{axis['label']}{amp} [{unit}]"
+    if axis["quantity"] == "amplitude":
+        return f"{axis['label']} amplitude {'p-p' if units['amp'] == 'pp' else '0-pk'} [{unit}]"
+    if unit == "rpm":
+        return f"{axis['rpm_name']} [{unit}]"
+    return f"{axis['name']} {axis['label']} [{unit}]"
 
 
 def format_value(v: float) -> str:
@@ -373,7 +384,7 @@ def _trace_dicts(spec: dict[str, Any], p_index: int, panel: dict[str, Any], sour
     return out
 
 
-def _markers(spec, p_index, panel, sources, units) -> tuple[list[dict], list[dict]]:
+def _markers(spec, p_index, panel, sources, units, x_range=None) -> tuple[list[dict], list[dict]]:
     """Vertical lines (shapes) and their labels (annotations) at the natural frequencies / operating speed."""
     if not panel["markers"] or not panel["traces"]:
         return [], []
@@ -385,15 +396,43 @@ def _markers(spec, p_index, panel, sources, units) -> tuple[list[dict], list[dic
         lines += [("natural_frequencies", f, f"f{k + 1}") for k, f in enumerate(source.get("natural_frequencies_hz") or [])]
     if "operating_speed" in panel["markers"] and source.get("operating_frequency_hz") is not None:
         lines.append(("operating_speed", source["operating_frequency_hz"], "n"))
+    lines.sort(key=lambda line: line[1])
+    levels = _label_levels([f for _, f, _ in lines], _marker_span(source, lines, x_range))
     shapes, notes = [], []
-    for kind, f_hz, text in lines:
+    for (kind, f_hz, text), level in zip(lines, levels):
         style = spec["marker_styles"][kind]
         x = f_hz * fx
         shapes.append({"type": "line", "xref": f"x{a}", "yref": f"y{a} domain", "x0": x, "x1": x, "y0": 0, "y1": 1,
                        "line": dict(style)})
         notes.append({"text": text, "xref": f"x{a}", "yref": f"y{a} domain", "x": x, "y": 1, "yanchor": "bottom",
-                      "showarrow": False, "font": {"size": 9, "color": style["color"]}})
+                      "yshift": level * MARKER_LABEL_SHIFT_PX, "showarrow": False,
+                      "font": {"size": 9, "color": style["color"]}})
     return shapes, notes
+
+
+def _marker_span(source: dict[str, Any], lines: list[tuple[str, float, str]], x_range: list[float] | None) -> float:
+    """The frequency span [Hz] the panel shows: the requested range, else the source's f_hz, else the markers'."""
+    if x_range:
+        return x_range[1] - x_range[0]
+    f = source.get("f_hz") or [f for _, f, _ in lines]
+    return max(f) - min(f) if len(f) > 1 else 1.0
+
+
+def _label_levels(freqs: list[float], span: float) -> list[int]:
+    """Per sorted marker, the row of its label: the first row whose last label is at least
+    MARKER_LABEL_GAP of the span away (labels closer than that would overlap); rows beyond the last alternate."""
+    last: list[float] = []
+    out = []
+    for i, f in enumerate(freqs):
+        level = next((k for k, g in enumerate(last) if abs(f - g) >= MARKER_LABEL_GAP * span), None)
+        if level is None:
+            level = len(last) if len(last) < MARKER_LABEL_ROWS else i % MARKER_LABEL_ROWS
+        if level == len(last):
+            last.append(f)
+        else:
+            last[level] = f
+        out.append(level)
+    return out
 
 
 def figure_dict(spec: dict[str, Any] | str, sources: dict[str, Any], units: dict[str, str] | None = None,
@@ -432,7 +471,7 @@ def figure_dict(spec: dict[str, Any] | str, sources: dict[str, Any], units: dict
             layout["annotations"].append({"text": panel["title"], "xref": f"x{a} domain", "yref": f"y{a} domain",
                                           "x": 0.5, "y": 1, "xanchor": "center", "yanchor": "bottom",
                                           "showarrow": False, "font": {"size": 11}})
-        shapes, notes = _markers(spec, i, panel, sources, units)
+        shapes, notes = _markers(spec, i, panel, sources, units, x_range)
         layout["shapes"] += shapes
         layout["annotations"] += notes
     seen: set[str] = set()

@@ -302,7 +302,7 @@ def test_export_csv_holds_the_plotted_numbers(browser, live_server):
         notes, head, body = read_csv(info.value.path())
         assert notes[0] == "preset: paper-calibrated" and notes[1] == "changed inputs: none" and notes[2].startswith("link: http")
         sol = api(live_server, "/api/solve", {})
-        assert head[0] == "t [ms]"
+        assert head[0] == "time t [ms]"
         t = [float(r[0]) for r in body]
         assert all(close(a, b * 1000, rel=EXPORT_REL) for a, b in zip(t, sol["period"]["t_s"], strict=True))
         col = head.index(csv_head(pg, "plot-period", WITH_X1))

@@ -107,7 +107,7 @@ def test_fig10_main_frame_from_rest_and_steady_in_um():
     steady = {t["name"]: t for t in traces(fig, 2)}
     assert steady["with impact, steady"]["y"] == approx_list(scaled(SOURCES["steady"]["with_impact"]["x1_mm"], 1000.0))
     assert steady["without impact, steady"]["x"] == approx_list(T)
-    assert fig["layout"]["yaxis"]["title"]["text"] == "x₁ [µm]"
+    assert fig["layout"]["yaxis"]["title"]["text"] == "displacement x₁ [µm]"
 
 
 def test_fig11_floating_frame_in_mm():
@@ -134,7 +134,7 @@ def test_fig13_phi_stays_in_rad_whatever_the_length_unit():
     (tr,) = traces(fig, 1)
     assert tr["y"] == approx_list(SOURCES["transient"]["with_impact"]["phi_rad"]["y"])
     assert tr["x"] == approx_list(scaled(SOURCES["transient"]["with_impact"]["phi_rad"]["x"], 1000.0))
-    assert fig["layout"]["yaxis"]["title"]["text"] == "φ [rad]"
+    assert fig["layout"]["yaxis"]["title"]["text"] == "rotation φ [rad]"
 
 
 @pytest.mark.parametrize("fig_id, names", [
@@ -183,6 +183,27 @@ def test_sweep_view_markers_in_rpm():
     xs = sorted({s["x0"] for s in fig["layout"]["shapes"]})
     assert xs == pytest.approx([2.5 * 60, 7.25 * 60, 13.55 * 60])
     assert {a["text"] for a in fig["layout"]["annotations"]} >= {"f1", "f2", "n"}
+    assert fig["layout"]["xaxis"]["title"]["text"] == "speed n [rpm]"
+    assert F.figure_dict("sweep", SOURCES)["layout"]["xaxis"]["title"]["text"] == "frequency f [Hz]"
+
+
+CLOSE_MARKERS = {**SOURCES["sweep"], "f_hz": [1.0, 30.0], "natural_frequencies_hz": [2.5, 7.25, 12.9, 14.1],
+                 "operating_frequency_hz": 13.55}
+
+
+def test_marker_labels_do_not_overlap():
+    """Labels of markers closer than MARKER_LABEL_GAP of the span sit on different rows (yshift); the
+    default preset's φ mode (f4) lies 4 % above the operating speed n."""
+    fig = F.figure_dict("sweep", {"sweep": CLOSE_MARKERS})
+    notes = [a for a in fig["layout"]["annotations"] if a["xref"] == "x" and a["text"] in ("f1", "f2", "f3", "f4", "n")]
+    assert [a["text"] for a in notes] == ["f1", "f2", "f3", "n", "f4"]  # sorted by frequency
+    gap = F.MARKER_LABEL_GAP * (30.0 - 1.0)
+    for i, a in enumerate(notes):
+        for b in notes[i + 1:]:
+            if abs(a["x"] - b["x"]) < gap:
+                assert a["yshift"] != b["yshift"], (a["text"], b["text"])
+    by = {a["text"]: a["yshift"] for a in notes}
+    assert by["n"] != by["f4"] and by["f3"] != by["n"] and by["f1"] == by["f2"] == 0
 
 
 def test_study_view_labels_from_the_source():
@@ -244,6 +265,8 @@ def test_javascript_builder_matches_python(browser):
             cases.append({"spec": spec, "sources": SOURCES, "units": units, "options": {}})
         cases.append({"spec": spec, "sources": SOURCES, "units": {}, "options": {
             "compare": SOURCES, "title": False, "xRange": [1.0, 30.0], "revision": "r1"}})
+    for units in unit_sets:  # staggered marker labels
+        cases.append({"spec": F.figure_spec("sweep"), "sources": {"sweep": CLOSE_MARKERS}, "units": units, "options": {}})
     js = browser_figures(browser, cases)
     for case, got in zip(cases, js):
         o = case["options"]

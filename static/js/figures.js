@@ -40,10 +40,12 @@ export function unitOf(axis, units) {
   return [factor, unit];
 }
 
+/** the quantity, its symbol and the unit in brackets: "frequency f [Hz]", "speed n [rpm]", "x₁ amplitude 0-pk [mm]" */
 export function axisTitle(axis, units) {
   const [, unit] = unitOf(axis, units);
-  const amp = axis.quantity === 'amplitude' ? ` amplitude ${units.amp === 'pp' ? 'p-p' : '0-pk'}` : '';
-  return `${axis.label}${amp} [${unit}]`;
+  if (axis.quantity === 'amplitude') return `${axis.label} amplitude ${units.amp === 'pp' ? 'p-p' : '0-pk'} [${unit}]`;
+  if (unit === 'rpm') return `${axis.rpm_name} [${unit}]`;
+  return `${axis.name} ${axis.label} [${unit}]`;
 }
 
 /** 6 significant digits (Python: format_value) */
@@ -137,8 +139,31 @@ function traceDicts(spec, pIndex, panel, sources, units, compare) {
   return out;
 }
 
+const MARKER_LABEL_GAP = 0.04; // labels of markers closer than this fraction of the frequency span are staggered
+const MARKER_LABEL_ROWS = 2;
+const MARKER_LABEL_SHIFT_PX = 11; // one label row (9 px font)
+
+/** the frequency span [Hz] the panel shows: the requested range, else the source's f_hz, else the markers' */
+function markerSpan(source, lines, xRange) {
+  if (xRange) return xRange[1] - xRange[0];
+  const f = source.f_hz && source.f_hz.length ? source.f_hz : lines.map((l) => l[1]);
+  return f.length > 1 ? f.reduce((a, b) => Math.max(a, b)) - f.reduce((a, b) => Math.min(a, b)) : 1.0;
+}
+
+/** per sorted marker, the row of its label: the first row whose last label is at least MARKER_LABEL_GAP of the
+ * span away (closer labels would overlap); rows beyond the last alternate */
+function labelLevels(freqs, span) {
+  const last = [];
+  return freqs.map((f, i) => {
+    let level = last.findIndex((g) => Math.abs(f - g) >= MARKER_LABEL_GAP * span);
+    if (level < 0) level = last.length < MARKER_LABEL_ROWS ? last.length : i % MARKER_LABEL_ROWS;
+    last[level] = f;
+    return level;
+  });
+}
+
 /** vertical lines (shapes) and their labels (annotations) at the natural frequencies / operating speed */
-function markers(spec, pIndex, panel, sources, units) {
+function markers(spec, pIndex, panel, sources, units, xRange) {
   if (!panel.markers.length || !panel.traces.length) return [[], []];
   const source = sources[panel.traces[0].source] || {};
   const [fx] = unitOf(panel.x, units);
@@ -150,14 +175,16 @@ function markers(spec, pIndex, panel, sources, units) {
   if (panel.markers.includes('operating_speed') && source.operating_frequency_hz !== undefined && source.operating_frequency_hz !== null) {
     lines.push(['operating_speed', source.operating_frequency_hz, 'n']);
   }
+  lines.sort((p, q) => p[1] - q[1]);
+  const levels = labelLevels(lines.map((l) => l[1]), markerSpan(source, lines, xRange));
   const shapes = [], notes = [];
-  for (const [kind, fHz, text] of lines) {
+  lines.forEach(([kind, fHz, text], i) => {
     const style = spec.marker_styles[kind];
     const x = fHz * fx;
     shapes.push({ type: 'line', xref: `x${a}`, yref: `y${a} domain`, x0: x, x1: x, y0: 0, y1: 1, line: { ...style } });
     notes.push({ text, xref: `x${a}`, yref: `y${a} domain`, x, y: 1, yanchor: 'bottom',
-      showarrow: false, font: { size: 9, color: style.color } });
-  }
+      yshift: levels[i] * MARKER_LABEL_SHIFT_PX, showarrow: false, font: { size: 9, color: style.color } });
+  });
   return [shapes, notes];
 }
 
@@ -194,7 +221,7 @@ export function buildFigure(spec, sources, units = DEFAULT_UNITS, options = {}) 
       layout.annotations.push({ text: panel.title, xref: `x${a} domain`, yref: `y${a} domain`,
         x: 0.5, y: 1, xanchor: 'center', yanchor: 'bottom', showarrow: false, font: { size: 11 } });
     }
-    const [shapes, notes] = markers(spec, i, panel, sources || {}, u);
+    const [shapes, notes] = markers(spec, i, panel, sources || {}, u, xRange);
     layout.shapes.push(...shapes);
     layout.annotations.push(...notes);
   });
