@@ -61,8 +61,8 @@ BASE_LAYOUT = {"font": {"size": 11}, "paper_bgcolor": "#fff", "plot_bgcolor": "#
                "margin": {"t": 28, "l": 64, "r": 16, "b": 84},
                "legend": {"orientation": "h", "x": 0, "y": 0, "yref": "container", "yanchor": "bottom"}}
 MARKER_LABEL_GAP = 0.04  # labels of markers closer than this fraction of the frequency span are staggered
-MARKER_LABEL_ROWS = 2
-MARKER_LABEL_SHIFT_PX = 11  # one label row (9 px font)
+MARKER_LABEL_ROWS = 2  # above the panel's top edge, and just below it (inside, on a light background)
+MARKER_LABEL_BACKGROUND = "rgba(255,255,255,0.8)"
 TITLE_MARGIN_TOP = 60  # px above the panels when the figure carries its title (PNG export)
 BASE_AXIS = {"automargin": True, "gridcolor": "#e6e6e6", "zerolinecolor": "#bdbdbd", "linecolor": "#9e9e9e",
              "mirror": True, "ticks": "outside", "ticklen": 3}
@@ -404,9 +404,9 @@ def _markers(spec, p_index, panel, sources, units, x_range=None) -> tuple[list[d
         x = f_hz * fx
         shapes.append({"type": "line", "xref": f"x{a}", "yref": f"y{a} domain", "x0": x, "x1": x, "y0": 0, "y1": 1,
                        "line": dict(style)})
-        notes.append({"text": text, "xref": f"x{a}", "yref": f"y{a} domain", "x": x, "y": 1, "yanchor": "bottom",
-                      "yshift": level * MARKER_LABEL_SHIFT_PX, "showarrow": False,
-                      "font": {"size": 9, "color": style["color"]}})
+        notes.append({"text": text, "xref": f"x{a}", "yref": f"y{a} domain", "x": x, "y": 1,
+                      "yanchor": "top" if level else "bottom", "bgcolor": MARKER_LABEL_BACKGROUND,
+                      "showarrow": False, "font": {"size": 9, "color": style["color"]}})
     return shapes, notes
 
 

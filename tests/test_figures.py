@@ -192,7 +192,8 @@ CLOSE_MARKERS = {**SOURCES["sweep"], "f_hz": [1.0, 30.0], "natural_frequencies_h
 
 
 def test_marker_labels_do_not_overlap():
-    """Labels of markers closer than MARKER_LABEL_GAP of the span sit on different rows (yshift); the
+    """Labels of markers closer than MARKER_LABEL_GAP of the span sit on different rows (above / below the
+    panel's top edge: yanchor bottom / top); the
     default preset's φ mode (f4) lies 4 % above the operating speed n."""
     fig = F.figure_dict("sweep", {"sweep": CLOSE_MARKERS})
     notes = [a for a in fig["layout"]["annotations"] if a["xref"] == "x" and a["text"] in ("f1", "f2", "f3", "f4", "n")]
@@ -201,9 +202,9 @@ def test_marker_labels_do_not_overlap():
     for i, a in enumerate(notes):
         for b in notes[i + 1:]:
             if abs(a["x"] - b["x"]) < gap:
-                assert a["yshift"] != b["yshift"], (a["text"], b["text"])
-    by = {a["text"]: a["yshift"] for a in notes}
-    assert by["n"] != by["f4"] and by["f3"] != by["n"] and by["f1"] == by["f2"] == 0
+                assert a["yanchor"] != b["yanchor"], (a["text"], b["text"])
+    by = {a["text"]: a["yanchor"] for a in notes}
+    assert by["n"] != by["f4"] and by["f3"] != by["n"] and by["f1"] == by["f2"] == "bottom"
 
 
 def test_study_view_labels_from_the_source():

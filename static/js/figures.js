@@ -140,8 +140,8 @@ function traceDicts(spec, pIndex, panel, sources, units, compare) {
 }
 
 const MARKER_LABEL_GAP = 0.04; // labels of markers closer than this fraction of the frequency span are staggered
-const MARKER_LABEL_ROWS = 2;
-const MARKER_LABEL_SHIFT_PX = 11; // one label row (9 px font)
+const MARKER_LABEL_ROWS = 2; // above the panel's top edge, and just below it (inside, on a light background)
+const MARKER_LABEL_BACKGROUND = 'rgba(255,255,255,0.8)';
 
 /** the frequency span [Hz] the panel shows: the requested range, else the source's f_hz, else the markers' */
 function markerSpan(source, lines, xRange) {
@@ -182,8 +182,8 @@ function markers(spec, pIndex, panel, sources, units, xRange) {
     const style = spec.marker_styles[kind];
     const x = fHz * fx;
     shapes.push({ type: 'line', xref: `x${a}`, yref: `y${a} domain`, x0: x, x1: x, y0: 0, y1: 1, line: { ...style } });
-    notes.push({ text, xref: `x${a}`, yref: `y${a} domain`, x, y: 1, yanchor: 'bottom',
-      yshift: levels[i] * MARKER_LABEL_SHIFT_PX, showarrow: false, font: { size: 9, color: style.color } });
+    notes.push({ text, xref: `x${a}`, yref: `y${a} domain`, x, y: 1, yanchor: levels[i] ? 'top' : 'bottom',
+      bgcolor: MARKER_LABEL_BACKGROUND, showarrow: false, font: { size: 9, color: style.color } });
   });
   return [shapes, notes];
 }
