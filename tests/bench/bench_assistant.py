@@ -39,13 +39,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--fields", type=int, default=10)
     ap.add_argument("--n", type=int, default=1024)
+    ap.add_argument("--second-order", action="store_true", help="also S2: N·(2D + 2) runs (22 528 for 10 fields)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     base = resolve()
     rate = single_solve_rate(base)
     dists = [field_distribution(*f) for f in SOBOL_FIELDS[:args.fields]]
     t = time.perf_counter()
-    sobol = run_sobol(base.model_dump(), dists, args.n, seed=1)
+    sobol = run_sobol(base.model_dump(), dists, args.n, seed=1, second_order=args.second_order)
     t_sobol = time.perf_counter() - t
     decisions = [Decision("speed_rpm", 700, 1000), Decision("k2x_N_per_m", 2.5e6, 5e6),
                  Decision("k2y_N_per_m", 2e8, 4e8), Decision("m0e_kg_m", 100, 150)]
