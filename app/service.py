@@ -55,14 +55,13 @@ def run_model(fn: Callable[[], Any]) -> Any:
 
 
 class Gate:
-    """At most n holders at once; a request that finds no free place within `wait_s` gets 503."""
+    """At most n holders at once; a request that finds no free place gets 503 with Retry-After."""
 
-    def __init__(self, n: int, what: str, wait_s: float = 0.0):
-        self._sem, self.what, self.wait_s = threading.BoundedSemaphore(n), what, wait_s
+    def __init__(self, n: int, what: str):
+        self._sem, self.what = threading.BoundedSemaphore(n), what
 
     def enter(self) -> None:
-        acquired = self._sem.acquire(timeout=self.wait_s) if self.wait_s > 0 else self._sem.acquire(blocking=False)
-        if not acquired:
+        if not self._sem.acquire(blocking=False):
             raise busy(self.what)
 
     def leave(self) -> None:
