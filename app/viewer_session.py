@@ -205,8 +205,8 @@ class PageSession:
         with self.lock:
             n = int(_bounded(value, 0, MAX_PARTICLES, self.n_particles))
             if n != self.n_particles:
+                self._build_particles(n)  # before the count changes: a reader of the count sees them built
                 self.n_particles = n
-                self._build_particles()
             return self.n_particles
 
     # view settings ---------------------------------------------------------------
@@ -280,12 +280,14 @@ class PageSession:
         for spec in scene.layout.node_specs():
             self.handles[spec.name] = _add_node(api, spec)
 
-    def _build_particles(self) -> None:
+    def _build_particles(self, n: int | None = None) -> None:
+        """The flying particles of the scene: `n` of them (default: the session's count)."""
         scene = self.scene
         if scene is None:
             return
+        n = self.n_particles if n is None else n
         api = self.client.scene
-        p = scene.particles(self.n_particles) if self.n_particles > 0 else None
+        p = scene.particles(n) if n > 0 else None
         self.particles = p
         d = scene.layout.dims
         t = d.line_thickness
