@@ -67,3 +67,25 @@ def ndjson_stream(first: dict[str, Any], rest: Iterator[dict[str, Any]], slot: S
             slot.release()
 
     return SlotStreamingResponse(lines(), slot)
+
+
+class FollowStreams:
+    """Progress streams that follow a background run (studies, calibrations): at most `n` open at once,
+    each one's place given back when it ends or its client goes; more answer 503 with Retry-After."""
+
+    def __init__(self, n: int, what: str):
+        self._sem, self.what = threading.BoundedSemaphore(n), what
+
+    def open(self, items: Iterator[dict[str, Any]], busy: Callable[[str], Exception]) -> StreamingResponse:
+        if not self._sem.acquire(blocking=False):
+            raise busy(f"too many open {self.what} streams")
+        slot = Slot(self._sem.release)
+
+        def lines() -> Iterator[bytes]:
+            try:
+                for item in items:
+                    yield line(item)
+            finally:
+                slot.release()
+
+        return SlotStreamingResponse(lines(), slot)

@@ -195,3 +195,16 @@ def test_the_window_recommends_a_speed_written_out_as_the_same_machine(client):
     moved = client.post("/api/same-machine", json={"speed_rpm": w["recommended_rpm"]}).json()["params"]
     assert moved == w["recommended_params"]
     assert len(w["movable"]) == len(w["f_hz"])
+
+
+def test_follow_streams_are_capped_and_give_their_place_back():
+    from app.errors import ApiError, busy
+    from app.streaming import FollowStreams
+
+    streams = FollowStreams(1, "test")
+    first = streams.open(iter([{"kind": "progress"}]), busy)
+    with pytest.raises(ApiError) as refused:
+        streams.open(iter([]), busy)
+    assert refused.value.status == 503 and refused.value.headers["Retry-After"]
+    first.slot.release()  # the response ended (or its client went away)
+    assert streams.open(iter([]), busy) is not None

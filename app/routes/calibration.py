@@ -9,13 +9,17 @@ from fastapi.responses import StreamingResponse
 
 from ..calibration import (CALIBRATION_ID_PATTERN, CalibrationRequest, CalibrationRunner, PreviewRequest,
                            measurements_of)
-from ..streaming import NDJSON, Slot, SlotStreamingResponse, line
+from ..errors import busy
+from ..streaming import NDJSON, FollowStreams
+
+MAX_STREAMS = 16  # open progress streams
 
 CalibrationId = Annotated[str, Path(pattern=CALIBRATION_ID_PATTERN, description="an id from POST /api/calibrations")]
 
 
 def router(runner: CalibrationRunner) -> APIRouter:
     r = APIRouter()
+    streams = FollowStreams(MAX_STREAMS, "calibration progress")
 
     @r.post("/api/calibrations/preview")
     def preview(req: PreviewRequest) -> dict[str, Any]:
@@ -34,12 +38,7 @@ def router(runner: CalibrationRunner) -> APIRouter:
     @r.get("/api/calibrations/{cid}/stream", response_class=StreamingResponse, responses={200: {"content": {NDJSON: {}}}})
     def stream(cid: CalibrationId) -> StreamingResponse:
         runner.status(cid)
-
-        def lines():
-            for item in runner.follow(cid):
-                yield line(item)
-
-        return SlotStreamingResponse(lines(), Slot(lambda: None))
+        return streams.open(runner.follow(cid), busy)
 
     @r.post("/api/calibrations/{cid}/cancel")
     def cancel(cid: CalibrationId) -> dict[str, Any]:

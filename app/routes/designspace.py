@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import threading
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Path
@@ -10,7 +9,7 @@ from fastapi.responses import StreamingResponse
 
 from ..designspace import STUDY_ID_PATTERN, StudyRunner, StudySpec
 from ..errors import busy
-from ..streaming import NDJSON, Slot, SlotStreamingResponse, line
+from ..streaming import NDJSON, FollowStreams
 
 MAX_STREAMS = 16  # open progress streams
 StudyId = Annotated[str, Path(pattern=STUDY_ID_PATTERN, description="a study id from POST /api/studies")]
@@ -18,7 +17,7 @@ StudyId = Annotated[str, Path(pattern=STUDY_ID_PATTERN, description="a study id 
 
 def router(runner: StudyRunner) -> APIRouter:
     r = APIRouter()
-    streams = threading.BoundedSemaphore(MAX_STREAMS)
+    streams = FollowStreams(MAX_STREAMS, "study progress")
 
     @r.post("/api/studies")
     def start(spec: StudySpec) -> dict[str, Any]:
@@ -34,18 +33,7 @@ def router(runner: StudyRunner) -> APIRouter:
     def stream(sid: StudyId) -> StreamingResponse:
         """NDJSON: progress with the metrics of each finished chunk, until done, cancelled or failed."""
         runner.status(sid)
-        if not streams.acquire(blocking=False):
-            raise busy("too many open study streams")
-        slot = Slot(streams.release)
-
-        def lines():
-            try:
-                for item in runner.follow(sid):
-                    yield line(item)
-            finally:
-                slot.release()
-
-        return SlotStreamingResponse(lines(), slot)
+        return streams.open(runner.follow(sid), busy)
 
     @r.post("/api/studies/{sid}/cancel")
     def cancel(sid: StudyId) -> dict[str, Any]:
