@@ -102,10 +102,12 @@ class CalibrationRunner:
     def start(self, req: CalibrationRequest) -> dict[str, Any]:
         scenario, name = resolve_request(req)
         data = measurements_of(req)
+        for f in req.fit:
+            if (f.min is None) != (f.max is None):
+                raise unprocessable("fit", f"{f.field}: give both min and max, or neither (÷3 … ×3 around the start)")
         try:
-            fields = [fit_field(scenario, f.field, None if f.min is None and f.max is None else (f.min, f.max))
-                      for f in req.fit]
-        except (CalibrationError, TypeError) as exc:
+            fields = [fit_field(scenario, f.field, None if f.min is None else (f.min, f.max)) for f in req.fit]
+        except CalibrationError as exc:
             raise unprocessable("fit", str(exc)) from None
         payload = {"schema_version": SCHEMA_VERSION, "preset": name, "params": scenario.model_dump(),
                    "dataset": data.to_dict(), "fit": [f.model_dump() for f in req.fit], "starts": req.starts,

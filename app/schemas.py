@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any, Literal, Optional
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from core.verdicts import KEY_FIGURE_NAMES
 
@@ -47,6 +47,13 @@ class KpiBand(BaseModel):
     model_config = STRICT
     pass_: tuple[Optional[float], Optional[float]] = Field(..., alias="pass")
     warn: tuple[Optional[float], Optional[float]]
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "KpiBand":
+        for name, (lo, hi) in (("pass", self.pass_), ("warn", self.warn)):
+            if lo is not None and hi is not None and lo > hi:
+                raise ValueError(f"{name}: the lower end {lo:g} exceeds the upper end {hi:g}")
+        return self
 
 
 class SolveRequest(ScenarioRequest):

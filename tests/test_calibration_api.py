@@ -100,3 +100,8 @@ def test_a_share_link_carries_the_calibration_and_with_it_the_data_set(client):
     bad = client.post("/api/scenarios", json={"params": {}, "view": {"provenance": {"m0e_kg_m": {
         "value": 1.0, "text": "x", "calibration": "ca000000000000000000"}}}})
     assert bad.status_code == 422 and bad.json()["detail"][0]["field"] == "view.provenance.m0e_kg_m.calibration"
+
+
+def test_a_bound_given_alone_is_refused_in_words(client):
+    r = client.post("/api/calibrations", json={"measurements": {"text": ROWS}, "fit": [{"field": "m0e_kg_m", "min": 10}]})
+    assert r.status_code == 422 and "give both min and max" in r.json()["detail"][0]["reason"]

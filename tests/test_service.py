@@ -208,3 +208,8 @@ def test_follow_streams_are_capped_and_give_their_place_back():
     assert refused.value.status == 503 and refused.value.headers["Retry-After"]
     first.slot.release()  # the response ended (or its client went away)
     assert streams.open(iter([]), busy) is not None
+
+
+def test_an_inverted_key_figure_band_is_refused(client):
+    r = client.post("/api/solve", json={"kpi_bands": {"machine_index": {"pass": [5, 3], "warn": [None, None]}}})
+    assert r.status_code == 422 and "lower end 5 exceeds the upper end 3" in r.json()["message"]

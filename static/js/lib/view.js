@@ -113,8 +113,9 @@ function sane(out, def) {
   const metrics = metricNames();
   if (!metrics.includes(sp.metric)) sp.metric = def.space.metric;
   if (!sp.hist.every((m) => m === '' || metrics.includes(m))) sp.hist = clone(def.space.hist);
+  const ordered = (b) => b[0] === null || b[1] === null || b[0] <= b[1];
   const bandOk = (b) => Array.isArray(b) && b.length === 2 && b.every((x) => x === null || (typeof x === 'number' && Number.isFinite(x)));
-  out.kpi_bands = Object.fromEntries(Object.entries(out.kpi_bands).filter(([k, v]) => kpis().some((x) => x.name === k) && isObj(v) && bandOk(v.pass) && bandOk(v.warn))
+  out.kpi_bands = Object.fromEntries(Object.entries(out.kpi_bands).filter(([k, v]) => kpis().some((x) => x.name === k) && isObj(v) && bandOk(v.pass) && bandOk(v.warn) && ordered(v.pass) && ordered(v.warn))
     .map(([k, v]) => [k, { pass: v.pass, warn: v.warn }]));
   out.viewer = Object.fromEntries(Object.entries(out.viewer).filter(([k, v]) => viewerSettingOk(k, v)));
   out.provenance = Object.fromEntries(Object.entries(out.provenance).filter(([k, v]) => nums.includes(k) && isObj(v)

@@ -42,8 +42,16 @@ function readBands(box, name, f) {
     const t = input.value.trim();
     band[input.dataset.band][Number(input.dataset.end)] = t === '' || !Number.isFinite(Number(t)) ? null : Number(t) / f;
   }
-  view().kpi_bands = { ...view().kpi_bands, [name]: band };
+  const inverted = bandInverted(band);
+  for (const input of box.querySelectorAll('input[data-band]')) {
+    input.setCustomValidity(inverted ? 'the lower end exceeds the upper end' : '');
+    input.title = inverted ? 'the lower end exceeds the upper end: this band is not used' : '';
+  }
+  if (!inverted) view().kpi_bands = { ...view().kpi_bands, [name]: band };  // the server refuses inverted bands
 }
+
+/** a band whose lower end exceeds its upper end (the API answers 422 for it) */
+export const bandInverted = (band) => ['pass', 'warn'].some((k) => band[k][0] !== null && band[k][1] !== null && band[k][0] > band[k][1]);
 
 /** the figure's box: created once, then its value, status, note and band updated in place */
 function boxOf(row, k, onBands) {
