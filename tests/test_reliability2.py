@@ -187,12 +187,20 @@ def test_descriptor_exhaustion_is_logged_once_and_survived(server_with):
 def test_healthz_answers_while_a_flood_of_solves_is_computing(server_with):
     """Finding 4: 80 concurrent solves kept /healthz above 5 s. Order of events: the CPU gate is full
     (a solve was refused with 503 + Retry-After), /healthz answers, and admitted solves finish after it."""
-    server = server_with(cpu_concurrency="1", cpu_queue="8")
+    server = server_with(cpu_concurrency="1", cpu_queue="0")
     order: list[tuple[str, int]] = []
     lock = threading.Lock()
 
+    start = threading.Barrier(60)  # the flood arrives at once: every solve overlaps the one being computed
+
     def solve() -> None:
-        r = httpx.post(server.base + "/api/solve", json=REFUSED_SOLVE, timeout=WAIT_S)
+        start.wait()
+        try:
+            r = httpx.post(server.base + "/api/solve", json=REFUSED_SOLVE, timeout=WAIT_S)
+        except httpx.HTTPError as exc:
+            with lock:
+                order.append(("error", repr(exc)))
+            return
         assert r.status_code != 503 or r.headers.get("retry-after")
         with lock:
             order.append(("solve", r.status_code))
@@ -200,7 +208,8 @@ def test_healthz_answers_while_a_flood_of_solves_is_computing(server_with):
     flood = [threading.Thread(target=solve) for _ in range(60)]
     for t in flood:
         t.start()
-    wait_for(lambda: ("solve", 503) in order, "the CPU gate to refuse a solve", every_s=0.005)
+    wait_for(lambda: ("solve", 503) in order or len(order) == len(flood), "every solve to answer", every_s=0.005)
+    assert ("solve", 503) in order, order
     health = httpx.get(server.base + "/healthz", timeout=WAIT_S)
     with lock:
         order.append(("healthz", health.status_code))
