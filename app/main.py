@@ -118,7 +118,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     install_error_handlers(app)
 
     pages.mount_static(app)
-    install_security(app, settings, lambda: viewer.port if viewer is not None and viewer.running else None)
+    install_security(app, settings, lambda: viewer.port if viewer is not None and viewer.running else None, metrics)
     app.add_middleware(MetricsMiddleware, metrics=metrics)  # outermost: counts the guards' refusals too
     return app
 

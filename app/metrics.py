@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from prometheus_client import CollectorRegistry, Counter, Histogram, generate_latest
+from prometheus_client import CollectorRegistry, Counter, Gauge, Histogram, generate_latest
 from prometheus_client.exposition import CONTENT_TYPE_LATEST
 
 REQUEST_BUCKETS_S = (0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 30, 60, 120)
@@ -30,6 +30,9 @@ class Metrics:
         self.operating_point_solves = Counter(
             "flipflow_operating_point_solves", "operating-point steady states computed (not served from the cache)",
             registry=r)
+        self.cpu_computing = Gauge("flipflow_cpu_computing", "CPU-bound requests computing now (the CPU gate)",
+                                   registry=r)
+        self.cpu_waiting = Gauge("flipflow_cpu_waiting", "CPU-bound requests waiting for the CPU gate", registry=r)
 
     def render(self) -> bytes:
         return generate_latest(self.registry)

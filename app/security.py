@@ -257,12 +257,21 @@ class BodyGuard:
 
 class CpuGate:
     """At most `n` requests to `paths` compute at once, `queue` more wait up to `wait_s`; the rest
-    answer 503 with Retry-After. Apply: `app.add_middleware(CpuGate, n=..., queue=..., wait_s=..., paths=...)`."""
+    answer 503 with Retry-After. Apply: `app.add_middleware(CpuGate, n=..., queue=..., wait_s=..., paths=...)`.
+    `computing` and `waiting` (gauges: set(value)) report the gate's occupancy."""
 
-    def __init__(self, app: Any, n: int, queue: int, wait_s: float, paths: Iterable[str] = CPU_BOUND_PATHS):
+    def __init__(self, app: Any, n: int, queue: int, wait_s: float, paths: Iterable[str] = CPU_BOUND_PATHS,
+                 computing: Any = None, waiting: Any = None):
         self.app, self.n, self.queue, self.wait_s, self.paths = app, n, queue, wait_s, frozenset(paths)
         self._sem: asyncio.Semaphore | None = None
         self.waiting = 0
+        self.computing = 0
+        self._gauges = (computing, waiting)
+
+    def _report(self) -> None:
+        for gauge, value in zip(self._gauges, (self.computing, self.waiting)):
+            if gauge is not None:
+                gauge.set(value)
 
     async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
         if scope["type"] != "http" or scope["method"] != "POST" or scope["path"] not in self.paths:
@@ -272,16 +281,22 @@ class CpuGate:
         if self._sem.locked() and self.waiting >= self.queue:
             return await self._busy(send)
         self.waiting += 1
+        self._report()
         try:
             await asyncio.wait_for(self._sem.acquire(), self.wait_s)
         except asyncio.TimeoutError:
             return await self._busy(send)
         finally:
             self.waiting -= 1
+            self._report()
+        self.computing += 1
+        self._report()
         try:
             await self.app(scope, receive, send)
         finally:
+            self.computing -= 1
             self._sem.release()
+            self._report()
 
     async def _busy(self, send: Any) -> None:
         events.event("cpu-busy", f"refused CPU-bound requests: {self.n} computing, {self.queue} waiting "
@@ -290,10 +305,12 @@ class CpuGate:
                     {"retry-after": "2"})
 
 
-def install(app: Any, settings: Settings, viewer_port: Callable[[], int | None]) -> None:
-    """Add the layers to a Starlette/FastAPI app (call after its other add_middleware calls: these go outside)."""
+def install(app: Any, settings: Settings, viewer_port: Callable[[], int | None], metrics: Any = None) -> None:
+    """Add the layers to a Starlette/FastAPI app (call after its other add_middleware calls: these go outside).
+    `metrics` (optional) receives the CPU gate's occupancy in its cpu_computing / cpu_waiting gauges."""
     events.interval_s = settings.log_interval_s
-    app.add_middleware(CpuGate, n=settings.cpu_concurrency, queue=settings.cpu_queue, wait_s=settings.cpu_wait_s)
+    app.add_middleware(CpuGate, n=settings.cpu_concurrency, queue=settings.cpu_queue, wait_s=settings.cpu_wait_s,
+                       computing=getattr(metrics, "cpu_computing", None), waiting=getattr(metrics, "cpu_waiting", None))
     app.add_middleware(BodyGuard, limit=settings.max_body_bytes, upload_limit=MAX_UPLOAD_BYTES + UPLOAD_OVERHEAD_BYTES,
                        receive_s=settings.body_timeout_s,
                        total_s=settings.body_total_timeout_s)

@@ -118,6 +118,11 @@ def test_3d_tab_shows_the_viewer_and_follows_the_parameters(browser, viewer_serv
         pg.close()
 
 
+def shows_750_rpm_and_6_5_m(scene: dict) -> bool:
+    summary = scene["summary"]
+    return summary is not None and summary["speed_rpm"] == 750 and abs(summary["dimensions"]["arc_radius_m"] - 6.5) < 1e-12
+
+
 def test_share_link_opens_the_same_3d_scene(browser, viewer_server):
     pg = Page(browser, viewer_server)
     try:
@@ -125,8 +130,7 @@ def test_share_link_opens_the_same_3d_scene(browser, viewer_server):
         pg.set_number("speed_rpm", "750")
         pg.set_number("arc_radius_m", "6.5")
         pg.wait_current()
-        scene_a = wait_scene(viewer_server, token_a, lambda s: s["summary"]["speed_rpm"] == 750
-                             and abs(s["summary"]["dimensions"]["arc_radius_m"] - 6.5) < 1e-12)
+        scene_a = wait_scene(viewer_server, token_a, shows_750_rpm_and_6_5_m)
         pg.page.click("#share-btn")
         pg.page.wait_for_function("() => document.getElementById('share-link').value.includes('/s/')")
         link = pg.page.input_value("#share-link")
@@ -137,12 +141,13 @@ def test_share_link_opens_the_same_3d_scene(browser, viewer_server):
     try:
         token_b = page_token(fresh)
         assert token_b != token_a
-        scene_b = wait_scene(viewer_server, token_b, lambda s: s["summary"] is not None)
+        scene_b = wait_scene(viewer_server, token_b, shows_750_rpm_and_6_5_m)  # not the preset drawn first
         for key in ("preset", "speed_rpm", "B_m", "amplitude", "dimensions"):
             assert scene_b["summary"][key] == scene_a["summary"][key], key
         fresh.page.click(".tabs button[data-tab=viewer]")
         fresh.page.frame_locator("#viewer-panel iframe").locator("canvas").first.wait_for(timeout=30_000)
-        wait_scene(viewer_server, token_b, lambda s: len(s["clients"]) == 1 and s["clients"][0]["revision"] == scene_b["revision"])
+        wait_scene(viewer_server, token_b, lambda s: len(s["clients"]) == 1 and s["clients"][0]["revision"] == s["revision"]
+                   and shows_750_rpm_and_6_5_m(s))
         assert own_errors(fresh) == []
     finally:
         fresh.close()

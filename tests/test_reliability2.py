@@ -184,38 +184,45 @@ def test_descriptor_exhaustion_is_logged_once_and_survived(server_with):
     assert len(log_lines(server, "out of file descriptors")) == 1
 
 
+def gauge(server: RunningServer, name: str) -> float:
+    """An unlabelled gauge of GET /metrics."""
+    text = httpx.get(server.base + "/metrics", timeout=WAIT_S).text
+    return float(re.search(rf"^{name} (\S+)$", text, re.M).group(1))
+
+
+SLOW_RUNUP = {"ramp_time_s": 20, "with_impact": True}  # several seconds of integration: slow by construction
+
+
 def test_healthz_answers_while_a_flood_of_solves_is_computing(server_with):
-    """Finding 4: 80 concurrent solves kept /healthz above 5 s. Order of events: the CPU gate is full
-    (a solve was refused with 503 + Retry-After), /healthz answers, and admitted solves finish after it."""
+    """Finding 4: 80 concurrent solves kept /healthz above 5 s. With the one CPU slot held by a slow run-up:
+    every solve of a flood is refused with 503 + Retry-After, /healthz answers, and the run-up ends after it."""
     server = server_with(cpu_concurrency="1", cpu_queue="0")
     order: list[tuple[str, int]] = []
     lock = threading.Lock()
 
-    start = threading.Barrier(60)  # the flood arrives at once: every solve overlaps the one being computed
+    def record(kind: str, status: int) -> None:
+        with lock:
+            order.append((kind, status))
+
+    slow = threading.Thread(target=lambda: record("runup", httpx.post(
+        server.base + "/api/runup", json=SLOW_RUNUP, timeout=WAIT_S).status_code))
+    slow.start()
+    wait_for(lambda: gauge(server, "flipflow_cpu_computing") == 1, "the run-up to hold the CPU slot", every_s=0.01)
 
     def solve() -> None:
-        start.wait()
-        try:
-            r = httpx.post(server.base + "/api/solve", json=REFUSED_SOLVE, timeout=WAIT_S)
-        except httpx.HTTPError as exc:
-            with lock:
-                order.append(("error", repr(exc)))
-            return
+        r = httpx.post(server.base + "/api/solve", json=REFUSED_SOLVE, timeout=WAIT_S)
         assert r.status_code != 503 or r.headers.get("retry-after")
-        with lock:
-            order.append(("solve", r.status_code))
+        record("solve", r.status_code)
 
-    flood = [threading.Thread(target=solve) for _ in range(60)]
+    flood = [threading.Thread(target=solve) for _ in range(20)]
     for t in flood:
         t.start()
-    wait_for(lambda: ("solve", 503) in order or len(order) == len(flood), "every solve to answer", every_s=0.005)
-    assert ("solve", 503) in order, order
-    health = httpx.get(server.base + "/healthz", timeout=WAIT_S)
-    with lock:
-        order.append(("healthz", health.status_code))
     for t in flood:
         t.join(WAIT_S)
+    health = httpx.get(server.base + "/healthz", timeout=WAIT_S)
+    record("healthz", health.status_code)
+    slow.join(WAIT_S)
     assert health.status_code == 200
-    after = order[order.index(("healthz", 200)) + 1:]
-    assert any(status == 422 for kind, status in after), order  # computed solves still came after /healthz
-    assert {status for _, status in order if _ == "solve"} <= {422, 503}
+    assert [status for kind, status in order if kind == "solve"] == [503] * len(flood), order
+    assert order[-2:] == [("healthz", 200), ("runup", 200)], order  # the computation still ran after /healthz
+    assert gauge(server, "flipflow_cpu_computing") == 0
