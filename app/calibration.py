@@ -13,12 +13,12 @@ from typing import Any, Iterator, Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from core.calibration import (DEFAULT_SEED, DEFAULT_STARTS, MAX_STARTS, CalibrationCancelled, calibrate,
+from flipflow.core.calibration import (DEFAULT_SEED, DEFAULT_STARTS, MAX_STARTS, CalibrationCancelled, calibrate,
                               fit_field)
-from core.measurements import (BUILTIN_DATASETS, MAX_UPLOAD_BYTES, MeasurementError, Measurements,
+from flipflow.core.measurements import (BUILTIN_DATASETS, MAX_UPLOAD_BYTES, MeasurementError, Measurements,
                                builtin_dataset, parse_measurements)
-from core.row_model import CalibrationError
-from core.scenario import Scenario
+from flipflow.core.row_model import CalibrationError
+from flipflow.core.scenario import Scenario
 
 from .errors import ApiError, unprocessable
 from .schemas import ScenarioRequest

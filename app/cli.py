@@ -12,12 +12,12 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from core.checks import run_design_checks
-from core.designspace import percentiles, refusal_reasons, run_dask, run_local
-from core.metrics import METRICS
-from core.matrices import DOFS
-from core.model import FlipFlowModel
-from core.scenario import Scenario, ValidationError, default_preset_name
+from flipflow.core.checks import run_design_checks
+from flipflow.core.designspace import percentiles, refusal_reasons, run_dask, run_local
+from flipflow.core.metrics import METRICS
+from flipflow.core.matrices import DOFS
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.scenario import Scenario, ValidationError, default_preset_name
 
 from . import cli_design
 from .cli_calibrate import register as add_calibrate_command

@@ -15,11 +15,11 @@ import json
 from pathlib import Path
 from typing import Any
 
-from core.calibration import (DEFAULT_SEED, DEFAULT_STARTS, DEFAULT_TIME_BUDGET_S, CalibrationResult, calibrate,
+from flipflow.core.calibration import (DEFAULT_SEED, DEFAULT_STARTS, DEFAULT_TIME_BUDGET_S, CalibrationResult, calibrate,
                               fit_field)
-from core.measurements import (BUILTIN_DATASETS, CONDITIONS, MAX_UPLOAD_BYTES, Measurements, MeasurementError,
+from flipflow.core.measurements import (BUILTIN_DATASETS, CONDITIONS, MAX_UPLOAD_BYTES, Measurements, MeasurementError,
                                builtin_dataset, builtin_dataset_info, parse_measurements, reduce_time_series)
-from core.scenario import Scenario, default_preset_name, presets, resolve
+from flipflow.core.scenario import Scenario, default_preset_name, presets, resolve
 
 
 def read_upload(path: str) -> bytes:

@@ -10,8 +10,8 @@ import argparse
 import json
 import os
 
-from core.optimize import Decision, Objective, optimize, parse_constraint
-from core.sensitivity import field_distribution, run_sobol, run_tornado
+from flipflow.core.optimize import Decision, Objective, optimize, parse_constraint
+from flipflow.core.sensitivity import field_distribution, run_sobol, run_tornado
 
 from .cli_common import BadInput, add_scenario_args, scenario_from_args
 from .designspace import Optimize, Sobol

@@ -14,12 +14,12 @@ from typing import Any, Iterator, Literal, Optional
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from core.designspace import (Distribution, StudyCancelled, grid_samples, monte_carlo_samples, percentiles,
+from flipflow.core.designspace import (Distribution, StudyCancelled, grid_samples, monte_carlo_samples, percentiles,
                               refusal_reasons, run_dask, run_local)
-from core.metrics import METRIC_UNITS, METRICS
-from core.optimize import Constraint, Decision, Objective, check_problem, optimize
-from core.sensitivity import SOBOL_MAX_RUNS, analyse, field_distribution, run_tornado, sobol_samples
-from core.scenario import NUMERIC_FIELDS, Scenario, field_range
+from flipflow.core.metrics import METRIC_UNITS, METRICS
+from flipflow.core.optimize import Constraint, Decision, Objective, check_problem, optimize
+from flipflow.core.sensitivity import SOBOL_MAX_RUNS, analyse, field_distribution, run_tornado, sobol_samples
+from flipflow.core.scenario import NUMERIC_FIELDS, Scenario, field_range
 
 from .errors import ApiError, busy, unprocessable
 from .schemas import ScenarioRequest

@@ -7,7 +7,7 @@ from typing import Any
 from fastapi.responses import JSONResponse
 from pydantic import ValidationError
 
-from core.scenario import NUMERIC_FIELDS, field_range
+from flipflow.core.scenario import NUMERIC_FIELDS, field_range
 
 MAX_DETAIL_ITEMS = 20  # an error body lists this many problems, then {"more": N}
 MAX_TEXT = 500  # characters of one field name or reason

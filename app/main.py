@@ -14,8 +14,8 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from core.measurements import schema as measurement_schema
-from core.model import FlipFlowModel
+from flipflow.core.measurements import schema as measurement_schema
+from flipflow.core.model import FlipFlowModel
 
 from .designspace import LIMITS as STUDY_LIMITS, REQUESTS as STUDY_REQUESTS, StudyRunner
 from .figures import figure_specs

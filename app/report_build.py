@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from core.scenario import default_preset_name, paper_figures, presets
-from core.study import PAPER_STUDIES
+from flipflow.core.scenario import default_preset_name, paper_figures, presets
+from flipflow.core.study import PAPER_STUDIES
 
 from .report_checks import live_checks
 from .report_figures import compute_figures, figures_json

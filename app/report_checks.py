@@ -16,12 +16,12 @@ import numpy as np
 import scipy.linalg
 from scipy.integrate import quad, solve_ivp
 
-from core.impact import ImpactInputs, impact_forces
-from core.matrices import DOFS
-from core.model import FlipFlowModel
-from core.scenario import Scenario, default_preset_name
-from core.springs import rubber_spring
-from core.steady import PeriodicResponse, excitation_vector, generalized_impact_force
+from flipflow.core.impact import ImpactInputs, impact_forces
+from flipflow.core.matrices import DOFS
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.scenario import Scenario, default_preset_name
+from flipflow.core.springs import rubber_spring
+from flipflow.core.steady import PeriodicResponse, excitation_vector, generalized_impact_force
 
 from .report_reproduction import half_unit_of_last_digit
 from .report_runs import (SPRING_A_M, SPRING_B_M, SPRING_H_M, SPRING_SHORE_HS, TWO_PI, PresetRun, dof_scale,

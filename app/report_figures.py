@@ -16,10 +16,10 @@ from typing import Any
 
 import numpy as np
 
-from core.matrices import DOFS
-from core.scenario import default_preset_name
-from core.study import PAPER_STUDIES
-from core.transient import from_rest
+from flipflow.core.matrices import DOFS
+from flipflow.core.scenario import default_preset_name
+from flipflow.core.study import PAPER_STUDIES
+from flipflow.core.transient import from_rest
 
 from .figure_export import ExportedFigure, ExportResult, export_figures
 from .figures import SERIES_KEY, build_figure, figure_specs

@@ -23,9 +23,9 @@ from dataclasses import dataclass
 from decimal import Decimal
 from typing import Any, Callable
 
-from core.scenario import default_preset_name
-from core.springs import shear_modulus_from_shore, tensile_modulus_from_shore
-from core.study import PAPER_STUDIES, StudyMember
+from flipflow.core.scenario import default_preset_name
+from flipflow.core.springs import shear_modulus_from_shore, tensile_modulus_from_shore
+from flipflow.core.study import PAPER_STUDIES, StudyMember
 
 from .report_runs import SPRING_SHORE_HS, PresetRun, dof_scale, floating_peaks, springs_eg
 

@@ -13,12 +13,12 @@ from functools import lru_cache
 
 import numpy as np
 
-from core.model import FlipFlowModel
-from core.results import SolveResult
-from core.scenario import Scenario, resolve
-from core.springs import SpringStiffness, rubber_spring
-from core.study import PAPER_STUDIES, StudyMember, paper_study
-from core.sweep import SweepResult
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.results import SolveResult
+from flipflow.core.scenario import Scenario, resolve
+from flipflow.core.springs import SpringStiffness, rubber_spring
+from flipflow.core.study import PAPER_STUDIES, StudyMember, paper_study
+from flipflow.core.sweep import SweepResult
 
 REPORT_PRESETS = ("paper-calibrated", "paper-printed")
 TWO_PI = 2 * math.pi

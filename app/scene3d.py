@@ -75,7 +75,7 @@ from typing import Any
 
 import numpy as np
 
-from core.si import Machine
+from flipflow.core.si import Machine
 
 # --- colours (RGB 0-255) ---------------------------------------------------
 MAIN_COLOR = (60, 90, 140)

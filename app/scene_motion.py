@@ -13,10 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from core.impact import ImpactInputs, flight_time, launch
-from core.matrices import DOFS
-from core.si import G_M_S2
-from core.transient import from_rest
+from flipflow.core.impact import ImpactInputs, flight_time, launch
+from flipflow.core.matrices import DOFS
+from flipflow.core.si import G_M_S2
+from flipflow.core.transient import from_rest
 
 from .scene3d import TRAJECTORY_SEGMENTS, MachineLayout, to_world
 

@@ -12,10 +12,10 @@ from typing import Any
 import annotated_types as at
 from pydantic import BaseModel
 
-from core.metrics import METRIC_TABLE
-from core.fields import FIELDS, GROUPS, OPTIONS
-from core.matrices import DOFS
-from core.scenario import NUMERIC_FIELDS, OPTION_FIELDS, Scenario, default_preset_name, field_range, presets
+from flipflow.core.metrics import METRIC_TABLE
+from flipflow.core.fields import FIELDS, GROUPS, OPTIONS
+from flipflow.core.matrices import DOFS
+from flipflow.core.scenario import NUMERIC_FIELDS, OPTION_FIELDS, Scenario, default_preset_name, field_range, presets
 
 from . import schemas as S
 

@@ -6,7 +6,7 @@ from typing import Any, Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from core.verdicts import KEY_FIGURE_NAMES
+from flipflow.core.verdicts import KEY_FIGURE_NAMES
 
 STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 

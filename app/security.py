@@ -30,7 +30,7 @@ import threading
 import time
 from typing import Any, Callable, Iterable
 
-from core.measurements import MAX_UPLOAD_BYTES
+from flipflow.core.measurements import MAX_UPLOAD_BYTES
 
 from .errors import error_body
 from .settings import Settings

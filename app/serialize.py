@@ -7,17 +7,17 @@ from typing import Any
 
 import numpy as np
 
-from core.checks import DesignChecks, OperatingWindow, RunUp
-from core.matrices import DOFS
-from core.modal import ModalResult
-from core.results import SolveResult
-from core.scenario import Scenario, presets
-from core.si import G_M_S2
-from core.steady import DofStats, SteadyState
-from core.study import StudyMember
-from core.springs import SpringStiffness
-from core.sweep import SweepResult
-from core.verdicts import KEY_FIGURES, Band, KeyFigure, key_figure_values, status_of
+from flipflow.core.checks import DesignChecks, OperatingWindow, RunUp
+from flipflow.core.matrices import DOFS
+from flipflow.core.modal import ModalResult
+from flipflow.core.results import SolveResult
+from flipflow.core.scenario import Scenario, presets
+from flipflow.core.si import G_M_S2
+from flipflow.core.steady import DofStats, SteadyState
+from flipflow.core.study import StudyMember
+from flipflow.core.springs import SpringStiffness
+from flipflow.core.sweep import SweepResult
+from flipflow.core.verdicts import KEY_FIGURES, Band, KeyFigure, key_figure_values, status_of
 
 MM_PER_M = 1000.0
 TWO_PI = 2 * math.pi

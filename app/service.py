@@ -16,13 +16,13 @@ from typing import Any, Callable, Iterator
 
 from pydantic import ValidationError
 
-from core.checks import CheckLimits
-from core.harmonic import ModelNotFinite
-from core.impact import QuadratureTooLarge
-from core.model import FlipFlowModel, design_warnings
-from core.results import SolveResult
-from core.scenario import Scenario, UnknownPreset, default_preset_name, presets, resolve
-from core.steady import SAMPLES_PER_PERIOD, FeedbackNotConverged
+from flipflow.core.checks import CheckLimits
+from flipflow.core.harmonic import ModelNotFinite
+from flipflow.core.impact import QuadratureTooLarge
+from flipflow.core.model import FlipFlowModel, design_warnings
+from flipflow.core.results import SolveResult
+from flipflow.core.scenario import Scenario, UnknownPreset, default_preset_name, presets, resolve
+from flipflow.core.steady import SAMPLES_PER_PERIOD, FeedbackNotConverged
 
 from .errors import busy, unprocessable, validation_error
 from .metrics import Metrics

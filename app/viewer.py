@@ -44,7 +44,7 @@ from typing import Any, Callable
 
 import viser
 
-from core.scenario import Scenario, default_preset_name, resolve
+from flipflow.core.scenario import Scenario, default_preset_name, resolve
 
 from .scene_motion import SceneData, build_scene_data
 from .service import OperatingPoint, compute_operating_point

@@ -354,13 +354,13 @@ def schema() -> dict[str, Any]:
 
 def builtin_dataset(name: str) -> Measurements:
     """A shipped data set by name (see BUILTIN_DATASETS)."""
-    text = resources.files("core").joinpath(BUILTIN_DATASETS[name]).read_text(encoding="utf-8")
+    text = resources.files("flipflow.core").joinpath(BUILTIN_DATASETS[name]).read_text(encoding="utf-8")
     return parse_measurements(text, name, "json")
 
 
 def builtin_dataset_info(name: str) -> dict[str, Any]:
     """Title, description and the suggested fit ({field: [min, max]}, with its note) of a shipped data set."""
-    doc = json.loads(resources.files("core").joinpath(BUILTIN_DATASETS[name]).read_text(encoding="utf-8"))
+    doc = json.loads(resources.files("flipflow.core").joinpath(BUILTIN_DATASETS[name]).read_text(encoding="utf-8"))
     return {"name": name, "title": doc["title"], "description": doc["description"],
             "fit": {k: tuple(v) for k, v in doc.get("fit", {}).items()}, "fit_note": doc.get("fit_note", "")}
 

@@ -108,7 +108,7 @@ class Preset:
 
 
 def _presets_document() -> dict[str, Any]:
-    text = resources.files("core").joinpath("data/presets.json").read_text(encoding="utf-8")
+    text = resources.files("flipflow.core").joinpath("data/presets.json").read_text(encoding="utf-8")
     return json.loads(text)
 
 

@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import quad, solve_ivp
 
-from core.impact import ImpactInputs, impact_forces
-from core.scenario import Scenario, resolve
+from flipflow.core.impact import ImpactInputs, impact_forces
+from flipflow.core.scenario import Scenario, resolve
 
 G = 9.81  # MODEL.md s.0 item 1
 DOFS = ("x1", "y1", "x2", "y2", "phi")

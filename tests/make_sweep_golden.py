@@ -22,9 +22,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # the repository root
 
-from core.matrices import DOFS  # noqa: E402
-from core.model import FlipFlowModel  # noqa: E402
-from core.scenario import resolve  # noqa: E402
+from flipflow.core.matrices import DOFS  # noqa: E402
+from flipflow.core.model import FlipFlowModel  # noqa: E402
+from flipflow.core.scenario import resolve  # noqa: E402
 
 GOLDEN_PATH = Path(__file__).parent / "data" / "sweep-golden.json"
 PRESETS = ("paper-calibrated", "paper-printed")

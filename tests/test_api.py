@@ -8,10 +8,10 @@ import httpx
 import numpy as np
 import pytest
 
-from app.serialize import solve_json
-from core.impact import MAX_PANELS_PER_LAUNCH
-from core.model import FlipFlowModel
-from core.scenario import resolve
+from flipflow.app.serialize import solve_json
+from flipflow.core.impact import MAX_PANELS_PER_LAUNCH
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.scenario import resolve
 
 from .core_support import REFUSED_BY_QUADRATURE
 from .servers import RunningServer

@@ -8,14 +8,14 @@ import threading
 import numpy as np
 import pytest
 
-from core.calibration import CalibrationCancelled, CalibrationError, calibrate, fit_field
-from core.row_model import RowModel, simulate
-from core.speed import same_machine_at
-from core.matrices import DOFS
-from core.measurements import builtin_dataset, builtin_dataset_info, measurements_from_records
-from core.model import FlipFlowModel
-from core.scenario import paper_figures, resolve
-from core.si import rpm_to_rad_s
+from flipflow.core.calibration import CalibrationCancelled, CalibrationError, calibrate, fit_field
+from flipflow.core.row_model import RowModel, simulate
+from flipflow.core.speed import same_machine_at
+from flipflow.core.matrices import DOFS
+from flipflow.core.measurements import builtin_dataset, builtin_dataset_info, measurements_from_records
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.scenario import paper_figures, resolve
+from flipflow.core.si import rpm_to_rad_s
 
 SPEEDS = (700.0, 760.0, 813.0, 870.0, 930.0)
 SYNTHETIC_QUANTITIES = (("x1_amplitude", "mm"), ("y1_amplitude", "mm"), ("y2_amplitude", "mm"),

@@ -7,9 +7,9 @@ import json
 import httpx
 import pytest
 
-from core.measurements import MAX_UPLOAD_BYTES, parse_measurements
-from core.row_model import simulate
-from core.scenario import resolve
+from flipflow.core.measurements import MAX_UPLOAD_BYTES, parse_measurements
+from flipflow.core.row_model import simulate
+from flipflow.core.scenario import resolve
 
 from .servers import RunningServer
 from .waiting import wait_until

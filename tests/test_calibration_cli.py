@@ -7,9 +7,9 @@ import math
 
 import numpy as np
 
-from core.model import FlipFlowModel
-from core.scenario import resolve
-from core.si import rpm_to_rad_s
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.scenario import resolve
+from flipflow.core.si import rpm_to_rad_s
 
 from .test_cli import flipflow
 

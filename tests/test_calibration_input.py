@@ -7,12 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from core.matrices import DOFS
-from core.measurements import (MAX_UPLOAD_BYTES, MeasurementError, builtin_dataset, parse_measurements,
+from flipflow.core.matrices import DOFS
+from flipflow.core.measurements import (MAX_UPLOAD_BYTES, MeasurementError, builtin_dataset, parse_measurements,
                                reduce_time_series, schema)
-from core.model import FlipFlowModel
-from core.scenario import resolve
-from core.si import rpm_to_rad_s
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.scenario import resolve
+from flipflow.core.si import rpm_to_rad_s
 
 HEADER = "speed_rpm,quantity,condition,value,unit,sigma\n"
 GOOD = "813,x1_amplitude,with_impact,2.3,mm,0.05\n"

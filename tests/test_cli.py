@@ -14,7 +14,7 @@ from .servers import REPO
 
 
 def flipflow(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "app.cli", *args], cwd=REPO, capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "flipflow.app.cli", *args], cwd=REPO, capture_output=True, text=True,
                           timeout=300)
 
 

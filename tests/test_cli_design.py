@@ -9,17 +9,17 @@ import sys
 
 import pytest
 
-from app.cli import main
-from core.metrics import METRICS
-from core.optimize import Constraint, Decision, Objective, optimize
-from core.scenario import resolve
-from core.sensitivity import field_distribution, run_sobol
+from flipflow.app.cli import main
+from flipflow.core.metrics import METRICS
+from flipflow.core.optimize import Constraint, Decision, Objective, optimize
+from flipflow.core.scenario import resolve
+from flipflow.core.sensitivity import field_distribution, run_sobol
 
 from .servers import REPO
 
 
 def flipflow(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "app.cli", *args], cwd=REPO, capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "flipflow.app.cli", *args], cwd=REPO, capture_output=True, text=True,
                           timeout=300)
 
 

@@ -14,13 +14,13 @@ import pytest
 import scipy.linalg
 from scipy.integrate import solve_ivp
 
-import core.checks
-from core.checks import RunUpFailed, run_up
-from core.harmonic import EIGENVECTOR_CONDITION_LIMIT, FrequencyResponse, direct_response
-from core.impact import MAX_PANELS_PER_LAUNCH, QuadratureTooLarge
-from core.model import FlipFlowModel, design_warnings
-from core.scenario import resolve
-from core.transient import from_rest, homogeneous
+import flipflow.core.checks
+from flipflow.core.checks import RunUpFailed, run_up
+from flipflow.core.harmonic import EIGENVECTOR_CONDITION_LIMIT, FrequencyResponse, direct_response
+from flipflow.core.impact import MAX_PANELS_PER_LAUNCH, QuadratureTooLarge
+from flipflow.core.model import FlipFlowModel, design_warnings
+from flipflow.core.scenario import resolve
+from flipflow.core.transient import from_rest, homogeneous
 
 from .core_support import (DOFS, PRESETS, REFUSED_BY_QUADRATURE, TOL_AMP_NOIMPACT_REL, integrate, matrices,
                            omega_of, raised_damping)
@@ -216,7 +216,7 @@ def test_stiff_run_up_switches_to_radau_and_settles_to_the_steady_state(monkeypa
         methods.append(kw["method"])
         return solve_ivp(*args, **kw)
 
-    monkeypatch.setattr(core.checks, "solve_ivp", recording_solve_ivp)
+    monkeypatch.setattr(flipflow.core.checks, "solve_ivp", recording_solve_ivp)
     stiff = FlipFlowModel(resolve("paper-calibrated", {**raised_damping("paper-calibrated").model_dump(),
                                                        "k2y_N_per_m": 1e11}))
     r = run_up(stiff, ramp_time=1.0, settle_time=2.0, points=6000)

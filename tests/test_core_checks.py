@@ -7,12 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from core.checks import (CheckLimits, WindowLimits, operating_window, resonance_margins, run_design_checks,
+from flipflow.core.checks import (CheckLimits, WindowLimits, operating_window, resonance_margins, run_design_checks,
                          run_up, transmitted_forces)
-from core.model import FlipFlowModel
-from core.scenario import resolve
-from core.si import G_M_S2
-from core.springs import compression_stiffness
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.scenario import resolve
+from flipflow.core.si import G_M_S2
+from flipflow.core.springs import compression_stiffness
 
 
 @pytest.fixture(scope="module")

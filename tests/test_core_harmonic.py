@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
-from core.harmonic import FrequencyResponse, direct_response
-from core.matrices import SystemMatrices
-from core.model import FlipFlowModel
-from core.scenario import resolve
-from core.si import to_si
+from flipflow.core.harmonic import FrequencyResponse, direct_response
+from flipflow.core.matrices import SystemMatrices
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.scenario import resolve
+from flipflow.core.si import to_si
 
 from .core_support import PRESETS, excitation_direction, excitation_force, matrices, omega_of
 

@@ -13,11 +13,11 @@ import math
 import numpy as np
 import pytest
 
-from core.impact import (ImpactInputs, flight_time, impact_forces, launch,
+from flipflow.core.impact import (ImpactInputs, flight_time, impact_forces, launch,
                          pos_cos_antiderivative)
-from core.model import FlipFlowModel
-from core.scenario import resolve
-from core.si import to_si
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.scenario import resolve
+from flipflow.core.si import to_si
 
 from .core_support import (PRESETS, arc_integrals_quad, assert_printed, impact_inputs,
                            launch_state, motion_phase, omega_of)
@@ -243,7 +243,7 @@ def test_screen_axis_rotation_and_moment_sum():
 
 def test_fast_cosine_of_the_arc_quadrature_matches_math_cos():
     """The kernel's branch-free cosine: error below 1e-15 against math.cos for |x| up to 1e4 rad."""
-    from core.impact import _cos
+    from flipflow.core.impact import _cos
 
     xs = np.concatenate([np.linspace(-1e4, 1e4, 200_001), np.linspace(-7, 7, 20_001),
                          np.array([0.0, math.pi / 2, math.pi, 2 * math.pi, -math.pi / 2])])
@@ -255,8 +255,8 @@ def test_fast_cosine_of_the_arc_quadrature_matches_math_cos():
 def test_many_frequency_kernel_equals_the_single_frequency_one(preset):
     """The sweep's batched kernel (launch times built inside, screen axes, M1) gives what
     impact_forces gives frequency by frequency at τ_j = j·T/N + ψ/ω, to rounding."""
-    from core.impact import impact_screen_forces_many
-    from core.steady import sample_times
+    from flipflow.core.impact import impact_screen_forces_many
+    from flipflow.core.steady import sample_times
 
     model = FlipFlowModel(resolve(preset))
     m = model.machine

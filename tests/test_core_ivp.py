@@ -21,11 +21,11 @@ import math
 import numpy as np
 import pytest
 
-from core.matrices import SystemMatrices
-from core.model import FlipFlowModel
-from core.scenario import resolve
-from core.si import to_si
-from core.transient import from_rest
+from flipflow.core.matrices import SystemMatrices
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.scenario import resolve
+from flipflow.core.si import to_si
+from flipflow.core.transient import from_rest
 
 from .core_support import (DOFS, PRESETS, TOL_AMP_NOIMPACT_REL, TOL_WITH_IMPACT_REL_SCALE,
                            integrate, motion_phase, omega_of, period_stats, raised_damping,

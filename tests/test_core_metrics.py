@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from core.checks import run_design_checks
-from core.matrices import DOFS
-from core.metrics import METRIC_TABLE, METRIC_UNITS, METRICS, headline, metric_index, solved_metrics
-from core.model import FlipFlowModel
-from core.scenario import resolve
+from flipflow.core.checks import run_design_checks
+from flipflow.core.matrices import DOFS
+from flipflow.core.metrics import METRIC_TABLE, METRIC_UNITS, METRICS, headline, metric_index, solved_metrics
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.scenario import resolve
 
 OLD_METRICS = ([f"amplitude_with_{d}_{'rad' if d == 'phi' else 'm'}" for d in DOFS]
                + [f"amplitude_without_{d}_{'rad' if d == 'phi' else 'm'}" for d in DOFS]

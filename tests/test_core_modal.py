@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from core.matrices import SystemMatrices
-from core.model import FlipFlowModel
-from core.modal import run_modal
-from core.scenario import NUMERIC_FIELDS, OPTION_FIELDS, field_range, resolve
-from core.si import to_si
+from flipflow.core.matrices import SystemMatrices
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.modal import run_modal
+from flipflow.core.scenario import NUMERIC_FIELDS, OPTION_FIELDS, field_range, resolve
+from flipflow.core.si import to_si
 
 from .core_support import (DOFS, PRESETS, TOL_NATURAL_FREQ_REL, frame_masses, matrices,
                            reference)
@@ -152,8 +152,8 @@ def test_damping_ratios_from_complex_eigenvalues(preset):
 def test_heavy_vertical_damping_leaves_the_decoupled_x_modes_alone():
     """c1y acts on y1 and φ only: the x1 and x2 modes keep their damping ratios (MODEL.md s.6),
     and the overdamped y1 and φ modes are attributed to their own modes, not swapped."""
-    from core.model import FlipFlowModel
-    from core.scenario import resolve
+    from flipflow.core.model import FlipFlowModel
+    from flipflow.core.scenario import resolve
 
     base = FlipFlowModel(resolve()).run_modal()
     heavy = FlipFlowModel(resolve(None, {"c1y_N_s_per_m": 3e6})).run_modal()

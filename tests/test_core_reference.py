@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from core.model import FlipFlowModel
-from core.scenario import Scenario, presets, resolve
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.scenario import Scenario, presets, resolve
 
 from .core_support import (DOFS, PRESETS, TOL_AMP_CHANGE_ABS, TOL_AMP_NOIMPACT_REL,
                            TOL_F_OVER_P_ABS, TOL_FORCE_EXTREMA_REL_P, TOL_NATURAL_FREQ_REL,

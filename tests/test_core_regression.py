@@ -22,8 +22,8 @@ import math
 import numpy as np
 import pytest
 
-from core.model import FlipFlowModel
-from core.scenario import resolve
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.scenario import resolve
 
 from .core_support import DOFS, PRESETS, reference, reference_unit
 from .make_sweep_golden import FREQS_HZ, GOLDEN_PATH

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from core.scenario import (NUMERIC_FIELDS, OPTION_FIELDS, Scenario, UnknownPreset, field_range,
+from flipflow.core.scenario import (NUMERIC_FIELDS, OPTION_FIELDS, Scenario, UnknownPreset, field_range,
                            presets, resolve)
-from core.si import G_M_S2, to_si
+from flipflow.core.si import G_M_S2, to_si
 
 # MODEL.md s.7's table
 RANGES = {

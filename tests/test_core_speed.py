@@ -9,13 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from core.checks import WindowLimits, operating_window
-from core.designspace import evaluate_chunk, headline, refusal_reasons
-from core.matrices import DOFS
-from core.model import FlipFlowModel
-from core.scenario import ValidationError, resolve
-from core.si import rpm_to_rad_s
-from core.speed import moved_sample, same_machine_at
+from flipflow.core.checks import WindowLimits, operating_window
+from flipflow.core.designspace import evaluate_chunk, headline, refusal_reasons
+from flipflow.core.matrices import DOFS
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.scenario import ValidationError, resolve
+from flipflow.core.si import rpm_to_rad_s
+from flipflow.core.speed import moved_sample, same_machine_at
 
 from .core_support import TOL_WITH_IMPACT_REL_SCALE
 

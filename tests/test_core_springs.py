@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from core.springs import KGF_PER_CM2_IN_PA, rubber_spring
+from flipflow.core.springs import KGF_PER_CM2_IN_PA, rubber_spring
 
 from .core_support import assert_printed
 

@@ -14,13 +14,13 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from core.impact import ImpactInputs, impact_forces
-from core.matrices import SystemMatrices
-from core.model import FlipFlowModel
-from core.scenario import ValidationError, resolve
-from core.si import to_si
-from core.steady import generalized_impact_force, motion_phase as core_motion_phase
-from core.study import paper_study, run_study
+from flipflow.core.impact import ImpactInputs, impact_forces
+from flipflow.core.matrices import SystemMatrices
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.scenario import ValidationError, resolve
+from flipflow.core.si import to_si
+from flipflow.core.steady import generalized_impact_force, motion_phase as core_motion_phase
+from flipflow.core.study import paper_study, run_study
 
 from .core_support import (DOFS, PRESETS, TOL_WITH_IMPACT_REL_SCALE, excitation_force,
                            frame_masses, impact_inputs, matrices, motion_phase, omega_of)
@@ -141,7 +141,7 @@ def test_motion_phase_matches_the_no_impact_waveform(preset):
     np.testing.assert_allclose(sig, st.B * np.sin(w * t + st.psi), rtol=0, atol=1e-12 * st.B)
     v = st.without_impact.velocity_waveform(256)
     ds = (v[0] + v[2]) * math.cos(b) + (v[1] + v[3]) * math.sin(b)
-    from core.impact import launch
+    from flipflow.core.impact import launch
     L = launch(t + st.psi / w, st.impact.inputs)
     np.testing.assert_allclose(L.v2, ds, rtol=0, atol=1e-12 * st.B * w)
 
@@ -356,10 +356,10 @@ def test_random_valid_scenarios_give_finite_results_or_a_named_refusal():
     """'A valid input whose result is not finite ... is refused with the reason, never returned
     as NaN' (MODEL.md s.7); a self-consistent feedback that does not converge is an error naming
     the frequency (s.3)."""
-    from core.harmonic import ModelNotFinite
-    from core.impact import QuadratureTooLarge
-    from core.scenario import NUMERIC_FIELDS, field_range
-    from core.steady import FeedbackNotConverged
+    from flipflow.core.harmonic import ModelNotFinite
+    from flipflow.core.impact import QuadratureTooLarge
+    from flipflow.core.scenario import NUMERIC_FIELDS, field_range
+    from flipflow.core.steady import FeedbackNotConverged
 
     def finite(o):
         if isinstance(o, dict):
@@ -395,7 +395,7 @@ def test_random_valid_scenarios_give_finite_results_or_a_named_refusal():
 
 def test_undamped_resonance_is_refused():
     """Zero damping with ω exactly at the φ natural frequency sqrt(k1y l2²/J1): ModelNotFinite."""
-    from core.harmonic import ModelNotFinite
+    from flipflow.core.harmonic import ModelNotFinite
 
     s = resolve("paper-calibrated")
     w = math.sqrt(s.k1y_N_per_m * s.l2_m**2 / s.J1_kg_m2)
@@ -412,8 +412,8 @@ def test_undamped_resonance_is_refused():
                                               ({"l1_m": 0.0, "beta_deg": 90.0}, {"x1", "x2", "phi"})])
 def test_amplitude_change_is_none_for_a_dof_that_does_not_move(overrides, still):
     """cos 90° = 6e-17 is not motion: the change of an unexcited DOF is undefined, never ~1e16."""
-    from core.model import FlipFlowModel
-    from core.scenario import resolve
+    from flipflow.core.model import FlipFlowModel
+    from flipflow.core.scenario import resolve
 
     change = FlipFlowModel(resolve(None, overrides)).run_solve().amplitude_change
     assert {d for d, v in change.items() if v is None} == still
@@ -422,7 +422,7 @@ def test_amplitude_change_is_none_for_a_dof_that_does_not_move(overrides, still)
 
 def test_sweep_does_not_depend_on_how_it_is_split_over_threads():
     """Frequencies split over threads (interleaved) and in blocks give the same curves, in order."""
-    from core.sweep import iter_sweep, concatenate
+    from flipflow.core.sweep import iter_sweep, concatenate
 
     model = FlipFlowModel(resolve("paper-calibrated"))
     omegas = 2 * math.pi * np.linspace(2, 25, 23)

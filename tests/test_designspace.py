@@ -8,13 +8,13 @@ import httpx
 import numpy as np
 import pytest
 
-from core.metrics import METRICS
-from core.designspace import (Distribution, StudyCancelled, evaluate_chunk, grid_samples,
+from flipflow.core.metrics import METRICS
+from flipflow.core.designspace import (Distribution, StudyCancelled, evaluate_chunk, grid_samples,
                               monte_carlo_samples, run_dask, run_local)
-from core.matrices import DOFS
-from core.model import FlipFlowModel
-from core.scenario import resolve
-from core.speed import moved_sample
+from flipflow.core.matrices import DOFS
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.scenario import resolve
+from flipflow.core.speed import moved_sample
 
 from .waiting import wait_until
 
@@ -77,8 +77,8 @@ def test_invalid_samples_give_nan_rows_not_errors(base):
 def test_refused_samples_say_why_and_other_errors_are_not_hidden(base, monkeypatch):
     """A sample the model cannot solve is a NaN row whose reason is reported; a programming error
     (any other exception) is raised, never turned into a NaN row."""
-    import core.designspace as ds
-    from core.harmonic import ModelNotFinite
+    import flipflow.core.designspace as ds
+    from flipflow.core.harmonic import ModelNotFinite
 
     real = ds.headline
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from app import figures as F
+from flipflow.app import figures as F
 
 STATIC = Path(__file__).resolve().parent.parent / "static"
 T = [0.0, 0.01, 0.02, 0.03]

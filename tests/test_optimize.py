@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from core.checks import run_design_checks
-from core.model import FlipFlowModel
-from core.optimize import Constraint, Decision, Objective, RECHECK_TOL, optimize, parse_constraint
-from core.scenario import Scenario, resolve
-from core.speed import same_machine_at
+from flipflow.core.checks import run_design_checks
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.optimize import Constraint, Decision, Objective, RECHECK_TOL, optimize, parse_constraint
+from flipflow.core.scenario import Scenario, resolve
+from flipflow.core.speed import same_machine_at
 
 DECISIONS = [Decision("speed_rpm", 700.0, 1000.0), Decision("k2x_N_per_m", 2.5e6, 5.0e6)]
 BAND = [parse_constraint("resonance_margin_min>=0.10"), parse_constraint("main_stroke_m >= 0.0085"),

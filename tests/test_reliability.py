@@ -13,8 +13,8 @@ import time
 import httpx
 import pytest
 
-from app.settings import Settings
-from app.store import ScenarioStore
+from flipflow.app.settings import Settings
+from flipflow.app.store import ScenarioStore
 
 from .servers import REPO, RunningServer
 

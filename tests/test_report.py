@@ -16,9 +16,9 @@ from pathlib import Path
 
 import pytest
 
-from app import report_build, report_cli, report_figures, report_output, report_reproduction
-from app.routes import report as report_route
-from core.scenario import paper_figures
+from flipflow.app import report_build, report_cli, report_figures, report_output, report_reproduction
+from flipflow.app.routes import report as report_route
+from flipflow.core.scenario import paper_figures
 
 from .core_support import reference
 

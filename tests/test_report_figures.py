@@ -11,10 +11,10 @@ from pathlib import Path
 
 import pytest
 
-from app import report_build, report_cli
-from app.figure_export import HTML_NAME
-from app.figures import figure_dict, figure_specs
-from app.report_figures import FIGURE_FILES, report_sources
+from flipflow.app import report_build, report_cli
+from flipflow.app.figure_export import HTML_NAME
+from flipflow.app.figures import figure_dict, figure_specs
+from flipflow.app.report_figures import FIGURE_FILES, report_sources
 
 PAPER_SPECS = [s for s in figure_specs() if s["paper_figure"]]
 

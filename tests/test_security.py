@@ -11,7 +11,7 @@ import sqlite3
 import httpx
 import pytest
 
-from app.settings import Settings
+from flipflow.app.settings import Settings
 
 from .servers import RunningServer
 

@@ -10,12 +10,12 @@ import pytest
 from SALib.analyze import sobol as sobol_analyze
 from SALib.test_functions import Ishigami
 
-from core.designspace import Distribution, evaluate_chunk
-from core.metrics import METRICS, metric_index
-from core.scenario import resolve
-from core.sensitivity import (SOBOL_MAX_RUNS, analyse, field_distribution, run_sobol, run_tornado, sobol_design,
+from flipflow.core.designspace import Distribution, evaluate_chunk
+from flipflow.core.metrics import METRICS, metric_index
+from flipflow.core.scenario import resolve
+from flipflow.core.sensitivity import (SOBOL_MAX_RUNS, analyse, field_distribution, run_sobol, run_tornado, sobol_design,
                               sobol_indices, sobol_samples, tornado_band)
-from core.speed import moved_sample
+from flipflow.core.speed import moved_sample
 
 # Ishigami (a = 7, b = 0.1) on [-π, π]³: Sobol 1990, Saltelli et al. 2008
 ISHIGAMI_S1 = (0.3139, 0.4424, 0.0)

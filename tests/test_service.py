@@ -7,11 +7,11 @@ import re
 import httpx
 import pytest
 
-from app import schemas as S
-from app.designspace import LIMITS as STUDY_LIMITS
-from core.metrics import METRIC_UNITS, METRICS
-from core.fields import FIELDS
-from core.scenario import NUMERIC_FIELDS, OPTION_FIELDS, field_range, presets
+from flipflow.app import schemas as S
+from flipflow.app.designspace import LIMITS as STUDY_LIMITS
+from flipflow.core.metrics import METRIC_UNITS, METRICS
+from flipflow.core.fields import FIELDS
+from flipflow.core.scenario import NUMERIC_FIELDS, OPTION_FIELDS, field_range, presets
 
 from .servers import RunningServer
 
@@ -198,8 +198,8 @@ def test_the_window_recommends_a_speed_written_out_as_the_same_machine(client):
 
 
 def test_follow_streams_are_capped_and_give_their_place_back():
-    from app.errors import ApiError, busy
-    from app.streaming import FollowStreams
+    from flipflow.app.errors import ApiError, busy
+    from flipflow.app.streaming import FollowStreams
 
     streams = FollowStreams(1, "test")
     first = streams.open(iter([{"kind": "progress"}]), busy)

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from PIL import Image  # installed with matplotlib
 
-import app.viewer  # noqa: F401  (installs its warning filter outside pytest's per-test capture)
+import flipflow.app.viewer  # noqa: F401  (installs its warning filter outside pytest's per-test capture)
 
 pytestmark = pytest.mark.browser
 
@@ -34,9 +34,9 @@ class _AppServer:
     def __init__(self, data_dir: Any):
         import uvicorn
 
-        from app.main import create_app
-        from app.settings import Settings
-        from app.routes.viewer import viewer_router
+        from flipflow.app.main import create_app
+        from flipflow.app.settings import Settings
+        from flipflow.app.routes.viewer import viewer_router
 
         self.port = _free_port()
         self.base = f"http://127.0.0.1:{self.port}"

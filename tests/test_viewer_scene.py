@@ -10,15 +10,15 @@ import urllib.request
 import numpy as np
 import pytest
 
-from core.impact import flight_time, launch
-from core.scenario import resolve
-from core.si import G_M_S2
+from flipflow.core.impact import flight_time, launch
+from flipflow.core.scenario import resolve
+from flipflow.core.si import G_M_S2
 
-import app.viewer  # noqa: F401  (installs its warning filter outside pytest's per-test capture)
-from app import scene3d
-from app.service import compute_operating_point
-from app.scene3d import PANEL_SEGMENTS, SPRING_SEGMENTS_PER_COIL, MachineLayout
-from app.scene_motion import Particles, build_scene_data
+import flipflow.app.viewer  # noqa: F401  (installs its warning filter outside pytest's per-test capture)
+from flipflow.app import scene3d
+from flipflow.app.service import compute_operating_point
+from flipflow.app.scene3d import PANEL_SEGMENTS, SPRING_SEGMENTS_PER_COIL, MachineLayout
+from flipflow.app.scene_motion import Particles, build_scene_data
 
 PRESETS = ("paper-calibrated", "paper-printed")
 
@@ -292,7 +292,7 @@ def test_auto_exaggeration(scene):
 
 @pytest.fixture(scope="module")
 def viewer():
-    from app.viewer import Viewer
+    from flipflow.app.viewer import Viewer
 
     v = Viewer("127.0.0.1", 0)
     v.start()
@@ -318,7 +318,7 @@ def test_viewer_port_zero_info_and_http(viewer):
 
 
 def test_viewer_stop_frees_the_port():
-    from app.viewer import Viewer
+    from flipflow.app.viewer import Viewer
 
     v = Viewer("127.0.0.1", 0)
     v.start()
@@ -447,11 +447,11 @@ def test_set_scene_validation(viewer):
 
 def test_route(tmp_path):
     from fastapi.testclient import TestClient
-    from app.viewer_session import EXAGGERATION_RANGE, MAX_PARTICLES, SPEED_RANGE, TRANSIENT_RANGE_S
+    from flipflow.app.viewer_session import EXAGGERATION_RANGE, MAX_PARTICLES, SPEED_RANGE, TRANSIENT_RANGE_S
 
-    from app.main import create_app
-    from app.settings import Settings
-    from app.routes.viewer import viewer_router
+    from flipflow.app.main import create_app
+    from flipflow.app.settings import Settings
+    from flipflow.app.routes.viewer import viewer_router
 
     app = create_app(Settings(data_dir=tmp_path, viewer_port=0))
     if not any(getattr(r, "path", None) == "/api/viewer/scene" for r in app.routes):
@@ -494,7 +494,7 @@ def test_route(tmp_path):
 # --- GUI values are checked on the server ------------------------------------------------
 
 def test_bounded():
-    from app.viewer_session import _bounded
+    from flipflow.app.viewer_session import _bounded
 
     assert _bounded(0.5, 0.0, 1.0, 0.25) == 0.5
     assert _bounded(7, 0.0, 1.0, 0.25) == 1.0 and _bounded(-7.0, 0.0, 1.0, 0.25) == 0.0
@@ -507,7 +507,7 @@ BAD_FLOATS = (math.nan, math.inf, -math.inf, 1e300, -1e300, 0.0, -5.0, 1e9)
 
 
 def _assert_session_bounded(session):
-    from app.viewer_session import EXAGGERATION_RANGE, MAX_PARTICLES, SPEED_RANGE, TRANSIENT_RANGE_S
+    from flipflow.app.viewer_session import EXAGGERATION_RANGE, MAX_PARTICLES, SPEED_RANGE, TRANSIENT_RANGE_S
 
     assert math.isfinite(session.speed) and SPEED_RANGE[0] <= session.speed <= SPEED_RANGE[1]
     assert math.isfinite(session.exaggeration)
@@ -524,7 +524,7 @@ def test_gui_values_are_clipped_and_non_finite_ignored(viewer):
     """The callbacks the GUI fires (here through the handles' server-side setters, which run the same
     callbacks) keep every value finite and inside the control's range; the GUI shows the value in use."""
     from .viewer_client import HeadlessClient
-    from app.viewer_session import MAX_PARTICLES
+    from flipflow.app.viewer_session import MAX_PARTICLES
 
     token = "guibounds-1234"
     with HeadlessClient(viewer.page_url(token).split("websocket=", 1)[1]):
@@ -587,7 +587,7 @@ def test_gui_values_from_the_websocket_are_checked(viewer):
     reach the server with only viser's type conversion; the session still clips them and ignores
     non-finite ones, and shows the value in use on the page's GUI."""
     from .viewer_client import HeadlessClient
-    from app.viewer_session import MAX_PARTICLES
+    from flipflow.app.viewer_session import MAX_PARTICLES
 
     token = "guiwebsocket-12"
     with HeadlessClient(viewer.page_url(token).split("websocket=", 1)[1]) as client:
@@ -634,9 +634,9 @@ def test_scene_route_passes_the_heavy_gate(viewer):
     from fastapi import FastAPI
     from fastapi.testclient import TestClient
 
-    from app.errors import ApiError, error_response
-    from app.service import Gate
-    from app.routes.viewer import viewer_router
+    from flipflow.app.errors import ApiError, error_response
+    from flipflow.app.service import Gate
+    from flipflow.app.routes.viewer import viewer_router
 
     gate = Gate(1, "other solves")
     api = FastAPI()

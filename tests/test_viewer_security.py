@@ -13,14 +13,14 @@ from fastapi import FastAPI
 from fastapi.testclient import TestClient
 from websockets.exceptions import InvalidStatus
 
-import app.viewer  # noqa: F401  (installs its warning filter outside pytest's per-test capture)
-from app.errors import ApiError, error_response
-from app.security import events
-from app.settings import Settings
+import flipflow.app.viewer  # noqa: F401  (installs its warning filter outside pytest's per-test capture)
+from flipflow.app.errors import ApiError, error_response
+from flipflow.app.security import events
+from flipflow.app.settings import Settings
 from .viewer_client import HeadlessClient
-from app.routes.viewer import viewer_router
-from app.viewer import Viewer
-from app.viewer_guard import page_key
+from flipflow.app.routes.viewer import viewer_router
+from flipflow.app.viewer import Viewer
+from flipflow.app.viewer_guard import page_key
 
 TOKEN = "viewer-api-token-for-tests"
 

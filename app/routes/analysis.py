@@ -8,11 +8,11 @@ from typing import Any, Callable
 import numpy as np
 from fastapi import APIRouter
 
-from core.checks import (RUNUP_MAX_EVALUATIONS, RunUpFailed, WindowLimits, operating_window, run_design_checks,
+from flipflow.core.checks import (RUNUP_MAX_EVALUATIONS, RunUpFailed, WindowLimits, operating_window, run_design_checks,
                          run_up, run_up_evaluations)
-from core.model import FlipFlowModel
-from core.speed import same_machine_at
-from core.springs import rubber_spring
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.speed import same_machine_at
+from flipflow.core.springs import rubber_spring
 from pydantic import ValidationError
 
 from .. import schemas as S

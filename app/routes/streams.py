@@ -8,9 +8,9 @@ from typing import Any, Callable, Iterator
 from fastapi import APIRouter
 from fastapi.responses import StreamingResponse
 
-from core.scenario import NUMERIC_FIELDS
-from core.study import iter_study
-from core.transient import from_rest
+from flipflow.core.scenario import NUMERIC_FIELDS
+from flipflow.core.study import iter_study
+from flipflow.core.transient import from_rest
 
 from .. import schemas as S
 from ..errors import unprocessable

@@ -7,7 +7,7 @@ from typing import Any, Callable
 from fastapi import APIRouter, Request
 from fastapi.responses import Response
 
-from core.scenario import NUMERIC_FIELDS, Scenario, default_preset_name, field_range, presets
+from flipflow.core.scenario import NUMERIC_FIELDS, Scenario, default_preset_name, field_range, presets
 
 from .. import schemas as S
 from ..metrics import Metrics

@@ -15,10 +15,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
-from core.metrics import solved_metrics  # noqa: E402
-from core.optimize import Constraint, Decision, Objective, optimize  # noqa: E402
-from core.scenario import resolve  # noqa: E402
-from core.sensitivity import field_distribution, run_sobol  # noqa: E402
+from flipflow.core.metrics import solved_metrics  # noqa: E402
+from flipflow.core.optimize import Constraint, Decision, Objective, optimize  # noqa: E402
+from flipflow.core.scenario import resolve  # noqa: E402
+from flipflow.core.sensitivity import field_distribution, run_sobol  # noqa: E402
 
 SOBOL_FIELDS = [("k2x_N_per_m", "normal", 3.511e6, 3.5e5), ("k2y_N_per_m", "uniform", 2.5e8, 3.5e8),
                 ("k1y_N_per_m", "uniform", 7e6, 1e7), ("m0e_kg_m", "uniform", 110.0, 140.0),

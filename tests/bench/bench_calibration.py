@@ -23,10 +23,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from core.calibration import DEFAULT_STARTS, calibrate, fit_field  # noqa: E402
-from core.measurements import measurements_from_records  # noqa: E402
-from core.row_model import simulate  # noqa: E402
-from core.scenario import resolve  # noqa: E402
+from flipflow.core.calibration import DEFAULT_STARTS, calibrate, fit_field  # noqa: E402
+from flipflow.core.measurements import measurements_from_records  # noqa: E402
+from flipflow.core.row_model import simulate  # noqa: E402
+from flipflow.core.scenario import resolve  # noqa: E402
 
 SPEEDS = (700.0, 760.0, 813.0, 870.0, 930.0)
 LOADED = (("x1_amplitude", "mm"), ("y1_amplitude", "mm"), ("y2_amplitude", "mm"), ("phi_amplitude", "rad"),

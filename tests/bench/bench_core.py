@@ -33,11 +33,11 @@ from scipy.integrate import solve_ivp
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
-from core.impact import impact_forces  # noqa: E402
-from core.matrices import DOFS  # noqa: E402
-from core.model import FlipFlowModel  # noqa: E402
-from core.scenario import resolve  # noqa: E402
-from core.steady import excitation_vector  # noqa: E402
+from flipflow.core.impact import impact_forces  # noqa: E402
+from flipflow.core.matrices import DOFS  # noqa: E402
+from flipflow.core.model import FlipFlowModel  # noqa: E402
+from flipflow.core.scenario import resolve  # noqa: E402
+from flipflow.core.steady import excitation_vector  # noqa: E402
 
 
 def median_time(fn, repeat: int) -> tuple[float, object]:

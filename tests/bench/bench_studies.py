@@ -17,8 +17,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
-from core.designspace import Distribution, monte_carlo_samples, run_dask, run_local  # noqa: E402
-from core.scenario import resolve  # noqa: E402
+from flipflow.core.designspace import Distribution, monte_carlo_samples, run_dask, run_local  # noqa: E402
+from flipflow.core.scenario import resolve  # noqa: E402
 
 
 def main() -> None:

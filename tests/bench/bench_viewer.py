@@ -28,7 +28,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
 from tests.viewer_client import HeadlessClient  # noqa: E402
-from app.viewer import Viewer  # noqa: E402
+from flipflow.app.viewer import Viewer  # noqa: E402
 
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
@@ -49,7 +49,7 @@ class TickTimer:
     """Wall time of every session tick (frame computation and queueing its messages)."""
 
     def __init__(self) -> None:
-        from app import viewer as V
+        from flipflow.app import viewer as V
 
         self.durations: list[float] = []
         original = V._Session.tick

@@ -26,9 +26,9 @@ import httpx
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
-from app.serialize import solve_json  # noqa: E402
-from core.model import FlipFlowModel  # noqa: E402
-from core.scenario import resolve  # noqa: E402
+from flipflow.app.serialize import solve_json  # noqa: E402
+from flipflow.core.model import FlipFlowModel  # noqa: E402
+from flipflow.core.scenario import resolve  # noqa: E402
 
 SOLVE_VARIANTS = [{}, {"material_mass_kg": 5000.0}, {"binding_coefficient": 0.3}, {"speed_rpm": 900.0}]
 MAX_REQUESTS_PER_CLIENT = 100_000
