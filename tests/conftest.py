@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import os
+import shutil
 import warnings
 from pathlib import Path
 from typing import Callable, Iterator
 
 import pytest
 
+from .proxy import nginx_path
 from .servers import RunningServer
 
 try:
@@ -69,6 +71,12 @@ def live_server(live_server_factory) -> str:
     return live_server_factory()
 
 
+def proxy_missing() -> list[str]:
+    """What the reverse-proxy tests lack on this machine: Debian's nginx, openssl."""
+    return ([] if nginx_path() else ["nginx not installed (apt-get install nginx)"]) + \
+        ([] if shutil.which("openssl") else ["openssl not installed (apt-get install openssl)"])
+
+
 def browser_missing() -> list[str]:
     """What the browser tests lack on this machine: Debian's chromium, Playwright."""
     missing = [] if Path(CHROMIUM).exists() else [f"{CHROMIUM} not installed (apt-get install chromium)"]
@@ -76,14 +84,14 @@ def browser_missing() -> list[str]:
 
 
 def pytest_collection_modifyitems(config, items):
-    """Browser tests need Debian's chromium and Playwright; without them they skip, unless
-    FLIPFLOW_REQUIRE_BROWSER is set (CI): then the run fails."""
-    missing = browser_missing()
-    if not missing:
-        return
-    if os.environ.get("FLIPFLOW_REQUIRE_BROWSER"):
-        raise pytest.UsageError(f"{'; '.join(missing)} but FLIPFLOW_REQUIRE_BROWSER is set")
-    skip = pytest.mark.skip(reason="; ".join(missing))
-    for item in items:
-        if "browser" in item.keywords:
+    """Browser tests need Debian's chromium and Playwright, proxy tests nginx and openssl; without them
+    they skip, unless FLIPFLOW_REQUIRE_BROWSER is set (CI): then the run fails."""
+    for marker, missing in (("browser", browser_missing()), ("proxy", proxy_missing())):
+        marked = [item for item in items if marker in item.keywords]
+        if not missing or not marked:
+            continue
+        if os.environ.get("FLIPFLOW_REQUIRE_BROWSER"):
+            raise pytest.UsageError(f"{'; '.join(missing)} but FLIPFLOW_REQUIRE_BROWSER is set")
+        skip = pytest.mark.skip(reason="; ".join(missing))
+        for item in marked:
             item.add_marker(skip)

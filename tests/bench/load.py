@@ -1,7 +1,8 @@
 """Load test on loopback: concurrent clients mixing solve, sweep, study, time and scenario calls.
 
-Run: python tests/bench/load.py [--clients 16] [--seconds 60] [--url http://127.0.0.1:PORT]
-Without --url it starts its own server on a free loopback port. Bounded in count
+Run: python tests/bench/load.py [--clients 16] [--seconds 60] [--think-s 0] [--url http://127.0.0.1:PORT]
+Without --url it starts its own server on a free loopback port. --think-s T makes each client a
+designer who pauses a random time (exponential, mean T seconds) after each answer; 0 is a flood. Bounded in count
 and time; stops by itself. Reports requests/s, p50/p99 latency, the share of
 503s (with Retry-After, under deliberate saturation: not an error), errors (any
 other 5xx, a timeout, a reset connection or a wrong result), the server's
@@ -88,7 +89,8 @@ def one_call(c: httpx.Client, rng: random.Random, expected: list[float]) -> tupl
     return "error", f"{kind}: HTTP {r.status_code}"
 
 
-def client_loop(base: str, seconds: float, seed: int, expected: list[float], tally: Tally) -> None:
+def client_loop(base: str, seconds: float, seed: int, expected: list[float], tally: Tally,
+                think_s: float = 0.0) -> None:
     rng = random.Random(seed)
     deadline = time.monotonic() + seconds
     with httpx.Client(base_url=base, timeout=60) as c:
@@ -101,6 +103,8 @@ def client_loop(base: str, seconds: float, seed: int, expected: list[float], tal
             except (httpx.TimeoutException, httpx.TransportError) as exc:
                 status, detail = "error", f"{type(exc).__name__}: {exc}"
             tally.record(time.perf_counter() - t, status, detail)
+            pause = rng.expovariate(1 / think_s) if think_s > 0 else 0.0  # a designer reads the answer
+            time.sleep(max(0.0, min(pause, deadline - time.monotonic())))
 
 
 def probe_healthz(base: str) -> None:
@@ -135,7 +139,7 @@ def rss_kib(pid: int) -> int:
 
 
 def run_load(base: str, clients: int, seconds: float, server_pid: int | None = None,
-             warmup_seconds: float = 0.0) -> dict:
+             warmup_seconds: float = 0.0, think_s: float = 0.0) -> dict:
     """Load for `seconds`; memory growth is measured from the end of a `warmup_seconds` load
     (thread pools and allocator arenas fill up first)."""
     expected = expected_solutions()
@@ -150,7 +154,8 @@ def run_load(base: str, clients: int, seconds: float, server_pid: int | None = N
             t.join(warmup_seconds + 120)
     rss0 = rss_kib(server_pid) if server_pid else 0
     tally = Tally()
-    threads = [threading.Thread(target=client_loop, args=(base, seconds, k, expected, tally)) for k in range(clients)]
+    threads = [threading.Thread(target=client_loop, args=(base, seconds, k, expected, tally, think_s))
+               for k in range(clients)]
     prober = subprocess.Popen([sys.executable, __file__, "--probe", base], stdin=subprocess.PIPE,
                               stdout=subprocess.PIPE, text=True)
     t0 = time.perf_counter()
@@ -166,7 +171,7 @@ def run_load(base: str, clients: int, seconds: float, server_pid: int | None = N
     rss1 = rss_kib(server_pid) if server_pid else 0
     n = len(tally.latencies)
     return {
-        "clients": clients, "seconds": round(wall, 2), "requests": n, "requests_per_s": n / wall,
+        "clients": clients, "think_s": think_s, "seconds": round(wall, 2), "requests": n, "requests_per_s": n / wall,
         "p50_ms": percentile_ms(lat, 0.5), "p99_ms": percentile_ms(lat, 0.99),
         "share_503": tally.busy / max(n, 1), "errors": len(tally.errors), "error_samples": tally.errors[:5],
         "rss_start_MiB": rss0 / 1024, "rss_end_MiB": rss1 / 1024,
@@ -180,6 +185,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--clients", type=int, default=16)
     ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--think-s", type=float, default=0.0, help="mean pause of a client after each answer [s]")
     ap.add_argument("--url", default=None)
     ap.add_argument("--warmup", type=float, default=10.0, help="seconds of load before the memory baseline")
     ap.add_argument("--probe", metavar="URL", help=argparse.SUPPRESS)  # the /healthz prober (see probe_healthz)
@@ -188,14 +194,16 @@ def main() -> None:
         probe_healthz(args.probe)
         return
     if args.url:
-        print(json.dumps(run_load(args.url, args.clients, args.seconds, warmup_seconds=args.warmup), indent=1))
+        print(json.dumps(run_load(args.url, args.clients, args.seconds, warmup_seconds=args.warmup,
+                                         think_s=args.think_s), indent=1))
         return
     from tests.servers import RunningServer
 
     with tempfile.TemporaryDirectory() as d:
         server = RunningServer(Path(d)).start()
         try:
-            print(json.dumps(run_load(server.base, args.clients, args.seconds, server.proc.pid, args.warmup),
+            print(json.dumps(run_load(server.base, args.clients, args.seconds, server.proc.pid, args.warmup,
+                                      think_s=args.think_s),
                              indent=1))
         finally:
             server.stop()
