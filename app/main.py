@@ -72,6 +72,13 @@ def install_error_handlers(app: FastAPI) -> None:
         return JSONResponse(error_body("internal error", []), status_code=500)
 
 
+def api_schema(settings: Settings) -> dict[str, Any]:
+    """The document of GET /api/schema for these settings (also `flipflow.schema()`, without a server)."""
+    return schema_document(settings.max_body_bytes, {"api": {**STUDY_LIMITS, **CALIBRATION_LIMITS}},
+                           {"figures": figure_specs(), "kpis": kpis_doc(), "measurements": measurement_schema()},
+                           {**STUDY_REQUESTS, "viewer_scene": ViewerSettings})
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or Settings()
     metrics = Metrics()
@@ -100,12 +107,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     def update_viewer(token: str, point: Any, preset: str) -> dict[str, Any]:
         return viewer.set_scenario(token, point.scenario, preset) if viewer is not None else {"enabled": False}
 
-    def schema() -> dict[str, Any]:
-        return schema_document(settings.max_body_bytes, {"api": {**STUDY_LIMITS, **CALIBRATION_LIMITS}}, {"figures": figure_specs(), "kpis": kpis_doc(),
-                                                                   "measurements": measurement_schema()},
-                               {**STUDY_REQUESTS, "viewer_scene": ViewerSettings})
-
-    app.include_router(system.router(metrics, schema, viewer_info))
+    app.include_router(system.router(metrics, lambda: api_schema(settings), viewer_info))
     app.include_router(analysis.router(service, update_viewer))
     app.include_router(streams.router(service, settings.request_timeout_s))
     app.include_router(scenarios.router(service, store))
