@@ -1,0 +1,220 @@
+"""The public Python API, re-exported by the package top (`import flipflow`).
+
+    import flipflow, numpy
+    s = flipflow.load_preset("paper-calibrated", material_mass_kg=7000)  # a validated Scenario
+    m = flipflow.Model(s)
+    r = m.solve()                                    # flipflow.SolveResult
+    r.plot_period()                                  # plotly Figure
+    m.sweep(f_hz=numpy.linspace(1, 30, 400)).plot()
+
+A facade above the core (the physics, SI) and the service layer: it validates through the same
+pydantic models as the HTTP API, computes with the core and draws with the figure definitions
+of app/figures.py. Results are in SI; figures in the dashboard's units.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Iterable
+
+import numpy as np
+from pydantic import ValidationError
+
+from flipflow.core.checks import CheckLimits, run_design_checks
+from flipflow.core.model import FlipFlowModel
+from flipflow.core.scenario import NUMERIC_FIELDS, Scenario, UnknownPreset, default_preset_name, resolve
+from flipflow.core.scenario import presets as core_presets
+from flipflow.core.study import PAPER_STUDIES, iter_study
+from flipflow.core.transient import from_rest
+
+from . import schemas as S
+from .errors import field_errors
+from .library_results import ModalAnalysis, SolveResult, StudyResult, SweepResult, TransientResult
+from .main import api_schema
+from .schema_doc import presets_doc
+from .service import OperatingPoint, operating_point_key
+from .settings import Settings
+
+PAPER_STUDY_VALUES = dict(PAPER_STUDIES.values())  # field -> the paper's values for a base scenario
+
+
+SWEEP_BOUND_NAMES = {"f_min_hz": "the lowest frequency", "f_max_hz": "the highest frequency",
+                     "n_points": "the number of frequencies"}
+
+
+class InvalidInput(ValueError):
+    """Values the model refuses, each named: 'material_mass_kg: 200000 is outside the valid range [0, 100000]'.
+
+    `errors` lists them as [{"field", "reason"}], as the HTTP API's 422 detail does."""
+
+    def __init__(self, errors: list[dict[str, str]]):
+        super().__init__("; ".join(f"{e['field']}: {e['reason']}" for e in errors))
+        self.errors = errors
+
+
+def invalid(field: str, reason: str) -> InvalidInput:
+    return InvalidInput([{"field": field, "reason": reason}])
+
+
+def invalid_values(exc: ValidationError) -> InvalidInput:
+    """The problems of a pydantic validation, each on its field (app.errors.field_errors)."""
+    return InvalidInput(field_errors(exc))
+
+
+def default_frequencies(request: type[S.ScenarioRequest]) -> np.ndarray:
+    """The frequency grid [Hz] a request model of the API uses by default (f_min_hz, f_max_hz, n_points)."""
+    f = request.model_fields
+    return np.linspace(f["f_min_hz"].default, f["f_max_hz"].default, f["n_points"].default)
+
+
+def load_preset(name: str | None = None, **overrides: Any) -> Scenario:
+    """A shipped preset (default: the default preset) with some fields overridden, validated as a whole.
+
+    Raises InvalidInput naming the field and the reason for an unknown preset, field or bad value."""
+    try:
+        return resolve(name, overrides)
+    except UnknownPreset:
+        raise invalid("preset", f"unknown {name!r}; one of {', '.join(core_presets())}") from None
+    except ValidationError as exc:
+        raise invalid_values(exc) from exc
+
+
+def presets() -> dict[str, dict[str, Any]]:
+    """The shipped presets by name: title, description, values and each value's provenance
+    (the "presets" section of `schema()`)."""
+    return presets_doc()
+
+
+def schema() -> dict[str, Any]:
+    """The document GET /api/schema serves (fields with units, ranges and help, options, presets with
+    provenance, request limits, key figures, figure definitions), built without a server."""
+    return api_schema(Settings())
+
+
+def preset_of(scenario: Scenario) -> str:
+    """The preset the scenario differs from in the fewest fields (the default preset on a tie):
+    the provenance of its values is that preset's, or `user` where they differ."""
+    values = scenario.model_dump()
+    names = sorted(core_presets(), key=lambda n: n != default_preset_name())
+
+    def differing(name: str) -> int:
+        base = core_presets()[name].scenario.model_dump()
+        return sum(base[k] != v for k, v in values.items())
+
+    return min(names, key=differing)
+
+
+def frequencies(f_hz: Iterable[float], samples_per_period: int = 2048) -> np.ndarray:
+    """The sweep's frequencies [Hz], checked against the command line's sweep limits (limits.cli)."""
+    f = np.asarray(f_hz, dtype=float)
+    if f.ndim != 1 or f.size < 2:
+        raise invalid("f_hz", "give a one-dimensional sequence of at least two frequencies [Hz]")
+    if not np.isfinite(f).all():
+        raise invalid("f_hz", "every frequency must be a finite number [Hz]")
+    try:
+        S.CliSweepRequest(f_min_hz=float(f.min()), f_max_hz=float(f.max()), n_points=int(f.size),
+                          samples_per_period=samples_per_period)
+    except ValidationError as exc:
+        raise InvalidInput([{"field": "f_hz", "reason": f"{SWEEP_BOUND_NAMES.get(e['field'], e['field'])}: "
+                                                        f"{e['reason']}"} for e in field_errors(exc)]) from exc
+    return f
+
+
+class Model:
+    """A flip-flow screen: `Model(flipflow.load_preset(...))`, then solve, sweep, transient, modal, study.
+
+    `preset` names the preset the scenario's provenance refers to (default: the one it differs least from)."""
+
+    def __init__(self, scenario: Scenario | None = None, preset: str | None = None):
+        if scenario is not None and not isinstance(scenario, Scenario):
+            raise TypeError("scenario: give a flipflow.Scenario (flipflow.load_preset(name, **overrides))")
+        self.scenario = scenario if scenario is not None else load_preset()
+        if preset is not None and preset not in core_presets():
+            raise invalid("preset", f"unknown {preset!r}; one of {', '.join(core_presets())}")
+        self.preset = preset or preset_of(self.scenario)
+        self.core = FlipFlowModel(self.scenario)
+        self._point: OperatingPoint | None = None
+
+    def __repr__(self) -> str:
+        return f"flipflow.Model(preset={self.preset!r}, speed_rpm={self.scenario.speed_rpm:g})"
+
+    @property
+    def operating_point(self) -> OperatingPoint:
+        """Modes and both steady states at the operating speed, computed once (the service's OperatingPoint)."""
+        if self._point is None:
+            self._point = OperatingPoint(operating_point_key(self.scenario), self.core, self.core.run_solve())
+        return self._point
+
+    def solve(self, resonance_margin: float = 0.10, rubber_height_m: float = 0.04,
+              allowed_shear_strain: float = 0.5, allowed_compression_strain: float = 0.15) -> SolveResult:
+        """The operating point and its design checks, as POST /api/solve computes them (same limits)."""
+        try:
+            c = S.ChecksInput(resonance_margin=resonance_margin, rubber_height_m=rubber_height_m,
+                              allowed_shear_strain=allowed_shear_strain,
+                              allowed_compression_strain=allowed_compression_strain)
+        except ValidationError as exc:
+            raise invalid_values(exc) from exc
+        limits = CheckLimits(c.resonance_margin, c.rubber_height_m, c.allowed_shear_strain,
+                             c.allowed_compression_strain)
+        result = self.operating_point.with_margin(limits.resonance_margin)
+        return SolveResult(result, run_design_checks(self.core, limits, result), self.preset)
+
+    def sweep(self, f_hz: Iterable[float] | None = None, with_impact: bool = True,
+              samples_per_period: int = 2048) -> SweepResult:
+        """Amplitude-frequency curves at the frequencies f_hz [Hz] (default: /api/sweep's grid); the machine's
+        T and t1 follow the speed as the scenario's panel_scaling says."""
+        f = frequencies(default_frequencies(S.SweepRequest) if f_hz is None else f_hz, samples_per_period)
+        model = self.core if samples_per_period == self.core.n_samples else FlipFlowModel(self.scenario,
+                                                                                          samples_per_period)
+        return SweepResult(model.run_sweep(2 * math.pi * f, with_impact), self.core.run_modal(), self.scenario)
+
+    def transient(self, duration_s: float = 5.0, samples_per_period: int = 64) -> TransientResult:
+        """The motion from rest over duration_s, with and without impact (as /api/time, same limits)."""
+        try:
+            req = S.TimeRequest(duration_s=duration_s, samples_per_period=samples_per_period)
+        except ValidationError as exc:
+            raise invalid_values(exc) from exc
+        n_points = int(req.duration_s * self.scenario.speed_rpm / 60.0 * req.samples_per_period) + 1
+        if n_points > S.MAX_TIME_POINTS:
+            raise invalid("duration_s", f"{n_points} samples exceed the limit of {S.MAX_TIME_POINTS}; "
+                                        "shorten the duration or lower samples_per_period")
+        st = self.operating_point.solve.steady
+        sm = self.core.matrices
+        return TransientResult(from_rest(sm, st.with_impact, req.duration_s, req.samples_per_period),
+                               from_rest(sm, st.without_impact, req.duration_s, req.samples_per_period),
+                               st, req.duration_s, req.samples_per_period)
+
+    def modal(self, resonance_margin: float = 0.10) -> ModalAnalysis:
+        """Natural frequencies, damping ratios, mode shapes and the Campbell diagram's crossings."""
+        try:
+            margin = S.ChecksInput(resonance_margin=resonance_margin).resonance_margin
+        except ValidationError as exc:
+            raise invalid_values(exc) from exc
+        return ModalAnalysis(self.core.run_modal(), self.core.machine.omega, margin)
+
+    def study(self, field: str, values: Iterable[float] | None = None,
+              f_hz: Iterable[float] | None = None) -> StudyResult:
+        """One numeric field over `values` (default for material_mass_kg, binding_coefficient and
+        panel_accel_g: the paper's, section 5): each value's solve and amplitude-frequency curves at
+        f_hz [Hz] (default: /api/study's grid)."""
+        if field not in NUMERIC_FIELDS:
+            raise invalid("field", f"{field!r} is not a numeric scenario field")
+        if values is None:
+            if field not in PAPER_STUDY_VALUES:
+                raise invalid("values", f"give the values of {field} (the paper studies only "
+                                        f"{', '.join(PAPER_STUDY_VALUES)})")
+            values = PAPER_STUDY_VALUES[field](self.scenario)
+        values = [float(v) for v in values]
+        if not values:
+            raise invalid("values", "give at least one value")
+        for v in values:
+            try:
+                self.scenario.with_changes(**{field: v})
+            except ValidationError as exc:
+                raise invalid_values(exc) from exc
+        omegas = 2 * math.pi * frequencies(default_frequencies(S.StudyRequest) if f_hz is None else f_hz)
+        return StudyResult(list(iter_study(self.scenario, field, values, omegas)), self.scenario, self.preset)
+
+
+__all__ = ["InvalidInput", "Model", "ModalAnalysis", "Scenario", "SolveResult", "StudyResult", "SweepResult",
+           "TransientResult", "load_preset", "presets", "schema"]
