@@ -79,7 +79,7 @@ def test_bad_flags_exit_2_naming_the_flag(args, flag, capsys):
 
 
 def test_bad_flags_exit_2_as_a_module_too():
-    """`python -m app.cli` runs its own copy of app.cli: the design commands' errors still exit 2."""
+    """`python -m flipflow.app.cli` runs its own copy of flipflow.app.cli: the design commands' errors still exit 2."""
     out = flipflow("optimize", "--vary", "speed_rpm=700:1000", "--maximize", "stroke")
     assert out.returncode == 2 and out.stderr == "flipflow: --maximize/--minimize/--target stroke: not a study metric\n"
     out = flipflow("sensitivity", "--field", "k2x_N_per_m=uniform:2e6:4e6", "--set", "gamma_deg=50")
