@@ -72,6 +72,8 @@ def test_readme_results_have_the_documented_types(ns):
     for name in ("fig", "fig_sweep", "fig14", "fig_transient"):
         assert isinstance(ns[name], go.Figure), name
     assert ns["refusal"] == "material_mass_kg: 200000 is outside the valid range [0, 100000]"
+    for name in ("r", "sw", "study", "tr", "modes"):  # every result: a JSON-ready dict
+        json.dumps(ns[name].to_dict(), allow_nan=False)
 
 
 def test_solve_is_the_core_solve(ns):
