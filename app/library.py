@@ -115,8 +115,8 @@ def frequencies(f_hz: Iterable[float], samples_per_period: int = 2048) -> np.nda
         S.CliSweepRequest(f_min_hz=float(f.min()), f_max_hz=float(f.max()), n_points=int(f.size),
                           samples_per_period=samples_per_period)
     except ValidationError as exc:
-        raise InvalidInput([{"field": "f_hz", "reason": f"{SWEEP_BOUND_NAMES.get(e['field'], e['field'])}: "
-                                                        f"{e['reason']}"} for e in field_errors(exc)]) from exc
+        raise InvalidInput([{"field": "f_hz", "reason": f"{SWEEP_BOUND_NAMES[e['field']]}: {e['reason']}"}
+                            if e["field"] in SWEEP_BOUND_NAMES else e for e in field_errors(exc)]) from exc
     return f
 
 

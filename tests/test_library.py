@@ -189,6 +189,7 @@ def test_provenance_refers_to_the_preset_a_scenario_comes_from():
     (lambda: flipflow.load_preset("no-such-preset"), "preset"),
     (lambda: flipflow.Model().sweep(f_hz=[0.01, 10.0]), "f_hz"),
     (lambda: flipflow.Model().sweep(f_hz=[1.0, float("nan")]), "f_hz"),
+    (lambda: flipflow.Model().sweep(samples_per_period=100), "samples_per_period"),
     (lambda: flipflow.Model().transient(duration_s=-1), "duration_s"),
     (lambda: flipflow.Model().solve(resonance_margin=2), "resonance_margin"),
     (lambda: flipflow.Model().study("material_mass_kg", [5000, -1]), "material_mass_kg"),
