@@ -220,7 +220,8 @@ def cmd_study(args: argparse.Namespace) -> int:
 
 def cmd_serve(args: argparse.Namespace) -> int:
     try:
-        serve(host=args.host, port=args.port, data_dir=args.data_dir, viewer_port=args.viewer_port)
+        serve(host=args.host, port=args.port, data_dir=args.data_dir, viewer_port=args.viewer_port,
+              root_path=args.root_path)
     except ValidationError as exc:
         raise BadInput(validation_message(exc)) from None
     return 0
@@ -272,7 +273,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--host", default=None, help="bind address (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=None, help="port (default 8000)")
     p.add_argument("--data-dir", default=None, help="where the scenario store lives")
-    p.add_argument("--viewer-port", type=int, default=None, help="port of the 3D viewer (default 8080)")
+    p.add_argument("--viewer-port", type=int, default=None,
+                   help="loopback port of the 3D viewer's own server (default 0: any free one; browsers use --port)")
+    p.add_argument("--root-path", default=None, metavar="PREFIX",
+                   help="path prefix a reverse proxy serves flipflow under and strips, e.g. /flipflow "
+                        "(FLIPFLOW_ROOT_PATH; default none)")
     p.set_defaults(func=cmd_serve)
     add_paper_command(sub)
     cli_design.register(sub)

@@ -118,18 +118,18 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     install_error_handlers(app)
 
     pages.mount_static(app)
-    install_security(app, settings, lambda: viewer.port if viewer is not None and viewer.running else None, metrics)
+    install_security(app, settings, metrics)
     app.add_middleware(MetricsMiddleware, metrics=metrics)  # outermost: counts the guards' refusals too
     return app
 
 
 def serve(host: str | None = None, port: int | None = None, data_dir: str | None = None,
-          viewer_port: int | None = None) -> None:
-    """Run the app under uvicorn (the `flipflow serve` command)."""
+          viewer_port: int | None = None, root_path: str | None = None) -> None:
+    """Run the app under uvicorn (the `flipflow serve` command); None: the setting's FLIPFLOW_* value or default."""
     faulthandler.enable()  # a crash in native code leaves its stack in the log
-    overrides: dict[str, Any] = {k: v for k, v in
-                                 {"host": host, "port": port, "data_dir": data_dir, "viewer_port": viewer_port}.items()
-                                 if v is not None}
-    settings = Settings(**overrides)
-    print(f"flipflow: dashboard on http://{settings.host}:{settings.port}  (data in {settings.data_dir})", flush=True)
+    given = {"host": host, "port": port, "data_dir": data_dir, "viewer_port": viewer_port, "root_path": root_path}
+    settings = Settings(**{k: v for k, v in given.items() if v is not None})
+    prefix = f", behind a proxy under {settings.root_path}/" if settings.root_path else ""
+    print(f"flipflow: dashboard on http://{settings.host}:{settings.port}{prefix}  (data in {settings.data_dir})",
+          flush=True)
     run_server(create_app(settings), settings)

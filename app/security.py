@@ -3,8 +3,9 @@
 From the outside in:
 
 - `SecurityHeaders`: every response, also the refusals written by the layers below (400, 401, 403,
-  408, 413, 415, 503), carries the CSP and the other security headers. The CSP's origins come from
-  the settings (allowed hosts, viewer port), never from the request.
+  408, 413, 415, 503), carries the CSP and the other security headers, unless the response has a
+  policy of its own (the 3D viewer's pages, `app.viewer_bridge`). The dashboard's CSP names 'self'
+  only: the 3D viewer and its websocket are reached through this port too.
 - `HostGuard`: the Host header must name an allowed host (FLIPFLOW_ALLOWED_HOSTS), else 400: a page
   that reaches the server through DNS rebinding sends its own name.
 - `PostGuard`: state-changing requests (every method but GET/HEAD/OPTIONS): a foreign Origin or a
@@ -16,7 +17,8 @@ From the outside in:
 - `CpuGate`: CPU-bound routes compute at most n at once with a bounded queue, the rest answer 503 with
   Retry-After; waiting requests hold no worker thread, so /healthz, /metrics and files keep answering.
 
-Refusals and timeouts are logged through `events`, at most one line per kind and interval. The
+The layers match request paths below the path prefix (`route_path`: FLIPFLOW_ROOT_PATH, which uvicorn
+puts in front of every path). Refusals and timeouts are logged through `events`, at most one line per kind and interval. The
 deadlines below HTTP (request head, stalled writes, the connection cap) are in `app.server`.
 """
 
@@ -28,7 +30,7 @@ import json
 import logging
 import threading
 import time
-from typing import Any, Callable, Iterable
+from typing import Any, Iterable
 
 from flipflow.core.measurements import MAX_UPLOAD_BYTES
 
@@ -98,13 +100,17 @@ def csp_origins(settings: Settings, port: int, scheme: str = "http") -> list[str
     return [o for o in origins(settings, port, scheme) if "[" not in o]
 
 
-def dashboard_csp(settings: Settings, viewer_port: int | None) -> str:
-    """The dashboard's policy; the viewer (if any) is framed and its websocket reached on its own port."""
-    frame = "".join(f" {o}" for o in csp_origins(settings, viewer_port)) if viewer_port else ""
-    ws = "".join(f" {o}" for o in csp_origins(settings, viewer_port, "ws")) if viewer_port else ""
-    return ("default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; "
-            f"font-src 'self' data:; connect-src 'self'{ws}; frame-src 'self'{frame}; frame-ancestors 'self'; "
-            "object-src 'none'; base-uri 'self'; form-action 'self'")
+DASHBOARD_CSP = ("default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; "
+                 "font-src 'self' data:; connect-src 'self'; frame-src 'self'; frame-ancestors 'self'; "
+                 "object-src 'none'; base-uri 'self'; form-action 'self'")  # the 3D viewer is same-origin too
+
+
+def route_path(scope: dict) -> str:
+    """The request path below the path prefix (scope["root_path"], which the server puts in front of it)."""
+    path, root = scope.get("path", ""), scope.get("root_path", "")
+    if root and (path == root or path.startswith(root + "/")):
+        return path[len(root):] or "/"
+    return path
 
 
 def security_headers(csp: str) -> dict[str, str]:
@@ -131,13 +137,13 @@ def _header(scope: dict, name: bytes) -> str | None:
 class SecurityHeaders:
     """Adds the security headers (CSP from the settings) to every response that lacks them."""
 
-    def __init__(self, app: Any, settings: Settings, viewer_port: Callable[[], int | None]):
-        self.app, self.settings, self.viewer_port = app, settings, viewer_port
+    def __init__(self, app: Any):
+        self.app = app
 
     async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
         if scope["type"] != "http":
             return await self.app(scope, receive, send)
-        headers = security_headers(dashboard_csp(self.settings, self.viewer_port()))
+        headers = security_headers(DASHBOARD_CSP)
 
         async def send_with_headers(message: dict) -> None:
             if message["type"] == "http.response.start":
@@ -193,7 +199,7 @@ class PostGuard:
             return 403, "cross-site requests are refused", "Origin"
         if not bearer_matches(_header(scope, b"authorization"), self.settings.api_token):
             return 401, "this server needs Authorization: Bearer <FLIPFLOW_API_TOKEN> for every POST", "Authorization"
-        if self.settings.read_only and scope["path"].startswith(READ_ONLY_REFUSED):
+        if self.settings.read_only and route_path(scope).startswith(READ_ONLY_REFUSED):
             return 403, "this server is read-only (FLIPFLOW_READ_ONLY): nothing is stored or started", "path"
         media = (_header(scope, b"content-type") or "").partition(";")[0].strip().lower()
         if media != "application/json" and _header(scope, CSRF_HEADER.encode()) != "1":
@@ -217,7 +223,7 @@ class BodyGuard:
     async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
         if scope["type"] != "http":
             return await self.app(scope, receive, send)
-        limit = self.upload_limit if scope.get("path") in UPLOAD_PATHS else self.limit
+        limit = self.upload_limit if route_path(scope) in UPLOAD_PATHS else self.limit
         declared = _header(scope, b"content-length")
         if declared is not None and (not declared.isdigit() or int(declared) > limit):
             return await self._too_large(send, limit)
@@ -274,7 +280,7 @@ class CpuGate:
                 gauge.set(value)
 
     async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
-        if scope["type"] != "http" or scope["method"] != "POST" or scope["path"] not in self.paths:
+        if scope["type"] != "http" or scope["method"] != "POST" or route_path(scope) not in self.paths:
             return await self.app(scope, receive, send)
         if self._sem is None:
             self._sem = asyncio.Semaphore(self.n)
@@ -305,7 +311,7 @@ class CpuGate:
                     {"retry-after": "2"})
 
 
-def install(app: Any, settings: Settings, viewer_port: Callable[[], int | None], metrics: Any = None) -> None:
+def install(app: Any, settings: Settings, metrics: Any = None) -> None:
     """Add the layers to a Starlette/FastAPI app (call after its other add_middleware calls: these go outside).
     `metrics` (optional) receives the CPU gate's occupancy in its cpu_computing / cpu_waiting gauges."""
     events.interval_s = settings.log_interval_s
@@ -316,4 +322,4 @@ def install(app: Any, settings: Settings, viewer_port: Callable[[], int | None],
                        total_s=settings.body_total_timeout_s)
     app.add_middleware(PostGuard, settings=settings)
     app.add_middleware(HostGuard, settings=settings)
-    app.add_middleware(SecurityHeaders, settings=settings, viewer_port=viewer_port)
+    app.add_middleware(SecurityHeaders)

@@ -161,13 +161,20 @@ def check_descriptor_limit(settings: Settings) -> None:
             soft, need)
 
 
+def uvicorn_config(app: Any, settings: Settings) -> uvicorn.Config:
+    """How flipflow runs uvicorn: the guarded HTTP protocol, the path prefix a proxy strips (root_path:
+    uvicorn puts it in front of every request path, Starlette routes below it and FastAPI names it in
+    openapi.json), and the 3D viewer's websocket limit (its messages are capped like on viser's own port)."""
+    return uvicorn.Config(app, host=settings.host, port=settings.port, log_level="info", loop="asyncio",
+                          http=guarded_protocol(AutoHTTPProtocol, Limits(settings)), root_path=settings.root_path,
+                          timeout_keep_alive=settings.keep_alive_s, backlog=min(2048, settings.max_connections * 2),
+                          ws_max_size=settings.viewer_max_message_bytes,
+                          ws_per_message_deflate=False)  # 30 frames/s of binary scene data: compression costs CPU
+
+
 def run(app: Any, settings: Settings) -> None:
     """Serve `app` on settings.host:settings.port until interrupted (the `flipflow serve` command)."""
     configure_logging()
     events.interval_s = settings.log_interval_s
     check_descriptor_limit(settings)
-    config = uvicorn.Config(app, host=settings.host, port=settings.port, log_level="info", loop="asyncio",
-                            http=guarded_protocol(AutoHTTPProtocol, Limits(settings)),
-                            timeout_keep_alive=settings.keep_alive_s, backlog=min(2048, settings.max_connections * 2),
-                            ws_max_size=settings.viewer_max_message_bytes)  # a websocket on this port, if one moves here
-    GuardedServer(config).run()
+    GuardedServer(uvicorn_config(app, settings)).run()

@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 from typing import Optional
 
-from pydantic import Field
+from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+ROOT_PATH_PATTERN = r"(/[A-Za-z0-9._~-]+)*"
+LOOPBACK = ("127.0.0.1", "::1", "localhost")
 
 
 def default_data_dir() -> Path:
@@ -22,9 +27,11 @@ class Settings(BaseSettings):
     host: str = "127.0.0.1"
     port: int = Field(8000, ge=1, le=65535)
     data_dir: Path = Field(default_factory=default_data_dir)
+    root_path: str = ""  # the path prefix a proxy serves flipflow under and strips ("/flipflow"); "": none
     viewer_enabled: bool = True
+    # the 3D viewer's (viser's) own server: loopback only; browsers reach it through the main port (/viewer/)
     viewer_host: str = "127.0.0.1"
-    viewer_port: int = Field(8080, ge=0, le=65535)  # 0: any free port
+    viewer_port: int = Field(0, ge=0, le=65535)  # 0: any free port
     max_body_bytes: int = Field(256 * 1024, ge=1024)
     heavy_concurrency: int = Field(4, ge=1, le=64)  # concurrent sweeps/studies/time responses
     request_timeout_s: float = Field(120.0, gt=0)
@@ -53,15 +60,31 @@ class Settings(BaseSettings):
     viewer_scene_per_s: float = Field(2.0, gt=0, le=1000)  # ... refilled at this rate
     viewer_tokens_per_client: int = Field(64, ge=1, le=512)  # remembered page scenes per client
 
+    @field_validator("root_path")
+    @classmethod
+    def _root_path(cls, value: str) -> str:
+        """The prefix without a trailing slash: /flipflow, flipflow/ and /flipflow/ give /flipflow; / gives none."""
+        path = "/" + value.strip().strip("/") if value.strip().strip("/") else ""
+        if not re.fullmatch(ROOT_PATH_PATTERN, path):
+            raise ValueError("must be a URL path such as /flipflow (letters, digits, - . _ ~ and /)")
+        return path
+
+    @field_validator("viewer_host")
+    @classmethod
+    def _loopback_viewer(cls, value: str) -> str:
+        if value.strip().lower().strip("[]") not in LOOPBACK:
+            raise ValueError("the 3D viewer's own server binds to loopback only (127.0.0.1, ::1 or localhost); "
+                             "browsers reach it through the main port under /viewer/")
+        return value.strip()
+
     @property
     def host_names(self) -> list[str]:
         """The Host names the servers answer (FLIPFLOW_ALLOWED_HOSTS, else the loopback names and bind hosts)."""
         if self.allowed_hosts.strip():
             return [h.strip().lower().strip("[]") for h in self.allowed_hosts.split(",") if h.strip()]
         names = ["127.0.0.1", "localhost", "::1"]
-        for h in (self.host, self.viewer_host):
-            if h not in ("", "0.0.0.0", "::") and h.lower() not in names:
-                names.append(h.lower().strip("[]"))
+        if self.host not in ("", "0.0.0.0", "::") and self.host.lower() not in names:
+            names.append(self.host.lower().strip("[]"))
         return names
 
     @property

@@ -2,27 +2,24 @@
 
 How a dashboard page gets its own scene
 ---------------------------------------
-viser 1.1.1 does not pass the page URL to the server (viser issue #365), but
-its client takes the websocket address from the page's `?websocket=` query
-parameter and connects to exactly that URL, path included. The page token
-therefore travels in the websocket path:
+viser 1.1.1 does not pass the page URL to the server (viser issue #365), but its client connects
+to the websocket at its own page's URL (without query and trailing slash), path included. The page
+token therefore travels in the path. viser's server binds to loopback only; the browser reaches it
+through the main port (`app.viewer_bridge`):
 
-    iframe src = http://127.0.0.1:<port>/?websocket=ws://127.0.0.1:<port>/page/<token>
+    iframe src = viewer/page/<token>          (relative to the dashboard: any host, scheme, prefix)
+    websocket  = <same URL, ws:// or wss://>  -> bridged to ws://127.0.0.1:<viewer port>/page/<token>
 
-The viser HTTP server serves its client for `/`; the websocket handshake for
-`/page/<token>` reaches the same server, and the viewer reads the path of that
-handshake (viser's websocket layer keeps the raw connection per client id) to
-attach the client to the token. With FLIPFLOW_API_TOKEN the path is
-`/page/<token>/<key>`: GET /api/viewer adds the page key (an HMAC of the token)
-for a request that carries the API token (see `app.viewer_guard`, which also
-holds the port's other limits). `POST /api/viewer/scene {token, preset,
-params, exaggeration?, particles?, trajectories?, playback_speed?,
-with_impact?, transient_duration_s?}` (app/routes/viewer.py) sets the scenario
-of a token: it is solved once, remembered for the token (so an iframe that
-connects later, or reconnects, gets it) and pushed to every page connected
-with that token; the view settings given are remembered too (a later scenario
-keeps them) and applied to those pages. A page without a token shows the
-default preset.
+The viewer reads the path of the handshake on its own server (viser's websocket layer keeps the raw
+connection per client id) to attach the client to the token. With FLIPFLOW_API_TOKEN the path is
+`/page/<token>/<key>`: GET /api/viewer adds the page key (an HMAC of the token) for a request that
+carries the API token (see `app.viewer_guard`, which also holds the viewer's other limits).
+`POST /api/viewer/scene {token, preset, params, exaggeration?, particles?, trajectories?,
+playback_speed?, with_impact?, transient_duration_s?}` (app/routes/viewer.py) sets the scenario
+of a token: it is solved once, remembered for the token (so an iframe that connects later, or
+reconnects, gets it) and pushed to every page connected with that token; the view settings given
+are remembered too (a later scenario keeps them) and applied to those pages. A page without a token
+(`viewer/`) shows the default preset.
 
 Everything viser-specific lives here; the geometry and the material motion
 come from `app.scene3d` and `app.scene_motion`, the physics from `core` through
@@ -48,7 +45,7 @@ from flipflow.core.scenario import Scenario, default_preset_name, resolve
 
 from .scene_motion import SceneData, build_scene_data
 from .service import OperatingPoint, compute_operating_point
-from .security import bearer_matches, csp_origins, origins
+from .security import bearer_matches, origins
 from .settings import Settings
 from .viewer_guard import PAGE_PATH, ViewerGuard, guarded_start, page_key
 from .viewer_session import PageSession
@@ -65,13 +62,13 @@ MAX_TOKENS = 512
 MAX_CACHED_SCENES = 32
 
 
+PAGE_ROUTE = "/viewer/page/"  # + <token>[/<key>]: the page and its websocket, on the main port
+DEFAULT_PAGE_ROUTE = "/viewer/"  # the default scene's page; its websocket is /viewer
+
+
 def _url_host(host: str) -> str:
-    """The host a browser on this machine should use for a bind address."""
-    if host in ("", "0.0.0.0"):
-        return "127.0.0.1"
-    if host == "::":
-        return "[::1]"
-    return f"[{host}]" if ":" in host and not host.startswith("[") else host
+    """The host of a loopback bind address in a URL."""
+    return "[::1]" if host.strip("[]") == "::1" else host
 
 
 @dataclass
@@ -85,7 +82,7 @@ class _TokenScene:
 class Viewer:
     """The viser server of the 3D view (one per app), with per-page scenes.
 
-    `port = 0` picks a free port; `info()` then reports the real one."""
+    It binds to loopback (`host`); `port = 0` picks a free port, `port` then reports the real one."""
 
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, fps: float = FPS, settings: Settings | None = None,
                  solve: Callable[[Scenario], OperatingPoint] = compute_operating_point):
@@ -127,15 +124,16 @@ class Viewer:
         return cls(settings.viewer_host, settings.viewer_port, settings=settings, solve=solve)
 
     def page_origins(self) -> set[str]:
-        """Origins whose pages may open the viewer's websocket: its own page and the dashboard's."""
-        return {self.origin(), *origins(self.settings, self.port), *origins(self.settings, self.settings.port)}
+        """Origins whose pages may open the websocket on viser's own port: viser's page there (the
+        dashboard's pages connect through the main port's bridge, which sends no Origin)."""
+        return {self.origin(), *origins(self.settings, self.port)}
 
     def start(self) -> None:
         if self._server is not None:
             return
         s = self.settings
-        guard = ViewerGuard(s.host_names, self.page_origins, lambda: csp_origins(s, s.port), s.viewer_max_message_bytes,
-                            s.viewer_max_sessions, s.api_token)
+        guard = ViewerGuard(s.host_names, self.page_origins, s.viewer_max_message_bytes, s.viewer_max_sessions,
+                            s.api_token)
         server = guarded_start(guard, lambda: viser.ViserServer(host=self.host, port=self.requested_port,
                                                                 label="flipflow 3D", verbose=False))
         server.gui.configure_theme(show_logo=False, show_share_button=False, dark_mode=False)
@@ -163,35 +161,34 @@ class Viewer:
             server.stop()
 
     def origin(self) -> str:
-        """http://host:port of the viewer (for the dashboard's CSP frame-src / connect-src)."""
+        """http://127.0.0.1:port of viser's own server (loopback: reached by the bridge and local tools)."""
         return f"http://{_url_host(self.host)}:{self.port}"
 
+    def socket_url(self, path: str) -> str:
+        """The websocket URL of `path` (/page/<token>[/<key>], or /) on viser's own server."""
+        return self.origin().replace("http://", "ws://", 1) + path
+
     def page_url(self, token: str | None, authorization: str | None = None) -> str:
-        """The URL an iframe loads to show the scene of `token` (None: the default scene); with
-        FLIPFLOW_API_TOKEN and a matching `authorization`, its websocket path carries the page key."""
-        base = self.origin() + "/"
+        """The root-relative URL (on the main port) an iframe loads to show the scene of `token` (None: the
+        default scene); with FLIPFLOW_API_TOKEN and a matching `authorization`, it carries the page key."""
         if token is None:
-            return base
-        ws = self.origin().replace("http://", "ws://", 1)
+            return DEFAULT_PAGE_ROUTE
         api_token = self.settings.api_token
         key = f"/{page_key(api_token, token)}" if api_token and bearer_matches(authorization, api_token) else ""
-        return f"{base}?websocket={ws}/page/{token}{key}"
+        return f"{PAGE_ROUTE}{token}{key}"
 
     def info(self, authorization: str | None = None) -> dict[str, Any]:
-        """What the dashboard needs: a fresh page token and the iframe URL carrying it."""
+        """What the dashboard needs: a fresh page token and the iframe URL carrying it (root-relative:
+        the page resolves it against its own base, so it keeps the page's scheme, host and prefix)."""
         token = new_token()
-        ws = self.origin().replace("http://", "ws://", 1)
         with self._lock:
             clients = len(self._sessions)
         return {
             "enabled": True,
             "running": self.running,
-            "host": self.host,
-            "port": self.port,
-            "origin": self.origin(),
             "token": token,
             "url": self.page_url(token, authorization),
-            "url_template": f"{self.origin()}/?websocket={ws}/page/{{token}}",
+            "url_template": PAGE_ROUTE + "{token}",
             "token_pattern": TOKEN_PATTERN,
             "scene_route": "/api/viewer/scene",
             "clients": clients,

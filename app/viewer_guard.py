@@ -1,4 +1,5 @@
-"""Limits of the 3D viewer's port: viser's websocket server, as flipflow runs it.
+"""Limits of the 3D viewer's own port: viser's websocket server (loopback only), as flipflow runs it.
+Browsers reach it through the main port (`app.viewer_bridge`), which connects here from loopback.
 
 viser 1.1.1 starts its server with `websockets.asyncio.server.serve(handler, ..., max_size=50 MB,
 process_request=<its file server>)` and offers no hook for either. flipflow therefore gives viser's
@@ -9,8 +10,8 @@ being started (`guarded_start`); everything else passes through to the real webs
 loudly instead of serving unguarded.
 
 The guard:
-- answers only allowed Host names (400) and, for the websocket, only allowed Origins: the viewer's
-  own (its page is served by viser) and the dashboard's (403); no Origin (a non-browser client) passes;
+- answers only allowed Host names and the loopback names (400) and, for the websocket, only the
+  viewer's own Origin (its page is served by viser; 403); no Origin (the bridge, a non-browser client) passes;
 - with FLIPFLOW_API_TOKEN, needs `Authorization: Bearer` or the page key that GET /api/viewer puts in
   the websocket path of an authorised page (401);
 - caps open sessions (FLIPFLOW_VIEWER_MAX_SESSIONS, 503) and each message (FLIPFLOW_VIEWER_MAX_MESSAGE_BYTES:
@@ -20,7 +21,7 @@ The guard:
 - gives viser's HTTP responses a CSP of their own: the hashes of viser's inline bootstrap script and
   of the client bundle it inserts (no other script runs), 'wasm-unsafe-eval' for its WebAssembly
   (the zstd decoder) and 'unsafe-eval' because the bundle's embind glue builds its WebAssembly call
-  wrappers with `Function(...)`; frame-ancestors naming the dashboard's origins.
+  wrappers with `Function(...)` (`viewer_csp`, which the bridged pages carry too).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ import hmac
 import http
 import re
 import threading
+from functools import cache
 from pathlib import Path
 from typing import Any, Callable
 
@@ -41,6 +43,7 @@ import zstandard
 from viser.infra import _infra
 
 from .security import bearer_matches, events, host_of
+from .settings import LOOPBACK
 
 CLIENT_INDEX = Path(viser.__file__).resolve().parent / "client" / "build" / "index.html"
 BASE88 = "!#$%()*+,-./0123456789:;=?@ABCDEFGHIJKLMNOPQRSTUVWXYZ[\\]^_abcdefghijklmnopqrstuvwxyz{|}~"
@@ -81,6 +84,21 @@ def client_script_hashes(index_html: str) -> list[str]:
     return ["'sha256-" + base64.b64encode(hashlib.sha256(s).digest()).decode() + "'" for s in sources]
 
 
+@cache
+def client_script_sources() -> str:
+    """The CSP script sources of the installed viser's client page (read once)."""
+    return " ".join(client_script_hashes(CLIENT_INDEX.read_text(encoding="utf-8")))
+
+
+def viewer_csp(connect: str = "") -> str:
+    """The policy of viser's client page: its scripts' hashes, WebAssembly, `connect` (websocket origins
+    beyond 'self'); only pages of its own origin may frame it."""
+    return (f"default-src 'self'; script-src {client_script_sources()} 'wasm-unsafe-eval' 'unsafe-eval'; "
+            "style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; font-src 'self' data:; "
+            f"connect-src 'self' data: blob:{connect}; worker-src 'self' blob:; frame-ancestors 'self'; "
+            "object-src 'none'; base-uri 'self'; form-action 'none'")
+
+
 def page_key(api_token: str, page_token: str) -> str:
     """The key that lets a page's websocket in when FLIPFLOW_API_TOKEN is set (HMAC of the page token)."""
     return hmac.new(api_token.encode(), page_token.encode(), hashlib.sha256).hexdigest()[:KEY_LENGTH]
@@ -92,21 +110,16 @@ PAGE_PATH = re.compile(rf"^/page/([A-Za-z0-9_-]{{8,64}})(?:/([0-9a-f]{{{KEY_LENG
 class ViewerGuard:
     """The limits of one viewer port (see the module docstring)."""
 
-    def __init__(self, hosts: list[str], page_origins: Callable[[], set[str]], frame_ancestors: Callable[[], list[str]],
-                 max_message_bytes: int, max_sessions: int, api_token: str | None):
-        self.hosts, self.page_origins, self.frame_ancestors = set(hosts), page_origins, frame_ancestors
+    def __init__(self, hosts: list[str], page_origins: Callable[[], set[str]], max_message_bytes: int,
+                 max_sessions: int, api_token: str | None):
+        self.hosts, self.page_origins = {*hosts, *LOOPBACK}, page_origins
         self.max_message_bytes, self.max_sessions, self.api_token = max_message_bytes, max_sessions, api_token
         self.sessions = 0
         self.applied = False
-        self._script_sources = " ".join(client_script_hashes(CLIENT_INDEX.read_text(encoding="utf-8")))
 
     def csp(self) -> str:
-        ws = " ".join(o.replace("http://", "ws://", 1) for o in sorted(self.page_origins()) if "[" not in o)
-        ancestors = " ".join(self.frame_ancestors())
-        return (f"default-src 'self'; script-src {self._script_sources} 'wasm-unsafe-eval' 'unsafe-eval'; "
-                "style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; font-src 'self' data:; "
-                f"connect-src 'self' data: blob: {ws}; worker-src 'self' blob:; frame-ancestors 'self' {ancestors}; "
-                "object-src 'none'; base-uri 'self'; form-action 'none'")
+        ws = "".join(f" {o.replace('http://', 'ws://', 1)}" for o in sorted(self.page_origins()) if "[" not in o)
+        return viewer_csp(ws)
 
     def serve_options(self, kwargs: dict[str, Any]) -> dict[str, Any]:
         inner = kwargs.get("process_request")

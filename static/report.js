@@ -189,7 +189,7 @@ async function main() {
   const status = document.getElementById("status");
   let report, specs;
   try {
-    const [r, s] = await Promise.all([fetch("/api/report"), fetch("/api/figures")]);
+    const [r, s] = await Promise.all([fetch("api/report"), fetch("api/figures")]);
     if (!r.ok) throw new Error(`GET /api/report answered ${r.status}`);
     if (!s.ok) throw new Error(`GET /api/figures answered ${s.status}`);
     [report, specs] = await Promise.all([r.json(), s.json()]);

@@ -1,4 +1,5 @@
-"""The dashboard's 3D tab against the real server with the viser viewer on a free port, in Debian's chromium.
+"""The dashboard's 3D tab against the real server, in Debian's chromium: the viser viewer runs on a free
+loopback port, and the page reaches it through the main port only (its iframe and websocket are same-origin).
 
 The page asks GET /api/viewer once (a fresh page token), embeds the viewer's iframe for that token when the
 3D tab is shown, and posts every accepted scenario to POST /api/viewer/scene; GET /api/viewer/scene/{token}
@@ -76,12 +77,15 @@ def test_3d_tab_shows_the_viewer_and_follows_the_parameters(browser, viewer_serv
         iframe = pg.page.locator("#viewer-panel iframe")
         iframe.wait_for(state="visible")
         src = iframe.get_attribute("src")
-        assert src.startswith(info["origin"] + "/") and f"/page/{token}" in src
+        assert src == f"{viewer_server}/viewer/page/{token}"  # same origin: the page's own host, port and base
         box = iframe.bounding_box()
         assert box["width"] >= 900 and box["height"] >= 520
         frame = pg.page.frame_locator("#viewer-panel iframe")
         frame.locator("canvas").first.wait_for(timeout=30_000)
         frame.get_by_text("paper-calibrated").first.wait_for(timeout=30_000)  # the viewer's own panel: this scene
+        # the frame is same-origin: the dashboard can read its location (the websocket went to the same port)
+        assert pg.page.evaluate("() => document.querySelector('#viewer-panel iframe').contentWindow.location.origin") \
+            == viewer_server
         # the viewer has a client for this token
         wait_scene(viewer_server, token, lambda s: len(s["clients"]) == 1)
 

@@ -1,5 +1,6 @@
-"""The 3D view in headless Debian chromium (Playwright): the canvas renders, every page gets its own
-scene, and a scenario change through POST /api/viewer/scene reaches the page within a second."""
+"""The 3D view in headless Debian chromium (Playwright), through the main port only (the viewer's page
+and websocket bridged to viser's loopback server): the canvas renders, every page gets its own scene,
+and a scenario change through POST /api/viewer/scene reaches the page."""
 
 from __future__ import annotations
 
@@ -28,23 +29,22 @@ def _free_port() -> int:
 
 
 class _AppServer:
-    """The full flipflow app (dashboard API + 3D viewer on a free port) under uvicorn, in this process,
-    so the test can look at the viewer's server-side state."""
+    """The full flipflow app (dashboard API + 3D viewer on a free loopback port) under uvicorn as
+    `flipflow serve` runs it, in this process, so the test can look at the viewer's server-side state."""
 
     def __init__(self, data_dir: Any):
         import uvicorn
 
         from flipflow.app.main import create_app
+        from flipflow.app.server import uvicorn_config
         from flipflow.app.settings import Settings
-        from flipflow.app.routes.viewer import viewer_router
 
         self.port = _free_port()
         self.base = f"http://127.0.0.1:{self.port}"
-        self.app = create_app(Settings(data_dir=data_dir, port=self.port, viewer_port=0))
-        if not any(getattr(r, "path", None) == "/api/viewer/scene" for r in self.app.routes):
-            self.app.include_router(viewer_router(self.app.state.viewer))
+        settings = Settings(data_dir=data_dir, port=self.port, viewer_port=0)
+        self.app = create_app(settings)
         self.viewer = self.app.state.viewer
-        self.server = uvicorn.Server(uvicorn.Config(self.app, host="127.0.0.1", port=self.port, log_level="warning"))
+        self.server = uvicorn.Server(uvicorn_config(self.app, settings))
         self.thread = threading.Thread(target=self.server.run, daemon=True)
 
     def start(self) -> "_AppServer":
@@ -124,12 +124,12 @@ def _open(browser, url: str):
 
 def test_canvas_renders_the_page_scene(app_server, browser):
     info = app_server.get("/api/viewer")
-    assert info["enabled"] and info["url"].startswith(app_server.viewer.origin())
     token = info["token"]
+    assert info["enabled"] and info["url"] == f"/viewer/page/{token}"  # on the main port
     status, body = app_server.post("/api/viewer/scene", {"token": token, "preset": "paper-calibrated",
                                                          "params": {}, "exaggeration": 10})
     assert status == 200, body
-    page, errors = _open(browser, info["url"])
+    page, errors = _open(browser, app_server.base + info["url"])
     try:
         page.wait_for_selector("canvas", timeout=30_000)
         has_webgl = page.evaluate("""() => [...document.querySelectorAll('canvas')].some(c => {
@@ -161,8 +161,8 @@ def test_canvas_renders_the_page_scene(app_server, browser):
 def test_scenario_change_reaches_only_its_page(app_server, browser):
     a, b = app_server.get("/api/viewer"), app_server.get("/api/viewer")
     assert a["token"] != b["token"]
-    pa, ea = _open(browser, a["url"])
-    pb, eb = _open(browser, b["url"])
+    pa, ea = _open(browser, app_server.base + a["url"])
+    pb, eb = _open(browser, app_server.base + b["url"])
     try:
         sa = _wait(lambda: _session_of(app_server.viewer, a["token"]))
         sb = _wait(lambda: _session_of(app_server.viewer, b["token"]))
@@ -215,7 +215,7 @@ def test_reload_gets_the_token_scene_back(app_server, browser):
     status, body = app_server.post("/api/viewer/scene", {"token": info["token"], "preset": "paper-printed",
                                                          "params": {"speed_rpm": 790.0}})
     assert status == 200
-    page, errors = _open(browser, info["url"])
+    page, errors = _open(browser, app_server.base + info["url"])
     try:
         first = _wait(lambda: _session_of(app_server.viewer, info["token"]))
         page.reload()

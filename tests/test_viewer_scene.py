@@ -302,11 +302,11 @@ def viewer():
 
 def test_viewer_port_zero_info_and_http(viewer):
     info = viewer.info()
-    port = info["port"]
-    assert info["enabled"] is True and info["running"] is True and info["host"] == "127.0.0.1"
+    port = viewer.port
+    assert info["enabled"] is True and info["running"] is True
     assert isinstance(port, int) and port > 0
-    assert viewer.origin() == f"http://127.0.0.1:{port}"
-    assert info["url"] == f"http://127.0.0.1:{port}/?websocket=ws://127.0.0.1:{port}/page/{info['token']}"
+    assert viewer.origin() == f"http://127.0.0.1:{port}"  # viser's own server: loopback
+    assert info["url"] == f"/viewer/page/{info['token']}"  # the page, on the main port (root-relative)
     assert info["url_template"].replace("{token}", info["token"]) == info["url"]
     assert info["token"] != viewer.info()["token"]
     import json
@@ -351,7 +351,7 @@ def test_headless_client_gets_its_token_scene(viewer):
 
     token = "pagetoken-" + "a" * 12
     viewer.set_scene(token, "paper-printed", {"speed_rpm": 800.0})
-    ws = viewer.page_url(token).split("websocket=", 1)[1]
+    ws = viewer.socket_url(f"/page/{token}")
     with HeadlessClient(ws) as client:
         s = _wait(lambda: [s for s in viewer.sessions() if s["token"] == token and s["revision"]])[0]
         assert set(s["nodes"]) == MACHINE_NODES | MATERIAL_NODES
@@ -373,7 +373,7 @@ def test_headless_client_gets_its_token_scene(viewer):
         assert session.gui["exaggeration"].value == 30
         # a page with another token is untouched
         other = "othertoken-1234"
-        with HeadlessClient(viewer.page_url(other).split("websocket=", 1)[1]):
+        with HeadlessClient(viewer.socket_url(f"/page/{other}")):
             o = _wait(lambda: [x for x in viewer.sessions() if x["token"] == other and x["revision"] is not None
                                or x["token"] == other and x["preset"]])[0]
             assert o["preset"] == "paper-calibrated"  # the default scene
@@ -384,7 +384,7 @@ def test_gui_controls_drive_the_session(viewer):
     from .viewer_client import HeadlessClient
 
     token = "guicontrols-123"
-    with HeadlessClient(viewer.page_url(token).split("websocket=", 1)[1]):
+    with HeadlessClient(viewer.socket_url(f"/page/{token}")):
         s = _wait(lambda: [x for x in viewer.sessions() if x["token"] == token and x["preset"]])[0]
         session = viewer.session(s["client_id"])
         g = session.gui
@@ -413,7 +413,7 @@ def test_gui_changes_are_the_tokens_settings(viewer):
 
     token = "guisettings-123"
     viewer.set_scene(token, None, {}, particles=500)
-    with HeadlessClient(viewer.page_url(token).split("websocket=", 1)[1]) as client:
+    with HeadlessClient(viewer.socket_url(f"/page/{token}")) as client:
         s = _wait(lambda: [x for x in viewer.sessions() if x["token"] == token and x["preset"]])[0]
         session = viewer.session(s["client_id"])
         g = session.gui
@@ -458,7 +458,7 @@ def test_route(tmp_path):
         app.include_router(viewer_router(app.state.viewer))
     with TestClient(app, base_url="http://127.0.0.1") as http:
         info = http.get("/api/viewer").json()
-        assert info["enabled"] and info["port"] > 0
+        assert info["enabled"] and info["url"] == f"/viewer/page/{info['token']}"
         token = info["token"]
         r = http.post("/api/viewer/scene", json={"token": token, "preset": "paper-printed",
                                                  "params": {"speed_rpm": 700.0}, "exaggeration": 12})
@@ -488,7 +488,7 @@ def test_route(tmp_path):
         assert http.post("/api/viewer/scene", json={"token": token, "preset": "nope"}).status_code == 422
         assert http.get("/api/viewer/scene/unknowntoken-1").status_code == 404
         csp = http.get("/api/viewer").headers["content-security-policy"]
-        assert f"frame-src 'self' http://127.0.0.1:{info['port']}" in csp
+        assert "frame-src 'self';" in csp and "connect-src 'self';" in csp  # the viewer is same-origin
 
 
 # --- GUI values are checked on the server ------------------------------------------------
@@ -527,7 +527,7 @@ def test_gui_values_are_clipped_and_non_finite_ignored(viewer):
     from flipflow.app.viewer_session import MAX_PARTICLES
 
     token = "guibounds-1234"
-    with HeadlessClient(viewer.page_url(token).split("websocket=", 1)[1]):
+    with HeadlessClient(viewer.socket_url(f"/page/{token}")):
         s = _wait(lambda: [x for x in viewer.sessions() if x["token"] == token and x["preset"]])[0]
         session = viewer.session(s["client_id"])
         g = session.gui
@@ -590,7 +590,7 @@ def test_gui_values_from_the_websocket_are_checked(viewer):
     from flipflow.app.viewer_session import MAX_PARTICLES
 
     token = "guiwebsocket-12"
-    with HeadlessClient(viewer.page_url(token).split("websocket=", 1)[1]) as client:
+    with HeadlessClient(viewer.socket_url(f"/page/{token}")) as client:
         s = _wait(lambda: [x for x in viewer.sessions() if x["token"] == token and x["preset"]])[0]
         session = viewer.session(s["client_id"])
         g = session.gui

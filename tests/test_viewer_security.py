@@ -1,6 +1,7 @@
-"""The viewer port (viser's websocket server) under the limits of app.viewer_guard: Host and Origin,
-the page key, session and message caps, undecodable messages, its CSP, and the scene routes' rate
-limit and per-client quota."""
+"""The viewer's own port (viser's websocket server, on loopback) under the limits of app.viewer_guard:
+Host and Origin, the page key, session and message caps, undecodable messages, its CSP, and the scene
+routes' rate limit and per-client quota. The same limits through the main port's bridge:
+tests/test_viewer_bridge.py."""
 
 from __future__ import annotations
 
@@ -64,15 +65,17 @@ def test_a_websocket_from_a_foreign_origin_is_refused(make_viewer):
     viewer = make_viewer()
     assert refused_status(ws_url(viewer), {"Origin": "http://localhost:9999"}) == 403
     assert refused_status(ws_url(viewer), {"Origin": "null"}) == 403
-    for origin in (viewer.origin(), "http://127.0.0.1:8000"):  # its own page, the dashboard's
-        with HeadlessClient(ws_url(viewer), headers={"Origin": origin}) as c:
-            wait_for(lambda: c.messages > 0)
+    # the dashboard's pages connect through the main port now: on this port only viser's own page
+    assert refused_status(ws_url(viewer), {"Origin": "http://127.0.0.1:8000"}) == 403
+    with HeadlessClient(ws_url(viewer), headers={"Origin": viewer.origin()}) as c:
+        wait_for(lambda: c.messages > 0)
 
 
 def test_a_foreign_host_is_refused_on_the_viewer_port(make_viewer):
-    viewer = make_viewer()
+    viewer = make_viewer(allowed_hosts="flipflow.example")
     assert httpx.get(viewer.origin() + "/", headers={"host": "evil.example"}).status_code == 400
-    assert httpx.get(viewer.origin() + "/").status_code == 200
+    assert httpx.get(viewer.origin() + "/", headers={"host": "flipflow.example"}).status_code == 200
+    assert httpx.get(viewer.origin() + "/").status_code == 200  # loopback: the main port's bridge connects so
 
 
 def test_sessions_are_capped(make_viewer):
@@ -123,7 +126,7 @@ def test_the_viewer_page_has_its_own_csp(make_viewer):
     r = httpx.get(viewer.origin() + "/")
     csp = r.headers["content-security-policy"]
     assert r.status_code == 200 and csp.count("'sha256-") == 2 and "'wasm-unsafe-eval'" in csp
-    assert "frame-ancestors 'self' http://127.0.0.1:8000" in csp and "object-src 'none'" in csp
+    assert "frame-ancestors 'self';" in csp and "object-src 'none'" in csp
 
 
 def test_with_an_api_token_the_websocket_needs_the_page_key(make_viewer):

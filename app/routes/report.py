@@ -7,11 +7,12 @@ import threading
 from pathlib import Path
 from typing import Any
 
-from fastapi import APIRouter
-from fastapi.responses import FileResponse, Response
+from fastapi import APIRouter, Request
+from fastapi.responses import HTMLResponse, Response
 
 from ..figures import figure_specs
 from ..report_build import build_report
+from .pages import page_response
 
 STATIC_DIR = Path(__file__).resolve().parent.parent.parent / "static"
 
@@ -41,8 +42,8 @@ def report_router() -> APIRouter:
     def api_figures() -> list[dict[str, Any]]:
         return figure_specs()
 
-    @router.get("/report", include_in_schema=False, response_class=FileResponse)
-    def report_page() -> FileResponse:
-        return FileResponse(STATIC_DIR / "report.html", media_type="text/html")
+    @router.get("/report", include_in_schema=False, response_class=HTMLResponse)
+    def report_page(request: Request) -> HTMLResponse:
+        return page_response(request, STATIC_DIR / "report.html")
 
     return router

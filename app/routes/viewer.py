@@ -1,4 +1,6 @@
-"""The 3D viewer's HTTP routes: set a page's scene (POST /api/viewer/scene) and read it back."""
+"""The 3D viewer's routes: set a page's scene (POST /api/viewer/scene) and read it back; the viewer's
+page and its websocket on the main port (GET and websocket /viewer/page/<token>[/<key>], /viewer/ and
+/viewer for the default scene), bridged to viser's loopback server by `app.viewer_bridge`."""
 
 from __future__ import annotations
 
@@ -6,7 +8,8 @@ import math
 import re
 from typing import Any, Optional
 
-from fastapi import APIRouter, Request
+from fastapi import APIRouter, Request, WebSocket
+from fastapi.responses import Response
 from pydantic import BaseModel, Field
 
 from ..errors import ApiError
@@ -15,6 +18,7 @@ from ..security import events
 from ..service import Gate, resolve_request, run_model
 from ..settings import Settings
 from ..viewer import TOKEN_PATTERN, Viewer
+from ..viewer_bridge import bridge, client_page, refuse, viser_path
 from ..viewer_session import EXAGGERATION_RANGE, MAX_PARTICLES, SPEED_RANGE, TRANSIENT_RANGE_S
 
 
@@ -72,5 +76,22 @@ def viewer_router(viewer: Viewer, gate: Gate | None = None) -> APIRouter:
         if state is None:
             raise ApiError(404, f"no scene set for token {token!r}")
         return state
+
+    @r.get("/viewer/", include_in_schema=False)
+    @r.get("/viewer/page/{token}", include_in_schema=False)
+    @r.get("/viewer/page/{token}/{key}", include_in_schema=False)
+    def viewer_page(request: Request, token: Optional[str] = None, key: Optional[str] = None) -> Response:
+        if viser_path(token, key) is None:
+            raise ApiError(404, "no such viewer page (viewer/page/<token>[/<key>])")
+        return client_page(request.headers.get("accept-encoding", ""))
+
+    @r.websocket("/viewer")
+    @r.websocket("/viewer/page/{token}")
+    @r.websocket("/viewer/page/{token}/{key}")
+    async def viewer_socket(websocket: WebSocket, token: Optional[str] = None, key: Optional[str] = None) -> None:
+        path = viser_path(token, key)
+        if path is None:
+            return await refuse(websocket, 404, "no such viewer page (viewer/page/<token>[/<key>])")
+        await bridge(websocket, viewer.socket_url(path), viewer.settings.viewer_max_message_bytes)
 
     return r

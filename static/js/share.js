@@ -3,6 +3,7 @@
 
 import { $ } from './lib/dom.js';
 import { getJSON, postJSON } from './lib/request.js';
+import { appPath, appURL } from './lib/url.js';
 import { preset } from './lib/schema.js';
 import { S, units } from './lib/store.js';
 import { presetParams } from './lib/app.js';
@@ -54,11 +55,11 @@ async function share() {
     const n = Object.keys(paramDiff(S.state.params, presetParams())).length;
     const title = `${S.state.preset}${n ? ` + ${n} change${n > 1 ? 's' : ''}` : ''}`;
     const r = await postJSON('/api/scenarios', { preset: S.state.preset, params: S.state.params, title, view });
-    const link = location.origin + r.url;
+    const link = appURL(r.url);
     $('#share-box').hidden = false;
     $('#share-link').value = link;
     $('#share-link').select();
-    history.replaceState(null, '', r.url + encodeHash({ ...S.state, view }, presetParams(), S.defaults));
+    history.replaceState(null, '', appURL(r.url) + encodeHash({ ...S.state, view }, presetParams(), S.defaults));
     await copyLink(link);
   } catch (err) {
     showErrors(err, 'share');
@@ -114,7 +115,7 @@ export function wireShare() {
 /** the state a page opens with: a stored scenario (/s/<id>), the URL hash, ?study=<id>, else the defaults */
 export async function initialState(defaultPreset) {
   let st = { preset: defaultPreset, params: clone(preset(defaultPreset).params), view: mergeView({}, S.defaults) };
-  const m = /^\/s\/([^/]+)\/?$/.exec(location.pathname);
+  const m = /^\/s\/([^/]+)\/?$/.exec(appPath());
   if (m) {
     try {
       const sc = await getJSON(`/api/scenarios/${encodeURIComponent(m[1])}`);

@@ -106,7 +106,7 @@ def main() -> int:
     try:
         tokens = [f"bench-client-{i:04d}" for i in range(args.clients)]
         for tok in tokens:
-            c = HeadlessClient(viewer.page_url(tok).split("websocket=", 1)[1])
+            c = HeadlessClient(viewer.socket_url(f"/page/{tok}"))
             c.start()
             clients.append(c)
         if args.browser:
@@ -115,7 +115,7 @@ def main() -> int:
             pw = sync_playwright().start()
             browser = pw.chromium.launch(executable_path="/usr/bin/chromium", args=CHROMIUM_ARGS, headless=True)
             page = browser.new_page(viewport={"width": 1100, "height": 760})
-            page.goto(viewer.page_url("bench-browser-0000"))
+            page.goto(f"{viewer.origin()}/?websocket={viewer.socket_url('/page/bench-browser-0000')}")
             tokens.append("bench-browser-0000")
         ids = {}
         for tok in tokens:

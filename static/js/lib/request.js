@@ -1,7 +1,10 @@
 // The one request helper of the dashboard: JSON or NDJSON over fetch with the X-Flipflow header (and the
 // API token once a 401 asked for it),
 // one channel per logical request (a newer request aborts the superseded one), retry on 503 with
-// Retry-After, and a serial queue for the heavy streams.
+// Retry-After, and a serial queue for the heavy streams. URLs are the server's root-relative routes,
+// resolved against the page's base (lib/url.js).
+
+import { appURL } from './url.js';
 
 export class ApiError extends Error {
   constructor(status, message, detail, retryAfterS = null) {
@@ -39,12 +42,13 @@ async function send(url, body, accept, signal) {
     headers['content-type'] = 'application/json';
     init.body = JSON.stringify(body);
   }
-  let resp = await fetch(url, { ...init, headers: headersWith(headers) });
+  const target = appURL(url);
+  let resp = await fetch(target, { ...init, headers: headersWith(headers) });
   if (resp.status === 401 && !sessionStorage.getItem(TOKEN_KEY)) {
     const token = window.prompt('This flipflow server needs its API token:');
     if (token) {
       sessionStorage.setItem(TOKEN_KEY, token.trim());
-      resp = await fetch(url, { ...init, headers: headersWith(headers) });
+      resp = await fetch(target, { ...init, headers: headersWith(headers) });
     }
   }
   if (!resp.ok) throw await errorOf(resp);

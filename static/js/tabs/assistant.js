@@ -4,6 +4,7 @@
 
 import { $, busy, dispatch, errText, message, progress } from '../lib/dom.js';
 import { Channel, postJSON } from '../lib/request.js';
+import { appURL } from '../lib/url.js';
 import { S, view } from '../lib/store.js';
 import { app } from '../lib/app.js';
 import { ASSISTANT_HTML } from './assistant-html.js';
@@ -101,7 +102,7 @@ function drawOpt() {
   $('#opt-message').classList.toggle('bad-text', !!res && !res.feasible);
   const link = $('#opt-link');
   link.hidden = !(res && res.url);
-  if (res && res.url) { link.href = res.url; link.textContent = `share link ${location.origin}${res.url}`; }
+  if (res && res.url) { link.href = appURL(res.url); link.textContent = `share link ${appURL(res.url)}`; }
   const differs = res && Object.entries(res.params).some(([k, v]) => k in S.state.params && S.state.params[k] !== v);
   $('#opt-apply').disabled = !differs;
   $('#opt-apply').textContent = res && !differs ? 'Applied' : 'Apply';

@@ -4,6 +4,7 @@
 /* global Plotly */
 import { $, $$, busy, dispatch, errText, message, progress, status as setStatus } from '../lib/dom.js';
 import { Channel, postJSON } from '../lib/request.js';
+import { appURL } from '../lib/url.js';
 import { fieldNames, fieldTitle, fieldUnit, limit, metricNames, numericFields, presetNames } from '../lib/schema.js';
 import { S, units, view } from '../lib/store.js';
 import { app, presetParams } from '../lib/app.js';
@@ -274,7 +275,7 @@ function renderSpaceSummary() {
   const frac = valid ? met / valid : null;
   const limText = lim ? `<span id="space-met" data-met="${met}" data-valid="${valid}">${info.short} ${lim.text}: <b>${met}</b> of ${valid} valid samples${frac !== null ? ` (${(100 * frac).toFixed(1)} %)` : ''}</span>` : '';
   const invalid = st.final && st.valid !== null && st.valid < st.total ? `<span class="stale-note">${st.total - st.valid} invalid samples</span>` : '';
-  const link = st.final ? `<a class="toplink" href="/?study=${encodeURIComponent(st.id)}" target="_blank" rel="noopener" title="this study's own link (reopens it without recomputing)">study ${st.id}</a>` : `<code>${st.id}</code>`;
+  const link = st.final ? `<a class="toplink" href="${appURL(`/?study=${encodeURIComponent(st.id)}`)}" target="_blank" rel="noopener" title="this study's own link (reopens it without recomputing)">study ${st.id}</a>` : `<code>${st.id}</code>`;
   el.innerHTML = `${badge}<span>${kind}</span><span class="muted">${have} / ${st.total}</span>${limText}${invalid}${link}`;
   const opened = st.opened ? `<span class="muted" id="space-opened">opened: ${st.opened}</span>` : '';
   if (opened) el.insertAdjacentHTML('beforeend', opened);

@@ -4,21 +4,10 @@
 
 import { $, dispatch, el } from '../lib/dom.js';
 import { getJSON, postJSON } from '../lib/request.js';
+import { appURL } from '../lib/url.js';
 import { S, view } from '../lib/store.js';
 
-const LOOPBACK = /^(localhost|127(\.\d{1,3}){3}|\[::1\]|::1)$/;
 const V = { enabled: false, token: null, url: null };
-
-/** the viewer's URL names its bind host; a page reached through another host name asks that host */
-function viewerURL(url) {
-  if (!url || LOOPBACK.test(location.hostname)) return url;
-  try {
-    const h = new URL(url).hostname;
-    return url.split(`//${h}:`).join(`//${location.hostname}:`);
-  } catch (_) {
-    return url;
-  }
-}
 
 function stateText(text, bad = false) {
   const e = $('#viewer-state');
@@ -50,7 +39,7 @@ async function setup() {
       body.innerHTML = '<span class="muted">The 3D viewer is not enabled on this server (start it with the viewer enabled to see the screen body move in 3D).</span>';
       return;
     }
-    Object.assign(V, { enabled: true, token: info.token || null, url: viewerURL(info.url) });
+    Object.assign(V, { enabled: true, token: info.token || null, url: appURL(info.url) });
     const p = $('#viewer-panel');
     if (V.token) p.dataset.token = V.token;
     p.dataset.url = V.url;

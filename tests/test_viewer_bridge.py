@@ -1,0 +1,210 @@
+"""One origin: the 3D viewer's page and websocket through the main port (app.viewer_bridge), and the
+path prefix (FLIPFLOW_ROOT_PATH) on pages, docs and share links.
+
+The app runs in this process under uvicorn exactly as `flipflow serve --root-path /flipflow` runs it
+(app.server.uvicorn_config), so the test can look at the viewer's sessions. Requests are sent the way
+a proxy that strips the prefix forwards them: a URL the page resolves to /flipflow/x reaches the
+server as /x (`stripped`). The browser-through-a-real-proxy test is separate (nginx, TLS)."""
+
+from __future__ import annotations
+
+import re
+import threading
+import time
+import urllib.parse
+from typing import Iterator
+
+import httpx
+import pytest
+import uvicorn
+from websockets.exceptions import InvalidStatus
+
+import flipflow.app.viewer  # noqa: F401  (installs its warning filter outside pytest's per-test capture)
+from flipflow.app.main import create_app
+from flipflow.app.server import uvicorn_config
+from flipflow.app.settings import Settings
+from flipflow.app.viewer_guard import page_key
+from .servers import free_port
+from .viewer_client import HeadlessClient
+
+PREFIX = "/flipflow"
+API_TOKEN = "bridge-api-token-for-tests"
+AUTH = {"Authorization": f"Bearer {API_TOKEN}"}
+MAX_SESSIONS = 3
+
+
+class InProcessServer:
+    def __init__(self, data_dir, **settings):
+        self.settings = Settings(data_dir=data_dir, port=free_port(), viewer_port=0, **settings)
+        self.app = create_app(self.settings)
+        self.viewer = self.app.state.viewer
+        self.base = f"http://127.0.0.1:{self.settings.port}"
+        self.server = uvicorn.Server(uvicorn_config(self.app, self.settings))
+        self.thread = threading.Thread(target=self.server.run, daemon=True)
+
+    def start(self) -> "InProcessServer":
+        self.thread.start()
+        wait_for(lambda: self.server.started and self.viewer.running, 60)
+        return self
+
+    def stop(self) -> None:
+        self.server.should_exit = True
+        self.thread.join(timeout=20)
+
+    def socket(self, token: str, key: bool = True) -> str:
+        """The page's websocket as the proxy forwards it (prefix stripped), with the page key."""
+        return f"ws://127.0.0.1:{self.settings.port}/viewer/page/{token}" + (
+            f"/{page_key(API_TOKEN, token)}" if key else "")
+
+
+def wait_for(condition, timeout_s: float = 30.0):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        out = condition()
+        if out:
+            return out
+        time.sleep(0.02)
+    raise AssertionError("timed out")
+
+
+@pytest.fixture(scope="module")
+def app_server(tmp_path_factory) -> Iterator[InProcessServer]:
+    server = InProcessServer(tmp_path_factory.mktemp("bridge"), root_path=PREFIX, api_token=API_TOKEN,
+                             viewer_max_sessions=MAX_SESSIONS, viewer_max_message_bytes=1024 * 1024).start()
+    yield server
+    server.stop()
+
+
+def stripped(server: InProcessServer, url: str) -> str:
+    """The server URL a prefix-stripping proxy forwards a page's /flipflow/... URL to."""
+    path = urllib.parse.urlsplit(url)
+    assert path.path.startswith(PREFIX + "/"), url
+    return server.base + path.path[len(PREFIX):] + (f"?{path.query}" if path.query else "")
+
+
+def resolved(page_url: str, html: str, ref: str) -> str:
+    """`ref` as the browser resolves it on the page: against the page's <base href>."""
+    base = re.search(r'<base href="([^"]*)">', html).group(1)
+    return urllib.parse.urljoin(urllib.parse.urljoin(page_url, base), ref)
+
+
+PUBLIC = "https://proxy.example" + PREFIX
+
+
+def test_pages_and_their_files_resolve_below_the_prefix(app_server):
+    html = httpx.get(app_server.base + "/").text
+    refs = re.findall(r'(?:href|src)="([^"#][^"]*)"', html)
+    assert {"static/css/app.css", "vendor/plotly.min.js", "static/js/main.js", "model", "report"} <= set(refs)
+    assert [r for r in refs if r.startswith("/")] == [PREFIX + "/"]  # only the base: the rest resolve below it
+    for ref in ("static/css/app.css", "vendor/plotly.min.js", "static/js/main.js", "model", "report"):
+        url = resolved(PUBLIC + "/", html, ref)
+        assert url.startswith(PUBLIC + "/"), url
+        assert httpx.get(stripped(app_server, url)).status_code == 200, url
+    report = httpx.get(app_server.base + "/report").text
+    js = resolved(PUBLIC + "/report", report, "static/report.js")
+    assert httpx.get(stripped(app_server, js)).status_code == 200
+
+
+def test_docs_name_the_prefixed_assets_and_openapi(app_server):
+    docs = httpx.get(app_server.base + "/docs").text
+    for ref in re.findall(r'(?:href|src)="([^"]+)"', docs):
+        url = resolved(PUBLIC + "/docs", docs, ref)
+        assert httpx.get(stripped(app_server, url)).status_code == 200, url
+    init = httpx.get(app_server.base + "/static/docs/swagger-init.js").text
+    assert "new URL('openapi.json', document.baseURI)" in init
+    spec = httpx.get(stripped(app_server, resolved(PUBLIC + "/docs", docs, "openapi.json"))).json()
+    assert spec["servers"] == [{"url": PREFIX}]  # "Try it out" sends its requests below the prefix too
+    assert "/api/solve" in spec["paths"]
+
+
+def test_share_links_keep_their_root_relative_url_and_open_below_the_prefix(app_server):
+    r = httpx.post(app_server.base + "/api/scenarios", json={"preset": "paper-calibrated", "params": {}},
+                   headers=AUTH)
+    assert r.status_code in (200, 201), r.text
+    url = r.json()["url"]
+    assert re.fullmatch(r"/s/[A-Za-z0-9_-]+", url)  # unchanged for existing clients
+    page_url = PUBLIC + "/"
+    link = urllib.parse.urljoin(page_url, url.lstrip("/"))  # what static/js/lib/url.js appURL gives
+    assert link == f"{PUBLIC}{url}"
+    shared = httpx.get(stripped(app_server, link))
+    assert shared.status_code == 200 and f'<base href="{PREFIX}/">' in shared.text
+    css = resolved(link, shared.text, "static/css/app.css")
+    assert css == f"{PUBLIC}/static/css/app.css" and httpx.get(stripped(app_server, css)).status_code == 200
+    missing = httpx.get(app_server.base + "/s/does-not-exist")
+    assert missing.status_code == 404 and f'<base href="{PREFIX}/">' in missing.text
+
+
+def test_the_dashboard_csp_names_self_only_and_the_viewer_page_has_its_own(app_server):
+    dash = httpx.get(app_server.base + "/").headers["content-security-policy"]
+    assert "ws:" not in dash and not re.search(r":\d+", dash) and "connect-src 'self';" in dash
+    info = httpx.get(app_server.base + "/api/viewer", headers=AUTH).json()
+    assert info["url"] == f"/viewer/page/{info['token']}/{page_key(API_TOKEN, info['token'])}"
+    page = httpx.get(stripped(app_server, urllib.parse.urljoin(PUBLIC + "/", info["url"].lstrip("/"))))
+    csp = page.headers["content-security-policy"]
+    assert page.status_code == 200 and b"<html" in page.content[:200].lower()
+    assert csp.count("'sha256-") == 2 and "'wasm-unsafe-eval'" in csp and "frame-ancestors 'self';" in csp
+    assert httpx.get(app_server.base + "/viewer/page/bad token").status_code == 404
+
+
+def test_a_scene_update_reaches_a_client_of_the_bridge(app_server):
+    token = "bridgetoken-0001"
+    with HeadlessClient(app_server.socket(token)) as c:
+        session = wait_for(lambda: next((s for s in app_server.viewer.sessions()
+                                         if s["token"] == token and s["preset"]), None))
+        frames = c.messages
+        wait_for(lambda: c.messages > frames + 30)  # the animation streams through the bridge
+        r = httpx.post(app_server.base + "/api/viewer/scene", headers=AUTH,
+                       json={"token": token, "preset": "paper-printed", "params": {"speed_rpm": 790.0}})
+        assert r.status_code == 200 and r.json()["clients"] == 1
+        viewer_session = app_server.viewer.session(session["client_id"])
+        wait_for(lambda: viewer_session.scene.revision == r.json()["revision"])
+        seen = c.messages
+        wait_for(lambda: c.messages > seen + 10)
+        assert not c.closed.is_set()
+
+
+def refused_status(url: str, headers: dict[str, str] | None = None) -> int:
+    with pytest.raises(InvalidStatus) as info:
+        HeadlessClient(url, headers=headers).start()
+    return info.value.response.status_code
+
+
+def test_the_bridge_keeps_the_page_key_and_the_page_origin(app_server):
+    token = "bridgetoken-keys"
+    assert refused_status(app_server.socket(token, key=False)) == 401
+    with HeadlessClient(app_server.socket(token, key=False), headers=AUTH) as c:
+        wait_for(lambda: c.messages > 0)
+    assert refused_status(app_server.socket(token), {"Origin": "http://localhost:9999"}) == 403
+    assert refused_status(app_server.socket(token), {"Origin": "null"}) == 403
+    with HeadlessClient(app_server.socket(token), headers={"Origin": app_server.base}) as c:
+        wait_for(lambda: c.messages > 0)
+
+
+def test_the_bridge_caps_sessions_like_the_viewer_port(app_server):
+    wait_for(lambda: not app_server.viewer.sessions())
+    clients = [HeadlessClient(app_server.socket(f"captoken-{i:04d}")) for i in range(MAX_SESSIONS)]
+    try:
+        for c in clients:
+            c.start()
+        wait_for(lambda: len(app_server.viewer.sessions()) == MAX_SESSIONS)
+        assert refused_status(app_server.socket("captoken-9999")) == 503
+    finally:
+        for c in clients:
+            c.close()
+    wait_for(lambda: not app_server.viewer.sessions())
+    with HeadlessClient(app_server.socket("captoken-9999")) as c:  # a place is free again
+        wait_for(lambda: c.messages > 0)
+
+
+def test_a_big_or_malformed_message_closes_only_its_bridged_socket(app_server):
+    wait_for(lambda: not app_server.viewer.sessions())
+    with HeadlessClient(app_server.socket("goodtoken-0001")) as good, \
+            HeadlessClient(app_server.socket("bigtoken-0001")) as big:
+        big.send_bytes(b"\x00" * (2 * 1024 * 1024))
+        assert big.closed.wait(30) and big.close_code == 1009
+        with HeadlessClient(app_server.socket("badtoken-0001")) as bad:
+            bad.send_bytes(b"\xc1 not msgpack")
+            assert bad.closed.wait(30) and bad.close_code == 1007  # viser's guard's code, passed on
+        seen = good.messages
+        wait_for(lambda: good.messages > seen + 10)  # the other page keeps its animation
+        assert not good.closed.is_set()
