@@ -94,12 +94,6 @@ def origins(settings: Settings, port: int, scheme: str = "http") -> list[str]:
     return [f"{scheme}://{url_host(h)}:{port}" for h in settings.host_names if h != "*"]
 
 
-def csp_origins(settings: Settings, port: int, scheme: str = "http") -> list[str]:
-    """`origins` that a CSP source list can name (it has no syntax for IPv6 addresses: those pages
-    reach their own origin through 'self' only)."""
-    return [o for o in origins(settings, port, scheme) if "[" not in o]
-
-
 DASHBOARD_CSP = ("default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; "
                  "font-src 'self' data:; connect-src 'self'; frame-src 'self'; frame-ancestors 'self'; "
                  "object-src 'none'; base-uri 'self'; form-action 'self'")  # the 3D viewer is same-origin too

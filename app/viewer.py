@@ -60,8 +60,6 @@ FPS = 30.0
 CATCH_UP_PERIODS = 3  # a late tick is made up if the loop is less than this many periods behind
 MAX_TOKENS = 512
 MAX_CACHED_SCENES = 32
-
-
 PAGE_ROUTE = "/viewer/page/"  # + <token>[/<key>]: the page and its websocket, on the main port
 DEFAULT_PAGE_ROUTE = "/viewer/"  # the default scene's page; its websocket is /viewer
 
@@ -84,7 +82,7 @@ class Viewer:
 
     It binds to loopback (`host`); `port = 0` picks a free port, `port` then reports the real one."""
 
-    def __init__(self, host: str = "127.0.0.1", port: int = 8080, fps: float = FPS, settings: Settings | None = None,
+    def __init__(self, host: str = "127.0.0.1", port: int = 0, fps: float = FPS, settings: Settings | None = None,
                  solve: Callable[[Scenario], OperatingPoint] = compute_operating_point):
         """`solve` gives a scenario's operating point: the app passes its cached one (app.service)."""
         self.solve = solve

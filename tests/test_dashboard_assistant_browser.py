@@ -73,7 +73,7 @@ def test_a_tiny_optimisation_applies_its_best_design(browser, live_server):
         best = float(page.get_attribute("#opt-diff-table tr[data-field=m0e_kg_m] td[data-raw]", "data-raw"))
         assert before * 0.8 <= best <= before * 1.2 and best != before
         assert page.locator("#opt-cons-table tbody tr").count() >= 1
-        assert page.get_attribute("#opt-link", "href").startswith("/s/")
+        assert page.get_attribute("#opt-link", "href").startswith(live_server + "/s/")  # resolved against the page
         page.click("#opt-apply")
         page.wait_for_function("(v) => window.flipflow.S.state.params.m0e_kg_m === v", arg=best)
         pg.wait_current()

@@ -368,7 +368,7 @@ def test_viewer_panel_embeds_the_viewer_when_enabled(browser, live_server):
         assert page.locator("#viewer-panel iframe").count() == 0  # created when the tab is first shown
         page.click(".tabs button[data-tab=viewer]")
         frame = page.locator("#viewer-panel iframe")
-        assert frame.get_attribute("src") == "/healthz"
+        assert frame.get_attribute("src") == live_server + "/healthz"  # the root-relative url, resolved against the page
         assert frame.is_visible()
         assert page.get_attribute("#viewer-panel", "data-token") == token
         assert frame.bounding_box()["height"] >= 500

@@ -20,6 +20,7 @@ import uvicorn
 from websockets.exceptions import InvalidStatus
 
 import flipflow.app.viewer  # noqa: F401  (installs its warning filter outside pytest's per-test capture)
+from flipflow.app.cli import build_parser
 from flipflow.app.main import create_app
 from flipflow.app.server import uvicorn_config
 from flipflow.app.settings import Settings
@@ -178,6 +179,12 @@ def test_the_bridge_keeps_the_page_key_and_the_page_origin(app_server):
     assert refused_status(app_server.socket(token), {"Origin": "null"}) == 403
     with HeadlessClient(app_server.socket(token), headers={"Origin": app_server.base}) as c:
         wait_for(lambda: c.messages > 0)
+    # the default scene's page (viewer/) connects to viewer: with the API token, only with the header
+    assert httpx.get(app_server.base + "/viewer/").status_code == 200
+    default_socket = f"ws://127.0.0.1:{app_server.settings.port}/viewer"
+    assert refused_status(default_socket) == 401
+    with HeadlessClient(default_socket, headers=AUTH) as c:
+        wait_for(lambda: c.messages > 0)
 
 
 def test_the_bridge_caps_sessions_like_the_viewer_port(app_server):
@@ -208,3 +215,25 @@ def test_a_big_or_malformed_message_closes_only_its_bridged_socket(app_server):
         seen = good.messages
         wait_for(lambda: good.messages > seen + 10)  # the other page keeps its animation
         assert not good.closed.is_set()
+
+
+def test_the_prefix_and_the_viewer_host_settings():
+    """FLIPFLOW_ROOT_PATH and --root-path read one setting; the viewer's own server stays on loopback."""
+    assert [Settings(root_path=p).root_path for p in ("", "/", "flipflow", "/flipflow/", "/a/b")] == \
+        ["", "", "/flipflow", "/flipflow", "/a/b"]
+    for bad in ("/a b", "/a//b", "/x?y"):
+        with pytest.raises(ValueError, match="root_path"):
+            Settings(root_path=bad)
+    with pytest.raises(ValueError, match="loopback"):
+        Settings(viewer_host="0.0.0.0")
+    assert Settings(viewer_host="::1").viewer_host == "::1"
+    args = build_parser().parse_args(["serve", "--root-path", "/flipflow"])
+    assert args.root_path == "/flipflow"
+
+
+def test_the_limits_match_routes_below_the_prefix(app_server):
+    """uvicorn puts the prefix in front of every path: the body limits still tell an upload route apart."""
+    body = b'{"pad": "' + b"x" * (300 * 1024) + b'"}'  # above the 256 KiB body limit, below the upload limit
+    headers = {**AUTH, "content-type": "application/json"}
+    assert httpx.post(app_server.base + "/api/solve", content=body, headers=headers).status_code == 413
+    assert httpx.post(app_server.base + "/api/calibrations/preview", content=body, headers=headers).status_code == 422

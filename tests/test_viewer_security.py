@@ -15,8 +15,9 @@ from fastapi.testclient import TestClient
 from websockets.exceptions import InvalidStatus
 
 import flipflow.app.viewer  # noqa: F401  (installs its warning filter outside pytest's per-test capture)
+import flipflow.app.viewer_guard
 from flipflow.app.errors import ApiError, error_response
-from flipflow.app.security import events
+from flipflow.app.security import RateLimitedLog, events
 from flipflow.app.settings import Settings
 from .viewer_client import HeadlessClient
 from flipflow.app.routes.viewer import viewer_router
@@ -105,20 +106,18 @@ def test_a_big_message_closes_only_its_socket(make_viewer):
         assert not good.closed.is_set()
 
 
-def test_malformed_messages_close_their_socket_with_one_log_line(make_viewer, caplog):
+def test_malformed_messages_close_their_socket_with_one_log_line(make_viewer, caplog, monkeypatch):
     """Finding 2: each malformed frame logged a 13-line traceback (100 frames -> 1302 lines)."""
     viewer = make_viewer()
-    events.interval_s = 600.0
-    try:
-        with caplog.at_level(logging.WARNING):
-            for i in range(5):
-                with HeadlessClient(ws_url(viewer, f"pagetoken-bad{i}")) as c:
-                    c.send_bytes(b"\xc1 not msgpack")
-                    assert c.closed.wait(30) and c.close_code == 1007
-        lines = [r for r in caplog.records if "undecodable" in r.getMessage()]
-        assert len(lines) == 1 and not [r for r in caplog.records if r.exc_info]
-    finally:
-        events.interval_s = Settings().log_interval_s
+    # a log of its own: no line of an earlier test within the interval holds this one back
+    monkeypatch.setattr(flipflow.app.viewer_guard, "events", RateLimitedLog(events.logger, 600.0))
+    with caplog.at_level(logging.WARNING):
+        for i in range(5):
+            with HeadlessClient(ws_url(viewer, f"pagetoken-bad{i}")) as c:
+                c.send_bytes(b"\xc1 not msgpack")
+                assert c.closed.wait(30) and c.close_code == 1007
+    lines = [r for r in caplog.records if "undecodable" in r.getMessage()]
+    assert len(lines) == 1 and not [r for r in caplog.records if r.exc_info]
 
 
 def test_the_viewer_page_has_its_own_csp(make_viewer):
