@@ -97,13 +97,14 @@ def test_pages_and_their_files_resolve_below_the_prefix(app_server):
     refs = re.findall(r'(?:href|src)="([^"#][^"]*)"', html)
     assert {"static/css/app.css", "vendor/plotly.min.js", "static/js/main.js", "model", "report"} <= set(refs)
     assert [r for r in refs if r.startswith("/")] == [PREFIX + "/"]  # only the base: the rest resolve below it
-    for ref in ("static/css/app.css", "vendor/plotly.min.js", "static/js/main.js", "model", "report"):
-        url = resolved(PUBLIC + "/", html, ref)
-        assert url.startswith(PUBLIC + "/"), url
-        assert httpx.get(stripped(app_server, url)).status_code == 200, url
-    report = httpx.get(app_server.base + "/report").text
-    js = resolved(PUBLIC + "/report", report, "static/report.js")
-    assert httpx.get(stripped(app_server, js)).status_code == 200
+    for page in ("/", "/model", "/report"):
+        html = httpx.get(app_server.base + page).text
+        for ref in re.findall(r'(?:href|src)="([^"#][^"]*)"', html):
+            if ref.startswith("data:"):
+                continue
+            url = resolved(PUBLIC + page, html, ref)
+            assert url.startswith(PUBLIC + "/"), (page, url)  # a favicon too: nothing outside the prefix
+            assert httpx.get(stripped(app_server, url)).status_code == 200, (page, url)
 
 
 def test_docs_name_the_prefixed_assets_and_openapi(app_server):

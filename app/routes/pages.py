@@ -34,7 +34,7 @@ DOCS_PAGE = """<!doctype html>
 
 NOT_FOUND_PAGE = """<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>flipflow — link not found</title><base href="/">
-<link rel="stylesheet" href="static/css/app.css"></head>
+<link rel="icon" href="favicon.ico"><link rel="stylesheet" href="static/css/app.css"></head>
 <body class="notfound"><main><h1>This share link does not exist</h1>
 <p>No scenario is stored under <code>{sid}</code> on this server: the link may be mistyped, or it was made on
 another flipflow server.</p><p><a href="./">Open the dashboard on the default preset</a></p></main></body></html>
@@ -43,7 +43,7 @@ another flipflow server.</p><p><a href="./">Open the dashboard on the default pr
 
 DOC_PAGE = """<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>flipflow — {title}</title><base href="/">
-<link rel="stylesheet" href="static/css/app.css"></head>
+<link rel="icon" href="favicon.ico"><link rel="stylesheet" href="static/css/app.css"></head>
 <body class="doc"><main><p><a href="./">← back to the dashboard</a></p>{body}</main></body></html>
 """
 
