@@ -1,6 +1,7 @@
-"""The viewer port (viser's websocket server) under the limits of app.viewer_guard: Host and Origin,
-the page key, session and message caps, undecodable messages, its CSP, and the scene routes' rate
-limit and per-client quota."""
+"""The viewer's own port (viser's websocket server, on loopback) under the limits of app.viewer_guard:
+Host and Origin, the page key, session and message caps, undecodable messages, its CSP, and the scene
+routes' rate limit and per-client quota. The same limits through the main port's bridge:
+tests/test_viewer_bridge.py."""
 
 from __future__ import annotations
 
@@ -14,8 +15,9 @@ from fastapi.testclient import TestClient
 from websockets.exceptions import InvalidStatus
 
 import flipflow.app.viewer  # noqa: F401  (installs its warning filter outside pytest's per-test capture)
+import flipflow.app.viewer_guard
 from flipflow.app.errors import ApiError, error_response
-from flipflow.app.security import events
+from flipflow.app.security import RateLimitedLog, events
 from flipflow.app.settings import Settings
 from .viewer_client import HeadlessClient
 from flipflow.app.routes.viewer import viewer_router
@@ -64,15 +66,17 @@ def test_a_websocket_from_a_foreign_origin_is_refused(make_viewer):
     viewer = make_viewer()
     assert refused_status(ws_url(viewer), {"Origin": "http://localhost:9999"}) == 403
     assert refused_status(ws_url(viewer), {"Origin": "null"}) == 403
-    for origin in (viewer.origin(), "http://127.0.0.1:8000"):  # its own page, the dashboard's
-        with HeadlessClient(ws_url(viewer), headers={"Origin": origin}) as c:
-            wait_for(lambda: c.messages > 0)
+    # the dashboard's pages connect through the main port now: on this port only viser's own page
+    assert refused_status(ws_url(viewer), {"Origin": "http://127.0.0.1:8000"}) == 403
+    with HeadlessClient(ws_url(viewer), headers={"Origin": viewer.origin()}) as c:
+        wait_for(lambda: c.messages > 0)
 
 
 def test_a_foreign_host_is_refused_on_the_viewer_port(make_viewer):
-    viewer = make_viewer()
+    viewer = make_viewer(allowed_hosts="flipflow.example")
     assert httpx.get(viewer.origin() + "/", headers={"host": "evil.example"}).status_code == 400
-    assert httpx.get(viewer.origin() + "/").status_code == 200
+    assert httpx.get(viewer.origin() + "/", headers={"host": "flipflow.example"}).status_code == 200
+    assert httpx.get(viewer.origin() + "/").status_code == 200  # loopback: the main port's bridge connects so
 
 
 def test_sessions_are_capped(make_viewer):
@@ -102,20 +106,18 @@ def test_a_big_message_closes_only_its_socket(make_viewer):
         assert not good.closed.is_set()
 
 
-def test_malformed_messages_close_their_socket_with_one_log_line(make_viewer, caplog):
+def test_malformed_messages_close_their_socket_with_one_log_line(make_viewer, caplog, monkeypatch):
     """Finding 2: each malformed frame logged a 13-line traceback (100 frames -> 1302 lines)."""
     viewer = make_viewer()
-    events.interval_s = 600.0
-    try:
-        with caplog.at_level(logging.WARNING):
-            for i in range(5):
-                with HeadlessClient(ws_url(viewer, f"pagetoken-bad{i}")) as c:
-                    c.send_bytes(b"\xc1 not msgpack")
-                    assert c.closed.wait(30) and c.close_code == 1007
-        lines = [r for r in caplog.records if "undecodable" in r.getMessage()]
-        assert len(lines) == 1 and not [r for r in caplog.records if r.exc_info]
-    finally:
-        events.interval_s = Settings().log_interval_s
+    # a log of its own: no line of an earlier test within the interval holds this one back
+    monkeypatch.setattr(flipflow.app.viewer_guard, "events", RateLimitedLog(events.logger, 600.0))
+    with caplog.at_level(logging.WARNING):
+        for i in range(5):
+            with HeadlessClient(ws_url(viewer, f"pagetoken-bad{i}")) as c:
+                c.send_bytes(b"\xc1 not msgpack")
+                assert c.closed.wait(30) and c.close_code == 1007
+    lines = [r for r in caplog.records if "undecodable" in r.getMessage()]
+    assert len(lines) == 1 and not [r for r in caplog.records if r.exc_info]
 
 
 def test_the_viewer_page_has_its_own_csp(make_viewer):
@@ -123,7 +125,7 @@ def test_the_viewer_page_has_its_own_csp(make_viewer):
     r = httpx.get(viewer.origin() + "/")
     csp = r.headers["content-security-policy"]
     assert r.status_code == 200 and csp.count("'sha256-") == 2 and "'wasm-unsafe-eval'" in csp
-    assert "frame-ancestors 'self' http://127.0.0.1:8000" in csp and "object-src 'none'" in csp
+    assert "frame-ancestors 'self';" in csp and "object-src 'none'" in csp
 
 
 def test_with_an_api_token_the_websocket_needs_the_page_key(make_viewer):
