@@ -17,6 +17,7 @@ import pytest
 from .proxy import PREFIX, ReverseProxy
 from .servers import RunningServer
 from .test_dashboard_browser import RENDER_TIMEOUT_MS
+from .waiting import wait_until
 
 pytestmark = [pytest.mark.browser, pytest.mark.proxy]
 
@@ -67,6 +68,21 @@ def test_an_ndjson_stream_arrives_line_by_line(client):
     assert sum(len(b.get("f_hz", [])) for b in lines[:-1]) == 40 and lines[-1]["done"]
 
 
+def test_stream_lines_pass_while_the_work_goes_on(client):
+    """proxy_buffering off: a study's first progress line arrives while the study still runs (a buffering
+    proxy holds it until the stream ends), then the study is cancelled through the proxy."""
+    started = client.post("api/studies", json={"kind": "monte_carlo", "monte_carlo": {
+        "n": 20000, "fields": [{"field": "material_mass_kg", "low": 4000, "high": 8000}]}})
+    assert started.status_code == 200, started.text
+    sid = started.json()["id"]
+    try:
+        with client.stream("GET", f"api/studies/{sid}/stream") as r:
+            first = json.loads(next(line for line in r.iter_lines() if line))
+            assert client.get(f"api/studies/{sid}").json()["status"] == "running", first
+    finally:
+        assert client.post(f"api/studies/{sid}/cancel", headers={"X-Flipflow": "1"}).status_code == 200
+
+
 def test_share_links_carry_the_prefix(client):
     saved = client.post("api/scenarios", json={"params": {"speed_rpm": 820}})
     assert saved.status_code in (200, 201), saved.text
@@ -91,6 +107,10 @@ def own_errors(errors: list[str]) -> list[str]:
     return [e for e in errors if "swiftshader" not in e.lower() and "webgl" not in e.lower()]
 
 
+def connected_at_current_revision(scene: dict) -> bool:
+    return len(scene["clients"]) == 1 and scene["clients"][0]["revision"] == scene["revision"]
+
+
 def test_the_dashboard_3d_view_and_share_link_work_through_the_proxy(browser, proxied):
     base = proxied[0]
     context, page, errors = open_page(browser, base)
@@ -101,6 +121,10 @@ def test_the_dashboard_3d_view_and_share_link_work_through_the_proxy(browser, pr
         frame.locator("canvas").first.wait_for(timeout=30_000)
         src = page.get_attribute("#viewer-panel iframe", "src")
         assert page.evaluate("(s) => new URL(s, document.baseURI).href", src).startswith(base)
+        token = page.get_attribute("#viewer-panel", "data-token")
+        with httpx.Client(base_url=base, verify=False, timeout=30) as c:  # the client's wss:// session is live
+            wait_until(lambda: connected_at_current_revision(c.get(f"api/viewer/scene/{token}").json()),
+                       timeout=30, what="the 3D view's client to connect through the proxy")
         page.click("#share-btn")
         page.wait_for_function("() => document.getElementById('share-link').value.includes('/s/')",
                                timeout=RENDER_TIMEOUT_MS)
