@@ -11,6 +11,8 @@ from fastapi.responses import StreamingResponse
 
 NDJSON = "application/x-ndjson"
 STREAM_TIMEOUT_S = 120.0  # a stream that computes longer than this stops with an error line
+# nginx (and proxies that follow it) pass a response with this header on as it comes, unbuffered
+UNBUFFERED = {"x-accel-buffering": "no", "cache-control": "no-store"}
 
 
 class Slot:
@@ -31,7 +33,7 @@ class SlotStreamingResponse(StreamingResponse):
     (the body generator itself may only be closed later by the garbage collector)."""
 
     def __init__(self, content: Any, slot: Slot, **kw: Any):
-        super().__init__(content, media_type=NDJSON, **kw)
+        super().__init__(content, media_type=NDJSON, headers=UNBUFFERED, **kw)
         self.slot = slot
 
     async def __call__(self, scope: Any, receive: Any, send: Any) -> None:

@@ -57,7 +57,9 @@ def test_pages_assets_and_api_pass_the_proxy(client, proxied):
     assert client.get("healthz").status_code == 200
 
 
-def test_an_ndjson_stream_arrives_line_by_line(client):
+def test_an_ndjson_stream_arrives_line_by_line(client, proxied):
+    with httpx.stream("POST", proxied[1].base + "/api/sweep", json={"n_points": 2}, timeout=60) as direct:
+        assert direct.headers["x-accel-buffering"] == "no"  # nginx then never buffers it (and drops the header)
     lines = []
     with client.stream("POST", "api/sweep", json={"n_points": 40, "block": 5}) as r:
         assert r.status_code == 200
@@ -69,8 +71,8 @@ def test_an_ndjson_stream_arrives_line_by_line(client):
 
 
 def test_stream_lines_pass_while_the_work_goes_on(client):
-    """proxy_buffering off: a study's first progress line arrives while the study still runs (a buffering
-    proxy holds it until the stream ends), then the study is cancelled through the proxy."""
+    """A study's first progress line arrives while the study still runs (NDJSON streams carry
+    X-Accel-Buffering: no beside the config's proxy_buffering off), then it is cancelled through the proxy."""
     started = client.post("api/studies", json={"kind": "monte_carlo", "monte_carlo": {
         "n": 20000, "fields": [{"field": "material_mass_kg", "low": 4000, "high": 8000}]}})
     assert started.status_code == 200, started.text
