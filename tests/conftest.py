@@ -87,11 +87,11 @@ def pytest_collection_modifyitems(config, items):
     """Browser tests need Debian's chromium and Playwright, proxy tests nginx and openssl; without them
     they skip, unless FLIPFLOW_REQUIRE_BROWSER is set (CI): then the run fails."""
     for marker, missing in (("browser", browser_missing()), ("proxy", proxy_missing())):
-        marked = [item for item in items if marker in item.keywords]
-        if not missing or not marked:
+        if not missing:
             continue
         if os.environ.get("FLIPFLOW_REQUIRE_BROWSER"):
             raise pytest.UsageError(f"{'; '.join(missing)} but FLIPFLOW_REQUIRE_BROWSER is set")
         skip = pytest.mark.skip(reason="; ".join(missing))
-        for item in marked:
-            item.add_marker(skip)
+        for item in items:
+            if marker in item.keywords:
+                item.add_marker(skip)
