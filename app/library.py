@@ -9,7 +9,7 @@
 
 A facade above the core (the physics, SI) and the service layer: it validates through the same
 pydantic models as the HTTP API, computes with the core and draws with the figure definitions
-of app/figures.py. Results are in SI; figures in the dashboard's units.
+of app/figure_specs.py. Results are in SI; figures in the dashboard's units.
 """
 
 from __future__ import annotations

@@ -2,8 +2,8 @@
 
 Each result wraps the core's result object (SI) and gives `to_dict()` (SI, unit-suffixed keys, JSON-ready)
 and `plot*()` methods returning a `plotly.graph_objects.Figure`. The figures are built by
-`app/figures.py` from its one definition per figure, fed with the same JSON the HTTP routes send
-(`app/serialize.py`), so a notebook, the dashboard and the report draw the same figures.
+`app/figures.py` from the one definition per figure in `app/figure_specs.py`, fed with the same JSON
+the HTTP routes send (`app/serialize.py`), so a notebook, the dashboard and the report draw the same figures.
 """
 
 from __future__ import annotations
@@ -28,7 +28,8 @@ from flipflow.core.sweep import SweepResult as CoreSweepResult
 from flipflow.core.transient import TimeResponse
 from flipflow.core.verdicts import KEY_FIGURES, key_figure_values, status_of
 
-from .figures import PAPER_STUDY_FIGURES, build_figure
+from .figure_specs import PAPER_STUDY_FIGURES
+from .figures import build_figure
 from .serialize import (hz, paper_study_member_json, provenance_of, series_json, solve_body, steady_period_json,
                         sweep_block_json)
 

@@ -18,7 +18,7 @@ from flipflow.core.measurements import schema as measurement_schema
 from flipflow.core.model import FlipFlowModel
 
 from .designspace import LIMITS as STUDY_LIMITS, REQUESTS as STUDY_REQUESTS, StudyRunner
-from .figures import figure_specs
+from .figure_specs import figure_specs
 from .errors import ApiError, error_body, error_response, request_validation_response
 from .metrics import Metrics, MetricsMiddleware
 from .calibration import LIMITS as CALIBRATION_LIMITS, CalibrationRunner

@@ -2,7 +2,7 @@
 
 `compute_figures` gathers the full-resolution data for one preset (SI); `figures_json` is the
 report's "figures" block (mm, rad, kN, kN·m, s, Hz; transients as min/max envelopes).
-`report_sources` maps that block to the API-shaped sources of a figure spec (app/figures.py) —
+`report_sources` maps that block to the API-shaped sources of a figure spec (app/figure_specs.py) —
 static/report.js does the same mapping for the page — so the page and `flipflow paper --figures`
 draw the same figures from the same definitions and data.
 """
@@ -22,7 +22,8 @@ from flipflow.core.study import PAPER_STUDIES
 from flipflow.core.transient import from_rest
 
 from .figure_export import ExportedFigure, ExportResult, export_figures
-from .figures import SERIES_KEY, build_figure, figure_specs
+from .figure_specs import SERIES_KEY, figure_specs
+from .figures import build_figure
 from .report_runs import MM, TWO_PI, dof_scale, preset_run
 
 TRANSIENT_DURATION_S = 20.0  # the slowest modes decay with 1/(ζ ω_n) ≈ 6 s: 20 s leaves ~3 %

@@ -1,4 +1,4 @@
-"""The figure definitions (app/figures.py): each figure's traces carry the data in the chosen unit, and
+"""The figure definitions (app/figure_specs.py): each figure's traces carry the data in the chosen unit, and
 the browser's builder (static/js/figures.js) gives the same Plotly {data, layout} as the Python one."""
 
 from __future__ import annotations
@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from flipflow.app import figure_specs as S
 from flipflow.app import figures as F
 
 STATIC = Path(__file__).resolve().parent.parent / "static"
@@ -18,8 +19,8 @@ F_HZ = [1.0, 5.0, 12.5, 30.0]
 
 def dof_series(scale: float) -> dict[str, list[float]]:
     """{x1_mm: [...], ..., phi_rad: [...]}: distinct values per DOF and sample."""
-    return {F.SERIES_KEY[d]: [scale * (i + 1) * (k + 0.5) * (-1) ** k for k in range(4)]
-            for i, d in enumerate(F.DOFS)}
+    return {S.SERIES_KEY[d]: [scale * (i + 1) * (k + 0.5) * (-1) ** k for k in range(4)]
+            for i, d in enumerate(S.DOFS)}
 
 
 def sweep(scale: float) -> dict:
@@ -57,7 +58,7 @@ def approx_list(values):
 
 
 def test_specs_are_json_and_cover_figs_9_to_16_once():
-    specs = F.figure_specs()
+    specs = S.figure_specs()
     assert json.loads(json.dumps(specs, allow_nan=False)) == specs
     ids = [s["id"] for s in specs]
     assert len(ids) == len(set(ids))
@@ -70,11 +71,11 @@ def test_specs_are_json_and_cover_figs_9_to_16_once():
             assert p["x"]["quantity"] in ("time", "frequency", "displacement")
             assert p["y"]["quantity"] in ("displacement", "amplitude", "force", "moment")
     with pytest.raises(KeyError, match="fig99"):
-        F.figure_spec("fig99")
+        S.figure_spec("fig99")
 
 
 def test_panel_domains_tile_the_grid_without_overlap():
-    spec = F.figure_spec("fig10")  # 2 x 3, widths 2 : 2 : 1.2
+    spec = S.figure_spec("fig10")  # 2 x 3, widths 2 : 2 : 1.2
     doms = [F.panel_domains(spec["grid"], i) for i in range(6)]
     assert doms[0][0][0] == 0 and doms[2][0][1] == 1 and doms[0][1][1] == 1 and doms[3][1][0] == 0
     assert doms[0][0][1] < doms[1][0][0] < doms[1][0][1] < doms[2][0][0]
@@ -145,10 +146,10 @@ def test_fig13_phi_stays_in_rad_whatever_the_length_unit():
 def test_figs_14_to_16_members_and_baseline_peak_to_peak(fig_id, names):
     fig = F.figure_dict(fig_id, SOURCES, UM_PP_RPM_MS)
     study = SOURCES["study"]
-    for panel, dof in enumerate(F.LINEAR_DOFS):
+    for panel, dof in enumerate(S.LINEAR_DOFS):
         got = traces(fig, panel)
         assert [t["name"] for t in got] == names + ["without impact (baseline)"]
-        key = F.SERIES_KEY[dof]
+        key = S.SERIES_KEY[dof]
         for t, m in zip(got, study["members"]):
             assert t["y"] == approx_list(scaled(m["sweep"]["with_impact"][key], 2000.0))  # µm, peak-to-peak
             assert t["x"] == approx_list(scaled(F_HZ, 60.0))  # rpm
@@ -161,9 +162,9 @@ def test_figs_14_to_16_members_and_baseline_peak_to_peak(fig_id, names):
 
 def test_period_view_stacks_the_five_dofs():
     fig = F.figure_dict("period", SOURCES, {"time": "ms"})
-    for panel, dof in enumerate(F.DOFS):
+    for panel, dof in enumerate(S.DOFS):
         got = {t["name"]: t for t in traces(fig, panel)}
-        assert got["with impact"]["y"] == approx_list(SOURCES["steady"]["with_impact"][F.SERIES_KEY[dof]])
+        assert got["with impact"]["y"] == approx_list(SOURCES["steady"]["with_impact"][S.SERIES_KEY[dof]])
         assert got["without impact"]["x"] == approx_list(scaled(T, 1000.0))
 
 
@@ -198,7 +199,7 @@ def test_marker_labels_do_not_overlap():
     fig = F.figure_dict("sweep", {"sweep": CLOSE_MARKERS})
     notes = [a for a in fig["layout"]["annotations"] if a["xref"] == "x" and a["text"] in ("f1", "f2", "f3", "f4", "n")]
     assert [a["text"] for a in notes] == ["f1", "f2", "f3", "n", "f4"]  # sorted by frequency
-    gap = F.MARKER_LABEL_GAP * (30.0 - 1.0)
+    gap = S.MARKER_LABEL_GAP * (30.0 - 1.0)
     for i, a in enumerate(notes):
         for b in notes[i + 1:]:
             if abs(a["x"] - b["x"]) < gap:
@@ -261,13 +262,13 @@ def browser_figures(browser, cases: list[dict]) -> list[dict]:
 def test_javascript_builder_matches_python(browser):
     unit_sets = [{}, UM_PP_RPM_MS, {"len": "um", "freq": "rpm"}]
     cases = []
-    for spec in F.figure_specs():
+    for spec in S.figure_specs():
         for units in unit_sets:
             cases.append({"spec": spec, "sources": SOURCES, "units": units, "options": {}})
         cases.append({"spec": spec, "sources": SOURCES, "units": {}, "options": {
             "compare": SOURCES, "title": False, "xRange": [1.0, 30.0], "revision": "r1"}})
     for units in unit_sets:  # staggered marker labels
-        cases.append({"spec": F.figure_spec("sweep"), "sources": {"sweep": CLOSE_MARKERS}, "units": units, "options": {}})
+        cases.append({"spec": S.figure_spec("sweep"), "sources": {"sweep": CLOSE_MARKERS}, "units": units, "options": {}})
     js = browser_figures(browser, cases)
     for case, got in zip(cases, js):
         o = case["options"]

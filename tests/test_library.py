@@ -2,7 +2,7 @@
 
 README.md's Python code blocks run in order in one namespace (as a notebook would run them); the
 results are checked against the core computed directly, against POST /api/solve and GET /api/schema
-of the real server, and the figures against their definitions in app/figures.py.
+of the real server, and the figures against their definitions in app/figure_specs.py.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import pytest
 
 import flipflow
 import flipflow.core
-from flipflow.app.figures import figure_spec
+from flipflow.app.figure_specs import figure_spec
 from flipflow.core.model import FlipFlowModel
 from flipflow.core.scenario import Scenario, resolve
 

@@ -13,7 +13,8 @@ import pytest
 
 from flipflow.app import report_build, report_cli
 from flipflow.app.figure_export import HTML_NAME
-from flipflow.app.figures import figure_dict, figure_specs
+from flipflow.app.figure_specs import figure_specs
+from flipflow.app.figures import figure_dict
 from flipflow.app.report_figures import FIGURE_FILES, report_sources
 
 PAPER_SPECS = [s for s in figure_specs() if s["paper_figure"]]

@@ -9,7 +9,7 @@ This folder is the installed package's top (`import flipflow`); the package maps
 repository's folders beneath it: `flipflow.core` is `core/` (the physics, SI only, no web),
 `flipflow.app` is `app/` (service, CLI, figures, 3D viewer) and `flipflow.static` is `static/`
 (the dashboard). The public API below is `flipflow.app.library` (app/library.py); the figures
-it draws are defined once in `flipflow.app.figures` (app/figures.py).
+it draws are defined once in `flipflow.app.figure_specs` (app/figure_specs.py).
 """
 
 from importlib.metadata import PackageNotFoundError, version

@@ -10,7 +10,7 @@ from typing import Any
 from fastapi import APIRouter
 from fastapi.responses import FileResponse, Response
 
-from ..figures import figure_specs
+from ..figure_specs import figure_specs
 from ..report_build import build_report
 
 STATIC_DIR = Path(__file__).resolve().parent.parent.parent / "static"

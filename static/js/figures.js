@@ -1,6 +1,6 @@
 // One definition per figure: Plotly {data, layout} from a figure spec of the server (GET /api/figures,
 // or GET /api/schema "figures"), the API's JSON and the page's unit choices. The spec format is
-// documented in app/figures.py; its Python builder (figure_dict) takes the same steps in the same order,
+// documented in app/figure_specs.py; its Python builder (figure_dict in app/figures.py) takes the same steps in the same order,
 // so the report page, the dashboard and the PNG export draw the same figure.
 //
 //   import { buildFigure, specById } from '/static/js/figures.js';
