@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import plotly.graph_objects as go
 
-from flipflow.core.checks import DesignChecks, resonance_margins
+from flipflow.core.checks import DesignChecks, campbell_crossings
 from flipflow.core.fields import FIELDS
 from flipflow.core.matrices import DOFS
 from flipflow.core.modal import ModalResult
@@ -238,12 +238,11 @@ class ModalAnalysis:
     def campbell(self) -> list[dict[str, Any]]:
         """The Campbell diagram's crossings: mode n meets the k× speed line at the speed ω_n/k (k = 1, 2, 3);
         the distance (ω_n - k·ω)/(k·ω) from the operating speed ω, flagged within the resonance margin."""
-        return [{"mode": r.mode + 1, "dominant_dof": r.dominant_dof, "harmonic": r.harmonic,
-                 "natural_frequency_rad_s": r.natural_frequency,
-                 "crossing_speed_rad_s": r.natural_frequency / r.harmonic,
-                 "crossing_speed_rpm": r.natural_frequency / r.harmonic * 60.0 / TWO_PI,
-                 "relative_distance": r.relative_distance, "flagged": r.flagged}
-                for r in resonance_margins(self.core, self.operating_speed_rad_s, self.resonance_margin)]
+        return [{"mode": c.mode + 1, "dominant_dof": c.dominant_dof, "harmonic": c.harmonic,
+                 "natural_frequency_rad_s": c.natural_frequency, "crossing_speed_rad_s": c.speed,
+                 "crossing_speed_rpm": c.speed * 60.0 / TWO_PI,
+                 "relative_distance": c.relative_distance, "flagged": c.flagged}
+                for c in campbell_crossings(self.core, self.operating_speed_rad_s, self.resonance_margin)]
 
     def to_dict(self) -> dict[str, Any]:
         m = self.core

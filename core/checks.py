@@ -53,6 +53,54 @@ def resonance_margins(modal: ModalResult, omega: float, margin: float = RESONANC
             for i in range(len(wn)) for j, k in enumerate(HARMONICS_CHECKED)]
 
 
+
+CAMPBELL_SPEED_SPAN = 2.0  # the Campbell diagram shows speeds from 0 to this multiple of the operating speed
+CAMPBELL_HEADROOM = 1.1  # and frequencies up to 10 % above the highest mode and above the top order at ω
+
+
+@dataclass(frozen=True)
+class CampbellCrossing:
+    mode: int  # 0-based, ascending frequency
+    dominant_dof: str
+    natural_frequency: float  # ω_n [rad/s]
+    harmonic: int  # k of the k× speed line
+    speed: float  # ω_n/k [rad/s]: the speed whose k-th harmonic meets ω_n
+    relative_distance: float  # (ω_n/k - ω)/ω = (ω_n - k·ω)/(k·ω), the resonance margin's distance
+    flagged: bool  # inside the resonance margin
+
+
+@dataclass(frozen=True)
+class CampbellDiagram:
+    """Natural frequencies against speed: M and K do not depend on speed (no gyroscopic terms), so each
+    mode is a horizontal line ω_n and meets the k× speed line at ω_n/k."""
+
+    natural_frequencies: list[float]  # ω_n [rad/s], ascending
+    dominant_dofs: list[str]
+    operating_speed: float  # ω [rad/s]
+    margin: float  # relative band around ω
+    max_speed: float  # [rad/s]: the diagram spans speeds 0..max_speed
+    max_frequency: float  # [rad/s] and frequencies 0..max_frequency
+    crossings: list[CampbellCrossing]  # those at speeds up to max_speed
+
+
+def campbell_crossings(modal: ModalResult, omega: float, margin: float = RESONANCE_MARGIN,
+                       max_speed: float = math.inf) -> list[CampbellCrossing]:
+    """Every mode on the k× speed lines (k in HARMONICS_CHECKED) at the speed ω_n/k ≤ max_speed, with the
+    relative distance from the operating speed ω of `resonance_margins` (the same numbers)."""
+    return [CampbellCrossing(r.mode, r.dominant_dof, r.natural_frequency, r.harmonic, r.natural_frequency / r.harmonic,
+                             r.relative_distance, r.flagged)
+            for r in resonance_margins(modal, omega, margin) if r.natural_frequency / r.harmonic <= max_speed]
+
+
+def campbell_diagram(modal: ModalResult, omega: float, margin: float = RESONANCE_MARGIN) -> CampbellDiagram:
+    """The Campbell diagram at the operating speed ω: speeds 0..CAMPBELL_SPEED_SPAN·ω, frequencies up to
+    CAMPBELL_HEADROOM × the larger of the highest mode and max(k)·ω, and the crossings in that span."""
+    wn = modal.natural_frequencies_rad_s
+    max_speed = CAMPBELL_SPEED_SPAN * omega
+    max_frequency = CAMPBELL_HEADROOM * max(float(np.max(wn)), max(HARMONICS_CHECKED) * omega)
+    return CampbellDiagram([float(w) for w in wn], [modal.dominant_dof(i) for i in range(len(wn))], omega, margin,
+                           max_speed, max_frequency, campbell_crossings(modal, omega, margin, max_speed))
+
 def excitation_line_amplitude(q: np.ndarray, beta: float) -> float:
     """Amplitude of the main frame's displacement along the excitation direction, x1·cos β + y1·sin β."""
     s = q[0] * math.cos(beta) + q[1] * math.sin(beta)
@@ -185,16 +233,19 @@ class DesignChecks:
     indicators: Indicators
     warnings: list[str]
     limits: CheckLimits
+    campbell: CampbellDiagram
 
 
 def run_design_checks(model: FlipFlowModel, limits: CheckLimits = CheckLimits(),
                       solved: SolveResult | None = None) -> DesignChecks:
-    """Resonance margins and indicators at the operating speed, with impact (reuses `solved`)."""
+    """Resonance margins, indicators and the Campbell diagram at the operating speed, with impact
+    (reuses `solved`)."""
     st = solved.steady if solved is not None else model.run_steady_state()
     modal = solved.modal if solved is not None else model.run_modal()
     margins = resonance_margins(modal, st.omega, limits.resonance_margin)
     ind = indicators(model, st.with_impact, st.P, st.impact.inputs.T, limits)
-    return DesignChecks(margins, ind, check_warnings(margins, ind, limits), limits)
+    return DesignChecks(margins, ind, check_warnings(margins, ind, limits), limits,
+                        campbell_diagram(modal, st.omega, limits.resonance_margin))
 
 
 # --- operating window ------------------------------------------------------------------

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from flipflow.core.checks import (CheckLimits, WindowLimits, operating_window, resonance_margins, run_design_checks,
-                         run_up, transmitted_forces)
+from flipflow.core.checks import (CAMPBELL_SPEED_SPAN, CheckLimits, WindowLimits, campbell_crossings, campbell_diagram,
+                                  operating_window, resonance_margins, run_design_checks, run_up, transmitted_forces)
 from flipflow.core.model import FlipFlowModel
 from flipflow.core.scenario import resolve
 from flipflow.core.si import G_M_S2
@@ -31,6 +31,23 @@ def test_resonance_margins_are_relative_distances_to_k_omega(model):
         assert r.flagged == (abs(expected) < 0.10)
     flagged = {(r.dominant_dof, r.harmonic) for r in rows if r.flagged}
     assert flagged == {("phi", 1), ("y2", 3)}  # the default preset: φ +4.3 %, y2 +7.3 % of 3ω
+
+
+def test_campbell_crossings_sit_at_omega_n_over_k_at_the_resonance_margins_distance(model):
+    """Mode n meets the k× speed line at ω_n/k; its distance from ω, ω_n/k/ω − 1, is the resonance margin's."""
+    modal, w = model.run_modal(), model.machine.omega
+    every = campbell_crossings(modal, w, 0.10)
+    margins = resonance_margins(modal, w, 0.10)
+    assert len(every) == len(margins) == 15
+    for c, r in zip(every, margins, strict=True):
+        assert c.speed == pytest.approx(modal.natural_frequencies_rad_s[c.mode] / c.harmonic, rel=1e-12)
+        assert c.relative_distance == pytest.approx(c.speed / w - 1, rel=1e-9)
+        assert (c.mode, c.harmonic, c.relative_distance, c.flagged) == (r.mode, r.harmonic, r.relative_distance, r.flagged)
+    diagram = campbell_diagram(modal, w, 0.10)
+    assert diagram.max_speed == pytest.approx(CAMPBELL_SPEED_SPAN * w, rel=1e-15)
+    assert diagram.crossings == [c for c in every if c.speed <= 2 * w] and 0 < len(diagram.crossings) < 15
+    assert diagram.max_frequency > max(diagram.natural_frequencies) and diagram.max_frequency > 3 * w
+    assert run_design_checks(model).campbell == diagram
 
 
 def test_machine_index_and_strains_from_the_waveform(model):
