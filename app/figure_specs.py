@@ -15,11 +15,13 @@ Spec format (every key always present):
      "size": {"width", "height"},                  # px, for the page and the PNG
      "panels": [{"title": str,
                  "x": {"quantity": "time" | "frequency" | "displacement", "dof": None | "x1", "label": str,
-                       "name": str, "rpm_name": None | str},   # the axis title: "<name> <label> [unit]",
-                 "y": {"quantity": "displacement" | "amplitude" | "force" | "moment", ...},  # in rpm "<rpm_name> [rpm]"
-                 "log_y": bool, "equal_aspect": bool,
-                 "markers": [] | ["natural_frequencies", "operating_speed"],
-                 "traces": [TRACE, ...]}, ...]}
+                       "name": str, "rpm_name": None | str,    # the axis title: "<name> <label> [unit]",
+                       "rangemode": None | "tozero"},          # Plotly's autorange mode (None: its default)
+                 "y": {"quantity": "displacement" | "amplitude" | "force" | "moment" | "frequency", ...},
+                 "log_y": bool, "equal_aspect": bool,          # (in rpm the title is "<rpm_name> [rpm]")
+                 "markers": [] | ["natural_frequencies", "operating_speed", "margin_band",
+                                  "natural_frequency_levels"],  # vertical lines, the band around the
+                 "traces": [TRACE, ...]}, ...]}                 # operating speed, horizontal lines
     TRACE = {"name": str,            # "{member}" is replaced by "m = 5000 kg" for study members
              "source": "impact" | "steady" | "transient" | "sweep" | "study",
              "members": None | "each" | "baseline",   # study traces: one per member / the baseline
@@ -27,7 +29,10 @@ Spec format (every key always present):
              "x": None | [series keys],  # None: the source's abscissa (t_s or f_hz); else their sum
              "y": [series keys],         # summed: ["x1_mm", "x2_mm"] is the floating frame x1 + x2
              "style": {"color", "dash", "width"}, "palette": None | [colors],
-             "compare_style": {"color", "dash", "width"}}   # the style of case A (options.compare)
+             "compare_style": {"color", "dash", "width"},   # the style of case A (options.compare)
+             "rows": None | key,         # the x, y keys name fields of the records source[key], one point each
+             "points": None | {"text": key, "flag": key, "colors": [color, flagged color], "symbol", "size",
+                               "line_width"}}   # labelled markers instead of a line, coloured by a flag
 
 Sources carry the API's JSON shapes and units (mm, rad, N, N·m, s, Hz):
   impact    = {"t_s", "Fx_N", "Fy_N", "M1_N_m"}                 (POST /api/solve "period")
@@ -36,6 +41,9 @@ Sources carry the API's JSON shapes and units (mm, rad, N, N·m, s, Hz):
   sweep     = {"f_hz", "with_impact", "without_impact", "natural_frequencies_hz", "operating_frequency_hz"}
   study     = {"members": [{"value", "sweep": <sweep>}], "baseline": None | {"value", "sweep"},
                "label"?, "unit"?, "operating_frequency_hz"?}
+  campbell  = POST /api/solve design_checks.campbell: {"operating_frequency_hz", "resonance_margin",
+               "natural_frequencies_hz", "dominant_dofs", "order_1_hz": {"x", "y"}, ..., "crossings": [
+               {"speed_hz", "natural_frequency_hz", "label", "flagged", ...}], "speed_range_hz", ...}
 A series is a list sharing the source's abscissa, or {"x": [...], "y": [...]} with its own
 (the report's min/max envelopes of the transients). A trace whose data is missing is left out.
 """
@@ -43,6 +51,8 @@ A series is a list sharing the source's abscissa, or {"x": [...], "y": [...]} wi
 from __future__ import annotations
 
 from typing import Any
+
+from flipflow.core.model import HARMONICS_CHECKED
 
 DOFS = ("x1", "y1", "x2", "y2", "phi")
 LINEAR_DOFS = DOFS[:4]
@@ -61,11 +71,15 @@ BASE_LAYOUT = {"font": {"size": 11}, "paper_bgcolor": "#fff", "plot_bgcolor": "#
 MARKER_LABEL_GAP = 0.04  # labels of markers closer than this fraction of the frequency span are staggered
 MARKER_LABEL_ROWS = 2  # above the panel's top edge, and just below it (inside, on a light background)
 MARKER_LABEL_BACKGROUND = "rgba(255,255,255,0.8)"
+LEVEL_LABEL_SHIFT_PX = 44  # the next row of a horizontal line's labels sits this far left of the last
 TITLE_MARGIN_TOP = 60  # px above the panels when the figure carries its title (PNG export)
 BASE_AXIS = {"automargin": True, "gridcolor": "#e6e6e6", "zerolinecolor": "#bdbdbd", "linecolor": "#9e9e9e",
              "mirror": True, "ticks": "outside", "ticklen": 3}
 MARKER_STYLES = {"natural_frequencies": {"color": COLORS["natural"], "width": 1, "dash": "dot"},
-                 "operating_speed": {"color": COLORS["operating"], "width": 1.5, "dash": "solid"}}
+                 "operating_speed": {"color": COLORS["operating"], "width": 1.5, "dash": "solid"},
+                 "natural_frequency_levels": {"color": COLORS["natural"], "width": 1.6, "dash": "solid"},
+                 "margin_band": {"color": COLORS["operating"], "fill": "rgba(46,125,50,0.10)"}}
+ORDER_DASH = ("solid", "dash", "dot")  # the 1×, 2×, 3× speed lines of the Campbell diagram
 PAPER_STUDY_FIGURES = (
     (14, "material_mass", "material_mass_kg", "m", "kg", "material mass"),
     (15, "binding_coefficient", "binding_coefficient", "η", "", "binding coefficient"),
@@ -81,17 +95,19 @@ def _style(color: str, dash: str = "solid", width: float = 1.4) -> dict[str, Any
 
 def _trace(name: str, source: str, y: list[str], style: dict[str, Any], case: str | None = None,
            x: list[str] | None = None, members: str | None = None, palette: list[str] | None = None,
-           compare: dict[str, Any] | None = None) -> dict[str, Any]:
+           compare: dict[str, Any] | None = None, rows: str | None = None,
+           points: dict[str, Any] | None = None) -> dict[str, Any]:
     grey = COLORS["compare_without"] if case == "without_impact" else COLORS["compare_with"]
     return {"name": name, "source": source, "members": members, "case": case, "x": x, "y": y,
-            "style": style, "palette": palette, "compare_style": compare or _style(grey, "dot", 1.1)}
+            "style": style, "palette": palette, "compare_style": compare or _style(grey, "dot", 1.1),
+            "rows": rows, "points": points}
 
 
 def _axis(quantity: str, dof: str | None = None, label: str | None = None) -> dict[str, Any]:
     default = {"time": "t", "frequency": "f"}.get(quantity, DOF_SYMBOL.get(dof or "", ""))
     name = "rotation" if dof == "phi" and quantity == "displacement" else quantity
     return {"quantity": quantity, "dof": dof, "label": label or default, "name": name,
-            "rpm_name": "speed n" if quantity == "frequency" else None}
+            "rpm_name": "speed n" if quantity == "frequency" else None, "rangemode": None}
 
 
 def _panel(title: str, x: dict, y: dict, traces: list[dict], log_y: bool = False, equal_aspect: bool = False,
@@ -111,7 +127,7 @@ def _spec(fig_id: str, paper: int | None, title: str, caption: str, grid: dict, 
     return {"id": fig_id, "paper_figure": paper, "title": title, "caption": caption, "sources": sources,
             "study": study, "grid": grid, "size": {"width": width, "height": height}, "panels": panels,
             "layout": BASE_LAYOUT, "title_margin_top": TITLE_MARGIN_TOP, "axis": BASE_AXIS,
-            "marker_styles": MARKER_STYLES}
+            "marker_styles": MARKER_STYLES, "dof_symbols": DOF_SYMBOL, "level_label_shift_px": LEVEL_LABEL_SHIFT_PX}
 
 
 def _case_traces(source: str, dof: str, label_suffix: str, dash_without: str = "dash") -> list[dict]:
@@ -187,8 +203,26 @@ def _study_figure(paper: int, name: str, field: str, label: str, unit: str, what
                  {"name": name, "field": field, "label": label, "unit": unit})
 
 
+def _campbell() -> dict[str, Any]:
+    """Natural frequencies against speed: the modes (horizontal), the k× speed lines and their crossings."""
+    orders = [_trace(f"{k}× speed", "campbell", [f"order_{k}_hz"], _style("#616161", ORDER_DASH[i], 1.0))
+              for i, k in enumerate(HARMONICS_CHECKED)]
+    crossings = _trace("crossings", "campbell", ["natural_frequency_hz"], _style("#424242"), x=["speed_hz"],
+                       rows="crossings", points={"text": "label", "flag": "flagged", "colors": ["#424242", COLORS["with"]],
+                                                 "symbol": "circle-open", "size": 7, "line_width": 2})
+    x = {**_axis("frequency", label="n/60"), "name": "speed", "rangemode": "tozero"}
+    y = {**_axis("frequency"), "rpm_name": "frequency f", "rangemode": "tozero"}
+    return _spec("campbell", None, "Campbell diagram", "Natural frequencies against speed with the 1×, 2× and "
+                 "3× speed lines. M and K do not depend on speed, so each mode is a horizontal line; it meets the "
+                 "k× line at n = 60·f_n/k, labelled with the mode, k and the distance from the operating speed n, "
+                 "whose resonance-margin band is shaded.", _grid(1, 1),
+                 [_panel("", x, y, orders + [crossings],
+                         markers=["margin_band", "operating_speed", "natural_frequency_levels"])], 520, width=900)
+
+
 def _dashboard_views() -> list[dict[str, Any]]:
-    """The dashboard's views of the same figures: all five DOFs stacked, the sweep and any study."""
+    """The dashboard's views of the same figures: all five DOFs stacked, the sweep, any study, the Campbell
+    diagram."""
     def stacked(source: str) -> list[dict]:
         return [_panel("", _axis("time"), _axis("displacement", dof), _case_traces(source, dof, ""))
                 for dof in DOFS]
@@ -216,6 +250,7 @@ def _dashboard_views() -> list[dict[str, Any]]:
         _spec("study", None, "parameter study", "One family of amplitude-frequency curves per value of the "
               "studied field (Figs 14-16 for any field).", _grid(2, 2, None, 0.08, 0.14),
               _amplitude_panels(study_traces, ["operating_speed"]), 640),
+        _campbell(),
     ]
 
 

@@ -65,6 +65,9 @@ def _frames(source: dict[str, Any] | None, trace: dict[str, Any]) -> list[tuple[
     if trace["members"] == "baseline":
         base = source.get("baseline")
         return [(base["sweep"], base["value"])] if base and base.get("sweep") else []
+    if trace["rows"]:
+        rows = source.get(trace["rows"]) or []
+        return [({key: [row[key] for row in rows] for key in rows[0]}, None)] if rows else []
     return [(source, None)]
 
 
@@ -146,16 +149,73 @@ def _trace_dicts(spec: dict[str, Any], p_index: int, panel: dict[str, Any], sour
                         "name": name, "legendgroup": name, "line": _line_style(trace, k, compare),
                         "xaxis": f"x{a}", "yaxis": f"y{a}", "uid": uid,
                         "meta": {"x": meta_x, "y": meta_y, "series": name}, "hovertemplate": "%{y:.5g}"})
+            if trace["points"]:
+                out[-1].update(_points(trace, frame, compare, meta_x))
     return out
 
 
+def _points(trace: dict[str, Any], frame: dict[str, Any], compare: bool, meta_x: str) -> dict[str, Any]:
+    """Labelled markers instead of a line, in the flagged colour where the frame's flag is set."""
+    p = trace["points"]
+    colors = [trace["compare_style"]["color"] if compare else p["colors"][1 if flag else 0] for flag in frame[p["flag"]]]
+    return {"mode": "markers+text", "text": list(frame[p["text"]]), "textposition": "top left", "textfont": {"size": 9},
+            "marker": {"symbol": p["symbol"], "size": p["size"], "line": {"width": p["line_width"]}, "color": colors},
+            "hovertemplate": f"%{{text}}<br>{meta_x}: %{{x:.5g}}<extra></extra>"}
+
+
 def _markers(spec, p_index, panel, sources, units, x_range=None) -> tuple[list[dict], list[dict]]:
-    """Vertical lines (shapes) and their labels (annotations) at the natural frequencies / operating speed."""
+    """Shapes and their labels (annotations): the margin band, the vertical lines at the natural frequencies /
+    operating speed, the horizontal lines at the natural frequencies."""
     if not panel["markers"] or not panel["traces"]:
         return [], []
     source = sources.get(panel["traces"][0]["source"]) or {}
-    fx, _ = unit_of(panel["x"], units)
     a = "" if p_index == 0 else str(p_index + 1)
+    band = _margin_band(spec, panel, source, units, a)
+    lines = _vertical_markers(spec, panel, source, units, a, x_range)
+    levels = _frequency_levels(spec, panel, source, units, a)
+    return band[0] + lines[0] + levels[0], band[1] + lines[1] + levels[1]
+
+
+def _margin_band(spec, panel, source, units, a) -> tuple[list[dict], list[dict]]:
+    """The shaded band n·(1 ± margin) around the operating speed, labelled "±10 %" inside its top right."""
+    f_hz, margin = source.get("operating_frequency_hz"), source.get("resonance_margin")
+    if "margin_band" not in panel["markers"] or f_hz is None or margin is None:
+        return [], []
+    fx, _ = unit_of(panel["x"], units)
+    style = spec["marker_styles"]["margin_band"]
+    x0, x1 = f_hz * (1 - margin) * fx, f_hz * (1 + margin) * fx
+    shape = {"type": "rect", "xref": f"x{a}", "yref": f"y{a} domain", "x0": x0, "x1": x1, "y0": 0, "y1": 1,
+             "fillcolor": style["fill"], "line": {"width": 0}, "layer": "below"}
+    note = {"text": f"±{format_value(100 * margin)} %", "xref": f"x{a}", "yref": f"y{a} domain", "x": x1, "y": 1,
+            "xanchor": "left", "yanchor": "top", "showarrow": False, "font": {"size": 9, "color": style["color"]}}
+    return [shape], [note]
+
+
+def _frequency_levels(spec, panel, source, units, a) -> tuple[list[dict], list[dict]]:
+    """Horizontal lines at the natural frequencies, labelled "f1 (x₁)" at the right edge; labels of levels
+    closer than MARKER_LABEL_GAP of the frequency range are moved left, row by row."""
+    freqs = source.get("natural_frequencies_hz") or []
+    if "natural_frequency_levels" not in panel["markers"] or not freqs:
+        return [], []
+    fy, _ = unit_of(panel["y"], units)
+    style = spec["marker_styles"]["natural_frequency_levels"]
+    dofs = source.get("dominant_dofs") or []
+    span = source.get("frequency_range_hz") or [min(freqs), max(freqs)]
+    shapes, notes = [], []
+    for k, (f_hz, level) in enumerate(zip(freqs, _label_levels(freqs, span[1] - span[0]))):
+        y = f_hz * fy
+        text = f"f{k + 1}" + (f" ({spec['dof_symbols'][dofs[k]]})" if k < len(dofs) else "")
+        shapes.append({"type": "line", "xref": f"x{a} domain", "yref": f"y{a}", "x0": 0, "x1": 1, "y0": y, "y1": y,
+                       "line": dict(style)})
+        notes.append({"text": text, "xref": f"x{a} domain", "yref": f"y{a}", "x": 1, "y": y, "xanchor": "right",
+                      "yanchor": "bottom", "xshift": -spec["level_label_shift_px"] * level, "bgcolor": MARKER_LABEL_BACKGROUND,
+                      "showarrow": False, "font": {"size": 9, "color": style["color"]}})
+    return shapes, notes
+
+
+def _vertical_markers(spec, panel, source, units, a, x_range) -> tuple[list[dict], list[dict]]:
+    """Vertical lines at the natural frequencies / operating speed, their labels staggered in rows."""
+    fx, _ = unit_of(panel["x"], units)
     lines = []
     if "natural_frequencies" in panel["markers"]:
         lines += [("natural_frequencies", f, f"f{k + 1}") for k, f in enumerate(source.get("natural_frequencies_hz") or [])]
@@ -224,6 +284,9 @@ def figure_dict(spec: dict[str, Any] | str, sources: dict[str, Any], units: dict
         x_dom, y_dom = panel_domains(spec["grid"], i)
         x_axis = {**spec["axis"], "domain": x_dom, "anchor": f"y{a}", "title": {"text": axis_title(panel["x"], units)}}
         y_axis = {**spec["axis"], "domain": y_dom, "anchor": f"x{a}", "title": {"text": axis_title(panel["y"], units)}}
+        for axis, spec_axis in ((x_axis, panel["x"]), (y_axis, panel["y"])):
+            if spec_axis["rangemode"]:
+                axis["rangemode"] = spec_axis["rangemode"]
         if x_range and panel["x"]["quantity"] in ABSCISSA:
             fx, _ = unit_of(panel["x"], units)
             x_axis["range"] = [x_range[0] * fx, x_range[1] * fx]

@@ -37,6 +37,14 @@ SOURCES = {
     "sweep": {**sweep(1.0), "natural_frequencies_hz": [2.5, 7.25], "operating_frequency_hz": 13.55},
     "study": {"members": [{"value": v, "sweep": sweep(v / 1000)} for v in (5000.0, 6000.0, 7000.0)],
               "baseline": {"value": 6000.0, "sweep": sweep(6.0)}, "operating_frequency_hz": 13.55},
+    # POST /api/solve's design_checks.campbell in its shape: two modes, the crossings inside 0..2n
+    "campbell": {"operating_frequency_hz": 13.55, "resonance_margin": 0.1, "speed_range_hz": [0.0, 27.1],
+                 "frequency_range_hz": [0.0, 44.7], "natural_frequencies_hz": [2.5, 14.1], "dominant_dofs": ["x1", "phi"],
+                 "order_1_hz": {"x": [0.0, 27.1], "y": [0.0, 27.1]}, "order_2_hz": {"x": [0.0, 22.35], "y": [0.0, 44.7]},
+                 "order_3_hz": {"x": [0.0, 14.9], "y": [0.0, 44.7]},
+                 "crossings": [{"mode": m, "harmonic": k, "natural_frequency_hz": f, "speed_hz": f / k,
+                                "relative_distance": f / k / 13.55 - 1, "flagged": abs(f / k / 13.55 - 1) < 0.1,
+                                "label": f"f{m}·{k}×"} for m, f in ((1, 2.5), (2, 14.1)) for k in (1, 2, 3)]},
 }
 UM_PP_RPM_MS = {"len": "um", "amp": "pp", "freq": "rpm", "time": "ms"}
 
@@ -66,10 +74,10 @@ def test_specs_are_json_and_cover_figs_9_to_16_once():
     for s in specs:
         assert s["title"] and s["caption"] and s["panels"]
         assert len(s["panels"]) <= s["grid"]["rows"] * s["grid"]["columns"]
-        assert set(s["sources"]) <= {"impact", "steady", "transient", "sweep", "study"}
+        assert set(s["sources"]) <= {"impact", "steady", "transient", "sweep", "study", "campbell"}
         for p in s["panels"]:
             assert p["x"]["quantity"] in ("time", "frequency", "displacement")
-            assert p["y"]["quantity"] in ("displacement", "amplitude", "force", "moment")
+            assert p["y"]["quantity"] in ("displacement", "amplitude", "force", "moment", "frequency")
     with pytest.raises(KeyError, match="fig99"):
         S.figure_spec("fig99")
 
@@ -206,6 +214,29 @@ def test_marker_labels_do_not_overlap():
                 assert a["yanchor"] != b["yanchor"], (a["text"], b["text"])
     by = {a["text"]: a["yanchor"] for a in notes}
     assert by["n"] != by["f4"] and by["f3"] != by["n"] and by["f1"] == by["f2"] == "bottom"
+
+
+@pytest.mark.parametrize("units, factor, x_title", [({}, 1.0, "speed n/60 [Hz]"), ({"freq": "rpm"}, 60.0, "speed n [rpm]")])
+def test_campbell_crossings_at_60_fn_over_k_with_the_speed_lines_and_the_margin_band(units, factor, x_title):
+    c = SOURCES["campbell"]
+    fig = F.figure_dict("campbell", SOURCES, units, x_range=c["speed_range_hz"])
+    got = {t["name"]: t for t in fig["data"]}
+    assert list(got) == ["1× speed", "2× speed", "3× speed", "crossings"]
+    assert got["2× speed"]["x"] == approx_list(scaled(c["order_2_hz"]["x"], factor))
+    assert got["2× speed"]["y"] == approx_list(scaled(c["order_2_hz"]["y"], factor))
+    cross = got["crossings"]
+    assert cross["mode"] == "markers+text" and cross["text"] == [r["label"] for r in c["crossings"]]
+    assert cross["x"] == approx_list([60 * r["natural_frequency_hz"] / r["harmonic"] * factor / 60 for r in c["crossings"]])
+    assert cross["y"] == approx_list([r["natural_frequency_hz"] * factor for r in c["crossings"]])
+    flagged = [col == S.COLORS["with"] for col in cross["marker"]["color"]]
+    assert flagged == [r["flagged"] for r in c["crossings"]] and flagged.count(True) == 1  # f2 (φ) at 1×: +4.1 %
+    layout = fig["layout"]
+    assert layout["xaxis"]["title"]["text"] == x_title and layout["xaxis"]["range"] == approx_list([0, 27.1 * factor])
+    band, n_line, *levels = layout["shapes"]
+    assert (band["type"], band["x0"], band["x1"]) == ("rect", pytest.approx(13.55 * 0.9 * factor), pytest.approx(13.55 * 1.1 * factor))
+    assert n_line["x0"] == pytest.approx(13.55 * factor) and n_line["yref"] == "y domain"
+    assert [(s["y0"], s["xref"]) for s in levels] == [(pytest.approx(f * factor), "x domain") for f in (2.5, 14.1)]
+    assert [a["text"] for a in layout["annotations"]] == ["±10 %", "n", "f1 (x₁)", "f2 (φ)"]
 
 
 def test_study_view_labels_from_the_source():

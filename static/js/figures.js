@@ -13,7 +13,8 @@
 //          ({t_s, with_impact: {x1_mm, ..., phi_rad}, without_impact}); transient = /api/time's transient
 //          lines concatenated; sweep = {f_hz, with_impact, without_impact, natural_frequencies_hz,
 //          operating_frequency_hz}; study = {members: [{value, sweep}], baseline?: {value, sweep}, label?, unit?,
-//          operating_frequency_hz?}. A series is an array on the source's abscissa or {x: [...], y: [...]}.
+//          operating_frequency_hz?}; campbell = POST /api/solve design_checks.campbell. A series is an array
+//          on the source's abscissa or {x: [...], y: [...]}.
 //          A trace whose data is missing is left out.
 // units    {len: 'mm'|'um', freq: 'Hz'|'rpm', amp: '0pk'|'pp', time: 's'|'ms'}; a units.js Units object works.
 // options  {compare: case A's sources (drawn first, grey, "A · " names), title: true|false (default true),
@@ -65,6 +66,10 @@ function frames(source, trace) {
   if (trace.members === 'baseline') {
     const base = source.baseline;
     return base && base.sweep ? [[base.sweep, base.value]] : [];
+  }
+  if (trace.rows) {
+    const rows = source[trace.rows] || [];
+    return rows.length ? [[Object.fromEntries(Object.keys(rows[0]).map((k) => [k, rows.map((r) => r[k])])), null]] : [];
   }
   return [[source, null]];
 }
@@ -134,9 +139,19 @@ function traceDicts(spec, pIndex, panel, sources, units, compare) {
         name, legendgroup: name, line: lineStyle(trace, k, compare),
         xaxis: `x${a}`, yaxis: `y${a}`, uid,
         meta: { x: metaX, y: metaY, series: name }, hovertemplate: '%{y:.5g}' });
+      if (trace.points) Object.assign(out[out.length - 1], points(trace, frame, compare, metaX));
     });
   });
   return out;
+}
+
+/** labelled markers instead of a line, in the flagged colour where the frame's flag is set */
+function points(trace, frame, compare, metaX) {
+  const p = trace.points;
+  const colors = frame[p.flag].map((flag) => (compare ? trace.compare_style.color : p.colors[flag ? 1 : 0]));
+  return { mode: 'markers+text', text: Array.from(frame[p.text]), textposition: 'top left', textfont: { size: 9 },
+    marker: { symbol: p.symbol, size: p.size, line: { width: p.line_width }, color: colors },
+    hovertemplate: `%{text}<br>${metaX}: %{x:.5g}<extra></extra>` };
 }
 
 const MARKER_LABEL_GAP = 0.04; // labels of markers closer than this fraction of the frequency span are staggered
@@ -162,12 +177,59 @@ function labelLevels(freqs, span) {
   });
 }
 
-/** vertical lines (shapes) and their labels (annotations) at the natural frequencies / operating speed */
+/** shapes and their labels (annotations): the margin band, the vertical lines at the natural frequencies /
+ * operating speed, the horizontal lines at the natural frequencies */
 function markers(spec, pIndex, panel, sources, units, xRange) {
   if (!panel.markers.length || !panel.traces.length) return [[], []];
   const source = sources[panel.traces[0].source] || {};
-  const [fx] = unitOf(panel.x, units);
   const a = axisSuffix(pIndex);
+  const band = marginBand(spec, panel, source, units, a);
+  const lines = verticalMarkers(spec, panel, source, units, a, xRange);
+  const levels = frequencyLevels(spec, panel, source, units, a);
+  return [[...band[0], ...lines[0], ...levels[0]], [...band[1], ...lines[1], ...levels[1]]];
+}
+
+const given = (v) => v !== undefined && v !== null;
+
+/** the shaded band n·(1 ± margin) around the operating speed, labelled "±10 %" inside its top right */
+function marginBand(spec, panel, source, units, a) {
+  const fHz = source.operating_frequency_hz, margin = source.resonance_margin;
+  if (!panel.markers.includes('margin_band') || !given(fHz) || !given(margin)) return [[], []];
+  const [fx] = unitOf(panel.x, units);
+  const style = spec.marker_styles.margin_band;
+  const x0 = fHz * (1 - margin) * fx, x1 = fHz * (1 + margin) * fx;
+  const shape = { type: 'rect', xref: `x${a}`, yref: `y${a} domain`, x0, x1, y0: 0, y1: 1,
+    fillcolor: style.fill, line: { width: 0 }, layer: 'below' };
+  const note = { text: `±${formatValue(100 * margin)} %`, xref: `x${a}`, yref: `y${a} domain`, x: x1, y: 1,
+    xanchor: 'left', yanchor: 'top', showarrow: false, font: { size: 9, color: style.color } };
+  return [[shape], [note]];
+}
+
+/** horizontal lines at the natural frequencies, labelled "f1 (x₁)" at the right edge; labels of levels closer
+ * than MARKER_LABEL_GAP of the frequency range are moved left, row by row */
+function frequencyLevels(spec, panel, source, units, a) {
+  const freqs = source.natural_frequencies_hz || [];
+  if (!panel.markers.includes('natural_frequency_levels') || !freqs.length) return [[], []];
+  const [fy] = unitOf(panel.y, units);
+  const style = spec.marker_styles.natural_frequency_levels;
+  const dofs = source.dominant_dofs || [];
+  const span = source.frequency_range_hz || [Math.min(...freqs), Math.max(...freqs)];
+  const levels = labelLevels(freqs, span[1] - span[0]);
+  const shapes = [], notes = [];
+  freqs.forEach((fHz, k) => {
+    const y = fHz * fy;
+    const text = `f${k + 1}` + (k < dofs.length ? ` (${spec.dof_symbols[dofs[k]]})` : '');
+    shapes.push({ type: 'line', xref: `x${a} domain`, yref: `y${a}`, x0: 0, x1: 1, y0: y, y1: y, line: { ...style } });
+    notes.push({ text, xref: `x${a} domain`, yref: `y${a}`, x: 1, y, xanchor: 'right', yanchor: 'bottom',
+      xshift: -spec.level_label_shift_px * levels[k], bgcolor: MARKER_LABEL_BACKGROUND, showarrow: false,
+      font: { size: 9, color: style.color } });
+  });
+  return [shapes, notes];
+}
+
+/** vertical lines at the natural frequencies / operating speed, their labels staggered in rows */
+function verticalMarkers(spec, panel, source, units, a, xRange) {
+  const [fx] = unitOf(panel.x, units);
   const lines = [];
   if (panel.markers.includes('natural_frequencies')) {
     (source.natural_frequencies_hz || []).forEach((f, k) => lines.push(['natural_frequencies', f, `f${k + 1}`]));
@@ -209,6 +271,9 @@ export function buildFigure(spec, sources, units = DEFAULT_UNITS, options = {}) 
     const [xDom, yDom] = panelDomains(spec.grid, i);
     const xAxis = { ...spec.axis, domain: xDom, anchor: `y${a}`, title: { text: axisTitle(panel.x, u) } };
     const yAxis = { ...spec.axis, domain: yDom, anchor: `x${a}`, title: { text: axisTitle(panel.y, u) } };
+    for (const [axis, specAxis] of [[xAxis, panel.x], [yAxis, panel.y]]) {
+      if (specAxis.rangemode) axis.rangemode = specAxis.rangemode;
+    }
     if (xRange && panel.x.quantity in ABSCISSA) {
       const [fx] = unitOf(panel.x, u);
       xAxis.range = [xRange[0] * fx, xRange[1] * fx];
