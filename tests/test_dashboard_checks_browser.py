@@ -11,6 +11,8 @@ import json
 
 import pytest
 
+from flipflow.app.figures import figure_dict
+
 from .test_dashboard_browser import DOFS, EXPORT_REL, RENDER_TIMEOUT_MS, Page, api, close, key_of, read_csv
 
 sync_api = pytest.importorskip("playwright.sync_api")
@@ -442,11 +444,16 @@ def test_kpi_row_equals_the_solve_and_follows_its_bands(browser, live_server):
         pg.close()
 
 
+def campbell_crossings(pg: Page) -> dict:
+    return pg.page.evaluate("() => { const t = document.getElementById('plot-campbell').data.find(t => t.name === 'crossings');"
+                            " return {x: Array.from(t.x), y: Array.from(t.y), text: Array.from(t.text)}; }")
+
+
 def test_campbell_crossings_sit_at_60_fn_over_k(browser, live_server):
     pg = Page(browser, live_server)
     try:
         open_tab(pg, "campbell")
-        pg.page.wait_for_function("() => (document.getElementById('plot-campbell').data || []).some(t => t.uid === 'campbell-crossings')",
+        pg.page.wait_for_function("() => (document.getElementById('plot-campbell').data || []).some(t => t.name === 'crossings')",
                                   timeout=RENDER_TIMEOUT_MS)
         sol = api(live_server, "/api/solve", {})
         n = sol["params"]["speed_rpm"]
@@ -459,11 +466,15 @@ def test_campbell_crossings_sit_at_60_fn_over_k(browser, live_server):
         for m, k, rpm, d in rows:
             assert close(d, (rpm - n) / n)
         # the plotted crossings, in Hz of the shaft by default and in rpm with the toggle
-        pts = pg.trace("plot-campbell", "campbell-crossings")
+        pts = campbell_crossings(pg)
         assert sorted(pts["x"]) == pytest.approx(sorted(rpm / 60 for _, _, rpm in want), rel=1e-12)
+        # the figure is the "campbell" spec, drawn as the Python builder draws it from the same block
+        py = figure_dict("campbell", {"campbell": sol["design_checks"]["campbell"]}, title=False)
+        assert pg.page.evaluate("() => document.getElementById('plot-campbell').data.map(t => t.name)") == \
+            [t["name"] for t in py["data"]]
         pg.page.click("#unit-freq button[data-v=rpm]")
         pg.page.wait_for_function("() => document.getElementById('plot-campbell').layout.xaxis.title.text.includes('rpm')")
-        pts = pg.trace("plot-campbell", "campbell-crossings")
+        pts = campbell_crossings(pg)
         assert sorted(pts["x"]) == pytest.approx(sorted(rpm for _, _, rpm in want), rel=1e-12)
         # the closest crossing is the phi mode at 1x, inside the margin
         assert rows[0][:2] == [4, 1] and pg.page.locator("#campbell-table tbody tr").first.get_attribute("class") == "flagged"
