@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import plotly.graph_objects as go
 
-from flipflow.core.checks import DesignChecks, campbell_crossings
+from flipflow.core.checks import DesignChecks, campbell_crossings, campbell_diagram
 from flipflow.core.fields import FIELDS
 from flipflow.core.matrices import DOFS
 from flipflow.core.modal import ModalResult
@@ -30,8 +30,8 @@ from flipflow.core.verdicts import KEY_FIGURES, key_figure_values, status_of
 
 from .figure_specs import PAPER_STUDY_FIGURES
 from .figures import build_figure
-from .serialize import (hz, paper_study_member_json, provenance_of, series_json, solve_body, steady_period_json,
-                        sweep_block_json)
+from .serialize import (campbell_json, hz, paper_study_member_json, provenance_of, series_json, solve_body,
+                        steady_period_json, sweep_block_json)
 
 TWO_PI = 2 * math.pi
 SI_UNIT = {dof: ("rad" if dof == "phi" else "m") for dof in DOFS}
@@ -243,6 +243,14 @@ class ModalAnalysis:
                  "crossing_speed_rpm": c.speed * 60.0 / TWO_PI,
                  "relative_distance": c.relative_distance, "flagged": c.flagged}
                 for c in campbell_crossings(self.core, self.operating_speed_rad_s, self.resonance_margin)]
+
+    def plot_campbell(self, units: dict[str, str] | None = None, **options: Any) -> go.Figure:
+        """The Campbell diagram (the dashboard's): the modes against speed up to twice the operating speed, the
+        1×, 2×, 3× speed lines, their crossings at n = 60·f_n/k labelled with the mode, k and the distance from
+        the operating speed, and the band of `resonance_margin` around it."""
+        source = campbell_json(campbell_diagram(self.core, self.operating_speed_rad_s, self.resonance_margin))
+        options.setdefault("x_range", source["speed_range_hz"])
+        return build_figure("campbell", {"campbell": source}, units, **options)
 
     def to_dict(self) -> dict[str, Any]:
         m = self.core

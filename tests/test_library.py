@@ -22,6 +22,7 @@ import pytest
 import flipflow
 import flipflow.core
 from flipflow.app.figure_specs import figure_spec
+from flipflow.app.figures import build_figure
 from flipflow.core.model import FlipFlowModel
 from flipflow.core.scenario import Scenario, resolve
 
@@ -69,7 +70,7 @@ def test_readme_results_have_the_documented_types(ns):
     assert isinstance(ns["study"], flipflow.StudyResult)
     assert isinstance(ns["tr"], flipflow.TransientResult)
     assert isinstance(ns["modes"], flipflow.ModalAnalysis)
-    for name in ("fig", "fig_sweep", "fig14", "fig_transient"):
+    for name in ("fig", "fig_sweep", "fig14", "fig_transient", "fig_campbell"):
         assert isinstance(ns[name], go.Figure), name
     assert ns["refusal"] == "material_mass_kg: 200000 is outside the valid range [0, 100000]"
     for name in ("r", "sw", "study", "tr", "modes"):  # every result: a JSON-ready dict
@@ -174,6 +175,21 @@ def test_campbell_crossings_are_the_resonance_margins(ns):
         assert c["flagged"] == (abs(c["relative_distance"]) < 0.10)
     flagged = [m for m in r.design_checks.resonance_margins if m.flagged]
     assert len(flagged) == sum(c["flagged"] for c in crossings)
+
+
+def test_campbell_figure_is_its_spec_with_crossings_at_60_fn_over_k(ns):
+    """The dashboard's "campbell" spec, drawn from the block POST /api/solve serves for the same scenario."""
+    fig, modes = ns["fig_campbell"], ns["modes"]
+    assert fig.layout.title.text == title_of("campbell")
+    assert len(fig.data) == sum(len(p["traces"]) for p in figure_spec("campbell")["panels"]) == 4  # 1×, 2×, 3×, crossings
+    n = ns["s"].speed_rpm
+    in_rpm = modes.plot_campbell(units={"freq": "rpm"})
+    crossings = traces_of(in_rpm)["crossings"]
+    want = sorted(60 * f / k for f in modes.natural_frequencies_hz for k in (1, 2, 3) if 60 * f / k <= 2 * n)
+    assert sorted(crossings.x) == pytest.approx(want, rel=1e-9) and len(want) == 14  # f5 at 1× is beyond 2n
+    assert in_rpm.layout.xaxis.range == pytest.approx((0, 2 * n), rel=1e-12)
+    served = ns["body"]["design_checks"]["campbell"]
+    assert fig.to_dict() == build_figure("campbell", {"campbell": served}, x_range=served["speed_range_hz"]).to_dict()
 
 
 def test_provenance_refers_to_the_preset_a_scenario_comes_from():
