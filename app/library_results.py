@@ -2,8 +2,8 @@
 
 Each result wraps the core's result object (SI) and gives `to_dict()` (SI, unit-suffixed keys, JSON-ready)
 and `plot*()` methods returning a `plotly.graph_objects.Figure`. The figures are built by
-`app/figures.py` from its one definition per figure, fed with the same JSON the HTTP routes send
-(`app/serialize.py`), so a notebook, the dashboard and the report draw the same figures.
+`app/figures.py` from the one definition per figure in `app/figure_specs.py`, fed with the same JSON
+the HTTP routes send (`app/serialize.py`), so a notebook, the dashboard and the report draw the same figures.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import plotly.graph_objects as go
 
-from flipflow.core.checks import DesignChecks, resonance_margins
+from flipflow.core.checks import DesignChecks, campbell_crossings, campbell_diagram
 from flipflow.core.fields import FIELDS
 from flipflow.core.matrices import DOFS
 from flipflow.core.modal import ModalResult
@@ -28,9 +28,10 @@ from flipflow.core.sweep import SweepResult as CoreSweepResult
 from flipflow.core.transient import TimeResponse
 from flipflow.core.verdicts import KEY_FIGURES, key_figure_values, status_of
 
-from .figures import PAPER_STUDY_FIGURES, build_figure
-from .serialize import (hz, paper_study_member_json, provenance_of, series_json, solve_body, steady_period_json,
-                        sweep_block_json)
+from .figure_specs import PAPER_STUDY_FIGURES
+from .figures import build_figure
+from .serialize import (campbell_json, hz, paper_study_member_json, provenance_of, series_json, solve_body,
+                        steady_period_json, sweep_block_json)
 
 TWO_PI = 2 * math.pi
 SI_UNIT = {dof: ("rad" if dof == "phi" else "m") for dof in DOFS}
@@ -237,12 +238,19 @@ class ModalAnalysis:
     def campbell(self) -> list[dict[str, Any]]:
         """The Campbell diagram's crossings: mode n meets the k× speed line at the speed ω_n/k (k = 1, 2, 3);
         the distance (ω_n - k·ω)/(k·ω) from the operating speed ω, flagged within the resonance margin."""
-        return [{"mode": r.mode + 1, "dominant_dof": r.dominant_dof, "harmonic": r.harmonic,
-                 "natural_frequency_rad_s": r.natural_frequency,
-                 "crossing_speed_rad_s": r.natural_frequency / r.harmonic,
-                 "crossing_speed_rpm": r.natural_frequency / r.harmonic * 60.0 / TWO_PI,
-                 "relative_distance": r.relative_distance, "flagged": r.flagged}
-                for r in resonance_margins(self.core, self.operating_speed_rad_s, self.resonance_margin)]
+        return [{"mode": c.mode + 1, "dominant_dof": c.dominant_dof, "harmonic": c.harmonic,
+                 "natural_frequency_rad_s": c.natural_frequency, "crossing_speed_rad_s": c.speed,
+                 "crossing_speed_rpm": c.speed * 60.0 / TWO_PI,
+                 "relative_distance": c.relative_distance, "flagged": c.flagged}
+                for c in campbell_crossings(self.core, self.operating_speed_rad_s, self.resonance_margin)]
+
+    def plot_campbell(self, units: dict[str, str] | None = None, **options: Any) -> go.Figure:
+        """The Campbell diagram (the dashboard's): the modes against speed up to twice the operating speed, the
+        1×, 2×, 3× speed lines, their crossings at n = 60·f_n/k labelled with the mode, k and the distance from
+        the operating speed, and the band of `resonance_margin` around it."""
+        source = campbell_json(campbell_diagram(self.core, self.operating_speed_rad_s, self.resonance_margin))
+        options.setdefault("x_range", source["speed_range_hz"])
+        return build_figure("campbell", {"campbell": source}, units, **options)
 
     def to_dict(self) -> dict[str, Any]:
         m = self.core

@@ -1,4 +1,4 @@
-"""The figure definitions (app/figures.py): each figure's traces carry the data in the chosen unit, and
+"""The figure definitions (app/figure_specs.py): each figure's traces carry the data in the chosen unit, and
 the browser's builder (static/js/figures.js) gives the same Plotly {data, layout} as the Python one."""
 
 from __future__ import annotations
@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from flipflow.app import figure_specs as S
 from flipflow.app import figures as F
 
 STATIC = Path(__file__).resolve().parent.parent / "static"
@@ -18,8 +19,8 @@ F_HZ = [1.0, 5.0, 12.5, 30.0]
 
 def dof_series(scale: float) -> dict[str, list[float]]:
     """{x1_mm: [...], ..., phi_rad: [...]}: distinct values per DOF and sample."""
-    return {F.SERIES_KEY[d]: [scale * (i + 1) * (k + 0.5) * (-1) ** k for k in range(4)]
-            for i, d in enumerate(F.DOFS)}
+    return {S.SERIES_KEY[d]: [scale * (i + 1) * (k + 0.5) * (-1) ** k for k in range(4)]
+            for i, d in enumerate(S.DOFS)}
 
 
 def sweep(scale: float) -> dict:
@@ -36,6 +37,14 @@ SOURCES = {
     "sweep": {**sweep(1.0), "natural_frequencies_hz": [2.5, 7.25], "operating_frequency_hz": 13.55},
     "study": {"members": [{"value": v, "sweep": sweep(v / 1000)} for v in (5000.0, 6000.0, 7000.0)],
               "baseline": {"value": 6000.0, "sweep": sweep(6.0)}, "operating_frequency_hz": 13.55},
+    # POST /api/solve's design_checks.campbell in its shape: two modes, the crossings inside 0..2n
+    "campbell": {"operating_frequency_hz": 13.55, "resonance_margin": 0.1, "speed_range_hz": [0.0, 27.1],
+                 "frequency_range_hz": [0.0, 44.7], "natural_frequencies_hz": [2.5, 14.1], "dominant_dofs": ["x1", "phi"],
+                 "order_1_hz": {"x": [0.0, 27.1], "y": [0.0, 27.1]}, "order_2_hz": {"x": [0.0, 22.35], "y": [0.0, 44.7]},
+                 "order_3_hz": {"x": [0.0, 14.9], "y": [0.0, 44.7]},
+                 "crossings": [{"mode": m, "harmonic": k, "natural_frequency_hz": f, "speed_hz": f / k,
+                                "relative_distance": f / k / 13.55 - 1, "flagged": abs(f / k / 13.55 - 1) < 0.1,
+                                "label": f"f{m}·{k}×"} for m, f in ((1, 2.5), (2, 14.1)) for k in (1, 2, 3)]},
 }
 UM_PP_RPM_MS = {"len": "um", "amp": "pp", "freq": "rpm", "time": "ms"}
 
@@ -57,7 +66,7 @@ def approx_list(values):
 
 
 def test_specs_are_json_and_cover_figs_9_to_16_once():
-    specs = F.figure_specs()
+    specs = S.figure_specs()
     assert json.loads(json.dumps(specs, allow_nan=False)) == specs
     ids = [s["id"] for s in specs]
     assert len(ids) == len(set(ids))
@@ -65,16 +74,16 @@ def test_specs_are_json_and_cover_figs_9_to_16_once():
     for s in specs:
         assert s["title"] and s["caption"] and s["panels"]
         assert len(s["panels"]) <= s["grid"]["rows"] * s["grid"]["columns"]
-        assert set(s["sources"]) <= {"impact", "steady", "transient", "sweep", "study"}
+        assert set(s["sources"]) <= {"impact", "steady", "transient", "sweep", "study", "campbell"}
         for p in s["panels"]:
             assert p["x"]["quantity"] in ("time", "frequency", "displacement")
-            assert p["y"]["quantity"] in ("displacement", "amplitude", "force", "moment")
+            assert p["y"]["quantity"] in ("displacement", "amplitude", "force", "moment", "frequency")
     with pytest.raises(KeyError, match="fig99"):
-        F.figure_spec("fig99")
+        S.figure_spec("fig99")
 
 
 def test_panel_domains_tile_the_grid_without_overlap():
-    spec = F.figure_spec("fig10")  # 2 x 3, widths 2 : 2 : 1.2
+    spec = S.figure_spec("fig10")  # 2 x 3, widths 2 : 2 : 1.2
     doms = [F.panel_domains(spec["grid"], i) for i in range(6)]
     assert doms[0][0][0] == 0 and doms[2][0][1] == 1 and doms[0][1][1] == 1 and doms[3][1][0] == 0
     assert doms[0][0][1] < doms[1][0][0] < doms[1][0][1] < doms[2][0][0]
@@ -145,10 +154,10 @@ def test_fig13_phi_stays_in_rad_whatever_the_length_unit():
 def test_figs_14_to_16_members_and_baseline_peak_to_peak(fig_id, names):
     fig = F.figure_dict(fig_id, SOURCES, UM_PP_RPM_MS)
     study = SOURCES["study"]
-    for panel, dof in enumerate(F.LINEAR_DOFS):
+    for panel, dof in enumerate(S.LINEAR_DOFS):
         got = traces(fig, panel)
         assert [t["name"] for t in got] == names + ["without impact (baseline)"]
-        key = F.SERIES_KEY[dof]
+        key = S.SERIES_KEY[dof]
         for t, m in zip(got, study["members"]):
             assert t["y"] == approx_list(scaled(m["sweep"]["with_impact"][key], 2000.0))  # µm, peak-to-peak
             assert t["x"] == approx_list(scaled(F_HZ, 60.0))  # rpm
@@ -161,9 +170,9 @@ def test_figs_14_to_16_members_and_baseline_peak_to_peak(fig_id, names):
 
 def test_period_view_stacks_the_five_dofs():
     fig = F.figure_dict("period", SOURCES, {"time": "ms"})
-    for panel, dof in enumerate(F.DOFS):
+    for panel, dof in enumerate(S.DOFS):
         got = {t["name"]: t for t in traces(fig, panel)}
-        assert got["with impact"]["y"] == approx_list(SOURCES["steady"]["with_impact"][F.SERIES_KEY[dof]])
+        assert got["with impact"]["y"] == approx_list(SOURCES["steady"]["with_impact"][S.SERIES_KEY[dof]])
         assert got["without impact"]["x"] == approx_list(scaled(T, 1000.0))
 
 
@@ -198,13 +207,36 @@ def test_marker_labels_do_not_overlap():
     fig = F.figure_dict("sweep", {"sweep": CLOSE_MARKERS})
     notes = [a for a in fig["layout"]["annotations"] if a["xref"] == "x" and a["text"] in ("f1", "f2", "f3", "f4", "n")]
     assert [a["text"] for a in notes] == ["f1", "f2", "f3", "n", "f4"]  # sorted by frequency
-    gap = F.MARKER_LABEL_GAP * (30.0 - 1.0)
+    gap = S.MARKER_LABEL_GAP * (30.0 - 1.0)
     for i, a in enumerate(notes):
         for b in notes[i + 1:]:
             if abs(a["x"] - b["x"]) < gap:
                 assert a["yanchor"] != b["yanchor"], (a["text"], b["text"])
     by = {a["text"]: a["yanchor"] for a in notes}
     assert by["n"] != by["f4"] and by["f3"] != by["n"] and by["f1"] == by["f2"] == "bottom"
+
+
+@pytest.mark.parametrize("units, factor, x_title", [({}, 1.0, "speed n/60 [Hz]"), ({"freq": "rpm"}, 60.0, "speed n [rpm]")])
+def test_campbell_crossings_at_60_fn_over_k_with_the_speed_lines_and_the_margin_band(units, factor, x_title):
+    c = SOURCES["campbell"]
+    fig = F.figure_dict("campbell", SOURCES, units, x_range=c["speed_range_hz"])
+    got = {t["name"]: t for t in fig["data"]}
+    assert list(got) == ["1× speed", "2× speed", "3× speed", "crossings"]
+    assert got["2× speed"]["x"] == approx_list(scaled(c["order_2_hz"]["x"], factor))
+    assert got["2× speed"]["y"] == approx_list(scaled(c["order_2_hz"]["y"], factor))
+    cross = got["crossings"]
+    assert cross["mode"] == "markers+text" and cross["text"] == [r["label"] for r in c["crossings"]]
+    assert cross["x"] == approx_list([60 * r["natural_frequency_hz"] / r["harmonic"] * factor / 60 for r in c["crossings"]])
+    assert cross["y"] == approx_list([r["natural_frequency_hz"] * factor for r in c["crossings"]])
+    flagged = [col == S.COLORS["with"] for col in cross["marker"]["color"]]
+    assert flagged == [r["flagged"] for r in c["crossings"]] and flagged.count(True) == 1  # f2 (φ) at 1×: +4.1 %
+    layout = fig["layout"]
+    assert layout["xaxis"]["title"]["text"] == x_title and layout["xaxis"]["range"] == approx_list([0, 27.1 * factor])
+    band, n_line, *levels = layout["shapes"]
+    assert (band["type"], band["x0"], band["x1"]) == ("rect", pytest.approx(13.55 * 0.9 * factor), pytest.approx(13.55 * 1.1 * factor))
+    assert n_line["x0"] == pytest.approx(13.55 * factor) and n_line["yref"] == "y domain"
+    assert [(s["y0"], s["xref"]) for s in levels] == [(pytest.approx(f * factor), "x domain") for f in (2.5, 14.1)]
+    assert [a["text"] for a in layout["annotations"]] == ["±10 %", "n", "f1 (x₁)", "f2 (φ)"]
 
 
 def test_study_view_labels_from_the_source():
@@ -261,13 +293,13 @@ def browser_figures(browser, cases: list[dict]) -> list[dict]:
 def test_javascript_builder_matches_python(browser):
     unit_sets = [{}, UM_PP_RPM_MS, {"len": "um", "freq": "rpm"}]
     cases = []
-    for spec in F.figure_specs():
+    for spec in S.figure_specs():
         for units in unit_sets:
             cases.append({"spec": spec, "sources": SOURCES, "units": units, "options": {}})
         cases.append({"spec": spec, "sources": SOURCES, "units": {}, "options": {
             "compare": SOURCES, "title": False, "xRange": [1.0, 30.0], "revision": "r1"}})
     for units in unit_sets:  # staggered marker labels
-        cases.append({"spec": F.figure_spec("sweep"), "sources": {"sweep": CLOSE_MARKERS}, "units": units, "options": {}})
+        cases.append({"spec": S.figure_spec("sweep"), "sources": {"sweep": CLOSE_MARKERS}, "units": units, "options": {}})
     js = browser_figures(browser, cases)
     for case, got in zip(cases, js):
         o = case["options"]

@@ -10,7 +10,7 @@ from typing import Any
 from fastapi import APIRouter, Request
 from fastapi.responses import HTMLResponse, Response
 
-from ..figures import figure_specs
+from ..figure_specs import figure_specs
 from ..report_build import build_report
 from .pages import page_response
 
