@@ -413,7 +413,8 @@ def test_report_page_and_assets(web):
     html = r.text
     scripts = re.findall(r"<script\b([^>]*)>(.*?)</script>", html, flags=re.S)
     srcs = [re.search(r'src="([^"]+)"', attrs).group(1) for attrs, _ in scripts]
-    assert srcs == ["/vendor/plotly.min.js", "/static/report.js"]
+    assert srcs == ["vendor/plotly.min.js", "static/report.js"]  # relative to <base href>: the root or a prefix
+    assert '<base href="/">' in html
     assert 'type="module"' in scripts[1][0] and "module" not in scripts[0][0]
     assert all(body.strip() == "" for _, body in scripts), "inline script (CSP script-src 'self')"
     assert not re.search(r"\son[a-z]+\s*=", html), "inline event handler (CSP script-src 'self')"
@@ -422,7 +423,7 @@ def test_report_page_and_assets(web):
         a = web.get(asset)
         assert a.status_code == 200 and kind in a.headers["content-type"], asset
     js = web.get("/static/report.js").text
-    assert 'fetch("/api/report")' in js
+    assert 'fetch("api/report")' in js  # relative to the page's base
     for fig in ("fig9", "fig10", "fig11", "fig12", "fig13", "fig14", "fig15", "fig16"):
         assert f'id="{fig}"' in html
 
