@@ -47,6 +47,39 @@ def read_csv(path: str) -> tuple[list[str], list[str], list[list[str]]]:
     return notes, rows[0], rows[1:]
 
 
+CONTEXT_LINES = 4  # preset, changed inputs, link, units
+
+
+def read_tables(path: str) -> tuple[list[str], dict[str, tuple[list[str], list[list[str]]]]]:
+    """an exported table CSV: its context lines, then {title: (head, rows)} of the tables, each after its '# title'"""
+    lines = open(path, encoding="utf-8").read().splitlines()
+    notes = [line[2:] for line in lines[:CONTEXT_LINES]]
+    assert all(line.startswith("# ") for line in lines[:CONTEXT_LINES])
+    tables: dict[str, list[str]] = {}
+    title = None
+    for line in lines[CONTEXT_LINES:]:
+        if line.startswith("# "):
+            title = line[2:]
+            tables[title] = []
+        else:
+            tables[title].append(line)
+    parsed = {t: list(csv.reader(io.StringIO("\n".join(body)))) for t, body in tables.items()}
+    return notes, {t: (rows[0], rows[1:]) for t, rows in parsed.items()}
+
+
+def assert_table_export(head: list[str], rows: list[list[str]]) -> None:
+    """each column named once; every number written with at most 6 significant digits"""
+    assert len(set(head)) == len(head), head
+    for row in rows:
+        assert len(row) == len(head), row
+        for cell in row:
+            try:
+                v = float(cell)
+            except ValueError:
+                continue
+            assert v == float(f"{v:.6g}"), cell
+
+
 def busy(message: str) -> bool:
     """The browser logs a 503 (server saturated, Retry-After) as a resource error; the page retries it."""
     return "status of 503" in message
@@ -324,9 +357,11 @@ def test_export_csv_holds_the_plotted_numbers(browser, live_server):
 
 
 def test_paper_study_fills_table_and_curves(browser, live_server):
-    pg = Page(browser, live_server)
+    pg = Page(browser, live_server, accept_downloads=True)
     try:
         pg.page.click(".tabs button[data-tab=study]")
+        pg.page.click("#study-csv-table")  # nothing run yet: it says why
+        assert "run the study first" in pg.page.inner_text("#study-csv-table ~ .tool-msg, .card-tools:has(#study-csv-table) .tool-msg")
         pg.page.click("button.quick[data-study=binding_coefficient]")
         pg.page.wait_for_function("() => document.querySelectorAll('#study-results tbody tr').length === 3",
                                   timeout=RENDER_TIMEOUT_MS)
@@ -335,6 +370,21 @@ def test_paper_study_fills_table_and_curves(browser, live_server):
         assert all(close(a, b, rel=1e-9, abs_=1e-12) for a, b in zip(raw, want, strict=True))
         n = pg.page.evaluate("() => document.getElementById('plot-study').data.length")
         assert n == 3 * 4 * 2
+        # the table CSV: what the table shows, in the units shown
+        pg.page.click("#unit-len button[data-v=um]")
+        pg.page.click("#unit-amp button[data-v=pp]")
+        with pg.page.expect_download() as info:
+            pg.page.click("#study-csv-table")
+        _, tables = read_tables(info.value.path())
+        (head, rows), = tables.values()
+        assert_table_export(head, rows)
+        assert head[0] == "η (binding_coefficient)" and head[1] == "amplitude change with impact at n, x1 [%]"
+        assert head[6] == "amplitude with impact, x1 [µm p-p]" and head[-1] == "natural frequency f2 [Hz]"
+        sols = [api(live_server, "/api/solve", {"params": {"binding_coefficient": v}}) for v in (0.2, 0.3, 0.4)]
+        for row, sol in zip(rows, sols, strict=True):
+            assert close(float(row[1]), 100 * sol["amplitude_change"]["x1"], rel=EXPORT_REL)
+            assert close(float(row[6]), 2000 * sol["with_impact"]["x1"]["amplitude_mm"], rel=EXPORT_REL)
+            assert close(float(row[-1]), sol["natural_frequencies_hz"][1], rel=EXPORT_REL)
         assert pg.errors == []
     finally:
         pg.close()
@@ -417,17 +467,27 @@ def test_headline_csv_follows_the_unit_toggles(browser, live_server):
     try:
         pg.page.click("#unit-len button[data-v=um]")
         pg.page.click("#unit-amp button[data-v=pp]")
+        pg.page.click("#unit-freq button[data-v=rpm]")
         with pg.page.expect_download() as info:
             pg.page.click("#headline-csv")
-        notes, head, body = read_csv(info.value.path())
-        assert "lengths in µm, amplitudes peak-to-peak (p-p)" in notes[3]
+        notes, tables = read_tables(info.value.path())
+        assert "lengths in µm, amplitudes peak-to-peak (p-p)" in notes[3] and "frequencies in rpm" in notes[3]
         assert "#preset=paper-calibrated" in notes[2] and "v.units.len=um" in notes[2]
-        assert head[2] == "amplitude p-p"
+        head, body = tables["steady state at the operating speed, one period"]
+        assert_table_export(head, body)
+        assert head == ["dof", "case", "amplitude p-p", "offset (mean)", "max", "min", "unit", "amplitude change with/without impact [%]"]
         sol = api(live_server, "/api/solve", {})
         row = next(r for r in body if r[0] == "x1" and r[1] == "with_impact")
         assert row[6] == "µm" and close(float(row[2]), 2 * 1000 * sol["with_impact"]["x1"]["amplitude_mm"], rel=EXPORT_REL)
+        assert close(float(row[7]), 100 * sol["amplitude_change"]["x1"], rel=EXPORT_REL)
         phi = next(r for r in body if r[0] == "phi" and r[1] == "with_impact")
         assert phi[6] == "rad" and close(float(phi[2]), 2 * sol["with_impact"]["phi"]["amplitude_rad"], rel=EXPORT_REL)
+        head, body = tables["operating point and natural frequencies"]
+        assert_table_export(head, body)
+        point = {r[0]: r for r in body}
+        assert point["natural frequency f1"][2] == "rpm"
+        assert close(float(point["natural frequency f1"][1]), 60 * sol["natural_frequencies_hz"][0], rel=EXPORT_REL)
+        assert point["excitation force P"][2] == "kN" and close(float(point["excitation force P"][1]), sol["excitation_force_N"] / 1000, rel=EXPORT_REL)
         with pg.page.expect_download() as info:
             pg.page.click("button[data-png=plot-period]")
         assert open(info.value.path(), "rb").read(8) == b"\x89PNG\r\n\x1a\n"

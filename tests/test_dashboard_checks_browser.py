@@ -11,7 +11,8 @@ import json
 
 import pytest
 
-from .test_dashboard_browser import DOFS, EXPORT_REL, RENDER_TIMEOUT_MS, Page, api, close, key_of, read_csv
+from .test_dashboard_browser import (DOFS, EXPORT_REL, RENDER_TIMEOUT_MS, Page, api, assert_table_export, close, key_of, read_csv,
+                                     read_tables)
 
 sync_api = pytest.importorskip("playwright.sync_api")
 
@@ -101,8 +102,22 @@ def merged_warnings(sol: dict) -> list[str]:
     return out
 
 
+def tool_message(pg: Page, button: str) -> str:
+    """what an export button says when it has nothing to export"""
+    return pg.page.locator(button).locator("xpath=ancestor::*[contains(@class, 'card-tools')]").locator(".tool-msg").inner_text()
+
+
+def download_tables(pg: Page, button: str) -> tuple[list[str], dict]:
+    with pg.page.expect_download() as info:
+        pg.page.click(button)
+    notes, tables = read_tables(info.value.path())
+    for head, rows in tables.values():
+        assert_table_export(head, rows)
+    return notes, tables
+
+
 def test_design_checks_tab_equals_api_for_the_default_preset(browser, live_server):
-    pg = Page(browser, live_server)
+    pg = Page(browser, live_server, accept_downloads=True)
     try:
         sol = api(live_server, "/api/solve", {"checks": CHECKS_DEFAULT})
         dc = sol["design_checks"]
@@ -123,6 +138,27 @@ def test_design_checks_tab_equals_api_for_the_default_preset(browser, live_serve
         pg.page.click("#unit-len button[data-v=um]")
         pg.page.wait_for_function("() => document.querySelector('#indicators-table tr[data-key=amplitude] td.u').textContent === 'µm'")
         assert indicators(pg)["amplitude"][1] == f"{dc['machine_index']['amplitude_mm'] * 1000:.1f}"
+        # the CSV holds the tables as shown: µm, rpm, %, kN; each column named once with its unit
+        pg.page.click("#unit-freq button[data-v=rpm]")
+        notes, tables = download_tables(pg, "#checks-csv")
+        assert "lengths in µm" in notes[3] and "frequencies in rpm" in notes[3]
+        head, rows = next(t for title, t in tables.items() if title.startswith("resonance margins"))
+        assert head == ["mode", "dominant DOF", "natural frequency f_n [rpm]", "harmonic k", "k·n [rpm]", "(f_n − k·n)/(k·n) [%]", "flagged"]
+        for row, want in zip(rows, dc["resonance_margins"], strict=True):
+            assert close(float(row[2]), 60 * want["natural_frequency_hz"], rel=EXPORT_REL)
+            assert close(float(row[4]), 60 * want["excitation_frequency_hz"], rel=EXPORT_REL)
+            assert close(float(row[5]), 100 * want["relative_distance"], rel=EXPORT_REL) and row[6] == str(want["flagged"]).lower()
+        head, rows = next(t for title, t in tables.items() if title.startswith("indicators"))
+        ind_rows = {r[0]: r for r in rows}
+        a = ind_rows["A, main frame along the excitation line (0-pk)"]
+        assert a[2] == "µm" and close(float(a[1]), 1000 * dc["machine_index"]["amplitude_mm"], rel=EXPORT_REL)
+        ff = ind_rows["foundation force, larger side, vertical (0-pk)"]
+        assert ff[2] == "kN" and close(float(ff[1]), dc["transmitted_force"]["foundation_force_N"] / 1000, rel=EXPORT_REL)
+        head, rows = next(t for title, t in tables.items() if title.startswith("transmitted force"))
+        assert head[1] == "horizontal amplitude [kN]"
+        side = dc["transmitted_force"]["sides"][0]
+        assert rows[0][0] == side["side"] and close(float(rows[0][3]), side["vertical_amplitude_N"] / 1000, rel=EXPORT_REL)
+        pg.page.click("#unit-freq button[data-v=Hz]")
         # a narrower margin goes with the solve: the 3x row of mode 5 (7.3 %) is no longer flagged
         seq = pg.render_seq()
         set_input(pg, "#chk-margin", "5")
@@ -174,6 +210,8 @@ def test_operating_window_and_use_this_speed(browser, live_server):
     pg = Page(browser, live_server, accept_downloads=True)
     try:
         open_tab(pg, "window")
+        pg.page.click("#window-csv-table")  # nothing computed yet: it says why
+        assert "compute the window first" in tool_message(pg, "#window-csv-table")
         pg.page.click("#win-run")
         pg.page.wait_for_function("() => window.flipflow.S.window && document.getElementById('plot-window').data[0].x.length > 0",
                                   timeout=RENDER_TIMEOUT_MS)
@@ -204,6 +242,19 @@ def test_operating_window_and_use_this_speed(browser, live_server):
         assert all(close(float(r[0]), f * 60, rel=EXPORT_REL) for r, f in zip(body, win["f_hz"], strict=True))
         col = head.index("main frame A · A 0-pk [mm]")
         assert all(close(float(r[col]), v, rel=EXPORT_REL) for r, v in zip(body, win["main_amplitude_mm"], strict=True))
+        pg.page.click("#unit-len button[data-v=um]")
+        pg.page.click("#unit-amp button[data-v=pp]")
+        notes, tables = download_tables(pg, "#window-csv-table")
+        assert tool_message(pg, "#window-csv-table") == ""
+        (title, (head, body)), = tables.items()
+        assert title == "operating window: recommended speed 1080 rpm"
+        assert head == ["speed n [rpm]", "main frame amplitude along the excitation line [µm p-p]", "relative amplitude max(x2, y2) [µm p-p]",
+                        "resonance clear", "inside the window"]
+        for r, f, a, rel, inside in zip(body, win["f_hz"], win["main_amplitude_mm"], win["relative_amplitude_mm"], win["inside"], strict=True):
+            assert close(float(r[0]), 60 * f, rel=EXPORT_REL) and close(float(r[1]), 2000 * a, rel=EXPORT_REL)
+            assert close(float(r[2]), 2000 * rel, rel=EXPORT_REL) and r[4] == str(inside).lower()
+        pg.page.click("#unit-len button[data-v=mm]")
+        pg.page.click("#unit-amp button[data-v='0pk']")
         # "use this speed" moves the same machine there: the headline is what the window showed at that speed
         seq = pg.render_seq()
         pg.page.click("#window-use")
@@ -238,7 +289,7 @@ def test_operating_window_and_use_this_speed(browser, live_server):
 
 
 def test_runup_peaks_equal_api_and_busy_is_retried(browser, live_server):
-    pg = Page(browser, live_server)
+    pg = Page(browser, live_server, accept_downloads=True)
     calls = []
 
     def handle(route):
@@ -252,6 +303,8 @@ def test_runup_peaks_equal_api_and_busy_is_retried(browser, live_server):
     try:
         pg.page.route("**/api/runup", handle)
         open_tab(pg, "runup")
+        pg.page.click("#runup-csv-peaks")  # nothing run yet: it says why
+        assert "run first" in tool_message(pg, "#runup-csv-peaks")
         pg.page.click("#ru-run")
         assert "busy" in pg.page.get_attribute("#runup-progress", "class")  # the spinner while waiting
         pg.page.wait_for_function("() => window.flipflow.S.runup", timeout=RENDER_TIMEOUT_MS * 2)
@@ -271,6 +324,17 @@ def test_runup_peaks_equal_api_and_busy_is_retried(browser, live_server):
         assert all(close(a, b, rel=1e-9) for a, b in zip(x1["y"], ru["series"]["x1_mm"]))
         assert all(close(a, b / 60, rel=1e-12) for a, b in zip(speed["y"], ru["speed_rpm"]))  # Hz by default
         assert not pg.page.is_visible("#runup-stale")
+        pg.page.click("#unit-len button[data-v=um]")
+        pg.page.click("#unit-freq button[data-v=rpm]")
+        _, tables = download_tables(pg, "#runup-csv-peaks")
+        (head, rows), = tables.values()
+        assert head == ["DOF", "unit", "max |q|", "at speed [rpm]"]
+        peaks = {r[0]: r for r in rows}
+        for dof in DOFS:
+            factor = 1 if dof == "phi" else 1000
+            assert peaks[dof][1] == ("rad" if dof == "phi" else "µm")
+            assert close(float(peaks[dof][2]), factor * ru["peak_amplitude"][dof], rel=EXPORT_REL), dof
+            assert close(float(peaks[dof][3]), ru["peak_speed_rpm"][dof], rel=EXPORT_REL), dof
         # a changed input marks the result stale until it is run again
         pg.page.select_option("#ru-direction", "down")
         assert pg.page.is_visible("#runup-stale")
@@ -280,7 +344,7 @@ def test_runup_peaks_equal_api_and_busy_is_retried(browser, live_server):
 
 
 def test_spring_designer_apply_sets_k2_and_resolves(browser, live_server):
-    pg = Page(browser, live_server)
+    pg = Page(browser, live_server, accept_downloads=True)
     try:
         open_tab(pg, "springs")
         pg.page.wait_for_function("() => window.flipflow.S.springs && !document.getElementById('springs-apply').disabled",
@@ -295,6 +359,13 @@ def test_spring_designer_apply_sets_k2_and_resolves(browser, live_server):
         assert shown[("kx_one_kN_per_m", "paper")] == 296.68
         assert shown[("ky_one_kN_per_m", "paper")] == 2529.2
         assert shown[("ratio_ky_over_kx", "paper")] == 8.525
+        _, tables = download_tables(pg, "#springs-csv")
+        (head, rows), = tables.values()
+        assert head == ["quantity", "eqs 1–9", "unit", "paper prints", "scenario now"]
+        by = {r[0]: r for r in rows}
+        assert by["Kx, one spring, shear (eq 4)"][2] == "kN/m" and close(float(by["Kx, one spring, shear (eq 4)"][1]), sp["kx_one_kN_per_m"], rel=EXPORT_REL)
+        assert float(by["Kx, one spring, shear (eq 4)"][3]) == 296.68
+        assert close(float(by["k2y = n·Ky"][1]), sp["k2y_N_per_m"], rel=EXPORT_REL)
         before = pg.headline()
         seq = pg.render_seq()
         pg.page.click("#springs-apply")

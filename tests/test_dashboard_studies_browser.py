@@ -13,7 +13,7 @@ import urllib.request
 
 import pytest
 
-from .test_dashboard_browser import busy, DOFS, RENDER_TIMEOUT_MS, Page, api, close, key_of
+from .test_dashboard_browser import EXPORT_REL, busy, DOFS, RENDER_TIMEOUT_MS, Page, api, assert_table_export, close, key_of, read_tables
 from .waiting import wait_until
 
 sync_api = pytest.importorskip("playwright.sync_api")
@@ -163,9 +163,11 @@ def test_grid_map_equals_the_api_and_a_cell_opens_its_scenario(browser, live_ser
 
 
 def test_monte_carlo_percentiles_equal_the_api(browser, live_server):
-    pg = Page(browser, live_server)
+    pg = Page(browser, live_server, accept_downloads=True)
     try:
         open_space(pg)
+        pg.page.click("#space-csv")  # no study yet: it says why
+        assert "run a study first" in pg.page.inner_text(".card-tools:has(#space-csv) .tool-msg")
         pg.page.click("#space-kind button[data-v=monte_carlo]")
         set_input(pg, "#space-mc-n", "60")
         set_input(pg, "#space-mc-seed", "7")
@@ -198,6 +200,26 @@ def test_monte_carlo_percentiles_equal_the_api(browser, live_server):
                                 " return Array.from(t.x); }")
         want = [v * 1000 for v in study["metrics"]["amplitude_with_y2_m"] if v is not None]
         assert len(hist) == len(want) and all(close(a, b, rel=1e-12) for a, b in zip(hist, want))
+        # the CSV: samples and metrics in the units shown (µm p-p, %), then the percentile table
+        pg.page.click("#unit-len button[data-v=um]")
+        pg.page.click("#unit-amp button[data-v=pp]")
+        with pg.page.expect_download() as info:
+            pg.page.click("#space-csv")
+        notes, tables = read_tables(info.value.path())
+        assert "amplitudes peak-to-peak (p-p)" in notes[3]
+        (t1, (head, rows)), (t2, (phead, prows)) = tables.items()
+        assert t1.startswith(f"study {sid}: Monte Carlo") and t2.startswith("percentiles")
+        assert_table_export(head, rows)
+        assert_table_export(phead, prows)
+        assert head[:2] == ["k2x_N_per_m [N/m]", "material_mass_kg [kg]"]
+        col = head.index("y₂ amplitude with impact [µm p-p]")
+        for row, v in zip(rows, study["metrics"]["amplitude_with_y2_m"], strict=True):
+            assert (row[col] == "") if v is None else close(float(row[col]), 2e6 * v, rel=EXPORT_REL)
+        pct = {r[0]: r for r in prows}
+        assert phead == ["metric", "unit", "P1", "P5", "P50", "P95", "P99"]
+        assert pct["y₂ amplitude with impact"][1] == "µm p-p"
+        assert close(float(pct["y₂ amplitude with impact"][4]), 2e6 * study["percentiles"]["amplitude_with_y2_m"]["p50"], rel=EXPORT_REL)
+        assert close(float(pct[next(k for k in pct if k.startswith("y₂ amplitude change"))][5]), 100 * study["percentiles"]["change_y2"]["p95"], rel=EXPORT_REL)
         assert pg.errors == []
     finally:
         pg.close()

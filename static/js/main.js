@@ -17,7 +17,7 @@ import { loadSchema, preset, presetNames, schema } from './lib/schema.js';
 import { S, emit, view } from './lib/store.js';
 import { app, activeTab, presetParams } from './lib/app.js';
 import { TABS, clone, defaultView, paramDiff } from './lib/view.js';
-import { downloadCSV, downloadPNG } from './lib/export.js';
+import { NOTHING_PLOTTED, downloadPNG, explain, plotButton } from './lib/export.js';
 import { ParamPanel } from './ui/params.js';
 import { drawShown, invalidate, invalidateAll, requestSolve, runSolve, setPanel } from './live.js';
 import { initialState, syncURL, wireShare } from './share.js';
@@ -127,10 +127,11 @@ function wire() {
   }
   for (const b of $$('.tabs button')) b.addEventListener('click', () => showTab(b.dataset.tab, { fromUser: true }));
   $('#param-filter').addEventListener('input', (e) => panel.filter(e.target.value));
-  for (const b of $$('[data-csv]')) b.addEventListener('click', () => { const gd = $(`#${b.dataset.csv}`); if (gd.data) downloadCSV(gd, `flipflow-${b.dataset.csv.replace('plot-', '')}`); });
+  for (const b of $$('[data-csv]')) plotButton(b, $(`#${b.dataset.csv}`), `flipflow-${b.dataset.csv.replace('plot-', '')}`);
   for (const b of $$('[data-png]')) {
     b.addEventListener('click', () => {
       const gd = $(`#${b.dataset.png}`);
+      explain(b, gd.data ? '' : NOTHING_PLOTTED);
       if (gd.data) downloadPNG(gd, `flipflow-${b.dataset.png.replace('plot-', '')}`, b.closest('.card').querySelector('.card-title').textContent);
     });
   }

@@ -7,8 +7,8 @@ import { preset } from './lib/schema.js';
 import { S, units } from './lib/store.js';
 import { presetParams } from './lib/app.js';
 import { clone, decodeHash, encodeHash, mergeView, paramDiff } from './lib/view.js';
-import { download, downloadJSON } from './lib/export.js';
-import { DOFS, apiUnit, fmtExport } from './lib/units.js';
+import { col, downloadJSON, tableButton } from './lib/export.js';
+import { DOFS, kN, statKey, toPercent } from './lib/units.js';
 import { showErrors } from './live.js';
 import { studyShown } from './tabs/study.js';
 import { pullViewerSettings } from './tabs/viewer.js';
@@ -81,26 +81,28 @@ function exportJSON() {
   downloadJSON(data, `flipflow-${S.state.preset}`);
 }
 
-/** the headline table as CSV in the units shown, amplitude definition stated */
-function headlineCSV() {
-  if (!S.res) { $('#global-error').hidden = false; $('#global-error').textContent = 'headline: no result yet'; return; }
+/** the headline tables as exported, in the units shown (case A's rows too when pinned) */
+function headlineTables() {
+  if (!S.res) return 'no result yet: the headline comes with the first solve of valid inputs';
   const u = units();
-  const rows = [`dof,case,amplitude ${u.ampShort},offset,max,min,unit,amplitude_change`];
+  const rows = [];
   const put = (res, label) => {
     for (const d of DOFS) {
-      const k = apiUnit(d);
       for (const c of ['without_impact', 'with_impact']) {
-        const s = res[c][d];
-        rows.push([d, `${label}${c}`, u.ampl(d, s[`amplitude_${k}`]), u.disp(d, s[`offset_${k}`]), u.disp(d, s[`max_${k}`]), u.disp(d, s[`min_${k}`]),
-          u.dispUnit(d), c === 'with_impact' ? res.amplitude_change[d] ?? '' : ''].map(fmtExport).join(','));
+        const s = res[c][d], v = (q) => s[statKey(d, q)], ch = res.amplitude_change[d];
+        rows.push([d, `${label}${c}`, u.ampl(d, v('amplitude')), u.disp(d, v('offset')), u.disp(d, v('max')), u.disp(d, v('min')), u.dispUnit(d),
+          c === 'with_impact' && ch !== null ? toPercent(ch) : null]);
       }
     }
   };
   put(S.res, '');
   if (S.caseA && S.caseA.solve) put(S.caseA.solve, 'A:');
-  rows.push(`# natural frequencies [${u.freqLabel}],${S.res.natural_frequencies_hz.map((f) => fmtExport(u.freq_(f))).join(',')}`);
-  rows.push(`# P [N],${fmtExport(S.res.excitation_force_N)}`, `# operating frequency [${u.freqLabel}],${fmtExport(u.freq_(S.res.operating_frequency_hz))}`);
-  download('flipflow-headline.csv', rows.join('\n') + '\n');
+  const steady = { title: 'steady state at the operating speed, one period', rows,
+    columns: [col('dof'), col('case'), col(`amplitude ${u.ampShort}`), col('offset (mean)'), col('max'), col('min'), col('unit'), col('amplitude change with/without impact', '%')] };
+  const point = { title: 'operating point and natural frequencies', columns: [col('quantity'), col('value'), col('unit')],
+    rows: [['operating frequency', u.freq_(S.res.operating_frequency_hz), u.freqLabel], ['excitation force P', kN(S.res.excitation_force_N), 'kN'],
+      ...S.res.natural_frequencies_hz.map((f, i) => [`natural frequency f${i + 1}`, u.freq_(f), u.freqLabel])] };
+  return [steady, point];
 }
 
 export function wireShare() {
@@ -108,7 +110,7 @@ export function wireShare() {
   $('#share-copy').addEventListener('click', () => copyLink($('#share-link').value));
   $('#share-close').addEventListener('click', () => { $('#share-box').hidden = true; });
   $('#export-json').addEventListener('click', exportJSON);
-  $('#headline-csv').addEventListener('click', headlineCSV);
+  tableButton($('#headline-csv'), 'flipflow-headline', headlineTables);
 }
 
 /** the state a page opens with: a stored scenario (/s/<id>), the URL hash, ?study=<id>, else the defaults */

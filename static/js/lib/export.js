@@ -59,6 +59,55 @@ export function plotCSV(gd) {
 
 export function downloadCSV(gd, name) { download(`${name}.csv`, plotCSV(gd)); }
 
+/** a column of an exported table: the quantity and its unit, named once in the head as "quantity [unit]" */
+export const col = (name, unit = '') => ({ name, unit });
+
+/**
+ * tables as CSV, each [{title, columns, rows}]: a '# title' line, the head (one "quantity [unit]" per column),
+ * then the rows, values at 6 significant digits; every table of the dashboard is exported through here
+ */
+export function tablesCSV(tables) {
+  const head = (c) => q(c.unit && c.unit !== '–' && c.unit !== '-' ? `${c.name} [${c.unit}]` : c.name);
+  return tables.map(({ title, columns, rows }) => [...(title ? [`# ${title}`] : []), columns.map(head).join(','),
+    ...rows.map((r) => r.map((v) => q(fmtExport(v))).join(','))].join('\n')).join('\n') + '\n';
+}
+
+/** why an export button gave no file, said next to it (and cleared by its next export) */
+export function explain(button, text) {
+  const tools = button.closest('.card-tools') || button.parentElement;
+  let msg = tools.querySelector('.tool-msg');
+  if (!msg) {
+    msg = Object.assign(document.createElement('span'), { className: 'tool-msg' });
+    msg.setAttribute('role', 'status');
+    tools.prepend(msg);
+  }
+  msg.textContent = text;
+  msg.hidden = !text;
+}
+
+/**
+ * wire a table export button: tables() gives the tables in the units shown, or a string saying why there is
+ * nothing to export yet (shown next to the button); name: the file's name (without .csv), or a function giving it
+ */
+export function tableButton(button, name, tables) {
+  button.addEventListener('click', () => {
+    const t = tables();
+    explain(button, typeof t === 'string' ? t : '');
+    if (typeof t !== 'string') download(`${typeof name === 'function' ? name() : name}.csv`, tablesCSV(t));
+  });
+}
+
+export const NOTHING_PLOTTED = 'nothing plotted yet: compute or run first';
+
+/** wire a plot's CSV button: the plotted series, or why there are none yet */
+export function plotButton(button, gd, name, missing = NOTHING_PLOTTED) {
+  button.addEventListener('click', () => {
+    const has = gd.data && gd.data.some((t) => t.x && t.x.length);
+    explain(button, has ? '' : missing);
+    if (has) downloadCSV(gd, name);
+  });
+}
+
 export function downloadJSON(obj, name) { save(`${name}.json`, JSON.stringify(obj, null, 1), 'application/json'); }
 
 /** a PNG of the plot with its card's title above and the context as caption below */

@@ -1,15 +1,15 @@
 // Design-checks tab: resonance margins and indicators of /api/solve's design_checks; its inputs
 // (margin, rubber height, allowed strains) go with every solve.
 
-import { $, message } from '../lib/dom.js';
+import { $ } from '../lib/dom.js';
 import { flag, readNumber, setValue } from '../lib/inputs.js';
 import { reqField } from '../lib/schema.js';
 import { S, units, view } from '../lib/store.js';
 import { app } from '../lib/app.js';
 import { clone } from '../lib/view.js';
-import { download } from '../lib/export.js';
+import { tableButton } from '../lib/export.js';
 import { fromPercent, mToMm, mmToM, toPercent } from '../lib/units.js';
-import { checksCSV, checksSummary, renderIndicators, renderResonance } from '../ui/checks.js';
+import { checksTables, checksSummary, renderIndicators, renderResonance } from '../ui/checks.js';
 
 const INPUTS = ['#chk-margin', '#chk-h', '#chk-shear', '#chk-comp'];
 
@@ -73,10 +73,8 @@ export default {
       app.syncURL();
       app.requestSolve(false);
     });
-    $('#checks-csv').addEventListener('click', () => {
-      if (S.res && S.res.design_checks) download('flipflow-design-checks.csv', checksCSV(S.res.design_checks));
-      else message('#global-error', 'design checks: no result yet');
-    });
+    tableButton($('#checks-csv'), 'flipflow-design-checks', () => (S.res && S.res.design_checks
+      ? checksTables(S.res.design_checks, units(), S.res.excitation_force_N) : 'no design checks yet: they come with the first solve of valid inputs'));
   },
   writeInputs,
   /** the tab's flag (number of flagged checks) follows every solve */

@@ -7,9 +7,8 @@ import { Channel } from '../lib/request.js';
 import { reqField } from '../lib/schema.js';
 import { S, units, view } from '../lib/store.js';
 import { app, scenarioBody } from '../lib/app.js';
-import { download } from '../lib/export.js';
-import { DOFS, apiUnit } from '../lib/units.js';
-import { renderRunupPeaks } from '../ui/checks.js';
+import { tableButton } from '../lib/export.js';
+import { renderRunupPeaks, runupTables } from '../ui/checks.js';
 import { plotRunup } from '../plots/freq.js';
 
 const ch = new Channel('runup');
@@ -75,20 +74,12 @@ function read() {
   return ok;
 }
 
-function peaksCSV() {
-  const ru = S.runup && S.runup.res;
-  if (!ru) { message('#runup-error', 'Run first: the peaks CSV holds its peaks.'); return; }
-  const rows = ['dof,peak_abs,unit,speed_at_peak_rpm', ...DOFS.map((d) => `${d},${ru.peak_amplitude[d]},${apiUnit(d)},${ru.peak_speed_rpm[d]}`),
-    `transmitted_vertical,${ru.peak_transmitted_vertical_N},N,`, `# direction,${ru.direction}`, `# with_impact,${ru.with_impact}`];
-  download('flipflow-runup-peaks.csv', rows.join('\n') + '\n');
-}
-
 export default {
   id: 'runup',
   init() {
     for (const id of ['#ru-direction', '#ru-ramp', '#ru-settle', '#ru-impact']) $(id).addEventListener('change', read);
     $('#ru-run').addEventListener('click', () => { if (read()) run(); });
-    $('#runup-csv-peaks').addEventListener('click', peaksCSV);
+    tableButton($('#runup-csv-peaks'), 'flipflow-runup-peaks', () => (S.runup ? runupTables(S.runup.res, units()) : 'run first: the peaks CSV holds its peaks'));
   },
   writeInputs() {
     const r = view().runup;

@@ -8,9 +8,9 @@ import { fieldNames, fieldTitle, fieldUnit, limit, metricNames, numericFields, p
 import { S, units, view } from '../lib/store.js';
 import { app, presetParams } from '../lib/app.js';
 import { clone } from '../lib/view.js';
-import { download } from '../lib/export.js';
+import { tableButton } from '../lib/export.js';
 import { fmtNum } from '../lib/units.js';
-import { fmtMetric, gridAxes, gridIndex, linspace, meets, metricInfo, percentilesOf, renderPercentiles, rowsOfSpec, studyCSV, toDisplay } from '../ui/studies.js';
+import { fmtMetric, gridAxes, gridIndex, linspace, meets, metricInfo, percentilesOf, renderPercentiles, rowsOfSpec, studyTables, toDisplay } from '../ui/studies.js';
 import { plotSpaceHist, plotSpaceMap } from '../plots/space.js';
 import { machineAt } from '../speed.js';
 import { fillSpaceSelects, readSpaceSettings, spaceBody, updateSpaceNominals, writeSpaceInputs } from './space-inputs.js';
@@ -46,7 +46,6 @@ function setSpaceStatus(status) {
   panelEl.dataset.studyId = S.space ? S.space.id : '';
   panelEl.dataset.final = S.space && S.space.final ? '1' : '';
   $('#space-cancel').disabled = status !== 'running';
-  $('#space-csv').disabled = !(S.space && S.space.final);
   dispatch('ff:space', { id: S.space && S.space.id, status });
 }
 
@@ -366,7 +365,7 @@ function init() {
   $('#space-slice').addEventListener('input', (e) => { view().space.slice = Number(e.target.value); app.syncURL(); app.invalidate('space'); });
   $('#space-run').addEventListener('click', runSpace);
   $('#space-cancel').addEventListener('click', cancelSpace);
-  $('#space-csv').addEventListener('click', () => { if (S.space && S.space.final) download(`flipflow-study-${S.space.id}.csv`, studyCSV(S.space)); });
+  tableButton($('#space-csv'), () => `flipflow-study-${S.space.id}`, () => (S.space && S.space.final ? studyTables(S.space, units()) : S.space ? 'the study is still running: its CSV comes when it is done' : 'run a study first: the CSV holds its samples and metrics'));
   const gd = $('#plot-space-map');
   plotSpaceMap(gd, null).then(() => {
     gd.on('plotly_click', (ev) => {

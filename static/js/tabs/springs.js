@@ -7,9 +7,9 @@ import { Channel } from '../lib/request.js';
 import { reqField } from '../lib/schema.js';
 import { S, view } from '../lib/store.js';
 import { app } from '../lib/app.js';
-import { download } from '../lib/export.js';
+import { tableButton } from '../lib/export.js';
 import { fmtNum, fmtPct, toPercent } from '../lib/units.js';
-import { renderSprings, springsCSV } from '../ui/checks.js';
+import { renderSprings, springsTables } from '../ui/checks.js';
 import { solveBody } from '../solvebody.js';
 import { setUseSpringH } from './checks.js';
 
@@ -118,10 +118,8 @@ export default {
   init() {
     for (const id of [...Object.values(INPUT), '#sp-material']) $(id).addEventListener('change', read);
     $('#springs-apply').addEventListener('click', apply);
-    $('#springs-csv').addEventListener('click', () => {
-      if (S.springs) download('flipflow-springs.csv', springsCSV(S.springs.res));
-      else message('#springs-error', 'no spring result yet');
-    });
+    tableButton($('#springs-csv'), 'flipflow-springs', () => (S.springs ? springsTables(S.springs.res, S.state.params)
+      : 'no spring result yet: it is computed when this tab shows valid inputs'));
   },
   writeInputs() {
     const sp = view().springs;

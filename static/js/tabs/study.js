@@ -7,8 +7,8 @@ import { Channel } from '../lib/request.js';
 import { field, fieldSymbol, fieldUnit, limit, numericFields, rangeError, reqField } from '../lib/schema.js';
 import { S, units, view } from '../lib/store.js';
 import { app, scenarioBody } from '../lib/app.js';
-import { download } from '../lib/export.js';
-import { DOFS, DOF_LABEL, LINEAR_DOFS, fmtNum, fmtPct } from '../lib/units.js';
+import { col, tableButton } from '../lib/export.js';
+import { DOFS, DOF_LABEL, LINEAR_DOFS, fmtNum, fmtPct, toPercent } from '../lib/units.js';
 import { plotStudy } from '../plots/figs.js';
 
 const ch = new Channel('study');
@@ -80,7 +80,7 @@ async function ensure(force = false) {
 
 function table(u) {
   const label = fieldSymbol(shown.field);
-  let html = `<table class="grid study" id="study-results"><thead><tr><th rowspan="2">${label} [${fieldUnit(shown.field)}]</th><th colspan="5">amplitude change with impact at n</th>` +
+  let html = `<table class="grid study" id="study-results"><thead><tr><th rowspan="2">${label} [${fieldUnit(shown.field)}]</th><th colspan="5">amplitude change with impact at n [%]</th>` +
     `<th colspan="4">amplitude with impact (${u.ampShort}) [${u.lenLabel}]</th><th colspan="2">natural freq. [${u.freqLabel}]</th></tr><tr>` +
     DOFS.map((d) => `<th>${DOF_LABEL[d]}</th>`).join('') + LINEAR_DOFS.map((d) => `<th>${DOF_LABEL[d]}</th>`).join('') + '<th>f1</th><th>f2</th></tr></thead><tbody>';
   for (const m of shown.members) {
@@ -116,14 +116,16 @@ function writeInputs() {
   $('#study-unit').textContent = `[${fieldUnit(st.field)}]`;
 }
 
-function csv() {
-  if (!shown || !shown.members.length) { message('#study-error', 'Run the study first: the table CSV holds its rows.'); return; }
-  const f = shown.field;
-  const rows = [[f, ...DOFS.map((d) => `change_${d}`), ...LINEAR_DOFS.map((d) => `${d}_amplitude_with_mm`), 'phi_amplitude_with_rad', ...shown.members[0].natural_frequencies_hz.map((_, i) => `f${i + 1}_hz`)].join(',')];
-  for (const m of shown.members) {
-    rows.push([m.value, ...DOFS.map((d) => m.amplitude_change[d] ?? ''), ...LINEAR_DOFS.map((d) => m.with_impact[d].amplitude_mm), m.with_impact.phi.amplitude_rad, ...m.natural_frequencies_hz].join(','));
-  }
-  download(`flipflow-study-${f}.csv`, rows.join('\n') + '\n');
+/** the table as exported: the columns and units shown */
+function tables() {
+  if (!shown || !shown.members.length) return 'run the study first: the table CSV holds its rows';
+  const u = units();
+  const amp = `${u.lenLabel} ${u.ampShort}`;
+  const columns = [col(`${fieldSymbol(shown.field)} (${shown.field})`, fieldUnit(shown.field)), ...DOFS.map((d) => col(`amplitude change with impact at n, ${d}`, '%')),
+    ...LINEAR_DOFS.map((d) => col(`amplitude with impact, ${d}`, amp)), col('natural frequency f1', u.freqLabel), col('natural frequency f2', u.freqLabel)];
+  const rows = shown.members.map((m) => [m.value, ...DOFS.map((d) => (m.amplitude_change[d] === null ? null : toPercent(m.amplitude_change[d]))),
+    ...LINEAR_DOFS.map((d) => u.ampl(d, m.with_impact[d].amplitude_mm)), ...m.natural_frequencies_hz.slice(0, 2).map((f) => u.freq_(f))]);
+  return [{ title: `parameter study of ${shown.field}: steady state at the operating speed`, columns, rows }];
 }
 
 export const studyShown = () => shown;
@@ -137,7 +139,7 @@ export default {
     $('#study-logy').addEventListener('change', () => { read(); if (shown) shown.settings.logy = view().study.logy; app.invalidate('study'); });
     $('#study-run').addEventListener('click', () => { if (!read()) return; view().study.ran = true; app.syncURL(); ensure(true); });
     for (const b of $$('.quick')) b.addEventListener('click', () => quick(b));
-    $('#study-csv-table').addEventListener('click', csv);
+    tableButton($('#study-csv-table'), () => `flipflow-study-${shown.field}`, tables);
   },
   writeInputs,
   settle() { if (view().study.ran && S.state.view.tab === 'study') ensure(); },

@@ -7,9 +7,9 @@ import { Channel, enqueueHeavy } from '../lib/request.js';
 import { reqField } from '../lib/schema.js';
 import { S, units, view } from '../lib/store.js';
 import { app, scenarioBody } from '../lib/app.js';
-import { download } from '../lib/export.js';
+import { tableButton } from '../lib/export.js';
 import { fmtNum, fromPercent, toPercent } from '../lib/units.js';
-import { windowCSV, windowSummary } from '../ui/checks.js';
+import { windowSummary, windowTables } from '../ui/checks.js';
 import { plotWindow } from '../plots/freq.js';
 
 const ch = new Channel('window');
@@ -111,10 +111,8 @@ export default {
       ensure(true);
     });
     $('#window-use').addEventListener('click', useSpeed);
-    $('#window-csv-table').addEventListener('click', () => {
-      if (S.window) download('flipflow-window-table.csv', windowCSV(S.window.res));
-      else message('#window-error', 'Compute the window first: the table CSV holds its speeds.');
-    });
+    tableButton($('#window-csv-table'), 'flipflow-window-table', () => (S.window ? windowTables(S.window.res, units())
+      : 'compute the window first: the table CSV holds its speeds'));
   },
   writeInputs,
   onSolved() { return true; }, // the operating-speed line and the button follow n

@@ -3,7 +3,9 @@
 // Every number cell keeps the raw API value in data-raw (SI-ish API units), the text follows the unit toggles.
 
 import { esc } from '../lib/dom.js';
-import { DOFS, DOF_LABEL, fmtKN, fmtNum, fmtPct, hzToRpm, mToMm, rpmToHz, toPercent } from '../lib/units.js';
+import { col } from '../lib/export.js';
+import { reqDefault } from '../lib/schema.js';
+import { DOFS, DOF_LABEL, fmtKN, fmtNum, fmtPct, kN, mToMm, rpmToHz, toPercent } from '../lib/units.js';
 const attrs = (a) => Object.entries(a).map(([k, v]) => ` data-${k}="${esc(v)}"`).join('');
 const td = (text, a = {}, cls = '') => `<td${cls ? ` class="${cls}"` : ''}${attrs(a)}>${esc(text)}</td>`;
 const badge = (ok, okText = 'ok', badText = 'exceeded') =>
@@ -95,22 +97,31 @@ export function checksSummary(dc) {
   return parts.join(' ');
 }
 
-/** CSV of the design checks (API units) */
-export function checksCSV(dc) {
-  const rows = ['# resonance margins', 'mode,dominant_dof,natural_frequency_hz,harmonic,excitation_frequency_hz,relative_distance,flagged'];
-  for (const r of dc.resonance_margins) rows.push([r.mode, r.dominant_dof, r.natural_frequency_hz, r.harmonic, r.excitation_frequency_hz, r.relative_distance, r.flagged].join(','));
-  rows.push('# indicators', 'quantity,value,unit');
-  const mi = dc.machine_index, rs = dc.relative_stroke, ss = dc.spring_strain, tf = dc.transmitted_force;
-  for (const [k, v, u] of [['machine_index_K', mi.K, '-'], ['amplitude_excitation_line_0pk', mi.amplitude_mm, 'mm'], ['panel_accel', mi.panel_accel_g, 'g'],
-    ['stroke_x2_pp', rs.x2_pp_mm, 'mm'], ['stroke_y2_pp', rs.y2_pp_mm, 'mm'], ['shear_strain', ss.shear, '-'], ['shear_ok', ss.shear_ok, ''],
-    ['compression_strain', ss.compression, '-'], ['compression_ok', ss.compression_ok, ''], ['isolation_ratio', tf.isolation_ratio, '-'],
-    ['foundation_force', tf.foundation_force_N, 'N'], ['foundation_force_ratio', tf.foundation_force_ratio, '-']]) rows.push(`${k},${v},${u}`);
-  rows.push('# transmitted force [N]', 'side,horizontal_amplitude_N,horizontal_mean_N,vertical_amplitude_N,vertical_mean_N,isolation_ratio_side');
-  for (const s of tf.sides) rows.push([s.side, s.horizontal_amplitude_N, s.horizontal_mean_N, s.vertical_amplitude_N, s.vertical_mean_N, s.isolation_ratio].join(','));
-  const l = dc.limits;
-  rows.push('# limits', `resonance_margin,${l.resonance_margin}`, `rubber_height_m,${l.rubber_height_m}`,
-    `allowed_shear_strain,${l.allowed_shear_strain}`, `allowed_compression_strain,${l.allowed_compression_strain}`);
-  return rows.join('\n') + '\n';
+/** the design-check tables as exported: the units and texts shown ([{title, columns, rows}] for tablesCSV) */
+export function checksTables(dc, units, P) {
+  const F = units.freqLabel, L = units.lenLabel, len = (mm) => units.disp('x1', mm);
+  const mi = dc.machine_index, rs = dc.relative_stroke, ss = dc.spring_strain, tf = dc.transmitted_force, lim = dc.limits;
+  const status = (ok) => (ok ? 'ok' : 'exceeded');
+  const resonance = { title: 'resonance margins: every mode vs 1×, 2×, 3× the operating speed',
+    columns: [col('mode'), col('dominant DOF'), col('natural frequency f_n', F), col('harmonic k'), col('k·n', F), col('(f_n − k·n)/(k·n)', '%'), col('flagged')],
+    rows: dc.resonance_margins.map((r) => [r.mode, r.dominant_dof, units.freq_(r.natural_frequency_hz), r.harmonic, units.freq_(r.excitation_frequency_hz),
+      toPercent(r.relative_distance), r.flagged]) };
+  const indicators = { title: 'indicators (steady state with impact)', columns: [col('indicator'), col('value'), col('unit'), col('allowed'), col('status')],
+    rows: [['machine index K = A·ω²/g', mi.K, '–', '', ''], ['A, main frame along the excitation line (0-pk)', len(mi.amplitude_mm), L, '', ''],
+      ['panel acceleration T/g', mi.panel_accel_g, 'g', '', ''], ['relative stroke x2 (p-p)', len(rs.x2_pp_mm), L, '', ''],
+      ['relative stroke y2 (p-p)', len(rs.y2_pp_mm), L, '', ''], ['rubber shear strain x2/h', ss.shear, '–', lim.allowed_shear_strain, status(ss.shear_ok)],
+      ['rubber compression strain y2/h', ss.compression, '–', lim.allowed_compression_strain, status(ss.compression_ok)],
+      ['isolation ratio max|F_tr − mean|/P', tf.isolation_ratio, '–', '', ''], ['foundation force, larger side, vertical (0-pk)', kN(tf.foundation_force_N), 'kN', '', ''],
+      ['foundation force / (P/2)', tf.foundation_force_ratio, '–', '', '']] };
+  const sides = { title: 'transmitted force per side (0-pk amplitude, mean over one period)',
+    columns: [col('side'), col('horizontal amplitude', 'kN'), col('horizontal mean', 'kN'), col('vertical amplitude', 'kN'), col('vertical mean', 'kN'),
+      col('vertical amplitude/(P/2)'), col('isolation ratio |F − mean|/(P/2)')],
+    rows: [...tf.sides.map((s) => [s.side, kN(s.horizontal_amplitude_N), kN(s.horizontal_mean_N), kN(s.vertical_amplitude_N), kN(s.vertical_mean_N),
+      s.vertical_amplitude_N / (P / 2), s.isolation_ratio]), ['total (both sides), |F − mean|/P', '', '', '', '', '', tf.isolation_ratio]] };
+  const limits = { title: 'limits', columns: [col('limit'), col('value'), col('unit')],
+    rows: [['resonance margin ±', toPercent(lim.resonance_margin), '%'], ['rubber height h', mToMm(lim.rubber_height_m), 'mm'],
+      ['allowed shear strain', lim.allowed_shear_strain, '–'], ['allowed compression strain', lim.allowed_compression_strain, '–']] };
+  return [resonance, indicators, sides, limits];
 }
 
 /** contiguous runs of true in flags: [[i0, i1], ...] (inclusive) */
@@ -137,11 +148,15 @@ export function windowSummary(win, units) {
     `<span class="muted">admissible ${units.freqLabel}: ${runs.map(range).join(', ')}</span>`;
 }
 
-export function windowCSV(win) {
-  const rows = ['f_hz,speed_rpm,main_amplitude_mm,relative_amplitude_mm,resonance_clear,inside'];
-  win.f_hz.forEach((f, i) => rows.push([f, hzToRpm(f), win.main_amplitude_mm[i], win.relative_amplitude_mm[i], win.resonance_clear[i], win.inside[i]].join(',')));
-  rows.push(`# recommended_hz,${win.recommended_hz ?? ''}`, `# recommended_rpm,${win.recommended_rpm ?? ''}`);
-  return rows.join('\n') + '\n';
+/** the window's scan as exported: speeds and amplitudes in the units shown */
+export function windowTables(win, units) {
+  const A = `${units.lenLabel} ${units.ampShort}`;
+  const rec = win.recommended_hz === null ? 'none' : `${fmtNum(units.freq_(win.recommended_hz), 6)} ${units.freqLabel}`;
+  return [{ title: `operating window: recommended speed ${rec}`,
+    columns: [col(units.freqSym === 'n' ? 'speed n' : 'frequency f', units.freqLabel), col('main frame amplitude along the excitation line', A),
+      col('relative amplitude max(x2, y2)', A), col('resonance clear'), col('inside the window')],
+    rows: win.f_hz.map((f, i) => [units.freq_(f), units.ampl('x1', win.main_amplitude_mm[i]), units.ampl('x2', win.relative_amplitude_mm[i]),
+      win.resonance_clear[i], win.inside[i]]) }];
 }
 
 /** the speed (rpm) at the largest |value| of a series */
@@ -170,11 +185,19 @@ export function renderRunupPeaks(root, ru, units) {
   root.innerHTML = html;
 }
 
-/** the spring designer's result next to the paper's printed values and the scenario's current k2x, k2y */
-export function renderSprings(root, sp, params) {
-  if (!sp) { root.innerHTML = ''; return; }
+/** the run-up peaks as exported: the DOFs' units and the speed unit shown */
+export function runupTables(ru, units) {
+  const F = units.freqLabel;
+  const rows = DOFS.map((d) => [d, units.dispUnit(d), units.disp(d, ru.peak_amplitude[d]), units.freq_(rpmToHz(ru.peak_speed_rpm[d]))]);
+  rows.push(['F_tr,y (vertical force of the isolation springs)', 'kN', kN(ru.peak_transmitted_vertical_N), units.freq_(rpmToHz(speedAtPeak(ru.transmitted_vertical_N, ru.speed_rpm)))]);
+  return [{ title: `${ru.direction === 'up' ? 'run-up 0 → n' : 'run-down n → 0'}, ${ru.with_impact ? 'with' : 'without'} impact: max |q| over the run (displacement from the static position, not an amplitude)`,
+    columns: [col('DOF'), col('unit'), col('max |q|'), col('at speed', F)], rows }];
+}
+
+/** the rows of the spring designer's table: [key, label (HTML), text, unit, paper prints, scenario now] */
+function springRows(sp, params) {
   const pp = sp.paper_printed;
-  const rows = [
+  return [
     ['E_MPa', 'E, tensile modulus', fmtNum(sp.E_MPa, 5), 'MPa', '', ''],
     ['G_MPa', 'G, shear modulus', fmtNum(sp.G_MPa, 5), 'MPa', '', ''],
     ['shape_coefficient_q', 'q, shear shape coefficient (eq 3)', sp.shape_coefficient_q.toFixed(4), '–', '', ''],
@@ -187,6 +210,12 @@ export function renderSprings(root, sp, params) {
     ['k2x_N_per_m', 'k<sub>2x</sub> = n·K<sub>x</sub>', fmtNum(sp.k2x_N_per_m, 5), 'N/m', '', params ? params.k2x_N_per_m : ''],
     ['k2y_N_per_m', 'k<sub>2y</sub> = n·K<sub>y</sub>', fmtNum(sp.k2y_N_per_m, 5), 'N/m', '', params ? params.k2y_N_per_m : ''],
   ];
+}
+
+/** the spring designer's result next to the paper's printed values and the scenario's current k2x, k2y */
+export function renderSprings(root, sp, params) {
+  if (!sp) { root.innerHTML = ''; return; }
+  const rows = springRows(sp, params);
   let html = '<table class="grid springs" id="springs-table"><thead><tr><th>quantity</th><th>eqs 1–9</th><th>unit</th><th>paper prints</th><th>scenario now</th></tr></thead><tbody>';
   for (const [key, label, text, unit, paper, now] of rows) {
     const same = now !== '' && Math.abs(now - sp[key]) <= 1e-9 * Math.abs(now);
@@ -195,13 +224,13 @@ export function renderSprings(root, sp, params) {
       td(now === '' ? '' : fmtNum(now, 5), now === '' ? {} : { key, q: 'scenario', raw: now }, same ? 'same' : '') + '</tr>';
   }
   html += '</tbody></table>';
-  html += '<div class="tnote">K<sub>x</sub>, K<sub>y</sub> from eqs 3–9 at zero pre-compression; the paper prints 296.68 kN/m, 2529.2 kN/m and 8.525 for a = 240, b = 80, h = 40 mm, E = 1.8, G = 0.6 MPa, which no reading of eqs 3–9 reproduces; this designer follows the equations as printed.</div>';
+  const pp = sp.paper_printed, d = (k) => fmtNum(reqDefault('springs', k), 6);
+  html += `<div class="tnote">K<sub>x</sub>, K<sub>y</sub> from eqs 3–9 at zero pre-compression; the paper prints ${fmtNum(pp.kx_one_kN_per_m, 6)} kN/m, ${fmtNum(pp.ky_one_kN_per_m, 6)} kN/m and ${fmtNum(pp.ratio_ky_over_kx, 6)} for a = ${d('a_mm')}, b = ${d('b_mm')}, h = ${d('h_mm')} mm, E = ${d('E_MPa')}, G = ${d('G_MPa')} MPa (this tab's defaults), which no reading of eqs 3–9 reproduces; this designer follows the equations as printed.</div>`;
   root.innerHTML = html;
 }
 
-export function springsCSV(sp) {
-  const keys = ['E_MPa', 'G_MPa', 'shape_coefficient_q', 'area_ratio_phi', 'compression_factor_K', 'kx_one_kN_per_m', 'ky_one_kN_per_m',
-    'ratio_ky_over_kx', 'count', 'k2x_N_per_m', 'k2y_N_per_m'];
-  const rows = ['quantity,value,paper_printed', ...keys.map((k) => `${k},${sp[k]},${sp.paper_printed[k] ?? ''}`)];
-  return rows.join('\n') + '\n';
+/** the spring designer's table as exported: the quantities and units shown */
+export function springsTables(sp, params) {
+  const rows = springRows(sp, params).map(([key, label, , unit, paper, now]) => [label.replace(/<[^>]+>/g, ''), sp[key], unit, paper, now]);
+  return [{ title: 'rubber shear springs, eqs 1–9', columns: [col('quantity'), col('eqs 1–9'), col('unit'), col('paper prints'), col('scenario now')], rows }];
 }

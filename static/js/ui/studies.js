@@ -2,7 +2,8 @@
 // request from the view, client-side percentiles while a study streams, the percentile table and CSV.
 
 import { esc } from '../lib/dom.js';
-import { field, metricNames } from '../lib/schema.js';
+import { col } from '../lib/export.js';
+import { field, fieldUnit, metricNames } from '../lib/schema.js';
 import { DOF_LABEL, fmtExp, mToMm, toPercent } from '../lib/units.js';
 
 export const PCTS = ['p1', 'p5', 'p50', 'p95', 'p99'];
@@ -129,13 +130,16 @@ export function renderPercentiles(root, percentiles, u, { provisional = false, v
   root.innerHTML = html;
 }
 
-/** samples and SI metrics of a finished study as CSV */
-export function studyCSV(study) {
+/** a finished study as exported: its samples (fields in their units) and metrics, then the percentiles, in the units shown */
+export function studyTables(study, u) {
   const fields = study.samples.length ? Object.keys(study.samples[0]) : [];
-  const metrics = metricNames();
-  const rows = [[...fields, ...metrics.map((m) => `${m} [${study.units[m]}]`)].join(',')];
-  study.samples.forEach((s, i) => rows.push([...fields.map((f) => s[f]), ...metrics.map((m) => study.metrics[m][i] ?? '')].join(',')));
-  rows.push(`# study,${study.id}`, `# kind,${study.spec.kind}`, `# preset,${study.spec.preset}`);
-  return rows.join('\n') + '\n';
+  const infos = metricNames().map((m) => metricInfo(m, u));
+  const samples = { title: `study ${study.id}: ${study.spec.kind === 'grid' ? 'grid' : 'Monte Carlo'} around preset ${study.spec.preset}; invalid samples blank`,
+    columns: [...fields.map((f) => col(f, fieldUnit(f))), ...infos.map((i) => col(i.label, i.unit))],
+    rows: study.samples.map((s, k) => [...fields.map((f) => s[f]), ...infos.map((i) => toDisplay(i, study.metrics[i.name][k]))]) };
+  const pct = study.percentiles && study.spec.kind === 'monte_carlo' && { title: 'percentiles over the valid samples (numpy.percentile, linear)',
+    columns: [col('metric'), col('unit'), ...PCTS.map((p) => col(p.replace('p', 'P')))],
+    rows: infos.map((i) => [i.label, i.unit, ...PCTS.map((p) => toDisplay(i, (study.percentiles[i.name] || {})[p]))]) };
+  return pct ? [samples, pct] : [samples];
 }
 
