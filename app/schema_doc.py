@@ -12,12 +12,17 @@ from typing import Any
 import annotated_types as at
 from pydantic import BaseModel
 
+from flipflow.core.calibration import DEFAULT_WIDENING
 from flipflow.core.metrics import METRIC_TABLE
 from flipflow.core.fields import FIELDS, GROUPS, OPTIONS
 from flipflow.core.matrices import DOFS
+from flipflow.core.model import HARMONICS_CHECKED
 from flipflow.core.scenario import NUMERIC_FIELDS, OPTION_FIELDS, Scenario, default_preset_name, field_range, presets
+from flipflow.core.study import PAPER_STUDY_VALUES
 
 from . import schemas as S
+from .calibration import CalibrationRequest
+from .figures import PAPER_STUDY_FIGURES
 
 LOG_DECADES = 100.0  # a positive field spanning more than this ratio gets a log slider
 DOF_LABELS = {"x1": "main frame, along the deck", "y1": "main frame, normal to the deck",
@@ -74,7 +79,7 @@ def request_doc(model: type[BaseModel]) -> dict[str, dict[str, Any]]:
 
 REQUESTS: dict[str, type[BaseModel]] = {
     "checks": S.ChecksInput, "sweep": S.SweepRequest, "time": S.TimeRequest, "study": S.StudyRequest,
-    "window": S.WindowRequest, "runup": S.RunUpRequest, "springs": S.SpringsRequest,
+    "window": S.WindowRequest, "runup": S.RunUpRequest, "springs": S.SpringsRequest, "calibrations": CalibrationRequest,
 }
 
 
@@ -90,6 +95,13 @@ def limits_doc(max_body_bytes: int, extra: dict[str, dict[str, Any]]) -> dict[st
 def presets_doc() -> dict[str, Any]:
     return {name: {"title": p.title, "description": p.description, "values": p.scenario.model_dump(),
                    "provenance": p.provenance} for name, p in presets().items()}
+
+
+def paper_studies_doc() -> list[dict[str, Any]]:
+    """Section 5's studies: the field and the paper's values, or factors of the scenario's value; the paper's figure."""
+    figure = {name: number for number, name, *_ in PAPER_STUDY_FIGURES}
+    return [{"name": name, "field": field, kind: list(numbers), "figure": figure.get(name)}
+            for name, (field, kind, numbers) in PAPER_STUDY_VALUES.items()]
 
 
 def metrics_doc() -> list[dict[str, str]]:
@@ -111,5 +123,8 @@ def schema_document(max_body_bytes: int, extra_limits: dict[str, dict[str, Any]]
         "requests": {k: request_doc(m) for k, m in {**REQUESTS, **(extra_requests or {})}.items()},
         "limits": limits_doc(max_body_bytes, extra_limits or {}),
         "metrics": metrics_doc(),
+        "paper_studies": paper_studies_doc(),
+        "harmonics_checked": list(HARMONICS_CHECKED),
+        "calibration": {"default_widening": DEFAULT_WIDENING},
         **(extra or {}),
     }

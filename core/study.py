@@ -7,7 +7,7 @@ operating speed and an amplitude-frequency curve (Figs 14-16).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Iterator
+from typing import Callable, Iterator
 
 import numpy as np
 
@@ -16,12 +16,22 @@ from .results import SolveResult
 from .scenario import NUMERIC_FIELDS, Scenario
 from .sweep import SweepResult
 
-# Section 5's three studies; 5.3's accelerations are not given by the paper (MODEL.md s.5)
-PAPER_STUDIES = {
-    "material_mass": ("material_mass_kg", lambda s: [5000.0, 6000.0, 7000.0]),
-    "binding_coefficient": ("binding_coefficient", lambda s: [0.2, 0.3, 0.4]),
-    "material_acceleration": ("panel_accel_g", lambda s: [f * s.panel_accel_g for f in (0.8, 1.0, 1.2)]),
+# Section 5's three studies: (field, "values" given by the paper, or "factors" of the scenario's value);
+# 5.3's accelerations are not given by the paper (MODEL.md s.5)
+PAPER_STUDY_VALUES = {
+    "material_mass": ("material_mass_kg", "values", (5000.0, 6000.0, 7000.0)),
+    "binding_coefficient": ("binding_coefficient", "values", (0.2, 0.3, 0.4)),
+    "material_acceleration": ("panel_accel_g", "factors", (0.8, 1.0, 1.2)),
 }
+
+
+def _study_values(field: str, kind: str, numbers: tuple[float, ...]) -> Callable[[Scenario], list[float]]:
+    if kind == "values":
+        return lambda s: list(numbers)
+    return lambda s: [f * getattr(s, field) for f in numbers]
+
+
+PAPER_STUDIES = {name: (field, _study_values(field, kind, numbers)) for name, (field, kind, numbers) in PAPER_STUDY_VALUES.items()}
 
 
 @dataclass(frozen=True)

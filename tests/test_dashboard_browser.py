@@ -362,6 +362,11 @@ def test_paper_study_fills_table_and_curves(browser, live_server):
         pg.page.click(".tabs button[data-tab=study]")
         pg.page.click("#study-csv-table")  # nothing run yet: it says why
         assert "run the study first" in pg.page.inner_text("#study-csv-table ~ .tool-msg, .card-tools:has(#study-csv-table) .tool-msg")
+        # the paper's studies come from the schema: one button each, values as the paper gives them
+        studies = api(live_server, "/api/schema")["paper_studies"]
+        assert pg.page.eval_on_selector_all("#study-quick button.quick", "els => els.map(e => e.dataset.study)") == [p["field"] for p in studies]
+        assert "5000 / 6000 / 7000 kg" in pg.page.inner_text("button.quick[data-study=material_mass_kg]")
+        assert "0.8 / 1 / 1.2 × current" in pg.page.inner_text("button.quick[data-study=panel_accel_g]")
         pg.page.click("button.quick[data-study=binding_coefficient]")
         pg.page.wait_for_function("() => document.querySelectorAll('#study-results tbody tr').length === 3",
                                   timeout=RENDER_TIMEOUT_MS)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import pytest
 
 from .test_calibration_api import synthetic_csv
-from .test_dashboard_browser import Page
+from .test_dashboard_browser import Page, api
 
 sync_api = pytest.importorskip("playwright.sync_api")
 
@@ -37,6 +37,13 @@ def test_upload_fit_apply_recovers_the_truth(browser, live_server, tmp_path):
         assert first_si == pytest.approx(first_mm / 1000, rel=1e-4)
 
         assert page.input_value("#cal-fit tbody tr .fit-field") == "m0e_kg_m"
+        # the default bounds shown are the server's: ÷w … ×w around the start, w from the schema; starts, seed its defaults
+        schema = api(live_server, "/api/schema")
+        w, start = schema["calibration"]["default_widening"], schema["presets"]["paper-calibrated"]["values"]["m0e_kg_m"]
+        f = next(x for x in schema["fields"] if x["name"] == "m0e_kg_m")
+        assert float(page.get_attribute("#cal-fit .fit-min", "placeholder")) == pytest.approx(max(f["min"], start / w), rel=1e-3)
+        assert float(page.get_attribute("#cal-fit .fit-max", "placeholder")) == pytest.approx(min(f["max"], start * w), rel=1e-3)
+        assert page.input_value("#cal-starts") == str(schema["requests"]["calibrations"]["starts"]["default"])
         page.fill("#cal-starts", "2")
         page.dispatch_event("#cal-starts", "change")
         page.click("#cal-run")

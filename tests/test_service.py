@@ -9,9 +9,12 @@ import pytest
 
 from flipflow.app import schemas as S
 from flipflow.app.designspace import LIMITS as STUDY_LIMITS
+from flipflow.core.calibration import DEFAULT_SEED, DEFAULT_STARTS, DEFAULT_WIDENING, MAX_STARTS
 from flipflow.core.metrics import METRIC_UNITS, METRICS
 from flipflow.core.fields import FIELDS
+from flipflow.core.model import HARMONICS_CHECKED
 from flipflow.core.scenario import NUMERIC_FIELDS, OPTION_FIELDS, field_range, presets
+from flipflow.core.study import PAPER_STUDIES
 
 from .servers import RunningServer
 
@@ -68,6 +71,29 @@ def test_schema_limits_defaults_and_metrics_come_from_the_models(client):
     assert [m["name"] for m in doc["metrics"]] == list(METRICS)
     assert all(m["unit"] == METRIC_UNITS[m["name"]] for m in doc["metrics"])
     assert [d["unit"] for d in doc["dofs"]] == ["mm", "mm", "mm", "mm", "rad"]
+
+
+def test_schema_has_the_paper_studies_harmonics_and_calibration_defaults(client):
+    """what the dashboard would otherwise copy: section 5's studies, the checked harmonics, the fit's default bounds"""
+    doc = client.get("/api/schema").json()
+    studies = {p["name"]: p for p in doc["paper_studies"]}
+    assert list(studies) == list(PAPER_STUDIES)
+    base = presets()["paper-calibrated"].scenario
+    for name, (field, values) in PAPER_STUDIES.items():
+        p = studies[name]
+        assert p["field"] == field and p["field"] in NUMERIC_FIELDS
+        shown = p["values"] if "values" in p else [k * getattr(base, field) for k in p["factors"]]
+        assert shown == values(base), name
+    assert studies["material_mass"] == {"name": "material_mass", "field": "material_mass_kg", "values": [5000.0, 6000.0, 7000.0], "figure": 14}
+    assert studies["material_acceleration"]["factors"] == [0.8, 1.0, 1.2] and studies["material_acceleration"]["figure"] == 16
+    assert doc["harmonics_checked"] == list(HARMONICS_CHECKED) == [1, 2, 3]
+    assert doc["calibration"]["default_widening"] == DEFAULT_WIDENING == 3.0
+    cal = doc["requests"]["calibrations"]
+    assert cal["starts"] == {"default": DEFAULT_STARTS, "min": 1, "max": MAX_STARTS}
+    assert cal["seed"] == {"default": DEFAULT_SEED, "min": 0, "max": 2**32 - 1}
+    grid, mc = doc["requests"]["studies_grid_axis"], doc["requests"]["studies_monte_carlo"]
+    assert grid["n"]["min"] == 2 and grid["n"]["max"] == STUDY_LIMITS["grid_points_per_axis"]
+    assert mc["n"]["max"] == STUDY_LIMITS["study_samples"] and mc["seed"]["max"] == 2**32 - 1
 
 
 def test_metrics_are_prometheus_text_with_the_request_counters(client):

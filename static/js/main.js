@@ -13,7 +13,7 @@
 
 /* global Plotly */
 import { $, $$, option } from './lib/dom.js';
-import { loadSchema, preset, presetNames, schema } from './lib/schema.js';
+import { loadSchema, paperStudies, preset, presetNames, schema } from './lib/schema.js';
 import { S, emit, view } from './lib/store.js';
 import { app, activeTab, presetParams } from './lib/app.js';
 import { TABS, clone, defaultView, paramDiff } from './lib/view.js';
@@ -22,6 +22,7 @@ import { ParamPanel } from './ui/params.js';
 import { drawShown, invalidate, invalidateAll, requestSolve, runSolve, setPanel } from './live.js';
 import { initialState, syncURL, wireShare } from './share.js';
 import { TAB, tabs } from './tabs/index.js';
+import { paperValues } from './tabs/study.js';
 import { pullViewerSettings } from './tabs/viewer.js';
 import { loadCaseA, wireCompare } from './compare.js';
 import { dragSpeed, moveSpeed, wireSpeed, writeSpeedMode } from './speed.js';
@@ -152,8 +153,8 @@ async function boot() {
   }
   const sc = schema();
   Object.assign(app, { setParams, setScenario, requestSolve, scheduleHeavy, syncURL, invalidate, moveSpeed });
-  const paper = $('.quick[data-values]'); // the paper's first study
-  S.defaults = defaultView(preset(sc.default_preset).params, { field: paper.dataset.study, values: paper.dataset.values.split(',').map(Number) });
+  const paper = paperStudies()[0]; // the study shown first: the paper's first
+  S.defaults = defaultView(preset(sc.default_preset).params, { field: paper.field, values: paperValues(paper, preset(sc.default_preset).params) });
   S.state.view = clone(S.defaults);
   window.flipflow = { S, ready: false };
   for (const name of presetNames()) $('#preset-select').append(option(name, name, preset(name).description));

@@ -34,6 +34,10 @@ export const reqDefault = (req, name) => reqField(req, name).default;
 export const limit = (name) => SCHEMA.limits.api[name];
 export const metricNames = () => SCHEMA.metrics.map((m) => m.name);
 export const kpis = () => SCHEMA.kpis || [];
+/** the multiples k of the operating speed the resonance checks compare the modes with */
+export const harmonics = () => SCHEMA.harmonics_checked;
+/** section 5's studies: {name, field, values | factors (of the scenario's value), figure} */
+export const paperStudies = () => SCHEMA.paper_studies;
 
 /** "n [rpm]": a field's symbol and unit */
 export function fieldTitle(name) {

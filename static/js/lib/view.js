@@ -43,17 +43,17 @@ export function defaultView(presetParams, study) {
     space: { kind: 'grid', axes: [axis(nums[0], 21), axis('binding_coefficient' in presetParams ? 'binding_coefficient' : nums[1], 16)],
       use3: false, axis3: axis(nums[2], 3), slice: 0,
       metric: metricOf('amplitude_with', 'y2'), limit_on: true, limit_op: 'le', limit_si: 0.001,
-      mc: { n: 500, seed: 1, fields: [{ field: 'k2x_N_per_m', dist: 'normal', pct: 10 }, { field: 'material_mass_kg', dist: 'uniform', pct: 20 }]
+      mc: { n: 500, seed: reqDefault('studies_monte_carlo', 'seed'), fields: [{ field: 'k2x_N_per_m', dist: 'normal', pct: 10 }, { field: 'material_mass_kg', dist: 'uniform', pct: 20 }]
         .filter((r) => nums.includes(r.field)) },
       hist: [['amplitude_with', 'y2'], ['amplitude_with', 'x2'], ['amplitude_with', 'y1'], ['change', 'y2']].map(([p, d]) => metricOf(p, d)),
       id: null },
-    calibrate: { name: 'measurements', dataset: '', starts: 4, seed: 1, fit: [{ field: 'm0e_kg_m', min: null, max: null }].filter((r) => nums.includes(r.field)) },
+    calibrate: { name: 'measurements', dataset: '', starts: reqDefault('calibrations', 'starts'), seed: reqDefault('calibrations', 'seed'), fit: [{ field: 'm0e_kg_m', min: null, max: null }].filter((r) => nums.includes(r.field)) },
     assistant: {
       sobol: { n: reqDefault('studies_sobol', 'n'), seed: reqDefault('studies_sobol', 'seed'), metric: metricOf('amplitude_with', 'x2'),
         fields: ['k2x_N_per_m', 'm0e_kg_m'].filter((f) => nums.includes(f)).map((f) => ({ field: f, dist: 'uniform', a: axis(f).min, b: axis(f).max })) },
       opt: { vary: [axis('speed_rpm')].map(({ field: f, min, max }) => ({ field: f, min, max })),
         objectives: [{ metric: 'main_stroke_m', sense: 'maximize', target: 0 }, { metric: 'foundation_force_N', sense: 'minimize', target: 0 }],
-        two: false, constraints: [{ metric: 'resonance_margin_min', sense: '>=', limit: 0.1 }],
+        two: false, constraints: [{ metric: 'resonance_margin_min', sense: '>=', limit: reqDefault('checks', 'resonance_margin') }],
         popsize: reqDefault('studies_optimize', 'popsize'), maxiter: reqDefault('studies_optimize', 'maxiter'), seed: reqDefault('studies_optimize', 'seed') },
     },
     provenance: {}, // {field: {value, text, calibration}}: a fitted value's provenance ("calibrated: to … (v ± s)", the calibration's id) while the field keeps that value

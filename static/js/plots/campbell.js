@@ -3,15 +3,14 @@
 // at n = 60·f_n/k, each labelled with its mode, k and distance from the operating speed.
 
 import { AXIS, COLORS, FAMILY, baseLayout, drawPlot, title } from './kit.js';
-import { DOF_LABEL, fmtPct, hzToRpm } from '../lib/units.js';
-
-export const ORDERS = [1, 2, 3];
+import { harmonics } from '../lib/schema.js';
+import { DOF_LABEL, fmtPct, hzToRpm, rpmToHz } from '../lib/units.js';
 
 /** every crossing of a mode with a speed line inside [0, maxRpm]: {mode, dof, k, rpm, hz, distance} */
 export function crossings(modes, opRpm, maxRpm) {
   const out = [];
   modes.forEach((m, i) => {
-    for (const k of ORDERS) {
+    for (const k of harmonics()) {
       const rpm = hzToRpm(m.frequency_hz) / k;
       if (rpm <= maxRpm) out.push({ mode: i + 1, dof: m.dominant_dof, k, rpm, hz: m.frequency_hz, distance: (rpm - opRpm) / opRpm });
     }
@@ -22,7 +21,7 @@ export function crossings(modes, opRpm, maxRpm) {
 export function plotCampbell(div, res, units, margin) {
   const opRpm = res.params.speed_rpm;
   const maxRpm = 2 * opRpm;
-  const sx = (rpm) => units.freq_(rpm / 60); // a speed on the axis (rpm, or Hz of the shaft)
+  const sx = (rpm) => units.freq_(rpmToHz(rpm)); // a speed on the axis (rpm, or Hz of the shaft)
   const cross = crossings(res.modes, opRpm, maxRpm);
   const U = units.freqLabel;
   const traces = res.modes.map((m, i) => ({
@@ -30,7 +29,7 @@ export function plotCampbell(div, res, units, margin) {
     name: `f${i + 1} (${DOF_LABEL[m.dominant_dof] || m.dominant_dof})`, line: { color: FAMILY[i % FAMILY.length], width: 1.6 },
     hovertemplate: `f${i + 1} = %{y:.4g} ${U}<extra></extra>`, meta: { x: `speed [${U}]`, y: `frequency [${U}]`, series: `f${i + 1}` },
   }));
-  for (const k of ORDERS) {
+  for (const k of harmonics()) {
     traces.push({ type: 'scatter', mode: 'lines', x: [0, sx(maxRpm)], y: [0, k * sx(maxRpm)], uid: `campbell-order-${k}`, name: `${k}× speed`,
       line: { color: '#616161', width: 1, dash: k === 1 ? 'solid' : k === 2 ? 'dash' : 'dot' }, hovertemplate: `${k}× n: %{y:.4g} ${U}<extra></extra>`,
       meta: { x: `speed [${U}]`, y: `frequency [${U}]`, series: `${k}x speed` } });

@@ -6,7 +6,7 @@
 import { $, busy, dispatch, el, errText, message, option, progress } from '../lib/dom.js';
 import { flag, readNumber, runnable, setValue } from '../lib/inputs.js';
 import { Channel, postJSON } from '../lib/request.js';
-import { field, fieldSymbol, fieldUnit, limit, numericFields, schema } from '../lib/schema.js';
+import { field, fieldSymbol, fieldUnit, limit, numericFields, reqField, schema } from '../lib/schema.js';
 import { S, view } from '../lib/store.js';
 import { app, scenarioBody } from '../lib/app.js';
 import { fmtNum } from '../lib/units.js';
@@ -15,7 +15,6 @@ import { plotCorrelation, plotFit, renderFitted, renderPreview, renderRows, warn
 
 const ch = new Channel('calibrate');
 const cal = { preview: null, previewKey: null, run: null, result: null, name: null };
-const BOUND_FACTOR = 3; // the server's default bounds: ÷3 … ×3 around the start, inside the field's range (shown as the placeholder)
 
 /** the measurements part of a request: the built-in data set or the text as a file */
 function dataPart() {
@@ -25,12 +24,15 @@ function dataPart() {
   return { measurements: { name: c.name || 'measurements', format: /^\s*[[{]/.test(text) ? 'json' : 'csv', text } };
 }
 
-/** the default bounds of a fitted field, as the server narrows them */
+/** the default bounds of a fitted field (shown as the placeholders), as the server narrows the field's range:
+ * ÷w … ×w around the start (w the schema's calibration.default_widening), the whole range around 0 */
 function defaultBounds(name) {
   const start = S.state.params[name];
   const f = field(name);
-  if (!(start > 0)) return { min: f.min, max: f.max };
-  return { min: Math.max(f.min, start / BOUND_FACTOR), max: Math.min(f.max, start * BOUND_FACTOR) };
+  const w = schema().calibration.default_widening;
+  if (start === 0) return { min: f.min, max: f.max };
+  const [a, b] = start > 0 ? [start / w, start * w] : [start * w, start / w];
+  return { min: Math.max(f.min, a), max: Math.min(f.max, b) };
 }
 
 function renderFitRows() {
@@ -82,9 +84,9 @@ function read() {
   }
   const used = c.fit.map((r) => r.field);
   if (new Set(used).size !== used.length) { ok = false; message('#cal-error', 'a field is listed twice'); }
-  const starts = readNumber('#cal-starts', { min: 1, max: limit('calibration_starts') }, { integer: true });
+  const starts = readNumber('#cal-starts', reqField('calibrations', 'starts'), { integer: true });
   if (starts !== null) c.starts = starts; else ok = false;
-  const seed = readNumber('#cal-seed', { min: 0, max: 2 ** 32 - 1 }, { integer: true });
+  const seed = readNumber('#cal-seed', reqField('calibrations', 'seed'), { integer: true });
   if (seed !== null) c.seed = seed; else ok = false;
   c.name = $('#cal-name').value.trim() || 'measurements';
   const hasData = !!c.dataset || $('#cal-text').value.trim() !== '';

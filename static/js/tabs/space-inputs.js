@@ -3,7 +3,7 @@
 
 import { $, $$, option } from '../lib/dom.js';
 import { ordered, readNumber, runnable } from '../lib/inputs.js';
-import { field, fieldSymbol, fieldUnit, limit, metricNames, numericFields } from '../lib/schema.js';
+import { field, fieldSymbol, fieldUnit, limit, metricNames, numericFields, reqField } from '../lib/schema.js';
 import { S, units, view } from '../lib/store.js';
 import { app, scenarioBody } from '../lib/app.js';
 import { defaultAxis } from '../lib/view.js';
@@ -137,7 +137,7 @@ export function readSpaceSettings() {
     const a = readNumber(mi, schemaField(field)), b = readNumber(ma, schemaField(field));
     const good = a !== null && b !== null && ordered(a, b, ma, 'must be above “from”');
     if (good) { axes[i].min = a; axes[i].max = b; } else if (i < 2 || sp.use3) ok = false;
-    const n = readNumber(nn, { min: 2, max: limit('grid_points_per_axis') }, { integer: true });
+    const n = readNumber(nn, reqField('studies_grid_axis', 'n'), { integer: true });
     if (n !== null) axes[i].n = n; else if (i < 2 || sp.use3) ok = false;
   }
   sp.use3 = $('#space-use3').checked;
@@ -170,9 +170,9 @@ export function readSpaceSettings() {
   const mcUsed = sp.mc.fields.map((r) => r.field);
   if (new Set(mcUsed).size !== mcUsed.length && sp.kind === 'monte_carlo') ok = false;
   for (const sel of $$('#space-mc .mc-field')) sel.classList.toggle('bad', mcUsed.filter((f) => f === sel.value).length > 1);
-  const n = readNumber('#space-mc-n', { min: 1, max: limit('study_samples') }, { integer: true });
+  const n = readNumber('#space-mc-n', reqField('studies_monte_carlo', 'n'), { integer: true });
   if (n !== null) sp.mc.n = n; else if (sp.kind === 'monte_carlo') ok = false;
-  const seed = readNumber('#space-mc-seed', { min: 0, max: 2 ** 32 - 1 }, { integer: true });
+  const seed = readNumber('#space-mc-seed', reqField('studies_monte_carlo', 'seed'), { integer: true });
   if (seed !== null) sp.mc.seed = seed; else if (sp.kind === 'monte_carlo') ok = false;
   sp.hist = $$('.space-hist').map((sel) => sel.value);
   if (sp.kind === 'grid' && gridTotal(gridAxes(sp)) > limit('study_samples')) ok = false;

@@ -1,10 +1,10 @@
 // Parameter-study tab (/api/study): amplitude–frequency curves and the change table for a few values
 // of one field; the paper's three studies one click away.
 
-import { $, $$, errText, message, option, progress } from '../lib/dom.js';
+import { $, el, errText, message, option, progress } from '../lib/dom.js';
 import { flag, ordered, readNumber, runnable, setValue } from '../lib/inputs.js';
 import { Channel } from '../lib/request.js';
-import { field, fieldSymbol, fieldUnit, limit, numericFields, rangeError, reqField } from '../lib/schema.js';
+import { field, fieldSymbol, fieldUnit, limit, numericFields, paperStudies, rangeError, reqField } from '../lib/schema.js';
 import { S, units, view } from '../lib/store.js';
 import { app, scenarioBody } from '../lib/app.js';
 import { col, tableButton } from '../lib/export.js';
@@ -92,11 +92,25 @@ function table(u) {
   return `${html}</tbody></table>`;
 }
 
-function quick(b) {
+/** a paper study's values: the paper's, or its factors of the scenario's value */
+export const paperValues = (p, params) => p.values || p.factors.map((k) => Number((k * params[p.field]).toPrecision(6)));
+
+/** one button per paper study of the schema: "m = 5000 / 6000 / 7000 kg  Fig 14" */
+function quickButtons() {
+  for (const p of paperStudies()) {
+    const list = (p.values || p.factors).map((v) => fmtNum(v, 6)).join(' / ');
+    const unit = fieldUnit(p.field) && fieldUnit(p.field) !== '-' ? ` ${fieldUnit(p.field)}` : '';
+    const b = el('button', { type: 'button', class: 'quick', 'data-study': p.field, title: field(p.field).help },
+      `${fieldSymbol(p.field)} = ${list}${p.values ? unit : ' × current'} `, el('span', { class: 'ref', text: p.figure ? `Fig ${p.figure}` : 'section 5' }));
+    b.addEventListener('click', () => quick(p));
+    $('#study-quick').append(b);
+  }
+}
+
+function quick(p) {
   const st = view().study;
-  st.field = b.dataset.study;
-  const T = S.state.params[st.field];
-  st.values = b.dataset.values ? b.dataset.values.split(',').map(Number) : b.dataset.factors.split(',').map((k) => Number((Number(k) * T).toPrecision(6)));
+  st.field = p.field;
+  st.values = paperValues(p, S.state.params);
   st.ran = true;
   writeInputs();
   read();
@@ -138,7 +152,7 @@ export default {
     for (const id of ['#study-field', '#study-values', '#study-fmin', '#study-fmax', '#study-n']) $(id).addEventListener('change', read);
     $('#study-logy').addEventListener('change', () => { read(); if (shown) shown.settings.logy = view().study.logy; app.invalidate('study'); });
     $('#study-run').addEventListener('click', () => { if (!read()) return; view().study.ran = true; app.syncURL(); ensure(true); });
-    for (const b of $$('.quick')) b.addEventListener('click', () => quick(b));
+    quickButtons();
     tableButton($('#study-csv-table'), () => `flipflow-study-${shown.field}`, tables);
   },
   writeInputs,

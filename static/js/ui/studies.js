@@ -3,7 +3,7 @@
 
 import { esc } from '../lib/dom.js';
 import { col } from '../lib/export.js';
-import { field, fieldUnit, metricNames } from '../lib/schema.js';
+import { field, fieldUnit, metricNames, reqDefault } from '../lib/schema.js';
 import { DOF_LABEL, fmtExp, mToMm, toPercent } from '../lib/units.js';
 
 export const PCTS = ['p1', 'p5', 'p50', 'p95', 'p99'];
@@ -45,7 +45,7 @@ export function defaultLimit(name) {
   const kind = metricInfo(name, { lenLabel: 'mm', ampShort: '0-pk', lenFactor: 1, ampFactor: 1, len: 'mm' }).kind;
   if (kind === 'amplitude') return { op: 'le', si: name.endsWith('_rad') ? 0.005 : 0.001 };
   if (kind === 'change') return { op: 'le', si: 0.5 };
-  if (kind === 'margin') return { op: 'ge', si: 0.1 };
+  if (kind === 'margin') return { op: 'ge', si: reqDefault('checks', 'resonance_margin') };
   return { op: 'le', si: 1 };
 }
 

@@ -1,6 +1,7 @@
 // Headline figures, the per-DOF table, natural frequencies and the case A / B difference table.
 
 import { esc } from '../lib/dom.js';
+import { harmonics } from '../lib/schema.js';
 import { DOFS, DOF_LABEL, fmtKN, fmtNum, fmtPct, kN, statKey as key } from '../lib/units.js';
 const cell = (text, attrs = {}, cls = '') => {
   const a = Object.entries(attrs).map(([k, v]) => ` data-${k}="${esc(v)}"`).join('');
@@ -101,7 +102,7 @@ export function renderModes(root, res, units, caseA, margin) {
   res.modes.forEach((m, i) => {
     const ratio = m.frequency_hz / fop;
     let near = '';
-    for (const k of [1, 2, 3]) if (Math.abs(m.frequency_hz / (k * fop) - 1) < margin) near = k === 1 ? 'near' : 'near-h';
+    for (const k of harmonics()) if (Math.abs(m.frequency_hz / (k * fop) - 1) < margin) near = k === 1 ? 'near' : 'near-h';
     html += `<tr class="${near}"><th scope="row">${i + 1}</th>` +
       cell(units.fmtFreq(m.frequency_hz), { mode: i, raw: m.frequency_hz }) +
       (caseA && caseA.solve ? cell(units.fmtFreq(caseA.solve.modes[i].frequency_hz), { mode: i, which: 'A', raw: caseA.solve.modes[i].frequency_hz }, 'case-a') : '') +
