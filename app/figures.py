@@ -12,6 +12,8 @@ Spec format (every key always present):
      "study": None | {"name", "field", "label", "unit"},   # Figs 14-16: which paper study
      "grid": {"rows", "columns", "column_widths": [..] | None, "horizontal_gap", "vertical_gap"},
      "size": {"width", "height"},                  # px, for the page and the PNG
+     "layout", "axis", "title_margin_top", "marker_styles",   # the drawing constants both builders read,
+     "marker_labels": {"gap", "rows", "background"},        # so the browser copies none of them
      "panels": [{"title": str,
                  "x": {"quantity": "time" | "frequency" | "displacement", "dof": None | "x1", "label": str,
                        "name": str, "rpm_name": None | str},   # the axis title: "<name> <label> [unit]",
@@ -113,7 +115,8 @@ def _spec(fig_id: str, paper: int | None, title: str, caption: str, grid: dict, 
     return {"id": fig_id, "paper_figure": paper, "title": title, "caption": caption, "sources": sources,
             "study": study, "grid": grid, "size": {"width": width, "height": height}, "panels": panels,
             "layout": BASE_LAYOUT, "title_margin_top": TITLE_MARGIN_TOP, "axis": BASE_AXIS,
-            "marker_styles": MARKER_STYLES}
+            "marker_styles": MARKER_STYLES,
+            "marker_labels": {"gap": MARKER_LABEL_GAP, "rows": MARKER_LABEL_ROWS, "background": MARKER_LABEL_BACKGROUND}}
 
 
 def _case_traces(source: str, dof: str, label_suffix: str, dash_without: str = "dash") -> list[dict]:

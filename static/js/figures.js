@@ -139,10 +139,6 @@ function traceDicts(spec, pIndex, panel, sources, units, compare) {
   return out;
 }
 
-const MARKER_LABEL_GAP = 0.04; // labels of markers closer than this fraction of the frequency span are staggered
-const MARKER_LABEL_ROWS = 2; // above the panel's top edge, and just below it (inside, on a light background)
-const MARKER_LABEL_BACKGROUND = 'rgba(255,255,255,0.8)';
-
 /** the frequency span [Hz] the panel shows: the requested range, else the source's f_hz, else the markers' */
 function markerSpan(source, lines, xRange) {
   if (xRange) return xRange[1] - xRange[0];
@@ -150,13 +146,13 @@ function markerSpan(source, lines, xRange) {
   return f.length > 1 ? f.reduce((a, b) => Math.max(a, b)) - f.reduce((a, b) => Math.min(a, b)) : 1.0;
 }
 
-/** per sorted marker, the row of its label: the first row whose last label is at least MARKER_LABEL_GAP of the
- * span away (closer labels would overlap); rows beyond the last alternate */
-function labelLevels(freqs, span) {
+/** per sorted marker, the row of its label: the first row whose last label is at least the spec's
+ * marker_labels.gap of the span away (closer labels would overlap); rows beyond the last (marker_labels.rows) alternate */
+function labelLevels(freqs, span, { gap, rows }) {
   const last = [];
   return freqs.map((f, i) => {
-    let level = last.findIndex((g) => Math.abs(f - g) >= MARKER_LABEL_GAP * span);
-    if (level < 0) level = last.length < MARKER_LABEL_ROWS ? last.length : i % MARKER_LABEL_ROWS;
+    let level = last.findIndex((g) => Math.abs(f - g) >= gap * span);
+    if (level < 0) level = last.length < rows ? last.length : i % rows;
     last[level] = f;
     return level;
   });
@@ -176,14 +172,14 @@ function markers(spec, pIndex, panel, sources, units, xRange) {
     lines.push(['operating_speed', source.operating_frequency_hz, 'n']);
   }
   lines.sort((p, q) => p[1] - q[1]);
-  const levels = labelLevels(lines.map((l) => l[1]), markerSpan(source, lines, xRange));
+  const levels = labelLevels(lines.map((l) => l[1]), markerSpan(source, lines, xRange), spec.marker_labels);
   const shapes = [], notes = [];
   lines.forEach(([kind, fHz, text], i) => {
     const style = spec.marker_styles[kind];
     const x = fHz * fx;
     shapes.push({ type: 'line', xref: `x${a}`, yref: `y${a} domain`, x0: x, x1: x, y0: 0, y1: 1, line: { ...style } });
     notes.push({ text, xref: `x${a}`, yref: `y${a} domain`, x, y: 1, yanchor: levels[i] ? 'top' : 'bottom',
-      bgcolor: MARKER_LABEL_BACKGROUND, showarrow: false, font: { size: 9, color: style.color } });
+      bgcolor: spec.marker_labels.background, showarrow: false, font: { size: 9, color: style.color } });
   });
   return [shapes, notes];
 }
