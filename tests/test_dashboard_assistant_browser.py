@@ -74,10 +74,14 @@ def test_a_tiny_optimisation_applies_its_best_design(browser, live_server):
         assert before * 0.8 <= best <= before * 1.2 and best != before
         assert page.locator("#opt-cons-table tbody tr").count() >= 1
         assert page.get_attribute("#opt-link", "href").startswith("/s/")
+        page.evaluate("() => { document.querySelector('#opt-vary tbody tr').dataset.mark = 'kept'; }")
         page.click("#opt-apply")
         page.wait_for_function("(v) => window.flipflow.S.state.params.m0e_kg_m === v", arg=best)
         pg.wait_current()
         assert float(page.input_value(".field[data-field='m0e_kg_m'] input.num")) == pytest.approx(best, rel=1e-4)
+        # the nominal value next to the varied field follows, in place: a change of the scenario rebuilds no row
+        assert page.get_attribute(row, "data-mark") == "kept"
+        assert float(page.inner_text(f"{row} .nom")) == pytest.approx(best, rel=1e-5)
         assert not pg.errors, pg.errors
     finally:
         pg.close()

@@ -31,6 +31,12 @@ const metricSelect = (cls, value, label) => {
 const numBox = (cls, v, label) => el('input', { type: 'number', step: 'any', class: `${cls} small`, 'aria-label': label, value: fmtNum(v, 6) });
 const rmButton = (disabled) => Object.assign(el('button', { type: 'button', class: 'tool rm', text: '×', title: 'remove' }), { disabled });
 const row = (i, cells) => el('tr', { 'data-row': String(i) }, ...cells.map((c) => el('td', {}, c)));
+const nominal = (name) => el('span', { class: 'nom', 'data-field': name, text: fmtNum(S.state.params[name], 6) });
+
+/** the scenario's values next to the fields (in place: a slider drag rebuilds no row) */
+export function updateAssistantNominals() {
+  for (const s of $$('#sob-fields .nom, #opt-vary .nom')) s.textContent = fmtNum(S.state.params[s.dataset.field], 6);
+}
 
 export function writeAssistantInputs() {
   const s = sob(), o = opt();
@@ -40,7 +46,7 @@ export function writeAssistantInputs() {
     for (const v of distValues) d.append(option(v, v, reqField('studies_sobol_field', v === 'normal' ? 'b' : 'a').help));
     d.value = r.dist;
     return row(i, [fieldSelect('fld', r.field, `sensitivity field ${i + 1}`), d, numBox('a', r.a, `a ${i + 1}`), numBox('b', r.b, `b ${i + 1}`),
-      fmtNum(S.state.params[r.field], 6), fieldUnit(r.field), rmButton(s.fields.length <= 1)]);
+      nominal(r.field), fieldUnit(r.field), rmButton(s.fields.length <= 1)]);
   }));
   $('#sob-add').disabled = s.fields.length >= reqField('studies_sobol', 'fields').max_length;
   setValue('#sob-n', s.n);
@@ -49,7 +55,7 @@ export function writeAssistantInputs() {
   if (!ms.options.length) for (const m of metricNames()) ms.append(option(m, shownMetric(m).label, m));
   ms.value = s.metric;
   $('#opt-vary tbody').replaceChildren(...o.vary.map((r, i) => row(i, [fieldSelect('fld', r.field, `varied field ${i + 1}`), numBox('lo', r.min, `vary ${r.field} from`),
-    numBox('hi', r.max, `vary ${r.field} to`), fmtNum(S.state.params[r.field], 6), fieldUnit(r.field), rmButton(o.vary.length <= 1)])));
+    numBox('hi', r.max, `vary ${r.field} to`), nominal(r.field), fieldUnit(r.field), rmButton(o.vary.length <= 1)])));
   $('#opt-vary-add').disabled = o.vary.length >= reqField('studies_optimize', 'vary').max_length;
   $('#opt-objectives tbody').replaceChildren(...o.objectives.slice(0, o.two ? 2 : 1).map((g, i) => {
     const sense = el('select', { class: 'sense', 'aria-label': `objective ${i + 1} sense` });

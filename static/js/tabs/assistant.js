@@ -7,7 +7,7 @@ import { Channel, postJSON } from '../lib/request.js';
 import { S, view } from '../lib/store.js';
 import { app } from '../lib/app.js';
 import { ASSISTANT_HTML } from './assistant-html.js';
-import { editRows, onAssistantInput, optimizeBody, readAssistant, sobolBody, writeAssistantInputs } from './assistant-inputs.js';
+import { editRows, onAssistantInput, optimizeBody, readAssistant, sobolBody, updateAssistantNominals, writeAssistantInputs } from './assistant-inputs.js';
 import { plotFront, plotSobol, plotTornado, renderConstraints, renderDiff } from './assistant-view.js';
 
 /** one study kind's run: its channel, element ids and the result shown */
@@ -142,7 +142,7 @@ export default {
   id: 'assistant',
   init,
   writeInputs: writeAssistantInputs,
-  onParams() { writeAssistantInputs(); },
+  onParams: updateAssistantNominals,
   onSolved() { return RUNS.optimize.result !== null; }, // the diff follows the current design
   onShow() { app.invalidate('assistant'); },
   draw,

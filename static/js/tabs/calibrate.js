@@ -50,10 +50,20 @@ function renderFitRows() {
     hi.value = r.max === null ? '' : fmtNum(r.max, 6);
     const rm = el('button', { type: 'button', class: 'tool fit-rm', text: '×', title: 'do not fit this field' });
     rm.disabled = c.fit.length <= 1;
-    const cells = [sel, fmtNum(S.state.params[r.field], 6), lo, hi, fieldUnit(r.field), rm];
+    const cells = [sel, el('span', { class: 'nom', text: fmtNum(S.state.params[r.field], 6) }), lo, hi, fieldUnit(r.field), rm];
     tb.append(el('tr', { 'data-row': String(i), 'data-field': r.field }, ...cells.map((x) => el('td', {}, x))));
   });
   $('#cal-fit-add').disabled = c.fit.length >= limit('calibration_fields');
+}
+
+/** the start values and the default bounds they give, in place (a slider drag rebuilds no row) */
+function updateFitNominals() {
+  for (const tr of $('#cal-fit tbody').querySelectorAll('tr')) {
+    const name = tr.dataset.field, d = defaultBounds(name);
+    tr.querySelector('.nom').textContent = fmtNum(S.state.params[name], 6);
+    tr.querySelector('.fit-min').placeholder = fmtNum(d.min, 4);
+    tr.querySelector('.fit-max').placeholder = fmtNum(d.max, 4);
+  }
 }
 
 function writeInputs() {
@@ -251,7 +261,7 @@ export default {
   id: 'calibrate',
   init,
   writeInputs,
-  onParams() { if (!(cal.run && cal.run.status === 'running')) renderFitRows(); },
+  onParams: updateFitNominals,
   onSolved() { return false; },
   onShow() { read(); app.invalidate('calibrate'); },
   draw: drawResult,
