@@ -44,6 +44,8 @@ async function showPreview(sp) {
     .map((d) => ({ ...d, rel: d.want / d.now - 1 }));
   const off = diffs.filter((d) => Math.abs(d.rel) > MISMATCH);
   box.hidden = false;
+  delete box.dataset.margin; // until this preview's solve answers
+  delete box.dataset.status;
   box.dataset.mismatch = off.map((d) => d.k).join(',');
   box.textContent = off.length ? `${off.map((d) => `${d.label} = ${fmtNum(d.want, 4)} N/m is ${fmtPct(d.rel, 0)} from the scenario's ${fmtNum(d.now, 4)} N/m`).join('; ')}. `
     : 'Within ±20 % of the scenario\'s k₂x and k₂y. ';

@@ -174,6 +174,7 @@ export class ParamPanel {
 
   clearError(name) {
     const r = this.rows[name];
+    if (r.err.hidden && !r.row.classList.contains('has-error')) return; // nothing shown: no style work on every solve
     r.err.hidden = true;
     r.err.textContent = '';
     r.row.classList.remove('has-error');
