@@ -514,7 +514,7 @@ def test_kpi_row_equals_the_solve_and_follows_its_bands(browser, live_server):
 
 
 def test_campbell_crossings_sit_at_60_fn_over_k(browser, live_server):
-    pg = Page(browser, live_server)
+    pg = Page(browser, live_server, accept_downloads=True)
     try:
         open_tab(pg, "campbell")
         pg.page.wait_for_function("() => (document.getElementById('plot-campbell').data || []).some(t => t.uid === 'campbell-crossings')",
@@ -538,6 +538,14 @@ def test_campbell_crossings_sit_at_60_fn_over_k(browser, live_server):
         assert sorted(pts["x"]) == pytest.approx(sorted(rpm for _, _, rpm in want), rel=1e-12)
         # the closest crossing is the phi mode at 1x, inside the margin
         assert rows[0][:2] == [4, 1] and pg.page.locator("#campbell-table tbody tr").first.get_attribute("class") == "flagged"
+        # the table CSV: the crossings as listed, f_n in the unit shown
+        _, tables = download_tables(pg, "#campbell-csv-table")
+        (head, body), = tables.values()
+        assert head == ["mode", "dominant DOF", "natural frequency f_n [rpm]", "harmonic k", "crossing n [rpm]", "from the operating speed [%]"]
+        assert [(int(r[0]), int(r[3])) for r in body] == [(m, k) for m, k, _, _ in rows]
+        for r, (m, k, rpm, d) in zip(body, rows, strict=True):
+            assert close(float(r[4]), rpm, rel=EXPORT_REL) and close(float(r[2]), k * rpm, rel=EXPORT_REL)
+            assert close(float(r[5]), 100 * d, rel=EXPORT_REL, abs_=1e-9)
         assert pg.errors == []
     finally:
         pg.close()

@@ -3,12 +3,24 @@
 
 import { $, esc } from '../lib/dom.js';
 import { S, units, view } from '../lib/store.js';
-import { DOF_LABEL, fmtNum, fmtPct } from '../lib/units.js';
+import { col, tableButton } from '../lib/export.js';
+import { DOF_LABEL, fmtNum, fmtPct, toPercent } from '../lib/units.js';
 import { crossings, plotCampbell } from '../plots/campbell.js';
 
+/** the crossings up to twice the operating speed, the nearest first */
+const nearest = (res) => crossings(res.modes, res.params.speed_rpm, 2 * res.params.speed_rpm).sort((a, b) => Math.abs(a.distance) - Math.abs(b.distance));
+
+/** the crossings table as exported, in the units shown */
+function tables() {
+  if (!S.res) return 'no result yet: the crossings come with the first solve of valid inputs';
+  const u = units();
+  return [{ title: 'Campbell crossings: n = 60·f_n/k, the nearest to the operating speed first',
+    columns: [col('mode'), col('dominant DOF'), col('natural frequency f_n', u.freqLabel), col('harmonic k'), col('crossing n', 'rpm'), col('from the operating speed', '%')],
+    rows: nearest(S.res).map((c) => [c.mode, c.dof, u.freq_(c.hz), c.k, c.rpm, toPercent(c.distance)]) }];
+}
+
 function table(res, margin, u) {
-  const opRpm = res.params.speed_rpm;
-  const rows = crossings(res.modes, opRpm, 2 * opRpm).sort((a, b) => Math.abs(a.distance) - Math.abs(b.distance));
+  const rows = nearest(res);
   let html = `<table class="grid campbell" id="campbell-table"><thead><tr><th>mode</th><th>dominant</th><th>f<sub>n</sub> [${u.freqLabel}]</th><th>k</th>` +
     '<th>crossing n = 60·f<sub>n</sub>/k [rpm]</th><th>from the operating speed</th></tr></thead><tbody>';
   for (const c of rows) {
@@ -22,7 +34,7 @@ function table(res, margin, u) {
 
 export default {
   id: 'campbell',
-  init() {},
+  init() { tableButton($('#campbell-csv-table'), 'flipflow-campbell-crossings', tables); },
   onSolved() { return true; },
   draw() {
     if (!S.res) return null;
