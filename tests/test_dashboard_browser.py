@@ -343,6 +343,13 @@ def test_export_csv_holds_the_plotted_numbers(browser, live_server):
         col = head.index(csv_head(pg, "plot-period", WITHOUT_PHI))
         assert all(close(float(r[col]), v, rel=EXPORT_REL) for r, v in zip(body, sol["period"]["without_impact"]["phi_rad"], strict=True))
         assert all(len(v.replace("-", "").replace(".", "").split("e")[0].lstrip("0")) <= 6 for r in body for v in r if v)
+        # the trajectories: one x column per trace, each named with its series (every head once)
+        with pg.page.expect_download() as info:
+            pg.page.click("button[data-csv=plot-traj]")
+        _, head, body = read_csv(info.value.path())
+        assert_table_export(head, body)
+        traces = pg.page.evaluate("() => document.getElementById('plot-traj').data.map(t => t.meta.series)")
+        assert f"{traces[0]} · displacement x₁ [mm]" in head
         with pg.page.expect_download() as info:
             pg.page.click("#export-json")
         doc = json.loads(open(info.value.path(), encoding="utf-8").read())

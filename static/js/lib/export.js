@@ -38,19 +38,25 @@ export function download(name, text) {
 const q = (s) => (/[",\n]/.test(s) ? `"${s.replace(/"/g, '""')}"` : s);
 const sameArray = (a, b) => a && b && a.length === b.length && a.every((v, i) => v === b[i]);
 
-/** the plotted series of a Plotly graph div as CSV columns; an x column is shared by consecutive traces with the same x */
+/**
+ * the plotted series of a Plotly graph div as CSV columns; an x column is shared by consecutive traces with the
+ * same x, and named after its first series when another x column has the same quantity (each head once)
+ */
 export function plotCSV(gd) {
   const cols = [];
   let lastX = null;
   for (const t of gd.data || []) {
     const meta = t.meta || {};
     const x = Array.from(t.x || []);
+    const series = meta.series || t.name;
     if (!sameArray(x, lastX)) {
-      cols.push({ head: meta.x || 'x', values: x });
+      cols.push({ head: meta.x || 'x', values: x, series });
       lastX = x;
     }
-    cols.push({ head: `${meta.series || t.name} · ${meta.y || 'y'}`, values: Array.from(t.y || []) });
+    cols.push({ head: `${series} · ${meta.y || 'y'}`, values: Array.from(t.y || []) });
   }
+  const count = (h) => cols.filter((c) => c.head === h).length;
+  for (const c of cols.filter((k) => k.series && count(k.head) > 1)) c.head = `${c.series} · ${c.head}`;
   const n = Math.max(0, ...cols.map((c) => c.values.length));
   const lines = [cols.map((c) => q(c.head)).join(',')];
   for (let i = 0; i < n; i++) lines.push(cols.map((c) => (i < c.values.length ? fmtExport(c.values[i]) : '')).join(','));
