@@ -154,10 +154,6 @@ function points(trace, frame, compare, metaX) {
     hovertemplate: `%{text}<br>${metaX}: %{x:.5g}<extra></extra>` };
 }
 
-const MARKER_LABEL_GAP = 0.04; // labels of markers closer than this fraction of the frequency span are staggered
-const MARKER_LABEL_ROWS = 2; // above the panel's top edge, and just below it (inside, on a light background)
-const MARKER_LABEL_BACKGROUND = 'rgba(255,255,255,0.8)';
-
 /** the frequency span [Hz] the panel shows: the requested range, else the source's f_hz, else the markers' */
 function markerSpan(source, lines, xRange) {
   if (xRange) return xRange[1] - xRange[0];
@@ -165,13 +161,13 @@ function markerSpan(source, lines, xRange) {
   return f.length > 1 ? f.reduce((a, b) => Math.max(a, b)) - f.reduce((a, b) => Math.min(a, b)) : 1.0;
 }
 
-/** per sorted marker, the row of its label: the first row whose last label is at least MARKER_LABEL_GAP of the
- * span away (closer labels would overlap); rows beyond the last alternate */
-function labelLevels(freqs, span) {
+/** per sorted marker, the row of its label: the first row whose last label is at least the spec's
+ * marker_labels.gap of the span away (closer labels would overlap); rows beyond the last (marker_labels.rows) alternate */
+function labelLevels(freqs, span, { gap, rows }) {
   const last = [];
   return freqs.map((f, i) => {
-    let level = last.findIndex((g) => Math.abs(f - g) >= MARKER_LABEL_GAP * span);
-    if (level < 0) level = last.length < MARKER_LABEL_ROWS ? last.length : i % MARKER_LABEL_ROWS;
+    let level = last.findIndex((g) => Math.abs(f - g) >= gap * span);
+    if (level < 0) level = last.length < rows ? last.length : i % rows;
     last[level] = f;
     return level;
   });
@@ -206,7 +202,7 @@ function marginBand(spec, panel, source, units, a) {
 }
 
 /** horizontal lines at the natural frequencies, labelled "f1 (x₁)" at the right edge; labels of levels closer
- * than MARKER_LABEL_GAP of the frequency range are moved left, row by row */
+ * than marker_labels.gap of the frequency range are moved left, row by row */
 function frequencyLevels(spec, panel, source, units, a) {
   const freqs = source.natural_frequencies_hz || [];
   if (!panel.markers.includes('natural_frequency_levels') || !freqs.length) return [[], []];
@@ -214,14 +210,14 @@ function frequencyLevels(spec, panel, source, units, a) {
   const style = spec.marker_styles.natural_frequency_levels;
   const dofs = source.dominant_dofs || [];
   const span = source.frequency_range_hz || [Math.min(...freqs), Math.max(...freqs)];
-  const levels = labelLevels(freqs, span[1] - span[0]);
+  const levels = labelLevels(freqs, span[1] - span[0], spec.marker_labels);
   const shapes = [], notes = [];
   freqs.forEach((fHz, k) => {
     const y = fHz * fy;
     const text = `f${k + 1}` + (k < dofs.length ? ` (${spec.dof_symbols[dofs[k]]})` : '');
     shapes.push({ type: 'line', xref: `x${a} domain`, yref: `y${a}`, x0: 0, x1: 1, y0: y, y1: y, line: { ...style } });
     notes.push({ text, xref: `x${a} domain`, yref: `y${a}`, x: 1, y, xanchor: 'right', yanchor: 'bottom',
-      xshift: -spec.level_label_shift_px * levels[k], bgcolor: MARKER_LABEL_BACKGROUND, showarrow: false,
+      xshift: -spec.level_label_shift_px * levels[k], bgcolor: spec.marker_labels.background, showarrow: false,
       font: { size: 9, color: style.color } });
   });
   return [shapes, notes];
@@ -238,14 +234,14 @@ function verticalMarkers(spec, panel, source, units, a, xRange) {
     lines.push(['operating_speed', source.operating_frequency_hz, 'n']);
   }
   lines.sort((p, q) => p[1] - q[1]);
-  const levels = labelLevels(lines.map((l) => l[1]), markerSpan(source, lines, xRange));
+  const levels = labelLevels(lines.map((l) => l[1]), markerSpan(source, lines, xRange), spec.marker_labels);
   const shapes = [], notes = [];
   lines.forEach(([kind, fHz, text], i) => {
     const style = spec.marker_styles[kind];
     const x = fHz * fx;
     shapes.push({ type: 'line', xref: `x${a}`, yref: `y${a} domain`, x0: x, x1: x, y0: 0, y1: 1, line: { ...style } });
     notes.push({ text, xref: `x${a}`, yref: `y${a} domain`, x, y: 1, yanchor: levels[i] ? 'top' : 'bottom',
-      bgcolor: MARKER_LABEL_BACKGROUND, showarrow: false, font: { size: 9, color: style.color } });
+      bgcolor: spec.marker_labels.background, showarrow: false, font: { size: 9, color: style.color } });
   });
   return [shapes, notes];
 }

@@ -38,19 +38,25 @@ export function download(name, text) {
 const q = (s) => (/[",\n]/.test(s) ? `"${s.replace(/"/g, '""')}"` : s);
 const sameArray = (a, b) => a && b && a.length === b.length && a.every((v, i) => v === b[i]);
 
-/** the plotted series of a Plotly graph div as CSV columns; an x column is shared by consecutive traces with the same x */
+/**
+ * the plotted series of a Plotly graph div as CSV columns; an x column is shared by consecutive traces with the
+ * same x, and named after its first series when another x column has the same quantity (each head once)
+ */
 export function plotCSV(gd) {
   const cols = [];
   let lastX = null;
   for (const t of gd.data || []) {
     const meta = t.meta || {};
     const x = Array.from(t.x || []);
+    const series = meta.series || t.name;
     if (!sameArray(x, lastX)) {
-      cols.push({ head: meta.x || 'x', values: x });
+      cols.push({ head: meta.x || 'x', values: x, series });
       lastX = x;
     }
-    cols.push({ head: `${meta.series || t.name} · ${meta.y || 'y'}`, values: Array.from(t.y || []) });
+    cols.push({ head: `${series} · ${meta.y || 'y'}`, values: Array.from(t.y || []) });
   }
+  const count = (h) => cols.filter((c) => c.head === h).length;
+  for (const c of cols.filter((k) => k.series && count(k.head) > 1)) c.head = `${c.series} · ${c.head}`;
   const n = Math.max(0, ...cols.map((c) => c.values.length));
   const lines = [cols.map((c) => q(c.head)).join(',')];
   for (let i = 0; i < n; i++) lines.push(cols.map((c) => (i < c.values.length ? fmtExport(c.values[i]) : '')).join(','));
@@ -58,6 +64,55 @@ export function plotCSV(gd) {
 }
 
 export function downloadCSV(gd, name) { download(`${name}.csv`, plotCSV(gd)); }
+
+/** a column of an exported table: the quantity and its unit, named once in the head as "quantity [unit]" */
+export const col = (name, unit = '') => ({ name, unit });
+
+/**
+ * tables as CSV, each [{title, columns, rows}]: a '# title' line, the head (one "quantity [unit]" per column),
+ * then the rows, values at 6 significant digits; every table of the dashboard is exported through here
+ */
+export function tablesCSV(tables) {
+  const head = (c) => q(c.unit && c.unit !== '–' && c.unit !== '-' ? `${c.name} [${c.unit}]` : c.name);
+  return tables.map(({ title, columns, rows }) => [...(title ? [`# ${title}`] : []), columns.map(head).join(','),
+    ...rows.map((r) => r.map((v) => q(fmtExport(v))).join(','))].join('\n')).join('\n') + '\n';
+}
+
+/** why an export button gave no file, said next to it (and cleared by its next export) */
+export function explain(button, text) {
+  const tools = button.closest('.card-tools') || button.parentElement;
+  let msg = tools.querySelector('.tool-msg');
+  if (!msg) {
+    msg = Object.assign(document.createElement('span'), { className: 'tool-msg' });
+    msg.setAttribute('role', 'status');
+    tools.prepend(msg);
+  }
+  msg.textContent = text;
+  msg.hidden = !text;
+}
+
+/**
+ * wire a table export button: tables() gives the tables in the units shown, or a string saying why there is
+ * nothing to export yet (shown next to the button); name: the file's name (without .csv), or a function giving it
+ */
+export function tableButton(button, name, tables) {
+  button.addEventListener('click', () => {
+    const t = tables();
+    explain(button, typeof t === 'string' ? t : '');
+    if (typeof t !== 'string') download(`${typeof name === 'function' ? name() : name}.csv`, tablesCSV(t));
+  });
+}
+
+export const NOTHING_PLOTTED = 'nothing plotted yet: compute or run first';
+
+/** wire a plot's CSV button: the plotted series, or why there are none yet */
+export function plotButton(button, gd, name, missing = NOTHING_PLOTTED) {
+  button.addEventListener('click', () => {
+    const has = gd.data && gd.data.some((t) => t.x && t.x.length);
+    explain(button, has ? '' : missing);
+    if (has) downloadCSV(gd, name);
+  });
+}
 
 export function downloadJSON(obj, name) { save(`${name}.json`, JSON.stringify(obj, null, 1), 'application/json'); }
 

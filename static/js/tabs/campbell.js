@@ -4,11 +4,27 @@
 
 import { $, esc } from '../lib/dom.js';
 import { S, units } from '../lib/store.js';
-import { DOF_LABEL, fmtNum, fmtPct } from '../lib/units.js';
+import { col, tableButton } from '../lib/export.js';
+import { DOF_LABEL, fmtNum, fmtPct, toPercent } from '../lib/units.js';
 import { plotCampbell } from '../plots/campbell.js';
 
+const served = () => (S.res && S.res.design_checks ? S.res.design_checks.campbell : null);
+
+/** the served crossings, the nearest to the operating speed first */
+const nearest = (campbell) => [...campbell.crossings].sort((a, b) => Math.abs(a.relative_distance) - Math.abs(b.relative_distance));
+
+/** the crossings table as exported, in the units shown */
+function tables() {
+  const campbell = served();
+  if (!campbell) return 'no result yet: the crossings come with the first solve of valid inputs';
+  const u = units();
+  return [{ title: 'Campbell crossings: n = 60·f_n/k, the nearest to the operating speed first',
+    columns: [col('mode'), col('dominant DOF'), col('natural frequency f_n', u.freqLabel), col('harmonic k'), col('crossing n', 'rpm'), col('from the operating speed', '%')],
+    rows: nearest(campbell).map((c) => [c.mode, c.dominant_dof, u.freq_(c.natural_frequency_hz), c.harmonic, c.speed_rpm, toPercent(c.relative_distance)]) }];
+}
+
 function table(campbell, u) {
-  const rows = [...campbell.crossings].sort((a, b) => Math.abs(a.relative_distance) - Math.abs(b.relative_distance));
+  const rows = nearest(campbell);
   let html = `<table class="grid campbell" id="campbell-table"><thead><tr><th>mode</th><th>dominant</th><th>f<sub>n</sub> [${u.freqLabel}]</th><th>k</th>` +
     '<th>crossing n = 60·f<sub>n</sub>/k [rpm]</th><th>from the operating speed</th></tr></thead><tbody>';
   for (const c of rows) {
@@ -21,10 +37,10 @@ function table(campbell, u) {
 
 export default {
   id: 'campbell',
-  init() {},
+  init() { tableButton($('#campbell-csv-table'), 'flipflow-campbell-crossings', tables); },
   onSolved() { return true; },
   draw() {
-    const campbell = S.res && S.res.design_checks ? S.res.design_checks.campbell : null;
+    const campbell = served();
     if (!campbell) return null;
     const u = units();
     $('#campbell-crossings').innerHTML = table(campbell, u);

@@ -7,9 +7,9 @@ import { Channel } from '../lib/request.js';
 import { reqField } from '../lib/schema.js';
 import { S, view } from '../lib/store.js';
 import { app } from '../lib/app.js';
-import { download } from '../lib/export.js';
+import { tableButton } from '../lib/export.js';
 import { fmtNum, fmtPct, toPercent } from '../lib/units.js';
-import { renderSprings, springsCSV } from '../ui/checks.js';
+import { renderSprings, springsTables } from '../ui/checks.js';
 import { solveBody } from '../solvebody.js';
 import { setUseSpringH } from './checks.js';
 
@@ -44,6 +44,8 @@ async function showPreview(sp) {
     .map((d) => ({ ...d, rel: d.want / d.now - 1 }));
   const off = diffs.filter((d) => Math.abs(d.rel) > MISMATCH);
   box.hidden = false;
+  delete box.dataset.margin; // until this preview's solve answers
+  delete box.dataset.status;
   box.dataset.mismatch = off.map((d) => d.k).join(',');
   box.textContent = off.length ? `${off.map((d) => `${d.label} = ${fmtNum(d.want, 4)} N/m is ${fmtPct(d.rel, 0)} from the scenario's ${fmtNum(d.now, 4)} N/m`).join('; ')}. `
     : 'Within ±20 % of the scenario\'s k₂x and k₂y. ';
@@ -118,10 +120,8 @@ export default {
   init() {
     for (const id of [...Object.values(INPUT), '#sp-material']) $(id).addEventListener('change', read);
     $('#springs-apply').addEventListener('click', apply);
-    $('#springs-csv').addEventListener('click', () => {
-      if (S.springs) download('flipflow-springs.csv', springsCSV(S.springs.res));
-      else message('#springs-error', 'no spring result yet');
-    });
+    tableButton($('#springs-csv'), 'flipflow-springs', () => (S.springs ? springsTables(S.springs.res, S.state.params)
+      : 'no spring result yet: it is computed when this tab shows valid inputs'));
   },
   writeInputs() {
     const sp = view().springs;
