@@ -22,7 +22,7 @@ from flipflow.core.study import PAPER_STUDY_VALUES
 
 from . import schemas as S
 from .calibration import CalibrationRequest
-from .figures import PAPER_STUDY_FIGURES
+from .figure_specs import PAPER_STUDY_FIGURES
 
 LOG_DECADES = 100.0  # a positive field spanning more than this ratio gets a log slider
 DOF_LABELS = {"x1": "main frame, along the deck", "y1": "main frame, normal to the deck",
