@@ -301,6 +301,9 @@ def test_study_link_reopens_the_stored_study_without_recomputing(browser, live_s
 
                 wait_until(slice_drawn, timeout=RENDER_TIMEOUT_MS / 1000, what=f"slice {k + 1}'s heatmap")
             assert fresh.page.evaluate("() => window.flipflow.S.space.final") is True
+            if path != url:  # the address bar keeps ?study= when the page writes its state into the hash
+                fresh.page.wait_for_function("() => location.hash.length > 1")
+                assert f"?study={sid}" in fresh.page.url
             assert fresh.posts == []  # reopened by GET /api/studies/{id}, not recomputed
             assert fresh.errors == []
         finally:

@@ -27,7 +27,7 @@ export function syncURL() {
     if (!S.state.preset) return; // before the page has its state
     const v = viewForLink();
     S.state.view.caseA = v.caseA;
-    history.replaceState(null, '', location.pathname + encodeHash({ ...S.state, view: v }, presetParams(), S.defaults));
+    history.replaceState(null, '', location.pathname + location.search + encodeHash({ ...S.state, view: v }, presetParams(), S.defaults)); // keeps ?study=
   }, 120);
 }
 
