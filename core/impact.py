@@ -14,7 +14,10 @@ however many periods it spans.
 
 The kernel is compiled with numba: the arc quadrature runs for every one of
 the 2048 launch times of every frequency of a sweep, which plain numpy cannot
-do at slider speed.
+do at slider speed. numba caches the machine code in __pycache__ beside this
+file, keyed by the file's path and time stamp but storing the module's import
+name (flipflow.core.impact): a rename of the package must also change this file,
+so that old caches are rebuilt instead of importing a name that is gone.
 """
 
 from __future__ import annotations

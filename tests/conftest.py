@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import sys
 import warnings
 from pathlib import Path
 from typing import Callable, Iterator
@@ -95,3 +96,12 @@ def pytest_collection_modifyitems(config, items):
         for item in items:
             if marker in item.keywords:
                 item.add_marker(skip)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """The checkout is on sys.path while the tests run, so a stray top-level `core` or `app` import (which a
+    user's install cannot satisfy) would pass unnoticed: it fails the run instead."""
+    stray = sorted(m for m in sys.modules if m.split(".")[0] in ("core", "app"))
+    if stray:
+        session.config.get_terminal_writer().line(f"top-level imports of the checkout's folders: {stray[:8]}", red=True)
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED

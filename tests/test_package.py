@@ -158,3 +158,15 @@ def healthy(base: str) -> bool:
         return httpx.get(base + "/healthz", timeout=2).status_code == 200
     except httpx.HTTPError:
         return False
+
+
+def test_the_checkout_install_solves_outside_the_checkout(tmp_path):
+    """The test venv's own install of this checkout, used from a directory where the checkout's folders are
+    not importable as top-level `core`/`app` (a user's notebook): a solve runs, and nothing loads a
+    top-level `core` or `app` (numba's on-disk cache of the impact kernel once named the module `core.impact`
+    and failed here, while tests run inside the checkout found that name)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    probe = ("import sys; from flipflow.core.model import FlipFlowModel; from flipflow.core.scenario import resolve;"
+             " FlipFlowModel(resolve(None, {})).run_solve();"
+             " print(sorted(m for m in sys.modules if m.split('.')[0] in ('core', 'app')))")
+    assert run(sys.executable, "-c", probe, cwd=tmp_path, env=env).strip() == "[]"
