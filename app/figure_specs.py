@@ -67,6 +67,7 @@ COLORS = {"with": "#c62828", "without": "#1565c0", "compare_with": "#424242", "c
           "Fx": "#1565c0", "Fy": "#ef6c00", "M1": "#2e7d32"}
 PALETTE = ["#1565c0", "#c62828", "#2e7d32", "#6a1b9a", "#ef6c00", "#00838f", "#ad1457", "#4e342e"]
 DEFAULT_UNITS = {"len": "mm", "freq": "Hz", "amp": "0pk", "time": "s"}
+UNIT_CHOICES = {"len": ("mm", "um"), "freq": ("Hz", "rpm"), "amp": ("0pk", "pp"), "time": ("s", "ms")}  # the page's toggles
 # Plotly layout and axis fragments every figure starts from (both builders copy them from the spec)
 BASE_LAYOUT = {"font": {"size": 11}, "paper_bgcolor": "#fff", "plot_bgcolor": "#fff", "hovermode": "closest",
                "margin": {"t": 28, "l": 64, "r": 16, "b": 84},

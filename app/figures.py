@@ -10,7 +10,8 @@ from typing import Any
 
 import plotly.graph_objects as go
 
-from .figure_specs import DEFAULT_UNITS, MARKER_LABEL_BACKGROUND, MARKER_LABEL_GAP, MARKER_LABEL_ROWS, figure_spec
+from .figure_specs import (DEFAULT_UNITS, MARKER_LABEL_BACKGROUND, MARKER_LABEL_GAP, MARKER_LABEL_ROWS, UNIT_CHOICES,
+                           figure_spec)
 
 ABSCISSA = {"time": "t_s", "frequency": "f_hz"}
 
@@ -309,8 +310,25 @@ def figure_dict(spec: dict[str, Any] | str, sources: dict[str, Any], units: dict
     return {"data": data, "layout": layout}
 
 
+FIGURE_OPTIONS = ("compare", "title", "x_range", "revision")  # figure_dict's keyword options
+
+
+def checked_units(units: dict[str, str] | None) -> dict[str, str]:
+    """The unit choices, each key and value one of UNIT_CHOICES (ValueError naming the bad one)."""
+    for key, value in (units or {}).items():
+        if key not in UNIT_CHOICES:
+            raise ValueError(f"units: unknown key {key!r}; one of {', '.join(UNIT_CHOICES)}")
+        if value not in UNIT_CHOICES[key]:
+            raise ValueError(f"units[{key!r}]: {value!r} is not one of {', '.join(UNIT_CHOICES[key])}")
+    return {**DEFAULT_UNITS, **(units or {})}
+
+
 def build_figure(spec_id: str, data: dict[str, Any], units: dict[str, str] | None = None,
                  **options: Any) -> go.Figure:
-    """The plotly Figure of one spec (PNG export, notebooks); options as for `figure_dict`."""
-    fig = figure_dict(spec_id, data, units, **options)
+    """The plotly Figure of one spec (PNG export, notebooks); units as UNIT_CHOICES, options as for
+    `figure_dict` (TypeError naming an unknown one)."""
+    unknown = sorted(set(options) - set(FIGURE_OPTIONS))
+    if unknown:
+        raise TypeError(f"unknown figure option {unknown[0]!r}; one of {', '.join(FIGURE_OPTIONS)}")
+    fig = figure_dict(spec_id, data, checked_units(units), **options)
     return go.Figure(data=fig["data"], layout=fig["layout"])

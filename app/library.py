@@ -88,7 +88,7 @@ def presets() -> dict[str, dict[str, Any]]:
 def schema() -> dict[str, Any]:
     """The document GET /api/schema serves (fields with units, ranges and help, options, presets with
     provenance, request limits, key figures, figure definitions), built without a server."""
-    return api_schema(Settings())
+    return api_schema(Settings.model_construct())  # a server's defaults; the environment's FLIPFLOW_* are not read
 
 
 def preset_of(scenario: Scenario) -> str:
@@ -123,14 +123,15 @@ def frequencies(f_hz: Iterable[float], samples_per_period: int = 2048) -> np.nda
 class Model:
     """A flip-flow screen: `Model(flipflow.load_preset(...))`, then solve, sweep, transient, modal, study.
 
-    `preset` names the preset the scenario's provenance refers to (default: the one it differs least from)."""
+    `preset` names the preset the scenario's provenance refers to (default: the one it differs least from);
+    without a scenario, `Model(preset=name)` is that preset as shipped."""
 
     def __init__(self, scenario: Scenario | None = None, preset: str | None = None):
         if scenario is not None and not isinstance(scenario, Scenario):
             raise TypeError("scenario: give a flipflow.Scenario (flipflow.load_preset(name, **overrides))")
-        self.scenario = scenario if scenario is not None else load_preset()
         if preset is not None and preset not in core_presets():
             raise invalid("preset", f"unknown {preset!r}; one of {', '.join(core_presets())}")
+        self.scenario = scenario if scenario is not None else load_preset(preset)
         self.preset = preset or preset_of(self.scenario)
         self.core = FlipFlowModel(self.scenario)
         self._point: OperatingPoint | None = None
@@ -204,7 +205,10 @@ class Model:
                 raise invalid("values", f"give the values of {field} (the paper studies only "
                                         f"{', '.join(PAPER_STUDY_VALUES)})")
             values = PAPER_STUDY_VALUES[field](self.scenario)
-        values = [float(v) for v in values]
+        try:
+            values = [float(v) for v in values]
+        except (TypeError, ValueError):
+            raise invalid("values", f"give numbers (values of {field})") from None
         if not values:
             raise invalid("values", "give at least one value")
         for v in values:

@@ -38,7 +38,7 @@ class Settings(BaseSettings):
     chromium_path: Path = Path("/usr/bin/chromium")  # renders `flipflow paper --figures` PNGs (kaleido)
 
     # --- exposure, limits and timeouts (README "Operating flipflow" lists each) ---
-    allowed_hosts: str = ""  # comma-separated Host names; empty: localhost, 127.0.0.1, ::1 and the bind hosts
+    allowed_hosts: str = ""  # comma-separated Host names beside localhost, 127.0.0.1, ::1; empty: the bind host
     api_token: Optional[str] = Field(None, min_length=16)  # set: every POST needs Authorization: Bearer <token>
     read_only: bool = False  # refuse stores and studies with 403
     header_timeout_s: float = Field(10.0, gt=0, le=300)  # a request head must arrive within this
@@ -75,17 +75,18 @@ class Settings(BaseSettings):
         if value.strip().lower().strip("[]") not in LOOPBACK:
             raise ValueError("the 3D viewer's own server binds to loopback only (127.0.0.1, ::1 or localhost); "
                              "browsers reach it through the main port under /viewer/")
-        return value.strip()
+        return value.strip().strip("[]")
 
     @property
     def host_names(self) -> list[str]:
-        """The Host names the servers answer (FLIPFLOW_ALLOWED_HOSTS, else the loopback names and bind hosts)."""
+        """The Host names the servers answer: the loopback names always (a health check or a proxy on the
+        machine itself; DNS rebinding needs a foreign name), then FLIPFLOW_ALLOWED_HOSTS, else the bind host."""
+        names = list(LOOPBACK)
         if self.allowed_hosts.strip():
-            return [h.strip().lower().strip("[]") for h in self.allowed_hosts.split(",") if h.strip()]
-        names = ["127.0.0.1", "localhost", "::1"]
-        if self.host not in ("", "0.0.0.0", "::") and self.host.lower() not in names:
-            names.append(self.host.lower().strip("[]"))
-        return names
+            extra = [h.strip().lower().strip("[]") for h in self.allowed_hosts.split(",") if h.strip()]
+        else:
+            extra = [] if self.host in ("", "0.0.0.0", "::") else [self.host.lower().strip("[]")]
+        return names + [h for h in extra if h not in names]
 
     @property
     def database_path(self) -> Path:

@@ -210,11 +210,30 @@ def test_provenance_refers_to_the_preset_a_scenario_comes_from():
     (lambda: flipflow.Model().solve(resonance_margin=2), "resonance_margin"),
     (lambda: flipflow.Model().study("material_mass_kg", [5000, -1]), "material_mass_kg"),
     (lambda: flipflow.Model().study("mass_placement", [1]), "field"),
+    (lambda: flipflow.Model().study("material_mass_kg", ["abc"]), "values"),
+    (lambda: flipflow.Model(preset="no-such-preset"), "preset"),
 ])
 def test_bad_input_is_refused_naming_the_field(call, field):
     with pytest.raises(flipflow.InvalidInput) as info:
         call()
     assert info.value.errors[0]["field"] == field and str(info.value).startswith(f"{field}: "), str(info.value)
+
+
+def test_a_model_of_a_preset_name_is_that_preset():
+    m = flipflow.Model(preset="paper-printed")
+    assert m.scenario == flipflow.load_preset("paper-printed") and m.preset == "paper-printed"
+    assert "user" not in m.solve().to_dict()["provenance"].values()  # every value is the preset's own
+
+
+def test_figure_units_and_options_are_checked(ns):
+    r = ns["r"]
+    for units, words in (({"length": "um"}, "unknown key 'length'"), ({"freq": "RPM"}, "'RPM' is not one of Hz, rpm")):
+        with pytest.raises(ValueError, match=words):
+            r.plot_period(units=units)
+    with pytest.raises(TypeError, match="unknown figure option 'foo'"):
+        r.plot_period(foo=1)
+    fig = r.plot_period(units={"len": "um", "time": "ms"})
+    assert fig.layout.xaxis.title.text.endswith("[ms]") and "[µm]" in fig.layout.yaxis.title.text
 
 
 def test_the_physics_never_imports_the_web_layer():
