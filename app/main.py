@@ -131,7 +131,8 @@ def serve(host: str | None = None, port: int | None = None, data_dir: str | None
     faulthandler.enable()  # a crash in native code leaves its stack in the log
     given = {"host": host, "port": port, "data_dir": data_dir, "viewer_port": viewer_port, "root_path": root_path}
     settings = Settings(**{k: v for k, v in given.items() if v is not None})
-    prefix = f", behind a proxy under {settings.root_path}/" if settings.root_path else ""
-    print(f"flipflow: dashboard on http://{settings.host}:{settings.port}{prefix}  (data in {settings.data_dir})",
-          flush=True)
+    where = (f"serving http://{settings.host}:{settings.port}/ to a proxy that strips {settings.root_path}/ "
+             f"(users open <the proxy's address>{settings.root_path}/)" if settings.root_path
+             else f"dashboard on http://{settings.host}:{settings.port}")
+    print(f"flipflow: {where}  (data in {settings.data_dir})", flush=True)
     run_server(create_app(settings), settings)

@@ -93,7 +93,7 @@ function table(u) {
 }
 
 /** a paper study's values: the paper's, or its factors of the scenario's value */
-export const paperValues = (p, params) => p.values || p.factors.map((k) => Number((k * params[p.field]).toPrecision(6)));
+export const paperValues = (p, params) => p.values || p.factors.map((k) => k * params[p.field]); // the exact products, as core.study forms them
 
 /** one button per paper study of the schema: "m = 5000 / 6000 / 7000 kg  Fig 14" */
 function quickButtons() {
