@@ -110,12 +110,18 @@ function fitsAxes(div, traces, fill) {
   });
 }
 
-/** every axis on the data's extent with headroom (an extent starting at 0 keeps 0), so nearby data fit it */
+/** is this x axis an abscissa (time, frequency): every trace on it ascending? */
+function isAbscissa(ref, traces) {
+  return ref[0] === 'x' && traces.every((t) => t.xaxis !== ref || Array.prototype.every.call(t.x, (v, i, a) => i === 0 || v >= a[i - 1]));
+}
+
+/** every axis on the data's extent with headroom (an extent starting at 0 keeps 0), so nearby data fit it;
+ * an abscissa (time over one period, frequency) spans its data exactly */
 function withHeadroom(layout, traces) {
   const out = { ...layout };
   for (const [ref, [lo, hi]] of Object.entries(extents(traces))) {
     if (!Number.isFinite(lo) || !Number.isFinite(hi)) continue;
-    const pad = HEADROOM * (hi - lo || Math.abs(hi) || 1);
+    const pad = isAbscissa(ref, traces) ? 0 : HEADROOM * (hi - lo || Math.abs(hi) || 1);
     out[axisName(ref)] = { ...layout[axisName(ref)], range: [lo === 0 ? 0 : lo - pad, hi + pad] };
   }
   return out;
