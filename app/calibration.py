@@ -16,12 +16,12 @@ from pydantic import BaseModel, ConfigDict, Field
 from flipflow.core.calibration import (DEFAULT_SEED, DEFAULT_STARTS, MAX_STARTS, CalibrationCancelled, calibrate,
                               fit_field)
 from flipflow.core.measurements import (BUILTIN_DATASETS, MAX_UPLOAD_BYTES, MeasurementError, Measurements,
-                               builtin_dataset, parse_measurements)
+                               builtin_dataset, builtin_dataset_info, parse_measurements)
 from flipflow.core.row_model import CalibrationError
 from flipflow.core.scenario import Scenario
 
 from .errors import ApiError, unprocessable
-from .schemas import ScenarioRequest
+from .schemas import EXAMPLE_PRESET, ScenarioRequest, with_example
 from .service import Gate, resolve_request
 from .store import SCHEMA_VERSION, ScenarioStore, scenario_id
 
@@ -32,6 +32,9 @@ CALIBRATION_ID_PATTERN = r"^ca[0-9a-f]{18}$"
 POLL_S = 0.25
 LIMITS = {"upload_bytes": MAX_UPLOAD_BYTES, "calibration_fields": MAX_FIT_FIELDS, "calibration_starts": MAX_STARTS,
           "calibration_time_budget_s": MAX_TIME_BUDGET_S}
+# request examples: the first shipped data set, fitting the first field it suggests within its suggested range
+EXAMPLE_DATASET = next(iter(BUILTIN_DATASETS))
+EXAMPLE_FIT_FIELD, (EXAMPLE_FIT_MIN, EXAMPLE_FIT_MAX) = next(iter(builtin_dataset_info(EXAMPLE_DATASET)["fit"].items()))
 
 
 class MeasurementFile(BaseModel):
@@ -53,6 +56,8 @@ class FitSpec(BaseModel):
 class CalibrationRequest(ScenarioRequest):
     """Measurements (a file, or a built-in data set), the start scenario and the fields to fit."""
 
+    model_config = with_example({"preset": EXAMPLE_PRESET, "dataset": EXAMPLE_DATASET, "starts": 1,
+                                 "fit": [{"field": EXAMPLE_FIT_FIELD, "min": EXAMPLE_FIT_MIN, "max": EXAMPLE_FIT_MAX}]})
     measurements: Optional[MeasurementFile] = None
     dataset: Optional[Literal[tuple(BUILTIN_DATASETS)]] = None
     fit: list[FitSpec] = Field(..., min_length=1, max_length=MAX_FIT_FIELDS)
@@ -62,7 +67,9 @@ class CalibrationRequest(ScenarioRequest):
 
 
 class PreviewRequest(BaseModel):
-    model_config = STRICT
+    """Measurements to check before a fit: a file's text, or a built-in data set (one of the two)."""
+
+    model_config = with_example({"dataset": EXAMPLE_DATASET}, STRICT)
     measurements: Optional[MeasurementFile] = None
     dataset: Optional[Literal[tuple(BUILTIN_DATASETS)]] = None
 

@@ -22,7 +22,7 @@ from flipflow.core.sensitivity import SOBOL_MAX_RUNS, analyse, field_distributio
 from flipflow.core.scenario import NUMERIC_FIELDS, Scenario, field_range
 
 from .errors import ApiError, busy, unprocessable
-from .schemas import ScenarioRequest
+from .schemas import EXAMPLE_PRESET, EXAMPLE_STUDY_FIELD, EXAMPLE_STUDY_VALUES, ScenarioRequest, with_example
 from .service import resolve_request
 from .store import SCHEMA_VERSION, ScenarioStore, scenario_id
 
@@ -109,6 +109,9 @@ class Optimize(BaseModel):
 
 
 class StudySpec(ScenarioRequest):
+    model_config = with_example({"preset": EXAMPLE_PRESET, "kind": "grid", "title": "material mass, section 5",
+                                 "grid": [{"field": EXAMPLE_STUDY_FIELD, "min": min(EXAMPLE_STUDY_VALUES),
+                                           "max": max(EXAMPLE_STUDY_VALUES), "n": len(EXAMPLE_STUDY_VALUES)}]})
     kind: Literal["grid", "monte_carlo", "sobol", "optimize"]
     grid: list[GridAxis] = Field(default_factory=list, max_length=3)
     monte_carlo: Optional[MonteCarlo] = None

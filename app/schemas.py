@@ -6,6 +6,8 @@ from typing import Any, Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from flipflow.core.scenario import default_preset_name, presets
+from flipflow.core.study import PAPER_STUDY_VALUES
 from flipflow.core.verdicts import KEY_FIGURE_NAMES
 
 STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
@@ -21,6 +23,18 @@ MAX_WINDOW_POINTS = 400
 # the command line runs on the user's own machine and allows larger sweeps (limits.cli)
 CLI_MAX_SWEEP_POINTS = 2000
 CLI_SWEEP_SAMPLES = (512, 1024, 2048, 4096)
+
+# request examples (/docs prefills "Try it out" with them): the default preset and section 5's material-mass study
+EXAMPLE_PRESET = default_preset_name()
+EXAMPLE_STUDY_FIELD, _, EXAMPLE_STUDY_VALUES = PAPER_STUDY_VALUES["material_mass"]
+EXAMPLE_PARAMS = {EXAMPLE_STUDY_FIELD: EXAMPLE_STUDY_VALUES[-1]}
+
+
+def with_example(example: dict[str, Any], config: ConfigDict = STRICT) -> ConfigDict:
+    """`config` plus ONE request example in the model's JSON schema (Swagger UI prefills the body with it).
+
+    A subclass inherits its parent's config, example included: every concrete request model sets its own."""
+    return ConfigDict(**config, json_schema_extra={"examples": [example]})
 
 
 class ScenarioRequest(BaseModel):
@@ -57,6 +71,7 @@ class KpiBand(BaseModel):
 
 
 class SolveRequest(ScenarioRequest):
+    model_config = with_example({"preset": EXAMPLE_PRESET, "params": EXAMPLE_PARAMS})
     checks: ChecksInput = Field(default_factory=ChecksInput)
     kpi_bands: dict[Literal[KEY_FIGURE_NAMES], KpiBand] = Field(
         default_factory=dict, description="bands of the key figures overriding the defaults (schema: kpis)")
@@ -65,6 +80,7 @@ class SolveRequest(ScenarioRequest):
 
 
 class WindowRequest(ScenarioRequest):
+    model_config = with_example({"preset": EXAMPLE_PRESET, "n_points": 41})
     f_min_hz: float = Field(5.0, ge=0.1, le=200)
     f_max_hz: float = Field(25.0, ge=0.1, le=200)
     n_points: int = Field(81, ge=2, le=MAX_WINDOW_POINTS)
@@ -77,10 +93,12 @@ class WindowRequest(ScenarioRequest):
 class SpeedMoveRequest(ScenarioRequest):
     """The same machine at another speed (MODEL.md s.5): the scenario written out at `speed_rpm`."""
 
+    model_config = with_example({"preset": EXAMPLE_PRESET, "speed_rpm": round(presets()[EXAMPLE_PRESET].scenario.speed_rpm * 1.1)})
     speed_rpm: float = Field(..., ge=30, le=3000, description="the speed to move the machine to [rpm]")
 
 
 class RunUpRequest(ScenarioRequest):
+    model_config = with_example({"preset": EXAMPLE_PRESET, "ramp_time_s": 4.0, "points": 1000})
     ramp_time_s: float = Field(8.0, gt=0.1, le=30)
     settle_time_s: float = Field(1.0, ge=0, le=10)
     direction: Literal["up", "down"] = "up"
@@ -89,6 +107,7 @@ class RunUpRequest(ScenarioRequest):
 
 
 class SweepRequest(ScenarioRequest):
+    model_config = with_example({"preset": EXAMPLE_PRESET, "n_points": 30, "samples_per_period": SWEEP_SAMPLES[0]})
     f_min_hz: float = Field(1.0, ge=0.1, le=200)
     f_max_hz: float = Field(30.0, ge=0.1, le=200)
     n_points: int = Field(200, ge=2, le=MAX_SWEEP_POINTS)
@@ -109,12 +128,14 @@ class CliSweepRequest(SweepRequest):
 
 
 class TimeRequest(ScenarioRequest):
+    model_config = with_example({"preset": EXAMPLE_PRESET, "duration_s": 1.0})
     duration_s: float = Field(5.0, gt=0, le=MAX_DURATION_S)
     samples_per_period: int = Field(64, ge=8, le=512)
     chunk_points: int = Field(4000, ge=100, le=50_000, description="samples per NDJSON line")
 
 
 class StudyRequest(ScenarioRequest):
+    model_config = with_example({"preset": EXAMPLE_PRESET, "field": EXAMPLE_STUDY_FIELD, "values": list(EXAMPLE_STUDY_VALUES), "n_points": 30})
     field: str = Field(..., max_length=64, description="numeric scenario field to vary")
     values: list[float] = Field(..., min_length=1, max_length=MAX_STUDY_VALUES)
     f_min_hz: float = Field(1.0, ge=0.1, le=200)
@@ -122,8 +143,15 @@ class StudyRequest(ScenarioRequest):
     n_points: int = Field(100, ge=2, le=MAX_STUDY_POINTS)
 
 
+def paper_spring_example(schema: dict[str, Any], cls: type[BaseModel]) -> None:
+    """The request's one example: the paper's rubber spring (the fields' defaults) by E and G, no shore_hs."""
+    schema["examples"] = [{name: cls.model_fields[name].default for name in ("a_mm", "b_mm", "h_mm", "E_MPa", "G_MPa")}]
+
+
 class SpringsRequest(BaseModel):
-    model_config = STRICT
+    """One rubber spring (eqs 1-9) by its size and E and G, or by its Shore hardness."""
+
+    model_config = ConfigDict(**STRICT, json_schema_extra=paper_spring_example)
     a_mm: float = Field(240.0, ge=1, le=2000, description="length a")
     b_mm: float = Field(80.0, ge=1, le=2000, description="width b")
     h_mm: float = Field(40.0, ge=1, le=2000, description="height h")
@@ -149,6 +177,7 @@ class SpringsResponse(BaseModel):
 
 
 class ScenarioSave(ScenarioRequest):
+    model_config = with_example({"preset": EXAMPLE_PRESET, "params": EXAMPLE_PARAMS, "title": "paper machine, heavier material load"})
     title: Optional[str] = Field(None, max_length=200)
     view: dict[str, Any] = Field(default_factory=dict, description="the dashboard's view state")
     private: bool = Field(False, description="store under a random id instead of the content hash")

@@ -13,7 +13,7 @@ from fastapi.responses import Response
 from pydantic import BaseModel, Field
 
 from ..errors import ApiError
-from ..schemas import ScenarioRequest
+from ..schemas import EXAMPLE_PARAMS, EXAMPLE_PRESET, ScenarioRequest, with_example
 from ..security import events
 from ..service import Gate, resolve_request, run_model
 from ..settings import Settings
@@ -38,8 +38,11 @@ class ViewerSettings(BaseModel):
 
 class ViewerSceneRequest(ScenarioRequest, ViewerSettings):
     """POST /api/viewer/scene: the scenario (preset + params, as everywhere) of one page token, and
-    optionally its view settings."""
+    optionally its view settings. Take `token` from GET /api/viewer (its page at /viewer/page/<token>
+    then shows the scene); the example's made-up token sets a scene no page shows yet."""
 
+    model_config = with_example({"token": "docs-example-page", "preset": EXAMPLE_PRESET, "params": EXAMPLE_PARAMS,
+                                 "particles": 200})
     token: str = Field(..., pattern=TOKEN_PATTERN, description="page token from GET /api/viewer")
 
 
