@@ -73,7 +73,11 @@ def test_the_document_lists_every_post_body(openapi):
 def test_every_prefilled_body_is_answered(client, openapi):
     failures = []
     for path, media in json_posts(openapi):
-        body = prefilled_body(openapi, media)
+        try:
+            body = prefilled_body(openapi, media)
+        except AssertionError as missing:
+            failures.append(f"{path}: {missing}")
+            continue
         status, answer = post(client, path, body)
         if status not in ACCEPTED.get(path, (200,)):
             failures.append(f"{path} {body} -> {status} {answer}")
