@@ -93,7 +93,8 @@ class WindowRequest(ScenarioRequest):
 class SpeedMoveRequest(ScenarioRequest):
     """The same machine at another speed (MODEL.md s.5): the scenario written out at `speed_rpm`."""
 
-    model_config = with_example({"preset": EXAMPLE_PRESET, "speed_rpm": round(presets()[EXAMPLE_PRESET].scenario.speed_rpm * 1.1)})
+    model_config = with_example({"preset": EXAMPLE_PRESET,
+                                 "speed_rpm": round(presets()[EXAMPLE_PRESET].scenario.speed_rpm * 1.1)})
     speed_rpm: float = Field(..., ge=30, le=3000, description="the speed to move the machine to [rpm]")
 
 
@@ -135,7 +136,8 @@ class TimeRequest(ScenarioRequest):
 
 
 class StudyRequest(ScenarioRequest):
-    model_config = with_example({"preset": EXAMPLE_PRESET, "field": EXAMPLE_STUDY_FIELD, "values": list(EXAMPLE_STUDY_VALUES), "n_points": 30})
+    model_config = with_example({"preset": EXAMPLE_PRESET, "field": EXAMPLE_STUDY_FIELD,
+                                 "values": list(EXAMPLE_STUDY_VALUES), "n_points": 30})
     field: str = Field(..., max_length=64, description="numeric scenario field to vary")
     values: list[float] = Field(..., min_length=1, max_length=MAX_STUDY_VALUES)
     f_min_hz: float = Field(1.0, ge=0.1, le=200)
@@ -177,7 +179,8 @@ class SpringsResponse(BaseModel):
 
 
 class ScenarioSave(ScenarioRequest):
-    model_config = with_example({"preset": EXAMPLE_PRESET, "params": EXAMPLE_PARAMS, "title": "paper machine, heavier material load"})
+    model_config = with_example({"preset": EXAMPLE_PRESET, "params": EXAMPLE_PARAMS,
+                                 "title": "paper machine, heavier material load"})
     title: Optional[str] = Field(None, max_length=200)
     view: dict[str, Any] = Field(default_factory=dict, description="the dashboard's view state")
     private: bool = Field(False, description="store under a random id instead of the content hash")
