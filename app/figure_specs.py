@@ -18,7 +18,7 @@ Spec format (every key always present):
                                                    # the browser copies none of them
      "panels": [{"title": str,
                  "x": {"quantity": "time" | "frequency" | "displacement", "dof": None | "x1", "label": str,
-                       "name": str, "rpm_name": None | str,    # the axis title: "<name> <label> [unit]",
+                       "name": str, "rpm_name": None | str,    # the axis title: "<name> <label> [unit]" (name may be "")
                        "rangemode": None | "tozero"},          # Plotly's autorange mode (None: its default)
                  "y": {"quantity": "displacement" | "amplitude" | "force" | "moment" | "frequency", ...},
                  "log_y": bool, "equal_aspect": bool,          # (in rpm the title is "<rpm_name> [rpm]")
@@ -107,9 +107,11 @@ def _trace(name: str, source: str, y: list[str], style: dict[str, Any], case: st
             "rows": rows, "points": points}
 
 
-def _axis(quantity: str, dof: str | None = None, label: str | None = None) -> dict[str, Any]:
+def _axis(quantity: str, dof: str | None = None, label: str | None = None, name: str | None = None) -> dict[str, Any]:
+    """An axis; `name` "" leaves the quantity's word out of its title ("x₁ [mm]", for short stacked panels)."""
     default = {"time": "t", "frequency": "f"}.get(quantity, DOF_SYMBOL.get(dof or "", ""))
-    name = "rotation" if dof == "phi" and quantity == "displacement" else quantity
+    if name is None:
+        name = "rotation" if dof == "phi" and quantity == "displacement" else quantity
     return {"quantity": quantity, "dof": dof, "label": label or default, "name": name,
             "rpm_name": "speed n" if quantity == "frequency" else None, "rangemode": None}
 
@@ -164,7 +166,7 @@ def _time_figure(fig_id: str, paper: int, title: str, caption: str, dofs: tuple[
 def _fig9() -> dict[str, Any]:
     rows = (("Fx_N", "F_x", "force", "(A) impact force F_x", "Fx"), ("Fy_N", "F_y", "force", "(B) impact force F_y", "Fy"),
             ("M1_N_m", "M_1", "moment", "(C) impact moment M_1", "M1"))
-    panels = [_panel(title, _axis("time"), _axis(q, label=label),
+    panels = [_panel(title, _axis("time"), _axis(q, label=label, name=""),  # the panel's title names the quantity
                      [_trace(label, "impact", [key], _style(COLORS[color], "solid", 1.2))])
               for key, label, q, title, color in rows]
     return _spec("fig9", 9, "material impact force and moment", "Impact force F_x, F_y and moment M_1 of the "
@@ -229,8 +231,8 @@ def _dashboard_views() -> list[dict[str, Any]]:
     """The dashboard's views of the same figures: all five DOFs stacked, the sweep, any study, the Campbell
     diagram."""
     def stacked(source: str) -> list[dict]:
-        return [_panel("", _axis("time"), _axis("displacement", dof), _case_traces(source, dof, ""))
-                for dof in DOFS]
+        return [_panel("", _axis("time"), _axis("displacement", dof, name=""), _case_traces(source, dof, ""))
+                for dof in DOFS]  # five panels in one card: "x₁ [mm]" fits beside a short panel
 
     def study_traces(dof: str) -> list[dict]:
         key = SERIES_KEY[dof]

@@ -39,7 +39,7 @@ def axis_title(axis: dict[str, Any], units: dict[str, str]) -> str:
         return f"{axis['label']} amplitude {'p-p' if units['amp'] == 'pp' else '0-pk'} [{unit}]"
     if unit == "rpm":
         return f"{axis['rpm_name']} [{unit}]"
-    return f"{axis['name']} {axis['label']} [{unit}]"
+    return " ".join(part for part in (axis["name"], axis["label"]) if part) + f" [{unit}]"
 
 
 def format_value(v: float) -> str:

@@ -46,7 +46,7 @@ export function axisTitle(axis, units) {
   const [, unit] = unitOf(axis, units);
   if (axis.quantity === 'amplitude') return `${axis.label} amplitude ${units.amp === 'pp' ? 'p-p' : '0-pk'} [${unit}]`;
   if (unit === 'rpm') return `${axis.rpm_name} [${unit}]`;
-  return `${axis.name} ${axis.label} [${unit}]`;
+  return `${[axis.name, axis.label].filter(Boolean).join(' ')} [${unit}]`;
 }
 
 /** 6 significant digits (Python: format_value) */
