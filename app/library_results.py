@@ -239,8 +239,8 @@ class ModalAnalysis:
         """The Campbell diagram's crossings: mode n meets the k× speed line at the speed ω_n/k (k = 1, 2, 3);
         the distance (ω_n - k·ω)/(k·ω) from the operating speed ω, flagged within the resonance margin."""
         return [{"mode": c.mode + 1, "dominant_dof": c.dominant_dof, "harmonic": c.harmonic,
-                 "natural_frequency_rad_s": c.natural_frequency, "crossing_speed_rad_s": c.speed,
-                 "crossing_speed_rpm": c.speed * 60.0 / TWO_PI,
+                 "natural_frequency_rad_s": c.natural_frequency_rad_s, "crossing_speed_rad_s": c.speed_rad_s,
+                 "crossing_speed_rpm": c.speed_rad_s * 60.0 / TWO_PI,
                  "relative_distance": c.relative_distance, "flagged": c.flagged}
                 for c in campbell_crossings(self.core, self.operating_speed_rad_s, self.resonance_margin)]
 

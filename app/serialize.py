@@ -141,19 +141,20 @@ def ensure_finite(obj: Any, path: str = "") -> Any:
 def campbell_json(diagram: CampbellDiagram) -> dict[str, Any]:
     """`design_checks.campbell` of POST /api/solve, the "campbell" figure's source: the modes (horizontal
     lines), each k× speed line up to the diagram's frequency range, the crossings at n = 60·f_n/k."""
-    s_max, f_max = diagram.max_speed / TWO_PI, diagram.max_frequency / TWO_PI
+    s_max, f_max = diagram.max_speed_rad_s / TWO_PI, diagram.max_frequency_rad_s / TWO_PI
     orders = {f"order_{k}_hz": {"x": [0.0, min(s_max, f_max / k)], "y": [0.0, k * min(s_max, f_max / k)]}
               for k in HARMONICS_CHECKED}
     return ensure_finite({
-        "operating_frequency_hz": diagram.operating_speed / TWO_PI, "resonance_margin": diagram.margin,
+        "operating_frequency_hz": diagram.operating_speed_rad_s / TWO_PI, "resonance_margin": diagram.margin,
         "speed_range_hz": [0.0, s_max], "frequency_range_hz": [0.0, f_max],
-        "natural_frequencies_hz": [w / TWO_PI for w in diagram.natural_frequencies],
+        "natural_frequencies_hz": [w / TWO_PI for w in diagram.natural_frequencies_rad_s],
         "dominant_dofs": list(diagram.dominant_dofs), **orders,
         "crossings": [{"mode": c.mode + 1, "dominant_dof": c.dominant_dof, "harmonic": c.harmonic,
-                       "natural_frequency_hz": c.natural_frequency / TWO_PI, "speed_hz": c.speed / TWO_PI,
-                       "speed_rpm": c.speed * 60.0 / TWO_PI, "relative_distance": c.relative_distance,
+                       "natural_frequency_hz": c.natural_frequency_rad_s / TWO_PI, "speed_hz": c.speed_rad_s / TWO_PI,
+                       "speed_rpm": c.speed_rad_s * 60.0 / TWO_PI, "relative_distance": c.relative_distance,
                        "flagged": c.flagged, "label": f"f{c.mode + 1}·{c.harmonic}× {100 * c.relative_distance:+.1f} %"}
                       for c in diagram.crossings]})
+
 
 def design_checks_json(checks: DesignChecks) -> dict[str, Any]:
     """The `design_checks` object of POST /api/solve (core.checks.DesignChecks)."""

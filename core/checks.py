@@ -53,7 +53,6 @@ def resonance_margins(modal: ModalResult, omega: float, margin: float = RESONANC
             for i in range(len(wn)) for j, k in enumerate(HARMONICS_CHECKED)]
 
 
-
 CAMPBELL_SPEED_SPAN = 2.0  # the Campbell diagram shows speeds from 0 to this multiple of the operating speed
 CAMPBELL_HEADROOM = 1.1  # and frequencies up to 10 % above the highest mode and above the top order at ω
 
@@ -62,9 +61,9 @@ CAMPBELL_HEADROOM = 1.1  # and frequencies up to 10 % above the highest mode and
 class CampbellCrossing:
     mode: int  # 0-based, ascending frequency
     dominant_dof: str
-    natural_frequency: float  # ω_n [rad/s]
+    natural_frequency_rad_s: float  # ω_n
     harmonic: int  # k of the k× speed line
-    speed: float  # ω_n/k [rad/s]: the speed whose k-th harmonic meets ω_n
+    speed_rad_s: float  # ω_n/k: the speed whose k-th harmonic meets ω_n
     relative_distance: float  # (ω_n/k - ω)/ω = (ω_n - k·ω)/(k·ω), the resonance margin's distance
     flagged: bool  # inside the resonance margin
 
@@ -74,22 +73,22 @@ class CampbellDiagram:
     """Natural frequencies against speed: M and K do not depend on speed (no gyroscopic terms), so each
     mode is a horizontal line ω_n and meets the k× speed line at ω_n/k."""
 
-    natural_frequencies: list[float]  # ω_n [rad/s], ascending
+    natural_frequencies_rad_s: list[float]  # ω_n, ascending
     dominant_dofs: list[str]
-    operating_speed: float  # ω [rad/s]
+    operating_speed_rad_s: float  # ω
     margin: float  # relative band around ω
-    max_speed: float  # [rad/s]: the diagram spans speeds 0..max_speed
-    max_frequency: float  # [rad/s] and frequencies 0..max_frequency
-    crossings: list[CampbellCrossing]  # those at speeds up to max_speed
+    max_speed_rad_s: float  # the diagram spans speeds 0..max_speed_rad_s
+    max_frequency_rad_s: float  # and frequencies 0..max_frequency_rad_s
+    crossings: list[CampbellCrossing]  # those at speeds up to max_speed_rad_s
 
 
 def campbell_crossings(modal: ModalResult, omega: float, margin: float = RESONANCE_MARGIN,
-                       max_speed: float = math.inf) -> list[CampbellCrossing]:
-    """Every mode on the k× speed lines (k in HARMONICS_CHECKED) at the speed ω_n/k ≤ max_speed, with the
+                       max_speed_rad_s: float = math.inf) -> list[CampbellCrossing]:
+    """Every mode on the k× speed lines (k in HARMONICS_CHECKED) at the speed ω_n/k ≤ max_speed_rad_s, with the
     relative distance from the operating speed ω of `resonance_margins` (the same numbers)."""
     return [CampbellCrossing(r.mode, r.dominant_dof, r.natural_frequency, r.harmonic, r.natural_frequency / r.harmonic,
                              r.relative_distance, r.flagged)
-            for r in resonance_margins(modal, omega, margin) if r.natural_frequency / r.harmonic <= max_speed]
+            for r in resonance_margins(modal, omega, margin) if r.natural_frequency / r.harmonic <= max_speed_rad_s]
 
 
 def campbell_diagram(modal: ModalResult, omega: float, margin: float = RESONANCE_MARGIN) -> CampbellDiagram:
@@ -100,6 +99,7 @@ def campbell_diagram(modal: ModalResult, omega: float, margin: float = RESONANCE
     max_frequency = CAMPBELL_HEADROOM * max(float(np.max(wn)), max(HARMONICS_CHECKED) * omega)
     return CampbellDiagram([float(w) for w in wn], [modal.dominant_dof(i) for i in range(len(wn))], omega, margin,
                            max_speed, max_frequency, campbell_crossings(modal, omega, margin, max_speed))
+
 
 def excitation_line_amplitude(q: np.ndarray, beta: float) -> float:
     """Amplitude of the main frame's displacement along the excitation direction, x1·cos β + y1·sin β."""

@@ -40,13 +40,13 @@ def test_campbell_crossings_sit_at_omega_n_over_k_at_the_resonance_margins_dista
     margins = resonance_margins(modal, w, 0.10)
     assert len(every) == len(margins) == 15
     for c, r in zip(every, margins, strict=True):
-        assert c.speed == pytest.approx(modal.natural_frequencies_rad_s[c.mode] / c.harmonic, rel=1e-12)
-        assert c.relative_distance == pytest.approx(c.speed / w - 1, rel=1e-9)
+        assert c.speed_rad_s == pytest.approx(modal.natural_frequencies_rad_s[c.mode] / c.harmonic, rel=1e-12)
+        assert c.relative_distance == pytest.approx(c.speed_rad_s / w - 1, rel=1e-9)
         assert (c.mode, c.harmonic, c.relative_distance, c.flagged) == (r.mode, r.harmonic, r.relative_distance, r.flagged)
     diagram = campbell_diagram(modal, w, 0.10)
-    assert diagram.max_speed == pytest.approx(CAMPBELL_SPEED_SPAN * w, rel=1e-15)
-    assert diagram.crossings == [c for c in every if c.speed <= 2 * w] and 0 < len(diagram.crossings) < 15
-    assert diagram.max_frequency > max(diagram.natural_frequencies) and diagram.max_frequency > 3 * w
+    assert diagram.max_speed_rad_s == pytest.approx(CAMPBELL_SPEED_SPAN * w, rel=1e-15)
+    assert diagram.crossings == [c for c in every if c.speed_rad_s <= 2 * w] and 0 < len(diagram.crossings) < 15
+    assert diagram.max_frequency_rad_s > max(diagram.natural_frequencies_rad_s) and diagram.max_frequency_rad_s > 3 * w
     assert run_design_checks(model).campbell == diagram
 
 
