@@ -191,6 +191,10 @@ class ScenarioStore:
         got = self._get_result("calibrations", cid)
         return None if got is None else {"spec": got[0], "results": got[1]}
 
+    def has_calibration(self, cid: str) -> bool:
+        """Whether a finished calibration is stored (its record is not read)."""
+        return self.fetch_one("SELECT 1 FROM calibrations WHERE id = ?", (cid,)) is not None
+
     def fetch_one(self, sql: str, params: tuple) -> tuple | None:
         with self._connect() as db:
             return db.execute(sql, params).fetchone()

@@ -11,6 +11,9 @@ from flipflow.core.measurements import MAX_UPLOAD_BYTES, parse_measurements
 from flipflow.core.row_model import simulate
 from flipflow.core.scenario import resolve
 
+from flipflow.app.routes.scenarios import check_calibrations
+from flipflow.app.store import ScenarioStore
+
 from .servers import RunningServer
 from .waiting import wait_until
 
@@ -100,6 +103,25 @@ def test_a_share_link_carries_the_calibration_and_with_it_the_data_set(client):
     bad = client.post("/api/scenarios", json={"params": {}, "view": {"provenance": {"m0e_kg_m": {
         "value": 1.0, "text": "x", "calibration": "ca000000000000000000"}}}})
     assert bad.status_code == 422 and bad.json()["detail"][0]["field"] == "view.provenance.m0e_kg_m.calibration"
+
+
+def test_a_link_naming_one_calibration_many_times_looks_it_up_once(tmp_path):
+    """Each distinct calibration id is looked up once (a view naming one id in thousands of fields cost a
+    full record read per field), and only its existence is read."""
+    store = ScenarioStore(tmp_path / "scenarios.sqlite3")
+    cid = "ca" + "1" * 18
+    store.put_calibration(cid, {"fit": []}, {"fitted": {}})
+    looked_up: list[str] = []
+    has = store.has_calibration
+    store.has_calibration = lambda c: looked_up.append(c) or has(c)
+    check_calibrations(store, {"provenance": {f"field_{i}": {"calibration": cid} for i in range(500)}})
+    assert looked_up == [cid]
+
+
+def test_an_oversized_view_is_refused_before_its_calibrations_are_looked_up(client):
+    view = {"provenance": {f"field_{i}": {"text": "x" * 40, "calibration": "ca000000000000000000"} for i in range(600)}}
+    r = client.post("/api/scenarios", json={"params": {}, "view": view})
+    assert r.status_code == 413 and r.json()["detail"][0]["field"] == "view", r.text
 
 
 def test_a_bound_given_alone_is_refused_in_words(client):

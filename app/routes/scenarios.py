@@ -9,7 +9,7 @@ from fastapi import APIRouter
 from .. import schemas as S
 from ..errors import ApiError, unprocessable
 from ..service import Service
-from ..store import SCHEMA_VERSION, ScenarioStore, StoreRefused
+from ..store import SCHEMA_VERSION, ScenarioStore, StoreRefused, check_view
 
 MAX_VIEW_DEPTH = 32
 
@@ -36,10 +36,14 @@ def check_calibrations(store: ScenarioStore, view: dict[str, Any]) -> None:
     provenance = view.get("provenance")
     if not isinstance(provenance, dict):
         return
+    checked: set[str] = set()  # one lookup per distinct id, however many fields name it
     for name, entry in provenance.items():
         cid = entry.get("calibration") if isinstance(entry, dict) else None
-        if cid is not None and (not isinstance(cid, str) or store.get_calibration(cid) is None):
+        if cid is None or cid in checked:
+            continue
+        if not isinstance(cid, str) or not store.has_calibration(cid):
             raise unprocessable(f"view.provenance.{name}.calibration", f"no finished calibration with id {cid!r}")
+        checked.add(cid)
 
 
 def router(service: Service, store: ScenarioStore) -> APIRouter:
@@ -50,10 +54,11 @@ def router(service: Service, store: ScenarioStore) -> APIRouter:
         scenario, name = service.resolve(req)
         if json_depth(req.view) > MAX_VIEW_DEPTH:
             raise unprocessable("view", f"nested deeper than {MAX_VIEW_DEPTH} levels")
-        check_calibrations(store, req.view)
         payload = {"schema_version": SCHEMA_VERSION, "preset": name, "params": scenario.model_dump(),
                    "title": req.title, "view": req.view}
         try:
+            check_view(req.view, store.max_view_bytes)  # the size limit first: it bounds the lookups below
+            check_calibrations(store, req.view)
             sid = store.put(payload, private=req.private)
         except StoreRefused as exc:  # view too large or mistyped, store full
             raise ApiError(exc.status, str(exc), [{"field": exc.field, "reason": exc.reason}]) from None
