@@ -45,7 +45,7 @@ from flipflow.core.scenario import Scenario, default_preset_name, resolve
 
 from .scene_motion import SceneData, build_scene_data
 from .service import OperatingPoint, compute_operating_point
-from .security import bearer_matches, origins
+from .security import bearer_matches, origins, url_host
 from .settings import Settings
 from .viewer_guard import PAGE_PATH, ViewerGuard, guarded_start, page_key
 from .viewer_session import PageSession
@@ -62,11 +62,6 @@ MAX_TOKENS = 512
 MAX_CACHED_SCENES = 32
 PAGE_ROUTE = "/viewer/page/"  # + <token>[/<key>]: the page and its websocket, on the main port
 DEFAULT_PAGE_ROUTE = "/viewer/"  # the default scene's page; its websocket is /viewer
-
-
-def _url_host(host: str) -> str:
-    """The host of a loopback bind address in a URL."""
-    return "[::1]" if host.strip("[]") == "::1" else host
 
 
 @dataclass
@@ -160,7 +155,7 @@ class Viewer:
 
     def origin(self) -> str:
         """http://127.0.0.1:port of viser's own server (loopback: reached by the bridge and local tools)."""
-        return f"http://{_url_host(self.host)}:{self.port}"
+        return f"http://{url_host(self.host.strip('[]'))}:{self.port}"
 
     def socket_url(self, path: str) -> str:
         """The websocket URL of `path` (/page/<token>[/<key>], or /) on viser's own server."""
