@@ -30,7 +30,8 @@ export async function moveSpeed(rpm) {
   if (view().speed_mode !== 'same_machine') { app.setParams({ speed_rpm: rpm }, { live: false }); return; }
   try {
     const moved = await machineAt(S.state.preset, from, rpm);
-    if (moved) app.setParams(moved, { live: false });
+    // only the fields the move changed: an input edited while it was computed stays as edited
+    if (moved) app.setParams(Object.fromEntries(Object.entries(moved).filter(([k, v]) => v !== from[k])), { live: false });
   } catch (err) {
     message('#global-error', `speed ${rpm} rpm: ${errText(err)}`);
   }
