@@ -79,3 +79,21 @@ def test_missing_playwright_fails_the_run_when_browsers_are_required(tmp_path):
     assert "Playwright cannot be imported" in required.stderr and "FLIPFLOW_REQUIRE_BROWSER" in required.stderr
     optional = collect_without_playwright(tmp_path, require=False)
     assert optional.returncode == pytest.ExitCode.OK, optional.stdout + optional.stderr
+
+
+def pinned_versions() -> dict[str, str]:
+    lines = (REPO / "tests" / "constraints.txt").read_text().splitlines()
+    pins = [line.split("==") for line in lines if line and not line.startswith("#")]
+    assert all(len(p) == 2 for p in pins), "every constraint pins one version (name==version)"
+    return {re.sub(r"[-_.]+", "-", name).lower(): version for name, version in pins}
+
+
+def test_the_test_command_installs_the_pinned_versions_of_every_dependency():
+    import tomllib
+    assert "pip install -q -c tests/constraints.txt -e \".[test]\"" in quick_start_commands()[1]
+    project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
+    wanted = project["dependencies"] + [d for extra in project["optional-dependencies"].values() for d in extra]
+    names = {re.sub(r"[-_.]+", "-", re.split(r"[\[<>=!~; ]", d, maxsplit=1)[0]).lower() for d in wanted}
+    pins = pinned_versions()
+    missing = sorted(names - set(pins))
+    assert not missing, f"tests/constraints.txt pins no version of {missing}"

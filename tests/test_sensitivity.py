@@ -82,13 +82,35 @@ def test_run_counts_are_capped_and_n_is_a_power_of_two():
         sobol_design(d * 1 + [field_distribution("k2y_N_per_m", "uniform", 2e8, 4e8)], 32768, seed=1)
 
 
-def check_index_inequalities(result):
-    for name, ind in result.metrics.items():
+def roundoff_atol(y: np.ndarray) -> float:
+    """The largest index that round-off alone can produce for an output y of n runs.
+
+    Each index is a mean of n products of model outputs divided by Var(y); an output's relative
+    round-off is a few ε (the field changes nothing, so only the solve's last bits differ) and a sum of
+    n terms accumulates at most n·ε (the worst-case summation bound). So round-off indices stay below
+    n·ε·E[y²]/Var(y): ST 1.3e-28 vs S1 6.1e-15 on the foundation-force ratio of 160 runs, against an
+    atol of 8.2e-13 there (5.7e-10 at most over the metrics). Real indices (0.01 … 1) are far above it."""
+    y = np.asarray(y, dtype=float)
+    y = y[np.isfinite(y)]
+    return len(y) * np.finfo(float).eps * float(np.mean(y ** 2)) / float(np.var(y))
+
+
+def check_index_inequalities(result, metrics: np.ndarray):
+    """Σ S1 ≤ 1 and ST ≥ S1 (within their confidence intervals), indices at round-off level aside."""
+    for j, (name, ind) in enumerate(result.metrics.items()):
         if ind.S1 is None:
             continue
         s1, s1c, st, stc = map(np.array, (ind.S1, ind.S1_conf, ind.ST, ind.ST_conf))
         assert s1.sum() <= 1 + np.sqrt(np.sum(s1c ** 2)) + 0.05, name
-        assert np.all(st >= s1 - s1c - stc), name
+        assert np.all(st >= s1 - s1c - stc - roundoff_atol(metrics[:, j])), name
+
+
+def sobol_with_metrics(base, dists, n, seed):
+    """run_sobol's result and the metrics of its runs (the same numbers, evaluated once more)."""
+    res = run_sobol(base, dists, n, seed=seed)
+    metrics = evaluate_chunk(base, sobol_samples(dists, n, seed=seed))
+    assert analyse(dists, n, seed, metrics).metrics == res.metrics
+    return res, metrics
 
 
 @pytest.fixture(scope="module")
@@ -98,17 +120,17 @@ def no_material():
     dists = [field_distribution("k2x_N_per_m", "normal", 3.511e6, 3.5e5),
              field_distribution("binding_coefficient", "uniform", 0.1, 0.4),
              field_distribution("speed_rpm", "uniform", 700.0, 900.0)]
-    return base, dists, run_sobol(base, dists, 32, seed=4)
+    return (base, dists, *sobol_with_metrics(base, dists, 32, seed=4))
 
 
 def test_a_field_that_cannot_matter_has_no_total_index(no_material):
-    _, _, res = no_material
+    _, _, res, metrics = no_material
     assert res.n_samples == 32 * 5 and res.valid == res.n_samples and res.blocks_dropped == 0
     for name, ind in res.metrics.items():
         if ind.ST is not None:
             assert abs(ind.ST[1]) <= ind.ST_conf[1] + 1e-12, name
             assert abs(ind.S1[1]) <= ind.S1_conf[1] + 1e-12, name
-    check_index_inequalities(res)
+    check_index_inequalities(res, metrics)
     for d in ("x1", "y1", "x2", "y2", "phi"):
         assert res.metrics[f"change_{d}"].S1 is None, "zero variance: null indices, not NaN"
     body = res.to_dict()
@@ -117,7 +139,7 @@ def test_a_field_that_cannot_matter_has_no_total_index(no_material):
 
 
 def test_the_runs_are_study_samples_with_speed_moved(no_material):
-    base, dists, _ = no_material
+    base, dists, _, _ = no_material
     samples = sobol_samples(dists, 32, seed=4)
     rows = evaluate_chunk(base, samples[:3])
     assert moved_sample(base, samples[0]).panel_accel_g != base["panel_accel_g"]
@@ -131,8 +153,8 @@ def test_impact_only_fields_do_not_drive_the_response_without_impact():
     dists = [field_distribution("k2x_N_per_m", "normal", 3.511e6, 3.5e5),
              field_distribution("impact_duration_s", "uniform", 0.005, 0.02),
              field_distribution("panel_accel_g", "uniform", 40.0, 60.0)]
-    res = run_sobol(base, dists, 64, seed=2)
-    check_index_inequalities(res)
+    res, metrics = sobol_with_metrics(base, dists, 64, seed=2)
+    check_index_inequalities(res, metrics)
     for d in ("x1", "x2"):
         ind = res.metrics[f"amplitude_without_{d}_m"]
         assert ind.ST[1] == 0.0 and ind.ST[2] == 0.0 and ind.ST[0] > 0.5
