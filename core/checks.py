@@ -7,7 +7,6 @@ definition is stated in its docstring. SI in and out.
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -333,13 +332,17 @@ class RunUp:
     peak_transmitted: float  # max |vertical transmitted force| [N]
     with_impact: bool
     direction: str
+    evaluations: float = 0.0  # right-hand-side evaluations spent, those with impact weighted
 
 
 class RunUpFailed(ValueError):
-    """The run-up integration failed or exceeded its time budget."""
+    """The run-up integration failed or exceeded its evaluation budget."""
 
 
-RUNUP_WALL_TIME_S = 60.0
+# A run-up stops when its right-hand-side evaluations (those with impact weighted as below) pass this
+# budget: twice the largest run the API accepts (RUNUP_MAX_EVALUATIONS), so an estimate that is off by
+# up to 2x still completes. Counted, not timed, so a loaded machine gives the same answer.
+RUNUP_EVALUATION_BUDGET = 4_000_000
 
 
 RUNUP_MOTION_POINTS = 8192  # speeds at which S = B·e^{iψ} is tabulated for the run-up's impact
@@ -354,12 +357,13 @@ def _motion_table(model: FlipFlowModel, w_op: float) -> tuple[np.ndarray, np.nda
 
 
 def run_up(model: FlipFlowModel, ramp_time: float, direction: str = "up", with_impact: bool = False,
-           settle_time: float = 0.0, points: int = 4000, wall_time: float = RUNUP_WALL_TIME_S) -> RunUp:
+           settle_time: float = 0.0, points: int = 4000, max_evaluations: float = RUNUP_EVALUATION_BUDGET) -> RunUp:
     """Linear speed ramp 0 -> ω (run-up) or ω -> 0 (run-down) over `ramp_time`, integrated with solve_ivp.
 
     P(t) = m0e·ω(t)² acting along the rotor angle Θ(t) = ∫ω dt. The impact force is left
     out by default (its model needs a steady state); `with_impact` adds it quasi-steadily
-    with B, ψ of the no-impact steady state at the current speed.
+    with B, ψ of the no-impact steady state at the current speed. Stops with RunUpFailed once its
+    evaluations (weighted as in `run_up_evaluations`) exceed `max_evaluations`.
     """
     m = model.machine
     sm = model.matrices
@@ -388,11 +392,13 @@ def run_up(model: FlipFlowModel, ramp_time: float, direction: str = "up", with_i
         Fx, Fy, M1 = screen_forces_at((theta + math.atan2(S.imag, S.real)) / w, ImpactInputs.of(m, w, abs(S)))
         return eq41_impact_rows(Fx, Fy, M1, m.force_split)
 
-    deadline = time.monotonic() + wall_time
+    weight = RUNUP_IMPACT_EVAL_WEIGHT if motion is not None else 1.0
+    spent = [0.0]
 
     def rhs(t: float, z: np.ndarray) -> np.ndarray:
-        if time.monotonic() > deadline:
-            raise RunUpFailed(f"the run-up integration exceeded {wall_time:g} s of computing time")
+        spent[0] += weight
+        if spent[0] > max_evaluations:
+            raise RunUpFailed(f"the run-up integration exceeded its budget of {max_evaluations:g} evaluations")
         w, theta = speed(t)
         force = m.excitation_force(w) * math.sin(theta) * e + impact_at(w, theta)
         return np.concatenate([z[5:], Minv @ (force - sm.C @ z[5:] - sm.K @ z[:5])])
@@ -414,7 +420,8 @@ def run_up(model: FlipFlowModel, ramp_time: float, direction: str = "up", with_i
     vertical = m.k1y * q[1] + m.c1y * v[1]
     peaks = {dof: float(np.max(np.abs(q[i]))) for i, dof in enumerate(DOFS)}
     at = {dof: float(omega_t[int(np.argmax(np.abs(q[i])))]) for i, dof in enumerate(DOFS)}
-    return RunUp(sol.t, omega_t, q, vertical, peaks, at, float(np.max(np.abs(vertical))), with_impact, direction)
+    return RunUp(sol.t, omega_t, q, vertical, peaks, at, float(np.max(np.abs(vertical))), with_impact, direction,
+                 spent[0])
 
 
 # Run-up cost, estimated before integrating. Calibrated on solve_ivp's RK45 at rtol 1e-7 (run_up above):

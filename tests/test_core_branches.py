@@ -15,7 +15,8 @@ import scipy.linalg
 from scipy.integrate import solve_ivp
 
 import flipflow.core.checks
-from flipflow.core.checks import RunUpFailed, run_up
+from flipflow.core.checks import (RUNUP_EVALUATION_BUDGET, RUNUP_MAX_EVALUATIONS, RunUpFailed, run_up,
+                                  run_up_evaluations)
 from flipflow.core.harmonic import EIGENVECTOR_CONDITION_LIMIT, FrequencyResponse, direct_response
 from flipflow.core.impact import MAX_PANELS_PER_LAUNCH, QuadratureTooLarge
 from flipflow.core.model import FlipFlowModel, design_warnings
@@ -230,8 +231,19 @@ def test_stiff_run_up_switches_to_radau_and_settles_to_the_steady_state(monkeypa
             assert amp == pytest.approx(abs(X1[i]), rel=2e-3), dof
 
 
-def test_run_up_over_its_time_budget_fails_naming_it():
+def test_run_up_over_its_evaluation_budget_fails_naming_it():
     model = FlipFlowModel(resolve())
-    with pytest.raises(RunUpFailed, match="exceeded 0.05 s of computing time"):
-        run_up(model, ramp_time=30.0, settle_time=10.0, wall_time=0.05)
+    with pytest.raises(RunUpFailed, match="exceeded its budget of 5000 evaluations"):
+        run_up(model, ramp_time=30.0, settle_time=10.0, max_evaluations=5000)
+
+
+@pytest.mark.parametrize("with_impact", [False, True])
+def test_a_run_up_spends_about_its_estimated_evaluations(with_impact):
+    """The API refuses run-ups estimated above RUNUP_MAX_EVALUATIONS; the budget is twice that, so the
+    estimate must not undercount by 2x: measured within 0.4x-1.6x of it (2 s ramp, 0.5 s plateau)."""
+    model = FlipFlowModel(resolve())
+    r = run_up(model, ramp_time=2.0, settle_time=0.5, with_impact=with_impact)
+    estimate = run_up_evaluations(model, 2.0, 0.5, with_impact)
+    assert 0.4 * estimate <= r.evaluations <= 1.6 * estimate
+    assert RUNUP_EVALUATION_BUDGET == 2 * RUNUP_MAX_EVALUATIONS
 
