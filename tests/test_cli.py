@@ -4,18 +4,11 @@ from __future__ import annotations
 
 import csv
 import json
-import subprocess
-import sys
 
 import httpx
 import pytest
 
-from .servers import REPO
-
-
-def flipflow(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "flipflow.app.cli", *args], cwd=REPO, capture_output=True, text=True,
-                          timeout=300)
+from .cli_support import flipflow
 
 
 def test_solve_json_is_the_api_json(live_server):

@@ -4,8 +4,6 @@ numbers as core, bad flags exit 2 naming the flag."""
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import pytest
 
@@ -15,12 +13,7 @@ from flipflow.core.optimize import Constraint, Decision, Objective, optimize
 from flipflow.core.scenario import resolve
 from flipflow.core.sensitivity import field_distribution, run_sobol
 
-from .servers import REPO
-
-
-def flipflow(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "flipflow.app.cli", *args], cwd=REPO, capture_output=True, text=True,
-                          timeout=300)
+from .cli_support import flipflow, flipflow_process
 
 
 def test_sensitivity_json_is_the_core_result():
@@ -80,7 +73,7 @@ def test_bad_flags_exit_2_naming_the_flag(args, flag, capsys):
 
 def test_bad_flags_exit_2_as_a_module_too():
     """`python -m flipflow.app.cli` runs its own copy of flipflow.app.cli: the design commands' errors still exit 2."""
-    out = flipflow("optimize", "--vary", "speed_rpm=700:1000", "--maximize", "stroke")
+    out = flipflow_process("optimize", "--vary", "speed_rpm=700:1000", "--maximize", "stroke")
     assert out.returncode == 2 and out.stderr == "flipflow: --maximize/--minimize/--target stroke: not a study metric\n"
-    out = flipflow("sensitivity", "--field", "k2x_N_per_m=uniform:2e6:4e6", "--set", "gamma_deg=50")
+    out = flipflow_process("sensitivity", "--field", "k2x_N_per_m=uniform:2e6:4e6", "--set", "gamma_deg=50")
     assert out.returncode == 2 and "gamma_deg: 50 is outside the valid range [0, 45]" in out.stderr
