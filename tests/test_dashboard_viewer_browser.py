@@ -9,13 +9,13 @@ is what the viewer holds for the page. A share link opens a page with its own to
 from __future__ import annotations
 
 import json
-import time
 import urllib.error
 import urllib.request
 
 import pytest
 
 from .test_dashboard_browser import RENDER_TIMEOUT_MS, Page, settled_speed_change, api, close
+from .waiting import wait_until
 
 sync_api = pytest.importorskip("playwright.sync_api")
 
@@ -39,15 +39,10 @@ def get(base: str, path: str) -> tuple[int, dict]:
 
 def wait_scene(base: str, token: str, pred, timeout: float = 20.0) -> dict:
     """poll GET /api/viewer/scene/{token} until pred(state) holds"""
-    deadline = time.monotonic() + timeout
-    last = None
-    while time.monotonic() < deadline:
+    def matched():
         status, body = get(base, f"/api/viewer/scene/{token}")
-        last = (status, body)
-        if status == 200 and pred(body):
-            return body
-        time.sleep(0.1)
-    raise AssertionError(f"viewer scene never matched: {last}")
+        return body if status == 200 and pred(body) else None
+    return wait_until(matched, timeout=timeout, interval=0.1, what="the viewer scene's state")
 
 
 def page_token(pg: Page) -> str:

@@ -8,13 +8,13 @@ import re
 import resource
 import socket
 import threading
-import time
 from pathlib import Path
 
 import httpx
 import pytest
 
 from .servers import RunningServer
+from .waiting import wait_until
 
 WAIT_S = 60.0  # upper bound of every wait on a condition below (never reached when the server behaves)
 # a schema-valid scenario the model refuses (self-consistent feedback does not converge)
@@ -30,13 +30,7 @@ REFUSED_SOLVE = {"params": {
 
 
 def wait_for(condition, what: str, timeout_s: float = WAIT_S, every_s: float = 0.05):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = condition()
-        if value:
-            return value
-        time.sleep(every_s)
-    raise AssertionError(f"timed out waiting for {what}")
+    return wait_until(condition, timeout=timeout_s, interval=every_s, what=what)
 
 
 def raw_request(server: RunningServer, head: bytes, rcvbuf: int | None = None) -> socket.socket:

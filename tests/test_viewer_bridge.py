@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import re
 import threading
-import time
 import urllib.parse
 from typing import Iterator
 
@@ -27,6 +26,7 @@ from flipflow.app.settings import Settings
 from flipflow.app.viewer_guard import page_key
 from .servers import free_port
 from .viewer_client import HeadlessClient
+from .waiting import wait_until
 
 PREFIX = "/flipflow"
 API_TOKEN = "bridge-api-token-for-tests"
@@ -59,13 +59,7 @@ class InProcessServer:
 
 
 def wait_for(condition, timeout_s: float = 30.0):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        out = condition()
-        if out:
-            return out
-        time.sleep(0.02)
-    raise AssertionError("timed out")
+    return wait_until(condition, timeout=timeout_s, interval=0.02)
 
 
 @pytest.fixture(scope="module")

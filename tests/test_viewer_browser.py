@@ -17,6 +17,7 @@ import pytest
 from PIL import Image  # installed with matplotlib
 
 import flipflow.app.viewer  # noqa: F401  (installs its warning filter outside pytest's per-test capture)
+from .waiting import wait_until
 
 pytestmark = pytest.mark.browser
 
@@ -86,13 +87,7 @@ def app_server(tmp_path_factory) -> Iterator[_AppServer]:
 
 
 def _wait(pred, timeout: float = 30.0, step: float = 0.05):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        out = pred()
-        if out:
-            return out
-        time.sleep(step)
-    raise AssertionError("timed out")
+    return wait_until(pred, timeout=timeout, interval=step)
 
 
 def _session_of(viewer, token: str) -> dict | None:

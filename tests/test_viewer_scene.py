@@ -19,6 +19,7 @@ from flipflow.app import scene3d
 from flipflow.app.service import compute_operating_point
 from flipflow.app.scene3d import PANEL_SEGMENTS, SPRING_SEGMENTS_PER_COIL, MachineLayout
 from flipflow.app.scene_motion import Particles, build_scene_data
+from .waiting import wait_until
 
 PRESETS = ("paper-calibrated", "paper-printed")
 
@@ -335,13 +336,7 @@ def test_viewer_stop_frees_the_port():
 
 
 def _wait(pred, timeout=15.0):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        out = pred()
-        if out:
-            return out
-        time.sleep(0.05)
-    raise AssertionError("timed out")
+    return wait_until(pred, timeout=timeout)
 
 
 def test_headless_client_gets_its_token_scene(viewer):
