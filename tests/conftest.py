@@ -84,10 +84,15 @@ def browser_missing() -> list[str]:
     return missing + ([PLAYWRIGHT_MISSING] if PLAYWRIGHT_MISSING else [])
 
 
+def node_missing() -> list[str]:
+    """What the dashboard's JavaScript unit tests lack on this machine: Debian's nodejs."""
+    return [] if shutil.which("node") else ["node not installed (apt-get install nodejs)"]
+
+
 def pytest_collection_modifyitems(config, items):
-    """Browser tests need Debian's chromium and Playwright, proxy tests nginx and openssl; without them
-    they skip, unless FLIPFLOW_REQUIRE_BROWSER is set (CI): then the run fails."""
-    for marker, missing in (("browser", browser_missing()), ("proxy", proxy_missing())):
+    """Browser tests need Debian's chromium and Playwright, proxy tests nginx and openssl, the JavaScript
+    unit tests node; without them they skip, unless FLIPFLOW_REQUIRE_BROWSER is set (CI): then the run fails."""
+    for marker, missing in (("browser", browser_missing()), ("proxy", proxy_missing()), ("node", node_missing())):
         if not missing:
             continue
         if os.environ.get("FLIPFLOW_REQUIRE_BROWSER"):

@@ -1,0 +1,57 @@
+// The dashboard's unit conversions (static/js/lib/units.js): every factor between the API's units
+// (mm 0-peak, rad for φ, Hz) and the display units (mm | µm, Hz | rpm, 0-peak | peak-to-peak).
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+
+import { Units, apiUnit, fmtExp, fmtExport, fmtNum, fmtPct, hzToRpm, mToMm, rpmToHz, seriesKey, statKey } from '../../static/js/lib/units.js';
+
+test('API keys: φ in rad, the other degrees of freedom in mm', () => {
+  assert.equal(apiUnit('phi'), 'rad');
+  assert.equal(apiUnit('y2'), 'mm');
+  assert.equal(seriesKey('x1'), 'x1_mm');
+  assert.equal(seriesKey('phi'), 'phi_rad');
+  assert.equal(statKey('y1', 'amplitude'), 'amplitude_mm');
+});
+
+test('defaults: mm, Hz, 0-peak; unknown choices fall back to them', () => {
+  const u = new Units({ len: 'inch', freq: 'RPM', amp: 'rms' });
+  assert.deepEqual([u.len, u.freq, u.amp], ['mm', 'Hz', '0pk']);
+  assert.deepEqual([u.lenFactor, u.ampFactor], [1, 1]);
+});
+
+test('µm and peak-to-peak multiply a 0-peak mm amplitude by 1000 and 2; φ keeps rad', () => {
+  const u = new Units({ len: 'um', freq: 'Hz', amp: 'pp' });
+  assert.equal(u.disp('x2', 1.5), 1500);
+  assert.equal(u.ampl('x2', 1.5), 3000);
+  assert.equal(u.ampl('phi', 0.002), 0.004);
+  assert.equal(u.disp('phi', 0.002), 0.002);
+  assert.equal(u.amplToMm(3000), 1.5);
+  assert.equal(u.lenOfM(0.0015), 1500);
+  assert.equal(u.dispUnit('phi'), 'rad');
+  assert.equal(u.lenLabel, 'µm');
+  assert.equal(u.ampShort, 'p-p');
+});
+
+test('rpm is 60 × Hz, both ways', () => {
+  const u = new Units({ freq: 'rpm' });
+  assert.equal(u.freq_(13.55), 813);
+  assert.equal(u.freqToHz(813), 13.55);
+  assert.equal(hzToRpm(1), 60);
+  assert.equal(rpmToHz(60), 1);
+  assert.equal(mToMm(0.001), 1);
+  assert.equal(u.fmtFreq(13.55), '813.0');
+  assert.equal(new Units({}).fmtFreq(13.55), '13.550');
+});
+
+test('number formats: boxes, exports, percent, exponents', () => {
+  assert.equal(fmtNum(3511000), '3.511e6');
+  assert.equal(fmtNum(0.1234567), '0.12346');
+  assert.equal(fmtNum(0), '0');
+  assert.equal(fmtExport(1 / 3), '0.333333');
+  assert.equal(fmtExport(null), '');
+  assert.equal(fmtPct(0.04344), '+4.34 %');
+  assert.equal(fmtPct(-0.1, 1), '-10.0 %');
+  assert.equal(fmtExp(0.000123), '1.230e-4');
+  assert.equal(new Units({ len: 'um' }).fmtDisp('x1', 12.345), '12.3');
+  assert.equal(new Units({}).fmtDisp('x1', Number.NaN), '—');
+});
