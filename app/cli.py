@@ -1,4 +1,4 @@
-"""The `flipflow` command: solve, sweep, springs, paper, serve."""
+"""The `flipflow` command: solve, sweep, springs, paper, serve (and the commands registered below)."""
 
 from __future__ import annotations
 
@@ -21,6 +21,7 @@ from flipflow.core.scenario import Scenario, ValidationError, default_preset_nam
 
 from . import cli_design
 from .cli_calibrate import register as add_calibrate_command
+from .cli_measure import register as add_measure_command
 from .cli_common import (EXIT_BAD_INPUT, BadInput, add_scenario_args, parse_overrides, scenario_from_args,
                          validation_message)
 from .designspace import MonteCarlo, StudySpec, samples_of
@@ -282,6 +283,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_paper_command(sub)
     cli_design.register(sub)
     add_calibrate_command(sub)
+    add_measure_command(sub)
     return parser
 
 

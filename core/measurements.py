@@ -14,6 +14,10 @@ A row is `speed_rpm, quantity, condition, value, unit[, sigma][, note]`:
   by ω or ω² (first-harmonic approximation);
 - sigma: standard uncertainty in the row's unit (default 2 % of |value|, at least 1e-6 of the unit).
 
+Point quantities of a recording's sensors (`<sensor>_stroke`, `<sensor>_angle`, `<sensor>_x_amplitude`,
+`<sensor>_y_amplitude`: the orbit at the sensor, core.orbit_shape) need the data set's `points`, the
+sensors' frame and position; strokes and amplitudes in length units, angles in `deg` or `rad`.
+
 Every value is converted once into SI (m, rad, rad/s, fractions) here; the calibration compares SI.
 Time-series files are reduced to rows by `reduce_time_series`.
 """
@@ -42,6 +46,8 @@ OPTIONAL_COLUMNS = ("sigma", "note")
 CONDITIONS = ("with_impact", "without_impact", "empty")
 MOTION_KINDS = ("amplitude", "stroke", "offset", "max", "min", "change")
 FORCE_RATIOS = ("Fx_max_over_P", "Fy_max_over_P")
+POINT_FIGURES = ("x_amplitude", "y_amplitude", "stroke", "angle")  # of a sensor's orbit (longest suffix first)
+POINT_ANGLE_UNITS = {"deg": math.pi / 180, "rad": 1.0}
 BUILTIN_DATASETS = {"paper-section4": "data/paper-section4.json"}
 FIRST_HARMONIC_NOTE = ("velocity and acceleration amplitudes are converted to displacement at the row's "
                        "speed by ω or ω² (first-harmonic approximation)")
@@ -75,11 +81,13 @@ class Quantity:
     dof: str | None = None
     mode: int | None = None  # ascending index 0..4 of natural_frequency_<n>
     rms: bool = False
+    sensor: str | None = None  # a point quantity's sensor (kind "point", `figure` one of POINT_FIGURES)
+    figure: str | None = None
 
     @property
     def key(self) -> str:
         """The figure measured, whatever its form: rms and stroke rows are amplitudes (for duplicates)."""
-        if self.kind in ("force_ratio", "natural_frequency"):
+        if self.kind in ("force_ratio", "natural_frequency", "point"):
             return self.name
         return f"{self.dof}_{'amplitude' if self.kind == 'stroke' else self.kind}"
 
@@ -98,8 +106,17 @@ def parse_quantity(name: str) -> Quantity | None:
     base, rms = (name.removesuffix("_rms"), True) if name.endswith("_rms") else (name, False)
     dof, _, kind = base.partition("_")
     if dof not in DOFS or kind not in MOTION_KINDS or (rms and kind != "amplitude"):
-        return None
+        return None if dof in DOFS or rms else parse_point_quantity(name)
     return Quantity(name, kind, dof=dof, rms=rms)
+
+
+def parse_point_quantity(name: str) -> Quantity | None:
+    """`<sensor>_<figure>` of a recording's sensor, or None."""
+    for figure in POINT_FIGURES:
+        sensor = name.removesuffix(f"_{figure}")
+        if sensor != name and sensor and sensor[0].isalpha() and sensor.replace("_", "").isalnum():
+            return Quantity(name, "point", sensor=sensor, figure=figure)
+    return None
 
 
 def units_of(q: Quantity) -> tuple[str, ...]:
@@ -108,6 +125,8 @@ def units_of(q: Quantity) -> tuple[str, ...]:
         return tuple(RATIO_UNITS)
     if q.kind == "natural_frequency":
         return tuple(FREQUENCY_UNITS)
+    if q.kind == "point":
+        return tuple(POINT_ANGLE_UNITS) if q.figure == "angle" else tuple(LENGTH_UNITS)
     if q.dof == "phi":
         return tuple(ANGLE_UNITS)
     dynamic = tuple(VELOCITY_UNITS) + tuple(ACCELERATION_UNITS) if q.kind in ("amplitude", "stroke") else ()
@@ -117,8 +136,8 @@ def units_of(q: Quantity) -> tuple[str, ...]:
 def to_si_factor(q: Quantity, unit: str, omega: float) -> float:
     """SI value = row value × this factor (m, rad, rad/s or a fraction; rms to 0-peak)."""
     rms = math.sqrt(2.0) if q.rms else 1.0
-    for table, power in ((LENGTH_UNITS, 0), (ANGLE_UNITS, 0), (RATIO_UNITS, 0), (FREQUENCY_UNITS, 0),
-                         (VELOCITY_UNITS, 1), (ACCELERATION_UNITS, 2)):
+    for table, power in ((LENGTH_UNITS, 0), (ANGLE_UNITS, 0), (POINT_ANGLE_UNITS, 0), (RATIO_UNITS, 0),
+                         (FREQUENCY_UNITS, 0), (VELOCITY_UNITS, 1), (ACCELERATION_UNITS, 2)):
         if unit in table:
             return rms * table[unit] / omega**power
     raise KeyError(unit)
@@ -173,7 +192,7 @@ class Measurement:
         """The row as parsed: its SI value and uncertainty and how they were converted."""
         q = self.parsed
         si_unit = {"change": "-", "force_ratio": "-", "natural_frequency": "rad/s"}.get(
-            q.kind, "rad" if q.dof == "phi" else "m")
+            q.kind, "rad" if q.dof == "phi" or q.figure == "angle" else "m")
         return {**self.to_dict(), "value_si": self.value * self.factor, "sigma_si": self.sigma * self.factor,
                 "unit_si": si_unit, "first_harmonic": self.first_harmonic}
 
@@ -184,9 +203,14 @@ class Measurements:
 
     name: str
     rows: tuple[Measurement, ...]
+    points: tuple[dict[str, Any], ...] = ()  # sensors of point quantities: {name, frame, x_m, y_m}
 
     def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "rows": [r.to_dict() for r in self.rows]}
+        out = {"name": self.name, "rows": [r.to_dict() for r in self.rows]}
+        return {**out, "points": [dict(p) for p in self.points]} if self.points else out
+
+    def point(self, sensor: str) -> dict[str, Any]:
+        return next(p for p in self.points if p["name"] == sensor)
 
     def preview(self) -> dict[str, Any]:
         notes = [FIRST_HARMONIC_NOTE] if any(r.first_harmonic for r in self.rows) else []
@@ -195,7 +219,8 @@ class Measurements:
     def combined(self, other: "Measurements") -> "Measurements":
         """Both data sets as one (rows renumbered), refused if a figure is measured twice."""
         cells = [{k: v for k, v in r.to_dict().items() if k != "row"} for r in self.rows + other.rows]
-        return measurements_from_records(f"{self.name} + {other.name}", cells)
+        points = {p["name"]: p for p in self.points + other.points}
+        return measurements_from_records(f"{self.name} + {other.name}", cells, tuple(points.values()))
 
 
 def _number(cell: Any, column: str, row: int | None) -> float:
@@ -256,8 +281,10 @@ def _figure_key(m: Measurement) -> tuple:
     return (round(m.speed_rpm, 9), q.key, condition)
 
 
-def measurements_from_records(name: str, records: Iterable[dict[str, Any]]) -> Measurements:
-    """Validated rows from dicts keyed by column name (a JSON upload, or parsed CSV cells)."""
+def measurements_from_records(name: str, records: Iterable[dict[str, Any]],
+                              points: tuple[dict[str, Any], ...] = ()) -> Measurements:
+    """Validated rows from dicts keyed by column name (a JSON upload, or parsed CSV cells); a point
+    quantity's sensor must be one of `points`."""
     rows, seen = [], {}
     for i, cells in enumerate(records, start=1):
         if not isinstance(cells, dict):
@@ -270,6 +297,9 @@ def measurements_from_records(name: str, records: Iterable[dict[str, Any]]) -> M
             if column not in cells:
                 raise MeasurementError("missing", i, column)
         m = measurement_from_cells(cells, i)
+        if m.parsed.kind == "point" and m.parsed.sensor not in {p["name"] for p in points}:
+            raise MeasurementError(f"sensor {m.parsed.sensor!r} is not in the sensor map"
+                                   if points else "a point quantity needs the recording's sensor map", i, "quantity")
         key = _figure_key(m)
         if key in seen:
             raise MeasurementError(f"duplicate of row {seen[key]} (the same figure, speed and condition)",
@@ -278,7 +308,7 @@ def measurements_from_records(name: str, records: Iterable[dict[str, Any]]) -> M
         rows.append(m)
     if not rows:
         raise MeasurementError("no data rows")
-    return Measurements(name, tuple(rows))
+    return Measurements(name, tuple(rows), tuple(points))
 
 
 def decode_upload(data: bytes | str) -> str:
@@ -339,7 +369,8 @@ def schema() -> dict[str, Any]:
         "columns": {"required": list(REQUIRED_COLUMNS), "optional": list(OPTIONAL_COLUMNS)},
         "conditions": list(CONDITIONS),
         "quantities": [f"<dof>_{k}" for k in MOTION_KINDS] + ["<dof>_amplitude_rms", *FORCE_RATIOS,
-                                                             "natural_frequency_<1-5>", "natural_frequency_<dof>"],
+                                                             "natural_frequency_<1-5>", "natural_frequency_<dof>"]
+        + [f"<sensor>_{f}" for f in POINT_FIGURES],
         "dofs": list(DOFS),
         "units": {"length": list(LENGTH_UNITS), "angle": list(ANGLE_UNITS), "ratio": list(RATIO_UNITS),
                   "frequency": list(FREQUENCY_UNITS), "velocity": list(VELOCITY_UNITS),

@@ -20,10 +20,12 @@ from .matrices import DOFS, SystemMatrices
 from .measurements import MIN_SIGMA_OF_UNIT, Measurement, Measurements
 from .modal import ModalResult, run_modal
 from .model import summarize_impact
+from .orbit_shape import angle_difference_rad, orbit_of
+from .point_model import ORBIT_HARMONICS, point_harmonics
 from .scenario import Scenario, ValidationError
 from .si import to_si
 from .speed import same_machine_at
-from .steady import DofStats, SteadyStateSolver, single_harmonic_stats
+from .steady import DofStats, PeriodicResponse, SteadyStateSolver, harmonic_only, single_harmonic_stats
 
 MODEL_CACHE_SIZE = 4096  # scenarios whose row values are kept
 
@@ -59,8 +61,12 @@ class _Machine:
 
     def free_stats_at(self, speed_rpm: float) -> dict[str, DofStats]:
         """The exact statistics of the steady state without impact at the speed."""
+        return single_harmonic_stats(self.free_response_at(speed_rpm).harmonics[1])
+
+    def free_response_at(self, speed_rpm: float) -> PeriodicResponse:
+        """The steady state without impact at the speed."""
         solver = self.solver_at(speed_rpm)
-        return single_harmonic_stats(solver.no_impact_first_harmonic(solver.m.omega))
+        return harmonic_only(solver.m.omega, solver.no_impact_first_harmonic(solver.m.omega))
 
     def modal(self) -> ModalResult:
         return run_modal(self.matrices)
@@ -78,6 +84,7 @@ class _SpeedState:
     without_impact: dict[str, DofStats] | None = None
     empty_stats: dict[str, DofStats] | None = None
     force_ratios: dict[str, float] | None = None
+    responses: dict[str, PeriodicResponse] | None = None  # per condition, for point quantities
 
 
 def _needs(m: Measurement) -> set[str]:
@@ -96,6 +103,7 @@ class RowModel:
 
     def __init__(self, data: Measurements):
         self.rows = data.rows
+        self.points = data.points
         self.factors = np.array([r.factor for r in self.rows])
         self.measured = np.array([r.value for r in self.rows]) * self.factors
         self.sigma = np.array([r.sigma for r in self.rows]) * self.factors
@@ -122,6 +130,18 @@ class RowModel:
         """(measured - model)/σ per row."""
         return (self.measured - self(scenario)) / self.sigma
 
+    def _point_value(self, r: Measurement, st: _SpeedState, gamma: float, data_points: dict) -> float:
+        """A sensor's orbit figure (harmonics 1-3 at its point, core.point_model); an angle is taken
+        within ±90° of the measured one (a stroke direction is a line)."""
+        q, p = r.parsed, data_points[r.parsed.sensor]
+        response = st.responses[r.condition]
+        D = point_harmonics(response.harmonics, p["x_m"], p["y_m"], p["frame"] == "floating", ORBIT_HARMONICS)
+        orbit = orbit_of(D, response.omega, gamma)
+        if q.figure == "angle":
+            measured = r.value * r.factor
+            return measured + angle_difference_rad(orbit.angle_rad, measured)
+        return {"stroke": orbit.stroke_m, "x_amplitude": orbit.x_amplitude_m, "y_amplitude": orbit.y_amplitude_m}[q.figure]
+
     def _evaluate(self, scenario: Scenario) -> np.ndarray:
         loaded = _Machine(scenario)
         empty = _Machine(scenario.with_changes(material_mass_kg=0.0))
@@ -129,7 +149,9 @@ class RowModel:
         modal = {c: m.modal() for c, m in (("loaded", loaded), ("empty", empty))
                  if any(r.parsed.kind == "natural_frequency" and (r.condition == "empty") == (c == "empty")
                         for r in self.rows)}
-        return np.array([self._value(r, states[r.speed_rpm], modal) for r in self.rows])
+        gamma, points = to_si(scenario).gamma, {p["name"]: p for p in self.points}
+        return np.array([self._point_value(r, states[r.speed_rpm], gamma, points) if r.parsed.kind == "point"
+                         else self._value(r, states[r.speed_rpm], modal) for r in self.rows])
 
     @staticmethod
     def _speed_state(loaded: "_Machine", empty: "_Machine", speed_rpm: float, needs: set[str]) -> _SpeedState:
@@ -139,13 +161,18 @@ class RowModel:
             steady = solver.solve(solver.m.omega)
             st.with_impact = steady.with_impact.stats()
             st.without_impact = single_harmonic_stats(steady.without_impact.harmonics[1])
+            st.responses = {"with_impact": steady.with_impact, "without_impact": steady.without_impact}
             if st.forces:
                 s = summarize_impact(steady.impact, solver, steady.P)
                 st.force_ratios = {"Fx_max_over_P": s.Fx_max_over_P, "Fy_max_over_P": s.Fy_max_over_P}
         elif st.free:
-            st.without_impact = loaded.free_stats_at(speed_rpm)
+            free = loaded.free_response_at(speed_rpm)
+            st.without_impact = single_harmonic_stats(free.harmonics[1])
+            st.responses = {"without_impact": free}
         if st.empty:
-            st.empty_stats = empty.free_stats_at(speed_rpm)
+            response = empty.free_response_at(speed_rpm)
+            st.empty_stats = single_harmonic_stats(response.harmonics[1])
+            st.responses = {**(st.responses or {}), "empty": response}
         return st
 
     @staticmethod
@@ -185,4 +212,4 @@ def simulate(scenario: Scenario, data: Measurements, relative_noise: float = 0.0
         return max(relative_noise * abs(e), MIN_SIGMA_OF_UNIT) if relative_noise > 0 else r.sigma
 
     rows = tuple(replace(r, value=float(v), sigma=sigma(r, float(e))) for r, v, e in zip(data.rows, noisy, exact))
-    return Measurements(name or f"{data.name} simulated", rows)
+    return Measurements(name or f"{data.name} simulated", rows, data.points)

@@ -1,0 +1,82 @@
+"""A processed recording (core.orbits) in the display units of the issue's JSON: mm, deg, g, rpm.
+
+`measure_body` is what `flipflow measure --json` prints and GET /api/measurements/<id> answers
+(with the spectra); `ProcessedRecording.to_dict()` is the SI view.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from flipflow.core.orbits import ProcessedRecording, Segment, SensorOrbit, process_recording
+from flipflow.core.recording import RecordingError, SensorMap, parse_sensor_map, read_recording_file
+from flipflow.core.scenario import Scenario
+from flipflow.core.si import G_M_S2
+
+SENSOR_MAP_MAX_BYTES = 1024 * 1024
+
+ORBIT_KEYS = {"stroke_m": ("stroke_mm", 1e3), "angle_rad": ("angle_deg", 180 / math.pi),
+              "angle_from_horizontal_rad": ("angle_from_horizontal_deg", 180 / math.pi),
+              "minor_m": ("minor_mm", 1e3), "peak_accel_m_s2": ("peak_accel_g", 1 / G_M_S2),
+              "x_amplitude_m": ("x_amplitude_mm", 1e3), "y_amplitude_m": ("y_amplitude_mm", 1e3)}
+
+
+def display(values: dict[str, float] | None) -> dict[str, float] | None:
+    """SI orbit figures → mm, deg, g (keys renamed by ORBIT_KEYS)."""
+    if values is None:
+        return None
+    return {ORBIT_KEYS[k][0]: v * ORBIT_KEYS[k][1] for k, v in values.items() if k in ORBIT_KEYS}
+
+
+def sensor_body(o: SensorOrbit) -> dict[str, Any]:
+    d = o.to_dict()
+    return {**display(d["measured"]), "snr_db": o.snr_db, "sigma": display(d["sigma"]),
+            "model": display(d["model"]), "model_without_impact": display(d["model_without_impact"]),
+            "difference": display(d["difference"])}
+
+
+def rocking_body(rocking: dict | None) -> dict | None:
+    if rocking is None:
+        return None
+    def part(p: dict | None) -> dict | None:
+        return None if p is None else {"stroke_difference_mm": p["stroke_difference_m"] * 1e3,
+                                       "angle_difference_deg": math.degrees(p["angle_difference_rad"])}
+    return {"feed": rocking["feed"], "discharge": rocking["discharge"], "measured": part(rocking["measured"]),
+            "model": part(rocking["model"])}
+
+
+def segment_body(s: Segment, result: ProcessedRecording, spectra: bool) -> dict[str, Any]:
+    body = {"speed_rpm": s.speed_rpm, "start_s": s.start_s, "end_s": s.end_s, "speed_source": s.speed_source,
+            "periods": s.periods, "sensors": {n: sensor_body(o) for n, o in s.sensors.items()},
+            "rocking": rocking_body(s.rocking(result.sensors))}
+    return {**body, "spectra": s.spectra} if spectra else body
+
+
+def measure_body(result: ProcessedRecording, spectra: bool = False) -> dict[str, Any]:
+    """{"segments": [...], "warnings": [...], "recording", "sensors"}: the issue's JSON shape."""
+    return {"segments": [segment_body(s, result, spectra) for s in result.segments],
+            "warnings": list(result.warnings), "recording": result.recording,
+            "sensors": result.sensors.model_dump()}
+
+
+def read_sensor_map_file(path: str) -> SensorMap:
+    """A sensor map JSON file (at most 1 MiB), refused naming the file and the field."""
+    with open(path, "rb") as fh:
+        data = fh.read(SENSOR_MAP_MAX_BYTES + 1)
+    if len(data) > SENSOR_MAP_MAX_BYTES:
+        raise RecordingError(f"{path}: more than {SENSOR_MAP_MAX_BYTES} bytes; a sensor map is small")
+    try:
+        return parse_sensor_map(data)
+    except RecordingError as exc:
+        raise RecordingError(f"{path}: {exc}") from None
+
+
+def process_file(path: str, sensors: SensorMap, scenario: Scenario, model: bool = True) -> ProcessedRecording:
+    """A recording file read with the file limits and processed (the model at each sensor unless
+    model=False); a refusal names the file, the row and the column."""
+    try:
+        rec = read_recording_file(path, sensors)
+        return process_recording(rec, sensors, scenario, model=model)
+    except RecordingError as exc:
+        raise RecordingError(f"{path}: {exc}") from None
