@@ -17,7 +17,7 @@ from .orbit_shape import (Orbit, angle_difference_rad, orbit_of, peak_to_peak, v
 from .point_model import ORBIT_HARMONICS, point_model
 from .recording import CHANNEL_UNITS, Recording, RecordingError, SensorMap, SensorSpec, TIME_COLUMN
 from .scenario import Scenario
-from .segments import SegmentOptions, SpeedTrack, speed_track, steady_segments, track_speed_at
+from .segments import SegmentOptions, SpeedTrack, pulse_rate, speed_track, steady_segments, track_speed_at
 from .si import rpm_to_rad_s
 
 MAX_FIT_HARMONICS = 10  # fitted (below 0.4 × the sampling rate) so that the residual is noise, not signal
@@ -227,7 +227,7 @@ def process_segment(rec: Recording, sensors: SensorMap, index: int, span: tuple[
     if stated_rpm is not None:
         f_hz, source = stated_rpm / 60.0, "stated"
     elif track.source == "tachometer":
-        f_hz, source = track_speed_at(track, start, end), "tachometer"
+        f_hz, source = pulse_rate(track.pulse_times_s, start, end) / sensors.tachometer.pulses_per_revolution, "tachometer"
     else:
         f_hz, source = refine_speed(t, Y, track_speed_at(track, start, end)), "spectrum"
     _check_segment(index, start, end, f_hz, rec.sample_rate_hz)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -101,8 +102,19 @@ def _acceleration(table: np.ndarray, speeds: np.ndarray, rpm: np.ndarray, angle:
 
 def generate_example(scenario: Scenario | None = None, seed: int = SEED,
                      sample_rate_hz: float = SAMPLE_RATE_HZ) -> tuple[str, dict, SpeedProfile]:
-    """(CSV text, sensor map document, speed profile) of the example recording."""
-    scenario = scenario or example_scenario()
+    """(CSV text, sensor map document, speed profile) of the example recording (the default one is
+    generated once per process)."""
+    if scenario is None and seed == SEED and sample_rate_hz == SAMPLE_RATE_HZ:
+        return _default_example()
+    return _generate(scenario or example_scenario(), seed, sample_rate_hz)
+
+
+@lru_cache(maxsize=1)
+def _default_example() -> tuple[str, dict, SpeedProfile]:
+    return _generate(example_scenario(), SEED, SAMPLE_RATE_HZ)
+
+
+def _generate(scenario: Scenario, seed: int, sample_rate_hz: float) -> tuple[str, dict, SpeedProfile]:
     profile = run_up_profile(scenario.speed_rpm)
     t = np.arange(0.0, profile.t_s[-1], 1.0 / sample_rate_hz)
     rpm = profile.at(t)

@@ -36,6 +36,7 @@ class SpeedTrack:
     t_s: np.ndarray
     f_hz: np.ndarray
     source: str  # "spectrum" or "tachometer"
+    pulse_times_s: np.ndarray | None = None  # tachometer: its rising edges
 
 
 def _band(rec: Recording, opts: SegmentOptions) -> tuple[float, float]:
@@ -105,18 +106,27 @@ def pulse_times(t: np.ndarray, pulses: np.ndarray) -> np.ndarray:
     return t[i] + frac * (t[i + 1] - t[i])
 
 
-def tachometer_track(rec: Recording, sensors: SensorMap) -> SpeedTrack:
-    """The running frequency from the tachometer's pulse intervals."""
+def tachometer_track(rec: Recording, sensors: SensorMap, opts: SegmentOptions) -> SpeedTrack:
+    """The running frequency from the tachometer: pulses counted over windows of `window_s` (every
+    quarter window), so the sampling's quantisation of single intervals averages out."""
     tach = sensors.tachometer
     edges = pulse_times(rec.time_s, rec.channels[tach.channel])
     if edges.size < 3:
         raise RecordingError(f"{edges.size} pulses found; a tachometer needs at least 3", None, tach.channel)
-    f = 1.0 / np.diff(edges) / tach.pulses_per_revolution
-    return SpeedTrack(0.5 * (edges[1:] + edges[:-1]), f, "tachometer")
+    half = 0.5 * min(opts.window_s, rec.duration_s)
+    centres = np.arange(rec.time_s[0] + half, rec.time_s[-1] - half + 1e-12, half / 2)
+    f = np.array([pulse_rate(edges, c - half, c + half) for c in centres]) / tach.pulses_per_revolution
+    return SpeedTrack(centres, f, "tachometer", edges)
+
+
+def pulse_rate(edges: np.ndarray, start: float, end: float) -> float:
+    """Pulses per second between the first and the last edge inside [start, end] (nan if < 2)."""
+    inside = edges[(edges >= start) & (edges <= end)]
+    return (inside.size - 1) / (inside[-1] - inside[0]) if inside.size >= 2 else float("nan")
 
 
 def speed_track(rec: Recording, sensors: SensorMap, opts: SegmentOptions) -> SpeedTrack:
-    return tachometer_track(rec, sensors) if sensors.tachometer else spectral_track(rec, sensors, opts)
+    return tachometer_track(rec, sensors, opts) if sensors.tachometer else spectral_track(rec, sensors, opts)
 
 
 def _steady_runs(track: SpeedTrack, tol: float) -> list[tuple[int, int]]:
