@@ -2,6 +2,7 @@
 
     flipflow calibrate DATA --preset NAME --fit FIELD[=MIN:MAX] ... [--starts N] [--json]
     flipflow calibrate paper-section4 --preset paper-printed --suggested-fit
+    flipflow calibrate --recording REC.csv --sensors MAP.json --fit FIELD ...
 
 DATA is a measurement CSV or JSON file, or a built-in data set (paper-section4); `--series
 FILE=SPEED_RPM:CONDITION` adds the rows of a time series. Bad input raises ValueError, which
@@ -19,7 +20,10 @@ from flipflow.core.calibration import (DEFAULT_SEED, DEFAULT_STARTS, DEFAULT_TIM
                               fit_field)
 from flipflow.core.measurements import (BUILTIN_DATASETS, CONDITIONS, MAX_UPLOAD_BYTES, Measurements, MeasurementError,
                                builtin_dataset, builtin_dataset_info, parse_measurements, reduce_time_series)
+from flipflow.core.recording_rows import recording_rows
 from flipflow.core.scenario import Scenario, default_preset_name, presets, resolve
+
+from .measure_view import process_file, read_sensor_map_file
 
 
 def read_upload(path: str) -> bytes:
@@ -28,15 +32,16 @@ def read_upload(path: str) -> bytes:
         return fh.read(MAX_UPLOAD_BYTES + 1)
 
 
-def load_data(data: str | None, series: list[str]) -> Measurements:
-    """The measurement file or built-in data set, plus the rows of every time series."""
-    found: Measurements | None = None
+def load_data(data: str | None, series: list[str], recording: Measurements | None = None) -> Measurements:
+    """The measurement file or built-in data set, plus the rows of every time series and of a recording."""
+    found: Measurements | None = recording
     if data is not None:
         if data in BUILTIN_DATASETS and not Path(data).exists():
-            found = builtin_dataset(data)
+            rows = builtin_dataset(data)
         else:
             fmt = "json" if data.lower().endswith(".json") else "csv"
-            found = _refused_names_file(data, lambda: parse_measurements(read_upload(data), Path(data).name, fmt))
+            rows = _refused_names_file(data, lambda: parse_measurements(read_upload(data), Path(data).name, fmt))
+        found = rows if found is None else _refused_names_file(data, lambda: found.combined(rows))
     for item in series:
         path, _, spec = item.rpartition("=")
         speed, _, condition = spec.partition(":")
@@ -47,7 +52,7 @@ def load_data(data: str | None, series: list[str]) -> Measurements:
                                                                     Path(path).name))
         found = rows if found is None else _refused_names_file(path, lambda: found.combined(rows))
     if found is None:
-        raise ValueError("give DATA (a file or one of " + ", ".join(BUILTIN_DATASETS) + ") or --series")
+        raise ValueError("give DATA (a file or one of " + ", ".join(BUILTIN_DATASETS) + "), --series or --recording")
     return found
 
 
@@ -56,6 +61,15 @@ def _refused_names_file(path: str, load: Any) -> Any:
         return load()
     except MeasurementError as exc:
         raise ValueError(f"{path}: {exc}") from None
+
+
+def recording_data(args: argparse.Namespace, scenario: Scenario) -> Measurements | None:
+    """The calibration rows of --recording REC --sensors MAP (orbits per segment and sensor), or None."""
+    if not args.recording:
+        return None
+    if not args.sensors:
+        raise ValueError("--recording needs --sensors MAP.json")
+    return recording_rows(process_file(args.recording, read_sensor_map_file(args.sensors), scenario, model=False))
 
 
 def parse_fit(scenario: Scenario, items: list[str]) -> list:
@@ -101,7 +115,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     if name not in presets():
         raise ValueError(f"preset: unknown {name!r}; one of {', '.join(presets())}")
     scenario = resolve(name)
-    data = load_data(args.data, args.series or [])
+    data = load_data(args.data, args.series or [], recording_data(args, scenario))
     fields = parse_fit(scenario, args.fit or [])
     if args.suggested_fit:
         if args.data not in BUILTIN_DATASETS:
@@ -125,6 +139,9 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                         "and bounds paper-calibrated was fitted with)")
     p.add_argument("--series", action="append", metavar="FILE=SPEED_RPM:CONDITION",
                    help="a time series (t_s and signals such as x1_m, y1_m_s2) measured at one speed and condition")
+    p.add_argument("--recording", metavar="REC", help="a recording from the machine (CSV or NDJSON, see flipflow "
+                   "measure): its orbits per segment and sensor become rows")
+    p.add_argument("--sensors", metavar="MAP.json", help="the recording's sensor map")
     p.add_argument("--starts", type=int, default=DEFAULT_STARTS, help="number of starts (the first: the preset)")
     p.add_argument("--seed", type=int, default=DEFAULT_SEED, help="seed of the random starts")
     p.add_argument("--time-budget", type=float, default=DEFAULT_TIME_BUDGET_S, metavar="SECONDS")

@@ -19,7 +19,8 @@ Spec format (every key always present):
      "panels": [{"title": str,
                  "x": {"quantity": "time" | "frequency" | "displacement", "dof": None | "x1", "label": str,
                        "name": str, "rpm_name": None | str,    # the axis title: "<name> <label> [unit]" (name may be "")
-                       "rangemode": None | "tozero"},          # Plotly's autorange mode (None: its default)
+                       "rangemode": None | "tozero",           # Plotly's autorange mode (None: its default)
+                       "unit": None | str},                    # a fixed unit (°, dB, the channel's), no toggle
                  "y": {"quantity": "displacement" | "amplitude" | "force" | "moment" | "frequency", ...},
                  "log_y": bool, "equal_aspect": bool,          # (in rpm the title is "<rpm_name> [rpm]")
                  "markers": [] | ["natural_frequencies", "operating_speed", "margin_band",
@@ -113,7 +114,7 @@ def _axis(quantity: str, dof: str | None = None, label: str | None = None, name:
     if name is None:
         name = "rotation" if dof == "phi" and quantity == "displacement" else quantity
     return {"quantity": quantity, "dof": dof, "label": label or default, "name": name,
-            "rpm_name": "speed n" if quantity == "frequency" else None, "rangemode": None}
+            "rpm_name": "speed n" if quantity == "frequency" else None, "rangemode": None, "unit": None}
 
 
 def _panel(title: str, x: dict, y: dict, traces: list[dict], log_y: bool = False, equal_aspect: bool = False,
@@ -261,6 +262,42 @@ def _dashboard_views() -> list[dict[str, Any]]:
     ]
 
 
+def _measurement_views() -> list[dict[str, Any]]:
+    """A recording's figures (app/measure_view.py builds their sources): the orbits measured vs the
+    model per sensor, side by side in sensor order along the screen and to one scale; stroke and angle
+    against speed; the spectra of a segment."""
+    def each(name: str, source: str, case: str, y: list[str], dash: str, width: float, x: list[str] | None = None):
+        return _trace(name, source, y, _style(PALETTE[0], dash, width), case, x, members="each", palette=PALETTE)
+
+    orbit_traces = [each("measured, {member}", "orbits", "measured", ["y_mm"], "solid", 1.8, ["x_mm"]),
+                    each("model, {member}", "orbits", "with_impact", ["y_mm"], "dash", 1.2, ["x_mm"]),
+                    each("model w/o impact, {member}", "orbits", "without_impact", ["y_mm"], "dot", 1.0, ["x_mm"])]
+    orbits = _spec("orbits", None, "orbits measured and model", "Per sensor the orbit of harmonics 1-3 measured "
+                   "(solid) and the model's at the same point with impact (dashed) and without (dotted), in "
+                   "screen axes (x along the deck towards the discharge end, y normal to it), side by side "
+                   "from the feed to the discharge end, all to one scale.", _grid(1, 1),
+                   [_panel("", _axis("displacement", "x1", "x (screen, sensors side by side)", ""),
+                           _axis("displacement", "y1", "y (screen)", ""), orbit_traces, equal_aspect=True)],
+                   460, width=1100)
+    degrees = {**_axis("angle", label="stroke angle", name=""), "unit": "°"}
+    trend_traces = {key: [each("measured, {member}", "trend", "measured", [key], "solid", 1.6),
+                          each("model, {member}", "trend", "with_impact", [key], "dash", 1.1)]
+                    for key in ("stroke_mm", "angle_deg")}
+    trend = _spec("orbit_trend", None, "stroke and angle against speed", "Each steady segment's stroke and "
+                  "stroke angle (from the screen's +x toward +y) per sensor, measured and the model with impact.",
+                  _grid(1, 2, None, 0.1),
+                  [_panel("stroke", _axis("frequency"), _axis("displacement", "x1", "stroke", ""), trend_traces["stroke_mm"]),
+                   _panel("angle", _axis("frequency"), degrees, trend_traces["angle_deg"])], 420)
+    spectra = _spec("recording_spectra", None, "spectra of a segment", "RMS amplitude spectrum (Welch) of every "
+                    "channel of one steady segment, in the channel's unit.", _grid(1, 1),
+                    [_panel("", _axis("frequency"), {**_axis("spectrum", label="RMS amplitude", name=""),
+                                                     "unit": "channel unit"},
+                            [_trace("{member}", "spectra", ["rms"], _style(PALETTE[0], "solid", 1.0),
+                                    members="each", palette=PALETTE)], log_y=True, markers=["operating_speed"])],
+                    420, width=900)
+    return [orbits, trend, spectra]
+
+
 def figure_specs() -> list[dict[str, Any]]:
     """Every figure definition, JSON-ready: Figs 9-16 of the paper, then the dashboard's views."""
     paper = [_fig9(),
@@ -273,7 +310,7 @@ def figure_specs() -> list[dict[str, Any]]:
              _time_figure("fig13", 13, "overall rotation angle φ", "Rotation φ of the whole machine from rest "
                           "without and with impact, and the steady state.", ("phi",))]
     paper += [_study_figure(*args) for args in PAPER_STUDY_FIGURES]
-    return paper + _dashboard_views()
+    return paper + _dashboard_views() + _measurement_views()
 
 
 def figure_spec(spec_id: str) -> dict[str, Any]:

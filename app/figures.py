@@ -19,6 +19,8 @@ ABSCISSA = {"time": "t_s", "frequency": "f_hz"}
 def unit_of(axis: dict[str, Any], units: dict[str, str]) -> tuple[float, str]:
     """(factor from the API's unit, display unit) of an axis under the unit choices."""
     q, dof = axis["quantity"], axis["dof"]
+    if axis.get("unit"):
+        return 1.0, axis["unit"]
     if q == "time":
         return (1000.0, "ms") if units["time"] == "ms" else (1.0, "s")
     if q == "frequency":
@@ -50,7 +52,10 @@ def format_value(v: float) -> str:
     return re.sub(r"e([+-])0*(\d)", lambda m: f"e{'-' if m.group(1) == '-' else '+'}{m.group(2)}", repr(x))
 
 
-def member_label(spec: dict[str, Any], source: dict[str, Any], value: float) -> str:
+def member_label(spec: dict[str, Any], source: dict[str, Any], value: float | str) -> str:
+    """"label = value unit" of a study member; a member named by text (a sensor, a channel) is its name."""
+    if isinstance(value, str):
+        return value
     study = spec["study"] or {}
     label = source.get("label", study.get("label", "value"))
     unit = source.get("unit", study.get("unit", ""))

@@ -9,6 +9,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
+
+from flipflow.core.orbit_shape import waveform
 from flipflow.core.orbits import ProcessedRecording, Segment, SensorOrbit, process_recording
 from flipflow.core.recording import RecordingError, SensorMap, parse_sensor_map, read_recording_file
 from flipflow.core.scenario import Scenario
@@ -80,3 +83,62 @@ def process_file(path: str, sensors: SensorMap, scenario: Scenario, model: bool 
         return process_recording(rec, sensors, scenario, model=model)
     except RecordingError as exc:
         raise RecordingError(f"{path}: {exc}") from None
+
+
+ORBIT_SAMPLES = 121
+ORBIT_GAP = 1.3  # orbits side by side: centres this many widest orbit widths apart
+
+
+def _curve(harmonics: dict | np.ndarray | None, omega: float, offset_mm: float) -> dict[str, list[float]] | None:
+    if harmonics is None:
+        return None
+    D = np.asarray(harmonics)
+    d = waveform(D, omega, ORBIT_SAMPLES - 1) * 1e3
+    d = np.hstack([d, d[:, :1]])  # closed
+    return {"x_mm": [float(v) + offset_mm for v in d[0]], "y_mm": [float(v) for v in d[1]]}
+
+
+def orbit_source(result: ProcessedRecording, index: int) -> dict[str, Any]:
+    """The `orbits` figure's source for one segment: per sensor (feed → discharge) its measured and
+    model orbits, shifted side by side."""
+    seg = result.segments[index]
+    omega = seg.speed_rpm * math.pi / 30
+    order = sorted(result.sensors.sensors, key=lambda s: (s.x_m, s.y_m))
+    cases = {s.name: {"measured": seg.sensors[s.name].harmonics_m, **(seg.sensors[s.name].model_harmonics_m or {})}
+             for s in order}
+    width = max(float(np.ptp(waveform(np.asarray(D), omega)[0])) for c in cases.values() for D in c.values()) * 1e3
+    members = []
+    for i, s in enumerate(order):
+        frame = {case: _curve(D, omega, i * ORBIT_GAP * width) for case, D in cases[s.name].items()}
+        members.append({"value": s.name, "sweep": frame})
+    return {"members": members}
+
+
+def trend_source(result: ProcessedRecording) -> dict[str, Any]:
+    """The `orbit_trend` figure's source: stroke and angle of every segment per sensor."""
+    members = []
+    for s in result.sensors.sensors:
+        orbits = [seg.sensors[s.name] for seg in result.segments]
+        frame = {"f_hz": [seg.speed_rpm / 60 for seg in result.segments]}
+        for case, pick in (("measured", lambda o: o.measured), ("with_impact", lambda o: o.model)):
+            picked = [pick(o) for o in orbits]
+            if all(p is not None for p in picked):
+                frame[case] = {"stroke_mm": [p.stroke_m * 1e3 for p in picked],
+                               "angle_deg": [math.degrees(p.angle_rad) for p in picked]}
+        members.append({"value": s.name, "sweep": frame})
+    return {"members": members}
+
+
+def spectra_source(result: ProcessedRecording, index: int) -> dict[str, Any]:
+    """The `recording_spectra` figure's source for one segment: one member per channel."""
+    seg = result.segments[index]
+    spectra = seg.spectra
+    channels = [k for k in spectra if k != "frequency_hz"]
+    return {"members": [{"value": c, "sweep": {"f_hz": spectra["frequency_hz"], "rms": spectra[c]}} for c in channels],
+            "operating_frequency_hz": seg.speed_rpm / 60}
+
+
+def figure_sources(result: ProcessedRecording) -> dict[str, Any]:
+    """Every measurement figure's source: per segment orbits and spectra, and the trend."""
+    return {"segments": [{"orbits": orbit_source(result, i), "spectra": spectra_source(result, i)}
+                         for i in range(len(result.segments))], "trend": trend_source(result)}

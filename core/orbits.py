@@ -97,6 +97,7 @@ class SensorOrbit:
     harmonics_m: np.ndarray  # (2, 3) screen-axis displacement harmonics
     model: Orbit | None = None
     model_without_impact: Orbit | None = None
+    model_harmonics_m: dict[str, np.ndarray] | None = None  # with_impact, without_impact: (2, 3) each
 
     def difference(self) -> dict[str, float] | None:
         """measured − model (with impact), angles folded into [−π/2, π/2)."""
@@ -113,6 +114,8 @@ class SensorOrbit:
                 "harmonics_m": {"x": _complex_list(self.harmonics_m[0]), "y": _complex_list(self.harmonics_m[1])},
                 "model": self.model.to_dict() if self.model else None,
                 "model_without_impact": self.model_without_impact.to_dict() if self.model_without_impact else None,
+                "model_harmonics_m": None if self.model_harmonics_m is None else
+                {case: {"x": _complex_list(D[0]), "y": _complex_list(D[1])} for case, D in self.model_harmonics_m.items()},
                 "difference": self.difference()}
 
 
@@ -243,7 +246,8 @@ def with_model(segment: Segment, scenario: Scenario, sensors: SensorMap) -> Segm
     """The segment with the model's orbits at each sensor: the same machine moved to its speed."""
     pm = point_model(scenario, segment.speed_rpm, sensors.sensors)
     orbits = {n: SensorOrbit(o.name, o.measured, o.sigma, o.snr_db, o.harmonics_m, pm.with_impact[n],
-                             pm.without_impact[n]) for n, o in segment.sensors.items()}
+                             pm.without_impact[n], {c: h[n] for c, h in pm.harmonics_m.items()})
+              for n, o in segment.sensors.items()}
     return Segment(segment.start_s, segment.end_s, segment.speed_rpm, segment.speed_source, segment.periods,
                    orbits, segment.spectra)
 

@@ -50,6 +50,7 @@ class PointModel:
     speed_rpm: float
     with_impact: dict[str, Orbit]
     without_impact: dict[str, Orbit]
+    harmonics_m: dict[str, dict[str, np.ndarray]]  # case -> sensor -> (2, 3) displacement harmonics
 
 
 def model_at_speed(scenario: Scenario, speed_rpm: float) -> tuple[Scenario, "FlipFlowModel"]:
@@ -63,7 +64,8 @@ def point_model(scenario: Scenario, speed_rpm: float, sensors: list[SensorSpec])
     moved, model = model_at_speed(scenario, speed_rpm)
     steady = model.run_steady_state()
     gamma = model.machine.gamma
-    out = {}
-    for label, response in (("with", steady.with_impact), ("without", steady.without_impact)):
-        out[label] = {s.name: orbit_of(sensor_harmonics(response, s), steady.omega, gamma) for s in sensors}
-    return PointModel(speed_rpm, out["with"], out["without"])
+    out, harmonics = {}, {}
+    for label, response in (("with_impact", steady.with_impact), ("without_impact", steady.without_impact)):
+        harmonics[label] = {s.name: sensor_harmonics(response, s) for s in sensors}
+        out[label] = {n: orbit_of(D, steady.omega, gamma) for n, D in harmonics[label].items()}
+    return PointModel(speed_rpm, out["with_impact"], out["without_impact"], harmonics)

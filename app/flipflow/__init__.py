@@ -16,11 +16,15 @@ from importlib.metadata import PackageNotFoundError, version
 
 from flipflow.app.library import (InvalidInput, ModalAnalysis, Model, Scenario, SolveResult, StudyResult,
                                   SweepResult, TransientResult, load_preset, presets, schema)
+from flipflow.app.library_recording import RecordingResult, read_recording
+from flipflow.core.recording import SensorMap
+from flipflow.core.recording_example import generate_example as example_recording
 
 try:
     __version__ = version("flipflow")
 except PackageNotFoundError:  # run from a checkout that was never installed
     __version__ = "0+unknown"
 
-__all__ = ["InvalidInput", "ModalAnalysis", "Model", "Scenario", "SolveResult", "StudyResult", "SweepResult",
-           "TransientResult", "load_preset", "presets", "schema", "__version__"]
+__all__ = ["InvalidInput", "ModalAnalysis", "Model", "RecordingResult", "Scenario", "SensorMap", "SolveResult",
+           "StudyResult", "SweepResult", "TransientResult", "example_recording", "load_preset", "presets",
+           "read_recording", "schema", "__version__"]

@@ -33,6 +33,7 @@ export function specById(specs, id) {
 /** [factor from the API's unit, display unit] of an axis under the unit choices */
 export function unitOf(axis, units) {
   const q = axis.quantity;
+  if (axis.unit) return [1, axis.unit];
   if (q === 'time') return units.time === 'ms' ? [1000, 'ms'] : [1, 's'];
   if (q === 'frequency') return units.freq === 'rpm' ? [60, 'rpm'] : [1, 'Hz'];
   if (q === 'force' || q === 'moment') return [1e-3, q === 'force' ? 'kN' : 'kN·m'];
@@ -53,6 +54,7 @@ export function axisTitle(axis, units) {
 export const formatValue = (v) => String(Number(Number(v).toPrecision(6)));
 
 function memberLabel(spec, source, value) {
+  if (typeof value === 'string') return value; // a member named by text (a sensor, a channel)
   const study = spec.study || {};
   const label = 'label' in source ? source.label : ('label' in study ? study.label : 'value');
   const unit = 'unit' in source ? source.unit : ('unit' in study ? study.unit : '');
