@@ -15,6 +15,7 @@ from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from flipflow.core.measurements import schema as measurement_schema
+from flipflow.core.recording import schema as recording_schema
 from flipflow.core.model import FlipFlowModel
 
 from .designspace import LIMITS as STUDY_LIMITS, REQUESTS as STUDY_REQUESTS, StudyRunner
@@ -22,7 +23,8 @@ from .figure_specs import figure_specs
 from .errors import ApiError, error_body, error_response, request_validation_response
 from .metrics import Metrics, MetricsMiddleware
 from .calibration import LIMITS as CALIBRATION_LIMITS, CalibrationRunner
-from .routes import analysis, calibration, designspace, pages, report, scenarios, streams, system
+from .measurements_api import LIMITS as MEASUREMENT_LIMITS, MeasurementService
+from .routes import analysis, calibration, designspace, measurements, pages, report, scenarios, streams, system
 from .schema_doc import schema_document
 from .serialize import NotFinite, kpis_doc
 from .security import install as install_security
@@ -74,8 +76,8 @@ def install_error_handlers(app: FastAPI) -> None:
 
 def api_schema(settings: Settings) -> dict[str, Any]:
     """The document of GET /api/schema for these settings (also `flipflow.schema()`, without a server)."""
-    return schema_document(settings.max_body_bytes, {"api": {**STUDY_LIMITS, **CALIBRATION_LIMITS}},
-                           {"figures": figure_specs(), "kpis": kpis_doc(), "measurements": measurement_schema()},
+    return schema_document(settings.max_body_bytes, {"api": {**STUDY_LIMITS, **CALIBRATION_LIMITS, **MEASUREMENT_LIMITS}},
+                           {"figures": figure_specs(), "kpis": kpis_doc(), "measurements": {**measurement_schema(), "recordings": recording_schema()}},
                            {**STUDY_REQUESTS, "viewer_scene": ViewerSettings})
 
 
@@ -113,6 +115,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(scenarios.router(service, store))
     app.include_router(designspace.router(StudyRunner(store)))
     app.include_router(calibration.router(CalibrationRunner(store, service.heavy)))
+    app.include_router(measurements.router(MeasurementService(store, service.heavy)))
     if viewer is not None:
         app.include_router(viewer_router(viewer, service.heavy))
     app.include_router(report.report_router())

@@ -33,6 +33,7 @@ import time
 from typing import Any, Iterable
 
 from flipflow.core.measurements import MAX_UPLOAD_BYTES
+from flipflow.core.recording import API_BODY_BYTES
 
 from .errors import error_body
 from .settings import Settings
@@ -203,6 +204,7 @@ class PostGuard:
 
 UPLOAD_PATHS = frozenset({"/api/calibrations", "/api/calibrations/preview"})  # bodies carrying a measurement file
 UPLOAD_OVERHEAD_BYTES = 64 * 1024  # the JSON around the file
+PATH_BODY_LIMITS = {"/api/measurements": API_BODY_BYTES}  # routes with a body limit of their own
 
 
 class BodyGuard:
@@ -217,7 +219,8 @@ class BodyGuard:
     async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
         if scope["type"] != "http":
             return await self.app(scope, receive, send)
-        limit = self.upload_limit if route_path(scope) in UPLOAD_PATHS else self.limit
+        path = route_path(scope)
+        limit = PATH_BODY_LIMITS.get(path) or (self.upload_limit if path in UPLOAD_PATHS else self.limit)
         declared = _header(scope, b"content-length")
         if declared is not None and (not declared.isdigit() or int(declared) > limit):
             return await self._too_large(send, limit)
@@ -249,6 +252,7 @@ class BodyGuard:
 
     async def _too_large(self, send: Any, limit: int) -> None:
         what = ("measurement uploads (limits.api.upload_bytes)" if limit == self.upload_limit
+                else "recordings (limits.api.recording_body_bytes)" if limit in PATH_BODY_LIMITS.values()
                 else "requests (limits.api.body_bytes, FLIPFLOW_MAX_BODY_BYTES)")
         events.event("body-size", f"refused request bodies above the limit of {what}")
         await reply(send, 413, f"request body exceeds {limit} bytes, the limit of {what}", "body",

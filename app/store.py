@@ -24,7 +24,7 @@ from .settings import Settings
 
 SCHEMA_VERSION = 1
 ID_LENGTH = 20
-RESULT_TABLES = ("studies", "calibrations")  # finished runs: id, spec, results
+RESULT_TABLES = ("studies", "calibrations", "measurements")  # finished runs: id, spec, results
 ID_PATTERN = re.compile(rf"^[0-9a-f]{{{ID_LENGTH}}}$")
 NUMBER = (int, float)
 # the view keys the dashboard reads, with the JSON types it needs; None: null allowed
@@ -194,6 +194,14 @@ class ScenarioStore:
     def has_calibration(self, cid: str) -> bool:
         """Whether a finished calibration is stored (its record is not read)."""
         return self.fetch_one("SELECT 1 FROM calibrations WHERE id = ?", (cid,)) is not None
+
+    def put_measurement(self, mid: str, spec: dict[str, Any], result: dict[str, Any]) -> None:
+        """Keep a processed recording (its orbits and the recording's hash, not its samples)."""
+        self._put_result("measurements", mid, spec, result)
+
+    def get_measurement(self, mid: str) -> dict[str, Any] | None:
+        got = self._get_result("measurements", mid)
+        return None if got is None else {"spec": got[0], "results": got[1]}
 
     def fetch_one(self, sql: str, params: tuple) -> tuple | None:
         with self._connect() as db:

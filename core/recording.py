@@ -49,6 +49,7 @@ class RecordingLimits:
 
 FILE_LIMITS = RecordingLimits(64 * 1024 * 1024, 16, 600.0)  # a file read by the CLI or the library
 API_LIMITS = RecordingLimits(24 * 1024 * 1024, 16, 600.0)  # a recording sent to POST /api/measurements
+API_BODY_BYTES = 2 * API_LIMITS.max_bytes + 64 * 1024  # its request body: JSON escaping at most doubles the text
 
 
 class RecordingError(MeasurementError):

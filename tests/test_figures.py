@@ -45,6 +45,17 @@ SOURCES = {
                  "crossings": [{"mode": m, "harmonic": k, "natural_frequency_hz": f, "speed_hz": f / k,
                                 "relative_distance": f / k / 13.55 - 1, "flagged": abs(f / k / 13.55 - 1) < 0.1,
                                 "label": f"f{m}·{k}×"} for m, f in ((1, 2.5), (2, 14.1)) for k in (1, 2, 3)]},
+    # app/measure_view.py's sources of a recording's figures: members named by sensor or channel
+    "orbits": {"members": [{"value": name, "sweep": {case: {"x_mm": [dx + v for v in (1.0, 0.0, -1.0, 1.0)],
+                                                           "y_mm": [0.0, 2.0 * f, 0.0, 0.0]}
+                                                    for case, f in (("measured", 1.0), ("with_impact", 1.1),
+                                                                    ("without_impact", 0.5))}}
+                           for name, dx in (("feed_left", 0.0), ("discharge_left", 5.0))]},
+    "trend": {"members": [{"value": "feed_left", "sweep": {"f_hz": [10.0, 13.55],
+                                                           "measured": {"stroke_mm": [8.0, 9.0], "angle_deg": [40.0, 45.0]},
+                                                           "with_impact": {"stroke_mm": [8.1, 9.2], "angle_deg": [41.0, 44.0]}}}]},
+    "spectra": {"members": [{"value": "ch1", "sweep": {"f_hz": F_HZ, "rms": [0.1, 1.0, 0.01, 0.001]}}],
+                "operating_frequency_hz": 13.55},
 }
 UM_PP_RPM_MS = {"len": "um", "amp": "pp", "freq": "rpm", "time": "ms"}
 
@@ -74,10 +85,13 @@ def test_specs_are_json_and_cover_figs_9_to_16_once():
     for s in specs:
         assert s["title"] and s["caption"] and s["panels"]
         assert len(s["panels"]) <= s["grid"]["rows"] * s["grid"]["columns"]
-        assert set(s["sources"]) <= {"impact", "steady", "transient", "sweep", "study", "campbell"}
+        assert set(s["sources"]) <= {"impact", "steady", "transient", "sweep", "study", "campbell", "orbits", "trend",
+                                     "spectra"}
         for p in s["panels"]:
             assert p["x"]["quantity"] in ("time", "frequency", "displacement")
-            assert p["y"]["quantity"] in ("displacement", "amplitude", "force", "moment", "frequency")
+            assert p["y"]["quantity"] in ("displacement", "amplitude", "force", "moment", "frequency", "angle",
+                                          "spectrum")
+            assert p["y"]["unit"] or p["y"]["quantity"] not in ("angle", "spectrum")  # no unit toggle of their own
     with pytest.raises(KeyError, match="fig99"):
         S.figure_spec("fig99")
 
@@ -255,6 +269,21 @@ def test_compare_case_is_drawn_first_in_grey_and_missing_data_is_left_out():
     assert fig["data"][0]["y"] == approx_list([1e-3, 2e-3, 3e-3, 4e-3]) and fig["data"][0]["uid"].startswith("A-")
     assert fig["data"][0]["line"]["color"] != fig["data"][1]["line"]["color"]
     assert F.figure_dict("fig14", {})["data"] == []
+
+
+def test_orbit_views_name_each_sensor_and_keep_degrees_in_any_unit():
+    fig = F.figure_dict("orbits", SOURCES, UM_PP_RPM_MS)
+    names = [t["name"] for t in fig["data"]]
+    assert names[:2] == ["measured, feed_left", "measured, discharge_left"]
+    assert fig["data"][1]["x"] == approx_list([6000.0, 5000.0, 4000.0, 6000.0])  # µm
+    assert fig["layout"]["yaxis"]["scaleanchor"] == "x"  # to scale
+    trend = F.figure_dict("orbit_trend", SOURCES, {"freq": "rpm", "len": "um"})
+    angle = traces(trend, 1)[0]
+    assert angle["y"] == [40.0, 45.0] and angle["x"] == approx_list([600.0, 813.0])
+    assert trend["layout"]["yaxis2"]["title"]["text"] == "stroke angle [°]"
+    spectra = F.figure_dict("recording_spectra", SOURCES)
+    assert spectra["data"][0]["name"] == "ch1" and spectra["layout"]["yaxis"]["type"] == "log"
+    assert spectra["layout"]["yaxis"]["title"]["text"] == "RMS amplitude [channel unit]"
 
 
 def test_format_value_prints_like_javascript():

@@ -1,0 +1,83 @@
+"""Recordings over HTTP against the real server: the example uploaded and processed, stored once (orbits
+and the recording's hash, not the samples), fetched by id; bad recordings and limits refused by name."""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+
+import httpx
+import pytest
+
+from flipflow.core.recording import API_BODY_BYTES
+
+from .servers import RunningServer
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    srv = RunningServer(tmp_path_factory.mktemp("measurement-data")).start()
+    yield srv
+    srv.stop()
+
+
+@pytest.fixture(scope="module")
+def client(server):
+    with httpx.Client(base_url=server.base, timeout=120) as c:
+        yield c
+
+
+@pytest.fixture(scope="module")
+def example(client):
+    r = client.get("/api/measurements/example")
+    assert r.status_code == 200
+    return r.json()
+
+
+def test_the_example_is_processed_stored_once_and_fetched(client, example, server):
+    first = client.post("/api/measurements", json=example)
+    assert first.status_code == 200, first.text
+    body = first.json()
+    assert body["id"].startswith("me") and body["stored"] is False
+    assert [round(s["speed_rpm"]) for s in body["segments"]] == [600, 650, 700, 750, 813]
+    last = body["segments"][-1]
+    for s in last["sensors"].values():
+        assert s["stroke_mm"] == pytest.approx(s["model"]["stroke_mm"], rel=0.01)
+    assert set(last["spectra"]) >= {"frequency_hz", "ch1", "ch8"}
+    assert len(body["figures"]["segments"]) == 5 and body["figures"]["trend"]["members"]
+    again = client.post("/api/measurements", json=example).json()
+    assert again["id"] == body["id"] and again["stored"] is True
+    got = client.get(f"/api/measurements/{body['id']}").json()
+    assert got["segments"] == body["segments"] and got["recording"]["sha256"] == body["recording"]["sha256"]
+    with sqlite3.connect(server.data_dir / "scenarios.sqlite3") as db:
+        (size,) = db.execute("SELECT length(spec) + length(results) FROM measurements").fetchone()
+    assert size < len(example["recording"]["text"]) / 2  # the samples are not kept
+
+
+def test_another_scenario_is_another_measurement(client, example):
+    a = client.post("/api/measurements", json=example).json()["id"]
+    b = client.post("/api/measurements", json={**example, "params": {"material_mass_kg": 5000}}).json()
+    assert b["id"] != a and b["params"]["material_mass_kg"] == 5000
+
+
+def test_bad_recordings_name_the_row_and_column(client, example):
+    lines = example["recording"]["text"].splitlines()
+    lines[5] = lines[5].replace(lines[5].split(",")[3], "oops", 1)
+    bad = {**example, "recording": {**example["recording"], "text": "\n".join(lines)}}
+    r = client.post("/api/measurements", json=bad)
+    assert r.status_code == 422
+    detail = r.json()["detail"][0]
+    assert (detail["field"], detail["row"], detail["column"]) == ("recording", 5, "ch3")
+    sensors = {"sensors": [{**example["sensors"]["sensors"][0], "unit": "furlong"}]}
+    r = client.post("/api/measurements", json={**example, "sensors": sensors})
+    assert r.status_code == 422 and r.json()["detail"][0]["column"] == "sensors[0].unit"
+
+
+def test_limits_are_named(client):
+    r = client.post("/api/measurements", content=b"{" + b" " * (API_BODY_BYTES + 10) + b"}",
+                    headers={"content-type": "application/json"})
+    assert r.status_code == 413 and "limits.api.recording_body_bytes" in r.json()["message"]
+    limits = client.get("/api/schema").json()["limits"]["api"]
+    assert limits["recording_bytes"] * 2 < limits["recording_body_bytes"]
+    assert client.get("/api/measurements/me000000000000000000").status_code == 404
+    assert client.get("/api/measurements/nope").status_code == 422
