@@ -11,9 +11,10 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from flipflow.core.orbits import process_recording
+from flipflow.core.orbits import ProcessedRecording, process_recording
 from flipflow.core.recording import API_BODY_BYTES, API_LIMITS, RecordingError, SensorMap, parse_recording, parse_sensor_map
 from flipflow.core.recording_example import generate_example
+from flipflow.core.recording_rows import recording_rows
 from flipflow.core.scenario import ValidationError
 
 from .errors import ApiError, field_errors
@@ -87,7 +88,7 @@ class MeasurementService:
                 raise ApiError(422, "the same machine at a segment's speed leaves the valid ranges",
                                field_errors(exc)) from None
         results = {**measure_body(result, spectra=True), "figures": figure_sources(result), "preset": preset,
-                   "params": scenario.model_dump()}
+                   "params": scenario.model_dump(), "calibration": calibration_upload(result)}
         self.store.put_measurement(mid, {"recording": rec.summary(), "sensors": sensors.model_dump(),
                                          "preset": preset, "params": scenario.model_dump()}, results)
         return {"id": mid, "stored": False, **results}
@@ -97,6 +98,12 @@ class MeasurementService:
         if stored is None:
             raise ApiError(404, f"no measurement with id {mid!r}")
         return {"id": mid, **stored["results"]}
+
+
+def calibration_upload(result: ProcessedRecording) -> dict[str, Any]:
+    """The recording's calibration rows as a JSON upload of POST /api/calibrations ({"rows", "points"})."""
+    data = recording_rows(result).to_dict()
+    return {"rows": [{k: v for k, v in r.items() if k != "row"} for r in data["rows"]], "points": data["points"]}
 
 
 def example_upload() -> dict[str, Any]:

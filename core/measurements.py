@@ -344,6 +344,29 @@ def csv_records(text: str) -> tuple[list[str], list[dict[str, str]]]:
     return header, records
 
 
+MAX_POINTS = 16
+
+
+def points_of(doc: Any) -> tuple[dict[str, Any], ...]:
+    """The sensors of point quantities ({"points": [{name, frame, x_m, y_m}]} of a JSON upload), checked."""
+    if doc is None:
+        return ()
+    if not isinstance(doc, list) or len(doc) > MAX_POINTS:
+        raise MeasurementError(f"a list of at most {MAX_POINTS} sensors {{name, frame, x_m, y_m}}", None, "points")
+    out = []
+    for i, p in enumerate(doc):
+        where = f"points[{i}]"
+        if not isinstance(p, dict) or set(p) != {"name", "frame", "x_m", "y_m"}:
+            raise MeasurementError("a sensor is {name, frame, x_m, y_m}", None, where)
+        if parse_point_quantity(f"{p['name']}_stroke") is None if isinstance(p["name"], str) else True:
+            raise MeasurementError(f"{p['name']!r} is not a sensor name (letters, digits, _)", None, f"{where}.name")
+        if p["frame"] not in ("main", "floating"):
+            raise MeasurementError(f"{p['frame']!r}: main or floating", None, f"{where}.frame")
+        out.append({"name": p["name"], "frame": p["frame"],
+                    "x_m": _number(p["x_m"], f"{where}.x_m", None), "y_m": _number(p["y_m"], f"{where}.y_m", None)})
+    return tuple(out)
+
+
 def parse_measurements(data: bytes | str, name: str, fmt: str = "csv") -> Measurements:
     """A measurement upload (`fmt` csv, or json: a list of rows or {"rows": [...]}) validated."""
     text = decode_upload(data)
@@ -355,7 +378,8 @@ def parse_measurements(data: bytes | str, name: str, fmt: str = "csv") -> Measur
         records = doc.get("rows") if isinstance(doc, dict) else doc
         if not isinstance(records, list):
             raise MeasurementError('JSON measurements are a list of rows or {"rows": [...]}')
-        return measurements_from_records(name, records)
+        points = points_of(doc.get("points") if isinstance(doc, dict) else None)
+        return measurements_from_records(name, records, points)
     header, records = csv_records(text)
     missing = [c for c in REQUIRED_COLUMNS if c not in header]
     if missing:

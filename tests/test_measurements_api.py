@@ -54,6 +54,18 @@ def test_the_example_is_processed_stored_once_and_fetched(client, example, serve
     assert size < len(example["recording"]["text"]) / 2  # the samples are not kept
 
 
+def test_its_calibration_rows_are_a_calibration_upload(client, example):
+    body = client.post("/api/measurements", json=example).json()
+    text = json.dumps(body["calibration"])
+    r = client.post("/api/calibrations/preview", json={"measurements": {"name": "example", "format": "json", "text": text}})
+    assert r.status_code == 200, r.text
+    rows = r.json()["rows"]
+    assert len(rows) == 80 and rows[1]["quantity"] == "feed_left_angle" and rows[1]["unit_si"] == "rad"
+    bad = {**body["calibration"], "points": [{**body["calibration"]["points"][0], "frame": "roof"}]}
+    r = client.post("/api/calibrations/preview", json={"measurements": {"format": "json", "text": json.dumps(bad)}})
+    assert r.status_code == 422 and r.json()["detail"][0]["column"] == "points[0].frame"
+
+
 def test_another_scenario_is_another_measurement(client, example):
     a = client.post("/api/measurements", json=example).json()["id"]
     b = client.post("/api/measurements", json={**example, "params": {"material_mass_kg": 5000}}).json()
