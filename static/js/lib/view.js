@@ -5,7 +5,7 @@
 import { DEFAULT_UNITS } from './units.js';
 import { field, isOption, kpis, metricNames, numericFields, preset, rangeError, reqDefault, reqField } from './schema.js';
 
-export const TABS = ['steady', 'transient', 'sweep', 'campbell', 'study', 'checks', 'window', 'runup', 'springs', 'space', 'calibrate', 'assistant', 'viewer'];
+export const TABS = ['steady', 'transient', 'sweep', 'campbell', 'study', 'checks', 'window', 'runup', 'springs', 'space', 'calibrate', 'measure', 'assistant', 'viewer'];
 export const clone = (o) => JSON.parse(JSON.stringify(o));
 const isObj = (v) => !!v && typeof v === 'object' && !Array.isArray(v);
 
@@ -48,6 +48,7 @@ export function defaultView(presetParams, study) {
       hist: [['amplitude_with', 'y2'], ['amplitude_with', 'x2'], ['amplitude_with', 'y1'], ['change', 'y2']].map(([p, d]) => metricOf(p, d)),
       id: null },
     calibrate: { name: 'measurements', dataset: '', starts: reqDefault('calibrations', 'starts'), seed: reqDefault('calibrations', 'seed'), fit: [{ field: 'm0e_kg_m', min: null, max: null }].filter((r) => nums.includes(r.field)) },
+    measure: { id: '', segment: -1 }, // a stored measurement (POST /api/measurements) and the segment shown
     assistant: {
       sobol: { n: reqDefault('studies_sobol', 'n'), seed: reqDefault('studies_sobol', 'seed'), metric: metricOf('amplitude_with', 'x2'),
         fields: ['k2x_N_per_m', 'm0e_kg_m'].filter((f) => nums.includes(f)).map((f) => ({ field: f, dist: 'uniform', a: axis(f).min, b: axis(f).max })) },
