@@ -250,3 +250,15 @@ def test_the_physics_never_imports_the_web_layer():
             for name in names:
                 assert not (name == "flipflow" or name.startswith(("flipflow.app", "..")) or name.startswith("app")), \
                     f"{path.name} imports {name}"
+
+
+def test_readme_recording_gives_its_segments_orbits_and_rows(ns):
+    assert ns["speeds_rpm"] == [600, 650, 700, 750, 813]
+    for sensor, (measured, model) in ns["stroke_m"].items():
+        assert measured == pytest.approx(model, rel=0.01), sensor
+    assert isinstance(ns["fig_orbits"], go.Figure) and ns["fig_orbits"].layout.yaxis.scaleanchor == "x"
+    assert {t.name for t in ns["fig_orbits"].data} >= {"measured, feed_left", "model, feed_left"}
+    assert len(ns["rows"].rows) == 5 * 4 * 4 and ns["rows"].points
+    assert {r["case"] for r in ns["table"]} == {"measured", "model", "model_without_impact"}
+    with pytest.raises(flipflow.InvalidInput, match="sensors"):
+        flipflow.read_recording("run-up.csv", {"sensors": []})
