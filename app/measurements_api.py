@@ -7,6 +7,7 @@ scenario), so the same upload is processed and stored once. The routes are app/r
 from __future__ import annotations
 
 import hashlib
+import math
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
@@ -29,6 +30,14 @@ LIMITS = {"recording_bytes": API_LIMITS.max_bytes, "recording_channels": API_LIM
           "recording_duration_s": API_LIMITS.max_duration_s, "recording_body_bytes": API_BODY_BYTES}
 
 
+def small_example_text(speed_rpm: float = 813.0, rate_hz: float = 400.0, seconds: float = 1.5) -> str:
+    """A short steady recording of one accelerometer in g on an ellipse (the request's example in /docs)."""
+    w = speed_rpm * math.pi / 30
+    rows = [f"{i / rate_hz:.6g},{-0.45 * math.cos(w * i / rate_hz):.6g},{-0.15 * math.sin(w * i / rate_hz):.6g}"
+            for i in range(int(seconds * rate_hz))]
+    return "time_s,ch1,ch2\n" + "\n".join(rows) + "\n"
+
+
 class RecordingFile(BaseModel):
     """A recording's text as uploaded: CSV or NDJSON with time_s and one column per channel."""
 
@@ -42,7 +51,7 @@ class MeasurementRequest(ScenarioRequest):
     """A recording, its sensor map and the scenario the model runs (preset, params)."""
 
     model_config = with_example({"preset": EXAMPLE_PRESET, "recording": {"name": "rec.csv", "format": "csv",
-                                 "text": "time_s,ch1,ch2\n0,0,0\n"},
+                                 "text": small_example_text()},
                                  "sensors": {"sensors": [{"name": "feed_left", "frame": "main", "x_m": -2.3,
                                                           "y_m": 0.4, "channels": {"x": "ch1", "y": "ch2"},
                                                           "axes": "screen", "unit": "g"}]}})
@@ -87,6 +96,8 @@ class MeasurementService:
             except ValidationError as exc:
                 raise ApiError(422, "the same machine at a segment's speed leaves the valid ranges",
                                field_errors(exc)) from None
+            except ValueError as exc:  # the model refuses the machine at a segment's speed (not finite, ...)
+                raise ApiError(422, f"scenario: {exc}", [{"field": "scenario", "reason": str(exc)}]) from None
         results = {**measure_body(result, spectra=True), "figures": figure_sources(result), "preset": preset,
                    "params": scenario.model_dump(), "calibration": calibration_upload(result)}
         self.store.put_measurement(mid, {"recording": rec.summary(), "sensors": sensors.model_dump(),

@@ -211,6 +211,8 @@ def fitted_harmonics(f_hz: float, fs: float) -> int:
 def _check_segment(index: int, start: float, end: float, f_hz: float, fs: float) -> None:
     periods = (end - start) * f_hz
     where = f"segment {index + 1} ({start:.3f}-{end:.3f} s, {f_hz * 60:.1f} rpm)"
+    if not (math.isfinite(f_hz) and f_hz > 0):
+        raise RecordingError(f"{where}: no running speed found (fewer than two tachometer pulses?)", None, TIME_COLUMN)
     if periods < MIN_PERIODS:
         raise RecordingError(f"{where} holds {periods:.1f} periods; at least {MIN_PERIODS} are needed", None, TIME_COLUMN)
     need = MIN_SAMPLES_PER_THIRD_HARMONIC * 3 * f_hz

@@ -93,3 +93,17 @@ def test_limits_are_named(client):
     assert limits["recording_bytes"] * 2 < limits["recording_body_bytes"]
     assert client.get("/api/measurements/me000000000000000000").status_code == 404
     assert client.get("/api/measurements/nope").status_code == 422
+
+
+def test_the_documented_example_is_a_steady_ellipse(client):
+    doc = client.get("/openapi.json").json()
+    example = doc["components"]["schemas"]["MeasurementRequest"]["examples"][0]
+    r = client.post("/api/measurements", json=example)
+    assert r.status_code == 200, r.text
+    (seg,) = r.json()["segments"]
+    s = seg["sensors"]["feed_left"]
+    assert seg["speed_rpm"] == pytest.approx(813.0, rel=1e-3)
+    w2 = (813.0 * 3.141592653589793 / 30) ** 2
+    assert s["stroke_mm"] == pytest.approx(2 * 0.45 * 9.81 / w2 * 1e3, rel=1e-3)
+    assert s["minor_mm"] == pytest.approx(2 * 0.15 * 9.81 / w2 * 1e3, rel=1e-3)
+    assert s["angle_deg"] == pytest.approx(0.0, abs=0.05) or s["angle_deg"] == pytest.approx(180.0, abs=0.05)
