@@ -98,12 +98,17 @@ def _curve(harmonics: dict | np.ndarray | None, omega: float, offset_mm: float) 
     return {"x_mm": [float(v) + offset_mm for v in d[0]], "y_mm": [float(v) for v in d[1]]}
 
 
+def feed_to_discharge(result: ProcessedRecording) -> list:
+    """The sensors in the order the orbits stand side by side (and every figure colours them)."""
+    return sorted(result.sensors.sensors, key=lambda s: (s.x_m, s.y_m))
+
+
 def orbit_source(result: ProcessedRecording, index: int) -> dict[str, Any]:
     """The `orbits` figure's source for one segment: per sensor (feed → discharge) its measured and
     model orbits, shifted side by side."""
     seg = result.segments[index]
     omega = seg.speed_rpm * math.pi / 30
-    order = sorted(result.sensors.sensors, key=lambda s: (s.x_m, s.y_m))
+    order = feed_to_discharge(result)
     cases = {s.name: {"measured": seg.sensors[s.name].harmonics_m, **(seg.sensors[s.name].model_harmonics_m or {})}
              for s in order}
     width = max(float(np.ptp(waveform(np.asarray(D), omega)[0])) for c in cases.values() for D in c.values()) * 1e3
@@ -117,7 +122,7 @@ def orbit_source(result: ProcessedRecording, index: int) -> dict[str, Any]:
 def trend_source(result: ProcessedRecording) -> dict[str, Any]:
     """The `orbit_trend` figure's source: stroke and angle of every segment per sensor."""
     members = []
-    for s in result.sensors.sensors:
+    for s in feed_to_discharge(result):
         orbits = [seg.sensors[s.name] for seg in result.segments]
         frame = {"f_hz": [seg.speed_rpm / 60 for seg in result.segments]}
         for case, pick in (("measured", lambda o: o.measured), ("with_impact", lambda o: o.model)):

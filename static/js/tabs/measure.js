@@ -34,7 +34,7 @@ function sensorRow(s, i) {
     return sel;
   };
   const rm = el('button', { type: 'button', class: 'tool mes-rm', text: '×', title: 'remove this sensor' });
-  const cells = [input('name', s.name), select('frame', s.frame), input('x_m', s.x_m, 'tiny'), input('y_m', s.y_m, 'tiny'),
+  const cells = [input('name', s.name, 'mes-name'), select('frame', s.frame), input('x_m', s.x_m, 'tiny'), input('y_m', s.y_m, 'tiny'),
     input('ch_x', s.channels.x, 'tiny'), input('ch_y', s.channels.y, 'tiny'), select('axes', s.axes), select('unit', s.unit), rm];
   return el('tr', { 'data-row': String(i), 'data-sensor': s.name }, ...cells.map((c) => el('td', {}, c)));
 }
