@@ -177,7 +177,10 @@ def _decoded(data: bytes | str, limits: RecordingLimits) -> tuple[str, str]:
 
 
 def _header_of(names: list[str], limits: RecordingLimits) -> list[str]:
-    header = [h.strip() for h in names]
+    header = [h.strip().strip('"').strip() for h in names]
+    if len(header) == 1 and ";" in header[0]:
+        raise RecordingError("the columns are separated by ';'; separate them by ',' (and use '.' for decimals)",
+                             None, TIME_COLUMN)
     for h in header:
         if not h:
             raise RecordingError("a column has no name", None, f"column {header.index(h) + 1}")

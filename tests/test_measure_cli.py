@@ -67,6 +67,7 @@ def test_calibrate_from_a_recording_recovers_two_changed_fields(tmp_path, capsys
     assert code == 0, err
     result = json.loads(out)
     assert len(result["rows"]) == 5 * 4 * 4  # segments × sensors × (stroke, angle, x and y amplitude)
+    assert result["reduced_chi_square"] < 3  # the fit's σ are honest
     for name in CHANGED:
         fitted = result["fitted"][name]
         assert abs(fitted["value"] - getattr(truth, name)) < 3 * fitted["stderr"], (name, fitted)

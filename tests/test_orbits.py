@@ -29,14 +29,16 @@ def ellipse_recording(speed_rpm=813.0, stroke_m=0.009, minor_m=0.003, angle_deg=
     w = speed_rpm * 2 * math.pi / 60
     t = np.arange(0, seconds, 1 / fs)
     a, b, th = stroke_m / 2, minor_m / 2, math.radians(angle_deg)
-    major, minor = a * np.cos(w * t), b * np.sin(w * t)
-    accel = -w * w * np.array([math.cos(th) * major - math.sin(th) * minor,
-                               math.sin(th) * major + math.cos(th) * minor])
-    scale = {"g": 1 / G_M_S2, "m/s2": 1.0}[unit]
+    def along(major, minor):
+        return np.array([math.cos(th) * major - math.sin(th) * minor, math.sin(th) * major + math.cos(th) * minor])
+    signal = {"g": -w * w / G_M_S2 * along(a * np.cos(w * t), b * np.sin(w * t)),
+              "m/s2": -w * w * along(a * np.cos(w * t), b * np.sin(w * t)),
+              "mm/s": 1e3 * w * along(-a * np.sin(w * t), b * np.cos(w * t)),
+              "mm": 1e3 * along(a * np.cos(w * t), b * np.sin(w * t))}[unit]
     rng = np.random.default_rng(seed)
     cols = {"time_s": t}
     for i, ch in enumerate(("ax", "ay")):
-        y = accel[i] * scale
+        y = signal[i]
         noise = math.sqrt(np.mean(y**2) / 10 ** (snr_db / 10))
         cols[ch] = y + noise * rng.standard_normal(t.size)
     if tach:
@@ -69,6 +71,14 @@ def test_an_analytic_ellipse_at_30_db_gives_its_stroke_minor_angle_and_speed():
     # the fit's standard errors are honest: the errors lie within 4 of them
     assert abs(o.measured.stroke_m - 0.009) < 4 * o.sigma["stroke_m"]
     assert abs(math.degrees(o.measured.angle_rad) - 50.0) < 4 * math.degrees(o.sigma["angle_rad"])
+
+
+@pytest.mark.parametrize("unit", ["m/s2", "mm/s", "mm"])
+def test_velocity_and_displacement_channels_give_the_same_orbit(unit):
+    o = processed(*ellipse_recording(unit=unit, snr_db=50))
+    m = o.segments[0].sensors["s1"].measured
+    assert m.stroke_m == pytest.approx(0.009, rel=2e-3) and m.minor_m == pytest.approx(0.003, rel=5e-3)
+    assert math.degrees(m.angle_rad) == pytest.approx(50.0, abs=0.1)
 
 
 def test_angle_is_folded_into_0_180_and_x_y_amplitudes_are_half_the_spans():

@@ -139,6 +139,8 @@ def test_ndjson_is_read_like_csv_and_its_errors_name_the_row():
 def test_a_recording_without_time_or_with_a_gap():
     e = refused(TEXT.replace("time_s", "t"))
     assert e.column == "time_s" and "missing" in e.reason
+    e = refused(TEXT.replace(",", ";"))
+    assert "separated by ';'" in e.reason
     out = lines()
     del out[100:110]
     e = refused("\n".join(out))
