@@ -1,7 +1,7 @@
 """A processed recording (core.orbits) in the display units of the issue's JSON: mm, deg, g, rpm.
 
 `measure_body` is what `flipflow measure --json` prints and GET /api/measurements/<id> answers
-(with the spectra); `ProcessedRecording.to_dict()` is the SI view.
+(with `figure_sources`: orbit curves, spectra, the trend); `ProcessedRecording.to_dict()` is the SI view.
 """
 
 from __future__ import annotations
@@ -49,16 +49,17 @@ def rocking_body(rocking: dict | None) -> dict | None:
             "model": part(rocking["model"])}
 
 
-def segment_body(s: Segment, result: ProcessedRecording, spectra: bool) -> dict[str, Any]:
+def segment_body(s: Segment, result: ProcessedRecording) -> dict[str, Any]:
     body = {"speed_rpm": s.speed_rpm, "start_s": s.start_s, "end_s": s.end_s, "speed_source": s.speed_source,
             "periods": s.periods, "sensors": {n: sensor_body(o) for n, o in s.sensors.items()},
             "rocking": rocking_body(s.rocking(result.sensors))}
-    return {**body, "spectra": s.spectra} if spectra else body
+    return body
 
 
-def measure_body(result: ProcessedRecording, spectra: bool = False) -> dict[str, Any]:
-    """{"segments": [...], "warnings": [...], "recording", "sensors"}: the issue's JSON shape."""
-    return {"segments": [segment_body(s, result, spectra) for s in result.segments],
+def measure_body(result: ProcessedRecording) -> dict[str, Any]:
+    """{"segments": [...], "warnings": [...], "recording", "sensors"}: the issue's JSON shape (the spectra
+    travel with the figures' sources, `figure_sources`)."""
+    return {"segments": [segment_body(s, result) for s in result.segments],
             "warnings": list(result.warnings), "recording": result.recording,
             "sensors": result.sensors.model_dump()}
 
@@ -86,6 +87,11 @@ def process_file(path: str, sensors: SensorMap, scenario: Scenario, model: bool 
 
 
 ORBIT_SAMPLES = 121
+FIGURE_DIGITS = 5  # significant digits of the figures' data (stored and sent; far below their uncertainty)
+
+
+def rounded(values) -> list[float]:
+    return [float(f"{v:.{FIGURE_DIGITS}g}") for v in values]
 ORBIT_GAP = 1.3  # orbits side by side: centres this many widest orbit widths apart
 
 
@@ -95,7 +101,7 @@ def _curve(harmonics: dict | np.ndarray | None, omega: float, offset_mm: float) 
     D = np.asarray(harmonics)
     d = waveform(D, omega, ORBIT_SAMPLES - 1) * 1e3
     d = np.hstack([d, d[:, :1]])  # closed
-    return {"x_mm": [float(v) + offset_mm for v in d[0]], "y_mm": [float(v) for v in d[1]]}
+    return {"x_mm": rounded(d[0] + offset_mm), "y_mm": rounded(d[1])}
 
 
 def feed_to_discharge(result: ProcessedRecording) -> list:
@@ -139,7 +145,8 @@ def spectra_source(result: ProcessedRecording, index: int) -> dict[str, Any]:
     seg = result.segments[index]
     spectra = seg.spectra
     channels = [k for k in spectra if k != "frequency_hz"]
-    return {"members": [{"value": c, "sweep": {"f_hz": spectra["frequency_hz"], "rms": spectra[c]}} for c in channels],
+    f_hz = rounded(spectra["frequency_hz"])
+    return {"members": [{"value": c, "sweep": {"f_hz": f_hz, "rms": rounded(spectra[c])}} for c in channels],
             "operating_frequency_hz": seg.speed_rpm / 60}
 
 

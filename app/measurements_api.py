@@ -98,7 +98,7 @@ class MeasurementService:
                                field_errors(exc)) from None
             except ValueError as exc:  # the model refuses the machine at a segment's speed (not finite, ...)
                 raise ApiError(422, f"scenario: {exc}", [{"field": "scenario", "reason": str(exc)}]) from None
-        results = {**measure_body(result, spectra=True), "figures": figure_sources(result), "preset": preset,
+        results = {**measure_body(result), "figures": figure_sources(result), "preset": preset,
                    "params": scenario.model_dump(), "calibration": calibration_upload(result)}
         self.store.put_measurement(mid, {"recording": rec.summary(), "sensors": sensors.model_dump(),
                                          "preset": preset, "params": scenario.model_dump()}, results)

@@ -43,7 +43,9 @@ def test_the_example_is_processed_stored_once_and_fetched(client, example, serve
     last = body["segments"][-1]
     for s in last["sensors"].values():
         assert s["stroke_mm"] == pytest.approx(s["model"]["stroke_mm"], rel=0.01)
-    assert set(last["spectra"]) >= {"frequency_hz", "ch1", "ch8"}
+    spectra = body["figures"]["segments"][-1]["spectra"]
+    assert [m["value"] for m in spectra["members"]] == [f"ch{i}" for i in range(1, 9)]
+    assert spectra["operating_frequency_hz"] == pytest.approx(813 / 60, rel=1e-4)
     assert len(body["figures"]["segments"]) == 5 and body["figures"]["trend"]["members"]
     again = client.post("/api/measurements", json=example).json()
     assert again["id"] == body["id"] and again["stored"] is True
@@ -51,7 +53,7 @@ def test_the_example_is_processed_stored_once_and_fetched(client, example, serve
     assert got["segments"] == body["segments"] and got["recording"]["sha256"] == body["recording"]["sha256"]
     with sqlite3.connect(server.data_dir / "scenarios.sqlite3") as db:
         (size,) = db.execute("SELECT length(spec) + length(results) FROM measurements").fetchone()
-    assert size < len(example["recording"]["text"]) / 2  # the samples are not kept
+    assert size < len(example["recording"]["text"]) / 4  # the samples are not kept (~2 MB of text, ~0.3 MB kept)
 
 
 def test_its_calibration_rows_are_a_calibration_upload(client, example):
