@@ -15,7 +15,6 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from .si import G_M_S2
 
 SAMPLES = 720  # per period, for the extremes of the projections
 DIRECTIONS = 360  # coarse grid of stroke directions over [0, π) before refining

@@ -18,7 +18,6 @@ from .point_model import ORBIT_HARMONICS, point_model
 from .recording import CHANNEL_UNITS, Recording, RecordingError, SensorMap, SensorSpec, TIME_COLUMN
 from .scenario import Scenario
 from .segments import SegmentOptions, SpeedTrack, pulse_rate, speed_track, steady_segments, track_speed_at
-from .si import rpm_to_rad_s
 
 MAX_FIT_HARMONICS = 10  # fitted (below 0.4 × the sampling rate) so that the residual is noise, not signal
 MIN_PERIODS = 10  # a segment must hold this many periods of the speed
@@ -295,4 +294,4 @@ def process_recording(rec: Recording, sensors: SensorMap, scenario: Scenario,
 
 
 __all__ = ["HarmonicFit", "ProcessedRecording", "Segment", "SensorOrbit", "fit_harmonics", "process_recording",
-           "refine_speed", "rpm_to_rad_s"]
+           "refine_speed"]

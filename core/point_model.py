@@ -61,7 +61,7 @@ def model_at_speed(scenario: Scenario, speed_rpm: float) -> tuple[Scenario, "Fli
 
 def point_model(scenario: Scenario, speed_rpm: float, sensors: list[SensorSpec]) -> PointModel:
     """Both steady states of the moved machine and their orbits (harmonics 1-3) at each sensor."""
-    moved, model = model_at_speed(scenario, speed_rpm)
+    _, model = model_at_speed(scenario, speed_rpm)
     steady = model.run_steady_state()
     gamma = model.machine.gamma
     out, harmonics = {}, {}
