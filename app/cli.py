@@ -19,7 +19,7 @@ from flipflow.core.matrices import DOFS
 from flipflow.core.model import FlipFlowModel
 from flipflow.core.scenario import Scenario, ValidationError, default_preset_name
 
-from . import cli_design
+from . import cli_design, design_report_cli
 from .cli_calibrate import register as add_calibrate_command
 from .cli_measure import register as add_measure_command
 from .cli_common import (EXIT_BAD_INPUT, BadInput, add_scenario_args, parse_overrides, scenario_from_args,
@@ -282,6 +282,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_serve)
     add_paper_command(sub)
     cli_design.register(sub)
+    design_report_cli.register(sub)
     add_calibrate_command(sub)
     add_measure_command(sub)
     return parser

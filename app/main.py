@@ -24,7 +24,8 @@ from .errors import ApiError, error_body, error_response, request_validation_res
 from .metrics import Metrics, MetricsMiddleware
 from .calibration import LIMITS as CALIBRATION_LIMITS, CalibrationRunner
 from .measurements_api import LIMITS as MEASUREMENT_LIMITS, MeasurementService
-from .routes import analysis, calibration, designspace, measurements, pages, report, scenarios, streams, system
+from .routes import (analysis, calibration, design_report, designspace, measurements, pages, report, scenarios,
+                     streams, system)
 from .schema_doc import schema_document
 from .serialize import NotFinite, kpis_doc
 from .security import install as install_security
@@ -113,6 +114,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(analysis.router(service, update_viewer))
     app.include_router(streams.router(service, settings.request_timeout_s))
     app.include_router(scenarios.router(service, store))
+    app.include_router(design_report.router(service, store, settings))
     app.include_router(designspace.router(StudyRunner(store)))
     app.include_router(calibration.router(CalibrationRunner(store, service.heavy)))
     app.include_router(measurements.router(MeasurementService(store, service.heavy)))

@@ -1,0 +1,143 @@
+"""The design report's sections that appear only where their data is linked to the design:
+case A vs B, the calibration, the measurements (orbits), the Sobol' indices and the optimisation.
+
+Each takes the stored result as the API answers it (POST /api/solve for case A, GET
+/api/calibrations/<id>, GET /api/studies/<id>) and prints it; none computes anything again.
+"""
+
+from __future__ import annotations
+
+from html import escape
+from typing import Any
+
+from flipflow.core.fields import FIELDS
+from flipflow.core.metrics import METRIC_UNITS
+
+from .design_report_format import Units, fmt_num, para, section, table
+from .design_report_kpis import kpi_rows
+
+
+def _value(v: Any) -> str:
+    return fmt_num(v, 6) if isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
+
+
+def _unit(name: str) -> str:
+    return FIELDS[name].unit if name in FIELDS else ""
+
+
+def compare_section(data: dict[str, Any], u: Units, figs: dict[str, str]) -> str:
+    """Case A (pinned) against case B (this design): the verdicts first, then the inputs and the steady period."""
+    a = data["case_a"]
+    b_body, a_body = data["solve"], a["solve"]
+    b_kpis = {r[0]: r for r in kpi_rows(b_body["design_checks"]["kpis"], b_body, u)}
+    rows = []
+    for r in kpi_rows(a_body["design_checks"]["kpis"], a_body, u):
+        b = b_kpis[r[0]]
+        rows.append([r[0], r[2], (r[1][0], {"data-case": "A"}), r[5][0], (b[1][0], {"data-case": "B"}), b[5][0]])
+    verdicts = table("Key figures of case A and case B (B is this design)", ["key figure", "unit", "A", "A status",
+                                                                             "B", "B status"], rows, "compare-kpis")
+    a_params, b_params = a_body["params"], b_body["params"]
+    inputs = table("Inputs where A and B differ", ["field", "unit", "A", "B"],
+                   [[k, _unit(k), _value(a_params[k]), _value(b_params[k])] for k in a["differs"]], "compare-inputs") \
+        if a["differs"] else para("A and B have the same inputs.")
+    A = u.amp_short
+    amps = table(f"Amplitudes {A} with impact (x, y in {u.len_label}, φ in rad)", ["DOF", "A", "B", "B − A"],
+                 [[d, u.fmt_disp(d, u.ampl(d, a_body["with_impact"][d][f"amplitude_{'rad' if d == 'phi' else 'mm'}"])),
+                   u.fmt_disp(d, u.ampl(d, b_body["with_impact"][d][f"amplitude_{'rad' if d == 'phi' else 'mm'}"])),
+                   u.fmt_disp(d, u.ampl(d, b_body["with_impact"][d][f"amplitude_{'rad' if d == 'phi' else 'mm'}"]
+                                    - a_body["with_impact"][d][f"amplitude_{'rad' if d == 'phi' else 'mm'}"]))]
+                  for d in ("x1", "y1", "x2", "y2", "phi")], "compare-amps")
+    return section("compare", "Case A vs case B", para(f"Case A: preset {a['preset']}, pinned; case B: this design."),
+                   verdicts, inputs, amps, figs.get("compare", ""))
+
+
+def calibration_section(cal: dict[str, Any]) -> str:
+    """Fitted values ± standard error, their correlations, χ², measured against model per row."""
+    res = cal["result"]
+    names = list(res["fitted"])
+    fitted = table("Fitted fields (± standard error, covariance scaled by the reduced χ²; units as named)",
+                   ["field", "unit", "start", "fitted", "± σ", "bounds", "at a bound"],
+                   [[n, _unit(n), _value(f["start"]), (_value(f["value"]), {"data-fitted": n}),
+                     "—" if f["stderr"] is None else fmt_num(f["stderr"], 3), f"{_value(f['min'])} – {_value(f['max'])}",
+                     "yes" if f["at_bound"] else "no"] for n, f in res["fitted"].items()], "fitted")
+    corr = table("Correlations of the fitted fields", [""] + names,
+                 [[a] + [fmt_num(res["correlation"][a][b], 3) for b in names] for a in names], "correlation")
+    rows = table("Measured against the model (units per row)", ["speed [rpm]", "quantity", "condition", "measured",
+                                                                 "model", "unit", "σ", "residual [σ]"],
+                 [[_value(r["speed_rpm"]), r["quantity"], r["condition"], _value(r["value"]), _value(r["model"]),
+                   r["unit"], _value(r["sigma"]), fmt_num(r["residual"], 3)] for r in res["rows"]], "cal-rows")
+    summary = para(f"Calibration {cal['id']} to the data set “{res['dataset']}”: χ² {fmt_num(res['start_chi_square'], 5)} "
+                   f"→ {fmt_num(res['chi_square'], 5)}, reduced {fmt_num(res['reduced_chi_square'], 4)} "
+                   f"({res['degrees_of_freedom']} degrees of freedom).")
+    warnings = "<ul>" + "".join(f"<li>{escape(w)}</li>" for w in res["warnings"]) + "</ul>" if res["warnings"] else ""
+    return section("calibration", "Calibration", summary, fitted, corr, rows, warnings)
+
+
+def measurements_section(meas: dict[str, Any], u: Units) -> str:
+    """Measured orbits: per orbit its label and its peak-to-peak extents (x, y in the length unit)."""
+    rows = []
+    for orbit in meas.get("orbits", []):
+        xs, ys = orbit.get("x_mm") or [0.0], orbit.get("y_mm") or [0.0]
+        rows.append([orbit.get("label", ""), u.fmt_disp("x1", (max(xs) - min(xs)) * u.len_factor),
+                     u.fmt_disp("y1", (max(ys) - min(ys)) * u.len_factor), len(xs)])
+    return section("measurements", "Measurements", para(f"Measured orbits: {meas.get('name', '')}"),
+                   table(f"Orbits (extents peak-to-peak in {u.len_label})", ["orbit", f"x p-p [{u.len_label}]",
+                                                                            f"y p-p [{u.len_label}]", "samples"],
+                         rows, "orbits"))
+
+
+def sobol_section(study: dict[str, Any]) -> str:
+    """First-order and total Sobol' indices with their 95 % intervals, for every metric that varies."""
+    s = study["sobol"]
+    fields = s["fields"]
+    head = ["metric", "unit"] + [f"{f} S1 / ST" for f in fields]
+    rows = []
+    for metric, ind in s["metrics"].items():
+        if all(ind["ST"][f] is None for f in fields):
+            continue
+        rows.append([metric, METRIC_UNITS.get(metric, "")] + [
+            f"{fmt_num(ind['S1'][f], 3)} ± {fmt_num(ind['S1_conf'][f], 2)} / {fmt_num(ind['ST'][f], 3)} ± "
+            f"{fmt_num(ind['ST_conf'][f], 2)}" for f in fields])
+    dists = table("Varied fields (units as named)", ["field", "distribution", "a", "b"],
+                  [[d["field"], d["dist"], _value(d["a"]), _value(d["b"])] for d in study["spec"]["sobol"]["fields"]],
+                  "sobol-fields")
+    note = para(f"Study {study['id']}: N = {s['n_base']}, {s['valid']} of {s['n_samples']} runs valid; indices are "
+                "fractions of the metric's variance (bootstrap 95 % intervals).")
+    return section("sobol", "Sensitivity: Sobol' indices", note, dists,
+                   table("Sobol' indices per metric (S1 first order, ST total)", head, rows, "sobol"))
+
+
+def optimize_section(study: dict[str, Any], u: Units) -> str:
+    """The objectives, the constraints checked on the re-solved design, the design's inputs and its link."""
+    o = study["optimize"]
+    objectives = table("Objectives (SI units as named)", ["metric", "unit", "sense", "start", "optimised"],
+                       [[ob["metric"], ob["unit"], ob["sense"], _value(ob["start_value"]), _value(ob["value"])]
+                        for ob in o["objectives"]], "objectives")
+    cons = table("Constraints, checked again on the re-solved design (SI units as named)",
+                 ["metric", "unit", "constraint", "value", "met"],
+                 [[c["metric"], METRIC_UNITS.get(c["metric"], ""), f"{c['sense']} {_value(c['limit'])}", _value(c["value"]),
+                   ("yes" if c["ok"] else "no", {"data-constraint": c["metric"]})] for c in o["constraints"]], "constraints")
+    vary = table("Decision fields and the optimised values (units as named)", ["field", "unit", "bounds", "optimised"],
+                 [[v["field"], _unit(v["field"]), f"{_value(v['min'])} – {_value(v['max'])}",
+                   _value((o["decisions"] or {}).get(v["field"], "—"))] for v in study["spec"]["optimize"]["vary"]], "vary")
+    link = para(f"The re-solved design: {o['url']}") if o.get("url") else ""
+    verdict = para(f"{'Feasible' if o['feasible'] else 'Not feasible'}: {o['message']} ({o['evaluations']} designs "
+                   f"evaluated, seed {o['seed']}).")
+    return section("optimize", "Optimisation", verdict, objectives, cons, vary, link)
+
+
+def optional_sections(data: dict[str, Any], u: Units, figs: dict[str, str]) -> list[str]:
+    """The sections whose data is present, in the report's order."""
+    out = []
+    if data.get("case_a"):
+        out.append(compare_section(data, u, figs))
+    if data.get("calibration"):
+        out.append(calibration_section(data["calibration"]))
+    if data.get("measurements"):
+        out.append(measurements_section(data["measurements"], u))
+    if data.get("sobol"):
+        out.append(sobol_section(data["sobol"]))
+    if data.get("optimize"):
+        out.append(optimize_section(data["optimize"], u))
+    return out
+

@@ -1,0 +1,49 @@
+"""GET /api/scenarios/<id>/report: a stored design's report as HTML or PDF (app/design_report_build.py)."""
+
+from __future__ import annotations
+
+from typing import Literal, Optional
+
+from fastapi import APIRouter, Query
+from fastapi.responses import Response
+
+from ..design_report import ReportRefused
+from ..design_report_build import FORMATS, LinkNotFound, ReportTooSlow, build_report, design_from_link, display_units
+from ..design_report_pdf import PdfUnavailable
+from ..errors import ApiError, unprocessable
+from ..service import Service
+from ..settings import Settings
+from ..store import ScenarioStore
+
+
+def router(service: Service, store: ScenarioStore, settings: Settings) -> APIRouter:
+    r = APIRouter()
+
+    @r.get("/api/scenarios/{sid}/report", tags=["scenarios"], response_class=Response,
+           summary="the design report of a stored scenario (HTML or PDF)",
+           responses={200: {"content": {"text/html": {}, "application/pdf": {}}}})
+    def design_report(sid: str, format: Literal["html", "pdf"] = "html",
+                      units: Optional[Literal["mm", "um"]] = Query(None, description="lengths (default: the link's)"),
+                      freq: Optional[Literal["Hz", "rpm"]] = Query(None, description="frequencies (default: the link's)"),
+                      amplitude: Optional[Literal["0-pk", "p-p"]] = Query(None, description="amplitudes (default: the link's)"),
+                      paper: Literal["A4", "Letter"] = "A4") -> Response:
+        """Built in a worker thread under the heavy-work gate, within the request time limit; the figures
+        and the PDF come from the server's Chromium (FLIPFLOW_CHROMIUM_PATH): without it HTML only."""
+        try:
+            design = design_from_link(store, sid)
+            shown = display_units(units, freq, amplitude, design.view)
+            with service.heavy.held():
+                body = build_report(design, shown, format, settings.chromium_path, settings.request_timeout_s, paper)
+        except LinkNotFound as exc:
+            raise ApiError(404, str(exc)) from None
+        except ReportRefused as exc:
+            raise unprocessable(exc.field, exc.reason) from None
+        except PdfUnavailable as exc:
+            raise ApiError(501, f"no PDF on this server: {exc}", [{"field": "format", "reason": str(exc)}]) from None
+        except ReportTooSlow as exc:
+            raise ApiError(503, str(exc), headers={"Retry-After": "10"}) from None
+        name = f"flipflow-design-{sid}.{format}"
+        return Response(body, media_type=FORMATS[format],
+                        headers={"Content-Disposition": f'inline; filename="{name}"', "Cache-Control": "no-store"})
+
+    return r
