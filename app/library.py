@@ -15,6 +15,7 @@ of app/figure_specs.py. Results are in SI; figures in the dashboard's units.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any, Iterable
 
 import numpy as np
@@ -28,6 +29,8 @@ from flipflow.core.study import PAPER_STUDIES, iter_study
 from flipflow.core.transient import from_rest
 
 from . import schemas as S
+from .design_report import Design, ReportRefused
+from .design_report_build import build_report
 from .errors import field_errors
 from .library_results import ModalAnalysis, SolveResult, StudyResult, SweepResult, TransientResult
 from .main import api_schema
@@ -35,7 +38,8 @@ from .schema_doc import presets_doc
 from .service import OperatingPoint, operating_point_key
 from .settings import Settings
 
-PAPER_STUDY_VALUES = dict(PAPER_STUDIES.values())  # field -> the paper's values for a base scenario
+PAPER_STUDY_VALUES = dict(PAPER_STUDIES.values())
+REPORT_TIME_LIMIT_S = 600.0  # field -> the paper's values for a base scenario
 
 
 SWEEP_BOUND_NAMES = {"f_min_hz": "the lowest frequency", "f_max_hz": "the highest frequency",
@@ -218,6 +222,23 @@ class Model:
                 raise invalid_values(exc) from exc
         omegas = 2 * math.pi * frequencies(default_frequencies(S.StudyRequest) if f_hz is None else f_hz)
         return StudyResult(list(iter_study(self.scenario, field, values, omegas)), self.scenario, self.preset)
+
+    def report(self, path: str | Path, units: dict[str, str] | None = None, title: str = "",
+               chromium: str | Path | None = None, paper: str = "A4") -> Path:
+        """The design report (`flipflow design-report`) written to `path`: HTML or PDF by its suffix; units as
+        the plots' (len mm|um, freq Hz|rpm, amp 0pk|pp); figures and PDF by the Chromium at `chromium`
+        (default FLIPFLOW_CHROMIUM_PATH or /usr/bin/chromium; without one: HTML with plainly drawn figures)."""
+        out = Path(path)
+        fmt = {".html": "html", ".htm": "html", ".pdf": "pdf"}.get(out.suffix.lower())
+        if fmt is None:
+            raise invalid("path", f"{str(path)!r} must end in .html or .pdf (the report's format)")
+        browser = Path(chromium) if chromium is not None else Settings().chromium_path
+        try:
+            body = build_report(Design(self.scenario, self.preset, title), units, fmt, browser, REPORT_TIME_LIMIT_S, paper)
+        except ReportRefused as exc:
+            raise invalid(exc.field, exc.reason) from None
+        out.write_bytes(body)
+        return out
 
 
 __all__ = ["InvalidInput", "Model", "ModalAnalysis", "Scenario", "SolveResult", "StudyResult", "SweepResult",

@@ -21,6 +21,7 @@ import { NOTHING_PLOTTED, downloadPNG, explain, plotButton } from './lib/export.
 import { ParamPanel } from './ui/params.js';
 import { drawShown, invalidate, invalidateAll, requestSolve, runSolve, setPanel } from './live.js';
 import { initialState, syncURL, wireShare } from './share.js';
+import { wireDesignReport } from './designreport.js';
 import { TAB, tabs } from './tabs/index.js';
 import { paperValues } from './tabs/study.js';
 import { pullViewerSettings } from './tabs/viewer.js';
@@ -138,6 +139,7 @@ function wire() {
   }
   window.addEventListener('resize', () => requestAnimationFrame(() => { for (const gd of $$('.tab-panel:not([hidden]) .plot')) if (gd.data) Plotly.Plots.resize(gd); }));
   wireShare();
+  wireDesignReport();
   wireCompare();
   wireSpeed();
   for (const t of tabs()) t.init();

@@ -45,16 +45,23 @@ async function copyLink(link) {
   }
 }
 
+/** store the page's scenario and view (POST /api/scenarios): {id, url} and the view stored */
+export async function saveLink() {
+  await pullViewerSettings();
+  syncURL();
+  const view = clone(viewForLink());
+  const n = Object.keys(paramDiff(S.state.params, presetParams())).length;
+  const title = `${S.state.preset}${n ? ` + ${n} change${n > 1 ? 's' : ''}` : ''}`;
+  const r = await postJSON('/api/scenarios', { preset: S.state.preset, params: S.state.params, title, view });
+  return { ...r, view };
+}
+
 async function share() {
   const btn = $('#share-btn');
   btn.disabled = true;
   try {
-    await pullViewerSettings();
-    syncURL();
-    const view = clone(viewForLink());
-    const n = Object.keys(paramDiff(S.state.params, presetParams())).length;
-    const title = `${S.state.preset}${n ? ` + ${n} change${n > 1 ? 's' : ''}` : ''}`;
-    const r = await postJSON('/api/scenarios', { preset: S.state.preset, params: S.state.params, title, view });
+    const r = await saveLink();
+    const view = r.view;
     const link = appURL(r.url);
     $('#share-box').hidden = false;
     $('#share-link').value = link;

@@ -59,6 +59,7 @@ export function defaultView(presetParams, study) {
     },
     provenance: {}, // {field: {value, text, calibration}}: a fitted value's provenance ("calibrated: to … (v ± s)", the calibration's id) while the field keeps that value
     kpi_bands: {},
+    studies: { sobol: null, optimize: null }, // the ids of the assistant's last finished studies (the design report's sections)
     viewer: {}, // the 3D view's settings changed from the viewer's defaults (GET /api/viewer/scene/{token} .settings)
     speed_mode: 'same_machine',
     collapsed: [],
