@@ -242,3 +242,20 @@ def test_the_cli_reports_a_stored_link_and_the_library_a_model(server, client, t
     assert fmt_num(float(f"{float(body):.4g}"), 4) in path.read_text(encoding="utf-8")
     with pytest.raises(flipflow.InvalidInput, match="path"):
         model.report(tmp_path / "lib.docx")
+
+
+def test_measured_orbits_get_their_section_only_when_given():
+    from flipflow.app.design_report import Design, report_data
+    from flipflow.app.design_report_html import report_html
+    from flipflow.core.scenario import resolve
+
+    orbits = {"name": "site visit", "orbits": [{"label": "main frame, feed side", "x_mm": [-2.0, 1.5, 2.5],
+                                                "y_mm": [-4.0, 3.0, 4.25]}]}
+    design = Design(resolve(None), "paper-calibrated", measurements=orbits)
+    data = report_data(design, {"len": "um"})
+    page = Cells(report_html(data, chromium=None))
+    assert "measurements" in page.attr_values("data-section")
+    text = " ".join(page.text)
+    assert "main frame, feed side" in text and "4500.0" in text and "8250.0" in text  # p-p extents in µm
+    data["measurements"] = None
+    assert "measurements" not in Cells(report_html(data, chromium=None)).attr_values("data-section")
