@@ -33,14 +33,15 @@ from flipflow.core.transient import from_rest
 
 from . import schemas as S
 from .design_report_docs import model_assumptions, reproduction_summary
+from .figure_specs import DEFAULT_UNITS as FIGURE_DEFAULT_UNITS, UNIT_CHOICES as FIGURE_UNIT_CHOICES
 from .report_figures import envelope_indices
-from .serialize import MM_PER_M, hz, provenance_of, series_json, solve_body, sweep_block_json, window_json
+from .serialize import MM_PER_M, provenance_of, series_json, solve_body, sweep_block_json, window_json
 from .service import OperatingPoint, compute_operating_point, run_model
 
 TRANSIENT_BUCKETS = 400  # min/max envelope buckets per transient series drawn
 VIEW_REQUESTS = {"checks": S.ChecksInput, "sweep": S.SweepRequest, "time": S.TimeRequest, "window": S.WindowRequest}
-UNIT_CHOICES = {"len": ("mm", "um"), "freq": ("Hz", "rpm"), "amp": ("0pk", "pp")}
-DEFAULT_UNITS = {"len": "mm", "freq": "Hz", "amp": "0pk"}
+UNIT_CHOICES = {k: v for k, v in FIGURE_UNIT_CHOICES.items() if k != "time"}  # the dashboard's three toggles
+DEFAULT_UNITS = {k: FIGURE_DEFAULT_UNITS[k] for k in UNIT_CHOICES}
 
 
 class ReportRefused(ValueError):

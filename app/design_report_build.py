@@ -23,7 +23,7 @@ from .errors import field_errors
 from .store import SCHEMA_VERSION, ScenarioStore
 
 FORMATS = {"html": "text/html; charset=utf-8", "pdf": "application/pdf"}
-AMPLITUDE_NAMES = {"0-pk": "0pk", "p-p": "pp", "0pk": "0pk", "pp": "pp"}  # the CLI's and API's spellings
+AMPLITUDE_NAMES = {"0-pk": "0pk", "p-p": "pp"}  # the CLI's and API's spellings of the amplitude toggle
 STUDY_KINDS = ("sobol", "optimize")
 
 
@@ -46,7 +46,7 @@ def display_units(units: str | None = None, freq: str | None = None, amplitude: 
         shown["freq"] = freq
     if amplitude is not None:
         if amplitude not in AMPLITUDE_NAMES:
-            raise ReportRefused("amplitude", f"{amplitude!r} is not one of 0-pk, p-p")
+            raise ReportRefused("amplitude", f"{amplitude!r} is not one of {', '.join(AMPLITUDE_NAMES)}")
         shown["amp"] = AMPLITUDE_NAMES[amplitude]
     try:
         return checked_units(shown)

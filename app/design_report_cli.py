@@ -10,8 +10,8 @@ from typing import Any
 from flipflow.core.scenario import default_preset_name
 
 from .cli_common import BadInput, add_scenario_args, scenario_from_args
-from .design_report import Design, ReportRefused
-from .design_report_build import LinkNotFound, build_report, design_from_link, display_units
+from .design_report import UNIT_CHOICES, Design, ReportRefused
+from .design_report_build import AMPLITUDE_NAMES, LinkNotFound, build_report, design_from_link, display_units
 from .design_report_pdf import PAPER_SIZES, PdfUnavailable
 from .errors import ApiError
 from .settings import Settings
@@ -68,9 +68,9 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--link", metavar="ID", default=None, help="a stored share link's id (/s/ID) instead of --preset")
     p.add_argument("--data-dir", metavar="DIR", default=None, help="the server's data directory holding --link "
                                                                    "(default FLIPFLOW_DATA_DIR)")
-    p.add_argument("--units", choices=("mm", "um"), default=None, help="lengths (default: the link's, else mm)")
-    p.add_argument("--freq", choices=("Hz", "rpm"), default=None, help="frequencies (default: the link's, else Hz)")
-    p.add_argument("--amplitude", choices=("0-pk", "p-p"), default=None,
+    p.add_argument("--units", choices=UNIT_CHOICES["len"], default=None, help="lengths (default: the link's, else mm)")
+    p.add_argument("--freq", choices=UNIT_CHOICES["freq"], default=None, help="frequencies (default: the link's, else Hz)")
+    p.add_argument("--amplitude", choices=tuple(AMPLITUDE_NAMES), default=None,
                    help="amplitudes 0-peak or peak-to-peak (default: the link's, else 0-pk)")
     p.add_argument("--paper", choices=PAPER_SIZES, default="A4", help="the PDF's page size (HTML: the printer's)")
     p.add_argument("--chromium", metavar="PATH", default=None,

@@ -94,7 +94,8 @@ def verdicts_section(data: dict[str, Any], u: Units) -> str:
     dc = body["design_checks"]
     kpis = table("Key figures with impact over one steady period: value, band and status (units per row)",
                  ["key figure", "value", "unit", "pass", "warn", "status", "why"], kpi_rows(dc["kpis"], body, u), "kpis")
-    warnings = list(dict.fromkeys(body["warnings"] + dc["warnings"]))
+    warnings = list(body["warnings"])  # merged as the dashboard merges them (static/js/ui/checks.js)
+    warnings += [w for w in dc["warnings"] if not any(s == w or s.startswith(w) for s in warnings)]
     return section("verdicts", "Verdicts", kpis, "<h3>Warnings</h3>" + ("<ul>" + "".join(
         f"<li>{escape(w)}</li>" for w in warnings) + "</ul>" if warnings else para("none")))
 

@@ -61,7 +61,7 @@ def draw_svgs(figures: list[tuple[dict[str, Any], int, int]], chromium: Path | N
 
 # --------------------------------------------------------------------------- the plain writer
 
-def nice_ticks(lo: float, hi: float, n: int = 5) -> list[float]:
+def nice_ticks(lo: float, hi: float, n: int = 7) -> list[float]:
     """About n round tick values covering [lo, hi]."""
     if not hi > lo:
         return [lo]

@@ -7,9 +7,10 @@ from typing import Literal, Optional
 from fastapi import APIRouter, Query
 from fastapi.responses import Response
 
-from ..design_report import ReportRefused
-from ..design_report_build import FORMATS, LinkNotFound, ReportTooSlow, build_report, design_from_link, display_units
-from ..design_report_pdf import PdfUnavailable
+from ..design_report import UNIT_CHOICES, ReportRefused
+from ..design_report_build import (AMPLITUDE_NAMES, FORMATS, LinkNotFound, ReportTooSlow, build_report,
+                                   design_from_link, display_units)
+from ..design_report_pdf import PAPER_SIZES, PdfUnavailable
 from ..errors import ApiError, unprocessable
 from ..service import Service
 from ..settings import Settings
@@ -22,11 +23,12 @@ def router(service: Service, store: ScenarioStore, settings: Settings) -> APIRou
     @r.get("/api/scenarios/{sid}/report", tags=["scenarios"], response_class=Response,
            summary="the design report of a stored scenario (HTML or PDF)",
            responses={200: {"content": {"text/html": {}, "application/pdf": {}}}})
-    def design_report(sid: str, format: Literal["html", "pdf"] = "html",
-                      units: Optional[Literal["mm", "um"]] = Query(None, description="lengths (default: the link's)"),
-                      freq: Optional[Literal["Hz", "rpm"]] = Query(None, description="frequencies (default: the link's)"),
-                      amplitude: Optional[Literal["0-pk", "p-p"]] = Query(None, description="amplitudes (default: the link's)"),
-                      paper: Literal["A4", "Letter"] = "A4") -> Response:
+    def design_report(sid: str, format: Literal[tuple(FORMATS)] = "html",
+                      units: Optional[Literal[UNIT_CHOICES["len"]]] = Query(None, description="lengths (default: the link's)"),
+                      freq: Optional[Literal[UNIT_CHOICES["freq"]]] = Query(None, description="frequencies (default: the link's)"),
+                      amplitude: Optional[Literal[tuple(AMPLITUDE_NAMES)]] = Query(
+                          None, description="amplitudes 0-peak or peak-to-peak (default: the link's)"),
+                      paper: Literal[PAPER_SIZES] = "A4") -> Response:
         """Built in a worker thread under the heavy-work gate, within the request time limit; the figures
         and the PDF come from the server's Chromium (FLIPFLOW_CHROMIUM_PATH): without it HTML only."""
         try:
