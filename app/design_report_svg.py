@@ -10,6 +10,7 @@ legend — so that the HTML report never needs a browser or a script to be read.
 
 from __future__ import annotations
 
+import logging
 import math
 import tempfile
 from dataclasses import dataclass
@@ -19,6 +20,7 @@ from typing import Any
 
 from .figure_export import RENDER_TIMEOUT_S, chromium_problem
 
+log = logging.getLogger("flipflow")
 WRITER = "flipflow's SVG line-plot writer"
 DASH = {"solid": "", "dash": "6,4", "dot": "2,3", "dashdot": "6,3,2,3"}
 FONT = "font-family=\"Helvetica, Arial, sans-serif\""
@@ -48,14 +50,13 @@ def kaleido_svgs(figures: list[tuple[dict[str, Any], int, int]], chromium: Path)
 
 def draw_svgs(figures: list[tuple[dict[str, Any], int, int]], chromium: Path | None) -> Drawn:
     """kaleido's SVG when `chromium` renders, else the plain writer's (the reason says why)."""
-    from choreographer.errors import BrowserClosedError, BrowserFailedError, ChromeNotFoundError
-
     reason = "no Chromium given" if chromium is None else chromium_problem(chromium)
     if not reason:
         try:
             return Drawn(kaleido_svgs(figures, chromium), "kaleido", "")
-        except (ChromeNotFoundError, BrowserFailedError, BrowserClosedError, OSError, TimeoutError) as exc:
-            reason = f"Chromium at {chromium} did not render ({exc})"
+        except Exception as exc:  # the browser did not start, crashed or timed out: the report still gets figures
+            log.warning("kaleido did not render the design report's figures: %s", exc)
+            reason = f"Chromium at {chromium} did not render ({exc.args[0] if exc.args else type(exc).__name__})"
     return Drawn([plain_svg(fig, w, h) for fig, w, h in figures], WRITER, reason)
 
 
@@ -209,24 +210,35 @@ def _axis_svg(x: Axis, y: Axis) -> list[str]:
     return out
 
 
-def _legend_svg(data: list[dict[str, Any]], width: int, height: int) -> list[str]:
-    out, x, y = [], 10.0, height - 12.0
+def _legend_entries(data: list[dict[str, Any]], width: int) -> list[tuple[float, int, dict[str, Any]]]:
+    """(x, row, trace) of each legend entry: the line traces shown in the legend, wrapped to the width."""
+    out, x, row = [], 10.0, 0
     for t in data:
         if not t.get("showlegend", True) or "markers" in t.get("mode", ""):
             continue
-        name = str(t["name"])
+        step = 36 + 5.6 * len(str(t.get("name", "")))
+        if x + step > width - 10 and x > 10:
+            x, row = 10.0, row + 1
+        out.append((x, row, t))
+        x += step
+    return out
+
+
+def _legend_svg(entries: list[tuple[float, int, dict[str, Any]]], height: int) -> list[str]:
+    rows = 1 + max((r for _, r, _ in entries), default=0)
+    out = []
+    for x, row, t in entries:
+        y = height - 6 - 13 * (rows - 1 - row)
         out.append(_line([(x, y - 3), (x + 22, y - 3)], t.get("line", {})))
-        out.append(f'<text x="{x + 26:.1f}" y="{y:.1f}" font-size="10">{escape(name)}</text>')
-        x += 36 + 5.6 * len(name)
-        if x > width - 120:
-            x, y = 10.0, y + 13
+        out.append(f'<text x="{x + 26:.1f}" y="{y:.1f}" font-size="10">{escape(str(t.get("name", "")))}</text>')
     return out
 
 
 def plain_svg(fig: dict[str, Any], width: int, height: int) -> str:
     """One Plotly {data, layout} of app/figures.py as a static SVG (line plots and labelled points)."""
     layout = fig["layout"]
-    legend_rows = 1 + sum(1 for t in fig["data"] if t.get("showlegend", True)) // 6
+    legend = _legend_entries(fig["data"], width)
+    legend_rows = 1 + max((r for _, r, _ in legend), default=0)
     margin = layout.get("margin", {})
     box = (margin.get("l", 64) + 10.0, margin.get("t", 28) + 6.0,
            width - margin.get("l", 64) - margin.get("r", 16) - 14.0,
@@ -249,6 +261,6 @@ def plain_svg(fig: dict[str, Any], width: int, height: int) -> str:
     title = (layout.get("title") or {}).get("text")
     if title:
         body.append(f'<text x="10" y="18" font-size="13">{escape(title)}</text>')
-    body += _legend_svg(fig["data"], width, height + 0)
+    body += _legend_svg(legend, height)
     return (f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" '
             f'{FONT} role="img">' + "".join(body) + "</svg>")

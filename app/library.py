@@ -29,8 +29,6 @@ from flipflow.core.study import PAPER_STUDIES, iter_study
 from flipflow.core.transient import from_rest
 
 from . import schemas as S
-from .design_report import Design, ReportRefused
-from .design_report_build import build_report
 from .errors import field_errors
 from .library_results import ModalAnalysis, SolveResult, StudyResult, SweepResult, TransientResult
 from .main import api_schema
@@ -228,6 +226,9 @@ class Model:
         """The design report (`flipflow design-report`) written to `path`: HTML or PDF by its suffix; units as
         the plots' (len mm|um, freq Hz|rpm, amp 0pk|pp); figures and PDF by the Chromium at `chromium`
         (default FLIPFLOW_CHROMIUM_PATH or /usr/bin/chromium; without one: HTML with plainly drawn figures)."""
+        from .design_report import Design, ReportRefused  # the report's stack loads when a report is asked for
+        from .design_report_build import build_report
+
         out = Path(path)
         fmt = {".html": "html", ".htm": "html", ".pdf": "pdf"}.get(out.suffix.lower())
         if fmt is None:
