@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from importlib.metadata import PackageNotFoundError, version
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 from pydantic import ValidationError
@@ -42,6 +42,9 @@ TRANSIENT_BUCKETS = 400  # min/max envelope buckets per transient series drawn
 VIEW_REQUESTS = {"checks": S.ChecksInput, "sweep": S.SweepRequest, "time": S.TimeRequest, "window": S.WindowRequest}
 UNIT_CHOICES = {k: v for k, v in FIGURE_UNIT_CHOICES.items() if k != "time"}  # the dashboard's three toggles
 DEFAULT_UNITS = {k: FIGURE_DEFAULT_UNITS[k] for k in UNIT_CHOICES}
+
+
+Solver = Callable[[Scenario], OperatingPoint]
 
 
 class ReportRefused(ValueError):
@@ -189,18 +192,20 @@ def assumed_inputs(design: Design) -> list[dict[str, Any]]:
              "value": values[k], "provenance": p} for k, p in prov.items() if p.startswith("assumed")]
 
 
-def case_a_of(design: Design, checks: S.ChecksInput, bands: dict[str, Any]) -> dict[str, Any] | None:
+def case_a_of(design: Design, checks: S.ChecksInput, bands: dict[str, Any], solve: Solver) -> dict[str, Any] | None:
     if design.case_a is None:
         return None
     preset, scenario = design.case_a
-    body = solve_of(compute_operating_point(scenario), preset, checks, bands)
+    body = solve_of(solve(scenario), preset, checks, bands)
     base = design.scenario.model_dump()
     differs = [k for k, v in scenario.model_dump().items() if base[k] != v]
     return {"preset": preset, "solve": body, "differs": differs}
 
 
-def report_data(design: Design, units: dict[str, str] | None = None) -> dict[str, Any]:
-    """Everything the design report shows (API units; `units` are the display units it is printed in)."""
+def report_data(design: Design, units: dict[str, str] | None = None,
+                solve: Solver = compute_operating_point) -> dict[str, Any]:
+    """Everything the design report shows (API units; `units` are the display units it is printed in);
+    `solve` gives a scenario's operating point (the server passes its cache, Service.operating_point)."""
     shown = checked_units(units)
     view = design.view or {}
     checks = view_request(view, "checks")
@@ -209,7 +214,7 @@ def report_data(design: Design, units: dict[str, str] | None = None) -> dict[str
     sweep_req = view_request(view, "sweep", **scenario_req)
     time_req = view_request(view, "time", **scenario_req)
     window_req = view_request(view, "window", **scenario_req)
-    point = compute_operating_point(design.scenario)
+    point = solve(design.scenario)
     body = solve_of(point, design.preset, checks, bands)
     return {
         "title": design.title or f"{design.preset} design", "preset": design.preset,
@@ -222,7 +227,7 @@ def report_data(design: Design, units: dict[str, str] | None = None) -> dict[str
         "transient": transient_source(point, time_req),
         "time": {"duration_s": time_req.duration_s, "samples_per_period": time_req.samples_per_period},
         "window": window_of(point, window_req),
-        "case_a": case_a_of(design, checks, bands),
+        "case_a": case_a_of(design, checks, bands, solve),
         "calibration": design.calibration, "sobol": design.sobol, "optimize": design.optimize,
         "measurements": design.measurements,
         "assumptions": model_assumptions(design.scenario, design.preset),

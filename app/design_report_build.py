@@ -16,10 +16,11 @@ from pydantic import ValidationError
 
 from flipflow.core.scenario import UnknownPreset, presets, resolve
 
-from .design_report import Design, ReportRefused, checked_units, report_data
+from .design_report import Design, ReportRefused, Solver, checked_units, report_data
 from .design_report_html import report_html
 from .design_report_pdf import PAPER_SIZES, html_to_pdf, require_chromium
 from .errors import field_errors
+from .service import compute_operating_point
 from .store import SCHEMA_VERSION, ScenarioStore
 
 FORMATS = {"html": "text/html; charset=utf-8", "pdf": "application/pdf"}
@@ -105,7 +106,7 @@ def design_from_link(store: ScenarioStore, sid: str, link: str | None = None) ->
 
 
 def build_report(design: Design, units: dict[str, str] | None, fmt: str, chromium: Path | None,
-                 time_limit_s: float, paper: str = "A4") -> bytes:
+                 time_limit_s: float, paper: str = "A4", solve: Solver = compute_operating_point) -> bytes:
     """The report as `fmt` ("html" | "pdf") bytes; ReportRefused, PdfUnavailable (design_report_pdf) or
     ReportTooSlow otherwise."""
     if fmt not in FORMATS:
@@ -122,7 +123,7 @@ def build_report(design: Design, units: dict[str, str] | None, fmt: str, chromiu
             raise ReportTooSlow(f"the report took longer than its limit of {time_limit_s:g} s")
         return left
 
-    data = report_data(design, units)
+    data = report_data(design, units, solve)
     remaining()
     html = report_html(data, chromium, paper if fmt == "pdf" else None)
     if fmt == "html":

@@ -259,3 +259,18 @@ def test_measured_orbits_get_their_section_only_when_given():
     assert "main frame, feed side" in text and "4500.0" in text and "8250.0" in text  # p-p extents in µm
     data["measurements"] = None
     assert "measurements" not in Cells(report_html(data, chromium=None)).attr_values("data-section")
+
+
+def test_a_server_without_chromium_serves_the_html_report_and_refuses_a_pdf_saying_why(tmp_path):
+    srv = RunningServer(tmp_path / "data", env={"FLIPFLOW_CHROMIUM_PATH": str(tmp_path / "no-chromium")}).start()
+    try:
+        with httpx.Client(base_url=srv.base, timeout=300) as c:
+            sid = saved(c, {"view": {}})
+            page = Cells(report(c, sid).text)
+            assert page.attr_values("data-section") == list(SECTIONS)
+            assert "flipflow's SVG line-plot writer" in " ".join(page.text)
+            r = c.get(f"/api/scenarios/{sid}/report", params={"format": "pdf"})
+            assert r.status_code == 501 and "a PDF needs a Chromium" in r.json()["message"]
+            assert r.json()["detail"][0]["field"] == "format"
+    finally:
+        srv.stop()

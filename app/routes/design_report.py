@@ -35,7 +35,8 @@ def router(service: Service, store: ScenarioStore, settings: Settings) -> APIRou
             design = design_from_link(store, sid)
             shown = display_units(units, freq, amplitude, design.view)
             with service.heavy.held():
-                body = build_report(design, shown, format, settings.chromium_path, settings.request_timeout_s, paper)
+                body = build_report(design, shown, format, settings.chromium_path, settings.request_timeout_s, paper,
+                                    service.operating_point)
         except LinkNotFound as exc:
             raise ApiError(404, str(exc)) from None
         except ReportRefused as exc:
