@@ -121,8 +121,8 @@ def optimize_section(study: dict[str, Any], u: Units) -> str:
                  [[v["field"], _unit(v["field"]), f"{_value(v['min'])} – {_value(v['max'])}",
                    _value((o["decisions"] or {}).get(v["field"], "—"))] for v in study["spec"]["optimize"]["vary"]], "vary")
     link = para(f"The re-solved design: {o['url']}") if o.get("url") else ""
-    verdict = para(f"{'Feasible' if o['feasible'] else 'Not feasible'}: {o['message']} ({o['evaluations']} designs "
-                   f"evaluated, seed {o['seed']}).")
+    verdict = para(f"Study {study['id']}. {'Feasible' if o['feasible'] else 'Not feasible'}: {o['message']} "
+                   f"({o['evaluations']} designs evaluated, seed {o['seed']}).")
     return section("optimize", "Optimisation", verdict, objectives, cons, vary, link)
 
 

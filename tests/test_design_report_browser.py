@@ -39,3 +39,27 @@ def test_the_design_report_button_opens_the_shared_designs_report_in_the_units_s
         assert pg.errors == []
     finally:
         pg.close()
+
+
+def test_an_optimisation_run_in_the_assistant_is_in_the_design_report(browser, live_server):
+    from .test_dashboard_studies_browser import set_input
+
+    pg = Page(browser, live_server)
+    try:
+        page = pg.page
+        page.click(".tabs button[data-tab=assistant]")
+        page.wait_for_selector(".tab-panel[data-tab=assistant]:not([hidden])")
+        set_input(pg, "#opt-pop", "3")
+        set_input(pg, "#opt-iter", "2")
+        page.click("#opt-run")
+        page.wait_for_selector("#assistant-panel[data-opt-status=done]", timeout=REPORT_TIMEOUT_MS)
+        with pg.context.expect_page(timeout=REPORT_TIMEOUT_MS) as popup:
+            page.click("#design-report")
+        report = popup.value
+        report.wait_for_selector('section[data-section="assumptions"]', state="attached", timeout=REPORT_TIMEOUT_MS)
+        sections = Cells(report.content()).attr_values("data-section")
+        assert "optimize" in sections and "sobol" not in sections
+        assert page.evaluate("() => window.flipflow.S.state.view.studies.optimize") in report.content()
+        assert pg.errors == []
+    finally:
+        pg.close()
