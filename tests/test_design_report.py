@@ -134,6 +134,7 @@ def test_the_default_preset_report_has_every_section_with_the_numbers_of_api_sol
     assert "Figures drawn by Plotly (kaleido)." in text
     assert len(re.findall(r"<svg", r.text)) >= 7 and "data-figure=\"campbell\"" in r.text
     assert "this design: excitation = unbalance" in text and "/report" in text  # assumptions and the paper
+    assert f'href="{client.base_url}/s/{sid}"' in r.text  # the share link, absolute
 
 
 @needs_chromium

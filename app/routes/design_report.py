@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal, Optional
 
-from fastapi import APIRouter, Query
+from fastapi import APIRouter, Query, Request
 from fastapi.responses import Response
 
 from ..design_report import UNIT_CHOICES, ReportRefused
@@ -23,16 +23,17 @@ def router(service: Service, store: ScenarioStore, settings: Settings) -> APIRou
     @r.get("/api/scenarios/{sid}/report", tags=["scenarios"], response_class=Response,
            summary="the design report of a stored scenario (HTML or PDF)",
            responses={200: {"content": {"text/html": {}, "application/pdf": {}}}})
-    def design_report(sid: str, format: Literal[tuple(FORMATS)] = "html",
+    def design_report(request: Request, sid: str, format: Literal[tuple(FORMATS)] = "html",
                       units: Optional[Literal[UNIT_CHOICES["len"]]] = Query(None, description="lengths (default: the link's)"),
                       freq: Optional[Literal[UNIT_CHOICES["freq"]]] = Query(None, description="frequencies (default: the link's)"),
                       amplitude: Optional[Literal[tuple(AMPLITUDE_NAMES)]] = Query(
                           None, description="amplitudes 0-peak or peak-to-peak (default: the link's)"),
                       paper: Literal[PAPER_SIZES] = "A4") -> Response:
         """Built in a worker thread under the heavy-work gate, within the request time limit; the figures
-        and the PDF come from the server's Chromium (FLIPFLOW_CHROMIUM_PATH): without it HTML only."""
+        and the PDF come from the server's Chromium (FLIPFLOW_CHROMIUM_PATH): without it HTML only. The
+        share link it prints is absolute, on the host and path prefix the request came through."""
         try:
-            design = design_from_link(store, sid)
+            design = design_from_link(store, sid, f"{str(request.base_url).rstrip('/')}/s/{sid}")
             shown = display_units(units, freq, amplitude, design.view)
             with service.heavy.held():
                 body = build_report(design, shown, format, settings.chromium_path, settings.request_timeout_s, paper,
