@@ -51,7 +51,7 @@ def doc_sections(text: str) -> list[dict[str, Any]]:
         elif stripped.startswith("- "):
             close_bullet()
             if para:
-                open_section(lead_in_title(" ".join(para), title))
+                open_section(lead_in_title(" ".join(para), "" if items else title))  # right under a heading
                 para = []
             bullet = [stripped[2:]]
         elif not stripped:

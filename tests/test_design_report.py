@@ -275,3 +275,31 @@ def test_a_server_without_chromium_serves_the_html_report_and_refuses_a_pdf_sayi
             assert r.json()["detail"][0]["field"] == "format"
     finally:
         srv.stop()
+
+
+def test_a_designers_words_are_printed_as_text_never_as_markup():
+    from flipflow.app.design_report import Design, report_data
+    from flipflow.app.design_report_html import report_html
+    from flipflow.core.scenario import resolve
+
+    hostile = '<img src=x onerror="alert(1)">'
+    view = {"provenance": {"m1_kg": {"value": 9000.0, "text": f"calibrated: {hostile}"}}}
+    html = report_html(report_data(Design(resolve(None, {"m1_kg": 9000.0}), "paper-calibrated", hostile, view=view)))
+    assert hostile not in html and "&lt;img src=x onerror=&quot;alert(1)&quot;&gt;" in html
+    assert "<script" not in html
+
+
+def test_the_model_document_is_read_by_section_under_headings_and_lead_ins():
+    from flipflow.app.design_report_docs import doc_sections, model_assumptions
+    from flipflow.core.scenario import resolve
+
+    text = ("# Model\n\nIntro. Highlights:\n\n- Option `excitation`: `unbalance`\n  continued.\n- Second.\n\n"
+            "## Damping\n\n- Rayleigh, `force_split: lagrange`.\n\nPresets:\n\n- `paper-printed`: Table 1.\n"
+            "- `paper-calibrated`: fitted.\n")
+    sections = doc_sections(text)
+    assert [s["title"] for s in sections] == ["Model: highlights", "Damping", "Presets"]
+    assert sections[0]["items"] == ["Option `excitation`: `unbalance` continued.", "Second."]
+    mine = model_assumptions(resolve("paper-printed"), "paper-printed", text)
+    assert mine[0]["items"][0]["options"] == {"excitation": "unbalance"}
+    assert mine[1]["items"][0]["options"] == {"force_split": "paper"}
+    assert [i["markdown"] for i in mine[2]["items"]] == ["`paper-printed`: Table 1."]  # not the other preset's
