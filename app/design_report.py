@@ -2,7 +2,7 @@
 
 `report_data(design)` gathers, for a `Design` (a scenario with its preset, title, share link, the
 dashboard's view state and the optional results linked to it: case A, a calibration, Sobol' indices,
-an optimisation, measurements), everything the report shows, in the API's units (mm, Hz, g, N):
+an optimisation, a measurement's orbits), everything the report shows, in the API's units (mm, Hz, g, N):
 
 - `solve`: exactly POST /api/solve's body for the view's check limits and key-figure bands;
 - `sweep`, `transient`, `window`, `campbell`: the sources of the figure specs (app/figure_specs.py)
@@ -68,7 +68,7 @@ class Design:
     calibration: dict[str, Any] | None = None  # a stored calibration: {"id", "request", "result"}
     sobol: dict[str, Any] | None = None  # a stored study of kind sobol (GET /api/studies/<id>)
     optimize: dict[str, Any] | None = None  # a stored study of kind optimize
-    measurements: dict[str, Any] | None = None  # orbits: {"name", "orbits": [{"label", "x_mm", "y_mm"}, ...]}
+    measurements: dict[str, Any] | None = None  # a stored measurement (GET /api/measurements/<id>) + "segment"
 
 
 def flipflow_version() -> str:

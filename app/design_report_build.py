@@ -2,7 +2,7 @@
 
 `design_from_link(store, sid)` reads a stored scenario with what its link carries: the view state
 (units, check limits, key-figure bands, tab inputs), case A, the calibration its calibrated inputs
-name and the Sobol' / optimisation studies the dashboard recorded (`view.studies`).
+name and the Sobol' / optimisation studies the dashboard recorded (`view.studies`), the measurement its Measurements tab shows (`view.measure`).
 `build_report(design, units, fmt, chromium, time_limit_s)` computes and renders it within a time limit.
 """
 
@@ -86,6 +86,17 @@ def _study(store: ScenarioStore, view: dict[str, Any], kind: str) -> dict[str, A
     return {"id": sid, **stored, "spec": {k: v for k, v in stored["spec"].items() if k != "executor_address"}}
 
 
+def _measurement(store: ScenarioStore, view: dict[str, Any]) -> dict[str, Any] | None:
+    """The stored measurement the dashboard's Measurements tab names (`view.measure.id`, its segment shown)."""
+    shown = view.get("measure") if isinstance(view.get("measure"), dict) else {}
+    mid = shown.get("id")
+    stored = store.get_measurement(mid) if isinstance(mid, str) else None
+    if stored is None:
+        return None
+    segment = shown.get("segment") if isinstance(shown.get("segment"), int) else 0
+    return {"id": mid, **stored["results"], "segment": segment}
+
+
 def design_from_link(store: ScenarioStore, sid: str, link: str | None = None) -> Design:
     """The stored scenario `sid` with what its link carries (LinkNotFound for an unknown id)."""
     payload = store.get(sid)
@@ -102,7 +113,7 @@ def design_from_link(store: ScenarioStore, sid: str, link: str | None = None) ->
         case_a = (a["preset"], _scenario(a["preset"], a["params"], "view.caseA"))
     return Design(scenario, payload["preset"], payload.get("title") or "", link or f"/s/{sid}", view, case_a,
                   _calibration(store, view, scenario.model_dump()), _study(store, view, "sobol"),
-                  _study(store, view, "optimize"))
+                  _study(store, view, "optimize"), _measurement(store, view))
 
 
 def build_report(design: Design, units: dict[str, str] | None, fmt: str, chromium: Path | None,

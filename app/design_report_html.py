@@ -45,6 +45,12 @@ def figure_jobs(data: dict[str, Any]) -> list[tuple[str, str, dict[str, Any], di
              ("sweep", "sweep", {"sweep": data["sweep"]}, None)]
     if data.get("case_a"):
         jobs.append(("compare", "period", {"steady": steady}, {"steady": steady_source(data["case_a"]["solve"])}))
+    meas = data.get("measurements")
+    if meas and meas.get("figures"):
+        segments = meas["figures"]["segments"]
+        shown = min(max(0, int(meas.get("segment") or 0)), len(segments) - 1)
+        jobs += [("orbits", "orbits", {"orbits": segments[shown]["orbits"]}, None),
+                 ("orbit_trend", "orbit_trend", {"trend": meas["figures"]["trend"]}, None)]
     return jobs
 
 

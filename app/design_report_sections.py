@@ -73,17 +73,29 @@ def calibration_section(cal: dict[str, Any]) -> str:
     return section("calibration", "Calibration", summary, fitted, corr, rows, warnings)
 
 
-def measurements_section(meas: dict[str, Any], u: Units) -> str:
-    """Measured orbits: per orbit its label and its peak-to-peak extents (x, y in the length unit)."""
-    rows = []
-    for orbit in meas.get("orbits", []):
-        xs, ys = orbit.get("x_mm") or [0.0], orbit.get("y_mm") or [0.0]
-        rows.append([orbit.get("label", ""), u.fmt_disp("x1", (max(xs) - min(xs)) * u.len_factor),
-                     u.fmt_disp("y1", (max(ys) - min(ys)) * u.len_factor), len(xs)])
-    return section("measurements", "Measurements", para(f"Measured orbits: {meas.get('name', '')}"),
-                   table(f"Orbits (extents peak-to-peak in {u.len_label})", ["orbit", f"x p-p [{u.len_label}]",
-                                                                            f"y p-p [{u.len_label}]", "samples"],
-                         rows, "orbits"))
+def measurements_section(meas: dict[str, Any], u: Units, figs: dict[str, str]) -> str:
+    """A stored measurement (GET /api/measurements/<id>): per steady segment each sensor's orbit measured
+    against the model at its point, the orbits of the view's segment and the trend over the segments."""
+    L = u.len_label
+    rec = meas.get("recording") or {}
+    parts = [para(f"Measurement {meas.get('id', '')} of the recording “{rec.get('name', '')}”: "
+                  f"{len(meas['segments'])} steady segments; strokes peak-to-peak in {L}, angles from the screen's "
+                  "+x toward +y in degrees.")]
+    for i, seg in enumerate(meas["segments"]):
+        rows = []
+        for name, o in seg["sensors"].items():
+            model = o.get("model") or {}
+            rows.append([name, u.fmt_disp("x1", o["stroke_mm"] * u.len_factor),
+                         u.fmt_disp("x1", model["stroke_mm"] * u.len_factor) if model else "—",
+                         fmt_num(o["angle_deg"], 4), fmt_num(model["angle_deg"], 4) if model else "—",
+                         fmt_num(o["peak_accel_g"], 4), fmt_num(o.get("snr_db"), 3)])
+        parts.append(table(f"Segment {i + 1}: {fmt_num(seg['speed_rpm'], 5)} rpm, {fmt_num(seg['start_s'], 4)}–"
+                           f"{fmt_num(seg['end_s'], 4)} s", ["sensor", f"stroke measured [{L}]", f"stroke model [{L}]",
+                                                              "angle measured [°]", "angle model [°]",
+                                                              "peak acceleration [g]", "SNR [dB]"], rows, "orbits"))
+    warnings = "<ul>" + "".join(f"<li>{escape(w)}</li>" for w in meas.get("warnings", [])) + "</ul>" \
+        if meas.get("warnings") else ""
+    return section("measurements", "Measurements", *parts, warnings, figs.get("orbits", ""), figs.get("orbit_trend", ""))
 
 
 def sobol_section(study: dict[str, Any]) -> str:
@@ -134,7 +146,7 @@ def optional_sections(data: dict[str, Any], u: Units, figs: dict[str, str]) -> l
     if data.get("calibration"):
         out.append(calibration_section(data["calibration"]))
     if data.get("measurements"):
-        out.append(measurements_section(data["measurements"], u))
+        out.append(measurements_section(data["measurements"], u, figs))
     if data.get("sobol"):
         out.append(sobol_section(data["sobol"]))
     if data.get("optimize"):

@@ -245,21 +245,22 @@ def test_the_cli_reports_a_stored_link_and_the_library_a_model(server, client, t
         model.report(tmp_path / "lib.docx")
 
 
-def test_measured_orbits_get_their_section_only_when_given():
-    from flipflow.app.design_report import Design, report_data
-    from flipflow.app.design_report_html import report_html
-    from flipflow.core.scenario import resolve
-
-    orbits = {"name": "site visit", "orbits": [{"label": "main frame, feed side", "x_mm": [-2.0, 1.5, 2.5],
-                                                "y_mm": [-4.0, 3.0, 4.25]}]}
-    design = Design(resolve(None), "paper-calibrated", measurements=orbits)
-    data = report_data(design, {"len": "um"})
-    page = Cells(report_html(data, chromium=None))
-    assert "measurements" in page.attr_values("data-section")
+def test_a_link_naming_a_measurement_reports_its_orbits_against_the_model(client):
+    upload = client.get("/api/measurements/example").json()
+    measured = client.post("/api/measurements", json=upload)
+    assert measured.status_code == 200, measured.text
+    m = measured.json()
+    sid = saved(client, {"view": {"units": {"len": "um"}, "measure": {"id": m["id"], "segment": 1}}})
+    r = report(client, sid)
+    page = Cells(r.text)
+    assert page.attr_values("data-section") == [*SECTIONS[:-1], "measurements", "assumptions"]
     text = " ".join(page.text)
-    assert "main frame, feed side" in text and "4500.0" in text and "8250.0" in text  # p-p extents in µm
-    data["measurements"] = None
-    assert "measurements" not in Cells(report_html(data, chromium=None)).attr_values("data-section")
+    seg = m["segments"][1]
+    for name, orbit in seg["sensors"].items():
+        assert name in text and f"{orbit['stroke_mm'] * 1000:.1f}" in text  # peak-to-peak, in µm
+    assert 'data-figure="orbits"' in r.text and 'data-figure="orbit_trend"' in r.text
+    plain = saved(client, {"view": {"measure": {"id": "me" + "0" * 18}}})  # a measurement not stored: no section
+    assert "measurements" not in Cells(report(client, plain).text).attr_values("data-section")
 
 
 def test_a_server_without_chromium_serves_the_html_report_and_refuses_a_pdf_saying_why(tmp_path):
