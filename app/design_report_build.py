@@ -2,7 +2,8 @@
 
 `design_from_link(store, sid)` reads a stored scenario with what its link carries: the view state
 (units, check limits, key-figure bands, tab inputs), case A, the calibration its calibrated inputs
-name and the Sobol' / optimisation studies the dashboard recorded (`view.studies`), the measurement its Measurements tab shows (`view.measure`).
+name, the Sobol' / optimisation studies the dashboard recorded (`view.studies`) and the measurement
+its Measurements tab shows (`view.measure`).
 `build_report(design, units, fmt, chromium, time_limit_s)` computes and renders it within a time limit.
 """
 

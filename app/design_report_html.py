@@ -204,9 +204,11 @@ def window_section(data: dict[str, Any], u: Units) -> str:
             start = None
     lim = w["limits"]
     L, F = u.len_label, u.freq_label
+    def length(mm: float) -> str:
+        return fmt_num(mm * u.len_factor, 4)
     rows = [["main-frame amplitude band (0-pk, with impact)",
-             f"{fmt_num(lim['main_amplitude_min_mm'] * u.len_factor, 4)} – {fmt_num(lim['main_amplitude_max_mm'] * u.len_factor, 4)}", L],
-            ["floating-frame amplitude limit (0-pk)", f"≤ {fmt_num(lim['relative_amplitude_max_mm'] * u.len_factor, 4)}", L],
+             f"{length(lim['main_amplitude_min_mm'])} – {length(lim['main_amplitude_max_mm'])}", L],
+            ["floating-frame amplitude limit (0-pk)", f"≤ {length(lim['relative_amplitude_max_mm'])}", L],
             ["resonance margin", f"≥ {fmt_num(100 * lim['resonance_margin'], 4)}", "%"],
             ["speeds scanned", f"{u.fmt_freq(f[0])} – {u.fmt_freq(f[-1])} ({len(f)} speeds)", F],
             ["admissible speeds", "; ".join(f"{u.fmt_freq(a)} – {u.fmt_freq(b)}" for a, b in runs) or "none", F],
