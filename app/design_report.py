@@ -230,6 +230,6 @@ def report_data(design: Design, units: dict[str, str] | None = None,
         "case_a": case_a_of(design, checks, bands, solve),
         "calibration": design.calibration, "sobol": design.sobol, "optimize": design.optimize,
         "measurements": design.measurements,
-        "assumptions": model_assumptions(design.scenario, design.preset),
+        "assumptions": model_assumptions(design.scenario, design.preset, measured=design.measurements is not None),
         "reproduction": reproduction_summary(),
     }

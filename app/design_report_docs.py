@@ -22,14 +22,16 @@ from .report_runs import REPORT_PRESETS, preset_run
 MODEL_DOC = Path(__file__).resolve().parent.parent / "static" / "docs" / "model.md"
 REPRODUCTION_LINK = "/report"
 MODEL_LINK = "/model"
+RECORDINGS_SECTION = "Recordings"  # model.md's section on measured recordings starts with this word
 CODE_NAME = re.compile(r"`([a-z0-9_]+)[`:]")
 
 
 def doc_sections(text: str) -> list[dict[str, Any]]:
-    """[{title, items: [markdown, ...]}] of a Markdown document: headings and 'lead-in:' paragraphs open
-    a section; each top-level bullet (with its continuation lines) is an item."""
+    """[{title, items: [markdown, ...]}] of a Markdown document: a heading opens a section (titled by it),
+    so does a lead-in paragraph before a list (titled by its last sentence); each top-level bullet, with
+    its indented continuation (code lines too), is an item."""
     sections: list[dict[str, Any]] = []
-    title, items, bullet, para, blank = "", [], None, [], False
+    title, items, bullet, para, blank, fresh = "", [], None, [], False, False
 
     def close_bullet() -> None:
         nonlocal bullet
@@ -48,29 +50,28 @@ def doc_sections(text: str) -> list[dict[str, Any]]:
         stripped = line.strip()
         if stripped.startswith("#"):
             open_section(stripped.lstrip("#").strip())
-        elif stripped.startswith("- "):
+            para, fresh = [], True
+        elif line.startswith("- "):
             close_bullet()
-            if para:
-                open_section(lead_in_title(" ".join(para), "" if items else title))  # right under a heading
-                para = []
-            bullet = [stripped[2:]]
+            if para and not fresh:
+                open_section(lead_in_title(" ".join(para)))
+            para, fresh, bullet = [], False, [stripped[2:]]
         elif not stripped:
-            close_bullet()
             blank = True
             continue
-        elif bullet is not None:
+        elif bullet is not None and (line[:1].isspace() or not blank):
             bullet.append(stripped)
         else:
+            close_bullet()
             para = [stripped] if blank else para + [stripped]
         blank = False
     open_section("")
     return sections
 
 
-def lead_in_title(paragraph: str, heading: str) -> str:
-    """A section's title from its lead-in paragraph: its last sentence ("Highlights" under its heading)."""
-    last = re.split(r"(?<=[.;])\s+", paragraph.strip())[-1].rstrip(":")
-    return f"{heading}: {last.lower()}" if heading and " " not in last else last
+def lead_in_title(paragraph: str) -> str:
+    """A section's title from its lead-in paragraph: its last sentence."""
+    return re.split(r"(?<=[.;])\s+", paragraph.strip())[-1].rstrip(":")
 
 
 def preset_item_of_other(item: str, preset: str) -> bool:
@@ -79,12 +80,16 @@ def preset_item_of_other(item: str, preset: str) -> bool:
     return any(item.startswith(f"`{n}`") for n in names)
 
 
-def model_assumptions(scenario: Scenario, preset: str, text: str | None = None) -> list[dict[str, Any]]:
+def model_assumptions(scenario: Scenario, preset: str, text: str | None = None,
+                      measured: bool = False) -> list[dict[str, Any]]:
     """The model document's sections with the items that bear on this design (not those about another
-    preset), each with the model options it names and this design's value of them ({option: value})."""
+    preset; the recordings' section only for a design with a measurement), each with the model options
+    it names and this design's value of them ({option: value})."""
     values = scenario.model_dump()
     out = []
     for section in doc_sections(text if text is not None else MODEL_DOC.read_text(encoding="utf-8")):
+        if not measured and section["title"].startswith(RECORDINGS_SECTION):
+            continue
         items = []
         for item in section["items"]:
             if preset_item_of_other(item, preset):

@@ -294,13 +294,14 @@ def test_the_model_document_is_read_by_section_under_headings_and_lead_ins():
     from flipflow.app.design_report_docs import doc_sections, model_assumptions
     from flipflow.core.scenario import resolve
 
-    text = ("# Model\n\nIntro. Highlights:\n\n- Option `excitation`: `unbalance`\n  continued.\n- Second.\n\n"
-            "## Damping\n\n- Rayleigh, `force_split: lagrange`.\n\nPresets:\n\n- `paper-printed`: Table 1.\n"
-            "- `paper-calibrated`: fitted.\n")
+    text = ("# Model\n\nIntro. Highlights:\n\n- Option `excitation`: `unbalance`\n  continued.\n- Second:\n\n"
+            "      u = x1\n\n  and more.\n\n## Damping\n\n- Rayleigh, `force_split: lagrange`.\n\nPresets:\n\n"
+            "- `paper-printed`: Table 1.\n- `paper-calibrated`: fitted.\n\n## Recordings from the machine\n\n- STFT.\n")
     sections = doc_sections(text)
-    assert [s["title"] for s in sections] == ["Model: highlights", "Damping", "Presets"]
-    assert sections[0]["items"] == ["Option `excitation`: `unbalance` continued.", "Second."]
+    assert [s["title"] for s in sections] == ["Model", "Damping", "Presets", "Recordings from the machine"]
+    assert sections[0]["items"] == ["Option `excitation`: `unbalance` continued.", "Second: u = x1 and more."]
     mine = model_assumptions(resolve("paper-printed"), "paper-printed", text)
     assert mine[0]["items"][0]["options"] == {"excitation": "unbalance"}
     assert mine[1]["items"][0]["options"] == {"force_split": "paper"}
     assert [i["markdown"] for i in mine[2]["items"]] == ["`paper-printed`: Table 1."]  # not the other preset's
+    assert len(mine) == 3 and len(model_assumptions(resolve(None), "paper-printed", text, measured=True)) == 4
