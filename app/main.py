@@ -25,6 +25,7 @@ from .calibration import LIMITS as CALIBRATION_LIMITS, CalibrationRunner
 from .routes import analysis, calibration, designspace, pages, report, scenarios, streams, system
 from .schema_doc import schema_document
 from .serialize import NotFinite, kpis_doc
+from .targets_request import targets_schema_doc
 from .security import install as install_security
 from .server import run as run_server
 from .service import Service
@@ -75,7 +76,8 @@ def install_error_handlers(app: FastAPI) -> None:
 def api_schema(settings: Settings) -> dict[str, Any]:
     """The document of GET /api/schema for these settings (also `flipflow.schema()`, without a server)."""
     return schema_document(settings.max_body_bytes, {"api": {**STUDY_LIMITS, **CALIBRATION_LIMITS}},
-                           {"figures": figure_specs(), "kpis": kpis_doc(), "measurements": measurement_schema()},
+                           {"figures": figure_specs(), "kpis": kpis_doc(), "targets": targets_schema_doc(),
+                            "measurements": measurement_schema()},
                            {**STUDY_REQUESTS, "viewer_scene": ViewerSettings})
 
 

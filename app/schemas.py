@@ -8,6 +8,8 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from flipflow.core.scenario import default_preset_name, presets
 from flipflow.core.study import PAPER_STUDY_VALUES
+from flipflow.core.checks import RUBBER_HEIGHT_M
+from flipflow.core.targets import DEFAULT_TARGETS, Targets
 from flipflow.core.verdicts import KEY_FIGURE_NAMES
 
 STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
@@ -46,13 +48,22 @@ class ScenarioRequest(BaseModel):
 
 
 class ChecksInput(BaseModel):
-    """Inputs of the design checks (defaults: the paper's rubber height, common allowed strains)."""
+    """Inputs of the design checks (defaults: the paper's rubber height and the design targets).
+
+    resonance_margin and the allowed strains are views of the targets (their fail thresholds); a
+    request's `targets` overrides them."""
 
     model_config = STRICT
-    resonance_margin: float = Field(0.10, gt=0, le=1)
-    rubber_height_m: float = Field(0.04, gt=0, le=1)
-    allowed_shear_strain: float = Field(0.5, gt=0, le=5)
-    allowed_compression_strain: float = Field(0.15, gt=0, le=5)
+    resonance_margin: float = Field(DEFAULT_TARGETS.resonance_flag_margin, gt=0, le=1,
+                                    description="fail threshold of the resonance margin (targets: "
+                                                "resonance_margin_min warn end)")
+    rubber_height_m: float = Field(RUBBER_HEIGHT_M, gt=0, le=1)
+    allowed_shear_strain: float = Field(DEFAULT_TARGETS.allowed_shear_strain, gt=0, le=5)
+    allowed_compression_strain: float = Field(DEFAULT_TARGETS.allowed_compression_strain, gt=0, le=5)
+
+
+TARGETS_FIELD = Field(None, description="design targets overriding the defaults (SI; schema: targets); "
+                                        "targets not named keep their defaults")
 
 
 class KpiBand(BaseModel):
@@ -74,7 +85,9 @@ class SolveRequest(ScenarioRequest):
     model_config = with_example({"preset": EXAMPLE_PRESET, "params": EXAMPLE_PARAMS})
     checks: ChecksInput = Field(default_factory=ChecksInput)
     kpi_bands: dict[Literal[KEY_FIGURE_NAMES], KpiBand] = Field(
-        default_factory=dict, description="bands of the key figures overriding the defaults (schema: kpis)")
+        default_factory=dict, description="bands of the key figures overriding the defaults (schema: kpis, API "
+                                          "units); a view of the targets, which `targets` overrides")
+    targets: Optional[Targets] = TARGETS_FIELD
     viewer_token: Optional[str] = Field(None, pattern=r"^[A-Za-z0-9_-]{8,64}$",
                                         description="a page's 3D viewer token: its scene shows this solve")
 
@@ -84,10 +97,16 @@ class WindowRequest(ScenarioRequest):
     f_min_hz: float = Field(5.0, ge=0.1, le=200)
     f_max_hz: float = Field(25.0, ge=0.1, le=200)
     n_points: int = Field(81, ge=2, le=MAX_WINDOW_POINTS)
-    main_amplitude_min_mm: float = Field(2.0, ge=0, le=1000)
-    main_amplitude_max_mm: float = Field(6.0, ge=0, le=1000)
-    relative_amplitude_max_mm: float = Field(5.0, ge=0, le=1000)
-    resonance_margin: float = Field(0.10, ge=0, le=1)
+    main_amplitude_min_mm: Optional[float] = Field(
+        None, ge=0, le=1000, description="0-peak; null: the main-frame stroke's pass band's lower end / 2 (targets)")
+    main_amplitude_max_mm: Optional[float] = Field(
+        None, ge=0, le=1000, description="0-peak; null: the main-frame stroke's pass band's upper end / 2 (targets)")
+    relative_amplitude_max_mm: Optional[float] = Field(
+        None, ge=0, le=1000, description="0-peak of max(x2, y2); null: the floating-frame stroke's pass band's "
+                                         "upper end / 2 (targets)")
+    resonance_margin: Optional[float] = Field(
+        None, ge=0, le=1, description="null: the resonance margin's fail threshold (targets)")
+    targets: Optional[Targets] = TARGETS_FIELD
 
 
 class SpeedMoveRequest(ScenarioRequest):

@@ -18,7 +18,8 @@ from flipflow.core.steady import DofStats, SteadyState
 from flipflow.core.study import StudyMember
 from flipflow.core.springs import SpringStiffness
 from flipflow.core.sweep import SweepResult
-from flipflow.core.verdicts import KEY_FIGURES, Band, KeyFigure, key_figure_values, status_of
+from flipflow.core.targets import DEFAULT_TARGETS, TARGET_DEFS, TARGET_OF_KEY_FIGURE, TargetBand, Targets
+from flipflow.core.verdicts import KEY_FIGURES, Band, KeyFigure, target_status, verdicts
 
 MM_PER_M = 1000.0
 TWO_PI = 2 * math.pi
@@ -146,6 +147,7 @@ def campbell_json(diagram: CampbellDiagram) -> dict[str, Any]:
               for k in HARMONICS_CHECKED}
     return ensure_finite({
         "operating_frequency_hz": diagram.operating_speed_rad_s / TWO_PI, "resonance_margin": diagram.margin,
+        "resonance_pass_margin": diagram.pass_margin,
         "speed_range_hz": [0.0, s_max], "frequency_range_hz": [0.0, f_max],
         "natural_frequencies_hz": [w / TWO_PI for w in diagram.natural_frequencies_rad_s],
         "dominant_dofs": list(diagram.dominant_dofs), **orders,
@@ -156,14 +158,50 @@ def campbell_json(diagram: CampbellDiagram) -> dict[str, Any]:
                       for c in diagram.crossings]})
 
 
-def design_checks_json(checks: DesignChecks) -> dict[str, Any]:
-    """The `design_checks` object of POST /api/solve (core.checks.DesignChecks)."""
+def _judged(band: TargetBand | None, factor: float, status: str | None, target: str | None, unit: str) -> dict[str, Any]:
+    if band is None:
+        return {"target": None, "unit": unit, "pass": None, "warn": None, "status": None}
+    return {"target": target, "unit": unit, "pass": band_json(band.pass_, factor), "warn": band_json(band.warn, factor),
+            "status": status}
+
+
+def indicator_judgements(checks: DesignChecks, targets: Targets = DEFAULT_TARGETS) -> dict[str, dict[str, Any]]:
+    """`design_checks.judged`: every row of the indicator table with its allowed band (in the row's unit)
+    and status under the targets; a key figure's row has its verdict's status, a row without a
+    target says so (target null)."""
+    ind = checks.indicators
+    v = verdicts(checks, targets)
+    half_p_kN = ind.foundation_force / ind.foundation_force_ratio / 1e3 if ind.foundation_force_ratio else 0.0
+
+    def kpi(name: str, factor: float, unit: str) -> dict[str, Any]:
+        t = v[name].target
+        return _judged(targets.band(t), factor, v[name].status, t, unit)
+
+    def strain(name: str, value: float) -> dict[str, Any]:
+        return _judged(targets.band(name), 1.0, target_status(value, name, targets), name, "-")
+
+    return {"machine_index": kpi("machine_index", 1.0, "-"), "amplitude": kpi("main_stroke", MM_PER_M / 2, "mm"),
+            "panel_accel_g": _judged(None, 1.0, None, None, "g"), "x2_pp": kpi("floating_stroke", MM_PER_M, "mm"),
+            "y2_pp": _judged(None, 1.0, None, None, "mm"), "floating_accel": kpi("floating_accel", 1.0 / G_M_S2, "g"),
+            "shear": strain("rubber_shear_strain", ind.shear_strain),
+            "compression": strain("rubber_compression_strain", ind.compression_strain),
+            "isolation_ratio": _judged(None, 1.0, None, None, "-"),
+            "foundation_force": kpi("foundation_force", half_p_kN, "kN"),
+            "foundation_force_ratio": kpi("foundation_force", 1.0, "-"),
+            "resonance_margin": kpi("resonance_margin", 1.0, "-")}
+
+
+def design_checks_json(checks: DesignChecks, targets: Targets = DEFAULT_TARGETS) -> dict[str, Any]:
+    """The `design_checks` object of POST /api/solve (core.checks.DesignChecks), its indicators judged
+    under `targets`."""
     ind = checks.indicators
     return ensure_finite({
         "limits": {"resonance_margin": checks.limits.resonance_margin,
                    "rubber_height_m": checks.limits.rubber_height,
                    "allowed_shear_strain": checks.limits.allowed_shear_strain,
-                   "allowed_compression_strain": checks.limits.allowed_compression_strain},
+                   "allowed_compression_strain": checks.limits.allowed_compression_strain,
+                   "resonance_pass_margin": checks.limits.resonance_pass_margin},
+        "judged": indicator_judgements(checks, targets),
         "resonance_margins": [
             {"mode": r.mode + 1, "dominant_dof": r.dominant_dof, "natural_frequency_hz": r.natural_frequency / TWO_PI,
              "harmonic": r.harmonic, "excitation_frequency_hz": r.excitation_frequency / TWO_PI,
@@ -206,9 +244,11 @@ def springs_json(res: SpringStiffness) -> dict[str, Any]:
 
 
 def solve_body(result: SolveResult, preset_name: str, checks: DesignChecks,
-               kpi_bands: dict[str, Any] | None = None) -> dict[str, Any]:
-    """POST /api/solve's body (and `flipflow solve --json`): the solve plus its design checks."""
-    design = {**design_checks_json(checks), "kpis": kpis_json(checks, kpi_bands or {})}
+               targets: Targets = DEFAULT_TARGETS) -> dict[str, Any]:
+    """POST /api/solve's body (and `flipflow solve --json`): the solve plus its design checks judged
+    under `targets` (their key figures, `kpis`, and the targets themselves, SI)."""
+    design = {**design_checks_json(checks, targets), "kpis": kpis_json(checks, targets),
+              "targets": {t.name: targets.band(t.name).as_json() for t in TARGET_DEFS}}
     return {**solve_json(result, preset_name), "design_checks": design}
 
 
@@ -216,13 +256,14 @@ def rpm(rad_s: Any) -> Any:
     return np.asarray(rad_s) * 60.0 / TWO_PI
 
 
-def window_json(req: Any, freqs: np.ndarray, w: OperatingWindow, modal: ModalResult) -> dict[str, Any]:
-    """POST /api/window's body: the scanned speeds, amplitudes and the recommended speed."""
+def window_json(freqs: np.ndarray, w: OperatingWindow, modal: ModalResult) -> dict[str, Any]:
+    """POST /api/window's body: the limits used (0-peak), the scanned speeds, amplitudes and the recommended speed."""
+    lim = w.limits
     return ensure_finite({
-        "limits": {"main_amplitude_min_mm": req.main_amplitude_min_mm,
-                   "main_amplitude_max_mm": req.main_amplitude_max_mm,
-                   "relative_amplitude_max_mm": req.relative_amplitude_max_mm,
-                   "resonance_margin": req.resonance_margin},
+        "limits": {"main_amplitude_min_mm": float(f"{lim.main_amplitude_min * MM_PER_M:.12g}"),
+                   "main_amplitude_max_mm": float(f"{lim.main_amplitude_max * MM_PER_M:.12g}"),
+                   "relative_amplitude_max_mm": float(f"{lim.relative_amplitude_max * MM_PER_M:.12g}"),
+                   "resonance_margin": lim.resonance_margin},
         "natural_frequencies_hz": hz(modal.natural_frequencies_rad_s).tolist(),
         "f_hz": freqs.tolist(), "main_amplitude_mm": (w.main_amplitude * MM_PER_M).tolist(),
         "relative_amplitude_mm": (w.relative_amplitude * MM_PER_M).tolist(),
@@ -289,23 +330,18 @@ def kpis_doc() -> list[dict[str, Any]]:
     out = []
     for k in KEY_FIGURES:
         unit, f = kpi_unit(k)
-        out.append({"name": k.name, "label": k.label, "unit": unit, "help": k.help, "source": k.source,
+        out.append({"name": k.name, "target": TARGET_OF_KEY_FIGURE[k.name].name, "label": k.label, "unit": unit,
+                    "help": k.help, "source": k.source,
                     "bands": {"pass": band_json(k.pass_band, f), "warn": band_json(k.warn_band, f)}})
     return out
 
 
-def kpis_json(checks: DesignChecks, bands: dict[str, Any]) -> dict[str, dict[str, Any]]:
-    """design_checks.kpis: each key figure's value in its API unit, the bands used and its status."""
-    values = key_figure_values(checks)
+def kpis_json(checks: DesignChecks, targets: Targets = DEFAULT_TARGETS) -> dict[str, dict[str, Any]]:
+    """design_checks.kpis: each key figure's value in its API unit, its bands under `targets` and its status."""
     out = {}
-    for k in KEY_FIGURES:
-        unit, f = kpi_unit(k)
-        given = bands.get(k.name)
-        pass_band = tuple(given.pass_) if given else band_json(k.pass_band, f)
-        warn_band = tuple(given.warn) if given else band_json(k.warn_band, f)
-        kv = values[k.name]
-        value = kv.value * f
-        extras = {("force_kN" if e == "force_N" else e): (v / 1e3 if e == "force_N" else v) for e, v in kv.extras.items()}
-        out[k.name] = {"value": value, "unit": unit, "status": status_of(value, pass_band, warn_band),
-                       "pass": list(pass_band), "warn": list(warn_band), **extras}
+    for name, v in verdicts(checks, targets).items():
+        unit, f = KPI_UNITS[v.si_unit]
+        extras = {("force_kN" if e == "force_N" else e): (x / 1e3 if e == "force_N" else x) for e, x in v.extras.items()}
+        out[name] = {"value": v.value * f, "unit": unit, "status": v.status, "target": v.target,
+                     "pass": band_json(v.pass_band, f), "warn": band_json(v.warn_band, f), **extras}
     return ensure_finite(out)

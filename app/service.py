@@ -23,6 +23,7 @@ from flipflow.core.model import FlipFlowModel, design_warnings
 from flipflow.core.results import SolveResult
 from flipflow.core.scenario import Scenario, UnknownPreset, default_preset_name, presets, resolve
 from flipflow.core.steady import SAMPLES_PER_PERIOD, FeedbackNotConverged
+from flipflow.core.targets import DEFAULT_TARGETS, Targets
 
 from .errors import busy, unprocessable, validation_error
 from .metrics import Metrics
@@ -170,7 +171,7 @@ class Service:
         hit = self.cache.peek(operating_point_key(scenario, n_samples))
         return hit.model if hit is not None else FlipFlowModel(scenario, n_samples)
 
-    def check_limits(self, checks: Any) -> CheckLimits:
-        return CheckLimits(checks.resonance_margin, checks.rubber_height_m, checks.allowed_shear_strain,
-                           checks.allowed_compression_strain)
+    def check_limits(self, checks: Any, targets: Targets = DEFAULT_TARGETS) -> CheckLimits:
+        """The checks' limits: the request's rubber height and its targets' thresholds."""
+        return CheckLimits.of(targets, checks.rubber_height_m)
 

@@ -21,17 +21,28 @@ from .results import SolveResult
 from .scenario import Scenario, ValidationError, validation_reason
 from .si import G_M_S2, rad_s_to_rpm
 from .speed import same_machine_at
+from .targets import DEFAULT_TARGETS, Targets
 from .steady import PeriodicResponse, eq41_impact_rows, excitation_vector, harmonic_only, motion_of
+
+
+RUBBER_HEIGHT_M = 0.04  # the paper's rubber spring height h
 
 
 @dataclass(frozen=True)
 class CheckLimits:
-    """Inputs of the checks (defaults: the paper's rubber height, common allowed strains)."""
+    """Inputs of the checks (defaults: the paper's rubber height and the default design targets)."""
 
-    resonance_margin: float = 0.10  # relative distance below which a resonance is flagged
-    rubber_height: float = 0.04  # h of the shear springs [m]
-    allowed_shear_strain: float = 0.5
-    allowed_compression_strain: float = 0.15
+    resonance_margin: float = DEFAULT_TARGETS.resonance_flag_margin  # below it a resonance is flagged (fail)
+    rubber_height: float = RUBBER_HEIGHT_M  # h of the shear springs [m]
+    allowed_shear_strain: float = DEFAULT_TARGETS.allowed_shear_strain
+    allowed_compression_strain: float = DEFAULT_TARGETS.allowed_compression_strain
+    resonance_pass_margin: float = DEFAULT_TARGETS.resonance_pass_margin  # the Campbell diagram's pass band
+
+    @classmethod
+    def of(cls, targets: Targets, rubber_height: float = RUBBER_HEIGHT_M) -> "CheckLimits":
+        """The checks' limits under the design targets."""
+        return cls(targets.resonance_flag_margin, rubber_height, targets.allowed_shear_strain,
+                   targets.allowed_compression_strain, targets.resonance_pass_margin)
 
 
 @dataclass(frozen=True)
@@ -76,10 +87,11 @@ class CampbellDiagram:
     natural_frequencies_rad_s: list[float]  # ω_n, ascending
     dominant_dofs: list[str]
     operating_speed_rad_s: float  # ω
-    margin: float  # relative band around ω
+    margin: float  # relative band around ω: the fail threshold (closer crossings are flagged)
     max_speed_rad_s: float  # the diagram spans speeds 0..max_speed_rad_s
     max_frequency_rad_s: float  # and frequencies 0..max_frequency_rad_s
     crossings: list[CampbellCrossing]  # those at speeds up to max_speed_rad_s
+    pass_margin: float | None = None  # the wider band a margin must clear to pass (at least `margin`)
 
 
 def campbell_crossings(modal: ModalResult, omega: float, margin: float = RESONANCE_MARGIN,
@@ -91,14 +103,16 @@ def campbell_crossings(modal: ModalResult, omega: float, margin: float = RESONAN
             for r in resonance_margins(modal, omega, margin) if r.natural_frequency / r.harmonic <= max_speed_rad_s]
 
 
-def campbell_diagram(modal: ModalResult, omega: float, margin: float = RESONANCE_MARGIN) -> CampbellDiagram:
+def campbell_diagram(modal: ModalResult, omega: float, margin: float = RESONANCE_MARGIN,
+                     pass_margin: float = DEFAULT_TARGETS.resonance_pass_margin) -> CampbellDiagram:
     """The Campbell diagram at the operating speed ω: speeds 0..CAMPBELL_SPEED_SPAN·ω, frequencies up to
     CAMPBELL_HEADROOM × the larger of the highest mode and max(k)·ω, and the crossings in that span."""
     wn = modal.natural_frequencies_rad_s
     max_speed = CAMPBELL_SPEED_SPAN * omega
     max_frequency = CAMPBELL_HEADROOM * max(float(np.max(wn)), max(HARMONICS_CHECKED) * omega)
     return CampbellDiagram([float(w) for w in wn], [modal.dominant_dof(i) for i in range(len(wn))], omega, margin,
-                           max_speed, max_frequency, campbell_crossings(modal, omega, margin, max_speed))
+                           max_speed, max_frequency, campbell_crossings(modal, omega, margin, max_speed),
+                           max(margin, pass_margin))
 
 
 def excitation_line_amplitude(q: np.ndarray, beta: float) -> float:
@@ -245,17 +259,24 @@ def run_design_checks(model: FlipFlowModel, limits: CheckLimits = CheckLimits(),
     margins = resonance_margins(modal, st.omega, limits.resonance_margin)
     ind = indicators(model, st.with_impact, st.P, st.impact.inputs.T, limits)
     return DesignChecks(margins, ind, check_warnings(margins, ind, limits), limits,
-                        campbell_diagram(modal, st.omega, limits.resonance_margin))
+                        campbell_diagram(modal, st.omega, limits.resonance_margin, limits.resonance_pass_margin))
 
 
 # --- operating window ------------------------------------------------------------------
 
 @dataclass(frozen=True)
 class WindowLimits:
+    """0-peak amplitude limits and the resonance margin (fail threshold) of the window; `of(targets)`
+    derives them from the design targets' stroke bands (peak-to-peak / 2)."""
+
     main_amplitude_min: float = 0.0  # band for A along the excitation line [m]
     main_amplitude_max: float = 1.0
     relative_amplitude_max: float = 1.0  # limit on max(x2, y2 amplitude) [m]
-    resonance_margin: float = 0.10
+    resonance_margin: float = DEFAULT_TARGETS.resonance_flag_margin
+
+    @classmethod
+    def of(cls, targets: Targets) -> "WindowLimits":
+        return cls(*targets.window_amplitudes(), targets.resonance_flag_margin)
 
 
 @dataclass(frozen=True)

@@ -13,11 +13,12 @@ from .modal import ModalResult, run_modal
 from .results import Extremum, ImpactSummary, SolveResult
 from .scenario import Scenario, example_scenario
 from .si import Machine, to_si
+from .targets import DEFAULT_TARGETS
 from .sweep import SweepResult, iter_sweep, run_sweep
 from .steady import (SAMPLES_PER_PERIOD, ImpactPeriod, SteadyState, SteadyStateSolver,
                      single_harmonic_stats)
 
-RESONANCE_MARGIN = 0.10  # a natural frequency this close (relative) to k·ω is flagged
+RESONANCE_MARGIN = DEFAULT_TARGETS.resonance_flag_margin  # a natural frequency this close (relative) to k·ω is flagged
 HARMONICS_CHECKED = (1, 2, 3)  # k·ω checked: the impact force excites superharmonics
 REFINE_POINTS = 129
 

@@ -1,9 +1,8 @@
 """Verdicts: the figures a screen designer decides on, their allowed bands and pass / warn / fail.
 
-Each key figure is computed by the design checks (core.checks) with impact, over one steady period;
-here are its name, SI unit, meaning, the default band and where that band comes from (provenance as
-for the presets: a source, or `assumed: why`). A value inside `pass` passes, inside `warn` warns,
-else fails; None is an open end of a band.
+Each key figure is computed by the design checks (core.checks) with impact, over one steady period,
+and judged against its band of the design targets (core.targets: SI unit, default, provenance).
+A value inside `pass` passes, inside `warn` warns, else fails; None is an open end of a band.
 """
 
 from __future__ import annotations
@@ -12,6 +11,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from .checks import DesignChecks
+from .targets import DEFAULT_TARGETS, TARGET_DEFS, TARGET_OF_KEY_FIGURE, Targets
 
 Band = tuple[float | None, float | None]
 Status = Literal["pass", "warn", "fail"]
@@ -28,34 +28,9 @@ class KeyFigure:
     warn_band: Band
 
 
-KEY_FIGURES: tuple[KeyFigure, ...] = (
-    KeyFigure("machine_index", "machine index K", "-",
-              "K = A·ω²/g with A the 0-peak amplitude of the main frame along the excitation line "
-              "(x1·cos β + y1·sin β).",
-              "common practice for vibrating screens: K = 3–5; warn within 10 % outside", (3.0, 5.0), (2.7, 5.5)),
-    KeyFigure("main_stroke", "main-frame stroke", "m",
-              "Peak-to-peak of the main frame's displacement along the excitation line, as screen makers quote "
-              "the stroke.",
-              "assumed: 6–10 mm peak-to-peak, the usual stroke of vibrating screens; warn 5–12 mm",
-              (6e-3, 10e-3), (5e-3, 12e-3)),
-    KeyFigure("floating_stroke", "floating-frame stroke", "m",
-              "Peak-to-peak of x2, the floating frame relative to the main frame along the deck: the stroke "
-              "that flexes the panels.",
-              "assumed: 4–16 mm peak-to-peak flexes the panels without overstretching them; warn 3–20 mm",
-              (4e-3, 16e-3), (3e-3, 20e-3)),
-    KeyFigure("floating_accel", "floating-frame acceleration", "m/s2",
-              "Peak magnitude of the floating frame's acceleration relative to the main frame, √(ẍ2² + ÿ2²).",
-              "assumed: 1–8 g relative acceleration of the floating frame; warn 0.5–10 g",
-              (9.81, 78.48), (4.905, 98.1)),
-    KeyFigure("foundation_force", "dynamic force on the foundation", "-",
-              "The larger side's dynamic vertical force amplitude on the foundation, as a fraction of that "
-              "side's share P/2 of the excitation force.",
-              "common isolation target: at most 10 % of P/2 passes, at most 20 % warns", (None, 0.10), (None, 0.20)),
-    KeyFigure("resonance_margin", "nearest resonance margin", "-",
-              "The smallest |ω_n − k·ω| / (k·ω) over the modes and k = 1, 2, 3 (the impact force excites "
-              "superharmonics).",
-              "common practice: at least 15 % passes, 10–15 % warns, below 10 % fails", (0.15, None), (0.10, None)),
-)
+KEY_FIGURES: tuple[KeyFigure, ...] = tuple(
+    KeyFigure(t.key_figure, t.label, t.si_unit, t.help, t.provenance, t.pass_band, t.warn_band)
+    for t in TARGET_DEFS if t.key_figure)  # the defaults; a design is judged under its Targets
 
 KEY_FIGURE_NAMES = tuple(k.name for k in KEY_FIGURES)
 
@@ -95,3 +70,36 @@ def key_figure_values(checks: DesignChecks) -> dict[str, KeyValue]:
                                      {"mode": nearest.mode + 1, "dominant_dof": nearest.dominant_dof,
                                       "harmonic": nearest.harmonic, "signed": nearest.relative_distance}),
     }
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """A key figure judged under the targets: its value, bands (SI) and status."""
+
+    name: str  # the key figure
+    target: str  # the target (a study metric) it is judged against
+    value: float
+    si_unit: str
+    pass_band: Band
+    warn_band: Band
+    status: Status
+    extras: dict
+
+
+def verdicts(checks: DesignChecks, targets: Targets = DEFAULT_TARGETS) -> dict[str, Verdict]:
+    """The six key figures of the design checks with their bands under `targets` and pass / warn / fail."""
+    values = key_figure_values(checks)
+    out = {}
+    for k in KEY_FIGURES:
+        t = TARGET_OF_KEY_FIGURE[k.name]
+        band = targets.band(t.name)
+        kv = values[k.name]
+        out[k.name] = Verdict(k.name, t.name, kv.value, k.si_unit, band.pass_, band.warn,
+                              status_of(kv.value, band.pass_, band.warn), kv.extras)
+    return out
+
+
+def target_status(value: float, name: str, targets: Targets = DEFAULT_TARGETS) -> Status:
+    """pass / warn / fail of a metric's value under its target."""
+    band = targets.band(name)
+    return status_of(value, band.pass_, band.warn)

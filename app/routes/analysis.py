@@ -19,6 +19,7 @@ from .. import schemas as S
 from ..errors import unprocessable, validation_error
 from ..serialize import MM_PER_M, PA_PER_MPA, runup_json, solve_body, springs_json, window_json
 from ..service import Service, run_model
+from ..targets_request import request_targets
 
 ViewerUpdate = Callable[[str, Any, str], dict[str, Any]]
 
@@ -37,10 +38,11 @@ def router(service: Service, update_viewer: ViewerUpdate | None = None) -> APIRo
     def solve(req: S.SolveRequest) -> dict[str, Any]:
         scenario, name = service.resolve(req)
         point = service.operating_point(scenario)
-        limits = service.check_limits(req.checks)
+        targets = request_targets(req)
+        limits = service.check_limits(req.checks, targets)
         result = point.with_margin(limits.resonance_margin)
         checks = run_model(lambda: run_design_checks(point.model, limits, result))
-        body = run_model(lambda: solve_body(result, name, checks, req.kpi_bands))
+        body = run_model(lambda: solve_body(result, name, checks, targets))
         if req.viewer_token and update_viewer is not None:
             body["viewer"] = update_viewer(req.viewer_token, point, name)
         return body
@@ -50,15 +52,11 @@ def router(service: Service, update_viewer: ViewerUpdate | None = None) -> APIRo
         """Operating window: speeds where the amplitudes with impact meet the limits, away from resonance."""
         scenario, _ = service.resolve(req)
         freqs = frequency_grid(req.f_min_hz, req.f_max_hz, req.n_points)
-        if req.main_amplitude_max_mm < req.main_amplitude_min_mm:
-            raise unprocessable("main_amplitude_max_mm", f"must not be below main_amplitude_min_mm "
-                                                         f"({req.main_amplitude_min_mm:g})")
-        limits = WindowLimits(req.main_amplitude_min_mm / MM_PER_M, req.main_amplitude_max_mm / MM_PER_M,
-                              req.relative_amplitude_max_mm / MM_PER_M, req.resonance_margin)
+        limits = window_limits(req)
         model = service.model(scenario)
         with service.heavy.held():
             w = run_model(lambda: operating_window(model, 2 * math.pi * freqs, limits))
-        return window_json(req, freqs, w, model.run_modal())
+        return window_json(freqs, w, model.run_modal())
 
     @r.post("/api/same-machine")
     def same_machine(req: S.SpeedMoveRequest) -> dict[str, Any]:
@@ -93,6 +91,21 @@ def router(service: Service, update_viewer: ViewerUpdate | None = None) -> APIRo
         return springs_json(spring_of(req))
 
     return r
+
+
+def window_limits(req: S.WindowRequest) -> WindowLimits:
+    """The window's limits: the given 0-peak amplitudes and margin, the others from the request's targets."""
+    derived = WindowLimits.of(request_targets(req))
+    given = [None if v is None else v / MM_PER_M
+             for v in (req.main_amplitude_min_mm, req.main_amplitude_max_mm, req.relative_amplitude_max_mm)]
+    limits = WindowLimits(*[d if g is None else g for g, d in zip(given, (derived.main_amplitude_min,
+                                                                       derived.main_amplitude_max,
+                                                                       derived.relative_amplitude_max))],
+                          derived.resonance_margin if req.resonance_margin is None else req.resonance_margin)
+    if limits.main_amplitude_max < limits.main_amplitude_min:
+        raise unprocessable("main_amplitude_max_mm", f"must not be below main_amplitude_min_mm "
+                                                     f"({limits.main_amplitude_min * MM_PER_M:g})")
+    return limits
 
 
 def refuse_costly_run_up(model: FlipFlowModel, req: S.RunUpRequest) -> None:

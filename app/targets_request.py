@@ -1,0 +1,62 @@
+"""A request's design targets: the defaults (core.targets), today's single-number knobs as views of
+them (`checks.resonance_margin` and the allowed strains, `kpi_bands` in API units), then the request's
+own `targets` (SI, each key naming its unit) on top."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from flipflow.core.targets import (DEFAULT_TARGETS, TARGET_DEFS, TARGET_OF_KEY_FIGURE, TargetBand, Targets,
+                                   targets_doc)
+
+from .serialize import KPI_UNITS, band_json
+
+
+def api_unit(si_unit: str) -> tuple[str, float]:
+    """The API unit a target of this SI unit is shown in (mm, g) and the factor from SI."""
+    return KPI_UNITS[si_unit]
+
+
+def scaled(band: tuple[Any, Any], factor: float) -> tuple[float | None, float | None]:
+    return tuple(band_json(band, factor))
+
+
+def _from_kpi_band(name: str, band: Any) -> tuple[str, TargetBand]:
+    t = TARGET_OF_KEY_FIGURE[name]
+    f = 1.0 / api_unit(t.si_unit)[1]
+    return t.name, TargetBand(pass_=scaled(band.pass_, f), warn=scaled(band.warn, f))
+
+
+def request_targets(req: Any) -> Targets:
+    """The targets a request is judged under (see the module docstring); unknown attributes are skipped,
+    so every request model can use it."""
+    targets = DEFAULT_TARGETS
+    checks = getattr(req, "checks", None)
+    if checks is not None:
+        given = checks.model_fields_set
+        if "resonance_margin" in given:
+            targets = targets.with_resonance_flag_margin(checks.resonance_margin)
+        if given & {"allowed_shear_strain", "allowed_compression_strain"}:
+            targets = targets.with_strain_limits(checks.allowed_shear_strain, checks.allowed_compression_strain)
+    kpi_bands = getattr(req, "kpi_bands", None) or {}
+    if kpi_bands:
+        targets = targets.with_bands(dict(_from_kpi_band(k, b) for k, b in kpi_bands.items()))
+    own = getattr(req, "targets", None)
+    if own is not None:
+        targets = targets.with_bands({k: own.band(k) for k in own.model_fields_set})
+    return targets
+
+
+def targets_json(targets: Targets) -> dict[str, dict[str, list[float | None]]]:
+    """Targets as JSON (SI), in the shape a request's `targets` takes."""
+    return {t.name: targets.band(t.name).as_json() for t in TARGET_DEFS}
+
+
+def targets_schema_doc() -> list[dict[str, Any]]:
+    """GET /api/schema's `targets`: each target, its SI unit, the API unit the dashboard shows it in and
+    the factor from SI, its default bands and provenance."""
+    out = []
+    for doc in targets_doc():
+        unit, factor = api_unit(doc["unit"])
+        out.append({**doc, "api_unit": unit, "api_factor": factor})
+    return out
