@@ -12,7 +12,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from flipflow.core.checks import run_design_checks
+from flipflow.core.checks import CheckLimits, run_design_checks
+from flipflow.core.targets import DEFAULT_TARGETS, Targets
 from flipflow.core.designspace import percentiles, refusal_reasons, run_dask, run_local
 from flipflow.core.metrics import METRICS
 from flipflow.core.matrices import DOFS
@@ -21,8 +22,8 @@ from flipflow.core.scenario import Scenario, ValidationError, default_preset_nam
 
 from . import cli_design
 from .cli_calibrate import register as add_calibrate_command
-from .cli_common import (EXIT_BAD_INPUT, BadInput, add_scenario_args, parse_overrides, scenario_from_args,
-                         validation_message)
+from .cli_common import (EXIT_BAD_INPUT, BadInput, add_scenario_args, add_targets_args, parse_overrides,
+                         scenario_from_args, targets_from_args, validation_message)
 from .designspace import MonteCarlo, StudySpec, samples_of
 from .errors import ApiError, field_errors
 from .main import serve
@@ -55,19 +56,23 @@ def headline_table(body: dict[str, Any]) -> str:
     rows += ["", f"impact: max|Fx|/P = {f['Fx_max_over_P']:.4f}   max|Fy|/P = {f['Fy_max_over_P']:.4f}   "
                  f"Fx ∈ [{f['Fx_min_N']:.0f}, {f['Fx_max_N']:.0f}] N   Fy ∈ [{f['Fy_min_N']:.0f}, {f['Fy_max_N']:.0f}] N   "
                  f"M1 ∈ [{f['M1_min_N_m']:.0f}, {f['M1_max_N_m']:.0f}] N·m"]
+    rows += ["", "key figures: " + "   ".join(f"{name} {v['value']:.4g} {'' if v['unit'] == '-' else v['unit'] + ' '}"
+                                            f"{v['status']}" for name, v in body["design_checks"]["kpis"].items())]
     rows += [f"warning: {w}" for w in body["warnings"]]
     return "\n".join(rows)
 
 
-def solve_json_of(scenario: Scenario, preset: str) -> dict[str, Any]:
-    """Exactly POST /api/solve's body for the default design-check limits."""
+def solve_json_of(scenario: Scenario, preset: str, targets: Targets = DEFAULT_TARGETS) -> dict[str, Any]:
+    """Exactly POST /api/solve's body for these targets and the default rubber height."""
     point = compute_operating_point(scenario)
-    return solve_body(point.solve, preset, run_design_checks(point.model, solved=point.solve))
+    limits = CheckLimits.of(targets)
+    result = point.with_margin(limits.resonance_margin)
+    return solve_body(result, preset, run_design_checks(point.model, limits, result), targets)
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
-    body = solve_json_of(scenario, args.preset or default_preset_name())
+    body = solve_json_of(scenario, args.preset or default_preset_name(), targets_from_args(args))
     print(json.dumps(body) if args.json else headline_table(body))
     return 0
 
@@ -232,6 +237,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("solve", help="solve one scenario at its operating speed")
     add_scenario_args(p)
+    add_targets_args(p)
     p.add_argument("--json", action="store_true", help="print the JSON of POST /api/solve")
     p.set_defaults(func=cmd_solve)
     p = sub.add_parser("sweep", help="amplitude-frequency curves")

@@ -7,6 +7,8 @@ from typing import Any, Sequence
 
 from flipflow.core.scenario import NUMERIC_FIELDS, Scenario, UnknownPreset, ValidationError, default_preset_name, presets, resolve
 
+from flipflow.core.targets import DEFAULT_TARGETS, TARGET_NAMES, TargetBand, Targets
+
 from .errors import field_errors
 
 EXIT_BAD_INPUT = 2
@@ -50,3 +52,37 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 def add_scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", default=None, help=f"preset name (default {default_preset_name()})")
     p.add_argument("--set", action="append", metavar="FIELD=VALUE", help="override a scenario field")
+
+
+def _band_ends(text: str, item: str) -> tuple[float | None, float | None]:
+    ends = text.split(":")
+    if len(ends) != 2:
+        raise BadInput(f"--target {item!r}: a band is LOW:HIGH (an empty end is open)")
+    try:
+        return tuple(None if e.strip() == "" else float(e) for e in ends)
+    except ValueError:
+        raise BadInput(f"--target {item!r}: the ends must be numbers") from None
+
+
+def targets_from_args(args: argparse.Namespace) -> Targets:
+    """The design targets with each --target NAME=LOW:HIGH[,WLOW:WHIGH] (SI; pass band, then warn band;
+    without a warn band it is the pass band) replacing its default."""
+    bands = {}
+    for item in getattr(args, "target", None) or []:
+        name, _, spec = item.partition("=")
+        name = name.strip()
+        if name not in TARGET_NAMES:
+            raise BadInput(f"--target {name!r}: not a target; one of {', '.join(TARGET_NAMES)}")
+        pass_text, _, warn_text = spec.partition(",")
+        pass_band = _band_ends(pass_text, item)
+        try:
+            bands[name] = TargetBand(pass_=pass_band, warn=_band_ends(warn_text, item) if warn_text else pass_band)
+        except ValidationError as exc:
+            raise BadInput(f"--target {name}: " + "; ".join(e["msg"] for e in exc.errors())) from None
+    return DEFAULT_TARGETS.with_bands(bands)
+
+
+def add_targets_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--target", action="append", metavar="NAME=LOW:HIGH[,WLOW:WHIGH]",
+                   help="a design target's pass band (and warn band), SI, an empty end open "
+                        f"(targets: {', '.join(TARGET_NAMES)})")

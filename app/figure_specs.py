@@ -14,7 +14,7 @@ Spec format (every key always present):
      "grid": {"rows", "columns", "column_widths": [..] | None, "horizontal_gap", "vertical_gap"},
      "size": {"width", "height"},                  # px, for the page and the PNG
      "layout", "axis", "title_margin_top", "marker_styles", "dof_symbols",   # the drawing constants
-     "level_label_shift_px", "marker_labels": {"gap", "rows", "background"},  # both builders read, so
+     "level_label_shift_px", "margin_label_step", "marker_labels": {"gap", "rows", "background"},  # both builders read, so
                                                    # the browser copies none of them
      "panels": [{"title": str,
                  "x": {"quantity": "time" | "frequency" | "displacement", "dof": None | "x1", "label": str,
@@ -75,6 +75,7 @@ BASE_LAYOUT = {"font": {"size": 11}, "paper_bgcolor": "#fff", "plot_bgcolor": "#
 MARKER_LABEL_GAP = 0.04  # labels of markers closer than this fraction of the frequency span are staggered
 MARKER_LABEL_ROWS = 2  # above the panel's top edge, and just below it (inside, on a light background)
 MARKER_LABEL_BACKGROUND = "rgba(255,255,255,0.8)"
+MARGIN_LABEL_STEP = 0.06  # the wider (pass) resonance band's label sits this fraction of the plot height lower
 LEVEL_LABEL_SHIFT_PX = 44  # the next row of a horizontal line's labels sits this far left of the last
 TITLE_MARGIN_TOP = 60  # px above the panels when the figure carries its title (PNG export)
 BASE_AXIS = {"automargin": True, "gridcolor": "#e6e6e6", "zerolinecolor": "#bdbdbd", "linecolor": "#9e9e9e",
@@ -134,7 +135,7 @@ def _spec(fig_id: str, paper: int | None, title: str, caption: str, grid: dict, 
             "study": study, "grid": grid, "size": {"width": width, "height": height}, "panels": panels,
             "layout": BASE_LAYOUT, "title_margin_top": TITLE_MARGIN_TOP, "axis": BASE_AXIS,
             "marker_styles": MARKER_STYLES, "dof_symbols": DOF_SYMBOL, "level_label_shift_px": LEVEL_LABEL_SHIFT_PX,
-            "marker_labels": {"gap": MARKER_LABEL_GAP, "rows": MARKER_LABEL_ROWS, "background": MARKER_LABEL_BACKGROUND}}
+            "margin_label_step": MARGIN_LABEL_STEP, "marker_labels": {"gap": MARKER_LABEL_GAP, "rows": MARKER_LABEL_ROWS, "background": MARKER_LABEL_BACKGROUND}}
 
 
 def _case_traces(source: str, dof: str, label_suffix: str, dash_without: str = "dash") -> list[dict]:

@@ -178,18 +178,24 @@ def _markers(spec, p_index, panel, sources, units, x_range=None) -> tuple[list[d
 
 
 def _margin_band(spec, panel, source, units, a) -> tuple[list[dict], list[dict]]:
-    """The shaded band n·(1 ± margin) around the operating speed, labelled "±10 %" inside its top right."""
+    """The shaded bands n·(1 ± margin) around the operating speed: the fail threshold's and, wider and
+    lighter, the pass threshold's (`resonance_pass_margin`, where given); each labelled "±10 %" inside its
+    top right (the wider one's label a line lower)."""
     f_hz, margin = source.get("operating_frequency_hz"), source.get("resonance_margin")
     if "margin_band" not in panel["markers"] or f_hz is None or margin is None:
         return [], []
     fx, _ = unit_of(panel["x"], units)
     style = spec["marker_styles"]["margin_band"]
-    x0, x1 = f_hz * (1 - margin) * fx, f_hz * (1 + margin) * fx
-    shape = {"type": "rect", "xref": f"x{a}", "yref": f"y{a} domain", "x0": x0, "x1": x1, "y0": 0, "y1": 1,
-             "fillcolor": style["fill"], "line": {"width": 0}, "layer": "below"}
-    note = {"text": f"±{format_value(100 * margin)} %", "xref": f"x{a}", "yref": f"y{a} domain", "x": x1, "y": 1,
-            "xanchor": "left", "yanchor": "top", "showarrow": False, "font": {"size": 9, "color": style["color"]}}
-    return [shape], [note]
+    margins = [margin] + [m for m in [source.get("resonance_pass_margin")] if m is not None and m > margin]
+    shapes, notes = [], []
+    for row, m in enumerate(margins):
+        x0, x1 = f_hz * (1 - m) * fx, f_hz * (1 + m) * fx
+        shapes.append({"type": "rect", "xref": f"x{a}", "yref": f"y{a} domain", "x0": x0, "x1": x1, "y0": 0, "y1": 1,
+                       "fillcolor": style["fill"], "line": {"width": 0}, "layer": "below"})
+        notes.append({"text": f"±{format_value(100 * m)} %", "xref": f"x{a}", "yref": f"y{a} domain", "x": x1,
+                      "y": 1 - spec["margin_label_step"] * row, "xanchor": "left", "yanchor": "top", "showarrow": False,
+                      "font": {"size": 9, "color": style["color"]}})
+    return shapes, notes
 
 
 def _frequency_levels(spec, panel, source, units, a) -> tuple[list[dict], list[dict]]:

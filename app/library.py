@@ -20,11 +20,12 @@ from typing import Any, Iterable
 import numpy as np
 from pydantic import ValidationError
 
-from flipflow.core.checks import CheckLimits, run_design_checks
+from flipflow.core.checks import RUBBER_HEIGHT_M, CheckLimits, run_design_checks
 from flipflow.core.model import FlipFlowModel
 from flipflow.core.scenario import NUMERIC_FIELDS, Scenario, UnknownPreset, default_preset_name, resolve
 from flipflow.core.scenario import presets as core_presets
 from flipflow.core.study import PAPER_STUDIES, iter_study
+from flipflow.core.targets import DEFAULT_TARGETS, Targets
 from flipflow.core.transient import from_rest
 
 from . import schemas as S
@@ -34,6 +35,7 @@ from .main import api_schema
 from .schema_doc import presets_doc
 from .service import OperatingPoint, operating_point_key
 from .settings import Settings
+from .targets_request import with_checks
 
 PAPER_STUDY_VALUES = dict(PAPER_STUDIES.values())  # field -> the paper's values for a base scenario
 
@@ -126,7 +128,8 @@ class Model:
     `preset` names the preset the scenario's provenance refers to (default: the one it differs least from);
     without a scenario, `Model(preset=name)` is that preset as shipped."""
 
-    def __init__(self, scenario: Scenario | None = None, preset: str | None = None):
+    def __init__(self, scenario: Scenario | None = None, preset: str | None = None,
+                 targets: Targets | dict[str, Any] | None = None):
         if scenario is not None and not isinstance(scenario, Scenario):
             raise TypeError("scenario: give a flipflow.Scenario (flipflow.load_preset(name, **overrides))")
         if preset is not None and preset not in core_presets():
@@ -135,6 +138,23 @@ class Model:
         self.preset = preset or preset_of(self.scenario)
         self.core = FlipFlowModel(self.scenario)
         self._point: OperatingPoint | None = None
+        self.targets = targets
+
+    @property
+    def targets(self) -> Targets:
+        """The design targets this model is judged under (`solve`, `verdicts`, `modal`'s band); set a
+        `flipflow.Targets` or a dict in its JSON shape (SI, partial: unnamed targets keep their defaults)."""
+        return self._targets
+
+    @targets.setter
+    def targets(self, value: Targets | dict[str, Any] | None) -> None:
+        if value is None or isinstance(value, Targets):
+            self._targets = value or DEFAULT_TARGETS
+            return
+        try:
+            self._targets = Targets.model_validate(value)
+        except ValidationError as exc:
+            raise invalid_values(exc) from exc
 
     def __repr__(self) -> str:
         return f"flipflow.Model(preset={self.preset!r}, speed_rpm={self.scenario.speed_rpm:g})"
@@ -146,19 +166,29 @@ class Model:
             self._point = OperatingPoint(operating_point_key(self.scenario), self.core, self.core.run_solve())
         return self._point
 
-    def solve(self, resonance_margin: float = 0.10, rubber_height_m: float = 0.04,
-              allowed_shear_strain: float = 0.5, allowed_compression_strain: float = 0.15) -> SolveResult:
-        """The operating point and its design checks, as POST /api/solve computes them (same limits)."""
+    def solve(self, resonance_margin: float | None = None, rubber_height_m: float = RUBBER_HEIGHT_M,
+              allowed_shear_strain: float | None = None, allowed_compression_strain: float | None = None) -> SolveResult:
+        """The operating point and its design checks judged under `targets`, as POST /api/solve computes
+        them; resonance_margin (the fail threshold) and the allowed strains, when given, override the
+        targets for this solve, as the request's `checks` do."""
+        given = {k: v for k, v in (("resonance_margin", resonance_margin), ("allowed_shear_strain", allowed_shear_strain),
+                                   ("allowed_compression_strain", allowed_compression_strain)) if v is not None}
+        if "allowed_shear_strain" in given or "allowed_compression_strain" in given:
+            given.setdefault("allowed_shear_strain", self.targets.allowed_shear_strain)
+            given.setdefault("allowed_compression_strain", self.targets.allowed_compression_strain)
         try:
-            c = S.ChecksInput(resonance_margin=resonance_margin, rubber_height_m=rubber_height_m,
-                              allowed_shear_strain=allowed_shear_strain,
-                              allowed_compression_strain=allowed_compression_strain)
+            c = S.ChecksInput(rubber_height_m=rubber_height_m, **given)
         except ValidationError as exc:
             raise invalid_values(exc) from exc
-        limits = CheckLimits(c.resonance_margin, c.rubber_height_m, c.allowed_shear_strain,
-                             c.allowed_compression_strain)
+        targets = with_checks(self.targets, c)
+        limits = CheckLimits.of(targets, c.rubber_height_m)
         result = self.operating_point.with_margin(limits.resonance_margin)
-        return SolveResult(result, run_design_checks(self.core, limits, result), self.preset)
+        return SolveResult(result, run_design_checks(self.core, limits, result), self.preset, targets)
+
+    def verdicts(self) -> dict[str, dict[str, Any]]:
+        """The six key figures (SI) with their bands under `targets` and pass / warn / fail:
+        {name: {value, si_unit, status, pass, warn, target}} (the verdict row of the dashboard)."""
+        return self.solve().verdicts()
 
     def sweep(self, f_hz: Iterable[float] | None = None, with_impact: bool = True,
               samples_per_period: int = 2048) -> SweepResult:
@@ -185,13 +215,16 @@ class Model:
                                from_rest(sm, st.without_impact, req.duration_s, req.samples_per_period),
                                st, req.duration_s, req.samples_per_period)
 
-    def modal(self, resonance_margin: float = 0.10) -> ModalAnalysis:
-        """Natural frequencies, damping ratios, mode shapes and the Campbell diagram's crossings."""
+    def modal(self, resonance_margin: float | None = None) -> ModalAnalysis:
+        """Natural frequencies, damping ratios, mode shapes and the Campbell diagram's crossings; the band
+        is the targets' resonance margin (fail threshold flagged, pass threshold shaded) unless given."""
+        margin = self.targets.resonance_flag_margin if resonance_margin is None else resonance_margin
         try:
-            margin = S.ChecksInput(resonance_margin=resonance_margin).resonance_margin
+            margin = S.ChecksInput(resonance_margin=margin).resonance_margin
         except ValidationError as exc:
             raise invalid_values(exc) from exc
-        return ModalAnalysis(self.core.run_modal(), self.core.machine.omega, margin)
+        return ModalAnalysis(self.core.run_modal(), self.core.machine.omega, margin,
+                             max(margin, self.targets.resonance_pass_margin))
 
     def study(self, field: str, values: Iterable[float] | None = None,
               f_hz: Iterable[float] | None = None) -> StudyResult:
@@ -221,4 +254,4 @@ class Model:
 
 
 __all__ = ["InvalidInput", "Model", "ModalAnalysis", "Scenario", "SolveResult", "StudyResult", "SweepResult",
-           "TransientResult", "load_preset", "presets", "schema"]
+           "Targets", "TransientResult", "load_preset", "presets", "schema"]

@@ -26,7 +26,8 @@ from flipflow.core.steady import DofStats, SteadyState
 from flipflow.core.study import StudyMember
 from flipflow.core.sweep import SweepResult as CoreSweepResult
 from flipflow.core.transient import TimeResponse
-from flipflow.core.verdicts import KEY_FIGURES, key_figure_values, status_of
+from flipflow.core.targets import DEFAULT_TARGETS, Targets
+from flipflow.core.verdicts import verdicts
 
 from .figure_specs import PAPER_STUDY_FIGURES
 from .figures import build_figure
@@ -49,16 +50,17 @@ def si_dof_stats(stats: dict[str, DofStats]) -> dict[str, dict[str, float]]:
     return {dof: {f"{k}_{SI_UNIT[dof]}": v for k, v in stats[dof].to_dict().items()} for dof in DOFS}
 
 
-def design_checks_dict(checks: DesignChecks) -> dict[str, Any]:
-    """The design checks (core.checks) in SI, with each key figure's status in its default bands."""
+def verdicts_dict(checks: DesignChecks, targets: Targets = DEFAULT_TARGETS) -> dict[str, dict[str, Any]]:
+    """The key figures in SI with their bands under `targets` and their status (core.verdicts)."""
+    return {name: {"value": v.value, "si_unit": v.si_unit, "status": v.status, "pass": list(v.pass_band),
+                   "warn": list(v.warn_band), "target": v.target, **v.extras}
+            for name, v in verdicts(checks, targets).items()}
+
+
+def design_checks_dict(checks: DesignChecks, targets: Targets = DEFAULT_TARGETS) -> dict[str, Any]:
+    """The design checks (core.checks) in SI, with each key figure's status under `targets`."""
     ind, lim = checks.indicators, checks.limits
-    kpis = {}
-    values = key_figure_values(checks)
-    for k in KEY_FIGURES:
-        kv = values[k.name]
-        status = status_of(kv.value, k.pass_band, k.warn_band)
-        kpis[k.name] = {"value": kv.value, "si_unit": k.si_unit, "status": status,
-                        "pass": list(k.pass_band), "warn": list(k.warn_band), **kv.extras}
+    kpis = verdicts_dict(checks, targets)
     return {
         "limits": {"resonance_margin": lim.resonance_margin, "rubber_height_m": lim.rubber_height,
                    "allowed_shear_strain": lim.allowed_shear_strain,
@@ -93,6 +95,7 @@ class SolveResult:
     core: CoreSolveResult
     design_checks: DesignChecks
     preset: str
+    targets: Targets = DEFAULT_TARGETS  # what the design checks were judged under
 
     @property
     def scenario(self) -> Scenario:
@@ -123,14 +126,18 @@ class SolveResult:
     @cached_property
     def api_body(self) -> dict[str, Any]:
         """Exactly the body POST /api/solve answers for this scenario and these checks (mm, Hz, g)."""
-        return solve_body(self.core, self.preset, self.design_checks)
+        return solve_body(self.core, self.preset, self.design_checks, self.targets)
+
+    def verdicts(self) -> dict[str, dict[str, Any]]:
+        """The six key figures (SI) with their bands under the targets and pass / warn / fail."""
+        return verdicts_dict(self.design_checks, self.targets)
 
     def to_dict(self) -> dict[str, Any]:
         """Everything in SI: the core's summary, per-DOF stats, provenance and the design checks."""
         return {**self.core.to_dict(), "preset": self.preset, "params": self.scenario.model_dump(),
                 "provenance": provenance_of(self.scenario, self.preset),
                 "without_impact": si_dof_stats(self.without_impact), "with_impact": si_dof_stats(self.with_impact),
-                "design_checks": design_checks_dict(self.design_checks)}
+                "design_checks": design_checks_dict(self.design_checks, self.targets)}
 
     def _plot(self, spec_id: str, source: str, units: dict[str, str] | None, options: dict[str, Any]) -> go.Figure:
         return build_figure(spec_id, {source: self.api_body["period"]}, units, **options)
@@ -225,7 +232,8 @@ class ModalAnalysis:
 
     core: ModalResult
     operating_speed_rad_s: float
-    resonance_margin: float
+    resonance_margin: float  # the fail threshold: closer crossings are flagged
+    resonance_pass_margin: float = DEFAULT_TARGETS.resonance_pass_margin  # the band a margin must clear to pass
 
     @property
     def natural_frequencies_hz(self) -> list[float]:
@@ -248,7 +256,8 @@ class ModalAnalysis:
         """The Campbell diagram (the dashboard's): the modes against speed up to twice the operating speed, the
         1×, 2×, 3× speed lines, their crossings at n = 60·f_n/k labelled with the mode, k and the distance from
         the operating speed, and the band of `resonance_margin` around it."""
-        source = campbell_json(campbell_diagram(self.core, self.operating_speed_rad_s, self.resonance_margin))
+        source = campbell_json(campbell_diagram(self.core, self.operating_speed_rad_s, self.resonance_margin,
+                                                self.resonance_pass_margin))
         options.setdefault("x_range", source["speed_range_hz"])
         return build_figure("campbell", {"campbell": source}, units, **options)
 

@@ -9,21 +9,36 @@ from __future__ import annotations
 
 from typing import Any
 
+from flipflow.core.checks import CheckLimits, run_design_checks
+from flipflow.core.model import design_warnings
 from flipflow.core.scenario import default_preset_name, paper_figures, presets
 from flipflow.core.study import PAPER_STUDIES
+from flipflow.core.targets import DEFAULT_TARGETS, Targets
 
 from .report_checks import live_checks
 from .report_figures import compute_figures, figures_json
 from .report_reproduction import TOLERANCE_WHY, TOLERANCES, data_issues, figure_row, summary_counts
 from .report_runs import (REPORT_PRESETS, SPRING_A_M, SPRING_B_M, SPRING_E_PA, SPRING_G_PA, SPRING_H_M,
                           SPRING_SHORE_HS, TWO_PI, PresetRun, floating_peaks, preset_run)
-from .serialize import ensure_finite
+from .serialize import ensure_finite, kpis_json
+from .targets_request import targets_json
 
 
-def _observations(runs: dict[str, PresetRun]) -> dict[str, list[str]]:
+def verdict_note(run: PresetRun, targets: Targets) -> tuple[str, dict[str, Any]]:
+    """One line of the preset's key figures judged under `targets`, and their JSON (design_checks.kpis)."""
+    limits = CheckLimits.of(targets)
+    kpis = kpis_json(run_design_checks(run.model, limits, run.solve), targets)
+    text = "key figures under the design targets: " + "; ".join(
+        f"{name} {v['value']:.4g}{'' if v['unit'] == '-' else ' ' + v['unit']} {v['status']}" for name, v in kpis.items())
+    return text, kpis
+
+
+def _observations(runs: dict[str, PresetRun], targets: Targets) -> dict[str, list[str]]:
     out = {}
     for name, run in runs.items():
-        notes = list(run.solve.warnings)
+        modal = run.solve.modal
+        notes = design_warnings(modal, run.solve.omega, run.solve.impact, targets.resonance_flag_margin)
+        notes.append(verdict_note(run, targets)[0])
         nat = ", ".join(f"{w / TWO_PI:.3f}" for w in run.solve.modal.natural_frequencies_rad_s)
         notes.append(f"natural frequencies [Hz]: {nat}; operating speed {run.solve.omega / TWO_PI:.3f} Hz")
         peaks = floating_peaks(run)
@@ -33,8 +48,9 @@ def _observations(runs: dict[str, PresetRun]) -> dict[str, list[str]]:
     return out
 
 
-def build_report(figure_preset: str | None = None) -> dict[str, Any]:
-    """The whole validation report as a JSON-ready dict (no NaN)."""
+def build_report(figure_preset: str | None = None, targets: Targets = DEFAULT_TARGETS) -> dict[str, Any]:
+    """The whole validation report as a JSON-ready dict (no NaN); the presets' key figures and
+    resonance warnings are judged under `targets`."""
     figure_preset = figure_preset or default_preset_name()
     runs = {name: preset_run(name, name == figure_preset) for name in REPORT_PRESETS}
     table = [figure_row(fig, runs) for fig in paper_figures()]
@@ -54,7 +70,9 @@ def build_report(figure_preset: str | None = None) -> dict[str, Any]:
         "summary": {name: summary_counts(table, name) for name in REPORT_PRESETS},
         "checks": checks,
         "checks_passed": all(c["passed"] for c in checks),
-        "observations": _observations(runs),
+        "observations": _observations(runs, targets),
+        "targets": targets_json(targets),
+        "verdicts": {name: verdict_note(run, targets)[1] for name, run in runs.items()},
         "data_issues": data_issues(table, runs),
         "figures": figures_json(compute_figures(figure_preset)),
     }

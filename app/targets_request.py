@@ -27,17 +27,23 @@ def _from_kpi_band(name: str, band: Any) -> tuple[str, TargetBand]:
     return t.name, TargetBand(pass_=scaled(band.pass_, f), warn=scaled(band.warn, f))
 
 
-def request_targets(req: Any) -> Targets:
-    """The targets a request is judged under (see the module docstring); unknown attributes are skipped,
-    so every request model can use it."""
-    targets = DEFAULT_TARGETS
+def with_checks(targets: Targets, checks: Any) -> Targets:
+    """The targets with the design checks' knobs that were given (ChecksInput's fields set) applied."""
+    given = checks.model_fields_set
+    if "resonance_margin" in given:
+        targets = targets.with_resonance_flag_margin(checks.resonance_margin)
+    if given & {"allowed_shear_strain", "allowed_compression_strain"}:
+        targets = targets.with_strain_limits(checks.allowed_shear_strain, checks.allowed_compression_strain)
+    return targets
+
+
+def request_targets(req: Any, base: Targets = DEFAULT_TARGETS) -> Targets:
+    """The targets a request is judged under (see the module docstring); a request model without one
+    of the knobs skips it, so every request model can use it."""
+    targets = base
     checks = getattr(req, "checks", None)
     if checks is not None:
-        given = checks.model_fields_set
-        if "resonance_margin" in given:
-            targets = targets.with_resonance_flag_margin(checks.resonance_margin)
-        if given & {"allowed_shear_strain", "allowed_compression_strain"}:
-            targets = targets.with_strain_limits(checks.allowed_shear_strain, checks.allowed_compression_strain)
+        targets = with_checks(targets, checks)
     kpi_bands = getattr(req, "kpi_bands", None) or {}
     if kpi_bands:
         targets = targets.with_bands(dict(_from_kpi_band(k, b) for k, b in kpi_bands.items()))

@@ -15,7 +15,7 @@ it draws are defined once in `flipflow.app.figure_specs` (app/figure_specs.py).
 from importlib.metadata import PackageNotFoundError, version
 
 from flipflow.app.library import (InvalidInput, ModalAnalysis, Model, Scenario, SolveResult, StudyResult,
-                                  SweepResult, TransientResult, load_preset, presets, schema)
+                                  SweepResult, Targets, TransientResult, load_preset, presets, schema)
 
 try:
     __version__ = version("flipflow")
@@ -23,4 +23,4 @@ except PackageNotFoundError:  # run from a checkout that was never installed
     __version__ = "0+unknown"
 
 __all__ = ["InvalidInput", "ModalAnalysis", "Model", "Scenario", "SolveResult", "StudyResult", "SweepResult",
-           "TransientResult", "load_preset", "presets", "schema", "__version__"]
+           "Targets", "TransientResult", "load_preset", "presets", "schema", "__version__"]

@@ -187,18 +187,23 @@ function markers(spec, pIndex, panel, sources, units, xRange) {
 
 const given = (v) => v !== undefined && v !== null;
 
-/** the shaded band n·(1 ± margin) around the operating speed, labelled "±10 %" inside its top right */
+/** the shaded bands n·(1 ± margin) around the operating speed: the fail threshold's and, wider, the pass
+ * threshold's (resonance_pass_margin, where given); each labelled "±10 %" inside its top right (app/figures.py) */
 function marginBand(spec, panel, source, units, a) {
   const fHz = source.operating_frequency_hz, margin = source.resonance_margin;
   if (!panel.markers.includes('margin_band') || !given(fHz) || !given(margin)) return [[], []];
   const [fx] = unitOf(panel.x, units);
   const style = spec.marker_styles.margin_band;
-  const x0 = fHz * (1 - margin) * fx, x1 = fHz * (1 + margin) * fx;
-  const shape = { type: 'rect', xref: `x${a}`, yref: `y${a} domain`, x0, x1, y0: 0, y1: 1,
-    fillcolor: style.fill, line: { width: 0 }, layer: 'below' };
-  const note = { text: `±${formatValue(100 * margin)} %`, xref: `x${a}`, yref: `y${a} domain`, x: x1, y: 1,
-    xanchor: 'left', yanchor: 'top', showarrow: false, font: { size: 9, color: style.color } };
-  return [[shape], [note]];
+  const margins = [margin, ...[source.resonance_pass_margin].filter((m) => given(m) && m > margin)];
+  const shapes = [], notes = [];
+  margins.forEach((m, row) => {
+    const x0 = fHz * (1 - m) * fx, x1 = fHz * (1 + m) * fx;
+    shapes.push({ type: 'rect', xref: `x${a}`, yref: `y${a} domain`, x0, x1, y0: 0, y1: 1,
+      fillcolor: style.fill, line: { width: 0 }, layer: 'below' });
+    notes.push({ text: `±${formatValue(100 * m)} %`, xref: `x${a}`, yref: `y${a} domain`, x: x1, y: 1 - spec.margin_label_step * row,
+      xanchor: 'left', yanchor: 'top', showarrow: false, font: { size: 9, color: style.color } });
+  });
+  return [shapes, notes];
 }
 
 /** horizontal lines at the natural frequencies, labelled "f1 (x₁)" at the right edge; labels of levels closer
