@@ -57,32 +57,32 @@ def add_scenario_args(p: argparse.ArgumentParser) -> None:
 def _band_ends(text: str, item: str) -> tuple[float | None, float | None]:
     ends = text.split(":")
     if len(ends) != 2:
-        raise BadInput(f"--target {item!r}: a band is LOW:HIGH (an empty end is open)")
+        raise BadInput(f"--design-target {item!r}: a band is LOW:HIGH (an empty end is open)")
     try:
         return tuple(None if e.strip() == "" else float(e) for e in ends)
     except ValueError:
-        raise BadInput(f"--target {item!r}: the ends must be numbers") from None
+        raise BadInput(f"--design-target {item!r}: the ends must be numbers") from None
 
 
 def targets_from_args(args: argparse.Namespace) -> Targets:
-    """The design targets with each --target NAME=LOW:HIGH[,WLOW:WHIGH] (SI; pass band, then warn band;
-    without a warn band it is the pass band) replacing its default."""
+    """The design targets with each --design-target NAME=LOW:HIGH[,WLOW:WHIGH] (SI; pass band, then warn
+    band; without a warn band it is the pass band) replacing its default."""
     bands = {}
-    for item in getattr(args, "target", None) or []:
+    for item in getattr(args, "design_target", None) or []:
         name, _, spec = item.partition("=")
         name = name.strip()
         if name not in TARGET_NAMES:
-            raise BadInput(f"--target {name!r}: not a target; one of {', '.join(TARGET_NAMES)}")
+            raise BadInput(f"--design-target {name!r}: not a target; one of {', '.join(TARGET_NAMES)}")
         pass_text, _, warn_text = spec.partition(",")
         pass_band = _band_ends(pass_text, item)
         try:
             bands[name] = TargetBand(pass_=pass_band, warn=_band_ends(warn_text, item) if warn_text else pass_band)
         except ValidationError as exc:
-            raise BadInput(f"--target {name}: " + "; ".join(e["msg"] for e in exc.errors())) from None
+            raise BadInput(f"--design-target {name}: " + "; ".join(e["msg"] for e in exc.errors())) from None
     return DEFAULT_TARGETS.with_bands(bands)
 
 
 def add_targets_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--target", action="append", metavar="NAME=LOW:HIGH[,WLOW:WHIGH]",
+    p.add_argument("--design-target", action="append", metavar="NAME=LOW:HIGH[,WLOW:WHIGH]",
                    help="a design target's pass band (and warn band), SI, an empty end open "
                         f"(targets: {', '.join(TARGET_NAMES)})")

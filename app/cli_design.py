@@ -10,10 +10,10 @@ import argparse
 import json
 import os
 
-from flipflow.core.optimize import Decision, Objective, optimize, parse_constraint
+from flipflow.core.optimize import Decision, Objective, optimize, parse_constraint, target_constraints
 from flipflow.core.sensitivity import field_distribution, run_sobol, run_tornado
 
-from .cli_common import BadInput, add_scenario_args, scenario_from_args
+from .cli_common import BadInput, add_scenario_args, add_targets_args, scenario_from_args, targets_from_args
 from .designspace import Optimize, Sobol
 
 
@@ -128,6 +128,11 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         constraints = [parse_constraint(c) for c in args.constraint or []]
     except ValueError as exc:
         raise BadInput(f"--constraint: {exc}") from None
+    if args.meet_targets:
+        constraints += target_constraints(targets_from_args(args))
+    elif args.design_target:
+        raise BadInput("--design-target: only with --meet-targets (without it the constraints are exactly the "
+                       "--constraint ones)")
     scenario = scenario_from_args(args)
     try:
         result = optimize(scenario, decisions, objectives, constraints, seed=args.seed, popsize=args.popsize,
@@ -139,7 +144,9 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         print(json.dumps(body))
         return 0
     print(("feasible: " if result.feasible else "not feasible: ") + result.message)
-    print(f"({result.evaluations} designs evaluated, seed {result.seed})")
+    print(f"({result.evaluations} designs evaluated in {result.generations} generations, seed {result.seed})")
+    for w in result.warnings:
+        print(f"warning: {w}")
     for c in body["constraints"]:
         value = "undefined" if c["value"] is None else f"{c['value']:.6g}"
         print(f"  {c['metric']} {c['sense']} {c['limit']:.6g}: {value}  {'ok' if c['ok'] else 'MISSED'}")
@@ -170,6 +177,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         p.add_argument(flag, dest="objectives", action="append", metavar="METRIC=VALUE" if sense == "target" else "METRIC",
                        type=lambda text, sense=sense: (sense, text), help=f"objective: {sense} a study metric")
     p.add_argument("--constraint", action="append", metavar="METRIC>=V|METRIC<=V", help="a limit on a study metric")
+    p.add_argument("--meet-targets", action="store_true",
+                   help="add every design target's pass band as constraints (the re-solved answer passes them all)")
+    add_targets_args(p)
     p.add_argument("--seed", type=int, default=opt["seed"].default)
     p.add_argument("--popsize", type=int, default=opt["popsize"].default, help="population per decision field")
     p.add_argument("--maxiter", type=int, default=opt["maxiter"].default, help="generations")

@@ -17,14 +17,16 @@ from pydantic import BaseModel, ConfigDict, Field
 from flipflow.core.designspace import (Distribution, StudyCancelled, grid_samples, monte_carlo_samples, percentiles,
                               refusal_reasons, run_dask, run_local)
 from flipflow.core.metrics import METRIC_UNITS, METRICS
-from flipflow.core.optimize import Constraint, Decision, Objective, check_problem, optimize
+from flipflow.core.optimize import Constraint, Decision, Objective, check_problem, optimize, target_constraints
 from flipflow.core.sensitivity import SOBOL_MAX_RUNS, analyse, field_distribution, run_tornado, sobol_samples
 from flipflow.core.scenario import NUMERIC_FIELDS, Scenario, field_range
+from flipflow.core.targets import Targets
 
 from .errors import ApiError, busy, unprocessable
 from .schemas import EXAMPLE_PRESET, EXAMPLE_STUDY_FIELD, EXAMPLE_STUDY_VALUES, ScenarioRequest, with_example
 from .service import resolve_request
 from .store import SCHEMA_VERSION, ScenarioStore, scenario_id
+from .targets_request import request_targets
 
 MAX_SAMPLES = 20_000
 MAX_RUNNING = 2  # studies computing at once; more answer 503
@@ -106,6 +108,9 @@ class Optimize(BaseModel):
     seed: int = Field(1, ge=0, le=2**32 - 1)
     popsize: int = Field(10, ge=2, le=50)
     maxiter: int = Field(30, ge=1, le=200)
+    meet_targets: bool = Field(False, description="add every design target's pass band to the constraints")
+    targets: Optional[Targets] = Field(None, description="the design targets meet_targets uses (SI; schema: "
+                                                         "targets); unnamed ones keep their defaults")
 
 
 class StudySpec(ScenarioRequest):
@@ -142,9 +147,10 @@ def sobol_dists(spec: Sobol) -> list[Distribution]:
 
 def optimize_problem(spec: Optimize) -> tuple[list[Decision], list[Objective], list[Constraint]]:
     """The optimisation's decisions, objectives and constraints, checked by the core (422 in its words)."""
+    targets = target_constraints(request_targets(spec)) if spec.meet_targets else []
     problem = ([Decision(v.field, v.min, v.max) for v in spec.vary],
                [Objective(g.metric, g.sense, g.target) for g in spec.objectives],
-               [Constraint(c.metric, c.sense, c.limit) for c in spec.constraints])
+               [Constraint(c.metric, c.sense, c.limit) for c in spec.constraints] + targets)
     try:
         check_problem(*problem)
     except ValueError as exc:
@@ -243,6 +249,10 @@ def study_payload(spec: StudySpec) -> tuple[dict[str, Any], list[dict[str, float
     for kind in ("sobol", "optimize"):  # only where given, so that the ids of grid and Monte Carlo studies stay
         if getattr(spec, kind) is not None:
             payload[kind] = getattr(spec, kind).model_dump()
+    if spec.optimize is not None:  # the targets only where used, so that earlier optimisations keep their ids
+        payload["optimize"] = spec.optimize.model_dump(exclude={"meet_targets", "targets"}) | (
+            {"meet_targets": True, "targets": spec.optimize.targets and spec.optimize.targets.model_dump(
+                mode="json", by_alias=True, exclude_unset=True)} if spec.optimize.meet_targets else {})
     return payload, samples
 
 

@@ -4,12 +4,12 @@ Every candidate is a study sample (speed moved as the same machine, MODEL.md s.5
 study engine, in-process or on Dask; a whole population is one batch (`vectorized`,
 `updating='deferred'`), so both paths see the same batches and give the same result for a seed.
 
-Constraints enter by feasibility rules folded into one energy: a feasible design scores its objective
-(normalised by the start design's value), any infeasible one scores INFEASIBLE + its normalised total
-violation (worse than every feasible design, better the closer it is), a refused one REFUSED. In the
-search each limit is tightened by RECHECK_TOL; the best design is then written out as a scenario,
-re-solved through the normal solve path (`core.metrics.solved_metrics`) and its constraints checked
-again, allowing RECHECK_TOL relative (the study and solve numerics differ by less).
+Feasibility first (core.optimize_search): scipy's `constraints=` feasibility rules, so the search
+spends its whole budget looking for a feasible design while none is found. In the search each limit is
+tightened by RECHECK_TOL; the best design is then written out as a scenario, re-solved through the
+normal solve path (`core.metrics.solved_metrics`) and its constraints checked again, allowing
+RECHECK_TOL relative (the study and solve numerics differ by less). With no feasible design, the
+closest is the one of least total violation as re-solved (of the RESOLVE_CANDIDATES least violating).
 
 Two objectives: the search minimises the equal-weight sum of both normalised objectives; the Pareto
 front is the non-dominated set of every feasible design the search evaluated (not a dedicated
@@ -21,22 +21,25 @@ from __future__ import annotations
 import math
 import re
 import threading
+import warnings
 from contextlib import nullcontext
 from dataclasses import asdict, dataclass, field
 from typing import Any, Callable, Literal
 
 import numpy as np
-from scipy.optimize import OptimizeResult as OptimizeResult_, differential_evolution, minimize
+from scipy.optimize import NonlinearConstraint, OptimizeResult as OptimizeResult_, differential_evolution, minimize
 
 from .designspace import dask_client, refusal_reasons, run_local, run_on_client
 from .metrics import METRIC_UNITS, METRICS, metric_index, solved_metrics
 from .scenario import NUMERIC_FIELDS, Scenario, field_range
+from .optimize_search import INFEASIBLE, RECHECK_TOL, REFUSED, Search
+from .si import G_M_S2
+from .targets import DEFAULT_TARGETS, Targets
 from .speed import moved_sample
 
-RECHECK_TOL = 1e-4
-INFEASIBLE = 1e9
-REFUSED = 1e12
 FRONT_POINTS = 20
+RESOLVE_CANDIDATES = 5  # designs re-solved to choose the best (or, none feasible, the closest) one
+BOUND_FRACTION = 0.005  # a decision this close to a bound (fraction of its range) ended on it
 
 
 @dataclass(frozen=True)
@@ -75,6 +78,16 @@ class Constraint:
 
     def text(self) -> str:
         return f"{self.metric} {self.sense} {self.limit:.6g}"
+
+
+def target_constraints(targets: Targets = DEFAULT_TARGETS) -> list[Constraint]:
+    """Every design target's pass band as constraints ("meet the targets"), each limit moved inwards by
+    RECHECK_TOL so that a design the re-check accepts lies inside the pass band itself."""
+    out = []
+    for metric, sense, limit in targets.constraints():
+        inward = abs(limit) * RECHECK_TOL
+        out.append(Constraint(metric, sense, limit + inward if sense == ">=" else limit - inward))
+    return out
 
 
 CONSTRAINT_SYNTAX = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(>=|<=)\s*(\S+)\s*$")
@@ -149,13 +162,20 @@ class OptimizeResult:
     evaluations: int
     seed: int
     front: list[Design] = field(default_factory=list)
+    generations: int = 0
+    history: list[dict[str, Any]] = field(default_factory=list)  # per batch: evaluations, best so far (SI)
+    bounds: list[dict[str, Any]] = field(default_factory=list)  # per decision: value, bounds, at_bound
+    warnings: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON of `flipflow optimize --json`."""
         objs = [{"metric": o.metric, "sense": o.sense, "target": o.target, "unit": METRIC_UNITS[o.metric],
                  "value": None if self.best is None else self.best.objective_values[k],
-                 "start_value": self.start_values[k]} for k, o in enumerate(self.objectives)]
-        return {"feasible": self.feasible,
+                 "start_value": self.start_values[k],
+                 "shown": None if self.best is None else shown(o.metric, self.best.objective_values[k])}
+                for k, o in enumerate(self.objectives)]
+        return {"feasible": self.feasible, "generations": self.generations, "history": self.history,
+                "decision_bounds": self.bounds, "warnings": self.warnings,
                 "params": None if self.best is None else self.best.scenario.model_dump(),
                 "decisions": None if self.best is None else self.best.decisions,
                 "objective": objs[0], "objectives": objs,
@@ -182,59 +202,6 @@ def resolve_design(base: dict[str, Any], decisions: dict[str, float], objectives
     return Design(decisions, scenario, [_finite(row[metric_index(o.metric)]) for o in objectives], checks)
 
 
-class _Search:
-    """The energy of a population, with every evaluation kept (for the front and the count)."""
-
-    def __init__(self, evaluate: Callable[[list[dict[str, float]]], np.ndarray], decisions: list[Decision],
-                 objectives: list[Objective], constraints: list[Constraint], scales: list[float],
-                 on_progress: Callable[[int], None] | None):
-        self.evaluate, self.decisions = evaluate, decisions
-        self.objectives, self.constraints, self.scales = objectives, constraints, scales
-        self.on_progress = on_progress
-        self.xs: list[np.ndarray] = []
-        self.rows: list[np.ndarray] = []
-
-    def samples(self, X: np.ndarray) -> list[dict[str, float]]:
-        return [{d.field: float(x[j]) for j, d in enumerate(self.decisions)} for x in X]
-
-    def costs(self, rows: np.ndarray) -> np.ndarray:
-        """(evaluations, objectives) costs in start-normalised units."""
-        return np.column_stack([o.cost(rows[:, metric_index(o.metric)], s) for o, s in zip(self.objectives, self.scales)])
-
-    def violations(self, rows: np.ndarray) -> np.ndarray:
-        total = np.zeros(len(rows))
-        for c in self.constraints:
-            total += c.violation(rows[:, metric_index(c.metric)], slack=-RECHECK_TOL)
-        return total
-
-    def __call__(self, x: np.ndarray) -> np.ndarray | float:
-        X = np.atleast_2d(np.asarray(x, dtype=float).T)  # (S, D); polishing sends one x of shape (D,)
-        rows = self.evaluate(self.samples(X))
-        self.xs.extend(X)
-        self.rows.extend(rows)
-        if self.on_progress:
-            self.on_progress(len(self.rows))
-        cost = self.costs(rows).mean(axis=1)
-        viol = self.violations(rows)
-        energy = np.where(viol > 0, INFEASIBLE + viol, cost)
-        energy = np.where(np.isfinite(energy), energy, REFUSED)
-        return energy if np.ndim(x) > 1 else float(energy[0])
-
-    def feasible_front(self) -> list[np.ndarray]:
-        """Decision vectors of the non-dominated feasible evaluations, thinned to FRONT_POINTS."""
-        rows, xs = np.array(self.rows), np.array(self.xs)
-        ok = (self.violations(rows) == 0) & np.isfinite(self.costs(rows)).all(axis=1)
-        costs, xs = self.costs(rows)[ok], xs[ok]
-        keep = [i for i in range(len(costs))
-                if not np.any(np.all(costs <= costs[i], axis=1) & np.any(costs < costs[i], axis=1))]
-        keep = sorted(set(keep), key=lambda i: costs[i, 0])
-        unique = {tuple(xs[i]): i for i in keep}
-        picked = list(unique.values())
-        if len(picked) > FRONT_POINTS:
-            picked = [picked[int(k)] for k in np.linspace(0, len(picked) - 1, FRONT_POINTS).round()]
-        return [xs[i] for i in picked]
-
-
 def _scale(value: float | None, objective: Objective) -> float:
     ref = objective.target if objective.sense == "target" else value
     return abs(ref) if ref is not None and math.isfinite(ref) and ref != 0 else 1.0
@@ -253,6 +220,36 @@ def _polish(f: Callable, x: np.ndarray, bounds: Any, constraints: Any = ()) -> O
     res.x = np.clip(lo + res.x * (hi - lo), lo, hi)
     res.success = bool(np.isfinite(res.fun))
     return res
+
+
+def shown(metric: str, value: float | None) -> str:
+    """A metric's value in words with its unit: mm for lengths, g beside m/s², kN for forces."""
+    if value is None:
+        return "undefined"
+    unit = METRIC_UNITS[metric]
+    if unit == "m":
+        return f"{value * 1e3:.6g} mm"
+    if unit in ("m/s²", "m/s2"):
+        return f"{value:.6g} m/s² ({value / G_M_S2:.4g} g)"
+    if unit == "N":
+        return f"{value / 1e3:.6g} kN"
+    return f"{value:.6g}" if unit == "-" else f"{value:.6g} {unit}"
+
+
+def bound_report(decisions: list[Decision], x: dict[str, float]) -> tuple[list[dict[str, Any]], list[str]]:
+    """Each decision's value and bounds, whether it ended within BOUND_FRACTION of its range of a bound,
+    and a warning to widen the bound for each that did."""
+    rows, warnings = [], []
+    for d in decisions:
+        v, tol = x[d.field], BOUND_FRACTION * (d.high - d.low)
+        at = "low" if v - d.low <= tol else "high" if d.high - v <= tol else None
+        rows.append({"field": d.field, "value": v, "low": d.low, "high": d.high, "at_bound": at})
+        if at is not None:
+            edge = d.low if at == "low" else d.high
+            warnings.append(f"{d.field} ended at its {'lower' if at == 'low' else 'upper'} bound {edge:.6g} "
+                            f"(within {100 * BOUND_FRACTION:g} % of its range): the optimum may lie beyond it, "
+                            "widen the bound")
+    return rows, warnings
 
 
 def optimize(base: Scenario, decisions: list[Decision], objectives: list[Objective],
@@ -276,41 +273,69 @@ def optimize(base: Scenario, decisions: list[Decision], objectives: list[Objecti
                 return run_on_client(client, base_params, samples, size, cancel=cancel)
             return run_local(base_params, samples, size, cancel=cancel, threads=threads)
 
-        search = _Search(evaluate, decisions, objectives, constraints, [_scale(v, o) for v, o in zip(start, objectives)],
-                         on_progress)
+        search = Search(evaluate, decisions, objectives, constraints, [_scale(v, o) for v, o in zip(start, objectives)],
+                        on_progress)
         x0 = [base_params[d.field] for d in decisions]
         inside = all(d.low <= v <= d.high for d, v in zip(decisions, x0))
-        res = differential_evolution(
+        limits = [NonlinearConstraint(search.constraint_fn, -np.inf, 0.0)] if constraints else ()
+        with warnings.catch_warnings():  # scipy's note that it polishes from an infeasible design: said in words
+            warnings.filterwarnings("ignore", "differential evolution didn't find", UserWarning)
+            res = differential_evolution(
             search, [(d.low, d.high) for d in decisions], rng=np.random.default_rng(seed), popsize=popsize,
-            maxiter=maxiter, tol=1e-3, polish=_polish, updating="deferred", vectorized=True,
-            x0=x0 if inside else None)
-    best_x = {d.field: float(v) for d, v in zip(decisions, res.x)}
-    return _result(base_params, search, best_x, float(res.fun), objectives, constraints, start, seed)
+                maxiter=maxiter, tol=1e-3, polish=_polish, updating="deferred", vectorized=True,
+                x0=x0 if inside else None, constraints=limits)
+    return _result(base_params, search, decisions, objectives, constraints, start, seed, int(res.nit))
 
 
-def _result(base: dict[str, Any], search: _Search, best_x: dict[str, float], energy: float,
-            objectives: list[Objective], constraints: list[Constraint], start: list[float | None],
-            seed: int) -> OptimizeResult:
+def _designs(base: dict[str, Any], search: Search, vectors: list[np.ndarray], objectives: list[Objective],
+             constraints: list[Constraint]) -> list[Design]:
+    return [resolve_design(base, {d.field: float(v) for d, v in zip(search.decisions, x)}, objectives, constraints)
+            for x in vectors]
+
+
+def _violation(design: Design, constraints: list[Constraint]) -> float:
+    """A re-solved design's total relative violation (an undefined value counts 1 per constraint)."""
+    return sum(float(c.violation(np.array(np.nan if k.value is None else k.value), slack=RECHECK_TOL))
+               for c, k in zip(constraints, design.constraints))
+
+
+def _result(base: dict[str, Any], search: Search, decisions: list[Decision], objectives: list[Objective],
+            constraints: list[Constraint], start: list[float | None], seed: int, generations: int) -> OptimizeResult:
     n = len(search.rows)
-    if energy >= REFUSED:
-        reasons = refusal_reasons(base, search.samples(np.array(search.xs[:1])), np.array(search.rows[:1]), 1)
+    common = {"generations": generations, "history": search.history}
+    rows = np.array(search.rows)
+    if not np.isfinite(rows).any(axis=1).any():
+        reasons = refusal_reasons(base, search.samples(np.array(search.xs[:1])), rows[:1], 1)
         why = reasons[0]["reason"] if reasons else "the model refused it"
-        return OptimizeResult(False, None, start, objectives,
-                              f"every design the search tried was refused ({why})", n, seed)
-    best = resolve_design(base, best_x, objectives, constraints)
-    where = ", ".join(f"{k} = {v:.6g}" for k, v in best_x.items())
-    misses = [f"{c.metric} {c.sense} {c.limit:.6g} (value {c.value:.6g})" if c.value is not None
-              else f"{c.metric} {c.sense} {c.limit:.6g} (undefined)" for c in best.constraints if not c.ok]
+        return OptimizeResult(False, None, start, objectives, f"every design the search tried was refused ({why})",
+                              n, seed, **common)
+    candidates = _designs(base, search, search.ranked(True, RESOLVE_CANDIDATES), objectives, constraints)
+    feasible = [d for d in candidates if d.feasible]
+    if feasible:
+        best = feasible[0]
+    else:
+        closest = _designs(base, search, search.ranked(False, RESOLVE_CANDIDATES), objectives, constraints)
+        best = min(closest + candidates, key=lambda d: _violation(d, constraints))
+    bounds, warnings = bound_report(decisions, best.decisions)
+    where = ", ".join(f"{k} = {v:.6g}" for k, v in best.decisions.items())
+    common.update(bounds=bounds, warnings=warnings)
     if not best.feasible:
-        how = ("no design within the bounds meets every constraint; the closest found" if energy >= INFEASIBLE
-               else "the best design found met the constraints in the search but not when re-solved:")
-        return OptimizeResult(False, best, start, objectives, f"{how} ({where}) misses " + "; ".join(misses), n, seed)
+        misses = [f"{c.metric} {c.sense} {c.limit:.6g} (value {c.value:.6g}, misses by "
+                  f"{100 * float(k.violation(np.array(c.value))):.3g} %)" if c.value is not None
+                  else f"{c.metric} {c.sense} {c.limit:.6g} (undefined)"
+                  for c, k in zip(best.constraints, constraints) if not c.ok]
+        how = ("no design within the bounds meets every constraint; the closest found" if not candidates
+               else "the designs that met the constraints in the search did not when re-solved; the closest")
+        return OptimizeResult(False, best, start, objectives, f"{how} ({where}) misses " + "; ".join(misses)
+                              + f" (after {generations} generations, {n} designs)", n, seed, **common)
     told = "; ".join(f"{o.sense} {o.metric}" + (f" = {o.target:.6g}" if o.target is not None else "")
-                     + f": {v:.6g} {METRIC_UNITS[o.metric]} (start {s:.6g} {METRIC_UNITS[o.metric]})" if v is not None and s is not None
-                     else f"{o.sense} {o.metric}: undefined" for o, v, s in zip(objectives, best.objective_values, start))
+                     + f": {shown(o.metric, v)} (start {shown(o.metric, s)})"
+                     for o, v, s in zip(objectives, best.objective_values, start))
     message = f"{told} with {where}; " + ("every constraint met when re-solved" if constraints else "no constraints")
+    if warnings:
+        message += "; " + "; ".join(warnings)
     front = []
     if len(objectives) == 2:
-        front = [d for d in (resolve_design(base, {k.field: float(v) for k, v in zip(search.decisions, x)},
-                                            objectives, constraints) for x in search.feasible_front()) if d.feasible]
-    return OptimizeResult(True, best, start, objectives, message, n, seed, front)
+        front = [d for d in _designs(base, search, search.feasible_front(FRONT_POINTS), objectives, constraints)
+                 if d.feasible]
+    return OptimizeResult(True, best, start, objectives, message, n, seed, front, **common)

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from flipflow.core.checks import run_design_checks
+from flipflow.core.metrics import metric_index, solved_metrics
 from flipflow.core.model import FlipFlowModel
 from flipflow.core.optimize import Constraint, Decision, Objective, RECHECK_TOL, optimize, parse_constraint
 from flipflow.core.scenario import Scenario, resolve
@@ -103,3 +104,55 @@ def test_dask_gives_the_same_design_as_in_process():
     assert remote.evaluations == local.evaluations
     assert remote.best.decisions["speed_rpm"] == pytest.approx(local.best.decisions["speed_rpm"], rel=1e-9)
     assert remote.best.objective_values[0] == pytest.approx(local.best.objective_values[0], rel=1e-9)
+
+
+# A narrow feasible region (checked by grids of the study engine, default preset): maximise the floating
+# frame's stroke over speed 600-1200 rpm and k2y 5e7-6e8 N/m with 3 <= K <= 5 and a resonance margin of
+# at least 15 %. On a 30 x 30 grid 14 of 900 points are feasible (best 9.20 mm at 1034 rpm); a 41 x 41
+# grid over 990-1010 rpm, 5e7-7e7 N/m puts the optimum at 10.34 mm (1000 rpm, 6.05e7 N/m, K = 4.99,
+# margin 0.152: both constraints active).
+NARROW = ([Decision("speed_rpm", 600.0, 1200.0), Decision("k2y_N_per_m", 5e7, 6e8)],
+          [Objective("floating_stroke_m", "maximize")],
+          [parse_constraint(c) for c in ("machine_index>=3", "machine_index<=5", "resonance_margin_min>=0.15")])
+NARROW_OPTIMUM_M = 10.34e-3
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3, 4, 5])
+def test_a_narrow_feasible_region_is_found_at_the_default_budget(seed):
+    res = optimize(resolve(), *NARROW, seed=seed)
+    assert res.feasible, res.message
+    assert res.best.objective_values[0] >= 0.99 * NARROW_OPTIMUM_M  # within 1 % of the grid's optimum
+    solved = solved_metrics(Scenario.model_validate(res.to_dict()["params"]))
+    assert 3 * (1 - RECHECK_TOL) <= solved[metric_index("machine_index")] <= 5 * (1 + RECHECK_TOL)
+    assert solved[metric_index("resonance_margin_min")] >= 0.15 * (1 - RECHECK_TOL)
+    body = res.to_dict()
+    assert body["generations"] == 30 and body["history"][-1]["evaluations"] == body["evaluations"]
+    best = [h["best_objective"] for h in body["history"] if h["best_objective"] is not None]
+    assert best == sorted(best) and best[-1] >= res.best.objective_values[0] * (1 - 1e-3)
+    assert body["objective"]["shown"].endswith(" mm") and " mm (start " in res.message
+
+
+def test_an_impossible_problem_is_infeasible_after_the_whole_budget_and_names_the_closest_design():
+    decisions = [Decision("speed_rpm", 700.0, 1000.0)]
+    res = optimize(resolve(), decisions, [Objective("floating_stroke_m", "maximize")],
+                   [Constraint("main_stroke_m", ">=", 0.05)], seed=2, popsize=5, maxiter=8)
+    assert not res.feasible and res.generations == 8
+    assert "misses by" in res.message and "after 8 generations" in res.message
+    # the closest design is the one of largest main stroke: a grid of the speed range confirms it
+    grid = [solved_metrics(same_machine_at(resolve(), n))[metric_index("main_stroke_m")] for n in np.linspace(700, 1000, 31)]
+    assert res.best.constraints[0].value >= max(grid) * (1 - 1e-3)
+
+
+def test_a_decision_ending_on_its_bound_is_told_to_widen_it():
+    res = optimize(resolve(), [Decision("speed_rpm", 700.0, 800.0)], [Objective("main_stroke_m", "minimize")],
+                   seed=1, popsize=5, maxiter=6)
+    (row,) = res.to_dict()["decision_bounds"]
+    assert row["field"] == "speed_rpm" and row["at_bound"] in ("low", "high")
+    assert res.warnings and "widen the bound" in res.warnings[0] and "widen the bound" in res.message
+
+
+def test_dask_gives_the_same_constrained_design_as_in_process():
+    args = (resolve(), NARROW[0], NARROW[1], NARROW[2])
+    local = optimize(*args, seed=4, popsize=4, maxiter=4)
+    remote = optimize(*args, seed=4, popsize=4, maxiter=4, address="local")
+    assert remote.to_dict() == local.to_dict()
