@@ -46,6 +46,8 @@ def request_field(loc: tuple) -> str:
     (`values[0]`); "body" for the body as a whole (e.g. malformed JSON)."""
     if "[key]" in loc and len(loc) >= 3:  # a dict key that is not allowed: name the dict and the key
         return f"{loc[-3]}.{loc[-2]}"
+    if "targets" in loc:  # a design target: its name and the band and end (targets.main_stroke_m.pass.1)
+        return ".".join(str(p) for p in loc[loc.index("targets"):])
     name, index = None, ""
     for part in loc:
         if part == "body":

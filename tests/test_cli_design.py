@@ -84,3 +84,36 @@ def test_bad_flags_exit_2_as_a_module_too():
     assert out.returncode == 2 and out.stderr == "flipflow: --maximize/--minimize/--target stroke: not a study metric\n"
     out = flipflow("sensitivity", "--field", "k2x_N_per_m=uniform:2e6:4e6", "--set", "gamma_deg=50")
     assert out.returncode == 2 and "gamma_deg: 50 is outside the valid range [0, 45]" in out.stderr
+
+
+MEET = ["optimize", "--vary", "speed_rpm=700:1000", "--vary", "J1_kg_m2=2000:200000", "--vary", "k1y_N_per_m=2e6:2e7",
+        "--vary", "m0e_kg_m=80:200", "--maximize", "floating_stroke_m", "--meet-targets", "--json"]
+
+
+def test_meet_targets_gives_a_design_whose_re_solve_passes_every_key_figure():
+    out = flipflow(*MEET)
+    assert out.returncode == 0, out.stderr
+    body = json.loads(out.stdout)
+    assert body["feasible"], body["message"]
+    assert {c["metric"] for c in body["constraints"]} == {"machine_index", "main_stroke_m", "floating_stroke_m",
+                                                          "floating_accel_m_s2", "foundation_force_ratio",
+                                                          "resonance_margin_min", "rubber_shear_strain",
+                                                          "rubber_compression_strain"}
+    sets = [a for k, v in body["params"].items() for a in ("--set", f"{k}={v!r}" if isinstance(v, float) else f"{k}={v}")]
+    solved = flipflow("solve", "--json", *sets)
+    assert solved.returncode == 0, solved.stderr
+    checks = json.loads(solved.stdout)["design_checks"]
+    assert {k: v["status"] for k, v in checks["kpis"].items()} == dict.fromkeys(checks["kpis"], "pass")
+    assert checks["spring_strain"]["shear_ok"] and checks["spring_strain"]["compression_ok"]
+
+
+def test_meet_targets_names_the_target_it_cannot_meet_and_by_how_much():
+    out = flipflow("optimize", "--vary", "speed_rpm=700:1000", "--maximize", "floating_stroke_m", "--meet-targets",
+                   "--popsize", "4", "--maxiter", "4", "--json")
+    assert out.returncode == 0, out.stderr
+    body = json.loads(out.stdout)
+    assert not body["feasible"] and "misses foundation_force_ratio <= 0.09999" in body["message"]
+    assert "misses by" in body["message"]
+    plain = json.loads(flipflow("optimize", "--vary", "speed_rpm=700:1000", "--maximize", "floating_stroke_m",
+                                "--popsize", "3", "--maxiter", "2", "--json").stdout)
+    assert plain["feasible"] and plain["constraints"] == []  # without --meet-targets: only the given constraints
