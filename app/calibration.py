@@ -113,7 +113,8 @@ class CalibrationRunner:
             if (f.min is None) != (f.max is None):
                 raise unprocessable("fit", f"{f.field}: give both min and max, or neither (÷3 … ×3 around the start)")
         try:
-            fields = [fit_field(scenario, f.field, None if f.min is None else (f.min, f.max)) for f in req.fit]
+            fields = [fit_field(scenario, f.field, None if f.min is None else (f.min, f.max), rows=data.rows)
+                      for f in req.fit]
         except CalibrationError as exc:
             raise unprocessable("fit", str(exc)) from None
         payload = {"schema_version": SCHEMA_VERSION, "preset": name, "params": scenario.model_dump(),

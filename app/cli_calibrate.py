@@ -13,12 +13,13 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 from flipflow.core.calibration import (DEFAULT_SEED, DEFAULT_STARTS, DEFAULT_TIME_BUDGET_S, CalibrationResult, calibrate,
                               fit_field)
-from flipflow.core.measurements import (BUILTIN_DATASETS, CONDITIONS, MAX_UPLOAD_BYTES, Measurements, MeasurementError,
-                               builtin_dataset, builtin_dataset_info, parse_measurements, reduce_time_series)
+from flipflow.core.measurements import (BUILTIN_DATASETS, CONDITIONS, MAX_UPLOAD_BYTES, Measurement, Measurements,
+                                        MeasurementError, builtin_dataset, builtin_dataset_info, parse_measurements,
+                                        reduce_time_series)
 from flipflow.core.scenario import Scenario, default_preset_name, presets, resolve
 
 
@@ -58,20 +59,20 @@ def _refused_names_file(path: str, load: Any) -> Any:
         raise ValueError(f"{path}: {exc}") from None
 
 
-def parse_fit(scenario: Scenario, items: list[str]) -> list:
-    """--fit FIELD or FIELD=MIN:MAX, one FitField each."""
+def parse_fit(scenario: Scenario, items: list[str], rows: Sequence[Measurement] = ()) -> list:
+    """--fit FIELD or FIELD=MIN:MAX, one FitField each (bounds valid at every row's speed)."""
     fields = []
     for item in items:
         name, _, bounds = item.partition("=")
         if not bounds:
-            fields.append(fit_field(scenario, name.strip()))
+            fields.append(fit_field(scenario, name.strip(), rows=rows))
             continue
         lo, _, hi = bounds.partition(":")
         try:
             pair = (float(lo), float(hi))
         except ValueError:
             raise ValueError(f"--fit {name.strip()}: expected FIELD=MIN:MAX with numbers, got {item!r}") from None
-        fields.append(fit_field(scenario, name.strip(), pair))
+        fields.append(fit_field(scenario, name.strip(), pair, rows=rows))
     return fields
 
 
@@ -102,11 +103,11 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         raise ValueError(f"preset: unknown {name!r}; one of {', '.join(presets())}")
     scenario = resolve(name)
     data = load_data(args.data, args.series or [])
-    fields = parse_fit(scenario, args.fit or [])
+    fields = parse_fit(scenario, args.fit or [], data.rows)
     if args.suggested_fit:
         if args.data not in BUILTIN_DATASETS:
             raise ValueError(f"--suggested-fit: only a built-in data set ({', '.join(BUILTIN_DATASETS)}) suggests one")
-        fields += [fit_field(scenario, k, v) for k, v in builtin_dataset_info(args.data)["fit"].items()]
+        fields += [fit_field(scenario, k, v, rows=data.rows) for k, v in builtin_dataset_info(args.data)["fit"].items()]
     result = calibrate(scenario, data, fields, starts=args.starts, seed=args.seed, time_budget_s=args.time_budget)
     print(json.dumps(result.to_dict()) if args.json else text_report(result, name))
     return 0

@@ -16,9 +16,10 @@ from typing import Any, Callable, Sequence
 import lmfit
 import numpy as np
 
-from .measurements import Measurements
+from .measurements import Measurement, Measurements
 from .row_model import CalibrationError, RowModel
 from .scenario import NUMERIC_FIELDS, Scenario, field_range
+from .speed import field_factor
 
 DEFAULT_STARTS = 8
 DEFAULT_SEED = 1
@@ -61,14 +62,51 @@ class FitField:
         return self.internal(self.min), self.internal(self.max)
 
 
+@dataclass(frozen=True)
+class SpeedLimit:
+    """A bound of a speed-scaled field: beyond `value`, the machine moved to `row`'s speed leaves the
+    field's valid range (`limit`), the field being scaled by `factor` there."""
+
+    value: float
+    row: Measurement | None = None
+    factor: float = 1.0
+    limit: float = 0.0
+
+    def text(self, name: str, side: str) -> str:
+        r = self.row
+        return (f"at row {r.row} ({r.speed_rpm:g} rpm) the same machine has {name} × {self.factor:.6g}, so a value "
+                f"{'above' if side == 'upper' else 'below'} {self.value:.6g} leaves its valid range "
+                f"({'maximum' if side == 'upper' else 'minimum'} {self.limit:g})")
+
+
+SPEED_ROUNDING = 1e-12  # speed-derived bounds kept this far inside, so that the moved value is valid
+
+
+def valid_at_speeds(scenario: Scenario, name: str, rows: Sequence[Measurement]) -> tuple[SpeedLimit, SpeedLimit]:
+    """The lowest and highest values of `name` whose machine, moved to every row's speed (MODEL.md s.5:
+    T, t1 and, through P, the unbalance scale), stays in the field's valid range."""
+    lo, hi = field_range(name)
+    low, high = SpeedLimit(lo), SpeedLimit(hi)
+    for r in rows:
+        f = field_factor(scenario, name, r.speed_rpm)
+        if f != 1.0 and hi / f * (1 - SPEED_ROUNDING) < high.value:
+            high = SpeedLimit(hi / f * (1 - SPEED_ROUNDING), r, f, hi)
+        if f != 1.0 and lo / f * (1 + SPEED_ROUNDING) > low.value:
+            low = SpeedLimit(lo / f * (1 + SPEED_ROUNDING), r, f, lo)
+    return low, high
+
+
 def fit_field(scenario: Scenario, name: str, bounds: tuple[float, float] | None = None,
-              widening: float = DEFAULT_WIDENING) -> FitField:
+              widening: float = DEFAULT_WIDENING, rows: Sequence[Measurement] = ()) -> FitField:
     """A field to fit: the given bounds, or the valid range narrowed to ÷widening ... ×widening around
-    the scenario's value; log scale when the bounds are positive."""
+    the scenario's value; log scale when the bounds are positive. With the data's `rows`, a field the
+    same-machine rule scales (T, t1, the unbalance through P) keeps every row's moved scenario valid:
+    default bounds are narrowed to that, explicit ones beyond it are refused naming the row and speed."""
     if name not in NUMERIC_FIELDS or name == "speed_rpm":
         raise CalibrationError(f"{name}: not a numeric scenario field that can be fitted"
                                + (" (the speed is measured, not fitted)" if name == "speed_rpm" else ""))
     lo, hi = field_range(name)
+    ok_lo, ok_hi = valid_at_speeds(scenario, name, rows)
     value = float(getattr(scenario, name))
     if bounds is None:
         if value > 0:
@@ -77,9 +115,19 @@ def fit_field(scenario: Scenario, name: str, bounds: tuple[float, float] | None 
             bounds = (max(lo, value * widening), min(hi, value / widening))
         else:
             bounds = (lo, hi)
+        bounds = (max(bounds[0], ok_lo.value), min(bounds[1], ok_hi.value))
+        if bounds[0] >= bounds[1]:
+            raise CalibrationError(f"{name}: no value near the start keeps every row's machine valid: "
+                                   + (ok_hi.text(name, "upper") if ok_hi.row else ok_lo.text(name, "lower")))
     b_lo, b_hi = (float(b) for b in bounds)
     if not (math.isfinite(b_lo) and math.isfinite(b_hi) and lo <= b_lo < b_hi <= hi):
         raise CalibrationError(f"{name}: bounds {b_lo:g}:{b_hi:g} must satisfy {lo:g} <= MIN < MAX <= {hi:g}")
+    if b_hi > ok_hi.value:
+        raise CalibrationError(f"{name}: the upper bound {b_hi:g} cannot be reached: {ok_hi.text(name, 'upper')}; "
+                               f"give MAX <= {ok_hi.value:.6g}")
+    if b_lo < ok_lo.value:
+        raise CalibrationError(f"{name}: the lower bound {b_lo:g} cannot be reached: {ok_lo.text(name, 'lower')}; "
+                               f"give MIN >= {ok_lo.value:.6g}")
     start = min(max(value, b_lo), b_hi)
     return FitField(name, start, b_lo, b_hi, b_lo > 0, start != value)
 

@@ -46,6 +46,17 @@ def speed_scaling(ratio: float, panel_scaling: str, excitation: str) -> SpeedSca
     return SpeedScaling(*panel_factors(ratio, panel_scaling), force_factor(ratio, excitation))
 
 
+SPEED_SCALED_FIELDS = ("panel_accel_g", "panel_work_time_s", "m0e_kg_m")
+
+
+def field_factor(scenario: Scenario, name: str, speed_rpm: float) -> float:
+    """How `same_machine_at(scenario, speed_rpm)` scales the field `name` (1 for every field it keeps)."""
+    ratio = speed_rpm / scenario.speed_rpm
+    if name in ("panel_accel_g", "panel_work_time_s"):
+        return panel_factors(ratio, scenario.panel_scaling)[0 if name == "panel_accel_g" else 1]
+    return unbalance_factor(ratio, scenario.excitation) if name == "m0e_kg_m" else 1.0
+
+
 def same_machine_at(scenario: Scenario, speed_rpm: float) -> Scenario:
     """`scenario`'s machine moved to `speed_rpm` (MODEL.md s.5), written out as a scenario.
 

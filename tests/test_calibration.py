@@ -220,3 +220,24 @@ def test_paper_printed_fitted_to_section4_is_no_worse_than_paper_calibrated():
     own = RowModel(data).residuals(resolve("paper-calibrated"))
     assert result.chi_square <= float(own @ own)
     assert any("k2y_N_per_m: the scenario's value lies outside the bounds" in w for w in result.warnings)
+
+
+def test_panel_accel_over_rows_at_700_to_930_rpm_runs_every_start():
+    """T scales with (n/n0)² at a row's speed: the default upper bound is narrowed so that the machine
+    moved to 930 rpm keeps T/g <= 100 (150 g at 813 rpm would be 196 g there), and every start runs."""
+    base, truth = synthetic_truth()
+    data = simulate(truth.with_changes(panel_accel_g=70.0), synthetic_template(), 0.01, 3)
+    field = fit_field(base, "panel_accel_g", rows=data.rows)
+    assert field.max == pytest.approx(100 / (930 / 813) ** 2, rel=1e-9) and field.min == pytest.approx(50 / 3)
+    res = calibrate(base, data, [field, fit_field(base, "m0e_kg_m", rows=data.rows)], starts=4, seed=2)
+    assert len(res.starts) == 4 and not any(s.status.startswith(("failed", "skipped")) for s in res.starts), res.starts
+    assert not any("failed" in w for w in res.warnings)
+
+
+def test_an_explicit_bound_no_row_can_reach_is_refused_naming_row_and_speed():
+    base, _ = synthetic_truth()
+    data = synthetic_template()
+    with pytest.raises(CalibrationError, match=r"upper bound 100 cannot be reached: at row \d+ \(930 rpm\)"):
+        fit_field(base, "panel_accel_g", (10.0, 100.0), rows=data.rows)
+    with pytest.raises(CalibrationError, match=r"lower bound 1e-05 cannot be reached: at row \d+ \(930 rpm\)"):
+        fit_field(base, "panel_work_time_s", (1e-5, 0.002), rows=data.rows)
