@@ -74,7 +74,7 @@ def assert_checks_equal(pg: Page, dc: dict) -> None:
         assert close(ind[key][0], want), key
     for key in ("shear", "compression"):
         badge = pg.page.inner_text(f"#indicators-table tr[data-key={key}] .chk-badge")
-        assert badge == ("ok" if ss[f"{key}_ok"] else "exceeded")
+        assert badge == ("pass" if ss[f"{key}_ok"] else "fail")  # the strain targets pass or fail
     cells = pg.page.eval_on_selector_all("#transmitted-table td[data-side]", "els => els.map(e => [e.dataset.side, e.dataset.q, Number(e.dataset.raw), e.textContent])")
     shown = {(side, q): (raw, text) for side, q, raw, text in cells}
     assert len(shown) == 6 * len(tf["sides"])
@@ -191,7 +191,7 @@ def test_design_checks_for_the_paper_printed_preset(browser, live_server):
         flagged = [r for r in resonance_rows(pg) if r["flagged"]]
         assert [(r["mode"], r["harmonic"], r["text"]) for r in flagged] == [(5, 1, "+1.2 %")]
         assert not dc["spring_strain"]["compression_ok"]
-        assert pg.page.inner_text("#indicators-table tr[data-key=compression] .chk-badge") == "exceeded"
+        assert pg.page.inner_text("#indicators-table tr[data-key=compression] .chk-badge") == "fail"
         assert "compression strain exceeded" in pg.page.inner_text("#checks-summary")
         sol = api(live_server, "/api/solve", {"preset": "paper-printed", "checks": CHECKS_DEFAULT})
         assert banner_items(pg) == merged_warnings(sol)
@@ -201,7 +201,7 @@ def test_design_checks_for_the_paper_printed_preset(browser, live_server):
         set_input(pg, "#chk-comp", "0.6")
         pg.wait_render(seq)
         pg.wait_current()
-        assert pg.page.inner_text("#indicators-table tr[data-key=compression] .chk-badge") == "ok"
+        assert pg.page.inner_text("#indicators-table tr[data-key=compression] .chk-badge") == "pass"
         assert not any("compression strain" in i for i in banner_items(pg))
         assert pg.errors == []
     finally:
@@ -214,6 +214,10 @@ def test_operating_window_and_use_this_speed(browser, live_server):
         open_tab(pg, "window")
         pg.page.click("#window-csv-table")  # nothing computed yet: it says why
         assert "compute the window first" in tool_message(pg, "#window-csv-table")
+        # empty limits come from the design targets (the stroke bands halved: 3-5 mm, 8 mm); these are given
+        assert [pg.page.input_value(s) for s in ("#win-amin", "#win-amax", "#win-rel", "#win-margin")] == ["", "", "", ""]
+        for sel, value in (("#win-amin", "2"), ("#win-amax", "6"), ("#win-rel", "5"), ("#win-margin", "10")):
+            set_input(pg, sel, value)
         pg.page.click("#win-run")
         pg.page.wait_for_function("() => window.flipflow.S.window && document.getElementById('plot-window').data[0].x.length > 0",
                                   timeout=RENDER_TIMEOUT_MS)
@@ -496,17 +500,19 @@ def test_kpi_row_equals_the_solve_and_follows_its_bands(browser, live_server):
         pg.wait_render(seq)
         pg.wait_current()
         assert kpi_row(pg)["foundation_force"][0] == "pass"
-        bands = pg.page.evaluate("() => window.flipflow.S.state.view.kpi_bands")
-        assert bands["foundation_force"]["pass"] == [None, 1]
-        want = api(live_server, "/api/solve", {"kpi_bands": bands})["design_checks"]["kpis"]["foundation_force"]
+        # the verdict row edits the design targets (SI): the Targets panel and every tab read the same band
+        targets = pg.page.evaluate("() => window.flipflow.S.state.view.targets")
+        assert targets["foundation_force_ratio"]["pass"] == [None, 1]
+        want = api(live_server, "/api/solve", {"targets": targets})["design_checks"]["kpis"]["foundation_force"]
         assert want["status"] == "pass"
-        pg.page.wait_for_function("() => location.hash.includes('kpi_bands')")
+        assert pg.page.input_value("#targets-table tr[data-target=foundation_force_ratio] input[data-band=pass][data-end='1']") == "1"
+        pg.page.wait_for_function("() => location.hash.includes('targets')")
         # the paper-printed preset: y2 at the operating speed fails the resonance margin
         seq = pg.render_seq()
         pg.page.select_option("#preset-select", "paper-printed")
         pg.wait_render(seq)
         pg.wait_current()
-        printed = api(live_server, "/api/solve", {"preset": "paper-printed", "kpi_bands": bands})["design_checks"]["kpis"]
+        printed = api(live_server, "/api/solve", {"preset": "paper-printed", "targets": targets})["design_checks"]["kpis"]
         row = kpi_row(pg)
         assert row["resonance_margin"] == ("fail", shown_kpi(printed["resonance_margin"], "resonance_margin"))
         assert printed["resonance_margin"]["dominant_dof"] == "y2"
@@ -591,6 +597,7 @@ def test_an_invalid_tab_input_says_why_and_disables_its_run(browser, live_server
     try:
         schema = api(live_server, "/api/schema")["requests"]
         open_tab(pg, "window")
+        set_input(pg, "#win-amax", "6")  # given (empty: from the design targets)
         set_input(pg, "#win-amin", "7")  # above "to" (6 mm)
         assert pg.page.is_disabled("#win-run") and pg.page.is_disabled("#window-use")
         assert "must not be below" in pg.page.inner_text("label:has(#win-amax) .in-err")

@@ -19,6 +19,7 @@ import { app, activeTab, presetParams } from './lib/app.js';
 import { TABS, clone, defaultView, paramDiff } from './lib/view.js';
 import { NOTHING_PLOTTED, downloadPNG, explain, plotButton } from './lib/export.js';
 import { ParamPanel } from './ui/params.js';
+import { renderTargets } from './ui/targets.js';
 import { drawShown, invalidate, invalidateAll, requestSolve, runSolve, setPanel } from './live.js';
 import { initialState, syncURL, wireShare } from './share.js';
 import { TAB, tabs } from './tabs/index.js';
@@ -112,6 +113,14 @@ function showTab(tab, { fromUser = false } = {}) {
   if (fromUser) { syncURL(); scheduleHeavy(0); }
 }
 
+/** a design target changed: every tab is judged again (the solve, then the heavy tabs) */
+function retarget() {
+  syncURL();
+  invalidateAll();
+  requestSolve(false);
+  scheduleHeavy(60);
+}
+
 function wire() {
   $('#preset-select').addEventListener('change', (e) => setScenario(e.target.value, preset(e.target.value).params));
   $('#reset-all').addEventListener('click', () => setScenario(S.state.preset, presetParams()));
@@ -152,7 +161,7 @@ async function boot() {
     return;
   }
   const sc = schema();
-  Object.assign(app, { setParams, setScenario, requestSolve, scheduleHeavy, syncURL, invalidate, moveSpeed });
+  Object.assign(app, { setParams, setScenario, requestSolve, scheduleHeavy, syncURL, invalidate, moveSpeed, retarget });
   const paper = paperStudies()[0]; // the study shown first: the paper's first
   S.defaults = defaultView(preset(sc.default_preset).params, { field: paper.field, values: paperValues(paper, preset(sc.default_preset).params) });
   S.state.view = clone(S.defaults);
@@ -168,6 +177,7 @@ async function boot() {
   S.state.view = st.view;
   showPreset(st.preset);
   panel.setCollapsed(view().collapsed);
+  renderTargets($('#targets-panel'), retarget);
   applyUnits();
   if (view().caseA) await loadCaseA(view().caseA);
   showTab(view().tab);

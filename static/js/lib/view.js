@@ -4,6 +4,7 @@
 
 import { DEFAULT_UNITS } from './units.js';
 import { field, isOption, kpis, metricNames, numericFields, preset, rangeError, reqDefault, reqField } from './schema.js';
+import { saneTargets, targetDoc } from '../ui/targets.js';
 
 export const TABS = ['steady', 'transient', 'sweep', 'campbell', 'study', 'checks', 'window', 'runup', 'springs', 'space', 'calibrate', 'assistant', 'viewer'];
 export const clone = (o) => JSON.parse(JSON.stringify(o));
@@ -53,11 +54,12 @@ export function defaultView(presetParams, study) {
         fields: ['k2x_N_per_m', 'm0e_kg_m'].filter((f) => nums.includes(f)).map((f) => ({ field: f, dist: 'uniform', a: axis(f).min, b: axis(f).max })) },
       opt: { vary: [axis('speed_rpm')].map(({ field: f, min, max }) => ({ field: f, min, max })),
         objectives: [{ metric: 'main_stroke_m', sense: 'maximize', target: 0 }, { metric: 'foundation_force_N', sense: 'minimize', target: 0 }],
-        two: false, constraints: [{ metric: 'resonance_margin_min', sense: '>=', limit: reqDefault('checks', 'resonance_margin') }],
+        two: false, constraints: [{ metric: 'resonance_margin_min', sense: '>=', limit: targetDoc('resonance_margin_min').default.pass[0] }],
         popsize: reqDefault('studies_optimize', 'popsize'), maxiter: reqDefault('studies_optimize', 'maxiter'), seed: reqDefault('studies_optimize', 'seed') },
     },
     provenance: {}, // {field: {value, text, calibration}}: a fitted value's provenance ("calibrated: to … (v ± s)", the calibration's id) while the field keeps that value
-    kpi_bands: {},
+    kpi_bands: {}, // an old link's key-figure bands (API units): a view of the targets, which override them
+    targets: {}, // the design targets changed from their defaults (SI, GET /api/schema targets): every request sends them
     viewer: {}, // the 3D view's settings changed from the viewer's defaults (GET /api/viewer/scene/{token} .settings)
     speed_mode: 'same_machine',
     collapsed: [],
@@ -117,6 +119,7 @@ function sane(out, def) {
   const bandOk = (b) => Array.isArray(b) && b.length === 2 && b.every((x) => x === null || (typeof x === 'number' && Number.isFinite(x)));
   out.kpi_bands = Object.fromEntries(Object.entries(out.kpi_bands).filter(([k, v]) => kpis().some((x) => x.name === k) && isObj(v) && bandOk(v.pass) && bandOk(v.warn) && ordered(v.pass) && ordered(v.warn))
     .map(([k, v]) => [k, { pass: v.pass, warn: v.warn }]));
+  out.targets = saneTargets(out.targets);
   out.viewer = Object.fromEntries(Object.entries(out.viewer).filter(([k, v]) => viewerSettingOk(k, v)));
   out.provenance = Object.fromEntries(Object.entries(out.provenance).filter(([k, v]) => nums.includes(k) && isObj(v)
     && typeof v.value === 'number' && typeof v.text === 'string')

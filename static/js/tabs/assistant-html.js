@@ -30,6 +30,7 @@ export const ASSISTANT_HTML = `
     <label>iterations <input id="opt-iter" type="number" step="1" class="tiny" aria-label="iterations"></label>
     <label>seed <input id="opt-seed" type="number" step="1" class="small" aria-label="optimisation seed"></label>
     <button type="button" id="opt-run" class="primary">Optimise</button>
+    <button type="button" id="opt-meet" title="optimise with every design target's pass band (the Targets panel) added to these constraints: the answer passes every verdict, or says which target it cannot meet">Meet the targets</button>
     <button type="button" id="opt-cancel" disabled>Cancel</button>
     <div class="progress wide" id="opt-progress"><div class="bar"></div><span class="ptext"></span></div>
   </div>
@@ -38,6 +39,7 @@ export const ASSISTANT_HTML = `
     <button type="button" id="opt-apply" class="primary" disabled title="set the best design's fields in the scenario">Apply</button>
     <a id="opt-link" class="toplink" href="#" target="_blank" rel="noopener" hidden>share link</a></div>
   <div class="cal-grid"><div><div id="opt-diff"></div><div id="opt-cons-out"></div></div><div class="plot tall" id="plot-front"></div></div>
+  <div class="plot" id="plot-opt-history"></div>
   <div class="tnote">Metric limits and targets in the units shown. Every design called feasible was re-solved through the normal solve path and its constraints checked again. Click a point of the front to load it.</div>
 </div>
     

@@ -9,6 +9,7 @@ import { S, view } from '../lib/store.js';
 import { app, scenarioBody } from '../lib/app.js';
 import { defaultAxis } from '../lib/view.js';
 import { fmtNum } from '../lib/units.js';
+import { targetsBody } from '../ui/targets.js';
 import { shownMetric } from './assistant-view.js';
 
 const SENSES = [['maximize', 'maximise'], ['minimize', 'minimise'], ['target', 'bring to a target']];
@@ -191,10 +192,12 @@ export function sobolBody() {
     sobol: { n: s.n, seed: s.seed, fields: s.fields.map((r) => ({ field: r.field, dist: r.dist, a: r.a, b: r.b })) } };
 }
 
-export function optimizeBody() {
+/** the optimisation's request; meetTargets adds every design target's pass band (the page's targets) to the constraints */
+export function optimizeBody(meetTargets = false) {
   const o = opt();
   const objectives = o.objectives.slice(0, o.two ? 2 : 1).map((g) => ({ metric: g.metric, sense: g.sense, ...(g.sense === 'target' ? { target: g.target } : {}) }));
   return { ...scenarioBody(), kind: 'optimize', title: title(`optimise ${objectives.map((g) => g.metric).join(', ')}`),
     optimize: { vary: o.vary.map((r) => ({ field: r.field, min: r.min, max: r.max })), objectives,
-      constraints: o.constraints.map((c) => ({ metric: c.metric, sense: c.sense, limit: c.limit })), seed: o.seed, popsize: o.popsize, maxiter: o.maxiter } };
+      constraints: o.constraints.map((c) => ({ metric: c.metric, sense: c.sense, limit: c.limit })), seed: o.seed, popsize: o.popsize, maxiter: o.maxiter,
+      ...(meetTargets ? { meet_targets: true, ...targetsBody() } : {}) } };
 }

@@ -81,6 +81,23 @@ export function renderConstraints(root, res) {
 }
 
 /** the Pareto front of two objectives (display units); its points' index in customdata */
+/** the search's best-so-far: the best feasible first objective (in its shown unit) after each batch of designs,
+ * and the least total constraint violation while none was feasible */
+export function plotHistory(div, res) {
+  const h = res && res.history;
+  if (!h || !h.length) return empty(div, 'the best design so far, batch by batch, once the search has run');
+  const m = shownMetric(res.objective.metric);
+  const x = h.map((p) => p.evaluations);
+  const best = { type: 'scatter', mode: 'lines+markers', uid: 'opt-history', x, y: h.map((p) => (p.best_objective === null ? null : p.best_objective * m.factor)),
+    name: `best feasible ${m.short}`, line: { shape: 'hv', color: FAMILY[0] }, marker: { size: 4 }, hovertemplate: '%{y:.5g} after %{x} designs<extra></extra>' };
+  const viol = { type: 'scatter', mode: 'lines', x, y: h.map((p) => p.least_violation), yaxis: 'y2', name: 'least total violation',
+    line: { shape: 'hv', color: FAMILY[2], dash: 'dot' }, hovertemplate: '%{y:.3g} after %{x} designs<extra></extra>' };
+  return drawPlot(div, [best, viol], baseLayout({ hovermode: 'closest', legend: { orientation: 'h', y: 1.15 },
+    xaxis: { ...AXIS, title: title(`designs evaluated (${res.generations} generations)`) },
+    yaxis: { ...AXIS, title: title(`${m.short} [${m.unit}]`) },
+    yaxis2: { ...AXIS, overlaying: 'y', side: 'right', title: title('violation'), rangemode: 'tozero', showgrid: false } }));
+}
+
 export function plotFront(div, res) {
   const front = res && res.front;
   if (!front || !front.length) return empty(div, res ? 'one objective: no front (the best design is in the table)' : 'two objectives: the Pareto front');

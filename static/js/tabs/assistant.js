@@ -9,7 +9,7 @@ import { S, view } from '../lib/store.js';
 import { app } from '../lib/app.js';
 import { ASSISTANT_HTML } from './assistant-html.js';
 import { editRows, onAssistantInput, optimizeBody, readAssistant, sobolBody, updateAssistantNominals, writeAssistantInputs } from './assistant-inputs.js';
-import { plotFront, plotSobol, plotTornado, renderConstraints, renderDiff } from './assistant-view.js';
+import { plotFront, plotHistory, plotSobol, plotTornado, renderConstraints, renderDiff } from './assistant-view.js';
 
 /** one study kind's run: its channel, element ids and the result shown */
 const RUNS = {
@@ -24,7 +24,7 @@ function setStatus(run, status) {
 }
 
 /** start a study of the kind, follow its progress, then fetch its stored result */
-async function runStudy(kind) {
+async function runStudy(kind, meetTargets = false) {
   const valid = readAssistant();
   if (!valid[kind === 'sobol' ? 'sobol' : 'opt']) return;
   const run = RUNS[kind];
@@ -35,8 +35,9 @@ async function runStudy(kind) {
   draw();
   busy(`#${run.pre}-progress`, 'starting…');
   $(`#${run.pre}-run`).disabled = true;
+  if (kind === 'optimize') $('#opt-meet').disabled = true;
   try {
-    const r = await run.ch.run('/api/studies', { body: kind === 'sobol' ? sobolBody() : optimizeBody(), retryAfter: true,
+    const r = await run.ch.run('/api/studies', { body: kind === 'sobol' ? sobolBody() : optimizeBody(meetTargets), retryAfter: true,
       onWait: (ms) => busy(`#${run.pre}-progress`, `two studies are running on the server; retrying in ${(ms / 1000).toFixed(0)} s…`) });
     if (r === undefined) return;
     run.id = r.id;
@@ -48,6 +49,7 @@ async function runStudy(kind) {
     setStatus(run, 'failed');
   } finally {
     $(`#${run.pre}-run`).disabled = false;
+    if (kind === 'optimize') $('#opt-meet').disabled = false;
     readAssistant();
   }
 }
@@ -108,7 +110,7 @@ function drawOpt() {
   $('#opt-apply').textContent = res && !differs ? 'Applied' : 'Apply';
   renderDiff($('#opt-diff'), res, S.state.params);
   renderConstraints($('#opt-cons-out'), res);
-  return plotFront($('#plot-front'), res);
+  return Promise.all([plotFront($('#plot-front'), res), plotHistory($('#plot-opt-history'), res)]);
 }
 
 function draw() { return Promise.all([drawSobol(), drawOpt()]); }
@@ -128,6 +130,7 @@ function init() {
   $('#opt-con-add').addEventListener('click', () => editRows('constraint'));
   $('#sob-run').addEventListener('click', () => runStudy('sobol'));
   $('#opt-run').addEventListener('click', () => runStudy('optimize'));
+  $('#opt-meet').addEventListener('click', () => runStudy('optimize', true));
   $('#sob-cancel').addEventListener('click', () => cancel(RUNS.sobol));
   $('#opt-cancel').addEventListener('click', () => cancel(RUNS.optimize));
   $('#opt-apply').addEventListener('click', () => { const res = RUNS.optimize.result; if (res) load(res.optimize.params); });

@@ -10,15 +10,37 @@ import { app, scenarioBody } from '../lib/app.js';
 import { tableButton } from '../lib/export.js';
 import { fmtNum, fromPercent, toPercent } from '../lib/units.js';
 import { windowSummary, windowTables } from '../ui/checks.js';
+import { targetsBody } from '../ui/targets.js';
 import { plotWindow } from '../plots/freq.js';
 
 const ch = new Channel('window');
 let askedKey = null;
 const NAMES = ['f_min_hz', 'f_max_hz', 'n_points', 'main_amplitude_min_mm', 'main_amplitude_max_mm', 'relative_amplitude_max_mm', 'resonance_margin'];
 
+const FROM_TARGETS = ['main_amplitude_min_mm', 'main_amplitude_max_mm', 'relative_amplitude_max_mm', 'resonance_margin'];
+
+/** the request: an amplitude limit or margin left empty (null) comes from the design targets the body carries */
 function windowBody() {
   const w = view().window;
-  return { ...scenarioBody(), ...Object.fromEntries(NAMES.map((k) => [k, w[k]])) };
+  return { ...scenarioBody(), ...Object.fromEntries(NAMES.map((k) => [k, w[k]])), ...targetsBody() };
+}
+
+/** an input that may stay empty: null (from the targets), else the number, or undefined when invalid */
+function readOptional(sel, meta, opts) {
+  const input = $(sel);
+  if (input.value.trim() === '') { flag(input, null); return null; }
+  const v = readNumber(input, meta, opts);
+  return v === null ? undefined : v;
+}
+
+/** the placeholders of the empty limits: the values the last window used (the targets'), in the units shown */
+function placeholders() {
+  const u = units();
+  const lim = S.window && S.window.res && S.window.res.limits;
+  const shown = { main_amplitude_min_mm: (v) => u.ampl('x1', v), main_amplitude_max_mm: (v) => u.ampl('x1', v),
+    relative_amplitude_max_mm: (v) => u.ampl('x1', v), resonance_margin: toPercent };
+  const ids = { main_amplitude_min_mm: '#win-amin', main_amplitude_max_mm: '#win-amax', relative_amplitude_max_mm: '#win-rel', resonance_margin: '#win-margin' };
+  for (const k of FROM_TARGETS) $(ids[k]).placeholder = lim ? `${fmtNum(shown[k](lim[k]), 4)} (targets)` : 'from the targets';
 }
 
 /** the window result when it belongs to the current inputs, else null */
@@ -40,6 +62,7 @@ async function ensure(force = false) {
       const res = await ch.run('/api/window', { body, onWait: (ms) => busy('#window-progress', `server busy, retrying in ${(ms / 1000).toFixed(1)} s…`) });
       if (res === undefined) return;
       S.window = { key, body, res };
+      placeholders();
       progress('#window-progress', 1, `${res.f_hz.length} speeds in ${((performance.now() - t0) / 1000).toFixed(2)} s`);
       app.invalidate('window');
       app.invalidate('sweep');
@@ -58,10 +81,12 @@ function writeInputs() {
   setValue('#win-fmin', u.freq_(w.f_min_hz));
   setValue('#win-fmax', u.freq_(w.f_max_hz));
   setValue('#win-n', w.n_points);
-  setValue('#win-amin', u.ampl('x1', w.main_amplitude_min_mm));
-  setValue('#win-amax', u.ampl('x1', w.main_amplitude_max_mm));
-  setValue('#win-rel', u.ampl('x1', w.relative_amplitude_max_mm));
-  setValue('#win-margin', toPercent(w.resonance_margin));
+  const opt = (v, f) => (v === null ? null : f(v));
+  setValue('#win-amin', opt(w.main_amplitude_min_mm, (v) => u.ampl('x1', v)));
+  setValue('#win-amax', opt(w.main_amplitude_max_mm, (v) => u.ampl('x1', v)));
+  setValue('#win-rel', opt(w.relative_amplitude_max_mm, (v) => u.ampl('x1', v)));
+  setValue('#win-margin', opt(w.resonance_margin, toPercent));
+  placeholders();
   for (const e of $$('.amp-unit')) e.textContent = `${u.lenLabel} ${u.ampShort}`;
 }
 
@@ -78,16 +103,17 @@ function read() {
   if (range) { w.f_min_hz = u.freqToHz(fmin); w.f_max_hz = u.freqToHz(fmax); }
   const n = readNumber('#win-n', r('n_points'), { integer: true });
   if (n !== null) w.n_points = n;
-  const amin = readNumber('#win-amin', r('main_amplitude_min_mm'), amp);
-  const amax = readNumber('#win-amax', r('main_amplitude_max_mm'), amp);
-  let band = amin !== null && amax !== null;
-  if (band && amax < amin) { flag('#win-amax', `must not be below “from” (${fmtNum(amin, 6)})`); band = false; }
-  if (band) { w.main_amplitude_min_mm = u.amplToMm(amin); w.main_amplitude_max_mm = u.amplToMm(amax); }
-  const rel = readNumber('#win-rel', r('relative_amplitude_max_mm'), amp);
-  if (rel !== null) w.relative_amplitude_max_mm = u.amplToMm(rel);
-  const m = readNumber('#win-margin', r('resonance_margin'), { toShown: toPercent });
-  if (m !== null) w.resonance_margin = fromPercent(m);
-  const ok = range && n !== null && band && rel !== null && m !== null;
+  const toMm = (v) => (v === null ? null : u.amplToMm(v));
+  const amin = readOptional('#win-amin', r('main_amplitude_min_mm'), amp);
+  const amax = readOptional('#win-amax', r('main_amplitude_max_mm'), amp);
+  let band = amin !== undefined && amax !== undefined;
+  if (band && amin !== null && amax !== null && amax < amin) { flag('#win-amax', `must not be below “from” (${fmtNum(amin, 6)})`); band = false; }
+  if (band) { w.main_amplitude_min_mm = toMm(amin); w.main_amplitude_max_mm = toMm(amax); }
+  const rel = readOptional('#win-rel', r('relative_amplitude_max_mm'), amp);
+  if (rel !== undefined) w.relative_amplitude_max_mm = toMm(rel);
+  const m = readOptional('#win-margin', r('resonance_margin'), { toShown: toPercent });
+  if (m !== undefined) w.resonance_margin = m === null ? null : fromPercent(m);
+  const ok = range && n !== null && band && rel !== undefined && m !== undefined;
   runnable('#win-run', ok);
   app.syncURL();
   return ok;
@@ -129,6 +155,6 @@ export default {
     const invalid = $('#win-run').dataset.invalid === '1';
     btn.disabled = invalid || !rec || rec === S.state.params.speed_rpm;
     btn.textContent = rec && rec === S.state.params.speed_rpm ? 'Operating at this speed' : 'Use this speed';
-    return plotWindow($('#plot-window'), win, u, win ? held.body : view().window, S.res && S.res.operating_frequency_hz);
+    return plotWindow($('#plot-window'), win, u, win ? win.limits : view().window, S.res && S.res.operating_frequency_hz); // the limits the window used
   },
 };

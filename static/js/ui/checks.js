@@ -6,10 +6,9 @@ import { esc } from '../lib/dom.js';
 import { col } from '../lib/export.js';
 import { reqDefault } from '../lib/schema.js';
 import { DOFS, DOF_LABEL, fmtKN, fmtNum, fmtPct, kN, mToMm, rpmToHz, toPercent } from '../lib/units.js';
+import { bandLabel } from './targets.js';
 const attrs = (a) => Object.entries(a).map(([k, v]) => ` data-${k}="${esc(v)}"`).join('');
 const td = (text, a = {}, cls = '') => `<td${cls ? ` class="${cls}"` : ''}${attrs(a)}>${esc(text)}</td>`;
-const badge = (ok, okText = 'ok', badText = 'exceeded') =>
-  `<span class="chk-badge ${ok ? 'ok' : 'bad'}">${ok ? okText : badText}</span>`;
 const HARM = { 1: '1×', 2: '2×', 3: '3×' };
 
 /** design_checks.warnings not already said by the solve warnings (those add ": resonance risk" to the same text) */
@@ -41,32 +40,52 @@ export function renderResonance(root, dc, units) {
   root.innerHTML = html;
 }
 
+const STATUS_BADGE = { pass: 'ok', warn: 'warn', fail: 'bad' };
+
+/** an indicator row's allowed band (pass, and warn where wider) in the row's shown unit and its status under the
+ * design targets (design_checks.judged: the verdict card's status); [limit text, status HTML, status] */
+function judgedCells(dc, key, scale = (v) => v) {
+  const j = dc.judged && dc.judged[key];
+  if (!j || !j.target) return ['no target', '', ''];
+  const s = (b) => b.map((v) => (v === null ? null : scale(v)));
+  const same = JSON.stringify(j.pass) === JSON.stringify(j.warn);
+  const text = `${bandLabel(s(j.pass))}${same ? '' : ` (warn ${bandLabel(s(j.warn))})`}`;
+  return [text, `<span class="chk-badge ${STATUS_BADGE[j.status]}" data-status="${j.status}">${j.status}</span>`, j.status];
+}
+
 /** machine index, panel acceleration, relative stroke, rubber strains, transmitted force, isolation ratio
- * (total and per side: rocking shows per side, the sides' forces partly cancel in the total); P the excitation force [N] */
+ * (total and per side: rocking shows per side, the sides' forces partly cancel in the total); P the excitation force [N];
+ * every row with its allowed band and status under the design targets */
 export function renderIndicators(root, dc, units, P) {
   const mi = dc.machine_index, rs = dc.relative_stroke, ss = dc.spring_strain, tf = dc.transmitted_force, lim = dc.limits;
   const L = units.lenLabel;
   const len = (mm) => units.fmtDisp('x1', units.disp('x1', mm));
-  const row = (key, label, value, unit, raw, limit = '', status = '', title = '') =>
-    `<tr data-key="${key}"${title ? ` title="${esc(title)}"` : ''}><th scope="row">${label}</th>` +
-    td(value, { key, raw }) + `<td class="u">${unit}</td><td class="lim">${limit}</td><td class="st">${status}</td></tr>`;
+  const mm = (v) => units.disp('x1', v);
+  const row = (key, label, value, unit, raw, scale = (v) => v, title = '') => {
+    const [limit, status, word] = judgedCells(dc, key, scale);
+    return `<tr data-key="${key}"${word ? ` data-status="${word}"` : ''}${title ? ` title="${esc(title)}"` : ''}><th scope="row">${label}</th>` +
+      td(value, { key, raw }) + `<td class="u">${unit}</td><td class="lim">${esc(limit)}</td><td class="st">${status}</td></tr>`;
+  };
   let html = '<table class="grid indicators" id="indicators-table"><thead><tr><th>indicator</th><th>value</th><th>unit</th><th>allowed</th><th>status</th></tr></thead><tbody>';
-  html += row('machine_index', 'machine index K = A·ω²/g', mi.K.toFixed(3), '–', mi.K, '', '', 'throw number of the main frame along the excitation line');
-  html += row('amplitude', 'A, main frame along the excitation line (0-pk)', len(mi.amplitude_mm), L, mi.amplitude_mm, '', '',
-    'amplitude of x1·cos β + y1·sin β, with impact');
+  const margin = dc.kpis ? dc.kpis.resonance_margin.value : null;
+  html += row('machine_index', 'machine index K = A·ω²/g', mi.K.toFixed(3), '–', mi.K, undefined, 'throw number of the main frame along the excitation line');
+  html += row('amplitude', 'A, main frame along the excitation line (0-pk)', len(mi.amplitude_mm), L, mi.amplitude_mm, mm,
+    'amplitude of x1·cos β + y1·sin β, with impact; allowed: the main-frame stroke band halved');
   html += row('panel_accel_g', 'panel acceleration T/g', fmtNum(mi.panel_accel_g, 4), 'g', mi.panel_accel_g);
-  html += row('x2_pp', 'relative stroke x₂ (p-p)', len(rs.x2_pp_mm), L, rs.x2_pp_mm, '', '', 'floating frame relative to the main frame, peak-to-peak');
+  html += row('x2_pp', 'relative stroke x₂ (p-p)', len(rs.x2_pp_mm), L, rs.x2_pp_mm, mm, 'floating frame relative to the main frame, peak-to-peak');
   html += row('y2_pp', 'relative stroke y₂ (p-p)', len(rs.y2_pp_mm), L, rs.y2_pp_mm);
-  html += row('shear', 'rubber shear strain x₂/h', ss.shear.toFixed(3), '–', ss.shear, fmtNum(lim.allowed_shear_strain), badge(ss.shear_ok),
-    `x2 amplitude / h, h = ${fmtNum(mToMm(lim.rubber_height_m))} mm`);
-  html += row('compression', 'rubber compression strain y₂/h', ss.compression.toFixed(3), '–', ss.compression, fmtNum(lim.allowed_compression_strain),
-    badge(ss.compression_ok), `y2 amplitude / h, h = ${fmtNum(mToMm(lim.rubber_height_m))} mm`);
-  html += row('isolation_ratio', 'isolation ratio max|F<sub>tr</sub> − mean|/P', tf.isolation_ratio.toFixed(4), '–', tf.isolation_ratio, '', '',
+  html += row('floating_accel', 'floating-frame acceleration, peak (relative)', fmtNum(dc.floating_accel_g, 4), 'g', dc.floating_accel_g);
+  html += row('shear', 'rubber shear strain x₂/h', ss.shear.toFixed(3), '–', ss.shear, undefined, `x2 amplitude / h, h = ${fmtNum(mToMm(lim.rubber_height_m))} mm`);
+  html += row('compression', 'rubber compression strain y₂/h', ss.compression.toFixed(3), '–', ss.compression, undefined,
+    `y2 amplitude / h, h = ${fmtNum(mToMm(lim.rubber_height_m))} mm`);
+  html += row('isolation_ratio', 'isolation ratio max|F<sub>tr</sub> − mean|/P', tf.isolation_ratio.toFixed(4), '–', tf.isolation_ratio, undefined,
     'dynamic force of the isolation springs on the foundation (both sides together) relative to the excitation force');
-  html += row('foundation_force', 'foundation force, larger side, vertical (0-pk)', fmtKN(tf.foundation_force_N, 2), 'kN', tf.foundation_force_N, '', '',
+  html += row('foundation_force', 'foundation force, larger side, vertical (0-pk)', fmtKN(tf.foundation_force_N, 2), 'kN', tf.foundation_force_N, undefined,
     "dynamic vertical force amplitude of the larger side's isolation springs on the foundation");
-  html += row('foundation_force_ratio', 'foundation force / (P/2)', tf.foundation_force_ratio.toFixed(4), '–', tf.foundation_force_ratio, '', '',
+  html += row('foundation_force_ratio', 'foundation force / (P/2)', tf.foundation_force_ratio.toFixed(4), '–', tf.foundation_force_ratio, undefined,
     "the larger side's vertical force amplitude relative to its share P/2 of the excitation force");
+  if (margin !== null) html += row('resonance_margin', 'nearest resonance margin', fmtNum(margin, 4), '–', margin, undefined,
+    'the smallest |f_n − k·n|/(k·n) over the modes and k = 1, 2, 3 (the table above)');
   html += '</tbody></table>';
   html += '<table class="grid transmitted" id="transmitted-table"><thead><tr><th rowspan="2">side</th><th colspan="2">horizontal [kN]</th><th colspan="3">vertical</th>' +
     '<th rowspan="2" title="max |F_side − mean| / (P/2), horizontal and vertical together">isolation ratio<br>|F − mean|/(P/2)</th></tr>' +
@@ -101,18 +120,21 @@ export function checksSummary(dc) {
 export function checksTables(dc, units, P) {
   const F = units.freqLabel, L = units.lenLabel, len = (mm) => units.disp('x1', mm);
   const mi = dc.machine_index, rs = dc.relative_stroke, ss = dc.spring_strain, tf = dc.transmitted_force, lim = dc.limits;
-  const status = (ok) => (ok ? 'ok' : 'exceeded');
+  const judged = (key, scale) => judgedCells(dc, key, scale);
+  const r = (label, key, value, unit, scale) => { const [limit, , word] = judged(key, scale); return [label, value, unit, limit, word]; };
   const resonance = { title: 'resonance margins: every mode vs 1×, 2×, 3× the operating speed',
     columns: [col('mode'), col('dominant DOF'), col('natural frequency f_n', F), col('harmonic k'), col('k·n', F), col('(f_n − k·n)/(k·n)', '%'), col('flagged')],
     rows: dc.resonance_margins.map((r) => [r.mode, r.dominant_dof, units.freq_(r.natural_frequency_hz), r.harmonic, units.freq_(r.excitation_frequency_hz),
       toPercent(r.relative_distance), r.flagged]) };
   const indicators = { title: 'indicators (steady state with impact)', columns: [col('indicator'), col('value'), col('unit'), col('allowed'), col('status')],
-    rows: [['machine index K = A·ω²/g', mi.K, '–', '', ''], ['A, main frame along the excitation line (0-pk)', len(mi.amplitude_mm), L, '', ''],
-      ['panel acceleration T/g', mi.panel_accel_g, 'g', '', ''], ['relative stroke x2 (p-p)', len(rs.x2_pp_mm), L, '', ''],
-      ['relative stroke y2 (p-p)', len(rs.y2_pp_mm), L, '', ''], ['rubber shear strain x2/h', ss.shear, '–', lim.allowed_shear_strain, status(ss.shear_ok)],
-      ['rubber compression strain y2/h', ss.compression, '–', lim.allowed_compression_strain, status(ss.compression_ok)],
-      ['isolation ratio max|F_tr − mean|/P', tf.isolation_ratio, '–', '', ''], ['foundation force, larger side, vertical (0-pk)', kN(tf.foundation_force_N), 'kN', '', ''],
-      ['foundation force / (P/2)', tf.foundation_force_ratio, '–', '', '']] };
+    rows: [r('machine index K = A·ω²/g', 'machine_index', mi.K, '–'), r('A, main frame along the excitation line (0-pk)', 'amplitude', len(mi.amplitude_mm), L, len),
+      r('panel acceleration T/g', 'panel_accel_g', mi.panel_accel_g, 'g'), r('relative stroke x2 (p-p)', 'x2_pp', len(rs.x2_pp_mm), L, len),
+      r('relative stroke y2 (p-p)', 'y2_pp', len(rs.y2_pp_mm), L), r('floating-frame acceleration, peak (relative)', 'floating_accel', dc.floating_accel_g, 'g'),
+      r('rubber shear strain x2/h', 'shear', ss.shear, '–'), r('rubber compression strain y2/h', 'compression', ss.compression, '–'),
+      r('isolation ratio max|F_tr − mean|/P', 'isolation_ratio', tf.isolation_ratio, '–'),
+      r('foundation force, larger side, vertical (0-pk)', 'foundation_force', kN(tf.foundation_force_N), 'kN'),
+      r('foundation force / (P/2)', 'foundation_force_ratio', tf.foundation_force_ratio, '–'),
+      ...(dc.kpis ? [r('nearest resonance margin', 'resonance_margin', dc.kpis.resonance_margin.value, '–')] : [])] };
   const sides = { title: 'transmitted force per side (0-pk amplitude, mean over one period)',
     columns: [col('side'), col('horizontal amplitude', 'kN'), col('horizontal mean', 'kN'), col('vertical amplitude', 'kN'), col('vertical mean', 'kN'),
       col('vertical amplitude/(P/2)'), col('isolation ratio |F − mean|/(P/2)')],

@@ -5,6 +5,7 @@ import { $, el } from '../lib/dom.js';
 import { kpis } from '../lib/schema.js';
 import { S, units, view } from '../lib/store.js';
 import { fmtNum, toPercent } from '../lib/units.js';
+import { targetDoc } from './targets.js';
 
 /** how a key figure is shown: ratios in %, lengths in the length toggle's unit; factor from the API unit */
 function shownUnit(k, u) {
@@ -35,8 +36,9 @@ function editor(k, v, f) {
     el('div', {}, 'pass ', input('pass', 0), ' – ', input('pass', 1)), el('div', {}, 'warn ', input('warn', 0), ' – ', input('warn', 1)));
 }
 
-/** the bands edited in a KPI's box into the view (API units); the next solve uses them */
-function readBands(box, name, f) {
+/** the bands edited in a KPI's box into the view's design targets (SI, from the API unit by the schema's
+ * api_factor); the next solve uses them */
+function readBands(box, k, f) {
   const band = { pass: [null, null], warn: [null, null] };
   for (const input of box.querySelectorAll('input[data-band]')) {
     const t = input.value.trim();
@@ -47,7 +49,12 @@ function readBands(box, name, f) {
     input.setCustomValidity(inverted ? 'the lower end exceeds the upper end' : '');
     input.title = inverted ? 'the lower end exceeds the upper end: this band is not used' : '';
   }
-  if (!inverted) view().kpi_bands = { ...view().kpi_bands, [name]: band };  // the server refuses inverted bands
+  if (inverted) return;  // the server refuses inverted bands
+  const t = targetDoc(k.target);
+  const si = (b) => b.map((v) => (v === null ? null : v / t.api_factor));
+  view().targets = { ...view().targets, [k.target]: { pass: si(band.pass), warn: si(band.warn) } };
+  const { [k.name]: _old, ...rest } = view().kpi_bands;
+  view().kpi_bands = rest;
 }
 
 /** a band whose lower end exceeds its upper end (the API answers 422 for it) */
@@ -60,7 +67,7 @@ function boxOf(row, k, onBands) {
   box = el('div', { class: 'kpi', role: 'listitem', 'data-kpi': k.name, title: `${k.help} Band: ${k.source}.` },
     el('span', { class: 'k-mark' }), el('span', { class: 'k-label', text: k.label }), el('span', { class: 'k-value' }), el('span', { class: 'k-unit' }),
     el('span', { class: 'k-why' }));
-  box.addEventListener('change', () => { readBands(box, k.name, Number(box.dataset.factor)); onBands(); });
+  box.addEventListener('change', () => { readBands(box, k, Number(box.dataset.factor)); onBands(); });
   row.append(box);
   return box;
 }

@@ -6,6 +6,7 @@ import { S, units } from '../lib/store.js';
 import { app } from '../lib/app.js';
 import { mergeWarnings } from './checks.js';
 import { renderKpis } from './kpis.js';
+import { renderTargets } from './targets.js';
 import { renderDiff, renderHeadline, renderKeyFigures, renderModes, renderWarnings } from './tables.js';
 
 export function renderCompare() {
@@ -27,7 +28,8 @@ export function renderSummary() {
   const res = S.res;
   if (!res) return;
   const u = units();
-  renderKpis(() => { app.syncURL(); app.requestSolve(false); });
+  renderKpis(() => app.retarget());
+  renderTargets($('#targets-panel'), () => app.retarget());
   renderWarnings($('#warnings'), mergeWarnings(res.warnings, res.design_checks && res.design_checks.warnings));
   renderKeyFigures($('#key-figures'), res, u);
   renderHeadline($('#headline'), res, u);
