@@ -104,7 +104,7 @@ class Search:
 
     def ranked(self, feasible: bool, count: int) -> list[np.ndarray]:
         """Decision vectors of up to `count` evaluated designs: the best feasible by cost, or the least
-        violating."""
+        violating (ties by cost)."""
         if not self.rows:
             return []
         rows, xs = np.array(self.rows), np.array(self.xs)
@@ -112,8 +112,8 @@ class Search:
         if feasible:
             idx = np.flatnonzero((viol == 0) & np.isfinite(cost))
             order = idx[np.argsort(cost[idx], kind="stable")]
-        else:
-            order = np.argsort(viol, kind="stable")
+        else:  # the least violating; of equally violating ones the better objective
+            order = np.lexsort((np.where(np.isfinite(cost), cost, np.inf), viol))
         return [xs[i] for i in order[:count]]
 
     def feasible_front(self, points: int) -> list[np.ndarray]:
