@@ -19,7 +19,7 @@ import numpy as np
 from .measurements import Measurement, Measurements
 from .row_model import CalibrationError, RowModel
 from .scenario import NUMERIC_FIELDS, Scenario, field_range
-from .speed import field_factor
+from .speed import valid_at_speeds
 
 DEFAULT_STARTS = 8
 DEFAULT_SEED = 1
@@ -60,40 +60,6 @@ class FitField:
     @property
     def internal_bounds(self) -> tuple[float, float]:
         return self.internal(self.min), self.internal(self.max)
-
-
-@dataclass(frozen=True)
-class SpeedLimit:
-    """A bound of a speed-scaled field: beyond `value`, the machine moved to `row`'s speed leaves the
-    field's valid range (`limit`), the field being scaled by `factor` there."""
-
-    value: float
-    row: Measurement | None = None
-    factor: float = 1.0
-    limit: float = 0.0
-
-    def text(self, name: str, side: str) -> str:
-        r = self.row
-        return (f"at row {r.row} ({r.speed_rpm:g} rpm) the same machine has {name} × {self.factor:.6g}, so a value "
-                f"{'above' if side == 'upper' else 'below'} {self.value:.6g} leaves its valid range "
-                f"({'maximum' if side == 'upper' else 'minimum'} {self.limit:g})")
-
-
-SPEED_ROUNDING = 1e-12  # speed-derived bounds kept this far inside, so that the moved value is valid
-
-
-def valid_at_speeds(scenario: Scenario, name: str, rows: Sequence[Measurement]) -> tuple[SpeedLimit, SpeedLimit]:
-    """The lowest and highest values of `name` whose machine, moved to every row's speed (MODEL.md s.5:
-    T, t1 and, through P, the unbalance scale), stays in the field's valid range."""
-    lo, hi = field_range(name)
-    low, high = SpeedLimit(lo), SpeedLimit(hi)
-    for r in rows:
-        f = field_factor(scenario, name, r.speed_rpm)
-        if f != 1.0 and hi / f * (1 - SPEED_ROUNDING) < high.value:
-            high = SpeedLimit(hi / f * (1 - SPEED_ROUNDING), r, f, hi)
-        if f != 1.0 and lo / f * (1 + SPEED_ROUNDING) > low.value:
-            low = SpeedLimit(lo / f * (1 + SPEED_ROUNDING), r, f, lo)
-    return low, high
 
 
 def fit_field(scenario: Scenario, name: str, bounds: tuple[float, float] | None = None,

@@ -10,8 +10,9 @@ the operating window, studies, sensitivity and optimisation all use these factor
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, Sequence
 
-from .scenario import Scenario
+from .scenario import Scenario, field_range
 
 
 @dataclass(frozen=True)
@@ -80,3 +81,38 @@ def moved_sample(base: dict, override: dict[str, float]) -> Scenario:
     literal = {k: v for k, v in override.items() if k != "speed_rpm"}
     scenario = Scenario.model_validate({**base, **literal})
     return same_machine_at(scenario, override["speed_rpm"]) if "speed_rpm" in override else scenario
+
+
+@dataclass(frozen=True)
+class SpeedLimit:
+    """A bound of a speed-scaled field: beyond `value`, the machine moved to `row`'s speed leaves the
+    field's valid range (`limit`), the field being scaled by `factor` there."""
+
+    value: float
+    row: Any = None  # a measurement row (core.measurements.Measurement): its number and speed
+    factor: float = 1.0
+    limit: float = 0.0
+
+    def text(self, name: str, side: str) -> str:
+        r = self.row
+        return (f"at row {r.row} ({r.speed_rpm:g} rpm) the same machine has {name} × {self.factor:.6g}, so a value "
+                f"{'above' if side == 'upper' else 'below'} {self.value:.6g} leaves its valid range "
+                f"({'maximum' if side == 'upper' else 'minimum'} {self.limit:g})")
+
+
+SPEED_ROUNDING = 1e-12  # speed-derived bounds kept this far inside, so that the moved value is valid
+
+
+def valid_at_speeds(scenario: Scenario, name: str, rows: Sequence[Any]) -> tuple[SpeedLimit, SpeedLimit]:
+    """The lowest and highest values of `name` whose machine, moved to every row's speed (MODEL.md s.5:
+    T, t1 and, through P, the unbalance scale), stays in the field's valid range; `rows` have `row` and
+    `speed_rpm` (measurement rows)."""
+    lo, hi = field_range(name)
+    low, high = SpeedLimit(lo), SpeedLimit(hi)
+    for r in rows:
+        f = field_factor(scenario, name, r.speed_rpm)
+        if f != 1.0 and hi / f * (1 - SPEED_ROUNDING) < high.value:
+            high = SpeedLimit(hi / f * (1 - SPEED_ROUNDING), r, f, hi)
+        if f != 1.0 and lo / f * (1 + SPEED_ROUNDING) > low.value:
+            low = SpeedLimit(lo / f * (1 + SPEED_ROUNDING), r, f, lo)
+    return low, high
