@@ -67,6 +67,12 @@ class Constraint:
     metric: str
     sense: Literal[">=", "<="]
     limit: float
+    target_limit: float | None = None  # a design target's own limit (`limit` lies inside it by RECHECK_TOL)
+
+    @property
+    def shown(self) -> float:
+        """The limit as the user set it: the target's, for a target's constraint."""
+        return self.limit if self.target_limit is None else self.target_limit
 
     def violation(self, value: np.ndarray, slack: float = 0.0) -> np.ndarray:
         """How far `value` misses the limit, relative to |limit| (floor 1e-300); NaN counts as 1.
@@ -86,7 +92,7 @@ def target_constraints(targets: Targets = DEFAULT_TARGETS) -> list[Constraint]:
     out = []
     for metric, sense, limit in targets.constraints():
         inward = abs(limit) * RECHECK_TOL
-        out.append(Constraint(metric, sense, limit + inward if sense == ">=" else limit - inward))
+        out.append(Constraint(metric, sense, limit + inward if sense == ">=" else limit - inward, limit))
     return out
 
 
@@ -320,9 +326,9 @@ def _result(base: dict[str, Any], search: Search, decisions: list[Decision], obj
     where = ", ".join(f"{k} = {v:.6g}" for k, v in best.decisions.items())
     common.update(bounds=bounds, warnings=warnings)
     if not best.feasible:
-        misses = [f"{c.metric} {c.sense} {c.limit:.6g} (value {c.value:.6g}, misses by "
+        misses = [f"{c.metric} {c.sense} {k.shown:.6g} (value {c.value:.6g}, misses by "
                   f"{100 * float(k.violation(np.array(c.value))):.3g} %)" if c.value is not None
-                  else f"{c.metric} {c.sense} {c.limit:.6g} (undefined)"
+                  else f"{c.metric} {c.sense} {k.shown:.6g} (undefined)"
                   for c, k in zip(best.constraints, constraints) if not c.ok]
         how = ("no design within the bounds meets every constraint; the closest found" if not candidates
                else "the designs that met the constraints in the search did not when re-solved; the closest")

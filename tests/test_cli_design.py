@@ -112,7 +112,7 @@ def test_meet_targets_names_the_target_it_cannot_meet_and_by_how_much():
                    "--popsize", "4", "--maxiter", "4", "--json")
     assert out.returncode == 0, out.stderr
     body = json.loads(out.stdout)
-    assert not body["feasible"] and "misses foundation_force_ratio <= 0.09999" in body["message"]
+    assert not body["feasible"] and "misses foundation_force_ratio <= 0.1 (value" in body["message"]
     assert "misses by" in body["message"]
     plain = json.loads(flipflow("optimize", "--vary", "speed_rpm=700:1000", "--maximize", "floating_stroke_m",
                                 "--popsize", "3", "--maxiter", "2", "--json").stdout)
