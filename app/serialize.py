@@ -243,10 +243,23 @@ def springs_json(res: SpringStiffness) -> dict[str, Any]:
     })
 
 
+def targets_of_kpi_bands(bands: dict[str, Any], base: Targets = DEFAULT_TARGETS) -> Targets:
+    """The targets with key-figure bands in API units (`kpi_bands`: KpiBand by key figure) applied."""
+    out = {}
+    for name, band in bands.items():
+        t = TARGET_OF_KEY_FIGURE[name]
+        f = 1.0 / KPI_UNITS[t.si_unit][1]
+        out[t.name] = TargetBand(pass_=tuple(band_json(band.pass_, f)), warn=tuple(band_json(band.warn, f)))
+    return base.with_bands(out)
+
+
 def solve_body(result: SolveResult, preset_name: str, checks: DesignChecks,
-               targets: Targets = DEFAULT_TARGETS) -> dict[str, Any]:
+               targets: Targets | dict[str, Any] = DEFAULT_TARGETS) -> dict[str, Any]:
     """POST /api/solve's body (and `flipflow solve --json`): the solve plus its design checks judged
-    under `targets` (their key figures, `kpis`, and the targets themselves, SI)."""
+    under `targets` (their key figures, `kpis`, and the targets themselves, SI); a dict is the older
+    `kpi_bands` (API units) over the default targets."""
+    if isinstance(targets, dict):
+        targets = targets_of_kpi_bands(targets)
     design = {**design_checks_json(checks, targets), "kpis": kpis_json(checks, targets),
               "targets": {t.name: targets.band(t.name).as_json() for t in TARGET_DEFS}}
     return {**solve_json(result, preset_name), "design_checks": design}
@@ -256,8 +269,9 @@ def rpm(rad_s: Any) -> Any:
     return np.asarray(rad_s) * 60.0 / TWO_PI
 
 
-def window_json(freqs: np.ndarray, w: OperatingWindow, modal: ModalResult) -> dict[str, Any]:
-    """POST /api/window's body: the limits used (0-peak), the scanned speeds, amplitudes and the recommended speed."""
+def window_json(req: Any, freqs: np.ndarray, w: OperatingWindow, modal: ModalResult) -> dict[str, Any]:
+    """POST /api/window's body: the limits used (0-peak, `w.limits`: the request's or its targets'), the
+    scanned speeds, amplitudes and the recommended speed."""
     lim = w.limits
     return ensure_finite({
         "limits": {"main_amplitude_min_mm": float(f"{lim.main_amplitude_min * MM_PER_M:.12g}"),

@@ -6,25 +6,14 @@ from __future__ import annotations
 
 from typing import Any
 
-from flipflow.core.targets import (DEFAULT_TARGETS, TARGET_DEFS, TARGET_OF_KEY_FIGURE, TargetBand, Targets,
-                                   targets_doc)
+from flipflow.core.targets import DEFAULT_TARGETS, TARGET_DEFS, Targets, targets_doc
 
-from .serialize import KPI_UNITS, band_json
+from .serialize import KPI_UNITS, targets_of_kpi_bands
 
 
 def api_unit(si_unit: str) -> tuple[str, float]:
     """The API unit a target of this SI unit is shown in (mm, g) and the factor from SI."""
     return KPI_UNITS[si_unit]
-
-
-def scaled(band: tuple[Any, Any], factor: float) -> tuple[float | None, float | None]:
-    return tuple(band_json(band, factor))
-
-
-def _from_kpi_band(name: str, band: Any) -> tuple[str, TargetBand]:
-    t = TARGET_OF_KEY_FIGURE[name]
-    f = 1.0 / api_unit(t.si_unit)[1]
-    return t.name, TargetBand(pass_=scaled(band.pass_, f), warn=scaled(band.warn, f))
 
 
 def with_checks(targets: Targets, checks: Any) -> Targets:
@@ -46,7 +35,7 @@ def request_targets(req: Any, base: Targets = DEFAULT_TARGETS) -> Targets:
         targets = with_checks(targets, checks)
     kpi_bands = getattr(req, "kpi_bands", None) or {}
     if kpi_bands:
-        targets = targets.with_bands(dict(_from_kpi_band(k, b) for k, b in kpi_bands.items()))
+        targets = targets_of_kpi_bands(kpi_bands, targets)
     own = getattr(req, "targets", None)
     if own is not None:
         targets = targets.with_bands({k: own.band(k) for k in own.model_fields_set})

@@ -127,3 +127,16 @@ def test_targets_validate_as_one_document():
     t = Targets.model_validate({"floating_accel_m_s2": {"pass": [9.81, 50], "warn": [5, 60]}})
     assert t.floating_accel_m_s2.pass_ == (9.81, 50) and t.machine_index == DEFAULT_TARGETS.machine_index
     assert t.window_amplitudes() == (0.003, 0.005, 0.008) and t.resonance_flag_margin == 0.10
+
+
+def test_solve_body_still_takes_the_older_kpi_bands():
+    """Callers that pass kpi_bands (API units, KpiBand by key figure) get the same body as with the targets."""
+    import flipflow
+    from flipflow.app.schemas import SolveRequest
+    from flipflow.app.serialize import solve_body
+
+    r = flipflow.Model(flipflow.load_preset()).solve()
+    bands = SolveRequest(kpi_bands=STRICTER_K).kpi_bands
+    old = solve_body(r.core, r.preset, r.design_checks, bands)["design_checks"]
+    new = solve_body(r.core, r.preset, r.design_checks, Targets.model_validate(STRICTER_K))["design_checks"]
+    assert old == new and old["kpis"]["machine_index"]["status"] == "warn"

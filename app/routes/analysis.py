@@ -56,7 +56,7 @@ def router(service: Service, update_viewer: ViewerUpdate | None = None) -> APIRo
         model = service.model(scenario)
         with service.heavy.held():
             w = run_model(lambda: operating_window(model, 2 * math.pi * freqs, limits))
-        return window_json(freqs, w, model.run_modal())
+        return window_json(req, freqs, w, model.run_modal())
 
     @r.post("/api/same-machine")
     def same_machine(req: S.SpeedMoveRequest) -> dict[str, Any]:
