@@ -25,7 +25,7 @@ from typing import Any, Callable
 import numpy as np
 from pydantic import ValidationError
 
-from flipflow.core.checks import CheckLimits, WindowLimits, operating_window, run_design_checks
+from flipflow.core.checks import operating_window
 from flipflow.core.fields import FIELDS
 from flipflow.core.model import FlipFlowModel
 from flipflow.core.scenario import Scenario, presets
@@ -35,11 +35,13 @@ from . import schemas as S
 from .design_report_docs import model_assumptions, reproduction_summary
 from .figure_specs import DEFAULT_UNITS as FIGURE_DEFAULT_UNITS, UNIT_CHOICES as FIGURE_UNIT_CHOICES
 from .report_figures import envelope_indices
-from .serialize import MM_PER_M, provenance_of, series_json, solve_body, sweep_block_json, window_json
+from .errors import ApiError
+from .serialize import provenance_of, series_json, sweep_block_json, window_json
 from .service import OperatingPoint, compute_operating_point, run_model
+from .targets_request import solve_json, window_limits
 
 TRANSIENT_BUCKETS = 400  # min/max envelope buckets per transient series drawn
-VIEW_REQUESTS = {"checks": S.ChecksInput, "sweep": S.SweepRequest, "time": S.TimeRequest, "window": S.WindowRequest}
+VIEW_REQUESTS = {"sweep": S.SweepRequest, "time": S.TimeRequest, "window": S.WindowRequest}
 UNIT_CHOICES = {k: v for k, v in FIGURE_UNIT_CHOICES.items() if k != "time"}  # the dashboard's three toggles
 DEFAULT_UNITS = {k: FIGURE_DEFAULT_UNITS[k] for k in UNIT_CHOICES}
 
@@ -101,21 +103,16 @@ def view_request(view: dict[str, Any], key: str, **scenario: Any) -> Any:
         raise ReportRefused(f"view.{key}.{'.'.join(map(str, first['loc']))}", first["msg"]) from None
 
 
-def kpi_bands(view: dict[str, Any]) -> dict[str, Any]:
-    """The view's key-figure bands as POST /api/solve validates them."""
+def solve_request(view: dict[str, Any], **scenario: Any) -> S.SolveRequest:
+    """The view's checks, key-figure bands and targets as POST /api/solve validates them."""
+    given = {k: view[k] for k in ("kpi_bands", "targets") if view.get(k)}
+    checks = view.get("checks") or {}
+    given["checks"] = {k: v for k, v in checks.items() if k in S.ChecksInput.model_fields}
     try:
-        return S.SolveRequest(kpi_bands=view.get("kpi_bands") or {}).kpi_bands
+        return S.SolveRequest(**given, **scenario)
     except ValidationError as exc:
-        raise ReportRefused("view.kpi_bands", exc.errors()[0]["msg"]) from None
-
-
-def solve_of(point: OperatingPoint, preset: str, checks: S.ChecksInput, bands: dict[str, Any]) -> dict[str, Any]:
-    """POST /api/solve's body for this operating point (app/routes/analysis.py: the same calls)."""
-    limits = CheckLimits(checks.resonance_margin, checks.rubber_height_m, checks.allowed_shear_strain,
-                         checks.allowed_compression_strain)
-    result = point.with_margin(limits.resonance_margin)
-    design_checks = run_model(lambda: run_design_checks(point.model, limits, result))
-    return run_model(lambda: solve_body(result, preset, design_checks, bands))
+        first = exc.errors()[0]
+        raise ReportRefused(f"view.{'.'.join(map(str, first['loc']))}", first["msg"]) from None
 
 
 def sweep_source(model: FlipFlowModel, req: S.SweepRequest, body: dict[str, Any]) -> dict[str, Any]:
@@ -151,11 +148,11 @@ def window_of(point: OperatingPoint, req: S.WindowRequest) -> dict[str, Any]:
     """POST /api/window's body (the same limits and calls as the route)."""
     if req.f_max_hz <= req.f_min_hz:
         raise ReportRefused("view.window.f_max_hz", f"must exceed f_min_hz ({req.f_min_hz:g})")
-    if req.main_amplitude_max_mm < req.main_amplitude_min_mm:
-        raise ReportRefused("view.window.main_amplitude_max_mm", "must not be below main_amplitude_min_mm")
+    try:
+        limits = window_limits(req)
+    except ApiError as exc:
+        raise ReportRefused(f"view.window.{exc.detail[0]['field']}", exc.detail[0]["reason"]) from None
     freqs = np.linspace(req.f_min_hz, req.f_max_hz, req.n_points)
-    limits = WindowLimits(req.main_amplitude_min_mm / MM_PER_M, req.main_amplitude_max_mm / MM_PER_M,
-                          req.relative_amplitude_max_mm / MM_PER_M, req.resonance_margin)
     w = run_model(lambda: operating_window(point.model, 2 * math.pi * freqs, limits))
     return window_json(req, freqs, w, point.model.run_modal())
 
@@ -192,11 +189,11 @@ def assumed_inputs(design: Design) -> list[dict[str, Any]]:
              "value": values[k], "provenance": p} for k, p in prov.items() if p.startswith("assumed")]
 
 
-def case_a_of(design: Design, checks: S.ChecksInput, bands: dict[str, Any], solve: Solver) -> dict[str, Any] | None:
+def case_a_of(design: Design, req: S.SolveRequest, solve: Solver) -> dict[str, Any] | None:
     if design.case_a is None:
         return None
     preset, scenario = design.case_a
-    body = solve_of(solve(scenario), preset, checks, bands)
+    body = solve_json(solve(scenario), preset, req)
     base = design.scenario.model_dump()
     differs = [k for k, v in scenario.model_dump().items() if base[k] != v]
     return {"preset": preset, "solve": body, "differs": differs}
@@ -208,14 +205,13 @@ def report_data(design: Design, units: dict[str, str] | None = None,
     `solve` gives a scenario's operating point (the server passes its cache, Service.operating_point)."""
     shown = checked_units(units)
     view = design.view or {}
-    checks = view_request(view, "checks")
-    bands = kpi_bands(view)
     scenario_req = {"preset": design.preset, "params": design.scenario.model_dump()}
+    solve_req = solve_request(view, **scenario_req)
     sweep_req = view_request(view, "sweep", **scenario_req)
     time_req = view_request(view, "time", **scenario_req)
     window_req = view_request(view, "window", **scenario_req)
     point = solve(design.scenario)
-    body = solve_of(point, design.preset, checks, bands)
+    body = solve_json(point, design.preset, solve_req)
     return {
         "title": design.title or f"{design.preset} design", "preset": design.preset,
         "preset_title": presets()[design.preset].title, "link": design.link,
@@ -227,7 +223,7 @@ def report_data(design: Design, units: dict[str, str] | None = None,
         "transient": transient_source(point, time_req),
         "time": {"duration_s": time_req.duration_s, "samples_per_period": time_req.samples_per_period},
         "window": window_of(point, window_req),
-        "case_a": case_a_of(design, checks, bands, solve),
+        "case_a": case_a_of(design, solve_req, solve),
         "calibration": design.calibration, "sobol": design.sobol, "optimize": design.optimize,
         "measurements": design.measurements,
         "assumptions": model_assumptions(design.scenario, design.preset, measured=design.measurements is not None),

@@ -16,7 +16,6 @@ from typing import Any, Callable, Iterator
 
 from pydantic import ValidationError
 
-from flipflow.core.checks import CheckLimits
 from flipflow.core.harmonic import ModelNotFinite
 from flipflow.core.impact import QuadratureTooLarge
 from flipflow.core.model import FlipFlowModel, design_warnings
@@ -169,8 +168,3 @@ class Service:
         """The scenario's model: the cached operating point's, or a new one (cheap: no solve yet)."""
         hit = self.cache.peek(operating_point_key(scenario, n_samples))
         return hit.model if hit is not None else FlipFlowModel(scenario, n_samples)
-
-    def check_limits(self, checks: Any) -> CheckLimits:
-        return CheckLimits(checks.resonance_margin, checks.rubber_height_m, checks.allowed_shear_strain,
-                           checks.allowed_compression_strain)
-

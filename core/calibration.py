@@ -16,9 +16,10 @@ from typing import Any, Callable, Sequence
 import lmfit
 import numpy as np
 
-from .measurements import Measurements
+from .measurements import Measurement, Measurements
 from .row_model import CalibrationError, RowModel
 from .scenario import NUMERIC_FIELDS, Scenario, field_range
+from .speed import valid_at_speeds
 
 DEFAULT_STARTS = 8
 DEFAULT_SEED = 1
@@ -62,13 +63,16 @@ class FitField:
 
 
 def fit_field(scenario: Scenario, name: str, bounds: tuple[float, float] | None = None,
-              widening: float = DEFAULT_WIDENING) -> FitField:
+              widening: float = DEFAULT_WIDENING, rows: Sequence[Measurement] = ()) -> FitField:
     """A field to fit: the given bounds, or the valid range narrowed to ÷widening ... ×widening around
-    the scenario's value; log scale when the bounds are positive."""
+    the scenario's value; log scale when the bounds are positive. With the data's `rows`, a field the
+    same-machine rule scales (T, t1, the unbalance through P) keeps every row's moved scenario valid:
+    default bounds are narrowed to that, explicit ones beyond it are refused naming the row and speed."""
     if name not in NUMERIC_FIELDS or name == "speed_rpm":
         raise CalibrationError(f"{name}: not a numeric scenario field that can be fitted"
                                + (" (the speed is measured, not fitted)" if name == "speed_rpm" else ""))
     lo, hi = field_range(name)
+    ok_lo, ok_hi = valid_at_speeds(scenario, name, rows)
     value = float(getattr(scenario, name))
     if bounds is None:
         if value > 0:
@@ -77,9 +81,19 @@ def fit_field(scenario: Scenario, name: str, bounds: tuple[float, float] | None 
             bounds = (max(lo, value * widening), min(hi, value / widening))
         else:
             bounds = (lo, hi)
+        bounds = (max(bounds[0], ok_lo.value), min(bounds[1], ok_hi.value))
+        if bounds[0] >= bounds[1]:
+            raise CalibrationError(f"{name}: no value near the start keeps every row's machine valid: "
+                                   + (ok_hi.text(name, "upper") if ok_hi.row else ok_lo.text(name, "lower")))
     b_lo, b_hi = (float(b) for b in bounds)
     if not (math.isfinite(b_lo) and math.isfinite(b_hi) and lo <= b_lo < b_hi <= hi):
         raise CalibrationError(f"{name}: bounds {b_lo:g}:{b_hi:g} must satisfy {lo:g} <= MIN < MAX <= {hi:g}")
+    if b_hi > ok_hi.value:
+        raise CalibrationError(f"{name}: the upper bound {b_hi:g} cannot be reached: {ok_hi.text(name, 'upper')}; "
+                               f"give MAX <= {ok_hi.value:.6g}")
+    if b_lo < ok_lo.value:
+        raise CalibrationError(f"{name}: the lower bound {b_lo:g} cannot be reached: {ok_lo.text(name, 'lower')}; "
+                               f"give MIN >= {ok_lo.value:.6g}")
     start = min(max(value, b_lo), b_hi)
     return FitField(name, start, b_lo, b_hi, b_lo > 0, start != value)
 

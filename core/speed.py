@@ -10,8 +10,9 @@ the operating window, studies, sensitivity and optimisation all use these factor
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, Sequence
 
-from .scenario import Scenario
+from .scenario import Scenario, field_range
 
 
 @dataclass(frozen=True)
@@ -46,6 +47,17 @@ def speed_scaling(ratio: float, panel_scaling: str, excitation: str) -> SpeedSca
     return SpeedScaling(*panel_factors(ratio, panel_scaling), force_factor(ratio, excitation))
 
 
+SPEED_SCALED_FIELDS = ("panel_accel_g", "panel_work_time_s", "m0e_kg_m")
+
+
+def field_factor(scenario: Scenario, name: str, speed_rpm: float) -> float:
+    """How `same_machine_at(scenario, speed_rpm)` scales the field `name` (1 for every field it keeps)."""
+    ratio = speed_rpm / scenario.speed_rpm
+    if name in ("panel_accel_g", "panel_work_time_s"):
+        return panel_factors(ratio, scenario.panel_scaling)[0 if name == "panel_accel_g" else 1]
+    return unbalance_factor(ratio, scenario.excitation) if name == "m0e_kg_m" else 1.0
+
+
 def same_machine_at(scenario: Scenario, speed_rpm: float) -> Scenario:
     """`scenario`'s machine moved to `speed_rpm` (MODEL.md s.5), written out as a scenario.
 
@@ -69,3 +81,38 @@ def moved_sample(base: dict, override: dict[str, float]) -> Scenario:
     literal = {k: v for k, v in override.items() if k != "speed_rpm"}
     scenario = Scenario.model_validate({**base, **literal})
     return same_machine_at(scenario, override["speed_rpm"]) if "speed_rpm" in override else scenario
+
+
+@dataclass(frozen=True)
+class SpeedLimit:
+    """A bound of a speed-scaled field: beyond `value`, the machine moved to `row`'s speed leaves the
+    field's valid range (`limit`), the field being scaled by `factor` there."""
+
+    value: float
+    row: Any = None  # a measurement row (core.measurements.Measurement): its number and speed
+    factor: float = 1.0
+    limit: float = 0.0
+
+    def text(self, name: str, side: str) -> str:
+        r = self.row
+        return (f"at row {r.row} ({r.speed_rpm:g} rpm) the same machine has {name} × {self.factor:.6g}, so a value "
+                f"{'above' if side == 'upper' else 'below'} {self.value:.6g} leaves its valid range "
+                f"({'maximum' if side == 'upper' else 'minimum'} {self.limit:g})")
+
+
+SPEED_ROUNDING = 1e-12  # speed-derived bounds kept this far inside, so that the moved value is valid
+
+
+def valid_at_speeds(scenario: Scenario, name: str, rows: Sequence[Any]) -> tuple[SpeedLimit, SpeedLimit]:
+    """The lowest and highest values of `name` whose machine, moved to every row's speed (MODEL.md s.5:
+    T, t1 and, through P, the unbalance scale), stays in the field's valid range; `rows` have `row` and
+    `speed_rpm` (measurement rows)."""
+    lo, hi = field_range(name)
+    low, high = SpeedLimit(lo), SpeedLimit(hi)
+    for r in rows:
+        f = field_factor(scenario, name, r.speed_rpm)
+        if f != 1.0 and hi / f * (1 - SPEED_ROUNDING) < high.value:
+            high = SpeedLimit(hi / f * (1 - SPEED_ROUNDING), r, f, hi)
+        if f != 1.0 and lo / f * (1 + SPEED_ROUNDING) > low.value:
+            low = SpeedLimit(lo / f * (1 + SPEED_ROUNDING), r, f, lo)
+    return low, high

@@ -15,7 +15,7 @@ it draws are defined once in `flipflow.app.figure_specs` (app/figure_specs.py).
 from importlib.metadata import PackageNotFoundError, version
 
 from flipflow.app.library import (InvalidInput, ModalAnalysis, Model, Scenario, SolveResult, StudyResult,
-                                  SweepResult, TransientResult, load_preset, presets, schema)
+                                  SweepResult, Targets, TransientResult, load_preset, presets, schema)
 from flipflow.app.library_recording import RecordingResult, read_recording
 from flipflow.core.recording import SensorMap
 from flipflow.core.recording_example import generate_example as example_recording
@@ -26,5 +26,5 @@ except PackageNotFoundError:  # run from a checkout that was never installed
     __version__ = "0+unknown"
 
 __all__ = ["InvalidInput", "ModalAnalysis", "Model", "RecordingResult", "Scenario", "SensorMap", "SolveResult",
-           "StudyResult", "SweepResult", "TransientResult", "example_recording", "load_preset", "presets",
+           "StudyResult", "SweepResult", "Targets", "TransientResult", "example_recording", "load_preset", "presets",
            "read_recording", "schema", "__version__"]

@@ -8,8 +8,8 @@ from typing import Any, Callable
 import numpy as np
 from fastapi import APIRouter
 
-from flipflow.core.checks import (RUNUP_MAX_EVALUATIONS, RunUpFailed, WindowLimits, operating_window, run_design_checks,
-                         run_up, run_up_evaluations)
+from flipflow.core.checks import (RUNUP_MAX_EVALUATIONS, RunUpFailed, operating_window, run_up,
+                                  run_up_evaluations)
 from flipflow.core.model import FlipFlowModel
 from flipflow.core.speed import same_machine_at
 from flipflow.core.springs import rubber_spring
@@ -17,8 +17,9 @@ from pydantic import ValidationError
 
 from .. import schemas as S
 from ..errors import unprocessable, validation_error
-from ..serialize import MM_PER_M, PA_PER_MPA, runup_json, solve_body, springs_json, window_json
+from ..serialize import MM_PER_M, PA_PER_MPA, runup_json, springs_json, window_json
 from ..service import Service, run_model
+from ..targets_request import solve_json, window_limits
 
 ViewerUpdate = Callable[[str, Any, str], dict[str, Any]]
 
@@ -37,10 +38,7 @@ def router(service: Service, update_viewer: ViewerUpdate | None = None) -> APIRo
     def solve(req: S.SolveRequest) -> dict[str, Any]:
         scenario, name = service.resolve(req)
         point = service.operating_point(scenario)
-        limits = service.check_limits(req.checks)
-        result = point.with_margin(limits.resonance_margin)
-        checks = run_model(lambda: run_design_checks(point.model, limits, result))
-        body = run_model(lambda: solve_body(result, name, checks, req.kpi_bands))
+        body = solve_json(point, name, req)
         if req.viewer_token and update_viewer is not None:
             body["viewer"] = update_viewer(req.viewer_token, point, name)
         return body
@@ -50,11 +48,7 @@ def router(service: Service, update_viewer: ViewerUpdate | None = None) -> APIRo
         """Operating window: speeds where the amplitudes with impact meet the limits, away from resonance."""
         scenario, _ = service.resolve(req)
         freqs = frequency_grid(req.f_min_hz, req.f_max_hz, req.n_points)
-        if req.main_amplitude_max_mm < req.main_amplitude_min_mm:
-            raise unprocessable("main_amplitude_max_mm", f"must not be below main_amplitude_min_mm "
-                                                         f"({req.main_amplitude_min_mm:g})")
-        limits = WindowLimits(req.main_amplitude_min_mm / MM_PER_M, req.main_amplitude_max_mm / MM_PER_M,
-                              req.relative_amplitude_max_mm / MM_PER_M, req.resonance_margin)
+        limits = window_limits(req)
         model = service.model(scenario)
         with service.heavy.held():
             w = run_model(lambda: operating_window(model, 2 * math.pi * freqs, limits))
