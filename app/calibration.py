@@ -22,6 +22,7 @@ from flipflow.core.scenario import Scenario
 
 from .errors import ApiError, unprocessable
 from .schemas import EXAMPLE_PRESET, ScenarioRequest, with_example
+from .runs import EndedRun, EndedRuns, ProgressLog
 from .service import Gate, resolve_request
 from .store import SCHEMA_VERSION, ScenarioStore, scenario_id
 
@@ -91,24 +92,27 @@ def measurements_of(req: PreviewRequest | CalibrationRequest) -> Measurements:
 class CalibrationRun:
     id: str
     request: dict[str, Any]
-    status: str = "running"  # running | done | cancelled | failed
-    error: str | None = None
-    progress: list[dict[str, Any]] = field(default_factory=list)
+    progress: ProgressLog = field(default_factory=ProgressLog)
     cancel: threading.Event = field(default_factory=threading.Event)
-    lock: threading.Lock = field(default_factory=threading.Lock)
 
 
 class CalibrationRunner:
-    """Starts fits (one per request hash) in threads under the heavy gate, follows and cancels them."""
+    """Starts fits (one per request hash) in threads under the heavy gate, follows and cancels them.
+    Only running fits are held in memory (`runs`); an ended one is in the store (done) or in `ended`."""
 
     def __init__(self, store: ScenarioStore, gate: Gate):
         self.store, self.gate = store, gate
         self.runs: dict[str, CalibrationRun] = {}
+        self.ended = EndedRuns()
         self._starting = threading.Lock()
 
     def start(self, req: CalibrationRequest) -> dict[str, Any]:
         scenario, name = resolve_request(req)
         data = measurements_of(req)
+        names = [f.field for f in req.fit]
+        if len(set(names)) != len(names):
+            twice = next(n for n in names if names.count(n) > 1)
+            raise unprocessable("fit", f"{twice} is given twice")
         for f in req.fit:
             if (f.min is None) != (f.max is None):
                 raise unprocessable("fit", f"{f.field}: give both min and max, or neither (÷3 … ×3 around the start)")
@@ -121,54 +125,63 @@ class CalibrationRunner:
                    "seed": req.seed, "time_budget_s": req.time_budget_s}
         cid = "ca" + scenario_id(payload)[:18]
         with self._starting:
-            active = self.runs.get(cid)
-            if self.store.get_calibration(cid) is None and (active is None or active.status in ("cancelled", "failed")):
+            if cid not in self.runs and not self.store.has_calibration(cid):
                 slot = self.gate.slot()  # held by the fit's thread until it ends
                 run = CalibrationRun(cid, payload)
+                self.ended.forget(cid)
                 self.runs[cid] = run
                 threading.Thread(target=self._execute, args=(run, scenario, data, fields, req, slot), daemon=True).start()
         return {"id": cid, "url": f"/api/calibrations/{cid}", "rows": len(data.rows)}
 
     def _execute(self, run: CalibrationRun, scenario: Scenario, data: Measurements, fields: list, req, slot) -> None:
         def progress(start: int, iteration: int, chi_square: float) -> None:
-            with run.lock:
-                run.progress.append({"kind": "progress", "start": start, "iteration": iteration,
-                                     "chi_square": chi_square})
+            run.progress.append({"kind": "progress", "start": start, "iteration": iteration,
+                                 "chi_square": chi_square})
+        status, error = "done", None
         try:
             result = calibrate(scenario, data, fields, req.starts, req.seed, req.time_budget_s, progress,
                                run.cancel.is_set)
             self.store.put_calibration(run.id, run.request, result.to_dict())
-            run.status = "done"
         except CalibrationCancelled:
-            run.status = "cancelled"
+            status = "cancelled"
         except Exception as exc:  # reported to the client, never a silent result
-            run.status, run.error = "failed", str(exc)
+            status, error = "failed", str(exc)
         finally:
+            self.ended.add(EndedRun(run.id, status, error, len(run.progress), tail=run.progress.tail(),
+                                    lines=len(run.progress)))
+            self.runs.pop(run.id, None)
             slot.release()
 
     def status(self, cid: str) -> dict[str, Any]:
-        if self.store.get_calibration(cid) is not None:
-            return {"id": cid, "status": "done"}
+        """id, status (running | done | cancelled | failed), error and the evaluations so far."""
         run = self.runs.get(cid)
-        if run is None:
+        if run is not None:
+            return {"id": cid, "status": "running", "error": None, "evaluations": len(run.progress)}
+        if self.store.has_calibration(cid):
+            return {"id": cid, "status": "done"}
+        ended = self.ended.get(cid)
+        if ended is None:
             raise ApiError(404, f"no calibration with id {cid!r}")
-        return {"id": cid, "status": run.status, "error": run.error, "evaluations": len(run.progress)}
+        return {"id": cid, "status": ended.status, "error": ended.error, "evaluations": ended.done}
 
     def get(self, cid: str) -> dict[str, Any]:
+        """The stored request and result once done; while running, the status and request; once failed or
+        cancelled, only id, status and reason (nothing else is kept)."""
         stored = self.store.get_calibration(cid)
         if stored is not None:
             return {"id": cid, "status": "done", "request": stored["spec"], "result": stored["results"]}
-        return {**self.status(cid), "request": self.runs[cid].request}
+        run = self.runs.get(cid)
+        return {**self.status(cid), **({"request": run.request} if run is not None else {})}
 
     def follow(self, cid: str) -> Iterator[dict[str, Any]]:
         """Progress lines ({kind: progress, start, iteration, chi_square}) until {kind: done|cancelled|failed}."""
         sent = 0
         while True:
-            run = self.runs.get(cid)
-            lines: list[dict[str, Any]] = []
+            run, ended = self.runs.get(cid), self.ended.get(cid)
             if run is not None:
-                with run.lock:
-                    lines, sent = run.progress[sent:], len(run.progress)
+                lines, sent = run.progress.since(sent)
+            else:
+                lines, sent = (ended.since(sent), ended.lines) if ended is not None else ([], sent)
             yield from lines
             st = self.status(cid)
             if st["status"] != "running":

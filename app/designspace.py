@@ -5,11 +5,12 @@ The routes (app/routes/designspace.py) translate HTTP into calls of `StudyRunner
 
 from __future__ import annotations
 
+import json
 import os
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Any, Iterator, Literal, Optional
+from typing import Any, Callable, Iterator, Literal, Optional
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -22,6 +23,7 @@ from flipflow.core.sensitivity import SOBOL_MAX_RUNS, analyse, field_distributio
 from flipflow.core.scenario import NUMERIC_FIELDS, Scenario, field_range
 
 from .errors import ApiError, busy, unprocessable
+from .runs import BodyCache, EndedRun, EndedRuns, json_pieces
 from .schemas import EXAMPLE_PRESET, EXAMPLE_STUDY_FIELD, EXAMPLE_STUDY_VALUES, ScenarioRequest, with_example
 from .service import resolve_request
 from .store import SCHEMA_VERSION, ScenarioStore, scenario_id
@@ -152,35 +154,36 @@ def optimize_problem(spec: Optimize) -> tuple[list[Decision], list[Objective], l
     return problem
 
 
-def samples_of(spec: StudySpec) -> list[dict[str, float]]:
-    """The sample overrides of a study spec, validated against the fields' ranges (none for optimize:
-    the search chooses its own)."""
+Draw = Callable[[], list[dict[str, float]]]
+
+
+def sample_plan(spec: StudySpec) -> tuple[int, Draw]:
+    """How many samples a study spec has, validated against the fields' ranges and the limits, and how to
+    draw them (later, in the study's thread; none for optimize: the search chooses its own)."""
     if spec.kind == "sobol":
         if spec.sobol is None:
             raise unprocessable("sobol", "required for kind sobol")
-        dists = sobol_dists(spec.sobol)
-        runs = spec.sobol.n * (len(dists) * (2 if spec.sobol.second_order else 1) + 2)
+        dists, sobol = sobol_dists(spec.sobol), spec.sobol
+        runs = sobol.n * (len(dists) * (2 if sobol.second_order else 1) + 2)
         if runs > SOBOL_MAX_RUNS:
             raise unprocessable("sobol.n", f"{runs} model runs exceed the limit of {SOBOL_MAX_RUNS}")
-        return sobol_samples(dists, spec.sobol.n, spec.sobol.seed, spec.sobol.second_order)
+        return runs, lambda: sobol_samples(dists, sobol.n, sobol.seed, sobol.second_order)
     if spec.kind == "optimize":
         if spec.optimize is None:
             raise unprocessable("optimize", "required for kind optimize")
         optimize_problem(spec.optimize)
-        return []
+        return 0, list
     if spec.kind == "grid":
         if not 1 <= len(spec.grid) <= 3:
             raise unprocessable("grid", "give 1 to 3 grid axes")
-        axes = []
         for a in spec.grid:
             lo, hi = _check_field(a.field, "grid.field")
             if not (lo <= a.min <= a.max <= hi):
                 raise unprocessable("grid", f"{a.field}: need {lo:g} <= min <= max <= {hi:g}")
-            axes.append((a.field, np.linspace(a.min, a.max, a.n).tolist()))
-        total = int(np.prod([len(v) for _, v in axes]))
+        total = int(np.prod([a.n for a in spec.grid]))
         if total > MAX_SAMPLES:
             raise unprocessable("grid", f"{total} samples exceed the limit of {MAX_SAMPLES}")
-        return grid_samples(axes)
+        return total, lambda: grid_samples([(a.field, np.linspace(a.min, a.max, a.n).tolist()) for a in spec.grid])
     if spec.monte_carlo is None:
         raise unprocessable("monte_carlo", "required for kind monte_carlo")
     dists = []
@@ -197,18 +200,24 @@ def samples_of(spec: StudySpec) -> list[dict[str, float]]:
             raise unprocessable("monte_carlo.fields.std",
                                 f"{f.field}: std must not exceed the width of the bounds ({high - low:g})")
         dists.append(Distribution(f.field, f.dist, low, high, f.mean, f.std))
-    return monte_carlo_samples(dists, spec.monte_carlo.n, spec.monte_carlo.seed)
+    mc = spec.monte_carlo
+    return mc.n, lambda: monte_carlo_samples(dists, mc.n, mc.seed)
+
+
+def samples_of(spec: StudySpec) -> list[dict[str, float]]:
+    """The sample overrides of a study spec, validated and drawn."""
+    return sample_plan(spec)[1]()
 
 
 @dataclass
 class StudyRun:
+    """A running study (an ended one is in the store, or an `EndedRun`)."""
+
     id: str
     total: int
     spec: dict[str, Any] = field(default_factory=dict)
-    samples: list[dict[str, float]] = field(default_factory=list)
+    samples: list[dict[str, float]] = field(default_factory=list)  # drawn in the study's thread
     done: int = 0
-    status: str = "running"  # running | done | cancelled | failed
-    error: str | None = None
     partial: list[tuple[int, np.ndarray]] = field(default_factory=list)
     cancel: threading.Event = field(default_factory=threading.Event)
     lock: threading.Lock = field(default_factory=threading.Lock)
@@ -228,22 +237,23 @@ def results_json(samples: list[dict[str, float]], metrics: np.ndarray) -> dict[s
             "valid": int(np.isfinite(metrics[:, 0]).sum())}
 
 
-MAX_KEPT_RUNS = 50
+BODY_CACHE_BYTES = 64 * 1024 * 1024  # encoded bodies of finished studies kept in memory
+MAX_LARGE_READS = 2  # study bodies built at once; more answer 503
 STREAM_POLL_S = 0.25
 STREAM_MAX_S = 3600.0
 
 
-def study_payload(spec: StudySpec) -> tuple[dict[str, Any], list[dict[str, float]]]:
-    """The stored spec (resolved scenario, kind, axes or distributions) and its samples."""
+def study_payload(spec: StudySpec) -> tuple[dict[str, Any], int, Draw]:
+    """The stored spec (resolved scenario, kind, axes or distributions), its sample count and how to draw them."""
     scenario, name = resolve_request(spec)
-    samples = samples_of(spec)
+    count, draw = sample_plan(spec)
     payload = {"schema_version": SCHEMA_VERSION, "preset": name, "params": scenario.model_dump(),
                "kind": spec.kind, "grid": [a.model_dump() for a in spec.grid],
                "monte_carlo": spec.monte_carlo.model_dump() if spec.monte_carlo else None, "title": spec.title}
     for kind in ("sobol", "optimize"):  # only where given, so that the ids of grid and Monte Carlo studies stay
         if getattr(spec, kind) is not None:
             payload[kind] = getattr(spec, kind).model_dump()
-    return payload, samples
+    return payload, count, draw
 
 
 def evaluation_budget(spec: StudySpec) -> int:
@@ -257,40 +267,50 @@ def metric_rows(res: np.ndarray) -> dict[str, list[float | None]]:
 
 
 class StudyRunner:
-    """Starts studies (one per spec hash), follows and cancels them; finished ones live in the store."""
+    """Starts studies (one per spec hash), follows and cancels them. Only running studies are held in
+    memory (`runs`); a finished one lives in the store (its encoded body cached), a failed or cancelled
+    one in `ended` as id, status, reason and counts."""
 
     def __init__(self, store: ScenarioStore):
         self.store = store
         self.runs: dict[str, StudyRun] = {}
+        self.ended = EndedRuns()
+        self.bodies = BodyCache(BODY_CACHE_BYTES)
+        self.reads = threading.BoundedSemaphore(MAX_LARGE_READS)
         self._starting = threading.Lock()
 
     def start(self, spec: StudySpec) -> dict[str, Any]:
-        """Start a grid or Monte Carlo study; the id is the hash of the spec (same spec, same id)."""
-        payload, samples = study_payload(spec)
+        """Start a study; the id is the hash of the spec (same spec, same id). The cap and the cost are
+        checked before anything is drawn; the samples are drawn in the study's thread."""
+        payload, count, draw = study_payload(spec)
+        total = count or evaluation_budget(spec)
         sid = "st" + scenario_id(payload)[:18]
         address = os.environ.get("FLIPFLOW_DASK_SCHEDULER") or None
         with self._starting:
-            active = self.runs.get(sid)
-            if self.store.get_study(sid) is None and (active is None or active.status in ("cancelled", "failed")):
-                if sum(r.status == "running" for r in self.runs.values()) >= MAX_RUNNING:
+            if sid not in self.runs and self.store.study_total(sid) is None:
+                if len(self.runs) >= MAX_RUNNING:
                     raise busy("two running studies; retry when one has finished", 5)
-                run = StudyRun(sid, len(samples) or evaluation_budget(spec), payload, samples)
+                run = StudyRun(sid, total, payload)
+                self.ended.forget(sid)
                 self.runs[sid] = run
-                prune(self.runs)
-                threading.Thread(target=self._execute, args=(run, address), daemon=True).start()
-        return {"id": sid, "url": f"/?study={sid}", "total": len(samples) or evaluation_budget(spec),
-                "executor": "dask" if address else "local"}
+                threading.Thread(target=self._execute, args=(run, address, draw), daemon=True).start()
+        return {"id": sid, "url": f"/?study={sid}", "total": total, "executor": "dask" if address else "local"}
 
-    def _execute(self, run: StudyRun, address: str | None) -> None:
+    def _execute(self, run: StudyRun, address: str | None, draw: Draw) -> None:
+        status, error = "done", None
         try:
+            run.samples = draw()
             kind = run.spec["kind"]
             results = self._optimize(run, address) if kind == "optimize" else self._sampled(run, address)
             self.store.put_study(run.id, {**run.spec, "executor_address": address}, results)
-            run.status = "done"
         except StudyCancelled:
-            run.status = "cancelled"
+            status = "cancelled"
         except Exception as exc:  # reported to the client, never a silent result
-            run.status, run.error = "failed", str(exc)
+            status, error = "failed", str(exc)
+        finally:
+            if status != "done":
+                self.ended.add(EndedRun(run.id, status, error, run.done, run.total))
+            self.runs.pop(run.id, None)
 
     def _sampled(self, run: StudyRun, address: str | None) -> dict[str, Any]:
         """Grid, Monte Carlo and Sobol' runs: every sample's metrics, chunk by chunk (streamed as partials)."""
@@ -333,24 +353,57 @@ class StudyRunner:
         return f"/s/{self.store.put(payload)}"
 
     def status(self, sid: str) -> dict[str, Any]:
-        stored = self.store.get_study(sid)
-        if stored is not None:
-            total = stored.get("total", len(stored.get("samples", ())))
-            return {"id": sid, "status": "done", "done": total, "total": total}
+        """id, status (running | done | cancelled | failed), done, total and error: light, nothing decoded."""
         run = self.runs.get(sid)
-        if run is None:
+        if run is not None:
+            return {"id": sid, "status": "running", "done": run.done, "total": run.total, "error": None}
+        total = self.store.study_total(sid)
+        if total is not None:
+            return {"id": sid, "status": "done", "done": total, "total": total}
+        ended = self.ended.get(sid)
+        if ended is None:
             raise ApiError(404, f"no study with id {sid!r}")
-        return {"id": sid, "status": run.status, "done": run.done, "total": run.total, "error": run.error}
+        return ended.to_dict()
 
-    def get(self, sid: str) -> dict[str, Any]:
-        """The study's status and spec; its results once done, the finished part while running or cancelled."""
-        stored = self.store.get_study(sid)
-        if stored is not None:
-            spec = {k: v for k, v in stored["spec"].items() if k != "executor_address"}
-            return {**self.status(sid), **stored, "spec": spec}
+    def body(self, sid: str) -> bytes:
+        """GET /api/studies/<id> as JSON bytes: a finished study's results (encoded once, then cached), the
+        finished part of a running one, or the status of a failed or cancelled one. Building a large body
+        holds one of MAX_LARGE_READS places (503 beyond)."""
+        cached = self.bodies.get(sid)
+        if cached is not None:
+            return cached
+        if sid not in self.runs and self.store.study_total(sid) is None:
+            return json.dumps(self.status(sid)).encode()
+        if not self.reads.acquire(blocking=False):
+            raise busy("too many large study reads at once; retry shortly", 2)
+        try:
+            stored = self._stored_body(sid)
+            if stored is not None:
+                self.bodies.put(sid, stored)
+                return stored
+            return "".join(json_pieces(self._running(sid))).encode()
+        finally:
+            self.reads.release()
+
+    def _stored_body(self, sid: str) -> bytes | None:
+        """A stored study's body, spliced from the stored JSON texts without decoding the results."""
+        got = self.store.study_text(sid)
+        if got is None:
+            return None
+        spec_text, results_text, total, names_total = got
+        spec = {k: v for k, v in json.loads(spec_text).items() if k != "executor_address"}
+        head = {"id": sid, "status": "done", "done": total, **({} if names_total else {"total": total})}
+        inner = results_text.strip()[1:-1].strip()
+        return ("".join(json_pieces(head))[:-1] + "," + inner + ("," if inner else "") + '"spec":'
+                + json.dumps(spec, allow_nan=False) + "}").encode()
+
+    def _running(self, sid: str) -> dict[str, Any]:
+        """The status, spec and finished part of a running study (only the status once it has ended)."""
+        run = self.runs.get(sid)
         status = self.status(sid)
-        run = self.runs[sid]
-        if not run.samples:  # an optimisation: its designs are known when it ends
+        if run is None:
+            return status
+        if not run.samples:  # an optimisation (its designs are known when it ends), or samples not yet drawn
             return {**status, "spec": run.spec, "partial": True}
         with run.lock:
             metrics = np.full((run.total, len(METRICS)), np.nan)
@@ -358,9 +411,13 @@ class StudyRunner:
                 metrics[start:start + len(res)] = res
         return {**status, "spec": run.spec, "partial": True, **results_json(run.samples, metrics)}
 
+    def get(self, sid: str) -> dict[str, Any]:
+        """The study's body decoded (see `body`)."""
+        return json.loads(self.body(sid))
+
     def follow(self, sid: str) -> Iterator[dict[str, Any]]:
         """Progress lines with the metrics of each finished chunk, until done, cancelled or failed."""
-        sent = 0
+        sent = rows = 0
         deadline = time.monotonic() + STREAM_MAX_S
         while time.monotonic() < deadline:
             run = self.runs.get(sid)
@@ -369,8 +426,13 @@ class StudyRunner:
                 with run.lock:
                     chunks, sent = run.partial[sent:], len(run.partial)
             for start, res in chunks:
+                rows += len(res)
                 yield {"kind": "partial", "start": start, "metrics": metric_rows(res)}
             st = self.status(sid)
+            if st["status"] == "done" and rows < st["total"]:  # ended before this stream saw its last chunks
+                metrics = self.store.study_metrics(sid)
+                if metrics is not None:
+                    yield {"kind": "partial", "start": 0, "metrics": metrics}
             yield {"kind": "progress", **st}
             if st["status"] != "running":
                 return
@@ -379,14 +441,6 @@ class StudyRunner:
     def cancel(self, sid: str) -> dict[str, Any]:
         run = self.runs.get(sid)
         if run is None:
-            self.status(sid)  # 404 for unknown ids; a finished study cannot be cancelled
-            return {"id": sid, "status": "done"}
+            return {"id": sid, "status": self.status(sid)["status"]}  # 404 for unknown ids; an ended run stays
         run.cancel.set()
         return {"id": sid, "status": "cancelling"}
-
-
-def prune(runs: dict[str, StudyRun]) -> None:
-    """Forget the oldest finished runs beyond MAX_KEPT_RUNS (finished studies stay in SQLite)."""
-    finished = [k for k, r in runs.items() if r.status != "running"]
-    for k in finished[:max(0, len(runs) - MAX_KEPT_RUNS)]:
-        del runs[k]

@@ -183,6 +183,25 @@ class ScenarioStore:
         got = self._get_result("studies", sid)
         return None if got is None else {"spec": got[0], **got[1]}
 
+    def study_total(self, sid: str) -> int | None:
+        """The run count of a stored study (None: not stored), read by SQLite without decoding the results."""
+        row = self.fetch_one("SELECT COALESCE(json_extract(results, '$.total'), json_array_length(results, '$.samples'),"
+                             " 0) FROM studies WHERE id = ?", (sid,))
+        return None if row is None else int(row[0])
+
+    def study_text(self, sid: str) -> tuple[str, str, int, bool] | None:
+        """A stored study as its JSON texts (spec, results), its run count and whether the results name
+        it (`total`), read without decoding the results."""
+        row = self.fetch_one("SELECT spec, results, COALESCE(json_extract(results, '$.total'),"
+                             " json_array_length(results, '$.samples'), 0), json_type(results, '$.total') IS NOT NULL"
+                             " FROM studies WHERE id = ?", (sid,))
+        return None if row is None else (row[0], row[1], int(row[2]), bool(row[3]))
+
+    def study_metrics(self, sid: str) -> dict[str, Any] | None:
+        """The metric columns of a stored grid or Monte Carlo study (None for other kinds or none stored)."""
+        row = self.fetch_one("SELECT json_extract(results, '$.metrics') FROM studies WHERE id = ?", (sid,))
+        return json.loads(row[0]) if row and row[0] else None
+
     def put_calibration(self, cid: str, request: dict[str, Any], result: dict[str, Any]) -> None:
         """Keep a finished calibration (id: the hash of its request, data set included)."""
         self._put_result("calibrations", cid, request, result)

@@ -24,6 +24,7 @@ import csv
 import io
 import json
 import math
+import re
 from dataclasses import asdict, dataclass
 from importlib import resources
 from typing import Any, Iterable
@@ -36,6 +37,11 @@ from .si import G_M_S2, rpm_to_rad_s
 
 MAX_UPLOAD_BYTES = 8 * 1024 * 1024  # a measurement or time-series file; larger uploads are refused
 DEFAULT_RELATIVE_SIGMA = 0.02
+MAX_NOTE_CHARS = 500  # a longer note is cut to this (with a warning), not refused
+# a number cell as text: plain ASCII decimal or scientific notation (no "4_5", no other scripts' digits)
+NUMBER_TEXT = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|[+-]?(inf|infinity|nan)", re.IGNORECASE | re.ASCII)
+# stripped from notes: control characters and the bidirectional overrides and isolates (U+202A-E, U+2066-9)
+HIDDEN_CHARACTERS = re.compile("[\x00-\x08\x0b-\x1f\x7f\u202a-\u202e\u2066-\u2069]")
 MIN_SIGMA_OF_UNIT = 1e-6
 REQUIRED_COLUMNS = ("speed_rpm", "quantity", "condition", "value", "unit")
 OPTIONAL_COLUMNS = ("sigma", "note")
@@ -184,12 +190,14 @@ class Measurements:
 
     name: str
     rows: tuple[Measurement, ...]
+    warnings: tuple[str, ...] = ()  # what was changed on reading (not part of the data set's identity)
 
     def to_dict(self) -> dict[str, Any]:
         return {"name": self.name, "rows": [r.to_dict() for r in self.rows]}
 
     def preview(self) -> dict[str, Any]:
         notes = [FIRST_HARMONIC_NOTE] if any(r.first_harmonic for r in self.rows) else []
+        notes += list(self.warnings)
         return {"name": self.name, "rows": [r.preview() for r in self.rows], "notes": notes}
 
     def combined(self, other: "Measurements") -> "Measurements":
@@ -201,6 +209,8 @@ class Measurements:
 def _number(cell: Any, column: str, row: int | None) -> float:
     if isinstance(cell, bool) or cell is None or (isinstance(cell, str) and not cell.strip()):
         raise MeasurementError("empty" if cell in (None, "") else f"{cell!r} is not a number", row, column)
+    if isinstance(cell, str) and not NUMBER_TEXT.fullmatch(cell.strip()):
+        raise MeasurementError(f"{cell!r} is not a number (plain decimal or scientific notation)", row, column)
     try:
         x = float(cell)
     except (TypeError, ValueError):
@@ -242,8 +252,12 @@ def measurement_from_cells(cells: dict[str, Any], row: int) -> Measurement:
         sigma = _number(sigma_cell, "sigma", row)
         if sigma <= 0:
             raise MeasurementError(f"{sigma:g} is not positive", row, "sigma")
-    note = cells.get("note") or ""
-    return Measurement(row, speed, name, condition, value, unit, sigma, str(note).strip())
+    return Measurement(row, speed, name, condition, value, unit, sigma, clean_note(cells.get("note")))
+
+
+def clean_note(cell: Any) -> str:
+    """A row's note: control and bidirectional-override characters removed, at most MAX_NOTE_CHARS."""
+    return HIDDEN_CHARACTERS.sub("", str(cell or "")).strip()[:MAX_NOTE_CHARS]
 
 
 def _figure_key(m: Measurement) -> tuple:
@@ -258,7 +272,7 @@ def _figure_key(m: Measurement) -> tuple:
 
 def measurements_from_records(name: str, records: Iterable[dict[str, Any]]) -> Measurements:
     """Validated rows from dicts keyed by column name (a JSON upload, or parsed CSV cells)."""
-    rows, seen = [], {}
+    rows, seen, cut = [], {}, []
     for i, cells in enumerate(records, start=1):
         if not isinstance(cells, dict):
             raise MeasurementError("not an object with the row's columns", i)
@@ -276,9 +290,13 @@ def measurements_from_records(name: str, records: Iterable[dict[str, Any]]) -> M
                                    i, "quantity")
         seen[key] = i
         rows.append(m)
+        if len(HIDDEN_CHARACTERS.sub("", str(cells.get("note") or "")).strip()) > MAX_NOTE_CHARS:
+            cut.append(i)
     if not rows:
         raise MeasurementError("no data rows")
-    return Measurements(name, tuple(rows))
+    warnings = (f"notes longer than {MAX_NOTE_CHARS} characters were truncated (rows "
+                f"{', '.join(map(str, cut[:20]))}{', ...' if len(cut) > 20 else ''})",) if cut else ()
+    return Measurements(name, tuple(rows), warnings)
 
 
 def decode_upload(data: bytes | str) -> str:

@@ -175,6 +175,4 @@ def test_study_api_cancel(live_server):
 
         st = wait_until(stopped, timeout=30, what="the study to stop after the cancel")
         assert st["status"] == "cancelled" and st["done"] < st["total"]
-        assert st["partial"] is True and st["spec"]["kind"] == "monte_carlo"
-        finished = [v for v in st["metrics"]["amplitude_with_x1_m"] if v is not None]
-        assert len(finished) == st["done"] and len(st["metrics"]["amplitude_with_x1_m"]) == st["total"]
+        assert "metrics" not in st and "samples" not in st  # a cancelled study keeps its status and counts only

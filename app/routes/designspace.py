@@ -5,13 +5,14 @@ from __future__ import annotations
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Path
-from fastapi.responses import StreamingResponse
+from fastapi.responses import Response, StreamingResponse
 
 from ..designspace import STUDY_ID_PATTERN, StudyRunner, StudySpec
 from ..errors import busy
 from ..streaming import NDJSON, FollowStreams
 
 MAX_STREAMS = 16  # open progress streams
+JSON = "application/json"
 StudyId = Annotated[str, Path(pattern=STUDY_ID_PATTERN, description="a study id from POST /api/studies")]
 
 
@@ -24,10 +25,16 @@ def router(runner: StudyRunner) -> APIRouter:
         """Start a grid or Monte Carlo study; the id is the hash of the spec (same spec, same id)."""
         return runner.start(spec)
 
-    @r.get("/api/studies/{sid}")
-    def get(sid: StudyId) -> dict[str, Any]:
-        """The study's status and spec; its results once done, the finished part while running or cancelled."""
-        return runner.get(sid)
+    @r.get("/api/studies/{sid}", response_class=Response, responses={200: {"content": {JSON: {}}}})
+    def get(sid: StudyId) -> Response:
+        """The study's status and spec; its results once done, the finished part while running; only the
+        status of a failed or cancelled one. Built in a worker thread, a finished study's body once."""
+        return Response(runner.body(sid), media_type=JSON)
+
+    @r.get("/api/studies/{sid}/status")
+    def status(sid: StudyId) -> dict[str, Any]:
+        """id, status (running | done | cancelled | failed), done, total, error: light, for polling."""
+        return runner.status(sid)
 
     @r.get("/api/studies/{sid}/stream", response_class=StreamingResponse, responses={200: {"content": {NDJSON: {}}}})
     def stream(sid: StudyId) -> StreamingResponse:

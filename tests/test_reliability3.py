@@ -1,0 +1,98 @@
+"""Reliability, round three: memory that is freed, per-client shares, light reads, read-only that writes
+nothing, bounded errors; each against the real server (or the runner on a real SQLite store)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import httpx
+import pytest
+
+from flipflow.app.designspace import StudyRunner, StudySpec
+from flipflow.app.store import ScenarioStore
+
+from .servers import RunningServer
+from .waiting import wait_until
+
+SLOW_FIT = {"preset": "paper-printed", "dataset": "paper-section4", "starts": 64, "time_budget_s": 300,
+            "fit": [{"field": f} for f in ("m0e_kg_m", "k2y_N_per_m", "J1_kg_m2", "panel_accel_g")]}
+BIG_MC = {"kind": "monte_carlo", "monte_carlo": {"n": 20000, "seed": 7,
+                                                 "fields": [{"field": "k2x_N_per_m", "low": 2e6, "high": 5e6}]}}
+SMALL_GRID = {"kind": "grid", "grid": [{"field": "material_mass_kg", "min": 4000, "max": 6000, "n": 3}]}
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    srv = RunningServer(tmp_path_factory.mktemp("reliability3")).start()
+    yield srv
+    srv.stop()
+
+
+@pytest.fixture()
+def client(server):
+    with httpx.Client(base_url=server.base, timeout=120, headers={"X-Flipflow": "1"}) as c:
+        yield c
+
+
+def ended(c: httpx.Client, url: str) -> dict | None:
+    st = c.get(url).json()
+    return st if st["status"] != "running" else None
+
+
+# --- 1. finished runs are forgotten from memory ---------------------------------------------------------------
+
+def test_a_cancelled_calibration_is_remembered_only_as_id_status_and_reason(client):
+    cid = client.post("/api/calibrations", json=SLOW_FIT).json()["id"]
+    assert client.post(f"/api/calibrations/{cid}/cancel").json()["status"] in ("cancelling", "cancelled")
+    st = wait_until(lambda: ended(client, f"/api/calibrations/{cid}"), timeout=120, what="the fit to stop")
+    assert st["status"] == "cancelled" and "request" not in st and set(st) <= {"id", "status", "error", "evaluations"}
+    with client.stream("GET", f"/api/calibrations/{cid}/stream") as r:
+        assert json.loads([x for x in r.iter_lines() if x][-1])["kind"] == "cancelled"
+
+
+def test_a_fit_field_given_twice_is_refused_up_front(client):
+    body = {**SLOW_FIT, "fit": [{"field": "m0e_kg_m"}, {"field": "m0e_kg_m"}]}
+    r = client.post("/api/calibrations", json=body)
+    assert r.status_code == 422 and r.json()["detail"][0]["field"] == "fit" and "twice" in r.text
+
+
+def test_a_cancelled_study_keeps_only_its_status_and_counts(client):
+    sid = client.post("/api/studies", json=BIG_MC).json()["id"]
+    wait_until(lambda: client.get(f"/api/studies/{sid}/status").json()["done"] > 0, timeout=60, what="first results")
+    client.post(f"/api/studies/{sid}/cancel")
+    st = wait_until(lambda: ended(client, f"/api/studies/{sid}"), timeout=60, what="the study to stop")
+    assert st["status"] == "cancelled" and 0 < st["done"] < st["total"] == 20000
+    assert "samples" not in st and "metrics" not in st
+
+
+def test_the_runners_hold_only_running_runs(tmp_path: Path):
+    runner = StudyRunner(ScenarioStore(tmp_path / "s.sqlite3"))
+    sid = runner.start(StudySpec(**SMALL_GRID))["id"]
+    wait_until(lambda: runner.status(sid)["status"] == "done", timeout=120, what="the grid study")
+    assert runner.runs == {} and len(runner.ended) == 0
+    body = runner.body(sid)
+    assert runner.body(sid) is body  # a finished study's body is encoded once
+    got = json.loads(body)
+    assert got["status"] == "done" and got["done"] == got["total"] == 3 and len(got["samples"]) == 3
+    assert got["spec"]["kind"] == "grid" and "executor_address" not in got["spec"]
+
+
+def test_long_notes_are_truncated_with_a_warning(client):
+    from flipflow.core.measurements import MAX_NOTE_CHARS
+    text = "speed_rpm,quantity,condition,value,unit,note\n813,x1_amplitude,without_impact,1.0,mm," + "n" * 50_000 + "\n"
+    r = client.post("/api/calibrations/preview", json={"measurements": {"text": text}})
+    assert r.status_code == 200, r.text
+    assert len(r.json()["rows"][0]["note"]) == MAX_NOTE_CHARS
+    assert any("truncated" in n for n in r.json()["notes"])
+
+
+# --- 3. large GETs: a light status, a cached body ---------------------------------------------------------------
+
+def test_a_light_status_endpoint_answers_every_state(client):
+    sid = client.post("/api/studies", json=SMALL_GRID).json()["id"]
+    st = wait_until(lambda: ended(client, f"/api/studies/{sid}/status"), timeout=120, what="the grid study")
+    assert st == {"id": sid, "status": "done", "done": 3, "total": 3}
+    full = client.get(f"/api/studies/{sid}")
+    assert full.headers["content-type"] == "application/json" and len(full.json()["samples"]) == 3
+    assert client.get("/api/studies/st000000000000000000/status").status_code == 404
