@@ -221,7 +221,7 @@ def cmd_study(args: argparse.Namespace) -> int:
 def cmd_serve(args: argparse.Namespace) -> int:
     try:
         serve(host=args.host, port=args.port, data_dir=args.data_dir, viewer_port=args.viewer_port,
-              root_path=args.root_path)
+              root_path=args.root_path, forwarded_allow_ips=args.forwarded_allow_ips)
     except ValidationError as exc:
         raise BadInput(validation_message(exc)) from None
     return 0
@@ -278,6 +278,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--root-path", default=None, metavar="PREFIX",
                    help="path prefix a reverse proxy serves flipflow under and strips, e.g. /flipflow "
                         "(FLIPFLOW_ROOT_PATH; default none)")
+    p.add_argument("--forwarded-allow-ips", default=None, metavar="ADDRESSES",
+                   help="reverse proxies whose X-Forwarded-For/-Proto are believed, e.g. 127.0.0.1 "
+                        "(FLIPFLOW_FORWARDED_ALLOW_IPS; default none)")
     p.set_defaults(func=cmd_serve)
     add_paper_command(sub)
     cli_design.register(sub)

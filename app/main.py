@@ -126,10 +126,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
 
 def serve(host: str | None = None, port: int | None = None, data_dir: str | None = None,
-          viewer_port: int | None = None, root_path: str | None = None) -> None:
+          viewer_port: int | None = None, root_path: str | None = None, forwarded_allow_ips: str | None = None) -> None:
     """Run the app under uvicorn (the `flipflow serve` command); None: the setting's FLIPFLOW_* value or default."""
     faulthandler.enable()  # a crash in native code leaves its stack in the log
-    given = {"host": host, "port": port, "data_dir": data_dir, "viewer_port": viewer_port, "root_path": root_path}
+    given = {"host": host, "port": port, "data_dir": data_dir, "viewer_port": viewer_port, "root_path": root_path,
+             "forwarded_allow_ips": forwarded_allow_ips}
     settings = Settings(**{k: v for k, v in given.items() if v is not None})
     where = (f"serving http://{settings.host}:{settings.port}/ to a proxy that strips {settings.root_path}/ "
              f"(users open <the proxy's address>{settings.root_path}/)" if settings.root_path

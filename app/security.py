@@ -26,11 +26,12 @@ from __future__ import annotations
 
 import asyncio
 import hmac
+import ipaddress
 import json
 import logging
 import threading
 import time
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable
 
 from flipflow.core.measurements import MAX_UPLOAD_BYTES
 
@@ -83,6 +84,29 @@ def host_of(value: str) -> str:
     if value.startswith("["):
         return value[1:].partition("]")[0]
     return value.rpartition(":")[0] if value.count(":") == 1 else value
+
+
+def trusted_proxy(forwarded_allow_ips: str) -> Callable[[str], bool]:
+    """Whether an address is one of FLIPFLOW_FORWARDED_ALLOW_IPS (IPs or networks, "*": any)."""
+    entries = [e.strip() for e in forwarded_allow_ips.split(",") if e.strip()]
+    if "*" in entries:
+        return lambda address: True
+    networks = [ipaddress.ip_network(e, strict=False) for e in entries]
+
+    def trusted(address: str) -> bool:
+        try:
+            ip = ipaddress.ip_address(address)
+        except ValueError:
+            return False
+        return any(ip in n for n in networks)
+    return trusted
+
+
+def client_key(scope: dict) -> str:
+    """The client a request's shares are counted for: its address (from X-Forwarded-For only when it came
+    through a proxy in FLIPFLOW_FORWARDED_ALLOW_IPS: uvicorn's proxy-headers layer puts it in the scope)."""
+    client = scope.get("client")
+    return client[0] if client else "local"
 
 
 def url_host(name: str) -> str:

@@ -13,7 +13,11 @@ the same choice as uvicorn's "auto") that puts timers on the asyncio transport:
   does not drain within the deadline, the connection is aborted: the app sees a disconnect, so a
   stream stops computing and gives its gate slot back;
 - connection cap (FLIPFLOW_MAX_CONNECTIONS): a connection beyond it gets `503` + Retry-After and is
-  closed at once, before it costs a request task.
+  closed at once, before it costs a request task;
+- per-client cap (FLIPFLOW_MAX_CONNECTIONS_PER_CLIENT): one address (not a trusted proxy of
+  FLIPFLOW_FORWARDED_ALLOW_IPS) holding that many connections gets, on up to `HEALTH_ONLY_EXTRA` more,
+  only `GET /healthz` (anything else: 503 and closed; their heads must arrive within
+  `HEALTH_ONLY_HEAD_S`); beyond those its connections are shed like the global cap's.
 
 Body read deadlines are an ASGI layer (`app.security.BodyGuard`). When accept() hits the descriptor
 limit (EMFILE/ENFILE), asyncio pauses accepting for a second and retries; the loop's exception
@@ -33,7 +37,7 @@ from typing import Any
 import uvicorn
 from uvicorn.protocols.http.auto import AutoHTTPProtocol
 
-from .security import events
+from .security import events, route_path, trusted_proxy
 from .settings import Settings
 
 SHED_BODY = b"too many open connections"
@@ -41,15 +45,55 @@ SHED_RESPONSE = (b"HTTP/1.1 503 Service Unavailable\r\nRetry-After: 1\r\nContent
                  b"Content-Length: %d\r\nConnection: close\r\n\r\n%s" % (len(SHED_BODY), SHED_BODY))
 HEAD_TIMEOUT_RESPONSE = b"HTTP/1.1 408 Request Timeout\r\nContent-Length: 0\r\nConnection: close\r\n\r\n"
 DESCRIPTOR_ERRNOS = (errno.EMFILE, errno.ENFILE)
+HEALTH_ONLY_EXTRA = 8  # connections of a client at its cap that may still ask /healthz
+HEALTH_ONLY_HEAD_S = 2.0  # ... and the deadline of their request heads
+PEER_LIMIT_BODY = b"too many open connections from this client (FLIPFLOW_MAX_CONNECTIONS_PER_CLIENT)"
 
 
 class Limits:
-    """The limits a protocol instance applies (one object per server)."""
+    """The limits a protocol instance applies, and the open connections per client (one object per server)."""
 
     def __init__(self, settings: Settings):
         self.header_timeout_s = settings.header_timeout_s
         self.send_timeout_s = settings.send_timeout_s
         self.max_connections = settings.max_connections
+        self.per_client = settings.max_connections_per_client
+        self.is_proxy = trusted_proxy(settings.forwarded_allow_ips)
+        self.open: dict[str, int] = {}  # counted connections per client address
+        self.health_only: dict[str, int] = {}  # connections beyond a client's cap, per address
+
+    def admit(self, peer: str | None) -> str:
+        """'free' (a trusted proxy), 'counted', 'health-only' or 'shed' for a new connection from `peer`
+        (counted in its table)."""
+        if peer is None or self.is_proxy(peer):
+            return "free"
+        if self.open.get(peer, 0) < self.per_client:
+            self.open[peer] = self.open.get(peer, 0) + 1
+            return "counted"
+        if self.health_only.get(peer, 0) < HEALTH_ONLY_EXTRA:
+            self.health_only[peer] = self.health_only.get(peer, 0) + 1
+            return "health-only"
+        return "shed"
+
+    def release(self, peer: str | None, admitted: str) -> None:
+        table = {"counted": self.open, "health-only": self.health_only}.get(admitted)
+        if table is not None and peer is not None:
+            table[peer] -= 1
+            if not table[peer]:
+                del table[peer]
+
+
+def health_only(app: Any) -> Any:
+    """The ASGI app for a connection beyond its client's cap: /healthz, else 503 and close."""
+    async def asgi(scope: dict, receive: Any, send: Any) -> None:
+        if scope["type"] == "http" and route_path(scope) == "/healthz":
+            return await app(scope, receive, send)
+        events.event("peer-limit", "refused requests of clients at FLIPFLOW_MAX_CONNECTIONS_PER_CLIENT")
+        await send({"type": "http.response.start", "status": 503, "headers": [
+            (b"content-type", b"text/plain"), (b"retry-after", b"1"), (b"connection", b"close"),
+            (b"content-length", str(len(PEER_LIMIT_BODY)).encode())]})
+        await send({"type": "http.response.body", "body": PEER_LIMIT_BODY})
+    return asgi
 
 
 def guarded_protocol(base: type = AutoHTTPProtocol, limits: Limits | None = None) -> type:
@@ -64,12 +108,24 @@ def guarded_protocol(base: type = AutoHTTPProtocol, limits: Limits | None = None
             self._head_timer: asyncio.TimerHandle | None = None
             self._write_timer: asyncio.TimerHandle | None = None
             self._got_bytes = False
+            peer = transport.get_extra_info("peername")
+            self._peer = peer[0] if isinstance(peer, tuple) else None
+            self._admitted = "none"
             if len(self.connections) > self.guard.max_connections:
                 events.event("shed", f"shed connections beyond FLIPFLOW_MAX_CONNECTIONS={self.guard.max_connections}")
-                transport.write(SHED_RESPONSE)
-                transport.close()
-                return
+                return self._shed(SHED_RESPONSE)
+            self._admitted = self.guard.admit(self._peer)
+            if self._admitted == "shed":
+                events.event("peer-shed", "shed connections of clients beyond FLIPFLOW_MAX_CONNECTIONS_PER_CLIENT="
+                                          f"{self.guard.per_client}")
+                return self._shed(SHED_RESPONSE)
+            if self._admitted == "health-only":
+                self.app = health_only(self.app)
             self._arm_head_timer()
+
+        def _shed(self, response: bytes) -> None:
+            self.transport.write(response)
+            self.transport.close()
 
         def data_received(self, data: bytes) -> None:
             self._got_bytes = True
@@ -85,6 +141,8 @@ def guarded_protocol(base: type = AutoHTTPProtocol, limits: Limits | None = None
                 if timer is not None:
                     timer.cancel()
             self._head_timer = self._write_timer = None
+            self.guard.release(self._peer, self._admitted)
+            self._admitted = "none"
             super().connection_lost(exc)
 
         def pause_writing(self) -> None:
@@ -102,7 +160,8 @@ def guarded_protocol(base: type = AutoHTTPProtocol, limits: Limits | None = None
             return self.cycle is None or self.cycle.response_complete
 
         def _arm_head_timer(self) -> None:
-            self._head_timer = self.loop.call_later(self.guard.header_timeout_s, self._head_late)
+            deadline = HEALTH_ONLY_HEAD_S if self._admitted == "health-only" else self.guard.header_timeout_s
+            self._head_timer = self.loop.call_later(min(deadline, self.guard.header_timeout_s), self._head_late)
 
         def _head_late(self) -> None:
             self._head_timer = None
@@ -167,6 +226,8 @@ def uvicorn_config(app: Any, settings: Settings) -> uvicorn.Config:
     openapi.json), and the 3D viewer's websocket limit (its messages are capped like on viser's own port)."""
     return uvicorn.Config(app, host=settings.host, port=settings.port, log_level="info", loop="asyncio",
                           http=guarded_protocol(AutoHTTPProtocol, Limits(settings)), root_path=settings.root_path,
+                          proxy_headers=bool(settings.forwarded_allow_ips.strip()),
+                          forwarded_allow_ips=settings.forwarded_allow_ips or None,
                           timeout_keep_alive=settings.keep_alive_s, backlog=min(2048, settings.max_connections * 2),
                           ws_max_size=settings.viewer_max_message_bytes,
                           ws_per_message_deflate=False)  # 30 frames/s of binary scene data: compression costs CPU

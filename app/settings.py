@@ -47,6 +47,11 @@ class Settings(BaseSettings):
     send_timeout_s: float = Field(10.0, gt=0, le=300)  # a client that reads nothing for this long is dropped
     keep_alive_s: int = Field(5, ge=1, le=300)  # idle keep-alive connections are closed after this
     max_connections: int = Field(256, ge=8, le=65536)  # open HTTP connections; more are answered 503 and closed
+    # open HTTP connections of one client address (a trusted proxy's are not counted); beyond it only /healthz
+    max_connections_per_client: int = Field(64, ge=1, le=65536)
+    # addresses of reverse proxies whose X-Forwarded-For / -Proto are believed (comma-separated IPs or
+    # networks, "*": any); empty: none, every client is the address it connects from
+    forwarded_allow_ips: str = ""
     log_interval_s: float = Field(10.0, gt=0, le=3600)  # refusals and timeouts are logged once per interval
     cpu_concurrency: int = Field(2, ge=1, le=64)  # CPU-bound requests computing at once (solve, window, ...)
     cpu_queue: int = Field(16, ge=0, le=4096)  # CPU-bound requests waiting; more answer 503

@@ -4,6 +4,7 @@ nothing, bounded errors; each against the real server (or the runner on a real S
 from __future__ import annotations
 
 import json
+import socket
 from pathlib import Path
 
 import httpx
@@ -12,7 +13,7 @@ import pytest
 from flipflow.app.designspace import StudyRunner, StudySpec
 from flipflow.app.store import ScenarioStore
 
-from .servers import RunningServer
+from .servers import RunningServer, running_server
 from .waiting import wait_until
 
 SLOW_FIT = {"preset": "paper-printed", "dataset": "paper-section4", "starts": 64, "time_budget_s": 300,
@@ -96,3 +97,48 @@ def test_a_light_status_endpoint_answers_every_state(client):
     full = client.get(f"/api/studies/{sid}")
     assert full.headers["content-type"] == "application/json" and len(full.json()["samples"]) == 3
     assert client.get("/api/studies/st000000000000000000/status").status_code == 404
+
+
+# --- 2. one address does not own the connection cap ----------------------------------------------------------
+
+def idle_socket(server: RunningServer, source: str) -> socket.socket:
+    s = socket.socket()
+    s.bind((source, 0))
+    s.connect(("127.0.0.1", server.port))
+    return s
+
+
+def get_from(server: RunningServer, source: str, path: str) -> int:
+    """The status of GET `path` sent from the address `source` on a fresh connection."""
+    s = idle_socket(server, source)
+    s.settimeout(30)
+    s.sendall(f"GET {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n".encode())
+    data = b""
+    while chunk := s.recv(65536):
+        data += chunk
+    s.close()
+    return int(data.split(b" ", 2)[1]) if data else 0
+
+
+def test_a_client_at_its_connection_limit_gets_only_healthz_and_others_are_served(tmp_path):
+    env = {"FLIPFLOW_MAX_CONNECTIONS_PER_CLIENT": "8", "FLIPFLOW_HEADER_TIMEOUT_S": "120"}
+    with running_server(tmp_path, env) as server:
+        held = [idle_socket(server, "127.0.0.2") for _ in range(8)]
+        try:
+            wait_until(lambda: get_from(server, "127.0.0.2", "/api/schema") == 503, timeout=30,
+                       what="the ninth connection of one client to be refused")
+            assert get_from(server, "127.0.0.2", "/healthz") == 200
+            assert get_from(server, "127.0.0.1", "/api/schema") == 200  # another client is served
+        finally:
+            for s in held:
+                s.close()
+        wait_until(lambda: get_from(server, "127.0.0.2", "/api/schema") == 200, timeout=30,
+                   what="the client's connections to be counted free again")
+
+
+def test_x_forwarded_for_is_believed_only_from_forwarded_allow_ips(tmp_path):
+    from flipflow.app.server import uvicorn_config
+    from flipflow.app.settings import Settings
+    assert uvicorn_config(None, Settings()).proxy_headers is False
+    trusted = uvicorn_config(None, Settings(forwarded_allow_ips="127.0.0.1"))
+    assert trusted.proxy_headers is True and trusted.forwarded_allow_ips == "127.0.0.1"
