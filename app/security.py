@@ -10,7 +10,8 @@ From the outside in:
   that reaches the server through DNS rebinding sends its own name.
 - `PostGuard`: state-changing requests (every method but GET/HEAD/OPTIONS): a foreign Origin or a
   cross-site fetch is refused (403); with FLIPFLOW_API_TOKEN the request needs `Authorization: Bearer`
-  (401); with FLIPFLOW_READ_ONLY stores and studies answer 403; and the request must carry a JSON
+  (401); with FLIPFLOW_READ_ONLY every route that starts or stores a job answers 403 (previews
+  stay open: `read_only_refuses`); and the request must carry a JSON
   content type or the header `X-Flipflow: 1` (415), which a cross-site simple request cannot.
 - `BodyGuard`: the request body is read before the app runs, with a size cap (413) and a deadline
   per receive and for the whole body (408).
@@ -42,7 +43,9 @@ log = logging.getLogger("flipflow.limits")
 
 SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
 CSRF_HEADER = "x-flipflow"  # the dashboard sends `X-Flipflow: 1` with every request
-READ_ONLY_REFUSED = ("/api/scenarios", "/api/studies")  # path prefixes refused under FLIPFLOW_READ_ONLY
+# FLIPFLOW_READ_ONLY: POSTs below these prefixes start or store a job and are refused, except previews
+READ_ONLY_REFUSED = ("/api/scenarios", "/api/studies", "/api/calibrations", "/api/measurements")
+READ_ONLY_ALLOWED_SUFFIX = "/preview"  # a preview parses and shows, and stores nothing
 CPU_BOUND_PATHS = frozenset({"/api/solve", "/api/window", "/api/runup", "/api/viewer/scene"})
 
 
@@ -217,7 +220,7 @@ class PostGuard:
             return 403, "cross-site requests are refused", "Origin"
         if not bearer_matches(_header(scope, b"authorization"), self.settings.api_token):
             return 401, "this server needs Authorization: Bearer <FLIPFLOW_API_TOKEN> for every POST", "Authorization"
-        if self.settings.read_only and route_path(scope).startswith(READ_ONLY_REFUSED):
+        if self.settings.read_only and read_only_refuses(route_path(scope)):
             return 403, "this server is read-only (FLIPFLOW_READ_ONLY): nothing is stored or started", "path"
         media = (_header(scope, b"content-type") or "").partition(";")[0].strip().lower()
         if media != "application/json" and _header(scope, CSRF_HEADER.encode()) != "1":
@@ -227,6 +230,12 @@ class PostGuard:
 
 UPLOAD_PATHS = frozenset({"/api/calibrations", "/api/calibrations/preview"})  # bodies carrying a measurement file
 UPLOAD_OVERHEAD_BYTES = 64 * 1024  # the JSON around the file
+
+
+def read_only_refuses(path: str) -> bool:
+    """Whether FLIPFLOW_READ_ONLY refuses a POST to `path` (below the path prefix): every route that starts
+    or stores a job (`READ_ONLY_REFUSED`), except previews."""
+    return path.startswith(READ_ONLY_REFUSED) and not path.endswith(READ_ONLY_ALLOWED_SUFFIX)
 
 
 class BodyGuard:

@@ -40,7 +40,7 @@ class Settings(BaseSettings):
     # --- exposure, limits and timeouts (README "Operating flipflow" lists each) ---
     allowed_hosts: str = ""  # comma-separated Host names beside localhost, 127.0.0.1, ::1; empty: the bind host
     api_token: Optional[str] = Field(None, min_length=16)  # set: every POST needs Authorization: Bearer <token>
-    read_only: bool = False  # refuse stores and studies with 403
+    read_only: bool = False  # refuse every route that starts or stores a job with 403 (previews stay)
     header_timeout_s: float = Field(10.0, gt=0, le=300)  # a request head must arrive within this
     body_timeout_s: float = Field(10.0, gt=0, le=300)  # each piece of a request body
     body_total_timeout_s: float = Field(30.0, gt=0, le=600)  # the whole request body

@@ -142,3 +142,17 @@ def test_x_forwarded_for_is_believed_only_from_forwarded_allow_ips(tmp_path):
     assert uvicorn_config(None, Settings()).proxy_headers is False
     trusted = uvicorn_config(None, Settings(forwarded_allow_ips="127.0.0.1"))
     assert trusted.proxy_headers is True and trusted.forwarded_allow_ips == "127.0.0.1"
+
+
+# --- 4. read-only stores and starts nothing -------------------------------------------------------------------
+
+def test_read_only_refuses_every_route_that_starts_or_stores_a_job_and_allows_previews(tmp_path):
+    with running_server(tmp_path, {"FLIPFLOW_READ_ONLY": "1"}) as server:
+        with httpx.Client(base_url=server.base, timeout=60) as c:
+            r = c.post("/api/calibrations", json={"dataset": "paper-section4", "fit": [{"field": "m0e_kg_m"}]})
+            assert r.status_code == 403 and "read-only" in r.json()["message"]
+            assert c.post("/api/measurements", json={}).status_code == 403  # the recording upload too
+            assert c.post("/api/calibrations/preview", json={"dataset": "paper-section4"}).status_code == 200
+            assert c.post("/api/solve", json={}).status_code == 200
+        store = ScenarioStore(tmp_path / "scenarios.sqlite3")
+        assert store.rows == 0
