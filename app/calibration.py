@@ -6,6 +6,7 @@ The routes (app/routes/calibration.py) translate HTTP into calls of `Calibration
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from dataclasses import dataclass, field
@@ -136,7 +137,7 @@ class CalibrationRunner:
     def _execute(self, run: CalibrationRun, scenario: Scenario, data: Measurements, fields: list, req, slot) -> None:
         def progress(start: int, iteration: int, chi_square: float) -> None:
             run.progress.append({"kind": "progress", "start": start, "iteration": iteration,
-                                 "chi_square": chi_square})
+                                 "chi_square": chi_square if math.isfinite(chi_square) else None})
         status, error = "done", None
         try:
             result = calibrate(scenario, data, fields, req.starts, req.seed, req.time_budget_s, progress,

@@ -338,10 +338,37 @@ class CpuGate:
                     {"retry-after": "2"})
 
 
+class UnexpectedErrors:
+    """An error no handler took: 500 {message, detail} if nothing was sent yet, and one log line per
+    interval (kind and message, no traceback; FLIPFLOW_LOG_INTERVAL_S), never re-raised to the server."""
+
+    def __init__(self, app: Any):
+        self.app = app
+
+    async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        started = False
+
+        async def tracked(message: dict) -> None:
+            nonlocal started
+            started = started or message["type"] == "http.response.start"
+            await send(message)
+
+        try:
+            await self.app(scope, receive, tracked)
+        except Exception as exc:
+            events.event(f"error-{type(exc).__name__}", f"unhandled {type(exc).__name__} on {scope.get('method')} "
+                                                        f"{route_path(scope)}: {str(exc)[:200]}")
+            if not started:
+                await reply(send, 500, "internal error", "server")
+
+
 def install(app: Any, settings: Settings, metrics: Any = None) -> None:
     """Add the layers to a Starlette/FastAPI app (call after its other add_middleware calls: these go outside).
     `metrics` (optional) receives the CPU gate's occupancy in its cpu_computing / cpu_waiting gauges."""
     events.interval_s = settings.log_interval_s
+    app.add_middleware(UnexpectedErrors)  # innermost of these: below the gate, the headers and the metrics
     app.add_middleware(CpuGate, n=settings.cpu_concurrency, queue=settings.cpu_queue, wait_s=settings.cpu_wait_s,
                        computing=getattr(metrics, "cpu_computing", None), waiting=getattr(metrics, "cpu_waiting", None))
     app.add_middleware(BodyGuard, limit=settings.max_body_bytes, upload_limit=MAX_UPLOAD_BYTES + UPLOAD_OVERHEAD_BYTES,

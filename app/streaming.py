@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import threading
 import time
 from typing import Any, Callable, Iterator
@@ -44,7 +45,23 @@ class SlotStreamingResponse(StreamingResponse):
 
 
 def line(obj: dict[str, Any]) -> bytes:
-    return (json.dumps(obj, allow_nan=False) + "\n").encode()
+    """One NDJSON line; a non-finite number is written as null (a stream never dies of one)."""
+    try:
+        text = json.dumps(obj, allow_nan=False)
+    except ValueError:
+        text = json.dumps(finite_or_null(obj), allow_nan=False)
+    return (text + "\n").encode()
+
+
+def finite_or_null(obj: Any) -> Any:
+    """`obj` with every non-finite float replaced by None (dicts, lists and tuples followed)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: finite_or_null(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [finite_or_null(v) for v in obj]
+    return obj
 
 
 def ndjson_stream(first: dict[str, Any], rest: Iterator[dict[str, Any]], slot: Slot,

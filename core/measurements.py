@@ -22,9 +22,11 @@ from __future__ import annotations
 
 import csv
 import io
+import itertools
 import json
 import math
 import re
+import sys
 from dataclasses import asdict, dataclass
 from importlib import resources
 from typing import Any, Iterable
@@ -37,6 +39,7 @@ from .si import G_M_S2, rpm_to_rad_s
 
 MAX_UPLOAD_BYTES = 8 * 1024 * 1024  # a measurement or time-series file; larger uploads are refused
 DEFAULT_RELATIVE_SIGMA = 0.02
+MIN_RELATIVE_SIGMA, MIN_SIGMA = 1e-6, 1e-12  # a smaller sigma (in the row's unit) is refused
 MAX_NOTE_CHARS = 500  # a longer note is cut to this (with a warning), not refused
 # a number cell as text: plain ASCII decimal or scientific notation (no "4_5", no other scripts' digits)
 NUMBER_TEXT = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|[+-]?(inf|infinity|nan)", re.IGNORECASE | re.ASCII)
@@ -252,6 +255,9 @@ def measurement_from_cells(cells: dict[str, Any], row: int) -> Measurement:
         sigma = _number(sigma_cell, "sigma", row)
         if sigma <= 0:
             raise MeasurementError(f"{sigma:g} is not positive", row, "sigma")
+        if sigma < max(MIN_RELATIVE_SIGMA * abs(value), MIN_SIGMA):
+            raise MeasurementError(f"{sigma:g} is below {MIN_RELATIVE_SIGMA:g} of the value and at least "
+                                   f"{MIN_SIGMA:g} (χ² would overflow)", row, "sigma")
     return Measurement(row, speed, name, condition, value, unit, sigma, clean_note(cells.get("note")))
 
 
@@ -320,16 +326,29 @@ def csv_records(text: str) -> tuple[list[str], list[dict[str, str]]]:
     if not lines:
         raise MeasurementError("the file is empty")
     reader = csv.reader(io.StringIO("\n".join(lines)))
-    header = [h.strip() for h in next(reader)]
+    header = [h.strip() for h in _csv_row(reader, None)]
     if len(set(header)) != len(header):
         dup = next(h for h in header if header.count(h) > 1)
         raise MeasurementError("appears twice in the header", None, dup)
     records = []
-    for i, cells in enumerate(reader, start=1):
+    for i in itertools.count(1):
+        cells = _csv_row(reader, i)
+        if cells is None:
+            break
         if len(cells) > len(header):
             raise MeasurementError(f"{len(cells)} cells for {len(header)} columns", i)
         records.append(dict(zip(header, (c.strip() for c in cells))))
     return header, records
+
+
+def _csv_row(reader: Any, row: int | None) -> list[str] | None:
+    """The next row of a CSV reader (None at the end); a malformed one, such as a cell longer than the
+    csv module's field limit, is refused naming the row (None: the header)."""
+    try:
+        return next(reader, None)
+    except csv.Error as exc:
+        raise MeasurementError(f"not valid CSV ({exc}; a cell may hold at most {csv.field_size_limit()} "
+                               "characters)", row) from None
 
 
 def parse_measurements(data: bytes | str, name: str, fmt: str = "csv") -> Measurements:
@@ -340,6 +359,9 @@ def parse_measurements(data: bytes | str, name: str, fmt: str = "csv") -> Measur
             doc = json.loads(text)
         except json.JSONDecodeError as exc:
             raise MeasurementError(f"not JSON: {exc.msg} at line {exc.lineno}") from None
+        except RecursionError:
+            raise MeasurementError(f"JSON nested deeper than {sys.getrecursionlimit()} levels "
+                                   "(measurement rows need 3: a list of row objects)") from None
         records = doc.get("rows") if isinstance(doc, dict) else doc
         if not isinstance(records, list):
             raise MeasurementError('JSON measurements are a list of rows or {"rows": [...]}')

@@ -156,3 +156,63 @@ def test_read_only_refuses_every_route_that_starts_or_stores_a_job_and_allows_pr
             assert c.post("/api/solve", json={}).status_code == 200
         store = ScenarioStore(tmp_path / "scenarios.sqlite3")
         assert store.rows == 0
+
+
+# --- 8. no 500s: deep JSON, huge CSV cells, tiny sigmas, non-finite progress ----------------------------------
+
+HEAD = "speed_rpm,quantity,condition,value,unit,sigma,note\n"
+
+
+@pytest.mark.parametrize("fmt, text, column", [
+    ("json", "[" * 100_000 + "]" * 100_000, None),
+    ("csv", HEAD + "813,x1_amplitude,without_impact,1.0,mm,0.01," + "x" * 140_000 + "\n", None),
+    ("csv", HEAD + '813,x1_amplitude,without_impact,1.0,mm,0.01,"' + "x" * 140_000 + '"\n', None),
+    ("csv", HEAD + "813,x1_amplitude,without_impact,1.0,mm,1e-320,\n", "sigma"),
+    ("csv", HEAD + "813,x1_amplitude,without_impact,4_5,mm,,\n", "value"),
+    ("csv", HEAD + "813,x1_amplitude,without_impact,\u0664\u0665,mm,,\n", "value"),
+])
+def test_hostile_measurement_files_answer_422_naming_where(client, fmt, text, column):
+    for path in ("/api/calibrations/preview", "/api/calibrations"):
+        body = {"measurements": {"format": fmt, "text": text}, "fit": [{"field": "m0e_kg_m"}]}
+        if path.endswith("preview"):
+            del body["fit"]
+        r = client.post(path, json=body)
+        assert r.status_code == 422, r.text[:300]
+        detail = r.json()["detail"][0]
+        assert detail["field"] == "measurements" and (column is None or detail["column"] == column), detail
+        if fmt == "csv":
+            assert detail["row"] == 1
+
+
+def test_notes_lose_control_and_bidi_override_characters(client):
+    text = HEAD + "813,x1_amplitude,without_impact,1.0,mm,,ok\u202eevil\x00\n"
+    r = client.post("/api/calibrations/preview", json={"measurements": {"text": text}})
+    assert r.status_code == 200 and r.json()["rows"][0]["note"] == "okevil"
+
+
+def test_a_stream_line_with_a_non_finite_number_carries_null():
+    from flipflow.app.streaming import line
+    assert json.loads(line({"kind": "progress", "chi_square": float("inf"), "x": [float("nan"), 1.0]})) == \
+        {"kind": "progress", "chi_square": None, "x": [None, 1.0]}
+
+
+def test_unexpected_errors_answer_500_and_log_one_line_per_interval(caplog):
+    import asyncio
+    from flipflow.app.security import UnexpectedErrors, events
+
+    async def broken(scope, receive, send):
+        raise RecursionError("deep")
+
+    sent: list[dict] = []
+
+    async def send(message):
+        sent.append(message)
+
+    guard = UnexpectedErrors(broken)
+    events.interval_s = 3600.0
+    with caplog.at_level("WARNING", logger="flipflow.limits"):
+        for _ in range(3):
+            asyncio.run(guard({"type": "http", "method": "POST", "path": "/api/x"}, None, send))
+    assert [m["status"] for m in sent if m["type"] == "http.response.start"] == [500] * 3
+    lines = [r for r in caplog.records if "RecursionError" in r.getMessage()]
+    assert len(lines) == 1 and lines[0].exc_info is None
