@@ -32,7 +32,9 @@ MAX_FIT_FIELDS = 12
 MAX_TIME_BUDGET_S = 300.0
 CALIBRATION_ID_PATTERN = r"^ca[0-9a-f]{18}$"
 POLL_S = 0.25
-LIMITS = {"upload_bytes": MAX_UPLOAD_BYTES, "calibration_fields": MAX_FIT_FIELDS, "calibration_starts": MAX_STARTS,
+# distinct speeds x (fitted fields + 1) x starts: the steady states of one Jacobian round of every start
+MAX_CALIBRATION_COST = 200_000
+LIMITS = {"calibration_cost": MAX_CALIBRATION_COST, "upload_bytes": MAX_UPLOAD_BYTES, "calibration_fields": MAX_FIT_FIELDS, "calibration_starts": MAX_STARTS,
           "calibration_time_budget_s": MAX_TIME_BUDGET_S}
 # request examples: the first shipped data set, fitting the first field it suggests within its suggested range
 EXAMPLE_DATASET = next(iter(BUILTIN_DATASETS))
@@ -89,6 +91,16 @@ def measurements_of(req: PreviewRequest | CalibrationRequest) -> Measurements:
         raise ApiError(422, f"measurements: {exc}", [{"field": "measurements", **exc.to_dict()}]) from None
 
 
+def check_cost(data: Measurements, fields: int, starts: int) -> None:
+    """Refuse (422 naming `starts`) a fit whose estimated cost exceeds MAX_CALIBRATION_COST, before it runs."""
+    speeds = len({round(r.speed_rpm, 9) for r in data.rows})
+    cost = speeds * (fields + 1) * starts
+    if cost > MAX_CALIBRATION_COST:
+        raise unprocessable("starts", f"{speeds} distinct speeds x {fields + 1} (fields + 1) x {starts} starts = "
+                                      f"{cost} steady states per round, more than {MAX_CALIBRATION_COST}: "
+                                      "use fewer starts, fields or speeds")
+
+
 @dataclass
 class CalibrationRun:
     id: str
@@ -110,6 +122,7 @@ class CalibrationRunner:
     def start(self, req: CalibrationRequest) -> dict[str, Any]:
         scenario, name = resolve_request(req)
         data = measurements_of(req)
+        check_cost(data, len(req.fit), req.starts)
         names = [f.field for f in req.fit]
         if len(set(names)) != len(names):
             twice = next(n for n in names if names.count(n) > 1)

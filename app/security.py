@@ -37,6 +37,7 @@ from typing import Any, Callable, Iterable
 from flipflow.core.measurements import MAX_UPLOAD_BYTES
 
 from .errors import error_body
+from .streaming import CLIENT
 from .settings import Settings
 
 log = logging.getLogger("flipflow.limits")
@@ -338,6 +339,20 @@ class CpuGate:
                     {"retry-after": "2"})
 
 
+class ClientContext:
+    """Names the request's client (`client_key`) in `CLIENT` for the per-client shares of the gates."""
+
+    def __init__(self, app: Any):
+        self.app = app
+
+    async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
+        token = CLIENT.set(client_key(scope))
+        try:
+            await self.app(scope, receive, send)
+        finally:
+            CLIENT.reset(token)
+
+
 class UnexpectedErrors:
     """An error no handler took: 500 {message, detail} if nothing was sent yet, and one log line per
     interval (kind and message, no traceback; FLIPFLOW_LOG_INTERVAL_S), never re-raised to the server."""
@@ -369,6 +384,7 @@ def install(app: Any, settings: Settings, metrics: Any = None) -> None:
     `metrics` (optional) receives the CPU gate's occupancy in its cpu_computing / cpu_waiting gauges."""
     events.interval_s = settings.log_interval_s
     app.add_middleware(UnexpectedErrors)  # innermost of these: below the gate, the headers and the metrics
+    app.add_middleware(ClientContext)
     app.add_middleware(CpuGate, n=settings.cpu_concurrency, queue=settings.cpu_queue, wait_s=settings.cpu_wait_s,
                        computing=getattr(metrics, "cpu_computing", None), waiting=getattr(metrics, "cpu_waiting", None))
     app.add_middleware(BodyGuard, limit=settings.max_body_bytes, upload_limit=MAX_UPLOAD_BYTES + UPLOAD_OVERHEAD_BYTES,

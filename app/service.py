@@ -29,7 +29,7 @@ from .metrics import Metrics
 from .schemas import ScenarioRequest
 from .serialize import NotFinite
 from .store import scenario_id
-from .streaming import Slot
+from .streaming import SharedLimit, Slot
 
 MODEL_ERRORS: tuple[type[Exception], ...] = (ModelNotFinite, QuadratureTooLarge, FeedbackNotConverged, NotFinite)
 CACHE_SIZE = 64  # operating points kept (a few kB of harmonics each, plus the model)
@@ -55,30 +55,26 @@ def run_model(fn: Callable[[], Any]) -> Any:
 
 
 class Gate:
-    """At most n holders at once; a request that finds no free place gets 503 with Retry-After."""
+    """At most n holders at once, at most half of them one client's (the request's CLIENT); a request that
+    finds no free place, or its client's share taken, gets 503 with Retry-After."""
 
-    def __init__(self, n: int, what: str):
-        self._sem, self.what = threading.BoundedSemaphore(n), what
-
-    def enter(self) -> None:
-        if not self._sem.acquire(blocking=False):
-            raise busy(self.what)
-
-    def leave(self) -> None:
-        self._sem.release()
+    def __init__(self, n: int, what: str, share: int | None = None):
+        self.limit, self.what = SharedLimit(n, share), what
 
     def slot(self) -> Slot:
-        """Enter, and return the held place (for streams that release it when they end)."""
-        self.enter()
-        return Slot(self.leave)
+        """Enter, and return the held place (released once: by a stream when it ends, a run's thread, ...)."""
+        refused, release = self.limit.acquire()
+        if refused is not None:
+            raise busy(f"{self.what} ({refused})")
+        return Slot(release)
 
     @contextmanager
     def held(self) -> Iterator[None]:
-        self.enter()
+        slot = self.slot()
         try:
             yield
         finally:
-            self.leave()
+            slot.release()
 
 
 @dataclass(frozen=True)

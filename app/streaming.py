@@ -6,6 +6,7 @@ import json
 import math
 import threading
 import time
+from contextvars import ContextVar
 from typing import Any, Callable, Iterator
 
 from fastapi.responses import StreamingResponse
@@ -14,6 +15,36 @@ NDJSON = "application/x-ndjson"
 STREAM_TIMEOUT_S = 120.0  # a stream that computes longer than this stops with an error line
 # nginx (and proxies that follow it) pass a response with this header on as it comes, unbuffered
 UNBUFFERED = {"x-accel-buffering": "no", "cache-control": "no-store"}
+
+
+# the client (address) the current request is counted for; set per request by app.security.ClientContext
+CLIENT: ContextVar[str | None] = ContextVar("flipflow_client", default=None)
+
+
+class SharedLimit:
+    """At most `n` holders at once, and at most `share` of them the same client's (CLIENT), so that one
+    client cannot hold every place: `acquire()` answers the refusal in words, or None when a place is held."""
+
+    def __init__(self, n: int, share: int | None = None):
+        self.n, self.share = n, max(1, share if share is not None else n // 2)
+        self.held: dict[str | None, int] = {}
+        self._lock = threading.Lock()
+
+    def acquire(self) -> tuple[str | None, Callable[[], None]]:
+        client = CLIENT.get()
+        with self._lock:
+            if sum(self.held.values()) >= self.n:
+                return "all places are taken", lambda: None
+            if client is not None and self.held.get(client, 0) >= self.share:
+                return f"this client holds its share ({self.share} of {self.n})", lambda: None
+            self.held[client] = self.held.get(client, 0) + 1
+        return None, lambda: self._release(client)
+
+    def _release(self, client: str | None) -> None:
+        with self._lock:
+            self.held[client] -= 1
+            if not self.held[client]:
+                del self.held[client]
 
 
 class Slot:
@@ -89,16 +120,18 @@ def ndjson_stream(first: dict[str, Any], rest: Iterator[dict[str, Any]], slot: S
 
 
 class FollowStreams:
-    """Progress streams that follow a background run (studies, calibrations): at most `n` open at once,
-    each one's place given back when it ends or its client goes; more answer 503 with Retry-After."""
+    """Progress streams that follow a background run (studies, calibrations): at most `n` open at once and
+    `share` (n/4) of one client, each one's place given back when it ends or its client goes; more answer
+    503 with Retry-After."""
 
-    def __init__(self, n: int, what: str):
-        self._sem, self.what = threading.BoundedSemaphore(n), what
+    def __init__(self, n: int, what: str, share: int | None = None):
+        self.limit, self.what = SharedLimit(n, share if share is not None else max(1, n // 4)), what
 
     def open(self, items: Iterator[dict[str, Any]], busy: Callable[[str], Exception]) -> StreamingResponse:
-        if not self._sem.acquire(blocking=False):
-            raise busy(f"too many open {self.what} streams")
-        slot = Slot(self._sem.release)
+        refused, release = self.limit.acquire()
+        if refused is not None:
+            raise busy(f"too many open {self.what} streams: {refused}")
+        slot = Slot(release)
 
         def lines() -> Iterator[bytes]:
             try:

@@ -216,3 +216,37 @@ def test_unexpected_errors_answer_500_and_log_one_line_per_interval(caplog):
     assert [m["status"] for m in sent if m["type"] == "http.response.start"] == [500] * 3
     lines = [r for r in caplog.records if "RecursionError" in r.getMessage()]
     assert len(lines) == 1 and lines[0].exc_info is None
+
+
+# --- 5. per-client shares of the heavy slots and the streams ----------------------------------------------
+
+def from_address(server: RunningServer, source: str) -> httpx.Client:
+    return httpx.Client(base_url=server.base, timeout=60, headers={"X-Flipflow": "1"},
+                        transport=httpx.HTTPTransport(local_address=source))
+
+
+def test_one_client_holds_at_most_its_share_of_the_heavy_slots(tmp_path):
+    with running_server(tmp_path, {"FLIPFLOW_HEAVY_CONCURRENCY": "4"}) as server:
+        with from_address(server, "127.0.0.2") as greedy, from_address(server, "127.0.0.1") as other:
+            ids = []
+            for seed in (1, 2):
+                r = greedy.post("/api/calibrations", json={**SLOW_FIT, "seed": seed})
+                assert r.status_code == 200, r.text
+                ids.append(r.json()["id"])
+            try:
+                third = greedy.post("/api/calibrations", json={**SLOW_FIT, "seed": 3})
+                assert third.status_code == 503 and "share" in third.json()["message"]
+                served = other.post("/api/calibrations", json={**SLOW_FIT, "seed": 4})
+                assert served.status_code == 200
+                ids.append(served.json()["id"])
+            finally:
+                for cid in ids:
+                    greedy.post(f"/api/calibrations/{cid}/cancel")
+
+
+def test_the_calibration_cost_is_refused_up_front(client):
+    rows = "".join(f"{600 + k * 0.25},x1_amplitude,without_impact,1.0,mm,0.01,\n" for k in range(1200))
+    body = {"measurements": {"text": HEAD + rows}, "starts": 64,
+            "fit": [{"field": f} for f in ("m0e_kg_m", "k2y_N_per_m", "J1_kg_m2", "panel_accel_g")]}
+    r = client.post("/api/calibrations", json=body)
+    assert r.status_code == 422 and r.json()["detail"][0]["field"] == "starts" and "speeds" in r.text
