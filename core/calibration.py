@@ -30,6 +30,7 @@ AT_BOUND_FRACTION = 1e-3  # of the (log) width of the bounds
 CORRELATION_LIMIT = 0.95
 UNDETERMINED_RELATIVE_STDERR = 0.5
 RANK_TOLERANCE = 1e-7  # singular value of the Jacobian relative to the largest
+JACOBIAN_GRACE_FRACTION, JACOBIAN_GRACE_MIN_S = 0.1, 1.0  # the Jacobian after the budget: this much longer
 NULL_COMPONENT = 1e-3  # a field with this share of an undetermined direction (log coordinates) is undetermined
 
 Progress = Callable[[int, int, float], None]  # (start, iteration, best χ² of the start so far)
@@ -37,6 +38,10 @@ Progress = Callable[[int, int, float], None]  # (start, iteration, best χ² of 
 
 class CalibrationCancelled(Exception):
     """The cancel check answered True."""
+
+
+class _OutOfTime(Exception):
+    """The deadline passed inside a model evaluation (checked before each speed's steady state)."""
 
 
 @dataclass(frozen=True)
@@ -122,6 +127,16 @@ class _Fit:
         self.base, self.rows, self.fields = base, rows, tuple(fields)
         self.deadline, self.progress, self.cancelled = deadline, progress, cancelled
         self.was_cancelled = False
+        self.timed = False  # whether the deadline interrupts an evaluation (not before a start's first one)
+        rows.before_speed = self.check
+
+    def check(self) -> None:
+        """Before each speed's steady state: a cancel stops the calibration, the deadline the evaluation."""
+        if self.cancelled is not None and self.cancelled():
+            self.was_cancelled = True
+            raise CalibrationCancelled()
+        if self.timed and time.monotonic() > self.deadline:
+            raise _OutOfTime()
 
     def residuals_at(self, x: np.ndarray) -> np.ndarray:
         return self.rows.residuals(trial_scenario(self.base, self.fields, x)[0])
@@ -158,6 +173,7 @@ class _Fit:
         def on_evaluation(p: lmfit.Parameters, iteration: int, resid: np.ndarray, *args, **kws) -> bool:
             chi_square = float(resid @ resid)
             best["evaluations"] = iteration
+            self.timed = True  # this start has its first evaluation: the deadline may now stop the next
             if chi_square < best["chi_square"]:
                 best.update(chi_square=chi_square, x=np.array([p[f.name].value for f in self.fields]))
             if self.progress is not None:
@@ -166,11 +182,15 @@ class _Fit:
                 self.was_cancelled = True
             return self.was_cancelled or time.monotonic() > self.deadline
 
+        self.timed = index > 0
         try:
             with np.errstate(invalid="ignore"):  # lmfit's own covariance of a singular Jacobian; see `uncertainty`
                 result = lmfit.Minimizer(residual, params, iter_cb=on_evaluation).minimize(
                     method="least_squares", x_scale="jac",
                     max_nfev=MAX_EVALUATIONS_PER_FIELD * (len(self.fields) + 1))
+        except _OutOfTime:
+            chi = best["chi_square"] if math.isfinite(best["chi_square"]) else None
+            return _Run(best["x"], chi, None, StartSummary(index, chi, best["evaluations"], "stopped: time budget"))
         except ValueError as exc:  # the model refused a trial (not finite, unresolvable, ...)
             chi = best["chi_square"] if math.isfinite(best["chi_square"]) else None
             return _Run(best["x"], chi, None, StartSummary(index, chi, best["evaluations"], f"failed: {exc}"))
@@ -351,6 +371,25 @@ def check_request(fields: Sequence[FitField], starts: int, time_budget_s: float)
         raise CalibrationError(f"time budget: {time_budget_s:g} s is not a positive number of seconds")
 
 
+def _best_uncertainty(fit: _Fit, best: _Run, n_rows: int, budget_s: float) -> tuple[Uncertainty, list[str]]:
+    """The uncertainty at the best point: from its run's Jacobian, else from forward differences, given
+    JACOBIAN_GRACE_FRACTION of the budget (at least JACOBIAN_GRACE_MIN_S) beyond it; when that runs out
+    too, no standard errors (and a warning saying so)."""
+    if best.jacobian is not None:
+        return uncertainty(best.jacobian, best.chi_square, n_rows), []
+    fit.timed = True
+    fit.deadline = max(fit.deadline, time.monotonic()) + max(JACOBIAN_GRACE_MIN_S, JACOBIAN_GRACE_FRACTION * budget_s)
+    try:
+        return uncertainty(fit.jacobian(best.x), best.chi_square, n_rows), []
+    except _OutOfTime:
+        k = len(fit.fields)
+        return Uncertainty([None] * k, np.eye(k), 0, []), [
+            "the Jacobian at the best point did not finish within its time allowance after the budget: "
+            "no standard errors, and the correlations are not computed (shown as 0)"]
+    except ValueError as exc:
+        raise CalibrationError(f"the model next to the best point: {exc}") from None
+
+
 def calibrate(scenario: Scenario, data: Measurements, fields: Sequence[FitField],
               starts: int = DEFAULT_STARTS, seed: int = DEFAULT_SEED,
               time_budget_s: float = DEFAULT_TIME_BUDGET_S, progress: Progress | None = None,
@@ -376,17 +415,13 @@ def calibrate(scenario: Scenario, data: Measurements, fields: Sequence[FitField]
     if not done:
         raise CalibrationError(f"no start could be fitted; {runs[0].summary.status}")
     best = min(done, key=lambda r: r.chi_square)
-    try:
-        jac = best.jacobian if best.jacobian is not None else fit.jacobian(best.x)
-    except ValueError as exc:
-        raise CalibrationError(f"the model next to the best point: {exc}") from None
-    u = uncertainty(jac, best.chi_square, len(data.rows))
+    u, jacobian_note = _best_uncertainty(fit, best, len(data.rows), time_budget_s)
     fitted_scenario, held = trial_scenario(scenario, fields, best.x)
     values = [f.external(float(v)) for f, v in zip(fields, best.x)]
     field_notes, at_bound, stderr = _field_warnings(fields, values, best.x, u)
     fitted = tuple(FittedField(f.name, v, se, f.start, f.min, f.max, b)
                    for f, v, se, b in zip(fields, values, stderr, at_bound))
-    warnings = field_notes + _run_warnings(fields, runs, best, len(data.rows), held, time_budget_s)
+    warnings = field_notes + _run_warnings(fields, runs, best, len(data.rows), held, time_budget_s) + jacobian_note
     return CalibrationResult(data, fitted, u.correlation, best.chi_square,
                              float(np.sum(rows.residuals(start_scenario) ** 2)), rows.in_row_units(fitted_scenario),
                              model_start, tuple(warnings), fitted_scenario, tuple(r.summary for r in runs),

@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections import OrderedDict
 from dataclasses import dataclass, replace
 from functools import cached_property
+from typing import Callable
 
 import numpy as np
 
@@ -103,6 +104,7 @@ class RowModel:
         for r in self.rows:
             self._plan.setdefault(r.speed_rpm, set()).update(_needs(r))
         self._cache: OrderedDict[tuple, np.ndarray] = OrderedDict()
+        self.before_speed: Callable[[], None] | None = None  # called before each speed's steady state
 
     def __call__(self, scenario: Scenario) -> np.ndarray:
         key = tuple(scenario.model_dump().values())
@@ -125,7 +127,11 @@ class RowModel:
     def _evaluate(self, scenario: Scenario) -> np.ndarray:
         loaded = _Machine(scenario)
         empty = _Machine(scenario.with_changes(material_mass_kg=0.0))
-        states = {n: self._speed_state(loaded, empty, n, needs) for n, needs in self._plan.items()}
+        states = {}
+        for n, needs in self._plan.items():
+            if self.before_speed is not None:
+                self.before_speed()  # a calibration's cancel and deadline, checked per speed
+            states[n] = self._speed_state(loaded, empty, n, needs)
         modal = {c: m.modal() for c, m in (("loaded", loaded), ("empty", empty))
                  if any(r.parsed.kind == "natural_frequency" and (r.condition == "empty") == (c == "empty")
                         for r in self.rows)}

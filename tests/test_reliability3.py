@@ -250,3 +250,54 @@ def test_the_calibration_cost_is_refused_up_front(client):
             "fit": [{"field": f} for f in ("m0e_kg_m", "k2y_N_per_m", "J1_kg_m2", "panel_accel_g")]}
     r = client.post("/api/calibrations", json=body)
     assert r.status_code == 422 and r.json()["detail"][0]["field"] == "starts" and "speeds" in r.text
+
+
+# --- 6. cancel and deadline honoured inside a calibration ----------------------------------------------------
+
+def test_a_cancel_stops_a_calibration_between_speeds_of_one_evaluation():
+    from flipflow.core.calibration import CalibrationCancelled, calibrate, fit_field
+    from flipflow.core.measurements import measurements_from_records
+    from flipflow.core.scenario import resolve
+    base = resolve("paper-calibrated")
+    data = measurements_from_records("many speeds", [
+        {"speed_rpm": 700.0 + 5 * k, "quantity": "x1_amplitude", "condition": "with_impact", "value": 4.0,
+         "unit": "mm"} for k in range(30)])
+    checks, progress = [], []
+
+    def cancelled() -> bool:
+        checks.append(1)
+        return len(checks) > 10  # inside the start evaluation (30 speeds), before the fit iterates
+
+    with pytest.raises(CalibrationCancelled):
+        calibrate(base, data, [fit_field(base, "m0e_kg_m")], starts=1, progress=lambda *a: progress.append(a),
+                  cancelled=cancelled)
+    assert progress == []  # stopped before lmfit's first iteration callback (the only check until now)
+
+
+# --- 9. the cap and the cost before the samples ------------------------------------------------------------
+
+SOBOL = {"kind": "sobol", "sobol": {"n": 64, "fields": [
+    {"field": "k2x_N_per_m", "a": 2e6, "b": 5e6}, {"field": "material_mass_kg", "a": 4000, "b": 7000}]}}
+
+
+@pytest.mark.parametrize("spec", [SMALL_GRID, {**BIG_MC, "monte_carlo": {**BIG_MC["monte_carlo"], "n": 50}}, SOBOL])
+def test_a_study_is_counted_without_drawing_its_samples(spec):
+    from flipflow.app.designspace import sample_plan
+    count, draw = sample_plan(StudySpec(**spec))
+    assert count == len(draw()) > 0
+
+
+def test_a_third_study_is_refused_before_anything_is_drawn(tmp_path: Path):
+    from flipflow.app.errors import ApiError
+    runner = StudyRunner(ScenarioStore(tmp_path / "s.sqlite3"))
+    ids = [runner.start(StudySpec(**{**BIG_MC, "monte_carlo": {**BIG_MC["monte_carlo"], "seed": k}}))["id"]
+           for k in (1, 2)]
+    try:
+        huge = {"kind": "sobol", "sobol": {"n": 4096, "fields": [{"field": "k2x_N_per_m", "a": 2e6, "b": 5e6}] * 20}}
+        with pytest.raises(ApiError) as refused:
+            runner.start(StudySpec(**huge))
+        assert refused.value.status == 503 and len(runner.runs) == 2
+    finally:
+        for sid in ids:
+            runner.cancel(sid)
+        wait_until(lambda: not runner.runs, timeout=60, what="the studies to stop")
