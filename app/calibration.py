@@ -101,6 +101,18 @@ def check_cost(data: Measurements, fields: int, starts: int) -> None:
                                       "use fewer starts, fields or speeds")
 
 
+def without_notes(result: dict[str, Any]) -> dict[str, Any]:
+    """A result to store: its rows without their notes (the request's data set holds them once)."""
+    return {**result, "rows": [{k: v for k, v in r.items() if k != "note"} for r in result.get("rows", [])]}
+
+
+def with_notes(result: dict[str, Any], request: dict[str, Any]) -> dict[str, Any]:
+    """A stored result with its rows' notes back from the request's data set (by row number)."""
+    notes = {r.get("row"): r.get("note", "") for r in (request.get("dataset") or {}).get("rows", [])}
+    return {**result, "rows": [{**r, "note": notes.get(r.get("row"), r.get("note", ""))}
+                               for r in result.get("rows", [])]}
+
+
 @dataclass
 class CalibrationRun:
     id: str
@@ -155,7 +167,7 @@ class CalibrationRunner:
         try:
             result = calibrate(scenario, data, fields, req.starts, req.seed, req.time_budget_s, progress,
                                run.cancel.is_set)
-            self.store.put_calibration(run.id, run.request, result.to_dict())
+            self.store.put_calibration(run.id, run.request, without_notes(result.to_dict()))
         except CalibrationCancelled:
             status = "cancelled"
         except Exception as exc:  # reported to the client, never a silent result
@@ -183,7 +195,8 @@ class CalibrationRunner:
         cancelled, only id, status and reason (nothing else is kept)."""
         stored = self.store.get_calibration(cid)
         if stored is not None:
-            return {"id": cid, "status": "done", "request": stored["spec"], "result": stored["results"]}
+            return {"id": cid, "status": "done", "request": stored["spec"],
+                    "result": with_notes(stored["results"], stored["spec"])}
         run = self.runs.get(cid)
         return {**self.status(cid), **({"request": run.request} if run is not None else {})}
 

@@ -25,6 +25,7 @@ from .settings import Settings
 SCHEMA_VERSION = 1
 ID_LENGTH = 20
 RESULT_TABLES = ("studies", "calibrations")  # finished runs: id, spec, results
+EVICTABLE = "calibrations"  # evicted, oldest first, before a share link is refused for the quota
 ID_PATTERN = re.compile(rf"^[0-9a-f]{{{ID_LENGTH}}}$")
 NUMBER = (int, float)
 # the view keys the dashboard reads, with the JSON types it needs; None: null allowed
@@ -157,13 +158,27 @@ class ScenarioStore:
         return json.loads(row[0]) if row else None
 
     def insert(self, sql: str, params: tuple, nbytes: int, table: str, row_id: str) -> None:
-        """Insert one row of `nbytes` under the quota (an id already present costs nothing)."""
+        """Insert one row of `nbytes` under the quota (an id already present costs nothing). A scenario
+        (a share link) that does not fit first evicts the oldest finished calibrations (`EVICTABLE`)."""
         with self._lock, self._connect() as db:
             if db.execute(f"SELECT 1 FROM {table} WHERE id = ?", (row_id,)).fetchone():
                 return
+            if table == "scenarios":
+                self._evict_for(db, nbytes)
             self._admit(nbytes)
             db.execute(sql, params)
             self.rows, self.bytes = self.rows + 1, self.bytes + nbytes
+
+    def _evict_for(self, db: sqlite3.Connection, nbytes: int) -> None:
+        """Delete the oldest finished calibrations (recomputable from their request) until `nbytes` fit."""
+        while self.rows + 1 > self.max_rows or self.bytes + nbytes > self.max_bytes:
+            row = db.execute(f"SELECT id, LENGTH(spec) + LENGTH(results) FROM {EVICTABLE}"
+                             " ORDER BY created_at, rowid LIMIT 1").fetchone()
+            if row is None:
+                return
+            db.execute(f"DELETE FROM {EVICTABLE} WHERE id = ?", (row[0],))
+            self.rows, self.bytes = self.rows - 1, self.bytes - int(row[1])
+            events.event("store-evicted", "evicted finished calibrations to store share links (store quota)")
 
     def _put_result(self, table: str, rid: str, spec: dict[str, Any], results: dict[str, Any]) -> None:
         """Keep one finished run under the quota."""

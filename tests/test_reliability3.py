@@ -301,3 +301,34 @@ def test_a_third_study_is_refused_before_anything_is_drawn(tmp_path: Path):
         for sid in ids:
             runner.cancel(sid)
         wait_until(lambda: not runner.runs, timeout=60, what="the studies to stop")
+
+
+# --- 7. the store quota is not one client's -------------------------------------------------------------------
+
+def test_share_links_evict_finished_calibrations_before_they_are_refused(tmp_path: Path):
+    from flipflow.app.store import SCHEMA_VERSION, StoreRefused
+    store = ScenarioStore(tmp_path / "s.sqlite3", max_bytes=64 * 1024)
+    for k in range(100):
+        try:
+            store.put_calibration(f"ca{k:018x}", {"dataset": {"rows": []}, "pad": "x" * 4000}, {"fitted": {}})
+        except StoreRefused as exc:
+            assert exc.status == 507
+            break
+    else:
+        raise AssertionError("the quota never filled")
+    link = {"schema_version": SCHEMA_VERSION, "preset": "paper-calibrated", "params": {}, "view": {}, "title": "t" * 5000}
+    sid = store.put(link)  # larger than what is left
+    assert store.get(sid) is not None and not store.has_calibration("ca" + "0" * 18)
+
+
+def test_a_stored_calibration_keeps_its_notes_once(client, server):
+    rows = "".join(f"{n},x1_amplitude,without_impact,{1.0 + n / 1e4},mm,,note at {n}\n" for n in (700, 813, 900))
+    cid = client.post("/api/calibrations", json={"measurements": {"text": HEAD + rows}, "starts": 1,
+                                                 "fit": [{"field": "m0e_kg_m"}]}).json()["id"]
+    wait_until(lambda: ended(client, f"/api/calibrations/{cid}"), timeout=120, what="the fit")
+    got = client.get(f"/api/calibrations/{cid}").json()
+    assert [r["note"] for r in got["result"]["rows"]] == ["note at 700", "note at 813", "note at 900"]
+    import sqlite3
+    with sqlite3.connect(server.data_dir / "scenarios.sqlite3") as db:
+        results = db.execute("SELECT results FROM calibrations WHERE id = ?", (cid,)).fetchone()[0]
+    assert "note at 813" not in results

@@ -1,6 +1,8 @@
 """Load test on loopback: concurrent clients mixing solve, sweep, study, time and scenario calls.
 
 Run: python tests/bench/load.py [--clients 16] [--seconds 60] [--think-s 0] [--url http://127.0.0.1:PORT]
+     python tests/bench/load.py --memory-cycles 50     (RSS over cycles of big uploads and cancelled studies)
+     python tests/bench/load.py --large-reads 8        (GETs of a finished 20 000-sample study, concurrently)
 Without --url it starts its own server on a free loopback port. --think-s T makes each client a
 designer who pauses a random time (exponential, mean T seconds) after each answer; 0 is a flood. Bounded in count
 and time; stops by itself. Reports requests/s, p50/p99 latency, the share of
@@ -174,11 +176,117 @@ def run_load(base: str, clients: int, seconds: float, server_pid: int | None = N
         "clients": clients, "think_s": think_s, "seconds": round(wall, 2), "requests": n, "requests_per_s": n / wall,
         "p50_ms": percentile_ms(lat, 0.5), "p99_ms": percentile_ms(lat, 0.99),
         "share_503": tally.busy / max(n, 1), "errors": len(tally.errors), "error_samples": tally.errors[:5],
-        "rss_start_MiB": rss0 / 1024, "rss_end_MiB": rss1 / 1024,
+        "rss_before_MiB": rss0 / 1024, "rss_after_MiB": rss1 / 1024,
         "memory_growth": (rss1 - rss0) / rss0 if rss0 else None,
         "healthz_probes": len(health), "healthz_p50_ms": percentile_ms(health, 0.5),
         "healthz_p99_ms": percentile_ms(health, 0.99), "healthz_max_ms": 1e3 * max(health, default=0.0),
     }
+
+
+QUANTITIES = ("x1_amplitude", "y1_amplitude", "x2_amplitude", "y2_amplitude", "phi_amplitude")
+
+
+def big_upload(cycle: int, note_chars: int = 17_000) -> str:
+    """~7 MB of measurement CSV: 400 rows at 40 speeds, each with a long note (cut to the cap by the server)."""
+    lines = ["speed_rpm,quantity,condition,value,unit,note"]
+    for k in range(40):
+        for q in QUANTITIES:
+            for cond in ("with_impact", "without_impact"):
+                unit = "rad" if q.startswith("phi") else "mm"
+                lines.append(f"{700 + 5 * k + cycle * 1e-3},{q},{cond},1.0,{unit},{'n' * note_chars}")
+    return "\n".join(lines) + "\n"
+
+
+def wait_ended(c: httpx.Client, url: str, timeout_s: float = 300.0) -> str:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        st = c.get(url).json().get("status")
+        if st != "running":
+            return st
+        time.sleep(0.1)
+    raise RuntimeError(f"{url} still running after {timeout_s:g} s")
+
+
+def one_memory_cycle(c: httpx.Client, cycle: int) -> None:
+    """A fit of a big upload cancelled at once, and a D = 20 Sobol' study cancelled after its first results."""
+    fit = {"measurements": {"text": big_upload(cycle)}, "fit": [{"field": "m0e_kg_m"}], "starts": 1, "seed": cycle}
+    r = c.post("/api/calibrations", json=fit)
+    if r.status_code == 200:
+        cid = r.json()["id"]
+        c.post(f"/api/calibrations/{cid}/cancel")
+        wait_ended(c, f"/api/calibrations/{cid}")
+    sobol = {"kind": "sobol", "sobol": {"n": 512, "seed": cycle, "fields": [
+        {"field": f, "a": lo, "b": hi} for f, lo, hi in SOBOL_FIELDS]}}
+    r = c.post("/api/studies", json=sobol)
+    if r.status_code == 200:
+        sid = r.json()["id"]
+        c.post(f"/api/studies/{sid}/cancel")
+        wait_ended(c, f"/api/studies/{sid}/status")
+
+
+SOBOL_FIELDS = [("k2x_N_per_m", 2.5e6, 4.5e6), ("k2y_N_per_m", 2e8, 4e8), ("material_mass_kg", 4000, 7000),
+                ("binding_coefficient", 0.1, 0.4), ("m0e_kg_m", 100, 140), ("J1_kg_m2", 5000, 7000),
+                ("k1x_N_per_m", 2e6, 4e6), ("k1y_N_per_m", 2e6, 4e6), ("c1x_N_s_per_m", 1e3, 5e3),
+                ("c1y_N_s_per_m", 1e3, 5e3), ("c2x_N_s_per_m", 1e3, 5e3), ("c2y_N_s_per_m", 1e3, 5e3),
+                ("panel_accel_g", 30, 60), ("panel_work_time_s", 5e-4, 2e-3), ("impact_duration_s", 2e-3, 4e-3),
+                ("speed_rpm", 780, 840), ("k3x_N_per_m", 1e5, 5e5), ("c3x_N_s_per_m", 100, 500),
+                ("m2_kg", 2000, 3000), ("m1_kg", 9000, 11000)]
+
+
+def run_memory_cycles(base: str, cycles: int, server_pid: int | None, warmup: int = 3) -> dict:
+    """RSS after `warmup` cycles and after `cycles` more, with /healthz probed throughout."""
+    with httpx.Client(base_url=base, timeout=120, headers={"X-Flipflow": "1"}) as c:
+        for k in range(warmup):
+            one_memory_cycle(c, 10_000 + k)
+        rss0 = rss_kib(server_pid) if server_pid else 0
+        prober = subprocess.Popen([sys.executable, __file__, "--probe", base], stdin=subprocess.PIPE,
+                                  stdout=subprocess.PIPE, text=True)
+        t0 = time.perf_counter()
+        for k in range(cycles):
+            one_memory_cycle(c, k)
+        wall = time.perf_counter() - t0
+        health = json.loads(prober.communicate(input="", timeout=120)[0])
+        rss1 = rss_kib(server_pid) if server_pid else 0
+    return {"cycles": cycles, "seconds": round(wall, 1), "rss_before_MiB": rss0 / 1024, "rss_after_MiB": rss1 / 1024,
+            "healthz_p50_ms": percentile_ms(health["latencies"], 0.5),
+            "healthz_p99_ms": percentile_ms(health["latencies"], 0.99), "healthz_failures": len(health["failures"])}
+
+
+def run_large_reads(base: str, readers: int, seconds: float, server_pid: int | None) -> dict:
+    """`readers` clients GET a finished 20 000-sample study over and over while /healthz is probed."""
+    spec = {"kind": "monte_carlo", "monte_carlo": {"n": 20000, "seed": 5, "fields": [
+        {"field": "k2x_N_per_m", "low": 2e6, "high": 5e6}, {"field": "material_mass_kg", "low": 4000, "high": 7000}]}}
+    with httpx.Client(base_url=base, timeout=600, headers={"X-Flipflow": "1"}) as c:
+        sid = c.post("/api/studies", json=spec).json()["id"]
+        wait_ended(c, f"/api/studies/{sid}/status", 1800)
+    tally, rss0 = Tally(), rss_kib(server_pid) if server_pid else 0
+
+    def reader() -> None:
+        deadline = time.monotonic() + seconds
+        with httpx.Client(base_url=base, timeout=120) as rc:
+            while time.monotonic() < deadline:
+                t = time.perf_counter()
+                r = rc.get(f"/api/studies/{sid}")
+                ok = "ok" if r.status_code == 200 else "busy" if r.status_code == 503 else "error"
+                tally.record(time.perf_counter() - t, ok, f"HTTP {r.status_code}")
+
+    prober = subprocess.Popen([sys.executable, __file__, "--probe", base], stdin=subprocess.PIPE,
+                              stdout=subprocess.PIPE, text=True)
+    threads = [threading.Thread(target=reader) for _ in range(readers)]
+    t0 = time.perf_counter()
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(seconds + 300)
+    wall = time.perf_counter() - t0
+    health = json.loads(prober.communicate(input="", timeout=120)[0])
+    n = len(tally.latencies)
+    return {"readers": readers, "requests": n, "requests_per_s": n / wall, "p50_ms": percentile_ms(tally.latencies, 0.5),
+            "p99_ms": percentile_ms(tally.latencies, 0.99), "share_503": tally.busy / max(n, 1),
+            "errors": len(tally.errors), "rss_before_MiB": rss0 / 1024,
+            "rss_after_MiB": (rss_kib(server_pid) if server_pid else 0) / 1024,
+            "healthz_p50_ms": percentile_ms(health["latencies"], 0.5),
+            "healthz_p99_ms": percentile_ms(health["latencies"], 0.99)}
 
 
 def main() -> None:
@@ -188,23 +296,30 @@ def main() -> None:
     ap.add_argument("--think-s", type=float, default=0.0, help="mean pause of a client after each answer [s]")
     ap.add_argument("--url", default=None)
     ap.add_argument("--warmup", type=float, default=10.0, help="seconds of load before the memory baseline")
+    ap.add_argument("--memory-cycles", type=int, default=0, help="instead: RSS over this many upload/cancel cycles")
+    ap.add_argument("--large-reads", type=int, default=0, help="instead: this many clients GET a large study")
     ap.add_argument("--probe", metavar="URL", help=argparse.SUPPRESS)  # the /healthz prober (see probe_healthz)
     args = ap.parse_args()
     if args.probe:
         probe_healthz(args.probe)
         return
+
+    def measure(base: str, pid: int | None) -> dict:
+        if args.memory_cycles:
+            return run_memory_cycles(base, args.memory_cycles, pid)
+        if args.large_reads:
+            return run_large_reads(base, args.large_reads, args.seconds, pid)
+        return run_load(base, args.clients, args.seconds, pid, args.warmup, think_s=args.think_s)
+
     if args.url:
-        print(json.dumps(run_load(args.url, args.clients, args.seconds, warmup_seconds=args.warmup,
-                                         think_s=args.think_s), indent=1))
+        print(json.dumps(measure(args.url, None), indent=1))
         return
     from tests.servers import RunningServer
 
     with tempfile.TemporaryDirectory() as d:
         server = RunningServer(Path(d)).start()
         try:
-            print(json.dumps(run_load(server.base, args.clients, args.seconds, server.proc.pid, args.warmup,
-                                      think_s=args.think_s),
-                             indent=1))
+            print(json.dumps(measure(server.base, server.proc.pid), indent=1))
         finally:
             server.stop()
 
