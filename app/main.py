@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import faulthandler
+import math
 import logging
 import threading
 from contextlib import asynccontextmanager
@@ -25,7 +26,8 @@ from .calibration import LIMITS as CALIBRATION_LIMITS, CalibrationRunner
 from .routes import analysis, calibration, designspace, pages, report, scenarios, streams, system
 from .schema_doc import schema_document
 from .serialize import NotFinite, kpis_doc
-from .security import install as install_security
+from .security import events, install as install_security
+from .streaming import CLIENT
 from .server import run as run_server
 from .service import Service
 from .settings import Settings
@@ -105,7 +107,16 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return viewer.info(authorization) if viewer is not None else {"enabled": False}
 
     def update_viewer(token: str, point: Any, preset: str) -> dict[str, Any]:
-        return viewer.set_scenario(token, point.scenario, preset) if viewer is not None else {"enabled": False}
+        """A solve's scene for a page, under the same per-client rate limit as POST /api/viewer/scene."""
+        if viewer is None:
+            return {"enabled": False}
+        client = CLIENT.get() or "local"
+        wait_s = viewer.scene_limits.take(client)
+        if wait_s > 0:
+            events.event("viewer-scene-rate", "refused scene posts beyond FLIPFLOW_VIEWER_SCENE_BURST/PER_S")
+            return {"enabled": True, "refused": "too many scene posts from this client; retry shortly",
+                    "retry_after_s": math.ceil(wait_s)}
+        return viewer.set_scenario(token, point.scenario, preset, client=client)
 
     app.include_router(system.router(metrics, lambda: api_schema(settings), viewer_info))
     app.include_router(analysis.router(service, update_viewer))

@@ -8,7 +8,8 @@ From the outside in:
   only: the 3D viewer and its websocket are reached through this port too.
 - `HostGuard`: the Host header must name an allowed host (FLIPFLOW_ALLOWED_HOSTS), else 400: a page
   that reaches the server through DNS rebinding sends its own name.
-- `PostGuard`: state-changing requests (every method but GET/HEAD/OPTIONS): a foreign Origin or a
+- `PostGuard`: state-changing requests (every method but GET/HEAD/OPTIONS): an Origin other than the
+  request's own Host (host and port; `same_origin`) or a
   cross-site fetch is refused (403); with FLIPFLOW_API_TOKEN the request needs `Authorization: Bearer`
   (401); with FLIPFLOW_READ_ONLY every route that starts or stores a job answers 403 (previews
   stay open: `read_only_refuses`); and the request must carry a JSON
@@ -43,6 +44,7 @@ from .settings import Settings
 log = logging.getLogger("flipflow.limits")
 
 SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
+DEFAULT_PORTS = {"http": ":80", "https": ":443"}
 CSRF_HEADER = "x-flipflow"  # the dashboard sends `X-Flipflow: 1` with every request
 # FLIPFLOW_READ_ONLY: POSTs below these prefixes start or store a job and are refused, except previews
 READ_ONLY_REFUSED = ("/api/scenarios", "/api/studies", "/api/calibrations", "/api/measurements")
@@ -111,6 +113,17 @@ def client_key(scope: dict) -> str:
     through a proxy in FLIPFLOW_FORWARDED_ALLOW_IPS: uvicorn's proxy-headers layer puts it in the scope)."""
     client = scope.get("client")
     return client[0] if client else "local"
+
+
+def same_origin(origin: str | None, host: str | None) -> bool:
+    """No Origin (a non-browser client) passes; a browser's must be scheme://<the Host it asked>."""
+    if origin is None:
+        return True
+    scheme, _, authority = origin.lower().partition("://")
+    default = DEFAULT_PORTS.get(scheme)
+    if default is None or not host:
+        return False
+    return authority.removesuffix(default) == host.lower().removesuffix(default)
 
 
 def url_host(name: str) -> str:
@@ -214,9 +227,8 @@ class PostGuard:
         await reply(send, status, message, field, headers)
 
     def refusal(self, scope: dict) -> tuple[int, str, str] | None:
-        origin = _header(scope, b"origin")
-        if origin is not None and ("*" not in self.allowed and host_of(origin.partition("://")[2]) not in self.allowed):
-            return 403, "requests from another origin are refused", "Origin"
+        if not same_origin(_header(scope, b"origin"), _header(scope, b"host")):
+            return 403, "requests from another origin are refused (scheme://host:port must be this server's)", "Origin"
         if _header(scope, b"sec-fetch-site") == "cross-site":
             return 403, "cross-site requests are refused", "Origin"
         if not bearer_matches(_header(scope, b"authorization"), self.settings.api_token):

@@ -32,11 +32,10 @@ from websockets.asyncio.client import ClientConnection, connect
 from websockets.exceptions import ConnectionClosed, InvalidHandshake, InvalidStatus
 from websockets.typing import Subprotocol
 
-from .security import events
+from .security import events, same_origin
 from .viewer_guard import CLIENT_INDEX, PAGE_PATH, viewer_csp
 
 OPEN_TIMEOUT_S = 10.0
-DEFAULT_PORTS = {"http": ":80", "https": ":443"}
 UNSENDABLE_CLOSE_CODES = {1005, 1006, 1015}  # reported by a websocket library, never sent in a close frame
 
 
@@ -61,17 +60,6 @@ def viser_path(token: str | None = None, key: str | None = None) -> str | None:
         return "/"
     path = f"/page/{token}" + (f"/{key}" if key is not None else "")
     return path if PAGE_PATH.match(path) else None
-
-
-def same_origin(origin: str | None, host: str | None) -> bool:
-    """No Origin (a non-browser client) passes; a browser's must be scheme://<the Host it asked>."""
-    if origin is None:
-        return True
-    scheme, _, authority = origin.lower().partition("://")
-    default = DEFAULT_PORTS.get(scheme)
-    if default is None or not host:
-        return False
-    return authority.removesuffix(default) == host.lower().removesuffix(default)
 
 
 async def deny(websocket: WebSocket, status: int, message: str) -> None:

@@ -332,3 +332,22 @@ def test_a_stored_calibration_keeps_its_notes_once(client, server):
     with sqlite3.connect(server.data_dir / "scenarios.sqlite3") as db:
         results = db.execute("SELECT results FROM calibrations WHERE id = ?", (cid,)).fetchone()[0]
     assert "note at 813" not in results
+
+
+# --- 12, 13. the Origin's port; the solve's scene under the scene rate limit -------------------------------
+
+def test_a_post_from_another_port_of_the_same_host_is_refused(server):
+    own = f"http://127.0.0.1:{server.port}"
+    assert httpx.post(server.base + "/api/solve", json={}, headers={"Origin": own}).status_code == 200
+    r = httpx.post(server.base + "/api/solve", json={}, headers={"Origin": "http://127.0.0.1:9999"})
+    assert r.status_code == 403 and r.json()["detail"][0]["field"] == "Origin"
+    assert httpx.post(server.base + "/api/solve", json={}, headers={"Origin": "https://127.0.0.1"}).status_code == 403
+
+
+def test_a_solve_with_a_viewer_token_counts_against_the_scene_rate_limit(tmp_path):
+    env = {"FLIPFLOW_VIEWER_ENABLED": "true", "FLIPFLOW_VIEWER_SCENE_BURST": "2", "FLIPFLOW_VIEWER_SCENE_PER_S": "0.01"}
+    with running_server(tmp_path, env) as server:
+        with httpx.Client(base_url=server.base, timeout=120) as c:
+            answers = [c.post("/api/solve", json={"viewer_token": "page-token-1"}) for _ in range(3)]
+    assert [a.status_code for a in answers] == [200, 200, 200]  # the solve itself is answered
+    assert "refused" not in answers[1].json()["viewer"] and "too many" in answers[2].json()["viewer"]["refused"]

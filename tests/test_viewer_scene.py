@@ -645,22 +645,20 @@ def test_scene_route_passes_the_heavy_gate(viewer):
     token = "gatedtoken-123"
     body = {"token": token, "preset": "paper-printed", "params": {"speed_rpm": 710.0}}
     with TestClient(api) as http:
-        gate.enter()  # another computation holds the only slot
+        held = gate.slot()  # another computation holds the only slot
         try:
             r = http.post("/api/viewer/scene", json=body)
             assert r.status_code == 503 and r.headers["retry-after"] == "2"
             assert viewer.scene_state(token) is None  # nothing solved, nothing remembered
         finally:
-            gate.leave()
+            held.release()
         r = http.post("/api/viewer/scene", json=body)
         assert r.status_code == 200, r.text
         assert r.json()["summary"]["speed_rpm"] == 710.0
         # the slot is given back after every request, also after a refused scenario
         bad = http.post("/api/viewer/scene", json={"token": token, "preset": "nope"})
         assert bad.status_code == 422
-        gate.enter()  # would raise if a slot had leaked
-        gate.leave()
+        gate.slot().release()  # would raise if a slot had leaked
         r = http.post("/api/viewer/scene", json={**body, "params": {"arc_angle_deg": 200.0}})
         assert r.status_code == 422
-        gate.enter()
-        gate.leave()
+        gate.slot().release()

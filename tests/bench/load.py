@@ -113,6 +113,7 @@ def probe_healthz(base: str) -> None:
     """`--probe URL`: GET /healthz every 0.1 s until stdin closes, then print the latencies [s] and
     failures as JSON. A process of its own, so that the load clients' JSON parsing cannot delay it."""
     latencies, failures = [], []
+    print("ready", flush=True)  # imported and about to probe: the load may start
     stop = threading.Event()
     threading.Thread(target=lambda: (sys.stdin.read(), stop.set()), daemon=True).start()
     with httpx.Client(base_url=base, timeout=30) as c:
@@ -126,6 +127,13 @@ def probe_healthz(base: str) -> None:
             if not ok:
                 failures.append(detail)
     print(json.dumps({"latencies": latencies, "failures": failures}), flush=True)
+
+
+def start_prober(base: str) -> subprocess.Popen:
+    """The /healthz prober process, once it probes (its imports take seconds on a loaded machine)."""
+    prober = start_prober(base)
+    prober.stdout.readline()
+    return prober
 
 
 def percentile_ms(values: list[float], q: float) -> float:
@@ -158,8 +166,7 @@ def run_load(base: str, clients: int, seconds: float, server_pid: int | None = N
     tally = Tally()
     threads = [threading.Thread(target=client_loop, args=(base, seconds, k, expected, tally, think_s))
                for k in range(clients)]
-    prober = subprocess.Popen([sys.executable, __file__, "--probe", base], stdin=subprocess.PIPE,
-                              stdout=subprocess.PIPE, text=True)
+    prober = start_prober(base)
     t0 = time.perf_counter()
     for t in threads:
         t.start()
@@ -239,8 +246,7 @@ def run_memory_cycles(base: str, cycles: int, server_pid: int | None, warmup: in
         for k in range(warmup):
             one_memory_cycle(c, 10_000 + k)
         rss0 = rss_kib(server_pid) if server_pid else 0
-        prober = subprocess.Popen([sys.executable, __file__, "--probe", base], stdin=subprocess.PIPE,
-                                  stdout=subprocess.PIPE, text=True)
+        prober = start_prober(base)
         t0 = time.perf_counter()
         for k in range(cycles):
             one_memory_cycle(c, k)
@@ -270,8 +276,7 @@ def run_large_reads(base: str, readers: int, seconds: float, server_pid: int | N
                 ok = "ok" if r.status_code == 200 else "busy" if r.status_code == 503 else "error"
                 tally.record(time.perf_counter() - t, ok, f"HTTP {r.status_code}")
 
-    prober = subprocess.Popen([sys.executable, __file__, "--probe", base], stdin=subprocess.PIPE,
-                              stdout=subprocess.PIPE, text=True)
+    prober = start_prober(base)
     threads = [threading.Thread(target=reader) for _ in range(readers)]
     t0 = time.perf_counter()
     for t in threads:
