@@ -131,7 +131,8 @@ def probe_healthz(base: str) -> None:
 
 def start_prober(base: str) -> subprocess.Popen:
     """The /healthz prober process, once it probes (its imports take seconds on a loaded machine)."""
-    prober = start_prober(base)
+    prober = subprocess.Popen([sys.executable, __file__, "--probe", base], stdin=subprocess.PIPE,
+                              stdout=subprocess.PIPE, text=True)
     prober.stdout.readline()
     return prober
 
