@@ -47,7 +47,8 @@ class MeasurementFile(BaseModel):
     model_config = STRICT
     name: str = Field("measurements", min_length=1, max_length=200)
     format: Literal["csv", "json"] = "csv"
-    text: str = Field(..., max_length=MAX_UPLOAD_BYTES)
+    # at most limits.api.upload_bytes as UTF-8, checked by `check_upload_size` (413 naming the limit)
+    text: str = Field(..., description=f"the file's text, at most {MAX_UPLOAD_BYTES} bytes as UTF-8")
 
 
 class FitSpec(BaseModel):
@@ -78,6 +79,14 @@ class PreviewRequest(BaseModel):
     dataset: Optional[Literal[tuple(BUILTIN_DATASETS)]] = None
 
 
+def check_upload_size(text: str) -> None:
+    """413 naming limits.api.upload_bytes when the file's text is larger than it (as UTF-8)."""
+    size = len(text.encode("utf-8"))
+    if size > MAX_UPLOAD_BYTES:
+        raise ApiError(413, f"the file has {size} bytes, more than {MAX_UPLOAD_BYTES}, the limit of measurement "
+                            "uploads (limits.api.upload_bytes)", [{"field": "measurements.text", "reason": "too large"}])
+
+
 def measurements_of(req: PreviewRequest | CalibrationRequest) -> Measurements:
     """The request's data set, validated; a bad file answers 422 naming its row and column."""
     if (req.measurements is None) == (req.dataset is None):
@@ -86,6 +95,7 @@ def measurements_of(req: PreviewRequest | CalibrationRequest) -> Measurements:
         if req.dataset is not None:
             return builtin_dataset(req.dataset)
         m = req.measurements
+        check_upload_size(m.text)
         return parse_measurements(m.text, m.name, m.format)
     except MeasurementError as exc:
         raise ApiError(422, f"measurements: {exc}", [{"field": "measurements", **exc.to_dict()}]) from None

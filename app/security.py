@@ -241,8 +241,18 @@ class PostGuard:
         return None
 
 
-UPLOAD_PATHS = frozenset({"/api/calibrations", "/api/calibrations/preview"})  # bodies carrying a measurement file
+# bodies carrying a measurement file (its text JSON-escaped in the body); the recording upload route too
+UPLOAD_PATHS = frozenset({"/api/calibrations", "/api/calibrations/preview", "/api/measurements",
+                          "/api/measurements/preview"})
 UPLOAD_OVERHEAD_BYTES = 64 * 1024  # the JSON around the file
+UPLOAD_ESCAPING = 2  # JSON escaping of newlines, quotes and backslashes doubles them at most
+
+
+def upload_body_limit(max_upload_bytes: int) -> int:
+    """The request-body limit of an upload route: the file JSON-escaped (every byte doubled at worst, for
+    newlines, quotes and backslashes) plus the JSON around it; the file's own decoded size is checked by
+    the route (`decode_upload`: 413/422 naming the limit), so a file below it is never refused here."""
+    return UPLOAD_ESCAPING * max_upload_bytes + UPLOAD_OVERHEAD_BYTES
 
 
 def read_only_refuses(path: str) -> bool:
@@ -399,7 +409,7 @@ def install(app: Any, settings: Settings, metrics: Any = None) -> None:
     app.add_middleware(ClientContext)
     app.add_middleware(CpuGate, n=settings.cpu_concurrency, queue=settings.cpu_queue, wait_s=settings.cpu_wait_s,
                        computing=getattr(metrics, "cpu_computing", None), waiting=getattr(metrics, "cpu_waiting", None))
-    app.add_middleware(BodyGuard, limit=settings.max_body_bytes, upload_limit=MAX_UPLOAD_BYTES + UPLOAD_OVERHEAD_BYTES,
+    app.add_middleware(BodyGuard, limit=settings.max_body_bytes, upload_limit=upload_body_limit(MAX_UPLOAD_BYTES),
                        receive_s=settings.body_timeout_s,
                        total_s=settings.body_total_timeout_s)
     app.add_middleware(PostGuard, settings=settings)

@@ -351,3 +351,19 @@ def test_a_solve_with_a_viewer_token_counts_against_the_scene_rate_limit(tmp_pat
             answers = [c.post("/api/solve", json={"viewer_token": "page-token-1"}) for _ in range(3)]
     assert [a.status_code for a in answers] == [200, 200, 200]  # the solve itself is answered
     assert "refused" not in answers[1].json()["viewer"] and "too many" in answers[2].json()["viewer"]["refused"]
+
+
+# --- 17. an upload below the limit is never refused for its JSON escaping -------------------------------
+
+def test_an_upload_below_the_limit_passes_although_escaping_doubles_it(client):
+    from flipflow.core.measurements import MAX_UPLOAD_BYTES
+    rows = [{"speed_rpm": 700 + 5 * k, "quantity": q, "condition": "with_impact", "value": 1.0, "unit": "mm",
+             "note": '"' * 22_000} for k in range(40)
+            for q in ("x1_amplitude", "y1_amplitude", "x2_amplitude", "y2_amplitude")]
+    text = json.dumps(rows)
+    body = json.dumps({"measurements": {"format": "json", "text": text}})
+    assert len(text.encode()) < MAX_UPLOAD_BYTES < len(body) - 64 * 1024
+    r = client.post("/api/calibrations/preview", content=body, headers={"content-type": "application/json"})
+    assert r.status_code == 200, r.text[:300]
+    big = client.post("/api/calibrations/preview", json={"measurements": {"text": "é" * (MAX_UPLOAD_BYTES // 2 + 1)}})
+    assert big.status_code == 413 and "upload_bytes" in big.json()["message"]
