@@ -23,7 +23,7 @@ from flipflow.core.scenario import Scenario
 
 from .errors import ApiError, unprocessable
 from .schemas import EXAMPLE_PRESET, ScenarioRequest, with_example
-from .runs import EndedRun, EndedRuns, ProgressLog
+from .runs import INTERRUPTED_REASON, EndedRun, EndedRuns, ProgressLog
 from .service import Gate, resolve_request
 from .store import SCHEMA_VERSION, ScenarioStore, scenario_id
 
@@ -166,6 +166,7 @@ class CalibrationRunner:
                 run = CalibrationRun(cid, payload)
                 self.ended.forget(cid)
                 self.runs[cid] = run
+                self.store.run_started(cid)
                 threading.Thread(target=self._execute, args=(run, scenario, data, fields, req, slot), daemon=True).start()
         return {"id": cid, "url": f"/api/calibrations/{cid}", "rows": len(data.rows)}
 
@@ -186,6 +187,7 @@ class CalibrationRunner:
             self.ended.add(EndedRun(run.id, status, error, len(run.progress), tail=run.progress.tail(),
                                     lines=len(run.progress)))
             self.runs.pop(run.id, None)
+            self.store.run_ended(run.id)
             slot.release()
 
     def status(self, cid: str) -> dict[str, Any]:
@@ -196,6 +198,8 @@ class CalibrationRunner:
         if self.store.has_calibration(cid):
             return {"id": cid, "status": "done"}
         ended = self.ended.get(cid)
+        if ended is None and self.store.interrupted(cid):
+            return {"id": cid, "status": "interrupted", "error": INTERRUPTED_REASON, "evaluations": 0}
         if ended is None:
             raise ApiError(404, f"no calibration with id {cid!r}")
         return {"id": cid, "status": ended.status, "error": ended.error, "evaluations": ended.done}

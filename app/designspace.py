@@ -23,7 +23,7 @@ from flipflow.core.sensitivity import SOBOL_MAX_RUNS, analyse, field_distributio
 from flipflow.core.scenario import NUMERIC_FIELDS, Scenario, field_range
 
 from .errors import ApiError, busy, unprocessable
-from .runs import BodyCache, EndedRun, EndedRuns, json_pieces
+from .runs import INTERRUPTED_REASON, BodyCache, EndedRun, EndedRuns, json_pieces
 from .schemas import EXAMPLE_PRESET, EXAMPLE_STUDY_FIELD, EXAMPLE_STUDY_VALUES, ScenarioRequest, with_example
 from .service import resolve_request
 from .store import SCHEMA_VERSION, ScenarioStore, scenario_id
@@ -293,6 +293,7 @@ class StudyRunner:
                 run = StudyRun(sid, total, payload)
                 self.ended.forget(sid)
                 self.runs[sid] = run
+                self.store.run_started(sid)
                 threading.Thread(target=self._execute, args=(run, address, draw), daemon=True).start()
         return {"id": sid, "url": f"/?study={sid}", "total": total, "executor": "dask" if address else "local"}
 
@@ -311,6 +312,7 @@ class StudyRunner:
             if status != "done":
                 self.ended.add(EndedRun(run.id, status, error, run.done, run.total))
             self.runs.pop(run.id, None)
+            self.store.run_ended(run.id)
 
     def _sampled(self, run: StudyRun, address: str | None) -> dict[str, Any]:
         """Grid, Monte Carlo and Sobol' runs: every sample's metrics, chunk by chunk (streamed as partials)."""
@@ -361,6 +363,8 @@ class StudyRunner:
         if total is not None:
             return {"id": sid, "status": "done", "done": total, "total": total}
         ended = self.ended.get(sid)
+        if ended is None and self.store.interrupted(sid):
+            return {"id": sid, "status": "interrupted", "done": 0, "total": 0, "error": INTERRUPTED_REASON}
         if ended is None:
             raise ApiError(404, f"no study with id {sid!r}")
         return ended.to_dict()

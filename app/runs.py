@@ -39,6 +39,9 @@ class EndedRun:
         return {"id": self.id, "status": self.status, "error": self.error, "done": self.done, "total": self.total}
 
 
+INTERRUPTED_REASON = "the server stopped while it ran; send the same request again to restart it"
+
+
 class EndedRuns:
     """A bounded, thread-safe record of ended runs by id."""
 

@@ -107,6 +107,10 @@ class ScenarioStore:
             for table in RESULT_TABLES:
                 db.execute(f"CREATE TABLE IF NOT EXISTS {table} (id TEXT PRIMARY KEY, spec TEXT NOT NULL,"
                            " results TEXT NOT NULL, created_at TEXT NOT NULL DEFAULT CURRENT_TIMESTAMP)")
+            # runs started and not yet ended (ids only); at start-up every one left is 'interrupted'
+            db.execute("CREATE TABLE IF NOT EXISTS runs (id TEXT PRIMARY KEY, status TEXT NOT NULL,"
+                       " created_at TEXT NOT NULL DEFAULT CURRENT_TIMESTAMP)")
+            db.execute("UPDATE runs SET status = 'interrupted'")
         self.rows, self.bytes = self._usage()
 
     @classmethod
@@ -228,6 +232,19 @@ class ScenarioStore:
     def has_calibration(self, cid: str) -> bool:
         """Whether a finished calibration is stored (its record is not read)."""
         return self.fetch_one("SELECT 1 FROM calibrations WHERE id = ?", (cid,)) is not None
+
+    def run_started(self, rid: str) -> None:
+        """Note a run as running (its id only), so that a crash leaves it readable as interrupted."""
+        with self._connect() as db:
+            db.execute("INSERT OR REPLACE INTO runs (id, status) VALUES (?, 'running')", (rid,))
+
+    def run_ended(self, rid: str) -> None:
+        with self._connect() as db:
+            db.execute("DELETE FROM runs WHERE id = ?", (rid,))
+
+    def interrupted(self, rid: str) -> bool:
+        """Whether the run was running when an earlier server process stopped."""
+        return self.fetch_one("SELECT 1 FROM runs WHERE id = ? AND status = 'interrupted'", (rid,)) is not None
 
     def fetch_one(self, sql: str, params: tuple) -> tuple | None:
         with self._connect() as db:

@@ -367,3 +367,25 @@ def test_an_upload_below_the_limit_passes_although_escaping_doubles_it(client):
     assert r.status_code == 200, r.text[:300]
     big = client.post("/api/calibrations/preview", json={"measurements": {"text": "é" * (MAX_UPLOAD_BYTES // 2 + 1)}})
     assert big.status_code == 413 and "upload_bytes" in big.json()["message"]
+
+
+# --- 14. runs a crash interrupted read "interrupted" and can be restarted ------------------------------------
+
+def test_runs_interrupted_by_a_crash_read_interrupted_and_restart(tmp_path):
+    server = RunningServer(tmp_path).start()
+    try:
+        with httpx.Client(base_url=server.base, timeout=60, headers={"X-Flipflow": "1"}) as c:
+            sid = c.post("/api/studies", json=BIG_MC).json()["id"]
+            cid = c.post("/api/calibrations", json=SLOW_FIT).json()["id"]
+    finally:
+        server.stop(kill=True)
+    again = RunningServer(tmp_path, port=None).start()
+    try:
+        with httpx.Client(base_url=again.base, timeout=60, headers={"X-Flipflow": "1"}) as c:
+            study, fit = c.get(f"/api/studies/{sid}/status").json(), c.get(f"/api/calibrations/{cid}").json()
+            assert study["status"] == fit["status"] == "interrupted" and "again" in study["error"]
+            assert c.post("/api/studies", json=BIG_MC).json()["id"] == sid
+            assert c.get(f"/api/studies/{sid}/status").json()["status"] in ("running", "done")
+            c.post(f"/api/studies/{sid}/cancel")
+    finally:
+        again.stop()
