@@ -75,6 +75,19 @@ class SlotStreamingResponse(StreamingResponse):
             self.slot.release()
 
 
+BODY_CHUNK_BYTES = 256 * 1024
+
+
+def large_json_response(body: bytes) -> StreamingResponse:
+    """A large JSON body sent in BODY_CHUNK_BYTES pieces, each awaited as the client takes it: one write of
+    many MB makes asyncio move the unsent rest of its buffer after every partial send, on the event loop."""
+    async def pieces() -> Any:
+        for i in range(0, len(body), BODY_CHUNK_BYTES):
+            yield body[i:i + BODY_CHUNK_BYTES]
+
+    return StreamingResponse(pieces(), media_type="application/json", headers={"content-length": str(len(body))})
+
+
 def line(obj: dict[str, Any]) -> bytes:
     """One NDJSON line; a non-finite number is written as null (a stream never dies of one)."""
     try:

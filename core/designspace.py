@@ -149,13 +149,18 @@ def _guarded_chunk(base, chunk, cancel):
     return evaluate_chunk(base, chunk)
 
 
+LOCAL_HTTP_ADDRESS = "127.0.0.1:0"
+
+
 @contextmanager
 def dask_client(address: str) -> Iterator[Any]:
-    """A Dask client for `address` ("local": a 2-worker LocalCluster), closed on exit."""
+    """A Dask client for `address` ("local": a 2-worker LocalCluster), closed on exit. The local cluster's
+    HTTP services (the scheduler's would take 127.0.0.1:8787, the workers' any port on every interface)
+    bind free loopback ports (LOCAL_HTTP_ADDRESS), so that two clusters never meet."""
     from distributed import Client, LocalCluster  # optional dependency (the `dask` extra)
 
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) \
-        if address == "local" else None
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=LOCAL_HTTP_ADDRESS,
+                           worker_dashboard_address=LOCAL_HTTP_ADDRESS) if address == "local" else None
     client = Client(cluster if cluster is not None else address)
     try:
         yield client

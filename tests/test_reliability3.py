@@ -389,3 +389,16 @@ def test_runs_interrupted_by_a_crash_read_interrupted_and_restart(tmp_path):
             c.post(f"/api/studies/{sid}/cancel")
     finally:
         again.stop()
+
+
+# --- 15. a local Dask cluster serves no HTTP on a fixed port -----------------------------------------------
+
+def test_a_local_dask_cluster_binds_its_http_services_to_free_loopback_ports():
+    pytest.importorskip("distributed")
+    from flipflow.core.designspace import dask_client
+    with dask_client("local") as client:
+        port = client.scheduler_info()["services"]["dashboard"]
+        workers = client.run(lambda dask_worker: dask_worker.http_server.port)
+        hosts = client.run(lambda dask_worker: [s.getsockname()[0] for s in dask_worker.http_server._sockets.values()])
+    assert port != 8787 and all(p != 8787 for p in workers.values())
+    assert all(h == "127.0.0.1" for hs in hosts.values() for h in hs)

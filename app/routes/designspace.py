@@ -5,11 +5,11 @@ from __future__ import annotations
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Path
-from fastapi.responses import Response, StreamingResponse
+from fastapi.responses import StreamingResponse
 
 from ..designspace import STUDY_ID_PATTERN, StudyRunner, StudySpec
 from ..errors import busy
-from ..streaming import NDJSON, FollowStreams
+from ..streaming import NDJSON, FollowStreams, large_json_response
 
 MAX_STREAMS = 16  # open progress streams
 JSON = "application/json"
@@ -25,11 +25,11 @@ def router(runner: StudyRunner) -> APIRouter:
         """Start a grid or Monte Carlo study; the id is the hash of the spec (same spec, same id)."""
         return runner.start(spec)
 
-    @r.get("/api/studies/{sid}", response_class=Response, responses={200: {"content": {JSON: {}}}})
-    def get(sid: StudyId) -> Response:
+    @r.get("/api/studies/{sid}", response_class=StreamingResponse, responses={200: {"content": {JSON: {}}}})
+    def get(sid: StudyId) -> StreamingResponse:
         """The study's status and spec; its results once done, the finished part while running; only the
         status of a failed or cancelled one. Built in a worker thread, a finished study's body once."""
-        return Response(runner.body(sid), media_type=JSON)
+        return large_json_response(runner.body(sid))
 
     @r.get("/api/studies/{sid}/status")
     def status(sid: StudyId) -> dict[str, Any]:
