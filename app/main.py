@@ -19,6 +19,7 @@ from flipflow.core.measurements import schema as measurement_schema
 from flipflow.core.model import FlipFlowModel
 
 from .designspace import LIMITS as STUDY_LIMITS, REQUESTS as STUDY_REQUESTS, StudyRunner
+from . import openapi_errors
 from .figure_specs import figure_specs
 from .errors import ApiError, error_body, error_response, request_validation_response
 from .metrics import Metrics, MetricsMiddleware
@@ -129,6 +130,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(report.report_router())
     app.include_router(pages.router(store))
     install_error_handlers(app)
+    openapi_errors.install(app)
 
     pages.mount_static(app)
     install_security(app, settings, metrics)

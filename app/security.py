@@ -44,6 +44,7 @@ from .settings import Settings
 log = logging.getLogger("flipflow.limits")
 
 SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
+STATE_CHANGING_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
 DEFAULT_PORTS = {"http": ":80", "https": ":443"}
 CSRF_HEADER = "x-flipflow"  # the dashboard sends `X-Flipflow: 1` with every request
 # FLIPFLOW_READ_ONLY: POSTs below these prefixes start or store a job and are refused, except previews
@@ -216,8 +217,8 @@ class PostGuard:
         self.app, self.settings, self.allowed = app, settings, set(settings.host_names)
 
     async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
-        if scope["type"] != "http" or scope["method"] in SAFE_METHODS:
-            return await self.app(scope, receive, send)
+        if scope["type"] != "http" or scope["method"] not in STATE_CHANGING_METHODS:
+            return await self.app(scope, receive, send)  # TRACE and other methods: the router's 405
         refusal = self.refusal(scope)
         if refusal is None:
             return await self.app(scope, receive, send)

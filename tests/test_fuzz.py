@@ -14,10 +14,13 @@ import httpx
 import pytest
 import schemathesis
 from hypothesis import HealthCheck, given, settings
+from schemathesis.specs.openapi.checks import (content_type_conformance, response_schema_conformance,
+                                              status_code_conformance)
 
 from .servers import RunningServer
 
 MAX_EXAMPLES = int(os.environ.get("FLIPFLOW_FUZZ_EXAMPLES", "12"))
+CONFORMANCE = [status_code_conformance, content_type_conformance, response_schema_conformance]
 
 
 @pytest.fixture(scope="module")
@@ -76,7 +79,9 @@ def test_openapi_fuzz(fuzz_server, label):
     @given(case=op.as_strategy())
     @settings(max_examples=MAX_EXAMPLES, deadline=None, suppress_health_check=list(HealthCheck), database=None)
     def run(case):
-        check_response(case.call(base_url=fuzz_server.base, timeout=120))
+        response = case.call(base_url=fuzz_server.base, timeout=120)
+        check_response(response)
+        case.validate_response(response, checks=CONFORMANCE)  # the status and the body are the documented ones
 
     run()
 

@@ -402,3 +402,15 @@ def test_a_local_dask_cluster_binds_its_http_services_to_free_loopback_ports():
         hosts = client.run(lambda dask_worker: [s.getsockname()[0] for s in dask_worker.http_server._sockets.values()])
     assert port != 8787 and all(p != 8787 for p in workers.values())
     assert all(h == "127.0.0.1" for hs in hosts.values() for h in hs)
+
+
+# --- 16. the OpenAPI document declares the errors the API answers ---------------------------------------------
+
+def test_openapi_declares_the_real_error_model_and_trace_is_405(server):
+    doc = httpx.get(server.base + "/openapi.json").json()
+    assert "HTTPValidationError" not in doc["components"]["schemas"]
+    post = doc["paths"]["/api/calibrations"]["post"]["responses"]
+    assert {"403", "413", "415", "422", "429", "503"} <= set(post)
+    assert post["422"]["content"]["application/json"]["schema"]["$ref"] == "#/components/schemas/Error"
+    assert {"404", "503"} <= set(doc["paths"]["/api/studies/{sid}"]["get"]["responses"])
+    assert httpx.request("TRACE", server.base + "/api/solve").status_code == 405
