@@ -145,6 +145,20 @@ def guarded_protocol(base: type = AutoHTTPProtocol, limits: Limits | None = None
             self._admitted = "none"
             super().connection_lost(exc)
 
+        def handle_websocket_upgrade(self, *args: Any) -> None:
+            """The websocket protocol takes the transport over: it releases this connection's count."""
+            super().handle_websocket_upgrade(*args)
+            ws = self.transport.get_protocol()
+            if ws is self or self._admitted == "none":
+                return
+            guard, peer, admitted, lost = self.guard, self._peer, self._admitted, ws.connection_lost
+            self._admitted = "none"
+
+            def connection_lost(exc: Exception | None) -> None:
+                guard.release(peer, admitted)
+                lost(exc)
+            ws.connection_lost = connection_lost
+
         def pause_writing(self) -> None:
             super().pause_writing()
             if self._write_timer is None:

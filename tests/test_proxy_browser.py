@@ -28,7 +28,8 @@ ROOT_PATH = PREFIX.rstrip("/")
 def proxied(tmp_path_factory):
     """(proxy base URL https://127.0.0.1:PORT/flipflow/, the server behind it)"""
     server = RunningServer(tmp_path_factory.mktemp("proxied-server"), {
-        "FLIPFLOW_ROOT_PATH": ROOT_PATH, "FLIPFLOW_VIEWER_ENABLED": "true", "FLIPFLOW_VIEWER_PORT": "0"}).start()
+        "FLIPFLOW_ROOT_PATH": ROOT_PATH, "FLIPFLOW_VIEWER_ENABLED": "true", "FLIPFLOW_VIEWER_PORT": "0",
+        "FLIPFLOW_FORWARDED_ALLOW_IPS": "127.0.0.1"}).start()  # the deployment guide's: the proxy is trusted
     proxy = ReverseProxy(tmp_path_factory.mktemp("nginx"), server.port)
     try:
         proxy.start()

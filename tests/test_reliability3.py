@@ -414,3 +414,20 @@ def test_openapi_declares_the_real_error_model_and_trace_is_405(server):
     assert post["422"]["content"]["application/json"]["schema"]["$ref"] == "#/components/schemas/Error"
     assert {"404", "503"} <= set(doc["paths"]["/api/studies/{sid}"]["get"]["responses"])
     assert httpx.request("TRACE", server.base + "/api/solve").status_code == 405
+
+
+def test_websockets_give_their_connection_count_back(tmp_path):
+    """A connection that became a websocket left the HTTP protocol without its count given back (behind
+    a proxy, the 3D view's reconnections filled the per-client limit)."""
+    handshake = (b"GET /no-socket-here HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                 b"Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n")
+    with running_server(tmp_path, {"FLIPFLOW_MAX_CONNECTIONS_PER_CLIENT": "3"}) as server:
+        for _ in range(6):
+            s = idle_socket(server, "127.0.0.2")
+            s.settimeout(30)
+            s.sendall(handshake)
+            while s.recv(65536):
+                pass
+            s.close()
+        wait_until(lambda: get_from(server, "127.0.0.2", "/api/schema") == 200, timeout=30,
+                   what="the websockets' connection counts to be given back")
