@@ -6,6 +6,7 @@ The routes (app/routes/calibration.py) translate HTTP into calls of `Calibration
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from dataclasses import dataclass, field
@@ -22,6 +23,7 @@ from flipflow.core.scenario import Scenario
 
 from .errors import ApiError, unprocessable
 from .schemas import EXAMPLE_PRESET, ScenarioRequest, with_example
+from .runs import INTERRUPTED_REASON, EndedRun, EndedRuns, ProgressLog
 from .service import Gate, resolve_request
 from .store import SCHEMA_VERSION, ScenarioStore, scenario_id
 
@@ -30,7 +32,9 @@ MAX_FIT_FIELDS = 12
 MAX_TIME_BUDGET_S = 300.0
 CALIBRATION_ID_PATTERN = r"^ca[0-9a-f]{18}$"
 POLL_S = 0.25
-LIMITS = {"upload_bytes": MAX_UPLOAD_BYTES, "calibration_fields": MAX_FIT_FIELDS, "calibration_starts": MAX_STARTS,
+# distinct speeds x (fitted fields + 1) x starts: the steady states of one Jacobian round of every start
+MAX_CALIBRATION_COST = 200_000
+LIMITS = {"calibration_cost": MAX_CALIBRATION_COST, "upload_bytes": MAX_UPLOAD_BYTES, "calibration_fields": MAX_FIT_FIELDS, "calibration_starts": MAX_STARTS,
           "calibration_time_budget_s": MAX_TIME_BUDGET_S}
 # request examples: the first shipped data set, fitting the first field it suggests within its suggested range
 EXAMPLE_DATASET = next(iter(BUILTIN_DATASETS))
@@ -43,7 +47,8 @@ class MeasurementFile(BaseModel):
     model_config = STRICT
     name: str = Field("measurements", min_length=1, max_length=200)
     format: Literal["csv", "json"] = "csv"
-    text: str = Field(..., max_length=MAX_UPLOAD_BYTES)
+    # at most limits.api.upload_bytes as UTF-8, checked by `check_upload_size` (413 naming the limit)
+    text: str = Field(..., description=f"the file's text, at most {MAX_UPLOAD_BYTES} bytes as UTF-8")
 
 
 class FitSpec(BaseModel):
@@ -74,6 +79,14 @@ class PreviewRequest(BaseModel):
     dataset: Optional[Literal[tuple(BUILTIN_DATASETS)]] = None
 
 
+def check_upload_size(text: str) -> None:
+    """413 naming limits.api.upload_bytes when the file's text is larger than it (as UTF-8)."""
+    size = len(text.encode("utf-8"))
+    if size > MAX_UPLOAD_BYTES:
+        raise ApiError(413, f"the file has {size} bytes, more than {MAX_UPLOAD_BYTES}, the limit of measurement "
+                            "uploads (limits.api.upload_bytes)", [{"field": "measurements.text", "reason": "too large"}])
+
+
 def measurements_of(req: PreviewRequest | CalibrationRequest) -> Measurements:
     """The request's data set, validated; a bad file answers 422 naming its row and column."""
     if (req.measurements is None) == (req.dataset is None):
@@ -82,33 +95,60 @@ def measurements_of(req: PreviewRequest | CalibrationRequest) -> Measurements:
         if req.dataset is not None:
             return builtin_dataset(req.dataset)
         m = req.measurements
+        check_upload_size(m.text)
         return parse_measurements(m.text, m.name, m.format)
     except MeasurementError as exc:
         raise ApiError(422, f"measurements: {exc}", [{"field": "measurements", **exc.to_dict()}]) from None
+
+
+def check_cost(data: Measurements, fields: int, starts: int) -> None:
+    """Refuse (422 naming `starts`) a fit whose estimated cost exceeds MAX_CALIBRATION_COST, before it runs."""
+    speeds = len({round(r.speed_rpm, 9) for r in data.rows})
+    cost = speeds * (fields + 1) * starts
+    if cost > MAX_CALIBRATION_COST:
+        raise unprocessable("starts", f"{speeds} distinct speeds x {fields + 1} (fields + 1) x {starts} starts = "
+                                      f"{cost} steady states per round, more than {MAX_CALIBRATION_COST}: "
+                                      "use fewer starts, fields or speeds")
+
+
+def without_notes(result: dict[str, Any]) -> dict[str, Any]:
+    """A result to store: its rows without their notes (the request's data set holds them once)."""
+    return {**result, "rows": [{k: v for k, v in r.items() if k != "note"} for r in result.get("rows", [])]}
+
+
+def with_notes(result: dict[str, Any], request: dict[str, Any]) -> dict[str, Any]:
+    """A stored result with its rows' notes back from the request's data set (by row number)."""
+    notes = {r.get("row"): r.get("note", "") for r in (request.get("dataset") or {}).get("rows", [])}
+    return {**result, "rows": [{**r, "note": notes.get(r.get("row"), r.get("note", ""))}
+                               for r in result.get("rows", [])]}
 
 
 @dataclass
 class CalibrationRun:
     id: str
     request: dict[str, Any]
-    status: str = "running"  # running | done | cancelled | failed
-    error: str | None = None
-    progress: list[dict[str, Any]] = field(default_factory=list)
+    progress: ProgressLog = field(default_factory=ProgressLog)
     cancel: threading.Event = field(default_factory=threading.Event)
-    lock: threading.Lock = field(default_factory=threading.Lock)
 
 
 class CalibrationRunner:
-    """Starts fits (one per request hash) in threads under the heavy gate, follows and cancels them."""
+    """Starts fits (one per request hash) in threads under the heavy gate, follows and cancels them.
+    Only running fits are held in memory (`runs`); an ended one is in the store (done) or in `ended`."""
 
     def __init__(self, store: ScenarioStore, gate: Gate):
         self.store, self.gate = store, gate
         self.runs: dict[str, CalibrationRun] = {}
+        self.ended = EndedRuns()
         self._starting = threading.Lock()
 
     def start(self, req: CalibrationRequest) -> dict[str, Any]:
         scenario, name = resolve_request(req)
         data = measurements_of(req)
+        check_cost(data, len(req.fit), req.starts)
+        names = [f.field for f in req.fit]
+        if len(set(names)) != len(names):
+            twice = next(n for n in names if names.count(n) > 1)
+            raise unprocessable("fit", f"{twice} is given twice")
         for f in req.fit:
             if (f.min is None) != (f.max is None):
                 raise unprocessable("fit", f"{f.field}: give both min and max, or neither (÷3 … ×3 around the start)")
@@ -122,54 +162,68 @@ class CalibrationRunner:
                    "seed": req.seed, "time_budget_s": req.time_budget_s}
         cid = "ca" + scenario_id(payload)[:18]
         with self._starting:
-            active = self.runs.get(cid)
-            if self.store.get_calibration(cid) is None and (active is None or active.status in ("cancelled", "failed")):
+            if cid not in self.runs and not self.store.has_calibration(cid):
                 slot = self.gate.slot()  # held by the fit's thread until it ends
                 run = CalibrationRun(cid, payload)
+                self.ended.forget(cid)
                 self.runs[cid] = run
+                self.store.run_started(cid)
                 threading.Thread(target=self._execute, args=(run, scenario, data, fields, req, slot), daemon=True).start()
         return {"id": cid, "url": f"/api/calibrations/{cid}", "rows": len(data.rows)}
 
     def _execute(self, run: CalibrationRun, scenario: Scenario, data: Measurements, fields: list, req, slot) -> None:
         def progress(start: int, iteration: int, chi_square: float) -> None:
-            with run.lock:
-                run.progress.append({"kind": "progress", "start": start, "iteration": iteration,
-                                     "chi_square": chi_square})
+            run.progress.append({"kind": "progress", "start": start, "iteration": iteration,
+                                 "chi_square": chi_square if math.isfinite(chi_square) else None})
+        status, error = "done", None
         try:
             result = calibrate(scenario, data, fields, req.starts, req.seed, req.time_budget_s, progress,
                                run.cancel.is_set)
-            self.store.put_calibration(run.id, run.request, result.to_dict())
-            run.status = "done"
+            self.store.put_calibration(run.id, run.request, without_notes(result.to_dict()))
         except CalibrationCancelled:
-            run.status = "cancelled"
+            status = "cancelled"
         except Exception as exc:  # reported to the client, never a silent result
-            run.status, run.error = "failed", str(exc)
+            status, error = "failed", str(exc)
         finally:
+            self.ended.add(EndedRun(run.id, status, error, len(run.progress), tail=run.progress.tail(),
+                                    lines=len(run.progress)))
+            self.runs.pop(run.id, None)
+            self.store.run_ended(run.id)
             slot.release()
 
     def status(self, cid: str) -> dict[str, Any]:
-        if self.store.get_calibration(cid) is not None:
-            return {"id": cid, "status": "done"}
+        """id, status (running | done | cancelled | failed), error and the evaluations so far."""
         run = self.runs.get(cid)
-        if run is None:
+        if run is not None:
+            return {"id": cid, "status": "running", "error": None, "evaluations": len(run.progress)}
+        if self.store.has_calibration(cid):
+            return {"id": cid, "status": "done"}
+        ended = self.ended.get(cid)
+        if ended is None and self.store.interrupted(cid):
+            return {"id": cid, "status": "interrupted", "error": INTERRUPTED_REASON, "evaluations": 0}
+        if ended is None:
             raise ApiError(404, f"no calibration with id {cid!r}")
-        return {"id": cid, "status": run.status, "error": run.error, "evaluations": len(run.progress)}
+        return {"id": cid, "status": ended.status, "error": ended.error, "evaluations": ended.done}
 
     def get(self, cid: str) -> dict[str, Any]:
+        """The stored request and result once done; while running, the status and request; once failed or
+        cancelled, only id, status and reason (nothing else is kept)."""
         stored = self.store.get_calibration(cid)
         if stored is not None:
-            return {"id": cid, "status": "done", "request": stored["spec"], "result": stored["results"]}
-        return {**self.status(cid), "request": self.runs[cid].request}
+            return {"id": cid, "status": "done", "request": stored["spec"],
+                    "result": with_notes(stored["results"], stored["spec"])}
+        run = self.runs.get(cid)
+        return {**self.status(cid), **({"request": run.request} if run is not None else {})}
 
     def follow(self, cid: str) -> Iterator[dict[str, Any]]:
         """Progress lines ({kind: progress, start, iteration, chi_square}) until {kind: done|cancelled|failed}."""
         sent = 0
         while True:
-            run = self.runs.get(cid)
-            lines: list[dict[str, Any]] = []
+            run, ended = self.runs.get(cid), self.ended.get(cid)
             if run is not None:
-                with run.lock:
-                    lines, sent = run.progress[sent:], len(run.progress)
+                lines, sent = run.progress.since(sent)
+            else:
+                lines, sent = (ended.since(sent), ended.lines) if ended is not None else ([], sent)
             yield from lines
             st = self.status(cid)
             if st["status"] != "running":

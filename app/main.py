@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import faulthandler
+import math
 import logging
 import threading
 from contextlib import asynccontextmanager
@@ -19,6 +20,7 @@ from flipflow.core.recording import schema as recording_schema
 from flipflow.core.model import FlipFlowModel
 
 from .designspace import LIMITS as STUDY_LIMITS, REQUESTS as STUDY_REQUESTS, StudyRunner
+from . import openapi_errors
 from .figure_specs import figure_specs
 from .errors import ApiError, error_body, error_response, request_validation_response
 from .metrics import Metrics, MetricsMiddleware
@@ -28,8 +30,9 @@ from .routes import (analysis, calibration, design_report, designspace, measurem
                      streams, system)
 from .schema_doc import schema_document
 from .serialize import NotFinite, kpis_doc
+from .security import events, install as install_security
+from .streaming import CLIENT
 from .targets_request import targets_schema_doc
-from .security import install as install_security
 from .server import run as run_server
 from .service import Service
 from .settings import Settings
@@ -110,7 +113,16 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return viewer.info(authorization) if viewer is not None else {"enabled": False}
 
     def update_viewer(token: str, point: Any, preset: str) -> dict[str, Any]:
-        return viewer.set_scenario(token, point.scenario, preset) if viewer is not None else {"enabled": False}
+        """A solve's scene for a page, under the same per-client rate limit as POST /api/viewer/scene."""
+        if viewer is None:
+            return {"enabled": False}
+        client = CLIENT.get() or "local"
+        wait_s = viewer.scene_limits.take(client)
+        if wait_s > 0:
+            events.event("viewer-scene-rate", "refused scene posts beyond FLIPFLOW_VIEWER_SCENE_BURST/PER_S")
+            return {"enabled": True, "refused": "too many scene posts from this client; retry shortly",
+                    "retry_after_s": math.ceil(wait_s)}
+        return viewer.set_scenario(token, point.scenario, preset, client=client)
 
     app.include_router(system.router(metrics, lambda: api_schema(settings), viewer_info))
     app.include_router(analysis.router(service, update_viewer))
@@ -125,6 +137,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(report.report_router())
     app.include_router(pages.router(store))
     install_error_handlers(app)
+    openapi_errors.install(app)
 
     pages.mount_static(app)
     install_security(app, settings, metrics)
@@ -133,9 +146,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
 
 def serve(host: str | None = None, port: int | None = None, data_dir: str | None = None,
-          viewer_port: int | None = None, root_path: str | None = None) -> None:
+          viewer_port: int | None = None, root_path: str | None = None, forwarded_allow_ips: str | None = None) -> None:
     """Run the app under uvicorn (the `flipflow serve` command); None: the setting's FLIPFLOW_* value or default."""
-    given = {"host": host, "port": port, "data_dir": data_dir, "viewer_port": viewer_port, "root_path": root_path}
+    given = {"host": host, "port": port, "data_dir": data_dir, "viewer_port": viewer_port, "root_path": root_path,
+             "forwarded_allow_ips": forwarded_allow_ips}
     settings = Settings(**{k: v for k, v in given.items() if v is not None})
     faulthandler.enable()  # a crash in native code leaves its stack in the log
     where = (f"serving http://{settings.host}:{settings.port}/ to a proxy that strips {settings.root_path}/ "

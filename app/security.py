@@ -8,9 +8,11 @@ From the outside in:
   only: the 3D viewer and its websocket are reached through this port too.
 - `HostGuard`: the Host header must name an allowed host (FLIPFLOW_ALLOWED_HOSTS), else 400: a page
   that reaches the server through DNS rebinding sends its own name.
-- `PostGuard`: state-changing requests (every method but GET/HEAD/OPTIONS): a foreign Origin or a
+- `PostGuard`: state-changing requests (every method but GET/HEAD/OPTIONS): an Origin other than the
+  request's own Host (host and port; `same_origin`) or a
   cross-site fetch is refused (403); with FLIPFLOW_API_TOKEN the request needs `Authorization: Bearer`
-  (401); with FLIPFLOW_READ_ONLY stores and studies answer 403; and the request must carry a JSON
+  (401); with FLIPFLOW_READ_ONLY every route that starts or stores a job answers 403 (previews
+  stay open: `read_only_refuses`); and the request must carry a JSON
   content type or the header `X-Flipflow: 1` (415), which a cross-site simple request cannot.
 - `BodyGuard`: the request body is read before the app runs, with a size cap (413) and a deadline
   per receive and for the whole body (408).
@@ -26,23 +28,29 @@ from __future__ import annotations
 
 import asyncio
 import hmac
+import ipaddress
 import json
 import logging
 import threading
 import time
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable
 
 from flipflow.core.measurements import MAX_UPLOAD_BYTES
 from flipflow.core.recording import API_BODY_BYTES
 
 from .errors import error_body
+from .streaming import CLIENT
 from .settings import Settings
 
 log = logging.getLogger("flipflow.limits")
 
 SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
+STATE_CHANGING_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
+DEFAULT_PORTS = {"http": ":80", "https": ":443"}
 CSRF_HEADER = "x-flipflow"  # the dashboard sends `X-Flipflow: 1` with every request
-READ_ONLY_REFUSED = ("/api/scenarios", "/api/studies")  # path prefixes refused under FLIPFLOW_READ_ONLY
+# FLIPFLOW_READ_ONLY: POSTs below these prefixes start or store a job and are refused, except previews
+READ_ONLY_REFUSED = ("/api/scenarios", "/api/studies", "/api/calibrations", "/api/measurements")
+READ_ONLY_ALLOWED_SUFFIX = "/preview"  # a preview parses and shows, and stores nothing
 CPU_BOUND_PATHS = frozenset({"/api/solve", "/api/window", "/api/runup", "/api/viewer/scene"})
 
 
@@ -84,6 +92,40 @@ def host_of(value: str) -> str:
     if value.startswith("["):
         return value[1:].partition("]")[0]
     return value.rpartition(":")[0] if value.count(":") == 1 else value
+
+
+def trusted_proxy(forwarded_allow_ips: str) -> Callable[[str], bool]:
+    """Whether an address is one of FLIPFLOW_FORWARDED_ALLOW_IPS (IPs or networks, "*": any)."""
+    entries = [e.strip() for e in forwarded_allow_ips.split(",") if e.strip()]
+    if "*" in entries:
+        return lambda address: True
+    networks = [ipaddress.ip_network(e, strict=False) for e in entries]
+
+    def trusted(address: str) -> bool:
+        try:
+            ip = ipaddress.ip_address(address)
+        except ValueError:
+            return False
+        return any(ip in n for n in networks)
+    return trusted
+
+
+def client_key(scope: dict) -> str:
+    """The client a request's shares are counted for: its address (from X-Forwarded-For only when it came
+    through a proxy in FLIPFLOW_FORWARDED_ALLOW_IPS: uvicorn's proxy-headers layer puts it in the scope)."""
+    client = scope.get("client")
+    return client[0] if client else "local"
+
+
+def same_origin(origin: str | None, host: str | None) -> bool:
+    """No Origin (a non-browser client) passes; a browser's must be scheme://<the Host it asked>."""
+    if origin is None:
+        return True
+    scheme, _, authority = origin.lower().partition("://")
+    default = DEFAULT_PORTS.get(scheme)
+    if default is None or not host:
+        return False
+    return authority.removesuffix(default) == host.lower().removesuffix(default)
 
 
 def url_host(name: str) -> str:
@@ -176,8 +218,8 @@ class PostGuard:
         self.app, self.settings, self.allowed = app, settings, set(settings.host_names)
 
     async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
-        if scope["type"] != "http" or scope["method"] in SAFE_METHODS:
-            return await self.app(scope, receive, send)
+        if scope["type"] != "http" or scope["method"] not in STATE_CHANGING_METHODS:
+            return await self.app(scope, receive, send)  # TRACE and other methods: the router's 405
         refusal = self.refusal(scope)
         if refusal is None:
             return await self.app(scope, receive, send)
@@ -187,14 +229,13 @@ class PostGuard:
         await reply(send, status, message, field, headers)
 
     def refusal(self, scope: dict) -> tuple[int, str, str] | None:
-        origin = _header(scope, b"origin")
-        if origin is not None and ("*" not in self.allowed and host_of(origin.partition("://")[2]) not in self.allowed):
-            return 403, "requests from another origin are refused", "Origin"
+        if not same_origin(_header(scope, b"origin"), _header(scope, b"host")):
+            return 403, "requests from another origin are refused (scheme://host:port must be this server's)", "Origin"
         if _header(scope, b"sec-fetch-site") == "cross-site":
             return 403, "cross-site requests are refused", "Origin"
         if not bearer_matches(_header(scope, b"authorization"), self.settings.api_token):
             return 401, "this server needs Authorization: Bearer <FLIPFLOW_API_TOKEN> for every POST", "Authorization"
-        if self.settings.read_only and route_path(scope).startswith(READ_ONLY_REFUSED):
+        if self.settings.read_only and read_only_refuses(route_path(scope)):
             return 403, "this server is read-only (FLIPFLOW_READ_ONLY): nothing is stored or started", "path"
         media = (_header(scope, b"content-type") or "").partition(";")[0].strip().lower()
         if media != "application/json" and _header(scope, CSRF_HEADER.encode()) != "1":
@@ -202,9 +243,25 @@ class PostGuard:
         return None
 
 
-UPLOAD_PATHS = frozenset({"/api/calibrations", "/api/calibrations/preview"})  # bodies carrying a measurement file
+# bodies carrying a measurement file (its text JSON-escaped in the body); the recording upload route too
+UPLOAD_PATHS = frozenset({"/api/calibrations", "/api/calibrations/preview", "/api/measurements",
+                          "/api/measurements/preview"})
 UPLOAD_OVERHEAD_BYTES = 64 * 1024  # the JSON around the file
 PATH_BODY_LIMITS = {"/api/measurements": API_BODY_BYTES}  # routes with a body limit of their own
+UPLOAD_ESCAPING = 2  # JSON escaping of newlines, quotes and backslashes doubles them at most
+
+
+def upload_body_limit(max_upload_bytes: int) -> int:
+    """The request-body limit of an upload route: the file JSON-escaped (every byte doubled at worst, for
+    newlines, quotes and backslashes) plus the JSON around it; the file's own decoded size is checked by
+    the route (`decode_upload`: 413/422 naming the limit), so a file below it is never refused here."""
+    return UPLOAD_ESCAPING * max_upload_bytes + UPLOAD_OVERHEAD_BYTES
+
+
+def read_only_refuses(path: str) -> bool:
+    """Whether FLIPFLOW_READ_ONLY refuses a POST to `path` (below the path prefix): every route that starts
+    or stores a job (`READ_ONLY_REFUSED`), except previews."""
+    return path.startswith(READ_ONLY_REFUSED) and not path.endswith(READ_ONLY_ALLOWED_SUFFIX)
 
 
 class BodyGuard:
@@ -309,13 +366,55 @@ class CpuGate:
                     {"retry-after": "2"})
 
 
+class ClientContext:
+    """Names the request's client (`client_key`) in `CLIENT` for the per-client shares of the gates."""
+
+    def __init__(self, app: Any):
+        self.app = app
+
+    async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
+        token = CLIENT.set(client_key(scope))
+        try:
+            await self.app(scope, receive, send)
+        finally:
+            CLIENT.reset(token)
+
+
+class UnexpectedErrors:
+    """An error no handler took: 500 {message, detail} if nothing was sent yet, and one log line per
+    interval (kind and message, no traceback; FLIPFLOW_LOG_INTERVAL_S), never re-raised to the server."""
+
+    def __init__(self, app: Any):
+        self.app = app
+
+    async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        started = False
+
+        async def tracked(message: dict) -> None:
+            nonlocal started
+            started = started or message["type"] == "http.response.start"
+            await send(message)
+
+        try:
+            await self.app(scope, receive, tracked)
+        except Exception as exc:
+            events.event(f"error-{type(exc).__name__}", f"unhandled {type(exc).__name__} on {scope.get('method')} "
+                                                        f"{route_path(scope)}: {str(exc)[:200]}")
+            if not started:
+                await reply(send, 500, "internal error", "server")
+
+
 def install(app: Any, settings: Settings, metrics: Any = None) -> None:
     """Add the layers to a Starlette/FastAPI app (call after its other add_middleware calls: these go outside).
     `metrics` (optional) receives the CPU gate's occupancy in its cpu_computing / cpu_waiting gauges."""
     events.interval_s = settings.log_interval_s
+    app.add_middleware(UnexpectedErrors)  # innermost of these: below the gate, the headers and the metrics
+    app.add_middleware(ClientContext)
     app.add_middleware(CpuGate, n=settings.cpu_concurrency, queue=settings.cpu_queue, wait_s=settings.cpu_wait_s,
                        computing=getattr(metrics, "cpu_computing", None), waiting=getattr(metrics, "cpu_waiting", None))
-    app.add_middleware(BodyGuard, limit=settings.max_body_bytes, upload_limit=MAX_UPLOAD_BYTES + UPLOAD_OVERHEAD_BYTES,
+    app.add_middleware(BodyGuard, limit=settings.max_body_bytes, upload_limit=upload_body_limit(MAX_UPLOAD_BYTES),
                        receive_s=settings.body_timeout_s,
                        total_s=settings.body_total_timeout_s)
     app.add_middleware(PostGuard, settings=settings)

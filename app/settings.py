@@ -40,13 +40,18 @@ class Settings(BaseSettings):
     # --- exposure, limits and timeouts (README "Operating flipflow" lists each) ---
     allowed_hosts: str = ""  # comma-separated Host names beside localhost, 127.0.0.1, ::1; empty: the bind host
     api_token: Optional[str] = Field(None, min_length=16)  # set: every POST needs Authorization: Bearer <token>
-    read_only: bool = False  # refuse stores and studies with 403
+    read_only: bool = False  # refuse every route that starts or stores a job with 403 (previews stay)
     header_timeout_s: float = Field(10.0, gt=0, le=300)  # a request head must arrive within this
     body_timeout_s: float = Field(10.0, gt=0, le=300)  # each piece of a request body
     body_total_timeout_s: float = Field(30.0, gt=0, le=600)  # the whole request body
     send_timeout_s: float = Field(10.0, gt=0, le=300)  # a client that reads nothing for this long is dropped
     keep_alive_s: int = Field(5, ge=1, le=300)  # idle keep-alive connections are closed after this
     max_connections: int = Field(256, ge=8, le=65536)  # open HTTP connections; more are answered 503 and closed
+    # open HTTP connections of one client address (a trusted proxy's are not counted); beyond it only /healthz
+    max_connections_per_client: int = Field(64, ge=1, le=65536)
+    # addresses of reverse proxies whose X-Forwarded-For / -Proto are believed (comma-separated IPs or
+    # networks, "*": any); empty: none, every client is the address it connects from
+    forwarded_allow_ips: str = ""
     log_interval_s: float = Field(10.0, gt=0, le=3600)  # refusals and timeouts are logged once per interval
     cpu_concurrency: int = Field(2, ge=1, le=64)  # CPU-bound requests computing at once (solve, window, ...)
     cpu_queue: int = Field(16, ge=0, le=4096)  # CPU-bound requests waiting; more answer 503

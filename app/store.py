@@ -25,6 +25,7 @@ from .settings import Settings
 SCHEMA_VERSION = 1
 ID_LENGTH = 20
 RESULT_TABLES = ("studies", "calibrations", "measurements")  # finished runs: id, spec, results
+EVICTABLE = "calibrations"  # evicted, oldest first, before a share link is refused for the quota
 ID_PATTERN = re.compile(rf"^[0-9a-f]{{{ID_LENGTH}}}$")
 NUMBER = (int, float)
 # the view keys the dashboard reads, with the JSON types it needs; None: null allowed
@@ -106,6 +107,10 @@ class ScenarioStore:
             for table in RESULT_TABLES:
                 db.execute(f"CREATE TABLE IF NOT EXISTS {table} (id TEXT PRIMARY KEY, spec TEXT NOT NULL,"
                            " results TEXT NOT NULL, created_at TEXT NOT NULL DEFAULT CURRENT_TIMESTAMP)")
+            # runs started and not yet ended (ids only); at start-up every one left is 'interrupted'
+            db.execute("CREATE TABLE IF NOT EXISTS runs (id TEXT PRIMARY KEY, status TEXT NOT NULL,"
+                       " created_at TEXT NOT NULL DEFAULT CURRENT_TIMESTAMP)")
+            db.execute("UPDATE runs SET status = 'interrupted'")
         self.rows, self.bytes = self._usage()
 
     @classmethod
@@ -157,13 +162,27 @@ class ScenarioStore:
         return json.loads(row[0]) if row else None
 
     def insert(self, sql: str, params: tuple, nbytes: int, table: str, row_id: str) -> None:
-        """Insert one row of `nbytes` under the quota (an id already present costs nothing)."""
+        """Insert one row of `nbytes` under the quota (an id already present costs nothing). A scenario
+        (a share link) that does not fit first evicts the oldest finished calibrations (`EVICTABLE`)."""
         with self._lock, self._connect() as db:
             if db.execute(f"SELECT 1 FROM {table} WHERE id = ?", (row_id,)).fetchone():
                 return
+            if table == "scenarios":
+                self._evict_for(db, nbytes)
             self._admit(nbytes)
             db.execute(sql, params)
             self.rows, self.bytes = self.rows + 1, self.bytes + nbytes
+
+    def _evict_for(self, db: sqlite3.Connection, nbytes: int) -> None:
+        """Delete the oldest finished calibrations (recomputable from their request) until `nbytes` fit."""
+        while self.rows + 1 > self.max_rows or self.bytes + nbytes > self.max_bytes:
+            row = db.execute(f"SELECT id, LENGTH(spec) + LENGTH(results) FROM {EVICTABLE}"
+                             " ORDER BY created_at, rowid LIMIT 1").fetchone()
+            if row is None:
+                return
+            db.execute(f"DELETE FROM {EVICTABLE} WHERE id = ?", (row[0],))
+            self.rows, self.bytes = self.rows - 1, self.bytes - int(row[1])
+            events.event("store-evicted", "evicted finished calibrations to store share links (store quota)")
 
     def _put_result(self, table: str, rid: str, spec: dict[str, Any], results: dict[str, Any]) -> None:
         """Keep one finished run under the quota."""
@@ -182,6 +201,25 @@ class ScenarioStore:
     def get_study(self, sid: str) -> dict[str, Any] | None:
         got = self._get_result("studies", sid)
         return None if got is None else {"spec": got[0], **got[1]}
+
+    def study_total(self, sid: str) -> int | None:
+        """The run count of a stored study (None: not stored), read by SQLite without decoding the results."""
+        row = self.fetch_one("SELECT COALESCE(json_extract(results, '$.total'), json_array_length(results, '$.samples'),"
+                             " 0) FROM studies WHERE id = ?", (sid,))
+        return None if row is None else int(row[0])
+
+    def study_text(self, sid: str) -> tuple[str, str, int, bool] | None:
+        """A stored study as its JSON texts (spec, results), its run count and whether the results name
+        it (`total`), read without decoding the results."""
+        row = self.fetch_one("SELECT spec, results, COALESCE(json_extract(results, '$.total'),"
+                             " json_array_length(results, '$.samples'), 0), json_type(results, '$.total') IS NOT NULL"
+                             " FROM studies WHERE id = ?", (sid,))
+        return None if row is None else (row[0], row[1], int(row[2]), bool(row[3]))
+
+    def study_metrics(self, sid: str) -> dict[str, Any] | None:
+        """The metric columns of a stored grid or Monte Carlo study (None for other kinds or none stored)."""
+        row = self.fetch_one("SELECT json_extract(results, '$.metrics') FROM studies WHERE id = ?", (sid,))
+        return json.loads(row[0]) if row and row[0] else None
 
     def put_calibration(self, cid: str, request: dict[str, Any], result: dict[str, Any]) -> None:
         """Keep a finished calibration (id: the hash of its request, data set included)."""
@@ -202,6 +240,19 @@ class ScenarioStore:
     def get_measurement(self, mid: str) -> dict[str, Any] | None:
         got = self._get_result("measurements", mid)
         return None if got is None else {"spec": got[0], "results": got[1]}
+
+    def run_started(self, rid: str) -> None:
+        """Note a run as running (its id only), so that a crash leaves it readable as interrupted."""
+        with self._connect() as db:
+            db.execute("INSERT OR REPLACE INTO runs (id, status) VALUES (?, 'running')", (rid,))
+
+    def run_ended(self, rid: str) -> None:
+        with self._connect() as db:
+            db.execute("DELETE FROM runs WHERE id = ?", (rid,))
+
+    def interrupted(self, rid: str) -> bool:
+        """Whether the run was running when an earlier server process stopped."""
+        return self.fetch_one("SELECT 1 FROM runs WHERE id = ? AND status = 'interrupted'", (rid,)) is not None
 
     def fetch_one(self, sql: str, params: tuple) -> tuple | None:
         with self._connect() as db:

@@ -26,8 +26,11 @@ from __future__ import annotations
 
 import csv
 import io
+import itertools
 import json
 import math
+import re
+import sys
 from dataclasses import asdict, dataclass
 from importlib import resources
 from typing import Any, Iterable
@@ -40,6 +43,12 @@ from .si import G_M_S2, rpm_to_rad_s
 
 MAX_UPLOAD_BYTES = 8 * 1024 * 1024  # a measurement or time-series file; larger uploads are refused
 DEFAULT_RELATIVE_SIGMA = 0.02
+MIN_RELATIVE_SIGMA, MIN_SIGMA = 1e-6, 1e-12  # a smaller sigma (in the row's unit) is refused
+MAX_NOTE_CHARS = 500  # a longer note is cut to this (with a warning), not refused
+# a number cell as text: plain ASCII decimal or scientific notation (no "4_5", no other scripts' digits)
+NUMBER_TEXT = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|[+-]?(inf|infinity|nan)", re.IGNORECASE | re.ASCII)
+# stripped from notes: control characters and the bidirectional overrides and isolates (U+202A-E, U+2066-9)
+HIDDEN_CHARACTERS = re.compile("[\x00-\x08\x0b-\x1f\x7f\u202a-\u202e\u2066-\u2069]")
 MIN_SIGMA_OF_UNIT = 1e-6
 REQUIRED_COLUMNS = ("speed_rpm", "quantity", "condition", "value", "unit")
 OPTIONAL_COLUMNS = ("sigma", "note")
@@ -204,6 +213,7 @@ class Measurements:
     name: str
     rows: tuple[Measurement, ...]
     points: tuple[dict[str, Any], ...] = ()  # sensors of point quantities: {name, frame, x_m, y_m}
+    warnings: tuple[str, ...] = ()  # what was changed on reading (not part of the data set's identity)
 
     def to_dict(self) -> dict[str, Any]:
         out = {"name": self.name, "rows": [r.to_dict() for r in self.rows]}
@@ -214,6 +224,7 @@ class Measurements:
 
     def preview(self) -> dict[str, Any]:
         notes = [FIRST_HARMONIC_NOTE] if any(r.first_harmonic for r in self.rows) else []
+        notes += list(self.warnings)
         return {"name": self.name, "rows": [r.preview() for r in self.rows], "notes": notes}
 
     def combined(self, other: "Measurements") -> "Measurements":
@@ -226,6 +237,8 @@ class Measurements:
 def _number(cell: Any, column: str, row: int | None) -> float:
     if isinstance(cell, bool) or cell is None or (isinstance(cell, str) and not cell.strip()):
         raise MeasurementError("empty" if cell in (None, "") else f"{cell!r} is not a number", row, column)
+    if isinstance(cell, str) and not NUMBER_TEXT.fullmatch(cell.strip()):
+        raise MeasurementError(f"{cell!r} is not a number (plain decimal or scientific notation)", row, column)
     try:
         x = float(cell)
     except (TypeError, ValueError):
@@ -267,8 +280,15 @@ def measurement_from_cells(cells: dict[str, Any], row: int) -> Measurement:
         sigma = _number(sigma_cell, "sigma", row)
         if sigma <= 0:
             raise MeasurementError(f"{sigma:g} is not positive", row, "sigma")
-    note = cells.get("note") or ""
-    return Measurement(row, speed, name, condition, value, unit, sigma, str(note).strip())
+        if sigma < max(MIN_RELATIVE_SIGMA * abs(value), MIN_SIGMA):
+            raise MeasurementError(f"{sigma:g} is below {MIN_RELATIVE_SIGMA:g} of the value and at least "
+                                   f"{MIN_SIGMA:g} (χ² would overflow)", row, "sigma")
+    return Measurement(row, speed, name, condition, value, unit, sigma, clean_note(cells.get("note")))
+
+
+def clean_note(cell: Any) -> str:
+    """A row's note: control and bidirectional-override characters removed, at most MAX_NOTE_CHARS."""
+    return HIDDEN_CHARACTERS.sub("", str(cell or "")).strip()[:MAX_NOTE_CHARS]
 
 
 def _figure_key(m: Measurement) -> tuple:
@@ -285,7 +305,7 @@ def measurements_from_records(name: str, records: Iterable[dict[str, Any]],
                               points: tuple[dict[str, Any], ...] = ()) -> Measurements:
     """Validated rows from dicts keyed by column name (a JSON upload, or parsed CSV cells); a point
     quantity's sensor must be one of `points`."""
-    rows, seen = [], {}
+    rows, seen, cut = [], {}, []
     for i, cells in enumerate(records, start=1):
         if not isinstance(cells, dict):
             raise MeasurementError("not an object with the row's columns", i)
@@ -306,9 +326,13 @@ def measurements_from_records(name: str, records: Iterable[dict[str, Any]],
                                    i, "quantity")
         seen[key] = i
         rows.append(m)
+        if len(HIDDEN_CHARACTERS.sub("", str(cells.get("note") or "")).strip()) > MAX_NOTE_CHARS:
+            cut.append(i)
     if not rows:
         raise MeasurementError("no data rows")
-    return Measurements(name, tuple(rows), tuple(points))
+    warnings = (f"notes longer than {MAX_NOTE_CHARS} characters were truncated (rows "
+                f"{', '.join(map(str, cut[:20]))}{', ...' if len(cut) > 20 else ''})",) if cut else ()
+    return Measurements(name, tuple(rows), tuple(points), warnings)
 
 
 def decode_upload(data: bytes | str) -> str:
@@ -332,12 +356,15 @@ def csv_records(text: str) -> tuple[list[str], list[dict[str, str]]]:
     if not lines:
         raise MeasurementError("the file is empty")
     reader = csv.reader(io.StringIO("\n".join(lines)))
-    header = [h.strip() for h in next(reader)]
+    header = [h.strip() for h in _csv_row(reader, None)]
     if len(set(header)) != len(header):
         dup = next(h for h in header if header.count(h) > 1)
         raise MeasurementError("appears twice in the header", None, dup)
     records = []
-    for i, cells in enumerate(reader, start=1):
+    for i in itertools.count(1):
+        cells = _csv_row(reader, i)
+        if cells is None:
+            break
         if len(cells) > len(header):
             raise MeasurementError(f"{len(cells)} cells for {len(header)} columns", i)
         records.append(dict(zip(header, (c.strip() for c in cells))))
@@ -367,6 +394,16 @@ def points_of(doc: Any) -> tuple[dict[str, Any], ...]:
     return tuple(out)
 
 
+def _csv_row(reader: Any, row: int | None) -> list[str] | None:
+    """The next row of a CSV reader (None at the end); a malformed one, such as a cell longer than the
+    csv module's field limit, is refused naming the row (None: the header)."""
+    try:
+        return next(reader, None)
+    except csv.Error as exc:
+        raise MeasurementError(f"not valid CSV ({exc}; a cell may hold at most {csv.field_size_limit()} "
+                               "characters)", row) from None
+
+
 def parse_measurements(data: bytes | str, name: str, fmt: str = "csv") -> Measurements:
     """A measurement upload (`fmt` csv, or json: a list of rows or {"rows": [...]}) validated."""
     text = decode_upload(data)
@@ -375,6 +412,9 @@ def parse_measurements(data: bytes | str, name: str, fmt: str = "csv") -> Measur
             doc = json.loads(text)
         except json.JSONDecodeError as exc:
             raise MeasurementError(f"not JSON: {exc.msg} at line {exc.lineno}") from None
+        except RecursionError:
+            raise MeasurementError(f"JSON nested deeper than {sys.getrecursionlimit()} levels "
+                                   "(measurement rows need 3: a list of row objects)") from None
         records = doc.get("rows") if isinstance(doc, dict) else doc
         if not isinstance(records, list):
             raise MeasurementError('JSON measurements are a list of rows or {"rows": [...]}')

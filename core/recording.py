@@ -22,7 +22,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from .matrices import DOFS
-from .measurements import MeasurementError
+from .measurements import NUMBER_TEXT, MeasurementError
 from .si import G_M_S2
 
 TIME_COLUMN = "time_s"
@@ -200,10 +200,9 @@ def _bad_cell(lines: list[str], header: list[str]) -> RecordingError:
         if len(cells) != len(header):
             return RecordingError(f"{len(cells)} cells for {len(header)} columns", row)
         for column, cell in zip(header, cells):
-            try:
-                value = float(cell)
-            except ValueError:
+            if not NUMBER_TEXT.fullmatch(cell.strip()):  # plain ASCII decimal or scientific, as numpy reads
                 return RecordingError(f"{cell.strip()!r} is not a number" if cell.strip() else "empty", row, column)
+            value = float(cell)
             if not math.isfinite(value):
                 return RecordingError(f"{cell.strip()!r} is not a finite number", row, column)
     return RecordingError("cannot be read as numbers")
@@ -230,6 +229,8 @@ def _ndjson_table(text: str, limits: RecordingLimits) -> tuple[list[str], np.nda
             doc = json.loads(line)
         except json.JSONDecodeError as exc:
             raise RecordingError(f"not JSON: {exc.msg}", row) from None
+        except RecursionError:
+            raise RecordingError("nested too deeply (a row is one flat object of channel values)", row) from None
         if not isinstance(doc, dict):
             raise RecordingError("not an object of channel values", row)
         header = header or _header_of(list(doc), limits)

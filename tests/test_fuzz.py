@@ -14,10 +14,13 @@ import httpx
 import pytest
 import schemathesis
 from hypothesis import HealthCheck, given, settings
+from schemathesis.specs.openapi.checks import (content_type_conformance, response_schema_conformance,
+                                              status_code_conformance)
 
 from .servers import RunningServer
 
 MAX_EXAMPLES = int(os.environ.get("FLIPFLOW_FUZZ_EXAMPLES", "12"))
+CONFORMANCE = [status_code_conformance, content_type_conformance, response_schema_conformance]
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +64,7 @@ OPERATIONS = ["GET /healthz", "GET /api/presets", "GET /api/schema", "GET /api/f
               "POST /api/same-machine", "POST /api/window", "POST /api/runup", "POST /api/sweep", "POST /api/time",
               "POST /api/study", "POST /api/springs", "POST /api/scenarios", "GET /api/scenarios/{sid}", "GET /api/scenarios/{sid}/report",
               "GET /api/viewer", "GET /api/report", "POST /api/studies", "GET /api/studies/{sid}",
-              "GET /api/studies/{sid}/stream", "POST /api/studies/{sid}/cancel", "POST /api/calibrations/preview",
+              "GET /api/studies/{sid}/status", "GET /api/studies/{sid}/stream", "POST /api/studies/{sid}/cancel", "POST /api/calibrations/preview",
               "POST /api/calibrations", "GET /api/calibrations/{cid}", "GET /api/calibrations/{cid}/stream",
               "POST /api/calibrations/{cid}/cancel", "POST /api/viewer/scene", "GET /api/viewer/scene/{token}",
               "POST /api/measurements", "GET /api/measurements/example", "GET /api/measurements/{mid}"]
@@ -77,7 +80,9 @@ def test_openapi_fuzz(fuzz_server, label):
     @given(case=op.as_strategy())
     @settings(max_examples=MAX_EXAMPLES, deadline=None, suppress_health_check=list(HealthCheck), database=None)
     def run(case):
-        check_response(case.call(base_url=fuzz_server.base, timeout=120))
+        response = case.call(base_url=fuzz_server.base, timeout=120)
+        check_response(response)
+        case.validate_response(response, checks=CONFORMANCE)  # the status and the body are the documented ones
 
     run()
 

@@ -145,3 +145,17 @@ def test_a_recording_without_time_or_with_a_gap():
     del out[100:110]
     e = refused("\n".join(out))
     assert e.column == "time_s" and e.row == 100 and "gap" in e.reason  # the first row after the gap
+
+
+
+@pytest.mark.parametrize("cell", ["4_5", "٤٥"])
+def test_a_number_cell_must_be_plain_ascii(cell):
+    e = refused(edited(12, 1, cell))
+    assert (e.row, e.column) == (12, lines()[0].split(",")[1]) and "is not a number" in e.reason
+
+
+def test_a_deeply_nested_ndjson_row_is_refused_naming_it():
+    header = lines()[0].split(",")
+    first = json.dumps(dict(zip(header, map(float, lines()[1].split(",")))))
+    e = refused(first + "\n" + "[" * 100_000 + "]" * 100_000 + "\n", fmt="ndjson")
+    assert e.row == 2 and "nested too deeply" in e.reason

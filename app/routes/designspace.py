@@ -9,9 +9,10 @@ from fastapi.responses import StreamingResponse
 
 from ..designspace import STUDY_ID_PATTERN, StudyRunner, StudySpec
 from ..errors import busy
-from ..streaming import NDJSON, FollowStreams
+from ..streaming import NDJSON, FollowStreams, large_json_response
 
 MAX_STREAMS = 16  # open progress streams
+JSON = "application/json"
 StudyId = Annotated[str, Path(pattern=STUDY_ID_PATTERN, description="a study id from POST /api/studies")]
 
 
@@ -24,10 +25,16 @@ def router(runner: StudyRunner) -> APIRouter:
         """Start a grid or Monte Carlo study; the id is the hash of the spec (same spec, same id)."""
         return runner.start(spec)
 
-    @r.get("/api/studies/{sid}")
-    def get(sid: StudyId) -> dict[str, Any]:
-        """The study's status and spec; its results once done, the finished part while running or cancelled."""
-        return runner.get(sid)
+    @r.get("/api/studies/{sid}", response_class=StreamingResponse, responses={200: {"content": {JSON: {}}}})
+    def get(sid: StudyId) -> StreamingResponse:
+        """The study's status and spec; its results once done, the finished part while running; only the
+        status of a failed or cancelled one. Built in a worker thread, a finished study's body once."""
+        return large_json_response(runner.body(sid))
+
+    @r.get("/api/studies/{sid}/status")
+    def status(sid: StudyId) -> dict[str, Any]:
+        """id, status (running | done | cancelled | failed), done, total, error: light, for polling."""
+        return runner.status(sid)
 
     @r.get("/api/studies/{sid}/stream", response_class=StreamingResponse, responses={200: {"content": {NDJSON: {}}}})
     def stream(sid: StudyId) -> StreamingResponse:
