@@ -14,9 +14,10 @@ from pydantic import BaseModel
 
 from flipflow.core.calibration import DEFAULT_WIDENING
 from flipflow.core.metrics import METRIC_TABLE
-from flipflow.core.fields import FIELDS, GROUPS, OPTIONS
+from flipflow.core.fields import FIELDS, GROUPS, OPTIONS, PLAUSIBLE
 from flipflow.core.matrices import DOFS
 from flipflow.core.model import HARMONICS_CHECKED
+from flipflow.core.ranges import design_ranges
 from flipflow.core.scenario import NUMERIC_FIELDS, OPTION_FIELDS, Scenario, default_preset_name, field_range, presets
 from flipflow.core.study import PAPER_STUDY_VALUES
 
@@ -34,8 +35,10 @@ def field_doc(name: str) -> dict[str, Any]:
     lo, hi = field_range(name)
     info = FIELDS[name]
     log = (lo > 0 and hi / lo > LOG_DECADES) or (lo == 0 and hi >= 1e6)
+    p = PLAUSIBLE[name]
     return {"name": name, "symbol": info.symbol, "label": info.label, "unit": info.unit, "min": lo, "max": hi,
-            "log": log, "group": info.group, "help": info.help}
+            "log": log, "group": info.group, "help": info.help,
+            "plausible": {"min": p.lo, "max": p.hi, "reason": p.reason}}
 
 
 def option_doc(name: str) -> dict[str, Any]:
@@ -94,7 +97,8 @@ def limits_doc(max_body_bytes: int, extra: dict[str, dict[str, Any]]) -> dict[st
 
 def presets_doc() -> dict[str, Any]:
     return {name: {"title": p.title, "description": p.description, "values": p.scenario.model_dump(),
-                   "provenance": p.provenance} for name, p in presets().items()}
+                   "provenance": p.provenance, "design_ranges": design_ranges(p.scenario)}
+            for name, p in presets().items()}
 
 
 def paper_studies_doc() -> list[dict[str, Any]]:

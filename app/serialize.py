@@ -11,14 +11,18 @@ from flipflow.core.checks import CampbellDiagram, DesignChecks, OperatingWindow,
 from flipflow.core.matrices import DOFS
 from flipflow.core.model import HARMONICS_CHECKED
 from flipflow.core.modal import ModalResult
+from flipflow.core.ranges import PLAUSIBLE_KEY_FIGURES, implausible_fields, implausible_key_figures
 from flipflow.core.results import SolveResult
 from flipflow.core.scenario import Scenario, presets
 from flipflow.core.si import G_M_S2
+from flipflow.core.speed import same_machine_speed_range
 from flipflow.core.steady import DofStats, SteadyState
 from flipflow.core.study import StudyMember
 from flipflow.core.springs import SpringStiffness
 from flipflow.core.sweep import SweepResult
 from flipflow.core.verdicts import KEY_FIGURES, Band, KeyFigure, key_figure_values, status_of
+
+KEY_FIGURE_BY_NAME = {k.name: k for k in KEY_FIGURES}
 
 MM_PER_M = 1000.0
 TWO_PI = 2 * math.pi
@@ -209,7 +213,20 @@ def solve_body(result: SolveResult, preset_name: str, checks: DesignChecks,
                kpi_bands: dict[str, Any] | None = None) -> dict[str, Any]:
     """POST /api/solve's body (and `flipflow solve --json`): the solve plus its design checks."""
     design = {**design_checks_json(checks), "kpis": kpis_json(checks, kpi_bands or {})}
-    return {**solve_json(result, preset_name), "design_checks": design}
+    return {**solve_json(result, preset_name), "design_checks": design,
+            "plausibility": plausibility_json(result.scenario, checks),
+            "same_machine_speed_rpm": list(same_machine_speed_range(result.scenario))}
+
+
+def plausibility_json(scenario: Scenario, checks: DesignChecks) -> list[dict[str, Any]]:
+    """The inputs and key figures outside their plausible range (core.ranges), key figures in their API unit."""
+    values = {k: v.value for k, v in key_figure_values(checks).items()}
+    out = []
+    for f in implausible_fields(scenario) + implausible_key_figures(values):
+        factor = KPI_UNITS[KEY_FIGURE_BY_NAME[f.name].si_unit][1] if f.kind == "key_figure" else 1.0
+        out.append({"name": f.name, "kind": f.kind, "value": f.value * factor, "min": band_json((f.plausible.lo,), factor)[0],
+                    "max": band_json((f.plausible.hi,), factor)[0], "reason": f.plausible.reason})
+    return ensure_finite(out)
 
 
 def rpm(rad_s: Any) -> Any:
@@ -289,8 +306,13 @@ def kpis_doc() -> list[dict[str, Any]]:
     out = []
     for k in KEY_FIGURES:
         unit, f = kpi_unit(k)
-        out.append({"name": k.name, "label": k.label, "unit": unit, "help": k.help, "source": k.source,
-                    "bands": {"pass": band_json(k.pass_band, f), "warn": band_json(k.warn_band, f)}})
+        doc = {"name": k.name, "label": k.label, "unit": unit, "help": k.help, "source": k.source,
+               "bands": {"pass": band_json(k.pass_band, f), "warn": band_json(k.warn_band, f)}}
+        p = PLAUSIBLE_KEY_FIGURES.get(k.name)
+        if p is not None:
+            lo, hi = band_json((p.lo, p.hi), f)
+            doc["plausible"] = {"min": lo, "max": hi, "reason": p.reason}
+        out.append(doc)
     return out
 
 

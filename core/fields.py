@@ -1,4 +1,5 @@
-"""What a designer reads about each scenario field: symbol, label, unit, group and help.
+"""What a designer reads about each scenario field: symbol, label, unit, group and help; its design
+range (what a slider spans) and its plausible range (with the reason).
 
 The valid ranges live on `core.scenario.Scenario` (MODEL.md section 7); this table holds the words.
 Together they are the one description of the parameter set that the API's schema serves to the
@@ -112,4 +113,74 @@ OPTIONS: dict[str, FieldInfo] = {
     "panel_scaling": FieldInfo("", "panel scaling with speed", "", "options",
                                "omega2: the panel acceleration grows with the speed squared and the working time "
                                "shrinks with it when the same machine runs at another speed; constant: both fixed."),
+}
+
+
+# ---------------------------------------------------------------------------------------- ranges
+# Each numeric field has three ranges: the valid range (on `Scenario`; the solver refuses beyond it),
+# the design range (what a slider spans around a preset's value) and the plausible range (beyond it
+# the input is not an industrial flip-flow screen, and the dashboard warns).
+
+DESIGN_FACTOR = 2.0  # a slider spans ÷2 … ×2 of the preset's value
+DESIGN_DECADES = 10.0  # stiffness and damping: one decade each side
+DESIGN_PLUS_MINUS = {"l1_m": 0.25}  # fields that may cross zero: ± this around the preset's value
+DECADE_FIELDS = tuple(n for n in FIELDS if n.startswith(("k", "c")) and n.endswith(("_N_per_m", "_N_s_per_m")))
+
+
+def design_span(name: str, value: float, valid: tuple[float, float]) -> tuple[float, float]:
+    """A field's design range around `value`: ÷2 … ×2 (one decade for stiffness and damping, ± a
+    step for l1), inside the valid range; the valid range when the value is zero."""
+    lo_valid, hi_valid = valid
+    if name in DESIGN_PLUS_MINUS:
+        lo, hi = value - DESIGN_PLUS_MINUS[name], value + DESIGN_PLUS_MINUS[name]
+    elif value <= 0:
+        return lo_valid, hi_valid
+    else:
+        f = DESIGN_DECADES if name in DECADE_FIELDS else DESIGN_FACTOR
+        lo, hi = value / f, value * f
+    return max(lo, lo_valid), min(hi, hi_valid)
+
+
+@dataclass(frozen=True)
+class Plausible:
+    """Where a value stops describing an industrial flip-flow screen, and why."""
+
+    lo: float
+    hi: float
+    reason: str
+
+
+_ISOLATION = "isolation springs put the rigid-body modes of a 5–50 t screen at about 1–5 Hz"
+_RUBBER = "rubber shear springs between the frames of industrial flip-flow screens"
+_DAMPING = "viscous damping of rubber and steel springs on screens this size"
+
+PLAUSIBLE: dict[str, Plausible] = {
+    "speed_rpm": Plausible(400, 1500, "exciters of flip-flow screens run at about 7–25 Hz"),
+    "m1_kg": Plausible(1000, 100000, "main frames of industrial flip-flow screens weigh 1–100 t"),
+    "m2_kg": Plausible(200, 30000, "floating frames weigh 0.2–30 t"),
+    "J1_kg_m2": Plausible(100, 1e6, "rotational inertia of a 1–100 t screen body"),
+    "m0e_kg_m": Plausible(1, 2000, "exciter unbalances of screens this size"),
+    "l1_m": Plausible(-1, 1, "the excitation line passes within about 1 m of the centroid"),
+    "l2_m": Plausible(0.3, 6, "isolation springs sit under the ends of a 1–12 m screen"),
+    "k1x_N_per_m": Plausible(1e5, 1e8, _ISOLATION),
+    "k1y_N_per_m": Plausible(1e5, 1e8, _ISOLATION),
+    "k2x_N_per_m": Plausible(1e5, 1e8, _RUBBER + " (shear)"),
+    "k2y_N_per_m": Plausible(1e6, 1e9, _RUBBER + " (compression)"),
+    "k3x_N_per_m": Plausible(0, 1e8, "polyurethane panels flexed between the frames"),
+    "c1x_N_s_per_m": Plausible(0, 1e6, _DAMPING),
+    "c1y_N_s_per_m": Plausible(0, 1e6, _DAMPING),
+    "c2x_N_s_per_m": Plausible(0, 1e6, _DAMPING),
+    "c2y_N_s_per_m": Plausible(0, 1e6, _DAMPING),
+    "c3x_N_s_per_m": Plausible(0, 1e6, _DAMPING),
+    "material_mass_kg": Plausible(0, 30000, "a deck carries at most some tens of tonnes of material"),
+    "binding_coefficient": Plausible(0.02, 0.6, "the paper's range of the share of material moving with the deck"),
+    "panel_accel_g": Plausible(5, 80, "flip-flow panels accelerate the material with some 30–50 g (paper)"),
+    "panel_work_time_s": Plausible(1e-4, 0.01, "one push of a panel lasts a small part of a 40–150 ms period"),
+    "impact_duration_s": Plausible(2e-4, 0.02, "a landing of the material lasts milliseconds"),
+    "gamma_deg": Plausible(0, 35, "screen decks are inclined by 0–35°"),
+    "beta_deg": Plausible(20, 80, "the excitation acts at 20–80° to the deck"),
+    "arc_angle_deg": Plausible(10, 80, "arc-shaped decks span 10–80°"),
+    "arc_radius_m": Plausible(1, 20, "decks are 1–20 m long"),
+    "centroid_radius_m": Plausible(1, 25, "the centroid lies near the deck's arc"),
+    "centroid_angle_deg": Plausible(0, 85, "inside the arc angle"),
 }

@@ -9,9 +9,10 @@ the operating window, studies, sensitivity and optimisation all use these factor
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
-from .scenario import Scenario
+from .scenario import Scenario, field_range
 
 
 @dataclass(frozen=True)
@@ -69,3 +70,26 @@ def moved_sample(base: dict, override: dict[str, float]) -> Scenario:
     literal = {k: v for k, v in override.items() if k != "speed_rpm"}
     scenario = Scenario.model_validate({**base, **literal})
     return same_machine_at(scenario, override["speed_rpm"]) if "speed_rpm" in override else scenario
+
+
+def same_machine_speed_range(scenario: Scenario) -> tuple[float, float]:
+    """The speeds [rpm] the scenario's machine can be moved to (`same_machine_at`) with every scaled
+    field inside its valid range, e.g. T·(n/n0)² ≤ 100 g; a hair inside the exact limits."""
+    lo, hi = field_range("speed_rpm")
+    n0 = scenario.speed_rpm
+    r_lo, r_hi = lo / n0, hi / n0
+    if scenario.panel_scaling == "omega2":
+        t_hi = field_range("panel_accel_g")[1]
+        t1_lo, t1_hi = field_range("panel_work_time_s")
+        if scenario.panel_accel_g > 0:
+            r_hi = min(r_hi, math.sqrt(t_hi / scenario.panel_accel_g))
+        r_lo = max(r_lo, scenario.panel_work_time_s / t1_hi)
+        r_hi = min(r_hi, scenario.panel_work_time_s / t1_lo)
+    if scenario.excitation == "constant_force":
+        m_lo, m_hi = field_range("m0e_kg_m")
+        r_lo = max(r_lo, math.sqrt(scenario.m0e_kg_m / m_hi))
+        r_hi = min(r_hi, math.sqrt(scenario.m0e_kg_m / m_lo))
+    return n0 * r_lo * (1 + EDGE), n0 * r_hi * (1 - EDGE)
+
+
+EDGE = 1e-9  # the range stops this far inside the exact limits, so rounding never crosses them

@@ -5,7 +5,7 @@
 import { $, dispatch } from './lib/dom.js';
 import { Channel } from './lib/request.js';
 import { S } from './lib/store.js';
-import { activeTab } from './lib/app.js';
+import { activeTab, app } from './lib/app.js';
 import { renderSummary } from './ui/summary.js';
 import { setDragging } from './plots/kit.js';
 import { TAB, tabs } from './tabs/index.js';
@@ -152,6 +152,8 @@ export async function runSolve() {
     S.solved = { ...job, solveMs: performance.now() - tReq, scenario: { preset: body.preset, params: body.params } };
     live.drawnKey = key;
     clearErrors();
+    panel.setPlausibility(res.plausibility);
+    app.speedRangeChanged();
     solvedDirty = true;
     shown = frame();
   } catch (err) {

@@ -25,7 +25,7 @@ import { TAB, tabs } from './tabs/index.js';
 import { paperValues } from './tabs/study.js';
 import { pullViewerSettings } from './tabs/viewer.js';
 import { loadCaseA, wireCompare } from './compare.js';
-import { dragSpeed, moveSpeed, wireSpeed, writeSpeedMode } from './speed.js';
+import { dragSpeed, moveSpeed, sameMachineRange, setSpeedPanel, wireSpeed, writeSpeedMode } from './speed.js';
 
 const SETTLE_MS = 350; // heavy requests run this long after the last change
 let panel;
@@ -74,6 +74,9 @@ function onPanel(name, value, opts) {
   else moveSpeed(value);
 }
 
+/** the speed slider spans only speeds the same machine can run at (the last solve says which) */
+const speedRangeChanged = () => panel.limitSpan('speed_rpm', sameMachineRange());
+
 function showPreset(name) {
   S.state.preset = name;
   $('#preset-select').value = name;
@@ -81,7 +84,8 @@ function showPreset(name) {
   const note = $('#preset-note');
   note.textContent = '';
   note.append(Object.assign(document.createElement('b'), { textContent: `${p.title}. ` }), p.description);
-  panel.setValues(S.state.params, presetParams(), p.provenance);
+  panel.setValues(S.state.params, presetParams(), p.provenance, p.designRanges);
+  speedRangeChanged();
   updateChangedCount();
 }
 
@@ -104,12 +108,18 @@ function showTab(tab, { fromUser = false } = {}) {
   if (!TABS.includes(tab) || !$(`.tab-panel[data-tab="${tab}"]`)) tab = 'steady';
   if (fromUser && view().tab === 'viewer' && tab !== 'viewer') pullViewerSettings().then(syncURL); // the 3D GUI's settings into the URL
   view().tab = tab;
-  for (const b of $$('.tabs button')) { b.classList.toggle('on', b.dataset.tab === tab); b.setAttribute('aria-selected', String(b.dataset.tab === tab)); }
+  for (const b of $$('.tabs button[data-tab]')) { b.classList.toggle('on', b.dataset.tab === tab); b.setAttribute('aria-selected', String(b.dataset.tab === tab)); }
   for (const p of $$('.tab-panel')) p.hidden = p.dataset.tab !== tab;
   drawShown().then(() => { for (const gd of $$(`.tab-panel[data-tab="${tab}"] .plot`)) if (gd.data) Plotly.Plots.resize(gd); });
   const t = TAB[tab];
   if (t && t.onShow) t.onShow();
   if (fromUser) { syncURL(); scheduleHeavy(0); }
+}
+
+/** tab clicks from here on (before, early.js shows the clicked tab and remembers it) */
+function wireTabs() {
+  window.flipflowWired = true;
+  for (const b of $$('.tabs button[data-tab]')) b.addEventListener('click', () => showTab(b.dataset.tab, { fromUser: true }));
 }
 
 function wire() {
@@ -126,7 +136,6 @@ function wire() {
       emit('units');
     });
   }
-  for (const b of $$('.tabs button')) b.addEventListener('click', () => showTab(b.dataset.tab, { fromUser: true }));
   $('#param-filter').addEventListener('input', (e) => panel.filter(e.target.value));
   for (const b of $$('[data-csv]')) plotButton(b, $(`#${b.dataset.csv}`), `flipflow-${b.dataset.csv.replace('plot-', '')}`);
   for (const b of $$('[data-png]')) {
@@ -152,7 +161,7 @@ async function boot() {
     return;
   }
   const sc = schema();
-  Object.assign(app, { setParams, setScenario, requestSolve, scheduleHeavy, syncURL, invalidate, moveSpeed });
+  Object.assign(app, { setParams, setScenario, requestSolve, scheduleHeavy, syncURL, invalidate, moveSpeed, speedRangeChanged });
   const paper = paperStudies()[0]; // the study shown first: the paper's first
   S.defaults = defaultView(preset(sc.default_preset).params, { field: paper.field, values: paperValues(paper, preset(sc.default_preset).params) });
   S.state.view = clone(S.defaults);
@@ -161,6 +170,7 @@ async function boot() {
   panel = new ParamPanel($('#param-groups'), onPanel, (collapsed) => { view().collapsed = collapsed; syncURL(); });
   panel.ownProvenance = () => view().provenance;
   setPanel(panel);
+  setSpeedPanel(panel);
   wire();
 
   const st = await initialState(sc.default_preset);
@@ -170,7 +180,9 @@ async function boot() {
   panel.setCollapsed(view().collapsed);
   applyUnits();
   if (view().caseA) await loadCaseA(view().caseA);
+  if (window.flipflowEarlyTab) view().tab = window.flipflowEarlyTab; // clicked before the modules were wired (early.js)
   showTab(view().tab);
+  wireTabs();
   await TAB.viewer.ready; // the first solve carries the page's 3D token
   S.inputSeq++;
   S.inputAt = performance.now();

@@ -16,6 +16,8 @@ export const app = {
   scheduleHeavy: null,
   /** the URL hash follows the state */
   syncURL: null,
+  /** the speeds the same machine can run at changed (a solve, the speed mode): the speed slider follows */
+  speedRangeChanged: null,
   /** a tab's content is out of date; drawn now when shown, else when it is shown: (tabId) */
   invalidate: null,
 };

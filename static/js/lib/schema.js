@@ -12,7 +12,7 @@ export async function loadSchema() {
   const raw = await getJSON('/api/schema');
   const presets = {};
   for (const [name, p] of Object.entries(raw.presets)) {
-    presets[name] = { name, title: p.title || name, description: p.description || '', params: p.values, provenance: p.provenance || {} };
+    presets[name] = { name, title: p.title || name, description: p.description || '', params: p.values, provenance: p.provenance || {}, designRanges: p.design_ranges || {} };
   }
   SCHEMA = { ...raw, presets, byField: Object.fromEntries(raw.fields.map((f) => [f.name, f])) };
   return SCHEMA;

@@ -101,28 +101,96 @@ export class ParamPanel {
   numericRow(f) {
     const name = f.name;
     const { badge, reset, err } = this.rowParts(name);
-    const scale = makeScale(f.min, f.max, f.log);
     const row = el('div', { class: 'field', 'data-field': name });
-    const range = `valid ${fmtNum(f.min)} … ${fmtNum(f.max)}${f.unit && f.unit !== '-' ? ` ${f.unit}` : ''}`;
-    const head = el('div', { class: 'f-head' },
-      el('span', { class: 'sym', text: f.symbol }), el('span', { class: 'desc', text: f.label, title: `${f.help} (${range})` }),
-      scale.kind === 'lin' ? null : el('span', { class: 'logtag', text: 'log', title: 'logarithmic slider' }), badge, reset);
+    const widen = el('button', { class: 'widen', type: 'button', 'aria-label': `${name}: slider over the whole valid range`, text: '↔' });
+    const logtag = el('span', { class: 'logtag', text: 'log', title: 'logarithmic slider' });
+    const desc = el('span', { class: 'desc', text: f.label, title: f.help });
+    const head = el('div', { class: 'f-head' }, el('span', { class: 'sym', text: f.symbol }), desc, logtag, widen, badge, reset);
     const slider = el('input', { type: 'range', min: '0', max: String(N), step: '1', name, 'aria-label': `${name} slider` });
-    const num = el('input', { type: 'text', class: 'num', name, inputmode: 'decimal', spellcheck: 'false', autocomplete: 'off',
-      'aria-label': name, title: `${f.help}; ${range}` });
+    const num = el('input', { type: 'text', class: 'num', name, inputmode: 'decimal', spellcheck: 'false', autocomplete: 'off', 'aria-label': name });
+    const warn = el('div', { class: 'f-warn', role: 'status' });
+    warn.hidden = true;
+    const r = { name, row, badge, reset, err, warn, options: false, slider, num, widen, logtag, desc, widened: false, limit: null, scale: null };
+    this.rows[name] = r;
     slider.addEventListener('input', () => {
-      const v = scale.fromPos(Number(slider.value));
+      const v = r.scale.fromPos(Number(slider.value));
       num.value = fmtNum(v);
       delete this.localErrors[name];
       this.clearError(name);
       this.onChange(name, v, { live: true });
     });
-    slider.addEventListener('change', () => this.onChange(name, scale.fromPos(Number(slider.value)), { live: false, settle: true }));
+    slider.addEventListener('change', () => this.onChange(name, r.scale.fromPos(Number(slider.value)), { live: false, settle: true }));
     num.addEventListener('change', () => this.commit(name)); // also fires on Enter
+    widen.addEventListener('click', () => { r.widened = !r.widened; this.respan(name); });
     row.append(head, el('div', { class: 'f-ctl' }, slider, num, el('span', { class: 'unit', text: f.unit === '-' ? '–' : f.unit })),
-      el('div', { class: 'help', text: f.help }), err);
-    this.rows[name] = { name, row, badge, reset, err, options: false, slider, num, scale };
+      el('div', { class: 'help', text: f.help }), warn, err);
+    this.respan(name, Number.NaN);
     return row;
+  }
+
+  /** the slider's span: the preset's design range (GET /api/schema, presets.*.design_ranges), the
+   * valid range once widened (by the ↔ button, or a value outside the design range), both kept
+   * inside a limit (the speeds the same machine can run at) */
+  respan(name, value = this.value(name)) {
+    const r = this.rows[name];
+    const f = field(name);
+    const design = (this.designRanges && this.designRanges[name]) || [f.min, f.max];
+    const outside = Number.isFinite(value) && (value < design[0] || value > design[1]);
+    if (outside) r.widened = true; // stays wide until another preset: the span never jumps under a drag
+    let [lo, hi] = r.widened ? [f.min, f.max] : design;
+    if (r.limit) [lo, hi] = [Math.max(lo, r.limit[0]), Math.min(hi, r.limit[1])];
+    if (r.scale && r.scale.lo === lo && r.scale.hi === hi) return;
+    r.scale = { ...makeScale(lo, hi, f.log), lo, hi };
+    const wide = lo <= f.min && hi >= f.max;
+    const unit = f.unit && f.unit !== '-' ? ` ${f.unit}` : '';
+    r.row.classList.toggle('widened', r.widened);
+    r.widen.classList.toggle('on', r.widened);
+    r.widen.title = `slider spans ${fmtNum(lo)} … ${fmtNum(hi)}${unit} (${wide ? 'the valid range' : r.widened ? 'the valid range, limited' : 'the design range'}); `
+      + (r.widened ? 'click for the design range' : 'click for the whole valid range') + `; typed values may be anywhere in ${fmtNum(f.min)} … ${fmtNum(f.max)}${unit}`;
+    r.logtag.hidden = r.scale.kind === 'lin';
+    const p = f.plausible;
+    r.num.title = `${f.help}; valid ${fmtNum(f.min)} … ${fmtNum(f.max)}${unit}; slider ${fmtNum(lo)} … ${fmtNum(hi)}${unit}`
+      + (p ? `; plausible ${fmtNum(p.min)} … ${fmtNum(p.max)}${unit} (${p.reason})` : '');
+    if (Number.isFinite(value) && document.activeElement !== r.slider) r.slider.value = String(r.scale.toPos(value));
+  }
+
+  value(name) { return this.shown ? this.shown[name] : Number.NaN; }
+
+  /** a limit on a slider's span (null: none); the speed's follows the solve's same-machine range */
+  limitSpan(name, range) {
+    const r = this.rows[name];
+    const same = (a, b) => a === b || (a && b && Math.abs(a[0] - b[0]) <= 1e-6 * Math.abs(b[0]) && Math.abs(a[1] - b[1]) <= 1e-6 * Math.abs(b[1]));
+    if (!r || same(r.limit, range)) return;
+    r.limit = range ? [...range] : null;
+    r.scale = null;
+    this.respan(name);
+  }
+
+  /** a value refused before it was sent: its row says why and shows the value kept */
+  refuse(name, why, kept) {
+    this.localErrors[name] = why;
+    this.showError(name, why);
+    this.setValue(name, kept);
+  }
+
+  clearRefusal(name) {
+    if (!this.localErrors[name]) return;
+    delete this.localErrors[name];
+    this.clearError(name);
+  }
+
+  /** findings [{name, kind, value, min, max, reason}] of the solve: inputs outside their plausible range */
+  setPlausibility(findings) {
+    const byName = Object.fromEntries((findings || []).filter((x) => x.kind === 'field').map((x) => [x.name, x]));
+    for (const [name, r] of Object.entries(this.rows)) {
+      if (!r.warn) continue;
+      const x = byName[name];
+      const text = x ? `implausible: ${fmtNum(x.value)} is outside ${fmtNum(x.min)} … ${fmtNum(x.max)} (${x.reason})` : '';
+      if (r.warn.textContent === text) continue;
+      r.warn.textContent = text;
+      r.warn.hidden = !x;
+      r.row.classList.toggle('implausible', !!x);
+    }
   }
 
   /** a typed value: refused before sending (the scenario keeps its last valid value) or sent */
@@ -139,23 +207,28 @@ export class ParamPanel {
       return;
     }
     delete this.localErrors[name];
-    r.slider.value = String(r.scale.toPos(v));
     this.onChange(name, v, { live: false });
   }
 
   /** show values, provenance badges and reset buttons */
-  setValues(params, presetParams, provenance) {
+  setValues(params, presetParams, provenance, designRanges) {
     this.localErrors = {}; // every box gets a valid value
     this.presetParams = presetParams;
     this.provenance = provenance;
+    this.designRanges = designRanges || {};
+    this.shown = { ...params };
+    for (const r of Object.values(this.rows)) if (!r.options) { r.widened = false; r.scale = null; r.limit = r.name === 'speed_rpm' ? r.limit : null; }
     for (const name of Object.keys(this.rows)) this.setValue(name, params[name]);
   }
 
   setValue(name, v) {
     const r = this.rows[name];
     if (!r) return;
+    if (!this.shown) this.shown = {};
+    this.shown[name] = v;
     if (r.options) r.select.value = v;
     else {
+      this.respan(name, v);
       if (document.activeElement !== r.num || r.num.value === '' || Number(r.num.value) !== v) r.num.value = fmtNum(v);
       if (document.activeElement !== r.slider) r.slider.value = String(r.scale.toPos(v));
     }
