@@ -57,5 +57,5 @@ def implausible_fields(scenario: Scenario) -> list[Finding]:
 
 def implausible_key_figures(values_si: dict[str, float]) -> list[Finding]:
     """The key figures (SI) outside their plausible range."""
-    return [Finding(n, "key_figure", v, p) for n, p in PLAUSIBLE_KEY_FIGURES.items()
+    return [Finding(n, "key_figure", values_si[n], p) for n, p in PLAUSIBLE_KEY_FIGURES.items()
             if n in values_si and not p.lo <= values_si[n] <= p.hi]

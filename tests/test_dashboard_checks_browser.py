@@ -579,7 +579,7 @@ def test_spring_designer_flags_a_mismatch_and_previews_the_margin(browser, live_
         want = api(live_server, "/api/solve", {"params": {"k2x_N_per_m": sp["k2x_N_per_m"], "k2y_N_per_m": sp["k2y_N_per_m"]}})
         m = want["design_checks"]["kpis"]["resonance_margin"]
         assert close(float(pg.page.get_attribute(box, "data-margin")), m["value"])
-        assert pg.page.get_attribute(box, "data-status") == m["status"] == "fail"
+        assert pg.page.get_attribute(box, "data-verdict") == m["status"] == "fail"
         assert pg.params()[1] == params  # nothing applied yet
         assert pg.errors == []
     finally:

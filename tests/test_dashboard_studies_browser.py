@@ -233,7 +233,7 @@ def test_cancel_stops_a_large_study(browser, live_server):
         set_axis(pg, 1, "binding_coefficient", 0.1, 0.4, 100)
         assert "= 20000 samples" in pg.page.inner_text("#space-total")
         pg.page.click("#space-run")
-        pg.page.wait_for_function("() => document.getElementById('space-panel').dataset.status === 'running'", timeout=RENDER_TIMEOUT_MS)
+        pg.page.wait_for_function("() => document.getElementById('space-panel').dataset.runState === 'running'", timeout=RENDER_TIMEOUT_MS)
         # partial results fill the map while the study streams
         pg.page.wait_for_function("""() => { const gd = document.getElementById('plot-space-map');
             const t = (gd.data || []).find(t => t.uid === 'space-map');
@@ -242,7 +242,7 @@ def test_cancel_stops_a_large_study(browser, live_server):
         assert get(live_server, f"/api/studies/{sid}")["status"] == "running"
         assert pg.page.is_enabled("#space-cancel")
         pg.page.click("#space-cancel")
-        pg.page.wait_for_function("() => document.getElementById('space-panel').dataset.status === 'cancelled'", timeout=STUDY_TIMEOUT_MS)
+        pg.page.wait_for_function("() => document.getElementById('space-panel').dataset.runState === 'cancelled'", timeout=STUDY_TIMEOUT_MS)
         st = get(live_server, f"/api/studies/{sid}")
         assert st["status"] == "cancelled" and st["done"] < st["total"] == 20000
         assert "cancelled" in pg.page.inner_text("#space-progress")

@@ -38,6 +38,8 @@ export async function machineAt(preset, params, rpm) {
 }
 
 function request(rpm, live) {
+  S.inputSeq++; // an input from here on: the page is current once the moved machine's solve is drawn
+  S.inputAt = performance.now();
   const why = refusal(rpm);
   if (why) { refuse(why, live); return; }
   panel.clearRefusal('speed_rpm');
@@ -52,7 +54,7 @@ function request(rpm, live) {
 
 /** why the machine cannot run at `rpm` (null when it can) */
 function refusal(rpm) {
-  const range = sameMachineRange();
+  const range = panel.limitOf('speed_rpm'); // the slider's own limit: what it offers is accepted
   if (!range || (rpm >= range[0] && rpm <= range[1])) return null;
   return `${fmtNum(rpm)} rpm refused: the same machine runs only at ${fmtNum(range[0], 4)} … ${fmtNum(range[1], 4)} rpm `
     + '(T, t1 and m0e scaled with the speed must stay valid, e.g. T ≤ 100 g); the page stays at '
@@ -62,6 +64,7 @@ function refusal(rpm) {
 function refuse(why, live) {
   if (!live) move.base = null;
   panel.refuse('speed_rpm', why, S.state.params.speed_rpm);
+  app.requestSolve(false); // the inputs as they were: their solve is on screen (no request), the page is current
 }
 
 /** the moves, one in flight; each reply sets only the fields the move changed (an input edited while

@@ -127,7 +127,7 @@ async function preview() {
 function setRunning(on) {
   $('#cal-cancel').disabled = !on;
   $('#cal-run').disabled = on;
-  $('#calibrate-panel').dataset.status = on ? 'running' : (cal.run && cal.run.status) || '';
+  $('#calibrate-panel').dataset.runState = on ? 'running' : (cal.run && cal.run.status) || '';
 }
 
 async function runFit() {

@@ -43,7 +43,7 @@ function newSpace(id, spec, total, extra = {}) {
 
 function setSpaceStatus(status) {
   const panelEl = $('#space-panel');
-  panelEl.dataset.status = status || '';
+  panelEl.dataset.runState = status || ''; // data-status is the verdict cards' alone
   panelEl.dataset.studyId = S.space ? S.space.id : '';
   panelEl.dataset.final = S.space && S.space.final ? '1' : '';
   $('#space-cancel').disabled = status !== 'running';

@@ -45,7 +45,7 @@ async function showPreview(sp) {
   const off = diffs.filter((d) => Math.abs(d.rel) > MISMATCH);
   box.hidden = false;
   delete box.dataset.margin; // until this preview's solve answers
-  delete box.dataset.status;
+  delete box.dataset.verdict;
   box.dataset.mismatch = off.map((d) => d.k).join(',');
   box.textContent = off.length ? `${off.map((d) => `${d.label} = ${fmtNum(d.want, 4)} N/m is ${fmtPct(d.rel, 0)} from the scenario's ${fmtNum(d.now, 4)} N/m`).join('; ')}. `
     : 'Within ±20 % of the scenario\'s k₂x and k₂y. ';
@@ -54,7 +54,7 @@ async function showPreview(sp) {
     if (res === undefined) return;
     const m = res.design_checks.kpis.resonance_margin;
     box.dataset.margin = String(m.value);
-    box.dataset.status = m.status;
+    box.dataset.verdict = m.status; // data-status is the verdict cards' alone
     box.append(el('b', { text: `Applying them: nearest resonance margin ${fmtNum(toPercent(m.value), 3)} % (mode ${m.mode}, ${m.dominant_dof}, ${m.harmonic}× n) — ${m.status}.` }));
   } catch (err) {
     box.append(`Applying them would be refused: ${errText(err)}`);

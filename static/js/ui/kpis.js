@@ -2,7 +2,7 @@
 // allowed band and pass / warn / fail (the server's status for the bands sent), bands editable in place.
 
 import { $, el } from '../lib/dom.js';
-import { kpis } from '../lib/schema.js';
+import { field, kpis } from '../lib/schema.js';
 import { S, units, view } from '../lib/store.js';
 import { fmtNum, toPercent } from '../lib/units.js';
 
@@ -65,6 +65,32 @@ function boxOf(row, k, onBands) {
   return box;
 }
 
+/** "m1 = 1 kg" of a finding: a field's symbol and unit, a key figure's label and API unit */
+function findingText(x) {
+  const k = x.kind === 'key_figure' ? kpis().find((q) => q.name === x.name) : null;
+  const f = k ? null : field(x.name);
+  const what = k ? k.label : f ? `${f.symbol} (${f.label})` : x.name;
+  const unit = k ? (k.unit === '-' ? '' : ` ${k.unit}`) : f && f.unit !== '-' ? ` ${f.unit}` : '';
+  return `${what} = ${fmtNum(x.value, 4)}${unit}, plausible ${fmtNum(x.min, 4)} … ${fmtNum(x.max, 4)}${unit}: ${x.reason}`;
+}
+
+/** the solve's inputs and key figures outside their plausible range (core.ranges): a line under the
+ * verdicts and a mark on each key figure concerned */
+function renderPlausibility(findings) {
+  const box = $('#plausibility');
+  box.textContent = '';
+  box.hidden = !findings.length;
+  if (findings.length) box.append(el('b', { text: '⚠ Not a plausible screen — ' }), findings.map(findingText).join('; '));
+  const bad = new Set(findings.filter((x) => x.kind === 'key_figure').map((x) => x.name));
+  for (const card of $('#kpi-row').querySelectorAll('.kpi')) {
+    const on = bad.has(card.dataset.kpi);
+    card.classList.toggle('implausible', on);
+    let note = card.querySelector('.k-implausible');
+    if (on && !note) { note = el('span', { class: 'k-implausible', text: 'implausible' }); card.querySelector('.k-why').after(note); }
+    if (!on && note) note.remove();
+  }
+}
+
 export function renderKpis(onBands) {
   const row = $('#kpi-row');
   const got = S.res && S.res.design_checks && S.res.design_checks.kpis;
@@ -90,4 +116,5 @@ export function renderKpis(onBands) {
       if (old) { next.open = old.open; old.replaceWith(next); } else box.append(next);
     }
   }
+  renderPlausibility(S.res.plausibility || []);
 }

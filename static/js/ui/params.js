@@ -166,6 +166,9 @@ export class ParamPanel {
     this.respan(name);
   }
 
+  /** the limit of a slider's span (null: none) */
+  limitOf(name) { return (this.rows[name] && this.rows[name].limit) || null; }
+
   /** a value refused before it was sent: its row says why and shows the value kept */
   refuse(name, why, kept) {
     this.localErrors[name] = why;
