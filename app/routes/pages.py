@@ -8,7 +8,9 @@ dashboard's scripts resolve the API's root-relative URLs against the same base (
 
 from __future__ import annotations
 
+import gzip
 import html
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
@@ -100,11 +102,20 @@ def router(store: ScenarioStore) -> APIRouter:
         return FileResponse(STATIC_DIR / "favicon.svg", media_type="image/svg+xml")
 
     @r.get("/vendor/plotly.min.js")
-    def plotly_js() -> FileResponse:
-        """Plotly.js as shipped inside the installed plotly package (served locally, no CDN)."""
-        return FileResponse(PLOTLY_JS, media_type="text/javascript")
+    def plotly_js(request: Request) -> Response:
+        """Plotly.js as shipped inside the installed plotly package (served locally, no CDN); gzipped
+        (4.8 MB -> ~1.4 MB) for a browser that accepts it, compressed once per process."""
+        if "gzip" not in request.headers.get("accept-encoding", ""):
+            return FileResponse(PLOTLY_JS, media_type="text/javascript", headers={"Vary": "Accept-Encoding"})
+        return Response(plotly_gzipped(), media_type="text/javascript",
+                        headers={"Content-Encoding": "gzip", "Vary": "Accept-Encoding", "Cache-Control": "no-cache"})
 
     return r
+
+
+@lru_cache(maxsize=1)
+def plotly_gzipped() -> bytes:
+    return gzip.compress(PLOTLY_JS.read_bytes(), compresslevel=6, mtime=0)
 
 
 def mount_static(app: FastAPI) -> None:

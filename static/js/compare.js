@@ -25,7 +25,7 @@ async function pinA() {
   abortA();
   const same = (key, body) => key === JSON.stringify(body);
   const sw = S.sweep, tr = S.time;
-  const A = { preset: S.state.preset, params: clone(S.state.params), solve: S.res, sweep: null, time: null, keys: { sweep: null, time: null } };
+  const A = { preset: S.state.preset, params: clone(S.state.params), springs: clone(S.state.view.springs), solve: S.res, sweep: null, time: null, keys: { sweep: null, time: null } };
   if (sw && sw.complete && same(sweepKey(), sweepBody(S.state.preset, S.state.params))) { A.sweep = sw; A.keys.sweep = sweepKey(); }
   if (tr && tr.complete && same(timeKey(), timeBody(S.state.preset, S.state.params))) { A.time = tr; A.keys.time = timeKey(); }
   S.caseA = A;

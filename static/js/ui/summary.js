@@ -7,6 +7,14 @@ import { app } from '../lib/app.js';
 import { mergeWarnings } from './checks.js';
 import { renderKpis } from './kpis.js';
 import { renderDiff, renderHeadline, renderKeyFigures, renderModes, renderWarnings } from './tables.js';
+import { inputChange, verdictTable } from './verdicts-ab.js';
+
+/** " · springs: 12 → 8 springs" when the rubber-spring designer's count differs between A and B */
+function springsChange() {
+  const a = S.caseA.springs, b = S.state.view.springs;
+  if (!a || !b || a.count === b.count) return '';
+  return ` · <span class="chg" data-springs-change="1">${a.count} → ${b.count} springs</span>`;
+}
 
 export function renderCompare() {
   const on = !!(S.caseA && S.caseA.solve && S.res);
@@ -18,9 +26,9 @@ export function renderCompare() {
   if (!S.caseA) return;
   const changed = Object.keys(S.state.params).filter((k) => S.caseA.params[k] !== S.state.params[k]);
   $('#compare-bar').innerHTML = `<span class="case-tag case-A">A</span> pinned: preset <b>${esc(S.caseA.preset)}</b>` +
-    `${changed.length ? ` · <span class="case-tag case-B">B</span> (current) differs in ${changed.length} input${changed.length > 1 ? 's' : ''}: ${changed.map((k) => `<code>${esc(k)}</code>`).join(', ')}` : ' · B = A (change inputs to compare)'}` +
+    `${changed.length ? ` · <span class="case-tag case-B">B</span> (current) differs in ${changed.length} input${changed.length > 1 ? 's' : ''}: ${changed.map((k) => `<code title="${esc(k)}">${esc(k)}</code> <span class="chg">${esc(inputChange(k, S.caseA.params[k], S.state.params[k]))}</span>`).join(', ')}` : ' · B = A (change inputs to compare)'}${springsChange()}` +
     ' · A is drawn grey dotted in every plot, B in colour';
-  if (on) renderDiff($('#diff'), S.caseA.solve, S.res, units());
+  if (on) { $('#verdict-ab').innerHTML = verdictTable(S.caseA.solve, S.res, units()); renderDiff($('#diff'), S.caseA.solve, S.res, units()); }
 }
 
 export function renderSummary() {

@@ -2,6 +2,7 @@
 
 import { esc } from '../lib/dom.js';
 import { harmonics } from '../lib/schema.js';
+import { matchModes } from './verdicts-ab.js';
 import { DOFS, DOF_LABEL, fmtKN, fmtNum, fmtPct, kN, statKey as key } from '../lib/units.js';
 const cell = (text, attrs = {}, cls = '') => {
   const a = Object.entries(attrs).map(([k, v]) => ` data-${k}="${esc(v)}"`).join('');
@@ -97,6 +98,7 @@ export function renderKeyFigures(root, res, units) {
 
 export function renderModes(root, res, units, caseA, margin) {
   const fop = res.operating_frequency_hz;
+  const matched = caseA && caseA.solve ? matchModes(caseA.solve.modes, res.modes) : [];
   let html = `<table class="grid modes" id="modes-table"><thead><tr><th>mode</th><th>f [${units.freqLabel}]</th>` +
     `${caseA && caseA.solve ? `<th>A [${units.freqLabel}]</th>` : ''}<th>f / f<sub>op</sub></th><th>ζ</th><th>dominant</th></tr></thead><tbody>`;
   res.modes.forEach((m, i) => {
@@ -105,7 +107,7 @@ export function renderModes(root, res, units, caseA, margin) {
     for (const k of harmonics()) if (Math.abs(m.frequency_hz / (k * fop) - 1) < margin) near = k === 1 ? 'near' : 'near-h';
     html += `<tr class="${near}"><th scope="row">${i + 1}</th>` +
       cell(units.fmtFreq(m.frequency_hz), { mode: i, raw: m.frequency_hz }) +
-      (caseA && caseA.solve ? cell(units.fmtFreq(caseA.solve.modes[i].frequency_hz), { mode: i, which: 'A', raw: caseA.solve.modes[i].frequency_hz }, 'case-a') : '') +
+      (caseA && caseA.solve ? cell(units.fmtFreq(caseA.solve.modes[matched[i]].frequency_hz), { mode: i, which: 'A', raw: caseA.solve.modes[matched[i]].frequency_hz }, 'case-a') : '') +
       cell(ratio.toFixed(3), {}) + cell(m.damping_ratio.toFixed(4), {}) + cell(DOF_LABEL[m.dominant_dof] || m.dominant_dof, {}) + '</tr>';
   });
   html += `</tbody></table><div class="tnote">undamped natural frequencies; rows within ${fmtNum(margin * 100, 4)} % of the operating speed (or 2×, 3×) are highlighted.</div>`;
@@ -135,7 +137,9 @@ export function renderDiff(root, a, b, units) {
       triple(amp(a, 'without_impact', dof), amp(b, 'without_impact', dof), fd, { dof, q: 'amplitude_without' }) + '</tr>';
   }
   const fq = (v) => v.toFixed(units.freq === 'rpm' ? 1 : 3);
-  const rows = a.natural_frequencies_hz.map((fa, i) => [`f${i + 1}`, units.freqLabel, units.freq_(fa), units.freq_(b.natural_frequencies_hz[i]), fq, `f${i + 1}`]);
+  const match = matchModes(a.modes, b.modes); // B's mode i is A's mode match[i] (by shape)
+  const rows = b.natural_frequencies_hz.map((fb, i) => [`f${i + 1} (${DOF_LABEL[b.modes[i].dominant_dof] || b.modes[i].dominant_dof}${match[i] !== i ? `; A: f${match[i] + 1}` : ''})`,
+    units.freqLabel, units.freq_(a.natural_frequencies_hz[match[i]]), units.freq_(fb), fq, `f${i + 1}`]);
   rows.push(['P', 'kN', kN(a.excitation_force_N), kN(b.excitation_force_N), (v) => v.toFixed(1), 'P']);
   for (const [label, unit, va, vb, f, q] of rows) {
     html += `<tr class="glob"><th scope="row">${label}</th><td class="u">${unit}</td>${triple(va, vb, f, { q })}<td colspan="3"></td></tr>`;
