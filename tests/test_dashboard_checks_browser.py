@@ -369,8 +369,13 @@ def test_spring_designer_apply_sets_k2_and_resolves(browser, live_server):
         assert float(by["Kx, one spring, shear (eq 4)"][3]) == 296.68
         assert close(float(by["k2y = n·Ky"][1]), sp["k2y_N_per_m"], rel=EXPORT_REL)
         before = pg.headline()
+        assert not pg.page.is_checked("#sp-pick-k2y")  # k2y is calibrated: not replaced unless ticked
+        pg.page.check("#sp-pick-k2y")
+        asked: list[str] = []
+        pg.page.once("dialog", lambda d: (asked.append(d.message), d.accept()))
         seq = pg.render_seq()
         pg.page.click("#springs-apply")
+        assert asked and "calibrated k2y_N_per_m" in asked[0]  # asked before replacing it
         pg.wait_render(seq)
         pg.wait_current()
         _, params = pg.params()

@@ -4,7 +4,7 @@
 import { $, $$, dispatch, el, errText, message } from '../lib/dom.js';
 import { readNumber, runnable, setValue } from '../lib/inputs.js';
 import { Channel } from '../lib/request.js';
-import { reqField } from '../lib/schema.js';
+import { preset, reqField } from '../lib/schema.js';
 import { S, view } from '../lib/store.js';
 import { app } from '../lib/app.js';
 import { tableButton } from '../lib/export.js';
@@ -29,11 +29,22 @@ function springsBody() {
 
 const currentResult = () => (S.springs && S.springs.key === JSON.stringify(springsBody()) ? S.springs.res : null);
 
+const PICKS = { k2x_N_per_m: '#sp-pick-k2x', k2y_N_per_m: '#sp-pick-k2y' };
+const picked = () => Object.keys(PICKS).filter((k) => $(PICKS[k]).checked);
+
+/** a field whose value on screen is the preset's calibrated one (or the page's own calibration) */
+function calibrated(name) {
+  const own = view().provenance && view().provenance[name];
+  if (own && own.value === S.state.params[name]) return own.text.startsWith('calibrated');
+  const p = preset(S.state.preset);
+  return S.state.params[name] === p.params[name] && (p.provenance[name] || '').startsWith('calibrated');
+}
+
 function updateApply() {
   const sp = currentResult();
-  const same = sp && sp.k2x_N_per_m === S.state.params.k2x_N_per_m && sp.k2y_N_per_m === S.state.params.k2y_N_per_m;
+  const same = sp && picked().every((k) => sp[k] === S.state.params[k]);
   const invalid = Object.values(INPUT).some((id) => $(id).classList.contains('bad') && !$(id).closest('label').hidden);
-  $('#springs-apply').disabled = !sp || same || invalid;
+  $('#springs-apply').disabled = !sp || same || invalid || !picked().length;
   $('#springs-msg').textContent = same ? 'the scenario uses these springs' : invalid ? 'fix the marked inputs first' : '';
 }
 
@@ -107,12 +118,17 @@ function read() {
   return ok;
 }
 
+/** the ticked stiffnesses into the scenario, after asking before a calibrated value is replaced */
 function apply() {
   const sp = currentResult();
   if (!sp) return;
-  app.setParams({ k2x_N_per_m: sp.k2x_N_per_m, k2y_N_per_m: sp.k2y_N_per_m }, { live: false });
+  const names = picked();
+  const replaced = names.filter((k) => calibrated(k) && sp[k] !== S.state.params[k]);
+  if (replaced.length && !window.confirm(`Replace the calibrated ${replaced.join(', ')} (${replaced.map((k) => `${fmtNum(S.state.params[k], 4)} → ${fmtNum(sp[k], 4)} N/m`).join(', ')})?`)) return;
+  app.setParams(Object.fromEntries(names.map((k) => [k, sp[k]])), { live: false });
   renderSprings($('#springs-out'), sp, S.state.params);
   updateApply();
+  showPreview(sp); // the preview follows the scenario it now compares with
 }
 
 export default {
@@ -120,6 +136,7 @@ export default {
   init() {
     for (const id of [...Object.values(INPUT), '#sp-material']) $(id).addEventListener('change', read);
     $('#springs-apply').addEventListener('click', apply);
+    for (const id of Object.values(PICKS)) $(id).addEventListener('change', updateApply);
     tableButton($('#springs-csv'), 'flipflow-springs', () => (S.springs ? springsTables(S.springs.res, S.state.params)
       : 'no spring result yet: it is computed when this tab shows valid inputs'));
   },
@@ -132,7 +149,7 @@ export default {
   onSolved() { return !!S.springs; }, // the "scenario now" column follows
   onParams() { updateApply(); },
   onShow() { if (S.springs) showPreview(S.springs.res); ensure(); },
-  boot() { ensure(); },
+  boot() { $('#sp-pick-k2y').checked = !calibrated('k2y_N_per_m'); ensure(); },
   draw() {
     if (S.springs) { renderSprings($('#springs-out'), S.springs.res, S.state.params); updateApply(); }
     return null;
