@@ -61,8 +61,10 @@ def router(service: Service, update_viewer: ViewerUpdate | None = None) -> APIRo
         return window_json(req, freqs, w, model.run_modal())
 
     @r.post("/api/same-machine")
-    def same_machine(req: S.SpeedMoveRequest) -> dict[str, Any]:
-        """The scenario's machine moved to another speed as a sweep moves it: T, t1 (and P) scaled."""
+    async def same_machine(req: S.SpeedMoveRequest) -> dict[str, Any]:
+        """The scenario's machine moved to another speed as a sweep moves it: T, t1 (and P) scaled.
+        Validation only (microseconds), so it is answered on the event loop: a dashboard's speed drag
+        sends one per step, and a hop through the worker threads would double its latency under load."""
         scenario, name = service.resolve(req)
         try:
             moved = same_machine_at(scenario, req.speed_rpm)
