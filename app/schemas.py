@@ -77,6 +77,9 @@ class SolveRequest(ScenarioRequest):
         default_factory=dict, description="bands of the key figures overriding the defaults (schema: kpis)")
     viewer_token: Optional[str] = Field(None, pattern=r"^[A-Za-z0-9_-]{8,64}$",
                                         description="a page's 3D viewer token: its scene shows this solve")
+    same_machine_speed_rpm: Optional[float] = Field(
+        None, ge=30, le=3000, description="solve the scenario's machine moved to this speed as sweeps move it "
+        "(T, t1, m0e scaled, MODEL.md s.5; as POST /api/same-machine); the answer's params are the moved scenario")
 
 
 class WindowRequest(ScenarioRequest):

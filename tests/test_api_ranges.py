@@ -43,3 +43,13 @@ def test_a_solve_names_implausible_inputs_and_key_figures_in_api_units(client):
     lo, hi = plain["same_machine_speed_rpm"]
     assert client.post("/api/same-machine", json={"speed_rpm": hi}).status_code == 200
     assert client.post("/api/same-machine", json={"speed_rpm": hi * 1.01}).status_code == 422
+
+
+def test_a_solve_can_move_the_machine_to_another_speed_in_one_request(client):
+    moved = client.post("/api/same-machine", json={"speed_rpm": 900}).json()["params"]
+    body = client.post("/api/solve", json={"same_machine_speed_rpm": 900}).json()
+    assert body["params"] == moved and body["params"]["panel_accel_g"] == pytest.approx(50 * (900 / 813) ** 2, rel=1e-12)
+    plain = client.post("/api/solve", json={"params": moved}).json()
+    assert body["with_impact"] == plain["with_impact"]  # the same operating point as the written-out scenario
+    r = client.post("/api/solve", json={"same_machine_speed_rpm": 2000})
+    assert r.status_code == 422 and r.json()["detail"][0]["field"] == "panel_accel_g"

@@ -11,6 +11,7 @@ from fastapi import APIRouter
 from flipflow.core.checks import (RUNUP_MAX_EVALUATIONS, RunUpFailed, WindowLimits, operating_window, run_design_checks,
                          run_up, run_up_evaluations)
 from flipflow.core.model import FlipFlowModel
+from flipflow.core.scenario import Scenario
 from flipflow.core.speed import same_machine_at
 from flipflow.core.springs import rubber_spring
 from pydantic import ValidationError
@@ -36,6 +37,8 @@ def router(service: Service, update_viewer: ViewerUpdate | None = None) -> APIRo
     @r.post("/api/solve", response_model=S.SolveResponse)
     def solve(req: S.SolveRequest) -> dict[str, Any]:
         scenario, name = service.resolve(req)
+        if req.same_machine_speed_rpm is not None:
+            scenario = moved(scenario, req.same_machine_speed_rpm)
         point = service.operating_point(scenario)
         limits = service.check_limits(req.checks)
         result = point.with_margin(limits.resonance_margin)
@@ -66,13 +69,10 @@ def router(service: Service, update_viewer: ViewerUpdate | None = None) -> APIRo
         Validation only (microseconds), so it is answered on the event loop: a dashboard's speed drag
         sends one per step, and a hop through the worker threads would double its latency under load."""
         scenario, name = service.resolve(req)
-        try:
-            moved = same_machine_at(scenario, req.speed_rpm)
-        except ValidationError as exc:
-            raise validation_error(exc) from None
+        after = moved(scenario, req.speed_rpm).model_dump()
         before = scenario.model_dump()
-        return {"preset": name, "params": moved.model_dump(),
-                "changed": {k: [before[k], v] for k, v in moved.model_dump().items() if before[k] != v}}
+        return {"preset": name, "params": after,
+                "changed": {k: [before[k], v] for k, v in after.items() if before[k] != v}}
 
     @r.post("/api/runup")
     def runup(req: S.RunUpRequest) -> dict[str, Any]:
@@ -95,6 +95,14 @@ def router(service: Service, update_viewer: ViewerUpdate | None = None) -> APIRo
         return springs_json(spring_of(req))
 
     return r
+
+
+def moved(scenario: Scenario, speed_rpm: float) -> Scenario:
+    """The same machine at `speed_rpm`, or a 422 naming the field the move would take out of range."""
+    try:
+        return same_machine_at(scenario, speed_rpm)
+    except ValidationError as exc:
+        raise validation_error(exc) from None
 
 
 def refuse_costly_run_up(model: FlipFlowModel, req: S.RunUpRequest) -> None:

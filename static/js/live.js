@@ -11,6 +11,7 @@ import { setDragging } from './plots/kit.js';
 import { TAB, tabs } from './tabs/index.js';
 import { solveBody } from './solvebody.js';
 import { viewerToken } from './tabs/viewer.js';
+import { adoptMove, moveRefused } from './speed.js';
 
 const SOLVE_MIN_INTERVAL_MS = 30; // live throttle while a slider is dragged
 const ch = new Channel('solve');
@@ -22,7 +23,14 @@ let chain = Promise.resolve();
 let frameReq = null;
 let solvedDirty = false;
 
-const pageSolveBody = () => (viewerToken() ? { ...solveBody(), viewer_token: viewerToken() } : solveBody());
+/** the page's solve: its scenario, or during a speed move the machine the move started from and the speed */
+function pageSolveBody() {
+  const body = S.move ? { ...solveBody(S.state.preset, S.move.base), same_machine_speed_rpm: S.move.rpm } : solveBody();
+  return viewerToken() ? { ...body, viewer_token: viewerToken() } : body;
+}
+
+/** the inputs on screen are exactly the solve's (a move adopted): their own body needs no new solve */
+const inputsAreSolved = (res) => !S.move && Object.entries(res.params).every(([k, v]) => S.state.params[k] === v);
 
 export function setPanel(p) { panel = p; }
 
@@ -135,11 +143,16 @@ export async function runSolve() {
   if (live.inFlight && live.inFlight.key === key) { live.inFlight.covers = S.inputSeq; return; }
   if (!live.inFlight && live.drawnKey === key && !S.invalid) {
     S.solved.covers = S.inputSeq;
+    if (S.move && S.move.done && S.move.rpm === body.same_machine_speed_rpm) {
+      S.move = null; // the release of a drag at the speed already shown
+      live.drawnKey = JSON.stringify(pageSolveBody());
+    }
     if (drawn === S.solved) reportRendered(S.inputSeq, 0); // else the frame drawing it reports it
     return;
   }
   live.lastSent = performance.now();
   const job = { key, covers: S.inputSeq, t0: S.inputAt };
+  const move = body.same_machine_speed_rpm === undefined ? null : S.move;
   live.inFlight = job;
   live.drawnKey = null;
   let shown = null;
@@ -151,14 +164,21 @@ export async function runSolve() {
     S.invalid = false;
     S.solved = { ...job, solveMs: performance.now() - tReq, scenario: { preset: body.preset, params: body.params } };
     live.drawnKey = key;
+    if (move) {
+      adoptMove(res.params, move, body.same_machine_speed_rpm);
+      if (inputsAreSolved(res)) live.drawnKey = JSON.stringify(pageSolveBody());
+    }
     clearErrors();
     panel.setPlausibility(res.plausibility);
     app.speedRangeChanged();
     solvedDirty = true;
     shown = frame();
   } catch (err) {
-    S.invalid = err.status === 422;
-    showErrors(err, 'solve');
+    if (move && err.status === 422) moveRefused(move, err); // the page stays at its speed
+    else {
+      S.invalid = err.status === 422;
+      showErrors(err, 'solve');
+    }
     dispatch('ff:error', { seq: job.covers, message: err.message });
   } finally {
     if (live.inFlight === job) {

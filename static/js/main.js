@@ -60,11 +60,24 @@ function afterParams(live) {
 
 /** scenario fields set from a tab or the panel: the panel follows, then solve */
 function setParams(values, { live = false } = {}) {
+  S.move = null; // a change of its own ends a speed move (its fields are already in the inputs)
   for (const [k, v] of Object.entries(values)) {
     S.state.params[k] = v;
     panel.setValue(k, v);
   }
   afterParams(live);
+}
+
+/** fields a solve computed (a speed move's T, t1, m0e, n) into the inputs, without solving again */
+function adoptParams(values) {
+  for (const [k, v] of Object.entries(values)) {
+    S.state.params[k] = v;
+    panel.setValue(k, v);
+  }
+  updateChangedCount();
+  for (const t of tabs()) if (t.onParams) t.onParams();
+  syncURL();
+  emit('params');
 }
 
 /** a field changed in the panel; a new speed moves the machine (speed.js) */
@@ -161,7 +174,7 @@ async function boot() {
     return;
   }
   const sc = schema();
-  Object.assign(app, { setParams, setScenario, requestSolve, scheduleHeavy, syncURL, invalidate, moveSpeed, speedRangeChanged });
+  Object.assign(app, { setParams, adoptParams, setScenario, requestSolve, scheduleHeavy, syncURL, invalidate, moveSpeed, speedRangeChanged });
   const paper = paperStudies()[0]; // the study shown first: the paper's first
   S.defaults = defaultView(preset(sc.default_preset).params, { field: paper.field, values: paperValues(paper, preset(sc.default_preset).params) });
   S.state.view = clone(S.defaults);

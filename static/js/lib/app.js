@@ -8,6 +8,8 @@ import { preset } from './schema.js';
 export const app = {
   /** set scenario fields (the panel follows), solve and run the heavy requests: (values, {live}) */
   setParams: null,
+  /** fields a solve computed into the inputs, without solving again: (values) */
+  adoptParams: null,
   /** the same machine at another speed (or n only, as the page says): (rpm) */
   moveSpeed: null,
   /** solve the current inputs: (live) */

@@ -13,6 +13,7 @@ export const S = {
   caseA: null, // {preset, params, solve, sweep, time, keys}
   sweep: null, time: null, // the amplitude–frequency sweep and the transient shown (accumulated from their streams)
   window: null, runup: null, springs: null, // {key, body, res} of the operating window, run-up and spring designer shown
+  move: null, // a speed move being solved: {base (the params it started from), rpm, done (released)}
   inputSeq: 0, inputAt: 0,
   timing: {},
 };
