@@ -440,7 +440,8 @@ def test_viewer_panel_embeds_the_viewer_when_enabled(browser, live_server):
         box.fill("700")
         box.press("Enter")
         page.wait_for_function("() => document.getElementById('viewer-panel').dataset.revision === '2'", timeout=RENDER_TIMEOUT_MS)
-        assert solves[1]["params"]["speed_rpm"] == 700 and solves[1]["viewer_token"] == token
+        # a new speed moves the same machine in the solve itself: the machine as it was, and the speed
+        assert solves[1]["same_machine_speed_rpm"] == 700 and solves[1]["params"] == {} and solves[1]["viewer_token"] == token
         assert scenes == []
     finally:
         ctx.close()
