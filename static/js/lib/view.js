@@ -5,7 +5,8 @@
 import { DEFAULT_UNITS } from './units.js';
 import { field, isOption, kpis, metricNames, numericFields, preset, rangeError, reqDefault, reqField } from './schema.js';
 
-export const TABS = ['steady', 'transient', 'sweep', 'campbell', 'study', 'checks', 'window', 'runup', 'springs', 'space', 'calibrate', 'assistant', 'viewer'];
+/** the tabs of the page: its tab buttons (static/index.html), so a new tab is one button line there */
+export const TABS = [...document.querySelectorAll('.tabs button[data-tab]')].map((b) => b.dataset.tab);
 export const clone = (o) => JSON.parse(JSON.stringify(o));
 const isObj = (v) => !!v && typeof v === 'object' && !Array.isArray(v);
 
