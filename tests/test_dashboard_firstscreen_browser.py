@@ -135,3 +135,31 @@ def test_the_page_settles_after_load(browser, live_server):
         assert watch == {"intervals": 0, "sockets": 0}  # nothing polls, no stream stays open
     finally:
         ctx.close()
+
+
+# the rectangles of a plot's elements matching `sel`
+RECTS_JS = """([id, sel]) => [...document.querySelectorAll(`#${id} ${sel}`)].map((e) => { const b = e.getBoundingClientRect();
+  return {text: e.textContent, l: b.left, r: b.right, t: b.top, b: b.bottom}; })"""
+
+
+def overlap(a: dict, b: dict) -> bool:
+    return a["l"] < b["r"] and b["l"] < a["r"] and a["t"] < b["b"] and b["t"] < a["b"]
+
+
+def test_micrometre_ticks_are_plain_numbers_and_fig9_titles_sit_inside_their_panels(browser, live_server):
+    pg = Page(browser, live_server)
+    try:
+        seq = pg.render_seq()
+        pg.page.click("#unit-len button[data-v=um]")
+        pg.page.wait_for_function("() => document.querySelector('#plot-period').layout.yaxis.title.text.includes('µm')",
+                                  timeout=RENDER_TIMEOUT_MS)
+        ticks = [t["text"] for t in pg.page.evaluate(RECTS_JS, ["plot-period", ".ytick text"])]
+        assert ticks and not any(t.rstrip().endswith("k") for t in ticks), ticks  # 15,000 µm, not 15k
+        assert any(len(t.replace("−", "").replace(",", "")) >= 5 for t in ticks), ticks  # thousands of µm shown in full
+        titles = pg.page.evaluate(RECTS_JS, ["plot-force", ".annotation"])
+        labels = pg.page.evaluate(RECTS_JS, ["plot-force", ".xtick text"])
+        assert len([t for t in titles if t["text"].startswith("(")]) == 3
+        assert [(t["text"], x["text"]) for t in titles for x in labels if overlap(t, x)] == []
+        assert seq <= pg.render_seq() and pg.errors == []
+    finally:
+        pg.close()

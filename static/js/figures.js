@@ -22,6 +22,8 @@
 
 export const DEFAULT_UNITS = { len: 'mm', freq: 'Hz', amp: '0pk', time: 's' };
 const ABSCISSA = { time: 't_s', frequency: 'f_hz' };
+/** tick labels as plain numbers (15 000 µm, not Plotly's SI-prefixed 15k µm); log axes set their own */
+const PLAIN_TICKS = { exponentformat: 'none', separatethousands: true };
 
 /** the spec with this id in a served list (an Error naming the known ids otherwise) */
 export function specById(specs, id) {
@@ -265,8 +267,8 @@ export function buildFigure(spec, sources, units = DEFAULT_UNITS, options = {}) 
     data = data.concat(traceDicts(spec, i, panel, sources || {}, u, false));
     const a = axisSuffix(i);
     const [xDom, yDom] = panelDomains(spec.grid, i);
-    const xAxis = { ...spec.axis, domain: xDom, anchor: `y${a}`, title: { text: axisTitle(panel.x, u) } };
-    const yAxis = { ...spec.axis, domain: yDom, anchor: `x${a}`, title: { text: axisTitle(panel.y, u) } };
+    const xAxis = { ...PLAIN_TICKS, ...spec.axis, domain: xDom, anchor: `y${a}`, title: { text: axisTitle(panel.x, u) } };
+    const yAxis = { ...PLAIN_TICKS, ...spec.axis, domain: yDom, anchor: `x${a}`, title: { text: axisTitle(panel.y, u) } };
     for (const [axis, specAxis] of [[xAxis, panel.x], [yAxis, panel.y]]) {
       if (specAxis.rangemode) axis.rangemode = specAxis.rangemode;
     }
@@ -279,8 +281,9 @@ export function buildFigure(spec, sources, units = DEFAULT_UNITS, options = {}) 
     layout[`xaxis${a}`] = xAxis;
     layout[`yaxis${a}`] = yAxis;
     if (panel.title) {
-      layout.annotations.push({ text: panel.title, xref: `x${a} domain`, yref: `y${a} domain`,
-        x: 0.5, y: 1, xanchor: 'center', yanchor: 'bottom', showarrow: false, font: { size: 11 } });
+      // inside its panel's top-left corner: above it the title would sit on the tick labels of the panel above
+      layout.annotations.push({ text: panel.title, xref: `x${a} domain`, yref: `y${a} domain`, x: 0.01, y: 0.99,
+        xanchor: 'left', yanchor: 'top', showarrow: false, font: { size: 10 }, bgcolor: 'rgba(255,255,255,0.8)' });
     }
     const [shapes, notes] = markers(spec, i, panel, sources || {}, u, xRange);
     layout.shapes.push(...shapes);

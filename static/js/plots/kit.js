@@ -16,7 +16,8 @@ export const CONFIG = {
 };
 
 const FONT = { family: 'system-ui, -apple-system, "Segoe UI", Roboto, sans-serif', size: 10, color: '#222' };
-export const AXIS = { gridcolor: '#e6e6e6', zerolinecolor: '#bdbdbd', linecolor: '#9e9e9e', mirror: true, ticks: 'outside', ticklen: 3, automargin: true };
+export const AXIS = { gridcolor: '#e6e6e6', zerolinecolor: '#bdbdbd', linecolor: '#9e9e9e', mirror: true, ticks: 'outside', ticklen: 3, automargin: true,
+  exponentformat: 'none', separatethousands: true }; // 15 000 µm, not 15k µm
 export const title = (text, standoff = 4) => ({ text, font: { size: 10 }, standoff });
 
 export function baseLayout(extra) {
