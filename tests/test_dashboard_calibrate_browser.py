@@ -7,6 +7,7 @@ puts the fitted value into the parameter panel with its calibrated provenance.
 
 from __future__ import annotations
 
+import httpx
 import pytest
 
 from .test_calibration_api import synthetic_csv
@@ -60,5 +61,35 @@ def test_upload_fit_apply_recovers_the_truth(browser, live_server, tmp_path):
         assert page.inner_text(f"{box} .badge") == "calibrated"
         assert page.get_attribute(f"{box} .badge", "title").startswith("calibrated: to synthetic (")
         assert not pg.errors, pg.errors
+    finally:
+        pg.close()
+
+
+def test_a_refused_upload_shows_the_apis_message_every_bad_row_and_no_fit(browser, live_server, tmp_path):
+    good = synthetic_csv(TRUTH_M0E).splitlines()
+    head, rows = good[0], good[1:]
+    cols = head.split(",")
+    bad_value = cols.index("value")
+    broken = [",".join("abc" if i == bad_value else c for i, c in enumerate(r.split(","))) for r in rows[:3]] + rows[3:]
+    data = tmp_path / "broken.csv"
+    data.write_text("\n".join([head, *broken]) + "\n")
+    pg = Page(browser, live_server)
+    try:
+        page = pg.page
+        page.click(".tabs button[data-tab=calibrate]")
+        page.wait_for_selector(".tab-panel[data-tab=calibrate]:not([hidden])")
+        page.set_input_files("#cal-file", str(data))
+        page.wait_for_selector(".cal-problems")
+        want = httpx.post(live_server + "/api/calibrations/preview", headers={"x-flipflow": "1"},
+                          json={"measurements": {"name": "broken", "text": data.read_text()}}, timeout=60)
+        assert want.status_code == 422
+        assert page.inner_text("#cal-error") == want.json()["message"]  # the API's own words
+        assert page.get_attribute(".cal-problems", "data-problems") == str(len(want.json()["detail"]))  # every problem the API names
+        assert page.is_disabled("#cal-run")  # no Fit until the preview is clean
+        fixed = tmp_path / "fixed.csv"
+        fixed.write_text(synthetic_csv(TRUTH_M0E))
+        page.set_input_files("#cal-file", str(fixed))
+        page.wait_for_selector("#cal-preview-table")
+        page.wait_for_function("() => !document.getElementById('cal-run').disabled")
     finally:
         pg.close()

@@ -14,7 +14,7 @@ import { CALIBRATE_HTML } from './calibrate-html.js';
 import { plotCorrelation, plotFit, renderFitted, renderPreview, renderRows, warningsList } from './calibrate-view.js';
 
 const ch = new Channel('calibrate');
-const cal = { preview: null, previewKey: null, run: null, result: null, name: null };
+const cal = { preview: null, previewKey: null, refusedKey: null, run: null, result: null, name: null };
 
 /** the measurements part of a request: the built-in data set or the text as a file */
 function dataPart() {
@@ -100,7 +100,9 @@ function read() {
   if (seed !== null) c.seed = seed; else ok = false;
   c.name = $('#cal-name').value.trim() || 'measurements';
   const hasData = !!c.dataset || $('#cal-text').value.trim() !== '';
-  runnable('#cal-run', ok && hasData, hasData ? 'fix the marked inputs first' : 'give measurements first');
+  const refused = cal.refusedKey !== null && cal.refusedKey === JSON.stringify(dataPart());
+  runnable('#cal-run', ok && hasData && !refused, !hasData ? 'give measurements first'
+    : refused ? 'the preview found errors in the measurements: fix them first' : 'fix the marked inputs first');
   app.syncURL();
   return ok && hasData;
 }
@@ -113,13 +115,16 @@ async function preview() {
   try {
     cal.preview = await postJSON('/api/calibrations/preview', body);
     cal.previewKey = key;
+    cal.refusedKey = null;
     renderPreview($('#cal-preview-out'), cal.preview, null);
+    read(); // Fit follows a clean preview
     return true;
   } catch (err) {
     cal.preview = null; cal.previewKey = null;
-    const d = err.detail && err.detail[0];
-    message('#cal-error', d && d.row ? `row ${d.row}, column ${d.column}: ${d.reason}` : errText(err));
-    renderPreview($('#cal-preview-out'), null, d && d.row ? d : null);
+    cal.refusedKey = key; // no Fit until these measurements preview clean
+    message('#cal-error', err.message); // the API's own words (e.g. the missing column)
+    renderPreview($('#cal-preview-out'), null, err.detail || []);
+    read();
     return false;
   }
 }
