@@ -13,7 +13,7 @@ Spec format (every key always present):
      "study": None | {"name", "field", "label", "unit"},   # Figs 14-16: which paper study
      "grid": {"rows", "columns", "column_widths": [..] | None, "horizontal_gap", "vertical_gap"},
      "size": {"width", "height"},                  # px, for the page and the PNG
-     "layout", "axis", "title_margin_top", "marker_styles", "dof_symbols",   # the drawing constants
+     "layout", "axis", "panel_title", "title_margin_top", "marker_styles", "dof_symbols",  # drawing constants
      "level_label_shift_px", "margin_label_step", "marker_labels": {"gap", "rows", "background"},  # both builders read, so
                                                    # the browser copies none of them
      "panels": [{"title": str,
@@ -79,8 +79,12 @@ MARKER_LABEL_BACKGROUND = "rgba(255,255,255,0.8)"
 MARGIN_LABEL_STEP = 0.06  # the wider (pass) resonance band's label sits this fraction of the plot height lower
 LEVEL_LABEL_SHIFT_PX = 44  # the next row of a horizontal line's labels sits this far left of the last
 TITLE_MARGIN_TOP = 60  # px above the panels when the figure carries its title (PNG export)
+# tick labels as plain numbers (15,000 µm, not Plotly's SI-prefixed 15k µm); log axes set their own
 BASE_AXIS = {"automargin": True, "gridcolor": "#e6e6e6", "zerolinecolor": "#bdbdbd", "linecolor": "#9e9e9e",
-             "mirror": True, "ticks": "outside", "ticklen": 3}
+             "mirror": True, "ticks": "outside", "ticklen": 3, "exponentformat": "none", "separatethousands": True}
+# a panel's title inside its top-left corner: above the panel it would sit on the tick labels of the panel above
+PANEL_TITLE = {"x": 0.01, "y": 0.99, "xanchor": "left", "yanchor": "top", "showarrow": False, "font": {"size": 10},
+               "bgcolor": MARKER_LABEL_BACKGROUND}
 MARKER_STYLES = {"natural_frequencies": {"color": COLORS["natural"], "width": 1, "dash": "dot"},
                  "operating_speed": {"color": COLORS["operating"], "width": 1.5, "dash": "solid"},
                  "natural_frequency_levels": {"color": COLORS["natural"], "width": 1.6, "dash": "solid"},
@@ -134,7 +138,7 @@ def _spec(fig_id: str, paper: int | None, title: str, caption: str, grid: dict, 
     sources = sorted({t["source"] for p in panels for t in p["traces"]})
     return {"id": fig_id, "paper_figure": paper, "title": title, "caption": caption, "sources": sources,
             "study": study, "grid": grid, "size": {"width": width, "height": height}, "panels": panels,
-            "layout": BASE_LAYOUT, "title_margin_top": TITLE_MARGIN_TOP, "axis": BASE_AXIS,
+            "layout": BASE_LAYOUT, "title_margin_top": TITLE_MARGIN_TOP, "axis": BASE_AXIS, "panel_title": PANEL_TITLE,
             "marker_styles": MARKER_STYLES, "dof_symbols": DOF_SYMBOL, "level_label_shift_px": LEVEL_LABEL_SHIFT_PX,
             "margin_label_step": MARGIN_LABEL_STEP, "marker_labels": {"gap": MARKER_LABEL_GAP, "rows": MARKER_LABEL_ROWS, "background": MARKER_LABEL_BACKGROUND}}
 

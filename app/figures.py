@@ -309,8 +309,7 @@ def figure_dict(spec: dict[str, Any] | str, sources: dict[str, Any], units: dict
         layout[f"xaxis{a}"], layout[f"yaxis{a}"] = x_axis, y_axis
         if panel["title"]:
             layout["annotations"].append({"text": panel["title"], "xref": f"x{a} domain", "yref": f"y{a} domain",
-                                          "x": 0.5, "y": 1, "xanchor": "center", "yanchor": "bottom",
-                                          "showarrow": False, "font": {"size": 11}})
+                                          **spec["panel_title"]})
         shapes, notes = _markers(spec, i, panel, sources, units, x_range)
         layout["shapes"] += shapes
         layout["annotations"] += notes

@@ -373,8 +373,13 @@ def test_spring_designer_apply_sets_k2_and_resolves(browser, live_server):
         assert float(by["Kx, one spring, shear (eq 4)"][3]) == 296.68
         assert close(float(by["k2y = n·Ky"][1]), sp["k2y_N_per_m"], rel=EXPORT_REL)
         before = pg.headline()
+        assert not pg.page.is_checked("#sp-pick-k2y")  # k2y is calibrated: not replaced unless ticked
+        pg.page.check("#sp-pick-k2y")
+        asked: list[str] = []
+        pg.page.once("dialog", lambda d: (asked.append(d.message), d.accept()))
         seq = pg.render_seq()
         pg.page.click("#springs-apply")
+        assert asked and "calibrated k2y_N_per_m" in asked[0]  # asked before replacing it
         pg.wait_render(seq)
         pg.wait_current()
         _, params = pg.params()
@@ -585,7 +590,7 @@ def test_spring_designer_flags_a_mismatch_and_previews_the_margin(browser, live_
         want = api(live_server, "/api/solve", {"params": {"k2x_N_per_m": sp["k2x_N_per_m"], "k2y_N_per_m": sp["k2y_N_per_m"]}})
         m = want["design_checks"]["kpis"]["resonance_margin"]
         assert close(float(pg.page.get_attribute(box, "data-margin")), m["value"])
-        assert pg.page.get_attribute(box, "data-status") == m["status"] == "fail"
+        assert pg.page.get_attribute(box, "data-verdict") == m["status"] == "fail"
         assert pg.params()[1] == params  # nothing applied yet
         assert pg.errors == []
     finally:

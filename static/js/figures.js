@@ -286,8 +286,7 @@ export function buildFigure(spec, sources, units = DEFAULT_UNITS, options = {}) 
     layout[`xaxis${a}`] = xAxis;
     layout[`yaxis${a}`] = yAxis;
     if (panel.title) {
-      layout.annotations.push({ text: panel.title, xref: `x${a} domain`, yref: `y${a} domain`,
-        x: 0.5, y: 1, xanchor: 'center', yanchor: 'bottom', showarrow: false, font: { size: 11 } });
+      layout.annotations.push({ text: panel.title, xref: `x${a} domain`, yref: `y${a} domain`, ...spec.panel_title });
     }
     const [shapes, notes] = markers(spec, i, panel, sources || {}, u, xRange);
     layout.shapes.push(...shapes);

@@ -27,7 +27,7 @@ import { TAB, tabs } from './tabs/index.js';
 import { paperValues } from './tabs/study.js';
 import { pullViewerSettings } from './tabs/viewer.js';
 import { loadCaseA, wireCompare } from './compare.js';
-import { dragSpeed, moveSpeed, wireSpeed, writeSpeedMode } from './speed.js';
+import { dragSpeed, moveSpeed, sameMachineRange, setSpeedPanel, wireSpeed, writeSpeedMode } from './speed.js';
 
 const SETTLE_MS = 350; // heavy requests run this long after the last change
 let panel;
@@ -62,11 +62,24 @@ function afterParams(live) {
 
 /** scenario fields set from a tab or the panel: the panel follows, then solve */
 function setParams(values, { live = false } = {}) {
+  S.move = null; // a change of its own ends a speed move (its fields are already in the inputs)
   for (const [k, v] of Object.entries(values)) {
     S.state.params[k] = v;
     panel.setValue(k, v);
   }
   afterParams(live);
+}
+
+/** fields a solve computed (a speed move's T, t1, m0e, n) into the inputs, without solving again */
+function adoptParams(values) {
+  for (const [k, v] of Object.entries(values)) {
+    S.state.params[k] = v;
+    panel.setValue(k, v);
+  }
+  updateChangedCount();
+  for (const t of tabs()) if (t.onParams) t.onParams();
+  syncURL();
+  emit('params');
 }
 
 /** a field changed in the panel; a new speed moves the machine (speed.js) */
@@ -76,6 +89,9 @@ function onPanel(name, value, opts) {
   else moveSpeed(value);
 }
 
+/** the speed slider spans only speeds the same machine can run at (the last solve says which) */
+const speedRangeChanged = () => panel.limitSpan('speed_rpm', sameMachineRange());
+
 function showPreset(name) {
   S.state.preset = name;
   $('#preset-select').value = name;
@@ -83,7 +99,8 @@ function showPreset(name) {
   const note = $('#preset-note');
   note.textContent = '';
   note.append(Object.assign(document.createElement('b'), { textContent: `${p.title}. ` }), p.description);
-  panel.setValues(S.state.params, presetParams(), p.provenance);
+  panel.setValues(S.state.params, presetParams(), p.provenance, p.designRanges);
+  speedRangeChanged();
   updateChangedCount();
 }
 
@@ -106,7 +123,7 @@ function showTab(tab, { fromUser = false } = {}) {
   if (!TABS.includes(tab) || !$(`.tab-panel[data-tab="${tab}"]`)) tab = 'steady';
   if (fromUser && view().tab === 'viewer' && tab !== 'viewer') pullViewerSettings().then(syncURL); // the 3D GUI's settings into the URL
   view().tab = tab;
-  for (const b of $$('.tabs button')) { b.classList.toggle('on', b.dataset.tab === tab); b.setAttribute('aria-selected', String(b.dataset.tab === tab)); }
+  for (const b of $$('.tabs button[data-tab]')) { b.classList.toggle('on', b.dataset.tab === tab); b.setAttribute('aria-selected', String(b.dataset.tab === tab)); }
   for (const p of $$('.tab-panel')) p.hidden = p.dataset.tab !== tab;
   drawShown().then(() => { for (const gd of $$(`.tab-panel[data-tab="${tab}"] .plot`)) if (gd.data) Plotly.Plots.resize(gd); });
   const t = TAB[tab];
@@ -120,6 +137,12 @@ function retarget() {
   invalidateAll();
   requestSolve(false);
   scheduleHeavy(60);
+}
+
+/** tab clicks from here on (before, early.js shows the clicked tab and remembers it) */
+function wireTabs() {
+  window.flipflowWired = true;
+  for (const b of $$('.tabs button[data-tab]')) b.addEventListener('click', () => showTab(b.dataset.tab, { fromUser: true }));
 }
 
 function wire() {
@@ -136,7 +159,6 @@ function wire() {
       emit('units');
     });
   }
-  for (const b of $$('.tabs button')) b.addEventListener('click', () => showTab(b.dataset.tab, { fromUser: true }));
   $('#param-filter').addEventListener('input', (e) => panel.filter(e.target.value));
   for (const b of $$('[data-csv]')) plotButton(b, $(`#${b.dataset.csv}`), `flipflow-${b.dataset.csv.replace('plot-', '')}`);
   for (const b of $$('[data-png]')) {
@@ -163,7 +185,7 @@ async function boot() {
     return;
   }
   const sc = schema();
-  Object.assign(app, { setParams, setScenario, requestSolve, scheduleHeavy, syncURL, invalidate, moveSpeed, retarget });
+  Object.assign(app, { setParams, adoptParams, setScenario, requestSolve, scheduleHeavy, syncURL, invalidate, moveSpeed, speedRangeChanged, retarget });
   const paper = paperStudies()[0]; // the study shown first: the paper's first
   S.defaults = defaultView(preset(sc.default_preset).params, { field: paper.field, values: paperValues(paper, preset(sc.default_preset).params) });
   S.state.view = clone(S.defaults);
@@ -172,6 +194,7 @@ async function boot() {
   panel = new ParamPanel($('#param-groups'), onPanel, (collapsed) => { view().collapsed = collapsed; syncURL(); });
   panel.ownProvenance = () => view().provenance;
   setPanel(panel);
+  setSpeedPanel(panel);
   wire();
 
   const st = await initialState(sc.default_preset);
@@ -182,7 +205,9 @@ async function boot() {
   renderTargets($('#targets-panel'), retarget);
   applyUnits();
   if (view().caseA) await loadCaseA(view().caseA);
+  if (window.flipflowEarlyTab) view().tab = window.flipflowEarlyTab; // clicked before the modules were wired (early.js)
   showTab(view().tab);
+  wireTabs();
   await TAB.viewer.ready; // the first solve carries the page's 3D token
   S.inputSeq++;
   S.inputAt = performance.now();

@@ -8,6 +8,8 @@ import { preset } from './schema.js';
 export const app = {
   /** set scenario fields (the panel follows), solve and run the heavy requests: (values, {live}) */
   setParams: null,
+  /** fields a solve computed into the inputs, without solving again: (values) */
+  adoptParams: null,
   /** the same machine at another speed (or n only, as the page says): (rpm) */
   moveSpeed: null,
   /** solve the current inputs: (live) */
@@ -16,6 +18,8 @@ export const app = {
   scheduleHeavy: null,
   /** the URL hash follows the state */
   syncURL: null,
+  /** the speeds the same machine can run at changed (a solve, the speed mode): the speed slider follows */
+  speedRangeChanged: null,
   /** a tab's content is out of date; drawn now when shown, else when it is shown: (tabId) */
   invalidate: null,
 };
