@@ -39,11 +39,20 @@ def close(a: float, b: float, rel: float = 1e-9, abs_: float = 1e-12) -> bool:
 EXPORT_REL = 5e-6  # exports write 6 significant digits
 
 
+def note_of(line: str) -> str | None:
+    """the text of a '#' line: a table's title (# title), or a context line written as one quoted cell
+    ("# link: ..."), so that a comma in it cannot start a cell; None for a data line"""
+    if line.startswith("# "):
+        return line[2:]
+    cells = next(csv.reader([line]))
+    return cells[0][2:] if line.startswith('"# ') and len(cells) == 1 else None
+
+
 def read_csv(path: str) -> tuple[list[str], list[str], list[list[str]]]:
     """an exported CSV: its '#' context lines, the column heads and the rows"""
     lines = open(path, encoding="utf-8").read().splitlines()
-    notes = [line[2:] for line in lines if line.startswith("# ")]
-    rows = list(csv.reader(io.StringIO("\n".join(line for line in lines if not line.startswith("#")))))
+    notes = [note_of(line) for line in lines if note_of(line) is not None]
+    rows = list(csv.reader(io.StringIO("\n".join(line for line in lines if note_of(line) is None))))
     return notes, rows[0], rows[1:]
 
 
@@ -53,8 +62,8 @@ CONTEXT_LINES = 4  # preset, changed inputs, link, units
 def read_tables(path: str) -> tuple[list[str], dict[str, tuple[list[str], list[list[str]]]]]:
     """an exported table CSV: its context lines, then {title: (head, rows)} of the tables, each after its '# title'"""
     lines = open(path, encoding="utf-8").read().splitlines()
-    notes = [line[2:] for line in lines[:CONTEXT_LINES]]
-    assert all(line.startswith("# ") for line in lines[:CONTEXT_LINES])
+    notes = [note_of(line) for line in lines[:CONTEXT_LINES]]
+    assert all(line.startswith('"# ') for line in lines[:CONTEXT_LINES]), "context lines are quoted cells"
     tables: dict[str, list[str]] = {}
     title = None
     for line in lines[CONTEXT_LINES:]:

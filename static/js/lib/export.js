@@ -7,6 +7,7 @@ import { S, units } from './store.js';
 import { presetParams } from './app.js';
 import { paramDiff } from './view.js';
 import { fmtExport, fmtNum } from './units.js';
+import { cell, commentLine, textCell } from './csv.js';
 
 /** save text as a file (the object URL is released after the click) */
 function save(name, text, type) {
@@ -32,10 +33,10 @@ export function context() {
 
 /** a CSV file: the context lines, then the table */
 export function download(name, text) {
-  save(name, context().map((l) => `# ${l}`).join('\n') + '\n' + text, 'text/csv');
+  save(name, context().map(commentLine).join('\n') + '\n' + text, 'text/csv');
 }
 
-const q = (s) => (/[",\n]/.test(s) ? `"${s.replace(/"/g, '""')}"` : s);
+const q = textCell;
 const sameArray = (a, b) => a && b && a.length === b.length && a.every((v, i) => v === b[i]);
 
 /**
@@ -59,7 +60,7 @@ export function plotCSV(gd) {
   for (const c of cols.filter((k) => k.series && count(k.head) > 1)) c.head = `${c.series} · ${c.head}`;
   const n = Math.max(0, ...cols.map((c) => c.values.length));
   const lines = [cols.map((c) => q(c.head)).join(',')];
-  for (let i = 0; i < n; i++) lines.push(cols.map((c) => (i < c.values.length ? fmtExport(c.values[i]) : '')).join(','));
+  for (let i = 0; i < n; i++) lines.push(cols.map((c) => (i < c.values.length ? cell(c.values[i], fmtExport) : '')).join(','));
   return lines.join('\n') + '\n';
 }
 
@@ -75,7 +76,7 @@ export const col = (name, unit = '') => ({ name, unit });
 export function tablesCSV(tables) {
   const head = (c) => q(c.unit && c.unit !== '–' && c.unit !== '-' ? `${c.name} [${c.unit}]` : c.name);
   return tables.map(({ title, columns, rows }) => [...(title ? [`# ${title}`] : []), columns.map(head).join(','),
-    ...rows.map((r) => r.map((v) => q(fmtExport(v))).join(','))].join('\n')).join('\n') + '\n';
+    ...rows.map((r) => r.map((v) => cell(v, fmtExport)).join(','))].join('\n')).join('\n') + '\n';
 }
 
 /** why an export button gave no file, said next to it (and cleared by its next export) */
