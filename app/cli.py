@@ -27,9 +27,7 @@ from .cli_common import (EXIT_BAD_INPUT, BadInput, add_scenario_args, add_target
                          scenario_from_args, targets_from_args, validation_message)
 from .designspace import MonteCarlo, StudySpec, samples_of
 from .errors import ApiError, field_errors
-from .main import serve
 from .report_cli import add_paper_command
-from .routes.analysis import spring_of
 from .schemas import CliSweepRequest, SpringsRequest
 from .serialize import MM_PER_M, NotFinite, hz, solve_body, springs_json
 from .service import compute_operating_point, resolve_request
@@ -127,6 +125,8 @@ def cmd_springs(args: argparse.Namespace) -> int:
         req = SpringsRequest(**{k: v for k, v in given.items() if v is not None})  # E, G default to the paper's
     except ValidationError as exc:
         raise BadInput(validation_message(exc)) from None
+    from .routes.analysis import spring_of  # the routes' modules load with the commands that use them
+
     body = springs_json(spring_of(req))
     if args.json:
         print(json.dumps(body))
@@ -226,6 +226,8 @@ def cmd_study(args: argparse.Namespace) -> int:
 
 def cmd_serve(args: argparse.Namespace) -> int:
     try:
+        from .main import serve  # the web stack loads with the server
+
         serve(host=args.host, port=args.port, data_dir=args.data_dir, viewer_port=args.viewer_port,
               root_path=args.root_path, forwarded_allow_ips=args.forwarded_allow_ips)
     except ValidationError as exc:

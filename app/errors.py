@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from fastapi.responses import JSONResponse
 from pydantic import ValidationError
+
+if TYPE_CHECKING:  # the library raises ApiError without the web stack: responses are made in the server
+    from fastapi.responses import JSONResponse
 
 from flipflow.core.scenario import NUMERIC_FIELDS, field_range
 
@@ -88,6 +90,8 @@ def error_body(message: str, detail: list[dict[str, str]]) -> dict[str, Any]:
 
 
 def error_response(exc: ApiError) -> JSONResponse:
+    from fastapi.responses import JSONResponse
+
     return JSONResponse(error_body(exc.message, exc.detail), status_code=exc.status, headers=exc.headers)
 
 
@@ -96,4 +100,6 @@ def request_validation_response(errors: list[dict[str, Any]]) -> JSONResponse:
     items = [{"field": request_field(tuple(e.get("loc", ()))), "reason": str(e.get("msg", "invalid"))[:300]}
              for e in errors]
     message = "; ".join(f"{i['field']}: {i['reason']}" for i in items[:MAX_DETAIL_ITEMS])
+    from fastapi.responses import JSONResponse
+
     return JSONResponse(error_body(message, items), status_code=422)

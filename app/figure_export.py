@@ -13,7 +13,6 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-import kaleido
 import plotly.graph_objects as go
 import plotly.io as pio
 from choreographer.errors import BrowserClosedError, BrowserFailedError, ChromeNotFoundError
@@ -53,6 +52,8 @@ def write_png(figures: list[ExportedFigure], out_dir: Path, chromium: Path) -> l
     paths = [out_dir / f"{f.stem}.png" for f in figures]
     jobs = [{"fig": f.figure, "path": path, "opts": {"format": "png", "width": f.width, "height": f.height}}
             for f, path in zip(figures, paths)]
+    import kaleido  # here: the browser driver loads when a figure is written
+
     kaleido.write_fig_from_object_sync(jobs, kopts={"path": str(chromium), "mathjax": False,
                                                     "timeout": RENDER_TIMEOUT_S})
     return paths

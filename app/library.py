@@ -32,10 +32,7 @@ from flipflow.core.transient import from_rest
 from . import schemas as S
 from .errors import field_errors
 from .library_results import ModalAnalysis, SolveResult, StudyResult, SweepResult, TransientResult
-from .main import api_schema
-from .schema_doc import presets_doc
-from .service import OperatingPoint, operating_point_key
-from .settings import Settings
+from .operating_point import OperatingPoint, operating_point_key
 from .targets_request import with_checks
 
 PAPER_STUDY_VALUES = dict(PAPER_STUDIES.values())
@@ -86,12 +83,18 @@ def load_preset(name: str | None = None, **overrides: Any) -> Scenario:
 def presets() -> dict[str, dict[str, Any]]:
     """The shipped presets by name: title, description, values and each value's provenance
     (the "presets" section of `schema()`)."""
+    from .schema_doc import presets_doc  # with the request models of every route: loaded when asked for
+
     return presets_doc()
 
 
 def schema() -> dict[str, Any]:
     """The document GET /api/schema serves (fields with units, ranges and help, options, presets with
-    provenance, request limits, key figures, figure definitions), built without a server."""
+    provenance, request limits, key figures, figure definitions), built without a server (the app's
+    modules, not its web stack, load when it is asked for)."""
+    from .main import api_schema
+    from .settings import Settings
+
     return api_schema(Settings.model_construct())  # a server's defaults; the environment's FLIPFLOW_* are not read
 
 
@@ -261,6 +264,7 @@ class Model:
         (default FLIPFLOW_CHROMIUM_PATH or /usr/bin/chromium; without one: HTML with plainly drawn figures)."""
         from .design_report import Design, ReportRefused  # the report's stack loads when a report is asked for
         from .design_report_build import build_report
+        from .settings import Settings
 
         out = Path(path)
         fmt = {".html": "html", ".htm": "html", ".pdf": "pdf"}.get(out.suffix.lower())

@@ -31,7 +31,7 @@ from .routes import (analysis, calibration, design_report, designspace, measurem
 from .schema_doc import schema_document
 from .serialize import NotFinite, kpis_doc
 from .security import events, install as install_security
-from .streaming import CLIENT
+from .limits import CLIENT
 from .targets_request import targets_schema_doc
 from .server import run as run_server
 from .service import Service

@@ -39,7 +39,7 @@ from flipflow.core.measurements import MAX_UPLOAD_BYTES
 from flipflow.core.recording import API_BODY_BYTES
 
 from .errors import error_body
-from .streaming import CLIENT
+from .limits import CLIENT
 from .settings import Settings
 
 log = logging.getLogger("flipflow.limits")

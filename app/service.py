@@ -1,6 +1,7 @@
 """The service layer: scenario resolution, the gates that bound the work, and the result cache.
 
-Routes translate requests into calls of this layer; it calls the core and knows nothing of JSON.
+Routes translate requests into calls of this layer; it calls the core and answers refusals as the API's
+errors (ApiError: 422 naming the field, 503 when a gate is full), never as HTTP responses.
 An operating point (a scenario's model, modes and both steady states at its speed) is computed once
 and kept in an LRU cache keyed by the canonical scenario hash that share ids use, so that one settled
 change of the dashboard computes it once for /api/solve, /api/time and the 3D scene alike.
@@ -11,26 +12,23 @@ from __future__ import annotations
 import threading
 from collections import OrderedDict
 from contextlib import contextmanager
-from dataclasses import dataclass, replace
-from typing import Any, Callable, Iterator
+from typing import TYPE_CHECKING, Iterator
 
 from pydantic import ValidationError
 
-from flipflow.core.harmonic import ModelNotFinite
-from flipflow.core.impact import QuadratureTooLarge
-from flipflow.core.model import FlipFlowModel, design_warnings
-from flipflow.core.results import SolveResult
+from flipflow.core.model import FlipFlowModel
 from flipflow.core.scenario import Scenario, UnknownPreset, default_preset_name, presets, resolve
-from flipflow.core.steady import SAMPLES_PER_PERIOD, FeedbackNotConverged
+from flipflow.core.steady import SAMPLES_PER_PERIOD
 
 from .errors import busy, unprocessable, validation_error
-from .metrics import Metrics
+from .limits import SharedLimit, Slot
+from .operating_point import (MODEL_ERRORS, OperatingPoint, compute_operating_point,  # noqa: F401 (the
+                              operating_point_key, run_model)                          # service's names)
 from .schemas import ScenarioRequest
-from .serialize import NotFinite
-from .store import scenario_id
-from .streaming import SharedLimit, Slot
 
-MODEL_ERRORS: tuple[type[Exception], ...] = (ModelNotFinite, QuadratureTooLarge, FeedbackNotConverged, NotFinite)
+if TYPE_CHECKING:  # the server passes its Metrics; the service needs no Prometheus of its own
+    from .metrics import Metrics
+
 CACHE_SIZE = 64  # operating points kept (a few kB of harmonics each, plus the model)
 
 
@@ -43,14 +41,6 @@ def resolve_request(req: ScenarioRequest) -> tuple[Scenario, str]:
         raise unprocessable("preset", f"unknown preset {name!r}; one of {', '.join(presets())}") from None
     except ValidationError as exc:
         raise validation_error(exc) from None
-
-
-def run_model(fn: Callable[[], Any]) -> Any:
-    """Call the core; model failures on valid input become 422 with the reason."""
-    try:
-        return fn()
-    except MODEL_ERRORS as exc:
-        raise unprocessable("scenario", str(exc)) from None
 
 
 class Gate:
@@ -74,35 +64,6 @@ class Gate:
             yield
         finally:
             slot.release()
-
-
-@dataclass(frozen=True)
-class OperatingPoint:
-    """A scenario solved at its operating speed: the model and its SolveResult (modes, both steady states)."""
-
-    key: str
-    model: FlipFlowModel
-    solve: SolveResult
-
-    @property
-    def scenario(self) -> Scenario:
-        return self.model.scenario
-
-    def with_margin(self, resonance_margin: float) -> SolveResult:
-        """The result with its warnings for another resonance margin (the steady state is the same)."""
-        r = self.solve
-        return replace(r, warnings=design_warnings(r.modal, r.omega, r.impact, resonance_margin))
-
-
-def compute_operating_point(scenario: Scenario, n_samples: int = SAMPLES_PER_PERIOD) -> OperatingPoint:
-    """Solve a scenario at its operating speed (no cache): model, modes, both steady states."""
-    model = FlipFlowModel(scenario, n_samples)
-    return OperatingPoint(operating_point_key(scenario, n_samples), model, run_model(model.run_solve))
-
-
-def operating_point_key(scenario: Scenario, n_samples: int = SAMPLES_PER_PERIOD) -> str:
-    """The canonical scenario hash (as share ids are made) with the resolution of the steady state."""
-    return scenario_id({"params": scenario.model_dump(), "n_samples": n_samples})
 
 
 class ResultCache:

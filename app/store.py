@@ -10,7 +10,6 @@ have their type (422 naming the key); unknown keys are kept, for newer dashboard
 
 from __future__ import annotations
 
-import hashlib
 import json
 import re
 import secrets
@@ -19,11 +18,11 @@ import threading
 from pathlib import Path
 from typing import Any
 
+from .ids import ID_LENGTH, canonical_json, scenario_id  # noqa: F401 (the store's ids)
 from .security import events
 from .settings import Settings
 
 SCHEMA_VERSION = 1
-ID_LENGTH = 20
 RESULT_TABLES = ("studies", "calibrations", "measurements")  # finished runs: id, spec, results
 EVICTABLE = "calibrations"  # evicted, oldest first, before a share link is refused for the quota
 ID_PATTERN = re.compile(rf"^[0-9a-f]{{{ID_LENGTH}}}$")
@@ -48,16 +47,6 @@ class StoreRefused(Exception):
     def __init__(self, status: int, field: str, reason: str):
         super().__init__(f"{field}: {reason}")
         self.status, self.field, self.reason = status, field, reason
-
-
-def canonical_json(payload: dict[str, Any]) -> str:
-    """Sorted keys, compact separators, floats in shortest round-trip form (Python's repr)."""
-    return json.dumps(payload, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
-
-
-def scenario_id(payload: dict[str, Any]) -> str:
-    """The id of a stored payload: the first 20 hex digits of the SHA-256 of its canonical JSON."""
-    return hashlib.sha256(canonical_json(payload).encode("utf-8")).hexdigest()[:ID_LENGTH]
 
 
 def valid_id(candidate: str) -> bool:

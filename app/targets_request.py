@@ -11,7 +11,7 @@ from flipflow.core.targets import DEFAULT_TARGETS, TARGET_DEFS, Targets, targets
 
 from .errors import unprocessable
 from .serialize import KPI_UNITS, MM_PER_M, solve_body, targets_of_kpi_bands
-from .service import run_model
+from .operating_point import run_model
 
 
 def api_unit(si_unit: str) -> tuple[str, float]:

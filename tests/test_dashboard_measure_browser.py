@@ -23,7 +23,7 @@ def test_the_example_gives_orbits_with_the_model_overlay_and_goes_to_calibrate(b
         page.click(".tabs button[data-tab=measure]")
         page.wait_for_selector(".tab-panel[data-tab=measure]:not([hidden])")
         page.click("#mes-example")
-        page.wait_for_selector("#measure-panel[data-status=done]", timeout=PROCESS_TIMEOUT_MS)
+        page.wait_for_selector("#measure-panel[data-run-state=done]", timeout=PROCESS_TIMEOUT_MS)
         assert page.eval_on_selector_all("#mes-sensors tbody tr", "els => els.map(e => e.dataset.sensor)") == list(SENSORS)
         assert page.eval_on_selector_all("#mes-sketch circle", "els => els.length") == 4
         names = page.evaluate("() => document.getElementById('plot-mes-orbits').data.map(t => t.name)")
@@ -44,7 +44,7 @@ def test_the_example_gives_orbits_with_the_model_overlay_and_goes_to_calibrate(b
         assert mid.startswith("me") and f"v.measure.id={mid}" in page.url
         linked = Page(browser, live_server, page.url[len(live_server):])  # the link names the stored result
         try:
-            linked.page.wait_for_selector("#measure-panel[data-status=done]", timeout=PROCESS_TIMEOUT_MS)
+            linked.page.wait_for_selector("#measure-panel[data-run-state=done]", timeout=PROCESS_TIMEOUT_MS)
             assert linked.page.evaluate("() => document.getElementById('plot-mes-orbits').data.length") == 12
             assert linked.errors == []
         finally:

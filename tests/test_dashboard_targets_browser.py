@@ -46,7 +46,7 @@ def test_a_band_changed_in_the_targets_panel_rejudges_the_page_and_stays_in_the_
         pg.wait_current()
         assert status_of(pg, "machine_index") == "warn"  # K = 3.28 below the new pass band, inside warn
         page.click(".tabs button[data-tab=checks]")
-        page.wait_for_selector("#indicators-table tr[data-key=machine_index][data-status=warn]")
+        page.wait_for_selector("#indicators-table tr[data-key=machine_index][data-judged=warn]")
         assert page.inner_text("#indicators-table tr[data-key=machine_index] td.lim").startswith("3.5 – 5")
         targets = page.evaluate("() => window.flipflow.S.state.view.targets")
         assert targets == {"machine_index": {"pass": [3.5, 5], "warn": [2.7, 5.5]}}

@@ -12,6 +12,8 @@ import json
 import math
 import os
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import httpx
@@ -262,3 +264,14 @@ def test_readme_recording_gives_its_segments_orbits_and_rows(ns):
     assert {r["case"] for r in ns["table"]} == {"measured", "model", "model_without_impact"}
     with pytest.raises(flipflow.InvalidInput, match="sensors"):
         flipflow.read_recording("run-up.csv", {"sensors": []})
+
+
+def test_the_library_solves_without_the_web_stack():
+    """`import flipflow` and a solve load no web server, viewer or browser driver (they load with a server,
+    a 3D view or a figure export)."""
+    code = ("import flipflow, sys; flipflow.Model(flipflow.load_preset('paper-calibrated')).solve(); "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('fastapi', 'uvicorn', 'viser', 'starlette', 'kaleido', 'prometheus_client')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, cwd="/")
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"

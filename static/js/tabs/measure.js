@@ -100,7 +100,7 @@ async function loadExample() {
   } catch (err) { progress('#mes-progress', null, 'failed'); message('#mes-error', `example: ${errText(err)}`); }
 }
 
-function setStatus(s) { $('#measure-panel').dataset.status = s; }
+function setStatus(s) { $('#measure-panel').dataset.runState = s; } // data-status is the verdict cards' alone
 
 async function run() {
   readSensors();

@@ -50,7 +50,7 @@ function judgedCells(dc, key, scale = (v) => v) {
   const s = (b) => b.map((v) => (v === null ? null : scale(v)));
   const same = JSON.stringify(j.pass) === JSON.stringify(j.warn);
   const text = `${bandLabel(s(j.pass))}${same ? '' : ` (warn ${bandLabel(s(j.warn))})`}`;
-  return [text, `<span class="chk-badge ${STATUS_BADGE[j.status]}" data-status="${j.status}">${j.status}</span>`, j.status];
+  return [text, `<span class="chk-badge ${STATUS_BADGE[j.status]}" data-judged="${j.status}">${j.status}</span>`, j.status];
 }
 
 /** machine index, panel acceleration, relative stroke, rubber strains, transmitted force, isolation ratio
@@ -63,7 +63,7 @@ export function renderIndicators(root, dc, units, P) {
   const mm = (v) => units.disp('x1', v);
   const row = (key, label, value, unit, raw, scale = (v) => v, title = '') => {
     const [limit, status, word] = judgedCells(dc, key, scale);
-    return `<tr data-key="${key}"${word ? ` data-status="${word}"` : ''}${title ? ` title="${esc(title)}"` : ''}><th scope="row">${label}</th>` +
+    return `<tr data-key="${key}"${word ? ` data-judged="${word}"` : ''}${title ? ` title="${esc(title)}"` : ''}><th scope="row">${label}</th>` +
       td(value, { key, raw }) + `<td class="u">${unit}</td><td class="lim">${esc(limit)}</td><td class="st">${status}</td></tr>`;
   };
   let html = '<table class="grid indicators" id="indicators-table"><thead><tr><th>indicator</th><th>value</th><th>unit</th><th>allowed</th><th>status</th></tr></thead><tbody>';
