@@ -26,8 +26,10 @@ LAYOUT_JS = """() => {
   const panel = document.querySelector('.tab-panel:not([hidden])');
   const nav = document.querySelector('.tabs');
   const tops = [...nav.querySelectorAll('button[data-tab]')].map((b) => Math.round(box(b).top));
+  const bar = [...document.querySelectorAll('.topbar > *')].filter((e) => box(e).width > 0);
   return { kpiBottom: box(document.getElementById('kpi-row')).bottom, plotTop: box(panel.querySelector('.plot')).top,
            tabTops: [...new Set(tops)], navOverflow: nav.scrollWidth - nav.clientWidth,
+           barRows: new Set(bar.map((e) => Math.round(box(e).top + box(e).height / 2))).size,
            groups: [...nav.querySelectorAll('.tab-group')].map((g) => g.dataset.group),
            kpis: document.querySelectorAll('[data-kpi]').length, statuses: document.querySelectorAll('[data-status]').length };
 }"""
@@ -55,6 +57,7 @@ def test_the_first_screen_shows_the_verdicts_and_the_first_plot(browser, live_se
         assert got["plotTop"] <= FIRST_PLOT_TOP_PX and got["kpiBottom"] <= got["plotTop"], got
         assert pg.page.evaluate("() => document.querySelector('.main').scrollTop") == 0
         assert len(got["tabTops"]) == 1 and got["navOverflow"] <= 0, got  # one row, nothing scrolled out
+        assert got["barRows"] == 1, got  # the top bar's controls on one line (Share did not wrap)
         assert got["groups"] == GROUPS
         assert pg.page.evaluate(CLIPPED_JS) == []
         assert got["kpis"] == got["statuses"] == 6
