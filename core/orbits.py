@@ -18,6 +18,7 @@ from .point_model import ORBIT_HARMONICS, point_model
 from .recording import CHANNEL_UNITS, Recording, RecordingError, SensorMap, SensorSpec, TIME_COLUMN
 from .scenario import Scenario
 from .segments import SegmentOptions, SpeedTrack, pulse_rate, speed_track, steady_segments, track_speed_at
+from .si import hz_to_rpm, rpm_to_hz
 
 MAX_FIT_HARMONICS = 10  # fitted (below 0.4 × the sampling rate) so that the residual is noise, not signal
 MIN_PERIODS = 10  # a segment must hold this many periods of the speed
@@ -209,7 +210,7 @@ def fitted_harmonics(f_hz: float, fs: float) -> int:
 
 def _check_segment(index: int, start: float, end: float, f_hz: float, fs: float) -> None:
     periods = (end - start) * f_hz
-    where = f"segment {index + 1} ({start:.3f}-{end:.3f} s, {f_hz * 60:.1f} rpm)"
+    where = f"segment {index + 1} ({start:.3f}-{end:.3f} s, {hz_to_rpm(f_hz):.1f} rpm)"
     if not (math.isfinite(f_hz) and f_hz > 0):
         raise RecordingError(f"{where}: no running speed found (fewer than two tachometer pulses?)", None, TIME_COLUMN)
     if periods < MIN_PERIODS:
@@ -229,7 +230,7 @@ def process_segment(rec: Recording, sensors: SensorMap, index: int, span: tuple[
     names = [c for s in sensors.sensors for c in (s.channels.x, s.channels.y)]
     Y = np.column_stack([rec.channels[n][inside] for n in names])
     if stated_rpm is not None:
-        f_hz, source = stated_rpm / 60.0, "stated"
+        f_hz, source = rpm_to_hz(stated_rpm), "stated"
     elif track.source == "tachometer":
         f_hz, source = pulse_rate(track.pulse_times_s, start, end) / sensors.tachometer.pulses_per_revolution, "tachometer"
     else:
@@ -240,7 +241,7 @@ def process_segment(rec: Recording, sensors: SensorMap, index: int, span: tuple[
     columns = {n: i for i, n in enumerate(names)}
     orbits = {s.name: sensor_orbit(s, fit, columns, omega, gamma) for s in sensors.sensors}
     spectra = segment_spectra(Y, names, rec.sample_rate_hz, f_hz)
-    return Segment(start, end, f_hz * 60.0, source, (end - start) * f_hz, orbits, spectra)
+    return Segment(start, end, hz_to_rpm(f_hz), source, (end - start) * f_hz, orbits, spectra)
 
 
 def with_model(segment: Segment, scenario: Scenario, sensors: SensorMap) -> Segment:

@@ -18,7 +18,7 @@ import numpy as np
 from .point_model import model_at_speed, point_harmonics
 from .recording import SensorMap, parse_sensor_map
 from .scenario import Scenario, example_scenario
-from .si import G_M_S2
+from .si import G_M_S2, rpm_to_rad_s
 
 SEED = 23
 SAMPLE_RATE_HZ = 500.0
@@ -88,7 +88,7 @@ def _response_table(scenario: Scenario, speeds_rpm: np.ndarray) -> np.ndarray:
 def _acceleration(table: np.ndarray, speeds: np.ndarray, rpm: np.ndarray, angle: np.ndarray,
                   sensor: dict) -> tuple[np.ndarray, np.ndarray]:
     """Screen-axis acceleration [m/s²] of a sensor point, harmonics interpolated in speed."""
-    omega = rpm * (2 * math.pi / 60)
+    omega = rpm_to_rad_s(rpm)
     floating = sensor["frame"] == "floating"
     D = np.array([point_harmonics(h, sensor["x_m"], sensor["y_m"], floating, SYNTH_HARMONICS) for h in table])
     acc = np.zeros((2, rpm.size))
@@ -118,7 +118,7 @@ def _generate(scenario: Scenario, seed: int, sample_rate_hz: float) -> tuple[str
     profile = run_up_profile(scenario.speed_rpm)
     t = np.arange(0.0, profile.t_s[-1], 1.0 / sample_rate_hz)
     rpm = profile.at(t)
-    omega = rpm * (2 * math.pi / 60)
+    omega = rpm_to_rad_s(rpm)
     angle = np.concatenate([[0.0], np.cumsum(0.5 * (omega[1:] + omega[:-1]) * np.diff(t))])
     speeds = np.union1d(np.linspace(STEPS_RPM[0], scenario.speed_rpm, 12), [*STEPS_RPM, scenario.speed_rpm])
     table = _response_table(scenario, speeds)

@@ -15,6 +15,7 @@ import numpy as np
 from scipy import signal
 
 from .recording import CHANNEL_UNITS, Recording, RecordingError, SensorMap, TIME_COLUMN
+from .si import rpm_to_hz
 
 
 @dataclass(frozen=True)
@@ -40,7 +41,7 @@ class SpeedTrack:
 
 
 def _band(rec: Recording, opts: SegmentOptions) -> tuple[float, float]:
-    return opts.min_speed_rpm / 60.0, min(opts.max_speed_rpm / 60.0, 0.45 * rec.sample_rate_hz)
+    return rpm_to_hz(opts.min_speed_rpm), min(rpm_to_hz(opts.max_speed_rpm), 0.45 * rec.sample_rate_hz)
 
 
 def _weighted_power(rec: Recording, sensors: SensorMap, f: np.ndarray, nperseg: int) -> np.ndarray:

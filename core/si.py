@@ -83,6 +83,15 @@ def rad_s_to_rpm(omega: float) -> float:
     return omega * 60.0 / (2.0 * math.pi)
 
 
+def rpm_to_hz(speed_rpm: float) -> float:
+    """A rotation speed as its frequency (revolutions per second)."""
+    return speed_rpm / 60.0
+
+
+def hz_to_rpm(f_hz: float) -> float:
+    return f_hz * 60.0
+
+
 def to_si(s: Scenario) -> Machine:
     """Convert a validated scenario into SI (MODEL.md section 7)."""
     rad = math.radians
