@@ -6,7 +6,7 @@ from typing import Any, Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from flipflow.core.scenario import default_preset_name, presets
+from flipflow.core.scenario import default_preset_name, field_range, presets
 from flipflow.core.study import PAPER_STUDY_VALUES
 from flipflow.core.checks import RUBBER_HEIGHT_M
 from flipflow.core.targets import DEFAULT_TARGETS, Targets
@@ -91,7 +91,7 @@ class SolveRequest(ScenarioRequest):
     viewer_token: Optional[str] = Field(None, pattern=r"^[A-Za-z0-9_-]{8,64}$",
                                         description="a page's 3D viewer token: its scene shows this solve")
     same_machine_speed_rpm: Optional[float] = Field(
-        None, ge=30, le=3000, description="solve the scenario's machine moved to this speed as sweeps move it "
+        None, ge=field_range("speed_rpm")[0], le=field_range("speed_rpm")[1], description="solve the scenario's machine moved to this speed as sweeps move it "
         "(T, t1, m0e scaled, MODEL.md s.5; as POST /api/same-machine); the answer's params are the moved scenario")
 
 
@@ -117,7 +117,7 @@ class SpeedMoveRequest(ScenarioRequest):
 
     model_config = with_example({"preset": EXAMPLE_PRESET,
                                  "speed_rpm": round(presets()[EXAMPLE_PRESET].scenario.speed_rpm * 1.1)})
-    speed_rpm: float = Field(..., ge=30, le=3000, description="the speed to move the machine to [rpm]")
+    speed_rpm: float = Field(..., ge=field_range("speed_rpm")[0], le=field_range("speed_rpm")[1], description="the speed to move the machine to [rpm]")
 
 
 class RunUpRequest(ScenarioRequest):
