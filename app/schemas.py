@@ -117,7 +117,8 @@ class SpeedMoveRequest(ScenarioRequest):
 
     model_config = with_example({"preset": EXAMPLE_PRESET,
                                  "speed_rpm": round(presets()[EXAMPLE_PRESET].scenario.speed_rpm * 1.1)})
-    speed_rpm: float = Field(..., ge=field_range("speed_rpm")[0], le=field_range("speed_rpm")[1], description="the speed to move the machine to [rpm]")
+    speed_rpm: float = Field(..., ge=field_range("speed_rpm")[0], le=field_range("speed_rpm")[1],
+                             description="the speed to move the machine to [rpm]")
 
 
 class RunUpRequest(ScenarioRequest):
