@@ -9,7 +9,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from flipflow.core.scenario import default_preset_name, field_range, presets
 from flipflow.core.study import PAPER_STUDY_VALUES
 from flipflow.core.checks import RUBBER_HEIGHT_M
-from flipflow.core.targets import DEFAULT_TARGETS, Targets
+from flipflow.core.targets import DEFAULT_TARGETS, Targets, check_ordered
 from flipflow.core.verdicts import KEY_FIGURE_NAMES
 
 STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
@@ -75,9 +75,7 @@ class KpiBand(BaseModel):
 
     @model_validator(mode="after")
     def _ordered(self) -> "KpiBand":
-        for name, (lo, hi) in (("pass", self.pass_), ("warn", self.warn)):
-            if lo is not None and hi is not None and lo > hi:
-                raise ValueError(f"{name}: the lower end {lo:g} exceeds the upper end {hi:g}")
+        check_ordered(self.pass_, self.warn)
         return self
 
 

@@ -24,6 +24,13 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 Bound = Optional[float]
 
 
+def check_ordered(pass_band: tuple, warn_band: tuple) -> None:
+    """ValueError naming the band whose lower end exceeds its upper end (null: an open end)."""
+    for name, (lo, hi) in (("pass", pass_band), ("warn", warn_band)):
+        if lo is not None and hi is not None and lo > hi:
+            raise ValueError(f"{name}: the lower end {lo:g} exceeds the upper end {hi:g}")
+
+
 class TargetBand(BaseModel):
     """A pass band and a warn band [low, high] in the target's SI unit; null is an open end."""
 
@@ -33,9 +40,7 @@ class TargetBand(BaseModel):
 
     @model_validator(mode="after")
     def _ordered(self) -> "TargetBand":
-        for name, (lo, hi) in (("pass", self.pass_), ("warn", self.warn)):
-            if lo is not None and hi is not None and lo > hi:
-                raise ValueError(f"{name}: the lower end {lo:g} exceeds the upper end {hi:g}")
+        check_ordered(self.pass_, self.warn)
         return self
 
     def as_json(self) -> dict[str, list[Bound]]:
