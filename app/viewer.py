@@ -21,7 +21,9 @@ reconnects, gets it) and pushed to every page connected with that token; the vie
 are remembered too (a later scenario keeps them) and applied to those pages. A page without a token
 (`viewer/`) shows the default preset.
 
-Everything viser-specific lives here; the geometry and the material motion
+Everything viser-specific lives here and in its collaborators: the page/token registry and viser's
+connect callbacks in `app.viewer_pages`, one page's scene and playback in `app.viewer_session`, its GUI
+controls and view settings in `app.viewer_gui`. The geometry and the material motion
 come from `app.scene3d` and `app.scene_motion`, the physics from `core` through
 the service's operating points. The HTTP routes are in `app/routes/viewer.py`.
 """
@@ -29,25 +31,23 @@ the service's operating points. The HTTP routes are in `app/routes/viewer.py`.
 from __future__ import annotations
 
 import collections
-import json
 import logging
-import re
 import secrets
 import threading
 import time
 import warnings
-from dataclasses import dataclass
 from typing import Any, Callable
 
 import viser
 
-from flipflow.core.scenario import Scenario, default_preset_name, resolve
+from flipflow.core.scenario import Scenario
 
-from .scene_motion import SceneData, build_scene_data
+from .scene_motion import SceneData
 from .service import OperatingPoint, compute_operating_point
 from .security import bearer_matches, origins, url_host
 from .settings import Settings
-from .viewer_guard import PAGE_PATH, ViewerGuard, guarded_start, page_key
+from .viewer_guard import ViewerGuard, guarded_start, page_key
+from .viewer_pages import MAX_CACHED_SCENES, MAX_TOKENS, TOKEN_PATTERN, PageRegistry, _TokenScene  # noqa: F401
 from .viewer_session import PageSession
 
 log = logging.getLogger("flipflow.viewer")
@@ -55,24 +55,13 @@ log = logging.getLogger("flipflow.viewer")
 # dropped, which is what we want. viser warns about it; that warning is noise here.
 warnings.filterwarnings("ignore", message=r"Queued a \w+ on a closed connection", category=UserWarning)
 
-TOKEN_PATTERN = r"^[A-Za-z0-9_-]{8,64}$"
 FPS = 30.0
 CATCH_UP_PERIODS = 3  # a late tick is made up if the loop is less than this many periods behind
-MAX_TOKENS = 512
-MAX_CACHED_SCENES = 32
 PAGE_ROUTE = "/viewer/page/"  # + <token>[/<key>]: the page and its websocket, on the main port
 DEFAULT_PAGE_ROUTE = "/viewer/"  # the default scene's page; its websocket is /viewer
 
 
-@dataclass
-class _TokenScene:
-    scene: SceneData
-    settings: dict[str, Any]  # the view settings requested for the token (DEFAULT_SETTINGS' keys)
-    revision: int
-    updated: float
-
-
-class Viewer:
+class Viewer(PageRegistry):
     """The viser server of the 3D view (one per app), with per-page scenes.
 
     It binds to loopback (`host`); `port = 0` picks a free port, `port` then reports the real one."""
@@ -187,156 +176,6 @@ class Viewer:
             "clients": clients,
             "updates_per_s": round(self.updates_per_s(), 2),
         }
-
-    # scenarios --------------------------------------------------------------
-    def scene_for(self, scenario: Scenario, preset: str) -> SceneData:
-        """The solved scene of a scenario (cached by its full parameter set)."""
-        key = json.dumps([preset, scenario.model_dump()], sort_keys=True)
-        with self._lock:
-            hit = self._cache.get(key)
-            if hit is not None:
-                self._cache.move_to_end(key)
-                return hit
-        data = build_scene_data(self.solve(scenario), preset)
-        with self._lock:
-            self._cache[key] = data
-            while len(self._cache) > MAX_CACHED_SCENES:
-                self._cache.popitem(last=False)
-        return data
-
-    def default_scene(self) -> SceneData:
-        if self._default is None:
-            name = default_preset_name()
-            self._default = self.scene_for(resolve(name), name)
-        return self._default
-
-    def set_scenario(self, token: str, scenario: Scenario, preset: str, settings: dict[str, Any] | None = None,
-                     client: str = "local") -> dict[str, Any]:
-        """Remember the scenario of a page token (for `client`, under its quota) and push it to the pages
-        connected with it; `settings` (view settings, None: unchanged) join the token's earlier ones
-        and are applied to those pages."""
-        given = {k: v for k, v in (settings or {}).items() if v is not None}
-        if not re.match(TOKEN_PATTERN, token):
-            raise ValueError("token must match " + TOKEN_PATTERN)
-        base = self.scene_for(scenario, preset)
-        with self._lock:
-            self._revision += 1
-            revision = self._revision
-        scene = SceneData(base.scenario, base.preset, base.model, base.steady, base.solve, base.layout, base.tracks,
-                          base.auto_exaggeration, revision)
-        with self._lock:
-            old = self._tokens.get(token)
-            kept = {**(old.settings if old else {}), **given}
-            self._tokens[token] = _TokenScene(scene, kept, revision, time.time())
-            self._tokens.move_to_end(token)
-            self._token_client[token] = client
-            self._evict(client)
-            targets = [s for s in self._sessions.values() if s.token == token]
-        for s in targets:
-            with self._lock:
-                current = self._tokens.get(token)
-            if current is None or current.revision != revision:
-                break  # a newer request for this token has taken over
-            s.apply_scene(scene, given)
-        return {"token": token, "revision": revision, "clients": len(targets), "summary": scene.summary()}
-
-    def set_scene(self, token: str, preset: str | None = None, params: dict[str, Any] | None = None,
-                  **settings: Any) -> dict[str, Any]:
-        """`set_scenario` from a preset name, overrides and view settings (raises core's validation errors)."""
-        name = preset or default_preset_name()
-        return self.set_scenario(token, resolve(name, params), name, settings)
-
-    def _evict(self, client: str) -> None:
-        """Forget the oldest scenes beyond the client's quota, then beyond MAX_TOKENS the oldest of the
-        client holding most; a scene a page is connected to stays (so no flood evicts an open page's scene)."""
-        shown = {s.token for s in self._sessions.values()}
-        by_client = collections.Counter(self._token_client[t] for t in self._tokens)
-
-        def oldest_of(who: str) -> str | None:
-            return next((t for t in self._tokens if self._token_client[t] == who and t not in shown), None)
-
-        while by_client[client] > self.settings.viewer_tokens_per_client and (victim := oldest_of(client)):
-            self._forget(victim)
-            by_client[client] -= 1
-        while len(self._tokens) > MAX_TOKENS:
-            greediest = by_client.most_common(1)[0][0]
-            victim = oldest_of(greediest) or next((t for t in self._tokens if t not in shown), None)
-            if victim is None:
-                return
-            by_client[self._token_client[victim]] -= 1
-            self._forget(victim)
-
-    def _forget(self, token: str) -> None:
-        del self._tokens[token]
-        del self._token_client[token]
-
-    def scene_state(self, token: str) -> dict[str, Any] | None:
-        with self._lock:
-            ts = self._tokens.get(token)
-            sessions = [s for s in self._sessions.values() if s.token == token]
-        if ts is None and not sessions:
-            return None
-        clients = [s.info() for s in sessions]
-        requested = ts.settings if ts else {}
-        return {"token": token, "revision": ts.revision if ts else None,
-                "summary": ts.scene.summary() if ts else None,
-                "exaggeration": requested.get("exaggeration"), "with_impact": requested.get("with_impact"),
-                # what the page's view shows now: its first connected client's, else the requested ones
-                "settings": clients[0]["settings"] if clients else dict(requested),
-                "clients": clients}
-
-    def sessions(self) -> list[dict[str, Any]]:
-        with self._lock:
-            sessions = list(self._sessions.values())
-        return [s.info() for s in sessions]
-
-    def session(self, client_id: int) -> PageSession | None:
-        with self._lock:
-            return self._sessions.get(client_id)
-
-    # viser callbacks ----------------------------------------------------------
-    def _on_raw_connect(self, conn: Any) -> None:
-        try:
-            raw = self._server._websock_server._live_connections.get(conn.client_id)
-            path = raw.request.path if raw is not None and raw.request is not None else ""
-        except Exception:  # viser internals moved: fall back to the default scene
-            path = ""
-        with self._lock:
-            self._paths[conn.client_id] = path
-
-    def _on_raw_disconnect(self, conn: Any) -> None:
-        with self._lock:
-            self._paths.pop(conn.client_id, None)
-            session = self._sessions.get(conn.client_id)
-        if session is not None:
-            session.closed = True
-
-    def _token_of(self, client_id: int) -> str | None:
-        with self._lock:
-            path = self._paths.get(client_id, "")
-        m = PAGE_PATH.match(path or "")
-        return m.group(1) if m else None
-
-    def _on_client_connect(self, client: Any) -> None:
-        token = self._token_of(client.client_id)
-        session = PageSession(self, client, token)
-        with self._lock:
-            self._sessions[client.client_id] = session
-        try:
-            session.build_gui()
-            with self._lock:
-                ts = self._tokens.get(token) if token else None
-            if ts is not None:
-                session.apply_scene(ts.scene, ts.settings)
-            else:
-                session.apply_scene(self.default_scene())
-        except Exception:
-            log.exception("building the 3D scene for client %s failed", client.client_id)
-            raise
-
-    def _on_client_disconnect(self, client: Any) -> None:
-        with self._lock:
-            self._sessions.pop(client.client_id, None)
 
     # animation loop --------------------------------------------------------
     def _loop(self) -> None:
