@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from .fields import PLAUSIBLE, Plausible, design_span
 from .scenario import NUMERIC_FIELDS, Scenario, field_range
+from .si import G_M_S2
 from .speed import same_machine_speed_range
 
 
@@ -35,7 +36,7 @@ PLAUSIBLE_KEY_FIGURES: dict[str, Plausible] = {
     "machine_index": Plausible(0.5, 15, "vibrating screens run at K ≈ 2–8; beyond 15 no screen holds together"),
     "main_stroke": Plausible(0.5e-3, 40e-3, "main-frame strokes of screens are a few millimetres"),
     "floating_stroke": Plausible(0.5e-3, 60e-3, "panels flex by millimetres to a few centimetres"),
-    "floating_accel": Plausible(0.5 * 9.81, 100 * 9.81, "floating frames accelerate with a few to some tens of g"),
+    "floating_accel": Plausible(0.5 * G_M_S2, 100 * G_M_S2, "floating frames accelerate with a few to some tens of g"),
 }
 
 

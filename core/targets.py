@@ -21,6 +21,8 @@ from typing import Any, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from .si import G_M_S2
+
 Bound = Optional[float]
 
 
@@ -62,7 +64,7 @@ class TargetDef:
     warn_band: tuple[Bound, Bound]
 
 
-G = 9.81  # the bands below are quoted in g
+G = G_M_S2  # the bands below are quoted in g
 
 TARGET_DEFS: tuple[TargetDef, ...] = (
     TargetDef("machine_index", "machine index K", "-", "machine_index",
