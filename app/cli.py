@@ -16,7 +16,7 @@ from flipflow.core.checks import CheckLimits, run_design_checks
 from flipflow.core.targets import DEFAULT_TARGETS, Targets
 from flipflow.core.designspace import percentiles, refusal_reasons, run_dask, run_local
 from flipflow.core.metrics import METRICS
-from flipflow.core.matrices import DOFS
+from flipflow.core.presentation import DOFS, dof_factor, dof_unit, series_key
 from flipflow.core.model import FlipFlowModel
 from flipflow.core.scenario import Scenario, ValidationError, default_preset_name
 
@@ -43,10 +43,10 @@ def headline_table(body: dict[str, Any]) -> str:
             "",
             f"{'DOF':<4}{'amp w/o':>11}{'amp with':>11}{'change':>9}{'offset':>11}{'max':>11}{'min':>11}"]
     for dof in DOFS:
-        unit = "rad" if dof == "phi" else "mm"
+        unit = dof_unit(dof)
         w, wo = body["with_impact"][dof], body["without_impact"][dof]
         ch = body["amplitude_change"][dof]
-        fmt = ".3e" if dof == "phi" else ".4f"
+        fmt = ".4f" if unit == dof_unit("x1") else ".3e"  # lengths in mm, φ in rad
         change = f"{ch * 100:+.2f}%" if ch is not None else "n/a"
         rows.append(f"{dof:<4}{wo[f'amplitude_{unit}']:>11{fmt}}{w[f'amplitude_{unit}']:>11{fmt}}{change:>9}"
                     f"{w[f'offset_{unit}']:>11{fmt}}{w[f'max_{unit}']:>11{fmt}}{w[f'min_{unit}']:>11{fmt}}")
@@ -97,11 +97,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     req = sweep_request(args)
     freqs = np.linspace(req.f_min_hz, req.f_max_hz, req.n_points)
     sweep = FlipFlowModel(scenario, req.samples_per_period).run_sweep(2 * np.pi * freqs, with_impact=req.with_impact)
-    header = ["f_hz"] + [f"{d}_{'rad' if d == 'phi' else 'mm'}_without" for d in DOFS]
-    cols = [hz(sweep.omega)] + [sweep.amplitude_without[i] * (1 if d == "phi" else MM_PER_M) for i, d in enumerate(DOFS)]
+    header = ["f_hz"] + [f"{series_key(d)}_without" for d in DOFS]
+    cols = [hz(sweep.omega)] + [sweep.amplitude_without[i] * dof_factor(d) for i, d in enumerate(DOFS)]
     if sweep.amplitude_with is not None:
-        header += [f"{d}_{'rad' if d == 'phi' else 'mm'}_with" for d in DOFS]
-        cols += [sweep.amplitude_with[i] * (1 if d == "phi" else MM_PER_M) for i, d in enumerate(DOFS)]
+        header += [f"{series_key(d)}_with" for d in DOFS]
+        cols += [sweep.amplitude_with[i] * dof_factor(d) for i, d in enumerate(DOFS)]
     out = open(args.csv, "w", newline="") if args.csv else sys.stdout
     try:
         writer = csv.writer(out)

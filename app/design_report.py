@@ -28,12 +28,12 @@ from pydantic import ValidationError
 from flipflow.core.checks import operating_window
 from flipflow.core.fields import FIELDS
 from flipflow.core.model import FlipFlowModel
+from flipflow.core.presentation import DEFAULT_UNITS as ALL_DEFAULT_UNITS, PAGE_TOGGLES, UNIT_CHOICES as ALL_UNIT_CHOICES
 from flipflow.core.scenario import Scenario, presets
 from flipflow.core.transient import from_rest
 
 from . import schemas as S
 from .design_report_docs import model_assumptions, reproduction_summary
-from .figure_specs import DEFAULT_UNITS as FIGURE_DEFAULT_UNITS, UNIT_CHOICES as FIGURE_UNIT_CHOICES
 from .report_figures import envelope_indices
 from .errors import ApiError
 from .serialize import provenance_of, series_json, sweep_block_json, window_json
@@ -42,8 +42,8 @@ from .targets_request import solve_json, window_limits
 
 TRANSIENT_BUCKETS = 400  # min/max envelope buckets per transient series drawn
 VIEW_REQUESTS = {"sweep": S.SweepRequest, "time": S.TimeRequest, "window": S.WindowRequest}
-UNIT_CHOICES = {k: v for k, v in FIGURE_UNIT_CHOICES.items() if k != "time"}  # the dashboard's three toggles
-DEFAULT_UNITS = {k: FIGURE_DEFAULT_UNITS[k] for k in UNIT_CHOICES}
+UNIT_CHOICES = {k: ALL_UNIT_CHOICES[k] for k in PAGE_TOGGLES}  # the dashboard's three toggles
+DEFAULT_UNITS = {k: ALL_DEFAULT_UNITS[k] for k in UNIT_CHOICES}
 
 
 Solver = Callable[[Scenario], OperatingPoint]

@@ -11,8 +11,10 @@ import re
 from html import escape
 from typing import Any, Iterable
 
-DOFS = ("x1", "y1", "x2", "y2", "phi")
-DOF_LABEL = {"x1": "x₁", "y1": "y₁", "x2": "x₂", "y2": "y₂", "phi": "φ"}
+from flipflow.core.presentation import (AMPLITUDE_FACTOR, DOF_SYMBOL as DOF_LABEL, DOFS, UNIT_LABELS, UNIT_SHORT,  # noqa: F401
+                                        dof_unit, factor)
+
+LENGTH_UNIT = dof_unit("x1")  # the API's length unit (mm): the length toggle converts from it
 
 
 def js_number(v: float) -> str:
@@ -50,40 +52,45 @@ class Units:
 
     @property
     def len_factor(self) -> float:
-        return 1000.0 if self.len == "um" else 1.0
+        return factor(LENGTH_UNIT, self.len)
 
     @property
     def len_label(self) -> str:
-        return "µm" if self.len == "um" else "mm"
+        return UNIT_LABELS[self.len]
 
     @property
     def freq_label(self) -> str:
-        return "rpm" if self.freq == "rpm" else "Hz"
+        return UNIT_LABELS[self.freq]
 
     @property
     def amp_short(self) -> str:
-        return "p-p" if self.amp == "pp" else "0-pk"
+        return UNIT_SHORT[self.amp]
+
+    @staticmethod
+    def is_length(dof: str) -> bool:
+        """A DOF in the API's length unit follows the length toggle; φ (rad) does not (core.presentation)."""
+        return dof_unit(dof) == LENGTH_UNIT
 
     def disp_unit(self, dof: str) -> str:
-        return "rad" if dof == "phi" else self.len_label
+        return self.len_label if self.is_length(dof) else dof_unit(dof)
 
     def disp(self, dof: str, v_api: float) -> float:
-        """A displacement from the API (mm, rad for φ) in the display unit."""
-        return v_api if dof == "phi" else v_api * self.len_factor
+        """A displacement from the API (a length in mm, φ in rad) in the display unit."""
+        return v_api * self.len_factor if self.is_length(dof) else v_api
 
     def ampl(self, dof: str, v_api: float) -> float:
         """A 0-peak amplitude from the API in the display unit and convention."""
-        return self.disp(dof, v_api) * (2.0 if self.amp == "pp" else 1.0)
+        return self.disp(dof, v_api) * AMPLITUDE_FACTOR[self.amp]
 
     def fmt_disp(self, dof: str, v: float | None) -> str:
         if v is None:
             return "—"
-        if dof == "phi":
+        if not self.is_length(dof):
             return fmt_exp(v, 3)
         return f"{v:.1f}" if self.len == "um" else f"{v:.3f}"
 
     def freq_of(self, f_hz: float) -> float:
-        return f_hz * 60.0 if self.freq == "rpm" else f_hz
+        return f_hz * factor("Hz", self.freq)
 
     def fmt_freq(self, f_hz: float | None) -> str:
         if f_hz is None:

@@ -14,7 +14,7 @@ from typing import Any
 
 from markdown_it import MarkdownIt
 
-from .design_report_format import DOF_LABEL, DOFS, Units, fmt_num, para, percent, section, table
+from .design_report_format import DOF_LABEL, DOFS, Units, dof_unit, fmt_num, para, percent, section, table
 from .design_report_kpis import kpi_rows
 from .design_report_sections import optional_sections
 from .design_report_svg import draw_svgs
@@ -152,7 +152,7 @@ def resonance_section(data: dict[str, Any], u: Units, figs: dict[str, str]) -> s
 def headline_rows(body: dict[str, Any], u: Units) -> list[list[Any]]:
     rows = []
     for dof in DOFS:
-        unit = "rad" if dof == "phi" else "mm"
+        unit = dof_unit(dof)
         w, wo = body["with_impact"][dof], body["without_impact"][dof]
         ch = body["amplitude_change"][dof]
 

@@ -13,7 +13,7 @@ from typing import Any
 from flipflow.core.fields import FIELDS
 from flipflow.core.metrics import METRIC_UNITS
 
-from .design_report_format import Units, fmt_num, para, section, table
+from .design_report_format import DOFS, Units, dof_unit, fmt_num, para, section, table
 from .design_report_kpis import kpi_rows
 
 
@@ -41,12 +41,12 @@ def compare_section(data: dict[str, Any], u: Units, figs: dict[str, str]) -> str
                    [[k, _unit(k), _value(a_params[k]), _value(b_params[k])] for k in a["differs"]], "compare-inputs") \
         if a["differs"] else para("A and B have the same inputs.")
     A = u.amp_short
+    amp = {d: f"amplitude_{dof_unit(d)}" for d in DOFS}
     amps = table(f"Amplitudes {A} with impact (x, y in {u.len_label}, φ in rad)", ["DOF", "A", "B", "B − A"],
-                 [[d, u.fmt_disp(d, u.ampl(d, a_body["with_impact"][d][f"amplitude_{'rad' if d == 'phi' else 'mm'}"])),
-                   u.fmt_disp(d, u.ampl(d, b_body["with_impact"][d][f"amplitude_{'rad' if d == 'phi' else 'mm'}"])),
-                   u.fmt_disp(d, u.ampl(d, b_body["with_impact"][d][f"amplitude_{'rad' if d == 'phi' else 'mm'}"]
-                                    - a_body["with_impact"][d][f"amplitude_{'rad' if d == 'phi' else 'mm'}"]))]
-                  for d in ("x1", "y1", "x2", "y2", "phi")], "compare-amps")
+                 [[d, u.fmt_disp(d, u.ampl(d, a_body["with_impact"][d][amp[d]])),
+                   u.fmt_disp(d, u.ampl(d, b_body["with_impact"][d][amp[d]])),
+                   u.fmt_disp(d, u.ampl(d, b_body["with_impact"][d][amp[d]] - a_body["with_impact"][d][amp[d]]))]
+                  for d in DOFS], "compare-amps")
     return section("compare", "Case A vs case B", para(f"Case A: preset {a['preset']}, pinned; case B: this design."),
                    verdicts, inputs, amps, figs.get("compare", ""))
 

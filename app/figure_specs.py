@@ -57,18 +57,15 @@ from __future__ import annotations
 from typing import Any
 
 from flipflow.core.model import HARMONICS_CHECKED
+from flipflow.core.presentation import (AMPLITUDE_FACTOR, DEFAULT_UNITS, DOF_SYMBOL, DOFS, LINEAR_DOFS,  # noqa: F401
+                                        UNIT_CHOICES, axis_units, series_key)
 
-DOFS = ("x1", "y1", "x2", "y2", "phi")
-LINEAR_DOFS = DOFS[:4]
-DOF_SYMBOL = {"x1": "x₁", "y1": "y₁", "x2": "x₂", "y2": "y₂", "phi": "φ"}
-SERIES_KEY = {dof: ("phi_rad" if dof == "phi" else f"{dof}_mm") for dof in DOFS}
+SERIES_KEY = {dof: series_key(dof) for dof in DOFS}
 
 COLORS = {"with": "#c62828", "without": "#1565c0", "compare_with": "#424242", "compare_without": "#9e9e9e",
           "baseline": "#000000", "operating": "#2e7d32", "natural": "#8d6e63",
           "Fx": "#1565c0", "Fy": "#ef6c00", "M1": "#2e7d32"}
 PALETTE = ["#1565c0", "#c62828", "#2e7d32", "#6a1b9a", "#ef6c00", "#00838f", "#ad1457", "#4e342e"]
-DEFAULT_UNITS = {"len": "mm", "freq": "Hz", "amp": "0pk", "time": "s"}
-UNIT_CHOICES = {"len": ("mm", "um"), "freq": ("Hz", "rpm"), "amp": ("0pk", "pp"), "time": ("s", "ms")}  # the page's toggles
 # Plotly layout and axis fragments every figure starts from (both builders copy them from the spec)
 BASE_LAYOUT = {"font": {"size": 11}, "paper_bgcolor": "#fff", "plot_bgcolor": "#fff", "hovermode": "closest",
                "margin": {"t": 28, "l": 64, "r": 16, "b": 84},
@@ -118,8 +115,11 @@ def _axis(quantity: str, dof: str | None = None, label: str | None = None, name:
     default = {"time": "t", "frequency": "f"}.get(quantity, DOF_SYMBOL.get(dof or "", ""))
     if name is None:
         name = "rotation" if dof == "phi" and quantity == "displacement" else quantity
+    toggle, shown = axis_units(quantity, dof)
     return {"quantity": quantity, "dof": dof, "label": label or default, "name": name,
-            "rpm_name": "speed n" if quantity == "frequency" else None, "rangemode": None, "unit": None}
+            "rpm_name": "speed n" if quantity == "frequency" else None, "rangemode": None, "unit": None,
+            "toggle": toggle, "shown": shown,
+            "amplitude_factor": dict(AMPLITUDE_FACTOR) if quantity == "amplitude" else None}
 
 
 def _panel(title: str, x: dict, y: dict, traces: list[dict], log_y: bool = False, equal_aspect: bool = False,
@@ -139,7 +139,7 @@ def _spec(fig_id: str, paper: int | None, title: str, caption: str, grid: dict, 
     return {"id": fig_id, "paper_figure": paper, "title": title, "caption": caption, "sources": sources,
             "study": study, "grid": grid, "size": {"width": width, "height": height}, "panels": panels,
             "layout": BASE_LAYOUT, "title_margin_top": TITLE_MARGIN_TOP, "axis": BASE_AXIS, "panel_title": PANEL_TITLE,
-            "marker_styles": MARKER_STYLES, "dof_symbols": DOF_SYMBOL, "level_label_shift_px": LEVEL_LABEL_SHIFT_PX,
+            "marker_styles": MARKER_STYLES, "dof_symbols": DOF_SYMBOL, "default_units": DEFAULT_UNITS, "level_label_shift_px": LEVEL_LABEL_SHIFT_PX,
             "margin_label_step": MARGIN_LABEL_STEP, "marker_labels": {"gap": MARKER_LABEL_GAP, "rows": MARKER_LABEL_ROWS, "background": MARKER_LABEL_BACKGROUND}}
 
 

@@ -17,19 +17,13 @@ ABSCISSA = {"time": "t_s", "frequency": "f_hz"}
 
 
 def unit_of(axis: dict[str, Any], units: dict[str, str]) -> tuple[float, str]:
-    """(factor from the API's unit, display unit) of an axis under the unit choices."""
-    q, dof = axis["quantity"], axis["dof"]
+    """(factor from the API's unit, display unit) of an axis under the unit choices (the axis carries its
+    conversions from core.presentation: `toggle`, `shown`, `amplitude_factor`)."""
     if axis.get("unit"):
         return 1.0, axis["unit"]
-    if q == "time":
-        return (1000.0, "ms") if units["time"] == "ms" else (1.0, "s")
-    if q == "frequency":
-        return (60.0, "rpm") if units["freq"] == "rpm" else (1.0, "Hz")
-    if q in ("force", "moment"):
-        return 1e-3, "kN" if q == "force" else "kN·m"
-    factor, unit = (1.0, "rad") if dof == "phi" else ((1000.0, "µm") if units["len"] == "um" else (1.0, "mm"))
-    if q == "amplitude" and units["amp"] == "pp":
-        factor *= 2
+    factor, unit = axis["shown"][units[axis["toggle"]]] if axis["toggle"] else axis["shown"]
+    if axis.get("amplitude_factor"):
+        factor *= axis["amplitude_factor"][units["amp"]]
     return factor, unit
 
 

@@ -18,8 +18,8 @@ import plotly.graph_objects as go
 
 from flipflow.core.checks import DesignChecks, campbell_crossings, campbell_diagram
 from flipflow.core.fields import FIELDS
-from flipflow.core.matrices import DOFS
 from flipflow.core.modal import ModalResult
+from flipflow.core.presentation import DOFS, DOF_SI_UNIT, dof_series, dof_stats, indicator_views, transmitted_sides
 from flipflow.core.results import SolveResult as CoreSolveResult
 from flipflow.core.scenario import Scenario
 from flipflow.core.steady import DofStats, SteadyState
@@ -35,19 +35,19 @@ from .serialize import (campbell_json, hz, paper_study_member_json, provenance_o
                         steady_period_json, sweep_block_json)
 
 TWO_PI = 2 * math.pi
-SI_UNIT = {dof: ("rad" if dof == "phi" else "m") for dof in DOFS}
+SI_UNIT = DOF_SI_UNIT  # the older name
 PAPER_STUDY_FIGURE = {field: f"fig{number}" for number, _, field, *_ in PAPER_STUDY_FIGURES}
 TIME_FIGURES = ("transient", "fig10", "fig11", "fig13")  # the figures a time response draws
 
 
 def si_series(q: np.ndarray) -> dict[str, list[float]]:
-    """{x1_m: [...], ..., phi_rad: [...]} from q (5, n) in SI."""
-    return {f"{dof}_{SI_UNIT[dof]}": q[i].tolist() for i, dof in enumerate(DOFS)}
+    """{x1_m: [...], ..., phi_rad: [...]} from q (5, n) in SI (core.presentation)."""
+    return dof_series(q, si=True)
 
 
 def si_dof_stats(stats: dict[str, DofStats]) -> dict[str, dict[str, float]]:
-    """{x1: {amplitude_m, offset_m, max_m, min_m}, ..., phi: {amplitude_rad, ...}}."""
-    return {dof: {f"{k}_{SI_UNIT[dof]}": v for k, v in stats[dof].to_dict().items()} for dof in DOFS}
+    """{x1: {amplitude_m, offset_m, max_m, min_m}, ..., phi: {amplitude_rad, ...}} (core.presentation)."""
+    return dof_stats(stats, si=True)
 
 
 def verdicts_dict(checks: DesignChecks, targets: Targets = DEFAULT_TARGETS) -> dict[str, dict[str, Any]]:
@@ -61,6 +61,8 @@ def design_checks_dict(checks: DesignChecks, targets: Targets = DEFAULT_TARGETS)
     """The design checks (core.checks) in SI, with each key figure's status under `targets`."""
     ind, lim = checks.indicators, checks.limits
     kpis = verdicts_dict(checks, targets)
+    _, indicators = indicator_views(ind)
+    indicators["indicators"]["transmitted"] = transmitted_sides(ind)
     return {
         "limits": {"resonance_margin": lim.resonance_margin, "rubber_height_m": lim.rubber_height,
                    "allowed_shear_strain": lim.allowed_shear_strain,
@@ -70,19 +72,7 @@ def design_checks_dict(checks: DesignChecks, targets: Targets = DEFAULT_TARGETS)
                                "excitation_frequency_rad_s": r.excitation_frequency,
                                "relative_distance": r.relative_distance, "flagged": r.flagged}
                               for r in checks.resonance_margins],
-        "indicators": {
-            "machine_index": ind.machine_index, "excitation_line_amplitude_m": ind.excitation_line_amplitude,
-            "main_stroke_pp_m": ind.main_stroke_pp, "panel_accel_m_s2": ind.panel_accel_m_s2,
-            "stroke_x2_pp_m": ind.stroke_x2_pp, "stroke_y2_pp_m": ind.stroke_y2_pp,
-            "floating_accel_peak_m_s2": ind.floating_accel_peak, "shear_strain": ind.shear_strain,
-            "compression_strain": ind.compression_strain, "shear_strain_ok": ind.shear_strain_ok,
-            "compression_strain_ok": ind.compression_strain_ok, "isolation_ratio": ind.isolation_ratio,
-            "foundation_force_N": ind.foundation_force, "foundation_force_ratio": ind.foundation_force_ratio,
-            "transmitted": [{"side": t.side, "horizontal_amplitude_N": t.horizontal_amplitude,
-                             "horizontal_mean_N": t.horizontal_mean, "vertical_amplitude_N": t.vertical_amplitude,
-                             "vertical_mean_N": t.vertical_mean, "isolation_ratio": r}
-                            for t, r in zip(ind.transmitted, ind.side_isolation_ratio)],
-        },
+        **indicators,
         "kpis": kpis,
         "warnings": list(checks.warnings),
     }

@@ -18,6 +18,7 @@ from scipy.integrate import quad, solve_ivp
 
 from flipflow.core.impact import ImpactInputs, impact_forces
 from flipflow.core.matrices import DOFS
+from flipflow.core.presentation import dof_unit
 from flipflow.core.model import FlipFlowModel
 from flipflow.core.scenario import Scenario, default_preset_name
 from flipflow.core.springs import rubber_spring
@@ -108,7 +109,7 @@ def check_ivp(run: PresetRun) -> list[dict[str, Any]]:
         for i, dof in enumerate(DOFS):
             s = stats[dof]
             scale = dof_scale(dof)
-            unit = "rad" if dof == "phi" else "mm"
+            unit = dof_unit(dof)
             if case == "with impact":
                 tol = 1e-3 * max(s.amplitude, abs(s.offset))  # MODEL.md s.6
                 rule = "1e-3 × max(amplitude, |offset|) (MODEL.md s.6)"

@@ -14,6 +14,7 @@ from functools import lru_cache
 import numpy as np
 
 from flipflow.core.model import FlipFlowModel
+from flipflow.core.presentation import dof_factor
 from flipflow.core.results import SolveResult
 from flipflow.core.scenario import Scenario, resolve
 from flipflow.core.springs import SpringStiffness, rubber_spring
@@ -86,7 +87,7 @@ def preset_run(name: str, with_curves: bool) -> PresetRun:
 
 def dof_scale(dof: str) -> float:
     """SI to the report's unit: mm for x1..y2, rad for φ."""
-    return 1.0 if dof == "phi" else MM
+    return dof_factor(dof)
 
 
 def springs_eg() -> SpringStiffness:

@@ -15,6 +15,7 @@ import numpy as np
 
 from flipflow.core.impact import ImpactInputs, flight_time, launch
 from flipflow.core.matrices import DOFS
+from flipflow.core.presentation import dof_factor, series_key
 from flipflow.core.si import G_M_S2
 from flipflow.core.transient import from_rest
 
@@ -209,8 +210,7 @@ class SceneData:
         d = self.layout.dims
         amp = {}
         for key, stats in (("with_impact", self.solve.with_impact), ("without_impact", self.solve.without_impact)):
-            amp[key] = {("phi_rad" if dof == "phi" else f"{dof}_mm"): stats[dof].amplitude * (1.0 if dof == "phi" else 1e3)
-                        for dof in DOFS}
+            amp[key] = {series_key(dof): stats[dof].amplitude * dof_factor(dof) for dof in DOFS}
         return {
             "preset": self.preset,
             "revision": self.revision,

@@ -15,8 +15,8 @@ from pydantic import BaseModel
 from flipflow.core.calibration import DEFAULT_WIDENING
 from flipflow.core.metrics import METRIC_TABLE
 from flipflow.core.fields import FIELDS, GROUPS, OPTIONS, PLAUSIBLE
-from flipflow.core.matrices import DOFS
 from flipflow.core.model import HARMONICS_CHECKED
+from flipflow.core.presentation import DOF_LABEL as DOF_LABELS, dofs_doc, schema_doc as presentation_doc  # noqa: F401
 from flipflow.core.ranges import design_ranges
 from flipflow.core.scenario import NUMERIC_FIELDS, OPTION_FIELDS, Scenario, default_preset_name, field_range, presets
 from flipflow.core.study import PAPER_STUDY_VALUES
@@ -26,9 +26,6 @@ from .calibration import CalibrationRequest
 from .figure_specs import PAPER_STUDY_FIGURES
 
 LOG_DECADES = 100.0  # a positive field spanning more than this ratio gets a log slider
-DOF_LABELS = {"x1": "main frame, along the deck", "y1": "main frame, normal to the deck",
-              "x2": "floating frame relative to the main frame, along the deck",
-              "y2": "floating frame relative to the main frame, normal to the deck", "phi": "rotation of the screen body"}
 
 
 def field_doc(name: str) -> dict[str, Any]:
@@ -123,8 +120,8 @@ def schema_document(max_body_bytes: int, extra_limits: dict[str, dict[str, Any]]
         "options": {n: option_doc(n) for n in OPTION_FIELDS},
         "presets": presets_doc(),
         "default_preset": default_preset_name(),
-        "dofs": [{"name": d, "label": f"{d} {DOF_LABELS[d]}", "si_unit": "rad" if d == "phi" else "m",
-                  "unit": "rad" if d == "phi" else "mm"} for d in DOFS],
+        "dofs": dofs_doc(),
+        "presentation": presentation_doc(),
         "requests": {k: request_doc(m) for k, m in {**REQUESTS, **(extra_requests or {})}.items()},
         "limits": limits_doc(max_body_bytes, extra_limits or {}),
         "metrics": metrics_doc(),

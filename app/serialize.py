@@ -8,13 +8,12 @@ from typing import Any
 import numpy as np
 
 from flipflow.core.checks import CampbellDiagram, DesignChecks, OperatingWindow, RunUp
-from flipflow.core.matrices import DOFS
 from flipflow.core.model import HARMONICS_CHECKED
 from flipflow.core.modal import ModalResult
+from flipflow.core.presentation import DOFS, api_unit, dof_series, dof_stats, dof_values, factor, indicator_views, transmitted_sides
 from flipflow.core.ranges import PLAUSIBLE_KEY_FIGURES, implausible_fields, implausible_key_figures
 from flipflow.core.results import SolveResult
 from flipflow.core.scenario import Scenario, presets
-from flipflow.core.si import G_M_S2
 from flipflow.core.speed import same_machine_speed_range
 from flipflow.core.steady import DofStats, SteadyState
 from flipflow.core.study import StudyMember
@@ -25,7 +24,7 @@ from flipflow.core.verdicts import KEY_FIGURES, Band, KeyFigure, key_figure_valu
 
 KEY_FIGURE_BY_NAME = {k.name: k for k in KEY_FIGURES}
 
-MM_PER_M = 1000.0
+MM_PER_M = factor("m", "mm")
 TWO_PI = 2 * math.pi
 
 
@@ -38,22 +37,13 @@ def hz(rad_s: Any) -> Any:
 
 
 def dof_stats_json(stats: dict[str, DofStats]) -> dict[str, dict[str, float]]:
-    """{x1: {amplitude_mm, offset_mm, max_mm, min_mm}, ..., phi: {amplitude_rad, ...}}."""
-    out = {}
-    for dof in DOFS:
-        s = stats[dof]
-        unit, scale = ("rad", 1.0) if dof == "phi" else ("mm", MM_PER_M)
-        out[dof] = {f"{k}_{unit}": v * scale for k, v in s.to_dict().items()}
-    return out
+    """{x1: {amplitude_mm, offset_mm, max_mm, min_mm}, ..., phi: {amplitude_rad, ...}} (core.presentation)."""
+    return dof_stats(stats)
 
 
 def series_json(q: np.ndarray, decimals: int | None = None) -> dict[str, list[float]]:
-    """{x1_mm: [...], ..., phi_rad: [...]} from q (5, n) in SI."""
-    out = {}
-    for i, dof in enumerate(DOFS):
-        key, scale = ("phi_rad", 1.0) if dof == "phi" else (f"{dof}_mm", MM_PER_M)
-        out[key] = (q[i] * scale).tolist()
-    return out
+    """{x1_mm: [...], ..., phi_rad: [...]} from q (5, n) in SI (core.presentation)."""
+    return dof_series(q)
 
 
 def provenance_of(scenario: Scenario, preset_name: str) -> dict[str, str]:
@@ -186,7 +176,7 @@ def indicator_judgements(checks: DesignChecks, targets: Targets = DEFAULT_TARGET
 
     return {"machine_index": kpi("machine_index", 1.0, "-"), "amplitude": kpi("main_stroke", MM_PER_M / 2, "mm"),
             "panel_accel_g": _judged(None, 1.0, None, None, "g"), "x2_pp": kpi("floating_stroke", MM_PER_M, "mm"),
-            "y2_pp": _judged(None, 1.0, None, None, "mm"), "floating_accel": kpi("floating_accel", 1.0 / G_M_S2, "g"),
+            "y2_pp": _judged(None, 1.0, None, None, "mm"), "floating_accel": kpi("floating_accel", factor("m/s2", "g"), "g"),
             "shear": strain("rubber_shear_strain", ind.shear_strain),
             "compression": strain("rubber_compression_strain", ind.compression_strain),
             "isolation_ratio": _judged(None, 1.0, None, None, "-"),
@@ -199,6 +189,10 @@ def design_checks_json(checks: DesignChecks, targets: Targets = DEFAULT_TARGETS)
     """The `design_checks` object of POST /api/solve (core.checks.DesignChecks), its indicators judged
     under `targets`."""
     ind = checks.indicators
+    indicators, _ = indicator_views(ind)
+    indicators["transmitted_force"] = {
+        "sides": transmitted_sides(ind),
+        **indicators["transmitted_force"]}
     return ensure_finite({
         "limits": {"resonance_margin": checks.limits.resonance_margin,
                    "rubber_height_m": checks.limits.rubber_height,
@@ -211,20 +205,7 @@ def design_checks_json(checks: DesignChecks, targets: Targets = DEFAULT_TARGETS)
              "harmonic": r.harmonic, "excitation_frequency_hz": r.excitation_frequency / TWO_PI,
              "relative_distance": r.relative_distance, "flagged": r.flagged}
             for r in checks.resonance_margins],
-        "machine_index": {"K": ind.machine_index, "amplitude_mm": ind.excitation_line_amplitude * MM_PER_M,
-                          "panel_accel_g": ind.panel_accel_m_s2 / G_M_S2},
-        "relative_stroke": {"x2_pp_mm": ind.stroke_x2_pp * MM_PER_M, "y2_pp_mm": ind.stroke_y2_pp * MM_PER_M},
-        "spring_strain": {"shear": ind.shear_strain, "compression": ind.compression_strain,
-                          "shear_ok": ind.shear_strain_ok, "compression_ok": ind.compression_strain_ok},
-        "transmitted_force": {
-            "sides": [{"side": t.side, "horizontal_amplitude_N": t.horizontal_amplitude,
-                       "horizontal_mean_N": t.horizontal_mean, "vertical_amplitude_N": t.vertical_amplitude,
-                       "vertical_mean_N": t.vertical_mean, "isolation_ratio": r}
-                      for t, r in zip(ind.transmitted, ind.side_isolation_ratio)],
-            "isolation_ratio": ind.isolation_ratio,
-            "foundation_force_N": ind.foundation_force, "foundation_force_ratio": ind.foundation_force_ratio},
-        "main_stroke_mm": ind.main_stroke_pp * MM_PER_M,
-        "floating_accel_g": ind.floating_accel_peak / G_M_S2,
+        **indicators,
         "warnings": list(checks.warnings),
         "campbell": campbell_json(checks.campbell),
     })
@@ -312,7 +293,7 @@ def runup_json(res: RunUp) -> dict[str, Any]:
     return ensure_finite({
         "t_s": res.t.tolist(), "speed_rpm": rpm(res.omega).tolist(),
         "series": series_json(res.q), "transmitted_vertical_N": res.transmitted_vertical.tolist(),
-        "peak_amplitude": {k: v * (1 if k == "phi" else MM_PER_M) for k, v in res.peak_amplitude.items()},
+        "peak_amplitude": dof_values(res.peak_amplitude),
         "peak_speed_rpm": {k: float(rpm(v)) for k, v in res.peak_speed.items()},
         "peak_transmitted_vertical_N": res.peak_transmitted,
         "peak_transmitted_vertical_speed_rpm": float(rpm(res.omega[int(np.argmax(np.abs(res.transmitted_vertical)))])),
@@ -343,8 +324,8 @@ def paper_study_member_json(member: StudyMember, preset_name: str) -> dict[str, 
     })
 
 
-# key figures at the API's edge: SI unit -> (API unit, factor)
-KPI_UNITS = {"m": ("mm", MM_PER_M), "m/s2": ("g", 1.0 / G_M_S2), "-": ("-", 1.0)}
+# key figures at the API's edge: SI unit -> (API unit, factor), from core.presentation
+KPI_UNITS = {u: (api_unit(u), factor(u, api_unit(u))) for u in ("m", "m/s2", "-")}
 
 
 def kpi_unit(fig: KeyFigure) -> tuple[str, float]:

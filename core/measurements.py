@@ -38,6 +38,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from .matrices import DOFS
+from .presentation import dof_factor, dof_unit
 from .scenario import field_range
 from .si import G_M_S2, rpm_to_rad_s
 
@@ -547,7 +548,7 @@ def reduce_time_series(data: bytes | str, speed_rpm: float, condition: str, name
     for column, (dof, order) in signals.items():
         y = averaged_period(t, table[:, header.index(column)], period, per, periods)
         q = displacement_period(y, order, omega)
-        unit, scale = ("rad", 1.0) if dof == "phi" else ("mm", 1e3)
+        unit, scale = dof_unit(dof), dof_factor(dof)
         how = f"{name}: {periods} periods of {column} averaged"
         figures = {"amplitude": (q.max() - q.min()) / 2}
         if order == 0:

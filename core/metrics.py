@@ -14,6 +14,7 @@ import numpy as np
 
 from .checks import CheckLimits, Indicators, indicators, run_design_checks
 from .matrices import DOFS
+from .presentation import DOF_SI_UNIT
 from .modal import undamped_modes
 from .model import FlipFlowModel, resonance_distances
 from .results import moving_without_impact
@@ -31,7 +32,7 @@ class Metric:
 
 
 def _si_unit(dof: str) -> str:
-    return "rad" if dof == "phi" else "m"
+    return DOF_SI_UNIT[dof]
 
 
 DOF_WORDS = {

@@ -2,7 +2,7 @@
 // Plotly.js is loaded before this module by a classic script tag (/vendor/plotly.min.js); the figures
 // are drawn from the server's figure definitions (GET /api/figures) by static/js/figures.js.
 
-import { buildFigure, DEFAULT_UNITS } from "./js/figures.js";
+import { buildFigure } from "./js/figures.js";
 
 const VERDICT_CLASS = {
   "reproduced": "reproduced",
@@ -180,7 +180,7 @@ function renderFigures(report, specs) {
     const div = document.getElementById(spec.id);
     div.before(el("h3", { text: `Fig. ${spec.paper_figure} — ${spec.title}` }));
     div.after(el("p", { class: "muted caption", text: spec.caption }));
-    const fig = buildFigure(spec, reportSources(f, spec), DEFAULT_UNITS, { title: false });
+    const fig = buildFigure(spec, reportSources(f, spec), spec.default_units, { title: false });
     window.Plotly.newPlot(div, fig.data, fig.layout, { responsive: true, displaylogo: false });
   }
 }

@@ -20,7 +20,6 @@
 // options  {compare: case A's sources (drawn first, grey, "A · " names), title: true|false (default true),
 //          xRange: [lo, hi] in s or Hz for the time/frequency axes, revision: Plotly uirevision}
 
-export const DEFAULT_UNITS = { len: 'mm', freq: 'Hz', amp: '0pk', time: 's' };
 const ABSCISSA = { time: 't_s', frequency: 'f_hz' };
 
 /** the spec with this id in a served list (an Error naming the known ids otherwise) */
@@ -30,15 +29,13 @@ export function specById(specs, id) {
   return spec;
 }
 
-/** [factor from the API's unit, display unit] of an axis under the unit choices */
+/** [factor from the API's unit, display unit] of an axis under the unit choices: the axis carries its
+ *  conversions (the server's presentation table): the toggle it follows, {choice: [factor, label]} or a
+ *  fixed [factor, label], and the 0-peak / peak-to-peak factors of an amplitude */
 export function unitOf(axis, units) {
-  const q = axis.quantity;
   if (axis.unit) return [1, axis.unit];
-  if (q === 'time') return units.time === 'ms' ? [1000, 'ms'] : [1, 's'];
-  if (q === 'frequency') return units.freq === 'rpm' ? [60, 'rpm'] : [1, 'Hz'];
-  if (q === 'force' || q === 'moment') return [1e-3, q === 'force' ? 'kN' : 'kN·m'];
-  let [factor, unit] = axis.dof === 'phi' ? [1, 'rad'] : (units.len === 'um' ? [1000, 'µm'] : [1, 'mm']);
-  if (q === 'amplitude' && units.amp === 'pp') factor *= 2;
+  let [factor, unit] = axis.toggle ? axis.shown[units[axis.toggle]] || Object.values(axis.shown)[0] : axis.shown;
+  if (axis.amplitude_factor) factor *= axis.amplitude_factor[units.amp];
   return [factor, unit];
 }
 
@@ -254,9 +251,9 @@ function verticalMarkers(spec, panel, source, units, a, xRange) {
 }
 
 /** Plotly {data, layout} of `spec` from API-shaped `sources` (see the header for the arguments) */
-export function buildFigure(spec, sources, units = DEFAULT_UNITS, options = {}) {
-  const u = { ...DEFAULT_UNITS };
-  for (const k of Object.keys(DEFAULT_UNITS)) if (units && units[k] !== undefined) u[k] = units[k];
+export function buildFigure(spec, sources, units = spec.default_units, options = {}) {
+  const u = { ...spec.default_units };
+  for (const k of Object.keys(spec.default_units)) if (units && units[k] !== undefined) u[k] = units[k];
   const { compare = null, title = true, xRange = null, revision = null } = options;
   const layout = { ...spec.layout, height: spec.size.height, annotations: [], shapes: [] };
   layout.margin = { ...spec.layout.margin };

@@ -1,9 +1,50 @@
 // The dashboard's unit conversions (static/js/lib/units.js): every factor between the API's units
-// (mm 0-peak, rad for φ, Hz) and the display units (mm | µm, Hz | rpm, 0-peak | peak-to-peak).
+// (mm 0-peak, rad for φ, Hz) and the display units (mm | µm, Hz | rpm, 0-peak | peak-to-peak), all
+// configured from the served schema's `dofs` and `presentation` (core/presentation.py).
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 
-import { Units, apiUnit, fmtExp, fmtExport, fmtNum, fmtPct, hzToRpm, mToMm, rpmToHz, seriesKey, statKey } from '../../static/js/lib/units.js';
+import { DEFAULT_UNITS, DOFS, DOF_LABEL, LINEAR_DOFS, Units, apiUnit, configureUnits, fmtExp, fmtExport, fmtNum, fmtPct, hzToRpm, isLength,
+  mToMm, rpmToHz, seriesKey, statKey } from '../../static/js/lib/units.js';
+import { SCHEMA } from './served.mjs';
+
+configureUnits(SCHEMA);
+
+test('the DOFs, their symbols and the page toggles come from the schema', () => {
+  assert.deepEqual(DOFS, ['x1', 'y1', 'x2', 'y2', 'phi']);
+  assert.deepEqual(LINEAR_DOFS, ['x1', 'y1', 'x2', 'y2']);
+  assert.deepEqual(DOF_LABEL, { x1: 'x₁', y1: 'y₁', x2: 'x₂', y2: 'y₂', phi: 'φ' });
+  assert.deepEqual(DEFAULT_UNITS, { len: 'mm', freq: 'Hz', amp: '0pk' });
+});
+
+test('a rule changed in the schema changes the conversion: nothing is hard-coded in units.js', () => {
+  const changed = structuredClone(SCHEMA);
+  changed.dofs.find((d) => d.name === 'phi').unit = 'mm'; // φ served as a length
+  changed.presentation.factors.find((f) => f.from === 'mm' && f.to === 'um').factor = 10;
+  changed.presentation.factors.find((f) => f.from === 'Hz' && f.to === 'rpm').factor = 2;
+  changed.presentation.default_units.len = 'um';
+  try {
+    configureUnits(changed);
+    assert.ok(isLength('phi'));
+    assert.equal(LINEAR_DOFS.length, 5);
+    const u = new Units({});
+    assert.equal(u.len, 'um');
+    assert.equal(u.disp('phi', 3), 30);
+    assert.equal(u.dispUnit('phi'), 'µm');
+    assert.equal(new Units({ freq: 'rpm' }).freq_(5), 10);
+  } finally {
+    configureUnits(SCHEMA);
+  }
+  assert.ok(!isLength('phi'));
+  assert.equal(new Units({ len: 'um' }).disp('phi', 3), 3);
+});
+
+test('every DOF of the schema: its series key carries its API unit', () => {
+  for (const d of SCHEMA.dofs) {
+    assert.equal(seriesKey(d.name), `${d.name}_${d.unit}`);
+    assert.equal(isLength(d.name), d.unit === SCHEMA.presentation.length_unit);
+  }
+});
 
 test('API keys: φ in rad, the other degrees of freedom in mm', () => {
   assert.equal(apiUnit('phi'), 'rad');

@@ -3,13 +3,19 @@
 // the dashboard uses comes from here.
 
 import { getJSON } from './request.js';
-import { fmtNum } from './units.js';
+import { configureUnits, fmtNum } from './units.js';
 
 let SCHEMA = null;
 
-/** load the schema once; presets normalised to {name, title, description, params, provenance} */
+/** load the schema once (useSchema) */
 export async function loadSchema() {
-  const raw = await getJSON('/api/schema');
+  return useSchema(await getJSON('/api/schema'));
+}
+
+/** take a GET /api/schema document: presets normalised to {name, title, description, params, provenance},
+ *  the DOFs and unit rules handed to units.js */
+export function useSchema(raw) {
+  configureUnits(raw);
   const presets = {};
   for (const [name, p] of Object.entries(raw.presets)) {
     presets[name] = { name, title: p.title || name, description: p.description || '', params: p.values, provenance: p.provenance || {}, designRanges: p.design_ranges || {} };

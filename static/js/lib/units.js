@@ -1,57 +1,85 @@
 // Display units and every unit conversion of the dashboard: mm | µm, Hz | rpm, 0-peak | peak-to-peak,
-// N -> kN, m <-> mm, and the rule "φ in rad, the other degrees of freedom in mm" (the API's series keys).
+// N -> kN, m <-> mm. The degrees of freedom, their symbols and API units (φ in rad, the others in mm), the
+// toggles, their defaults, labels and factors are the server's presentation table (core/presentation.py),
+// read from GET /api/schema (`dofs`, `presentation`): lib/schema.js calls configureUnits on load.
 
-export const DOFS = ['x1', 'y1', 'x2', 'y2', 'phi'];
-export const LINEAR_DOFS = ['x1', 'y1', 'x2', 'y2'];
-export const DOF_LABEL = { x1: 'x₁', y1: 'y₁', x2: 'x₂', y2: 'y₂', phi: 'φ' };
+/** filled by configureUnits: the DOF names in q's order, the linear ones, their symbols */
+export const DOFS = [];
+export const LINEAR_DOFS = [];
+export const DOF_LABEL = {};
+/** the page's toggles and their defaults ({len, freq, amp}) */
+export const DEFAULT_UNITS = {};
+const CHOICES = {};
+const RULES = { apiUnit: {}, length: 'mm', labels: {}, short: {}, amp: {}, factors: {} };
+const refill = (target, entries) => { for (const k of Object.keys(target)) delete target[k]; Object.assign(target, entries); };
 
-export const DEFAULT_UNITS = { len: 'mm', freq: 'Hz', amp: '0pk' };
-const CHOICES = { len: ['mm', 'um'], freq: ['Hz', 'rpm'], amp: ['0pk', 'pp'] };
+/** take the DOFs and unit rules of a GET /api/schema document */
+export function configureUnits(schema) {
+  const p = schema.presentation;
+  DOFS.splice(0, DOFS.length, ...schema.dofs.map((d) => d.name));
+  refill(DOF_LABEL, Object.fromEntries(schema.dofs.map((d) => [d.name, d.symbol])));
+  refill(RULES.apiUnit, Object.fromEntries(schema.dofs.map((d) => [d.name, d.unit])));
+  RULES.length = p.length_unit;
+  LINEAR_DOFS.splice(0, LINEAR_DOFS.length, ...DOFS.filter((d) => RULES.apiUnit[d] === RULES.length));
+  refill(CHOICES, Object.fromEntries(p.page_toggles.map((k) => [k, p.unit_choices[k]])));
+  refill(DEFAULT_UNITS, Object.fromEntries(p.page_toggles.map((k) => [k, p.default_units[k]])));
+  refill(RULES.labels, p.unit_labels);
+  refill(RULES.short, p.unit_short);
+  refill(RULES.amp, p.amplitude_factor);
+  refill(RULES.factors, Object.fromEntries(p.factors.map((f) => [`${f.from}>${f.to}`, f.factor])));
+}
 
+const factor = (from, to) => {
+  const f = RULES.factors[`${from}>${to}`];
+  if (f === undefined) throw new Error(`no conversion ${from} -> ${to} in the schema's presentation table`);
+  return f;
+};
+/** a DOF whose API unit is the length unit (mm): it follows the length toggle; φ (rad) does not */
+export const isLength = (dof) => RULES.apiUnit[dof] === RULES.length;
 /** the API unit of a degree of freedom's displacement */
-export const apiUnit = (dof) => (dof === 'phi' ? 'rad' : 'mm');
+export const apiUnit = (dof) => RULES.apiUnit[dof];
 /** the API key of a DOF's series ("x1_mm", "phi_rad") and of a statistic ("amplitude_mm") */
 export const seriesKey = (dof) => `${dof}_${apiUnit(dof)}`;
 export const statKey = (dof, q) => `${q}_${apiUnit(dof)}`;
 
 export const kN = (newton) => newton / 1000;
-export const mToMm = (m) => m * 1000;
-export const mmToM = (mm) => mm / 1000;
-export const hzToRpm = (hz) => hz * 60;
-export const rpmToHz = (rpm) => rpm / 60;
+export const mToMm = (m) => m * factor('m', 'mm');
+export const mmToM = (mm) => mm / factor('m', 'mm');
+export const hzToRpm = (hz) => hz * factor('Hz', 'rpm');
+export const rpmToHz = (rpm) => rpm / factor('Hz', 'rpm');
 export const toPercent = (frac) => frac * 100;
 export const fromPercent = (pct) => pct / 100;
 
 export class Units {
-  /** u: {len, freq, amp}; unknown values fall back to the defaults */
+  /** u: {len, freq, amp}; unknown values fall back to the defaults (configureUnits first) */
   constructor(u) {
     for (const [k, vals] of Object.entries(CHOICES)) this[k] = u && vals.includes(u[k]) ? u[k] : DEFAULT_UNITS[k];
   }
   /** factor from mm to the display length unit */
-  get lenFactor() { return this.len === 'um' ? 1000 : 1; }
-  get lenLabel() { return this.len === 'um' ? 'µm' : 'mm'; }
-  get freqLabel() { return this.freq === 'rpm' ? 'rpm' : 'Hz'; }
+  get lenFactor() { return factor(RULES.length, this.len); }
+  get lenLabel() { return RULES.labels[this.len]; }
+  get freqLabel() { return RULES.labels[this.freq]; }
   /** the axis title of a frequency axis: "f [Hz]" or "n [rpm]" */
   get freqTitle() { return this.freq === 'rpm' ? 'speed n [rpm]' : 'frequency f [Hz]'; }
   get freqSym() { return this.freq === 'rpm' ? 'n' : 'f'; }
-  get ampFactor() { return this.amp === 'pp' ? 2 : 1; }
-  get ampLabel() { return this.amp === 'pp' ? 'peak-to-peak' : '0-peak'; }
-  get ampShort() { return this.amp === 'pp' ? 'p-p' : '0-pk'; }
-  /** a displacement (mm from the API, or rad for phi) in display units */
-  disp(dof, v) { return dof === 'phi' ? v : v * this.lenFactor; }
+  get ampFactor() { return RULES.amp[this.amp]; }
+  get ampLabel() { return RULES.labels[this.amp]; }
+  get ampShort() { return RULES.short[this.amp]; }
+  /** a displacement in the API's unit (a length in mm, φ in rad) in display units */
+  disp(dof, v) { return isLength(dof) ? v * this.lenFactor : v; }
   /** an amplitude (0-peak from the API) in display units */
   ampl(dof, v) { return this.disp(dof, v) * this.ampFactor; }
   /** display amplitude -> API 0-peak mm */
   amplToMm(v) { return v / (this.lenFactor * this.ampFactor); }
   /** a length in m in the display length unit */
   lenOfM(m) { return mToMm(m) * this.lenFactor; }
-  dispUnit(dof) { return dof === 'phi' ? 'rad' : this.lenLabel; }
-  freq_(hz) { return this.freq === 'rpm' ? hzToRpm(hz) : hz; }
-  freqToHz(v) { return this.freq === 'rpm' ? rpmToHz(v) : v; }
+  dispUnit(dof) { return isLength(dof) ? this.lenLabel : apiUnit(dof); }
+  freq_(hz) { return hz * factor('Hz', this.freq); }
+  freqToHz(v) { return v / factor('Hz', this.freq); }
   /** formatter for a displacement value in display units */
   fmtDisp(dof, v) {
     if (v === null || v === undefined || !Number.isFinite(v)) return '—';
-    if (dof === 'phi') return fmtExp(v, 3);
+    if (!isLength(dof)) return fmtExp(v, 3);
     return this.len === 'um' ? v.toFixed(1) : v.toFixed(3);
   }
   fmtFreq(hz) {
