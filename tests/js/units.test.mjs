@@ -96,3 +96,15 @@ test('number formats: boxes, exports, percent, exponents', () => {
   assert.equal(new Units({ len: 'um' }).fmtDisp('x1', 12.345), '12.3');
   assert.equal(new Units({}).fmtDisp('x1', Number.NaN), '—');
 });
+
+test('lengths from the API (mm): the length toggle, the 0-pk / p-p toggle and their text', () => {
+  const u = new Units({ len: 'um', amp: 'pp' });
+  assert.equal(u.len_(4.5), 4500);
+  assert.equal(u.lenAmpl(4.5), 9000);
+  assert.equal(u.fmtLen(4500.04), '4500.0');
+  const mm = new Units({});
+  assert.equal(mm.lenAmpl(4.5), 4.5);
+  assert.equal(mm.fmtLen(4.5), '4.500');
+  assert.equal(mm.fmtLen(Number.NaN), '—');
+  assert.equal(u.fmtDisp('phi', 0.0123), '1.230e-2');
+});

@@ -1,7 +1,8 @@
 // The dashboard's store: the page state (preset, params, view), the results on screen, and named events.
 //
-// Events: 'params' (a scenario input changed), 'solved' (a new /api/solve result is on S.res),
-// 'units' (a unit toggle), 'tab' (another tab shown), 'caseA' (pinned or cleared), 'view' (a tab's inputs).
+// Events: main.js emits 'params' (a scenario input changed) and 'units' (a unit toggle); no module
+// listens to them today (on() has no caller). A change reaches the tabs by direct calls instead: main.js
+// afterParams calls each tab's onParams, syncs the URL and sends the solve (live.js requestSolve).
 
 import { Units } from './units.js';
 

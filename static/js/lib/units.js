@@ -73,14 +73,19 @@ export class Units {
   amplToMm(v) { return v / (this.lenFactor * this.ampFactor); }
   /** a length in m in the display length unit */
   lenOfM(m) { return mToMm(m) * this.lenFactor; }
+  /** a length from the API (mm) in the display length unit */
+  len_(mm) { return mm * this.lenFactor; }
+  /** a 0-peak length from the API (mm) in the display unit and convention */
+  lenAmpl(mm) { return mm * this.lenFactor * this.ampFactor; }
+  /** a length in display units as text (1 decimal in µm, 3 in mm) */
+  fmtLen(v) { return Number.isFinite(v) ? v.toFixed(this.len === 'um' ? 1 : 3) : '—'; }
   dispUnit(dof) { return isLength(dof) ? this.lenLabel : apiUnit(dof); }
   freq_(hz) { return hz * factor('Hz', this.freq); }
   freqToHz(v) { return v / factor('Hz', this.freq); }
   /** formatter for a displacement value in display units */
   fmtDisp(dof, v) {
     if (v === null || v === undefined || !Number.isFinite(v)) return '—';
-    if (!isLength(dof)) return fmtExp(v, 3);
-    return this.len === 'um' ? v.toFixed(1) : v.toFixed(3);
+    return isLength(dof) ? this.fmtLen(v) : fmtExp(v, 3);
   }
   fmtFreq(hz) {
     const v = this.freq_(hz);

@@ -9,7 +9,7 @@ export function plotWindow(div, win, units, limits, opHz) {
   const x = f.map((v) => units.freq_(v));
   const L = units.lenLabel;
   const q = units.ampShort;
-  const amp = (v) => units.ampl('x1', v);
+  const amp = (v) => units.lenAmpl(v);
   const xl = `${units.freqSym} [${units.freqLabel}]`;
   const traces = [
     { ...line(x, (win ? win.main_amplitude_mm : []).map(amp), { name: 'A, main frame along the excitation line (with impact)', color: COLORS.without, width: 1.7, ya: 1, unit: L,
@@ -31,9 +31,9 @@ export function plotWindow(div, win, units, limits, opHz) {
       annotations.push({ xref: 'x domain', yref: ya, x: 1, y, xanchor: 'right', yanchor: 'bottom', text, showarrow: false, font: { size: 9, color: LIMIT_COLOR } });
     };
     const given = (v) => v !== null && v !== undefined; // a limit left to the targets is drawn once the window has run
-    if (given(limits.main_amplitude_min_mm)) hline(amp(limits.main_amplitude_min_mm), 'y', `A min ${units.fmtDisp('x1', amp(limits.main_amplitude_min_mm))}`);
-    if (given(limits.main_amplitude_max_mm)) hline(amp(limits.main_amplitude_max_mm), 'y', `A max ${units.fmtDisp('x1', amp(limits.main_amplitude_max_mm))}`);
-    if (given(limits.relative_amplitude_max_mm)) hline(amp(limits.relative_amplitude_max_mm), 'y2', `limit ${units.fmtDisp('x2', amp(limits.relative_amplitude_max_mm))}`);
+    if (given(limits.main_amplitude_min_mm)) hline(amp(limits.main_amplitude_min_mm), 'y', `A min ${units.fmtLen(amp(limits.main_amplitude_min_mm))}`);
+    if (given(limits.main_amplitude_max_mm)) hline(amp(limits.main_amplitude_max_mm), 'y', `A max ${units.fmtLen(amp(limits.main_amplitude_max_mm))}`);
+    if (given(limits.relative_amplitude_max_mm)) hline(amp(limits.relative_amplitude_max_mm), 'y2', `limit ${units.fmtLen(amp(limits.relative_amplitude_max_mm))}`);
     const vline = (hz, color, dash, width, text, ya) => {
       for (const y of ['y domain', 'y2 domain']) shapes.push({ type: 'line', xref: 'x', yref: y, x0: units.freq_(hz), x1: units.freq_(hz), y0: 0, y1: 1, line: { color, width, dash } });
       annotations.push({ xref: 'x', yref: ya, x: units.freq_(hz), y: 1, yanchor: 'bottom', xanchor: 'center', text, showarrow: false, font: { size: 9.5, color } });

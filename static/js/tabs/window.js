@@ -37,8 +37,8 @@ function readOptional(sel, meta, opts) {
 function placeholders() {
   const u = units();
   const lim = S.window && S.window.res && S.window.res.limits;
-  const shown = { main_amplitude_min_mm: (v) => u.ampl('x1', v), main_amplitude_max_mm: (v) => u.ampl('x1', v),
-    relative_amplitude_max_mm: (v) => u.ampl('x1', v), resonance_margin: toPercent };
+  const shown = { main_amplitude_min_mm: (v) => u.lenAmpl(v), main_amplitude_max_mm: (v) => u.lenAmpl(v),
+    relative_amplitude_max_mm: (v) => u.lenAmpl(v), resonance_margin: toPercent };
   const ids = { main_amplitude_min_mm: '#win-amin', main_amplitude_max_mm: '#win-amax', relative_amplitude_max_mm: '#win-rel', resonance_margin: '#win-margin' };
   for (const k of FROM_TARGETS) $(ids[k]).placeholder = lim ? `${fmtNum(shown[k](lim[k]), 4)} (targets)` : 'from the targets';
 }
@@ -82,9 +82,9 @@ function writeInputs() {
   setValue('#win-fmax', u.freq_(w.f_max_hz));
   setValue('#win-n', w.n_points);
   const opt = (v, f) => (v === null ? null : f(v));
-  setValue('#win-amin', opt(w.main_amplitude_min_mm, (v) => u.ampl('x1', v)));
-  setValue('#win-amax', opt(w.main_amplitude_max_mm, (v) => u.ampl('x1', v)));
-  setValue('#win-rel', opt(w.relative_amplitude_max_mm, (v) => u.ampl('x1', v)));
+  setValue('#win-amin', opt(w.main_amplitude_min_mm, (v) => u.lenAmpl(v)));
+  setValue('#win-amax', opt(w.main_amplitude_max_mm, (v) => u.lenAmpl(v)));
+  setValue('#win-rel', opt(w.relative_amplitude_max_mm, (v) => u.lenAmpl(v)));
   setValue('#win-margin', opt(w.resonance_margin, toPercent));
   placeholders();
   for (const e of $$('.amp-unit')) e.textContent = `${u.lenLabel} ${u.ampShort}`;
@@ -96,7 +96,7 @@ function read() {
   const w = view().window;
   const r = (name) => reqField('window', name);
   const hz = { toShown: (f) => u.freq_(f) };
-  const amp = { toShown: (mm) => u.ampl('x1', mm) };
+  const amp = { toShown: (mm) => u.lenAmpl(mm) };
   const fmin = readNumber('#win-fmin', r('f_min_hz'), hz);
   const fmax = readNumber('#win-fmax', r('f_max_hz'), hz);
   const range = ordered(fmin, fmax, '#win-fmax');

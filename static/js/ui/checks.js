@@ -59,8 +59,8 @@ function judgedCells(dc, key, scale = (v) => v) {
 export function renderIndicators(root, dc, units, P) {
   const mi = dc.machine_index, rs = dc.relative_stroke, ss = dc.spring_strain, tf = dc.transmitted_force, lim = dc.limits;
   const L = units.lenLabel;
-  const len = (mm) => units.fmtDisp('x1', units.disp('x1', mm));
-  const mm = (v) => units.disp('x1', v);
+  const len = (mm) => units.fmtLen(units.len_(mm));
+  const mm = (v) => units.len_(v);
   const row = (key, label, value, unit, raw, scale = (v) => v, title = '') => {
     const [limit, status, word] = judgedCells(dc, key, scale);
     return `<tr data-key="${key}"${word ? ` data-judged="${word}"` : ''}${title ? ` title="${esc(title)}"` : ''}><th scope="row">${label}</th>` +
@@ -118,7 +118,7 @@ export function checksSummary(dc) {
 
 /** the design-check tables as exported: the units and texts shown ([{title, columns, rows}] for tablesCSV) */
 export function checksTables(dc, units, P) {
-  const F = units.freqLabel, L = units.lenLabel, len = (mm) => units.disp('x1', mm);
+  const F = units.freqLabel, L = units.lenLabel, len = (mm) => units.len_(mm);
   const mi = dc.machine_index, rs = dc.relative_stroke, ss = dc.spring_strain, tf = dc.transmitted_force, lim = dc.limits;
   const judged = (key, scale) => judgedCells(dc, key, scale);
   const r = (label, key, value, unit, scale) => { const [limit, , word] = judged(key, scale); return [label, value, unit, limit, word]; };
@@ -177,7 +177,7 @@ export function windowTables(win, units) {
   return [{ title: `operating window: recommended speed ${rec}`,
     columns: [col(units.freqSym === 'n' ? 'speed n' : 'frequency f', units.freqLabel), col('main frame amplitude along the excitation line', A),
       col('relative amplitude max(x2, y2)', A), col('resonance clear'), col('inside the window')],
-    rows: win.f_hz.map((f, i) => [units.freq_(f), units.ampl('x1', win.main_amplitude_mm[i]), units.ampl('x2', win.relative_amplitude_mm[i]),
+    rows: win.f_hz.map((f, i) => [units.freq_(f), units.lenAmpl(win.main_amplitude_mm[i]), units.lenAmpl(win.relative_amplitude_mm[i]),
       win.resonance_clear[i], win.inside[i]]) }];
 }
 

@@ -23,7 +23,7 @@ function why(name, v, u) {
   if (name === 'main_stroke') return 'p-p along the excitation line';
   if (name === 'floating_stroke') return 'p-p of x₂ (relative)';
   if (name === 'floating_accel') return 'peak, relative to the main frame';
-  return `0-pk A along the excitation line = ${u.fmtDisp('x1', u.disp('x1', S.res.design_checks.machine_index.amplitude_mm))} ${u.lenLabel}`;
+  return `0-pk A along the excitation line = ${u.fmtLen(u.len_(S.res.design_checks.machine_index.amplitude_mm))} ${u.lenLabel}`;
 }
 
 function editor(k, v, f) {

@@ -4,7 +4,7 @@
 import { esc } from '../lib/dom.js';
 import { col } from '../lib/export.js';
 import { field, fieldUnit, metricNames, reqDefault } from '../lib/schema.js';
-import { DOF_LABEL, fmtExp, mToMm, toPercent } from '../lib/units.js';
+import { DOF_LABEL, fmtExp, isLength, mToMm, toPercent } from '../lib/units.js';
 
 export const PCTS = ['p1', 'p5', 'p50', 'p95', 'p99'];
 
@@ -16,10 +16,10 @@ export function metricInfo(name, u) {
   const m = /^amplitude_(with|without)_(\w+?)_(m|rad)$/.exec(name);
   if (m) {
     const d = m[2];
-    const lin = d !== 'phi';
+    const lin = isLength(d);
     return { name, kind: 'amplitude', dof: d, label: `${DOF_LABEL[d]} amplitude ${m[1] === 'with' ? 'with' : 'without'} impact`,
       short: `${DOF_LABEL[d]}${m[1] === 'with' ? '' : ' w/o'}`,
-      unit: lin ? `${u.lenLabel} ${u.ampShort}` : `rad ${u.ampShort}`, factor: (lin ? mToMm(1) * u.lenFactor : 1) * u.ampFactor,
+      unit: `${u.dispUnit(d)} ${u.ampShort}`, factor: (lin ? mToMm(1) * u.lenFactor : 1) * u.ampFactor,
       digits: lin ? (u.len === 'um' ? 1 : 3) : null };
   }
   const c = /^change_(\w+)$/.exec(name);

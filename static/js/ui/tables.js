@@ -84,7 +84,7 @@ export function renderKeyFigures(root, res, units) {
   html += fig('n', fmtNum(res.params.speed_rpm), 'rpm', 'speed_rpm', res.params.speed_rpm, 'operating speed');
   html += fig('f', units.fmtFreq(fop), units.freqLabel, 'operating_frequency', fop, 'operating frequency');
   html += fig('P', fmtKN(res.excitation_force_N), 'kN', 'excitation_force_N', res.excitation_force_N, 'excitation force amplitude P = m0e·ω²');
-  html += fig('B', units.fmtDisp('x1', units.lenOfM(res.B_m)), units.lenLabel, 'B_m', res.B_m, 'B = |S|, amplitude along the excitation line used by the impact model');
+  html += fig('B', units.fmtLen(units.lenOfM(res.B_m)), units.lenLabel, 'B_m', res.B_m, 'B = |S|, amplitude along the excitation line used by the impact model');
   html += fig('ψ', res.psi_rad.toFixed(4), 'rad', 'psi_rad', res.psi_rad, 'ψ = arg S');
   html += fig('max|Fx|/P', f.Fx_max_over_P.toFixed(3), '', 'Fx_max_over_P', f.Fx_max_over_P, 'peak impact force along the screen, relative to P');
   html += fig('max|Fy|/P', f.Fy_max_over_P.toFixed(3), '', 'Fy_max_over_P', f.Fy_max_over_P, 'peak impact force normal to the screen, relative to P');
