@@ -13,6 +13,7 @@ Spec format (every key always present):
      "study": None | {"name", "field", "label", "unit"},   # Figs 14-16: which paper study
      "grid": {"rows", "columns", "column_widths": [..] | None, "horizontal_gap", "vertical_gap"},
      "size": {"width", "height"},                  # px, for the page and the PNG
+     "default_units": {"len", "freq", "amp", "time"},  # the unit choices a builder starts from
      "layout", "axis", "panel_title", "title_margin_top", "marker_styles", "dof_symbols",  # drawing constants
      "level_label_shift_px", "margin_label_step", "marker_labels": {"gap", "rows", "background"},  # both builders read, so
                                                    # the browser copies none of them
@@ -20,7 +21,10 @@ Spec format (every key always present):
                  "x": {"quantity": "time" | "frequency" | "displacement", "dof": None | "x1", "label": str,
                        "name": str, "rpm_name": None | str,    # the axis title: "<name> <label> [unit]" (name may be "")
                        "rangemode": None | "tozero",           # Plotly's autorange mode (None: its default)
-                       "unit": None | str},                    # a fixed unit (°, dB, the channel's), no toggle
+                       "unit": None | str,                     # a fixed unit (°, dB, the channel's), no toggle
+                       "toggle": None | "len" | "freq" | "time",  # the unit choice the axis follows, and its
+                       "shown": {choice: [factor, unit]} | [factor, unit] | None,  # conversions from the
+                       "amplitude_factor": None | {"0pk": 1, "pp": 2}},  # API's unit (core.presentation)
                  "y": {"quantity": "displacement" | "amplitude" | "force" | "moment" | "frequency", ...},
                  "log_y": bool, "equal_aspect": bool,          # (in rpm the title is "<rpm_name> [rpm]")
                  "markers": [] | ["natural_frequencies", "operating_speed", "margin_band",

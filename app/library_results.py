@@ -1,6 +1,7 @@
 """The results of the public Python API (`flipflow.Model`): core results, their SI dicts and figures.
 
-Each result wraps the core's result object (SI) and gives `to_dict()` (SI, unit-suffixed keys, JSON-ready)
+Each result wraps the core's result object (SI) and gives `to_dict()` (SI, unit-suffixed keys, JSON-ready;
+its keys and the design checks' layout from core/presentation.py, as the API's view in app/serialize.py)
 and `plot*()` methods returning a `plotly.graph_objects.Figure`. The figures are built by
 `app/figures.py` from the one definition per figure in `app/figure_specs.py`, fed with the same JSON
 the HTTP routes send (`app/serialize.py`), so a notebook, the dashboard and the report draw the same figures.

@@ -1,4 +1,7 @@
-"""Core results (SI) to JSON in the units users read (mm, Hz, rpm) — the API's and CLI's edge."""
+"""Core results (SI) to JSON in the units users read (mm, Hz, rpm) — the API's and CLI's edge.
+
+The units and keys of every DOF statistic, series and design-check indicator come from the presentation
+table (core/presentation.py), which also builds the library's SI view (app/library_results.py)."""
 
 from __future__ import annotations
 

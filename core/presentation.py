@@ -15,12 +15,12 @@ from typing import Any, Iterable
 from .matrices import DOFS  # q = [x1, y1, x2, y2, φ] (MODEL.md section 1)
 from .si import G_M_S2
 
-LINEAR_DOFS = DOFS[:4]
 DOF_SYMBOL = {"x1": "x₁", "y1": "y₁", "x2": "x₂", "y2": "y₂", "phi": "φ"}
 DOF_LABEL = {"x1": "main frame, along the deck", "y1": "main frame, normal to the deck",
              "x2": "floating frame relative to the main frame, along the deck",
              "y2": "floating frame relative to the main frame, normal to the deck", "phi": "rotation of the screen body"}
-DOF_SI_UNIT = {dof: ("rad" if dof == "phi" else "m") for dof in DOFS}
+DOF_SI_UNIT = {dof: ("rad" if dof == "phi" else "m") for dof in DOFS}  # φ the rotation, the others lengths
+LINEAR_DOFS = tuple(d for d in DOFS if DOF_SI_UNIT[d] == "m")
 
 # SI unit -> the unit the API (JSON, CLI) shows it in by default
 API_UNIT = {"m": "mm", "rad": "rad", "m/s2": "g", "-": "-", "N": "N", "N·m": "N·m", "rad/s": "Hz", "s": "s"}

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import flipflow
+from flipflow.app.serialize import sweep_block_json
 from flipflow.core.presentation import DOFS, INDICATORS, STATS
 from flipflow.core.verdicts import KEY_FIGURES
 
@@ -166,3 +167,24 @@ def test_the_schema_serves_the_dofs_and_unit_rules():
     factors = {(f["from"], f["to"]): f["factor"] for f in p["factors"]}
     assert factors[("mm", "um")] == 1e3 and factors[("Hz", "rpm")] == 60.0
     assert factors[("m/s2", "g")] == pytest.approx(1 / 9.81, rel=EXACT)
+
+
+def test_frequencies_and_the_sweep_of_both_views_are_the_si_result(solved):
+    r, body, d = solved[0]
+    two_pi = 2 * math.pi
+    w = r.core.modal.natural_frequencies_rad_s
+    assert body["natural_frequencies_hz"] == pytest.approx(w / two_pi, rel=EXACT)
+    assert body["operating_frequency_hz"] == pytest.approx(r.scenario.speed_rpm / 60, rel=EXACT)
+    for served, library in zip(body["design_checks"]["resonance_margins"], d["design_checks"]["resonance_margins"]):
+        assert served["natural_frequency_hz"] == pytest.approx(library["natural_frequency_rad_s"] / two_pi, rel=EXACT)
+        assert served["excitation_frequency_hz"] == pytest.approx(library["excitation_frequency_rad_s"] / two_pi, rel=EXACT)
+    m = flipflow.Model(r.scenario)
+    sweep = m.sweep(f_hz=np.array([5.0, 13.55, 20.0]))
+    si = sweep.to_dict()
+    served = sweep_block_json(sweep.core)
+    assert served["f_hz"] == pytest.approx(si["f_hz"], rel=EXACT)
+    for case, si_case in (("with_impact", "amplitude_with_impact"), ("without_impact", "amplitude_without_impact")):
+        for i, dof in enumerate(DOFS):
+            key, si_key, unit = ("phi_rad", "phi_rad", "rad") if dof == "phi" else (f"{dof}_mm", f"{dof}_m", "mm")
+            assert np.allclose(served[case][key], np.array(si[si_case][si_key]) * API_FACTOR[unit], rtol=EXACT, atol=0)
+            assert np.allclose(si[si_case][si_key], sweep.amplitude(dof, case == "with_impact"), rtol=0, atol=0)
