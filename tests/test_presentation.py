@@ -188,3 +188,25 @@ def test_frequencies_and_the_sweep_of_both_views_are_the_si_result(solved):
             key, si_key, unit = ("phi_rad", "phi_rad", "rad") if dof == "phi" else (f"{dof}_mm", f"{dof}_m", "mm")
             assert np.allclose(served[case][key], np.array(si[si_case][si_key]) * API_FACTOR[unit], rtol=EXACT, atol=0)
             assert np.allclose(si[si_case][si_key], sweep.amplitude(dof, case == "with_impact"), rtol=0, atol=0)
+
+
+def leaves(d: dict, prefix: tuple[str, ...] = ()) -> set[tuple[str, ...]]:
+    out = set()
+    for k, v in d.items():
+        out |= leaves(v, prefix + (k,)) if isinstance(v, dict) else {prefix + (k,)}
+    return out
+
+
+def test_every_indicator_of_both_views_is_in_the_table(solved):
+    """No indicator is written by hand beside the table: the views hold exactly its paths (and the per-side
+    force rows, in N in both)."""
+    _, body, d = solved[0]
+    dc = body["design_checks"]
+    sections = {q.api_path()[0] for q in INDICATORS}
+    served = leaves({k: dc[k] for k in sections})
+    served.discard(("transmitted_force", "sides"))
+    assert served == {q.api_path() for q in INDICATORS}
+    assert set(dc) - sections == {"limits", "judged", "resonance_margins", "warnings", "campbell", "kpis", "targets"}
+    library = leaves(d["design_checks"]["indicators"], ("indicators",)) - {("indicators", "transmitted")}
+    assert library == {q.si_path() for q in INDICATORS}
+    assert dc["transmitted_force"]["sides"] == d["design_checks"]["indicators"]["transmitted"]
