@@ -8,7 +8,7 @@ import { field, fieldSymbol, fieldUnit, limit, numericFields, paperStudies, rang
 import { S, units, view } from '../lib/store.js';
 import { app, scenarioBody } from '../lib/app.js';
 import { col, tableButton } from '../lib/export.js';
-import { DOFS, DOF_LABEL, LINEAR_DOFS, fmtNum, fmtPct, toPercent } from '../lib/units.js';
+import { DOFS, DOF_LABEL, LINEAR_DOFS, fmtNum, fmtPct, statKey, toPercent } from '../lib/units.js';
 import { plotStudy } from '../plots/figs.js';
 
 const ch = new Channel('study');
@@ -86,7 +86,7 @@ function table(u) {
   for (const m of shown.members) {
     html += `<tr><th scope="row">${fmtNum(m.value)}</th>` +
       DOFS.map((d) => `<td data-dof="${d}" data-q="change" data-raw="${m.amplitude_change[d] ?? ''}">${fmtPct(m.amplitude_change[d], 2)}</td>`).join('') +
-      LINEAR_DOFS.map((d) => `<td>${u.fmtDisp(d, u.ampl(d, m.with_impact[d].amplitude_mm))}</td>`).join('') +
+      LINEAR_DOFS.map((d) => `<td>${u.fmtDisp(d, u.ampl(d, m.with_impact[d][statKey(d, 'amplitude')]))}</td>`).join('') +
       `<td>${u.fmtFreq(m.natural_frequencies_hz[0])}</td><td>${u.fmtFreq(m.natural_frequencies_hz[1])}</td></tr>`;
   }
   return `${html}</tbody></table>`;
@@ -138,7 +138,7 @@ function tables() {
   const columns = [col(`${fieldSymbol(shown.field)} (${shown.field})`, fieldUnit(shown.field)), ...DOFS.map((d) => col(`amplitude change with impact at n, ${d}`, '%')),
     ...LINEAR_DOFS.map((d) => col(`amplitude with impact, ${d}`, amp)), col('natural frequency f1', u.freqLabel), col('natural frequency f2', u.freqLabel)];
   const rows = shown.members.map((m) => [m.value, ...DOFS.map((d) => (m.amplitude_change[d] === null ? null : toPercent(m.amplitude_change[d]))),
-    ...LINEAR_DOFS.map((d) => u.ampl(d, m.with_impact[d].amplitude_mm)), ...m.natural_frequencies_hz.slice(0, 2).map((f) => u.freq_(f))]);
+    ...LINEAR_DOFS.map((d) => u.ampl(d, m.with_impact[d][statKey(d, 'amplitude')])), ...m.natural_frequencies_hz.slice(0, 2).map((f) => u.freq_(f))]);
   return [{ title: `parameter study of ${shown.field}: steady state at the operating speed`, columns, rows }];
 }
 
