@@ -38,7 +38,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from .matrices import DOFS
-from .presentation import dof_factor, dof_unit
+from .presentation import DOF_SI_UNIT, dof_factor, dof_unit
 from .scenario import field_range
 from .si import G_M_S2, rpm_to_rad_s
 
@@ -202,7 +202,7 @@ class Measurement:
         """The row as parsed: its SI value and uncertainty and how they were converted."""
         q = self.parsed
         si_unit = {"change": "-", "force_ratio": "-", "natural_frequency": "rad/s"}.get(
-            q.kind, "rad" if q.dof == "phi" or q.figure == "angle" else "m")
+            q.kind, "rad" if q.figure == "angle" else DOF_SI_UNIT.get(q.dof, "m"))
         return {**self.to_dict(), "value_si": self.value * self.factor, "sigma_si": self.sigma * self.factor,
                 "unit_si": si_unit, "first_harmonic": self.first_harmonic}
 
