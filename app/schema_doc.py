@@ -16,7 +16,7 @@ from flipflow.core.calibration import DEFAULT_WIDENING
 from flipflow.core.metrics import METRIC_TABLE
 from flipflow.core.fields import FIELDS, GROUPS, OPTIONS, PLAUSIBLE
 from flipflow.core.model import HARMONICS_CHECKED
-from flipflow.core.presentation import DOF_LABEL as DOF_LABELS, dofs_doc, schema_doc as presentation_doc  # noqa: F401
+from flipflow.core.presentation import dofs_doc, schema_doc as presentation_doc
 from flipflow.core.ranges import design_ranges
 from flipflow.core.scenario import NUMERIC_FIELDS, OPTION_FIELDS, Scenario, default_preset_name, field_range, presets
 from flipflow.core.study import PAPER_STUDY_VALUES

@@ -16,7 +16,7 @@ from .matrices import DOFS  # q = [x1, y1, x2, y2, φ] (MODEL.md section 1)
 from .si import G_M_S2
 
 DOF_SYMBOL = {"x1": "x₁", "y1": "y₁", "x2": "x₂", "y2": "y₂", "phi": "φ"}
-DOF_LABEL = {"x1": "main frame, along the deck", "y1": "main frame, normal to the deck",
+DOF_DESCRIPTION = {"x1": "main frame, along the deck", "y1": "main frame, normal to the deck",
              "x2": "floating frame relative to the main frame, along the deck",
              "y2": "floating frame relative to the main frame, normal to the deck", "phi": "rotation of the screen body"}
 DOF_SI_UNIT = {dof: ("rad" if dof == "phi" else "m") for dof in DOFS}  # φ the rotation, the others lengths
@@ -52,11 +52,6 @@ def factor(from_unit: str, to_unit: str) -> float:
 
 def api_unit(si_unit: str) -> str:
     return API_UNIT[si_unit]
-
-
-def to_api(value: float, si_unit: str) -> float:
-    """An SI value in its API unit."""
-    return value * factor(si_unit, API_UNIT[si_unit])
 
 
 def key(stem: str, unit: str) -> str:
@@ -208,5 +203,5 @@ def schema_doc() -> dict[str, Any]:
 
 def dofs_doc() -> list[dict[str, str]]:
     """GET /api/schema `dofs`: each degree of freedom, its symbol, label, SI and API unit."""
-    return [{"name": d, "symbol": DOF_SYMBOL[d], "label": f"{d} {DOF_LABEL[d]}", "si_unit": DOF_SI_UNIT[d],
+    return [{"name": d, "symbol": DOF_SYMBOL[d], "label": f"{d} {DOF_DESCRIPTION[d]}", "si_unit": DOF_SI_UNIT[d],
              "unit": dof_unit(d)} for d in DOFS]
