@@ -7,9 +7,6 @@ The routes (app/routes/calibration.py) translate HTTP into calls of `Calibration
 from __future__ import annotations
 
 import math
-import threading
-import time
-from dataclasses import dataclass, field
 from typing import Any, Iterator, Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field
@@ -22,8 +19,9 @@ from flipflow.core.row_model import CalibrationError
 from flipflow.core.scenario import Scenario
 
 from .errors import ApiError, unprocessable
+from .jobs import Job, JobRunner, RunState
+from .runs import EndedRuns
 from .schemas import EXAMPLE_PRESET, ScenarioRequest, with_example
-from .runs import INTERRUPTED_REASON, EndedRun, EndedRuns, ProgressLog
 from .service import Gate, resolve_request
 from .store import SCHEMA_VERSION, ScenarioStore, scenario_id
 
@@ -31,7 +29,6 @@ STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 MAX_FIT_FIELDS = 12
 MAX_TIME_BUDGET_S = 300.0
 CALIBRATION_ID_PATTERN = r"^ca[0-9a-f]{18}$"
-POLL_S = 0.25
 # distinct speeds x (fitted fields + 1) x starts: the steady states of one Jacobian round of every start
 MAX_CALIBRATION_COST = 200_000
 LIMITS = {"calibration_cost": MAX_CALIBRATION_COST, "upload_bytes": MAX_UPLOAD_BYTES, "calibration_fields": MAX_FIT_FIELDS, "calibration_starts": MAX_STARTS,
@@ -123,23 +120,32 @@ def with_notes(result: dict[str, Any], request: dict[str, Any]) -> dict[str, Any
                                for r in result.get("rows", [])]}
 
 
-@dataclass
-class CalibrationRun:
-    id: str
-    request: dict[str, Any]
-    progress: ProgressLog = field(default_factory=ProgressLog)
-    cancel: threading.Event = field(default_factory=threading.Event)
+def status_json(st: RunState) -> dict[str, Any]:
+    """A calibration's status answer: id, status (running | done | cancelled | failed | interrupted), error
+    and the evaluations so far (a done one: id and status; its result is in the store)."""
+    if st.status == "done":
+        return {"id": st.id, "status": "done"}
+    return {"id": st.id, "status": st.status, "error": st.error, "evaluations": st.done}
 
 
 class CalibrationRunner:
-    """Starts fits (one per request hash) in threads under the heavy gate, follows and cancels them.
-    Only running fits are held in memory (`runs`); an ended one is in the store (done) or in `ended`."""
+    """The calibration job kind: checks a fit request, computes it and stores the result; app/jobs.py runs
+    it (under the heavy gate: a place held until the fit ends)."""
 
     def __init__(self, store: ScenarioStore, gate: Gate):
-        self.store, self.gate = store, gate
-        self.runs: dict[str, CalibrationRun] = {}
-        self.ended = EndedRuns()
-        self._starting = threading.Lock()
+        self.store = store
+        self.jobs = JobRunner(store, gate, "calibration", self._stored, (CalibrationCancelled,))
+
+    @property
+    def runs(self) -> dict[str, Job]:
+        return self.jobs.runs
+
+    @property
+    def ended(self) -> EndedRuns:
+        return self.jobs.ended
+
+    def _stored(self, cid: str) -> int | None:
+        return 0 if self.store.has_calibration(cid) else None
 
     def start(self, req: CalibrationRequest) -> dict[str, Any]:
         scenario, name = resolve_request(req)
@@ -161,80 +167,43 @@ class CalibrationRunner:
                    "dataset": data.to_dict(), "fit": [f.model_dump() for f in req.fit], "starts": req.starts,
                    "seed": req.seed, "time_budget_s": req.time_budget_s}
         cid = "ca" + scenario_id(payload)[:18]
-        with self._starting:
-            if cid not in self.runs and not self.store.has_calibration(cid):
-                slot = self.gate.slot()  # held by the fit's thread until it ends
-                run = CalibrationRun(cid, payload)
-                self.ended.forget(cid)
-                self.runs[cid] = run
-                self.store.run_started(cid)
-                threading.Thread(target=self._execute, args=(run, scenario, data, fields, req, slot), daemon=True).start()
+        self.jobs.start(cid, payload, 0, lambda job: self._compute(job, scenario, data, fields, req))
         return {"id": cid, "url": f"/api/calibrations/{cid}", "rows": len(data.rows)}
 
-    def _execute(self, run: CalibrationRun, scenario: Scenario, data: Measurements, fields: list, req, slot) -> None:
+    def _compute(self, job: Job, scenario: Scenario, data: Measurements, fields: list, req: CalibrationRequest) -> None:
         def progress(start: int, iteration: int, chi_square: float) -> None:
-            run.progress.append({"kind": "progress", "start": start, "iteration": iteration,
+            job.progress.append({"kind": "progress", "start": start, "iteration": iteration,
                                  "chi_square": chi_square if math.isfinite(chi_square) else None})
-        status, error = "done", None
-        try:
-            result = calibrate(scenario, data, fields, req.starts, req.seed, req.time_budget_s, progress,
-                               run.cancel.is_set)
-            self.store.put_calibration(run.id, run.request, without_notes(result.to_dict()))
-        except CalibrationCancelled:
-            status = "cancelled"
-        except Exception as exc:  # reported to the client, never a silent result
-            status, error = "failed", str(exc)
-        finally:
-            self.ended.add(EndedRun(run.id, status, error, len(run.progress), tail=run.progress.tail(),
-                                    lines=len(run.progress)))
-            self.runs.pop(run.id, None)
-            self.store.run_ended(run.id)
-            slot.release()
+            job.done += 1
+        result = calibrate(scenario, data, fields, req.starts, req.seed, req.time_budget_s, progress, job.cancel.is_set)
+        self.store.put_calibration(job.id, job.spec, without_notes(result.to_dict()))
 
     def status(self, cid: str) -> dict[str, Any]:
-        """id, status (running | done | cancelled | failed), error and the evaluations so far."""
-        run = self.runs.get(cid)
-        if run is not None:
-            return {"id": cid, "status": "running", "error": None, "evaluations": len(run.progress)}
-        if self.store.has_calibration(cid):
-            return {"id": cid, "status": "done"}
-        ended = self.ended.get(cid)
-        if ended is None and self.store.interrupted(cid):
-            return {"id": cid, "status": "interrupted", "error": INTERRUPTED_REASON, "evaluations": 0}
-        if ended is None:
-            raise ApiError(404, f"no calibration with id {cid!r}")
-        return {"id": cid, "status": ended.status, "error": ended.error, "evaluations": ended.done}
+        """id, status (running | done | cancelled | failed | interrupted), error and the evaluations so far."""
+        return status_json(self.jobs.state(cid))
 
     def get(self, cid: str) -> dict[str, Any]:
         """The stored request and result once done; while running, the status and request; once failed or
         cancelled, only id, status and reason (nothing else is kept)."""
-        stored = self.store.get_calibration(cid)
+        st = self.jobs.state(cid)
+        stored = self.store.get_calibration(cid) if st.status == "done" else None
         if stored is not None:
             return {"id": cid, "status": "done", "request": stored["spec"],
                     "result": with_notes(stored["results"], stored["spec"])}
-        run = self.runs.get(cid)
-        return {**self.status(cid), **({"request": run.request} if run is not None else {})}
+        return {**status_json(st), **({"request": st.job.spec} if st.job is not None else {})}
 
     def follow(self, cid: str) -> Iterator[dict[str, Any]]:
         """Progress lines ({kind: progress, start, iteration, chi_square}) until {kind: done|cancelled|failed}."""
         sent = 0
-        while True:
-            run, ended = self.runs.get(cid), self.ended.get(cid)
-            if run is not None:
-                lines, sent = run.progress.since(sent)
-            else:
-                lines, sent = (ended.since(sent), ended.lines) if ended is not None else ([], sent)
-            yield from lines
-            st = self.status(cid)
-            if st["status"] != "running":
-                yield {"kind": st["status"], **({"error": st["error"]} if st.get("error") else {})}
-                return
-            time.sleep(POLL_S)
+
+        def lines(st: RunState) -> Iterator[dict[str, Any]]:
+            nonlocal sent
+            new, sent = st.lines_since(sent)
+            yield from new
+            if st.status != "running":
+                yield {"kind": st.status, **({"error": st.error} if st.error else {})}
+        return self.jobs.follow(cid, lines)
 
     def cancel(self, cid: str) -> dict[str, Any]:
-        run = self.runs.get(cid)
-        if run is None:
-            self.status(cid)  # 404 for unknown ids
-            return {"id": cid, "status": "done"}
-        run.cancel.set()
-        return {"id": cid, "status": "cancelling"}
+        st = self.jobs.cancel(cid)  # 404 for unknown ids
+        return {"id": cid, "status": "cancelling" if st.job is not None else "done"}

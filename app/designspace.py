@@ -8,7 +8,6 @@ from __future__ import annotations
 import json
 import os
 import threading
-import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterator, Literal, Optional
 
@@ -19,14 +18,15 @@ from flipflow.core.designspace import (Distribution, StudyCancelled, grid_sample
                               refusal_reasons, run_dask, run_local)
 from flipflow.core.metrics import METRIC_UNITS, METRICS
 from flipflow.core.optimize import Constraint, Decision, Objective, check_problem, optimize, target_constraints
-from flipflow.core.sensitivity import SOBOL_MAX_RUNS, analyse, field_distribution, run_tornado, sobol_samples
+from flipflow.core.sensitivity import SOBOL_MAX_RUNS, field_distribution, run_sobol, run_tornado, sobol_samples
 from flipflow.core.scenario import NUMERIC_FIELDS, Scenario, field_range
 from flipflow.core.targets import Targets
 
-from .errors import ApiError, busy, unprocessable
-from .runs import INTERRUPTED_REASON, BodyCache, EndedRun, EndedRuns, json_pieces
+from .errors import busy, unprocessable
+from .jobs import Job, JobRunner, RunState
+from .runs import BodyCache, EndedRuns, json_pieces
 from .schemas import EXAMPLE_PRESET, EXAMPLE_STUDY_FIELD, EXAMPLE_STUDY_VALUES, ScenarioRequest, with_example
-from .service import resolve_request
+from .service import Gate, resolve_request
 from .store import SCHEMA_VERSION, ScenarioStore, scenario_id
 from .targets_request import request_targets
 
@@ -216,16 +216,12 @@ def samples_of(spec: StudySpec) -> list[dict[str, float]]:
 
 
 @dataclass
-class StudyRun:
-    """A running study (an ended one is in the store, or an `EndedRun`)."""
+class StudyProgress:
+    """A running study's own state (the job's `detail`): its samples, drawn in its thread, and the metrics of
+    each finished chunk."""
 
-    id: str
-    total: int
-    spec: dict[str, Any] = field(default_factory=dict)
-    samples: list[dict[str, float]] = field(default_factory=list)  # drawn in the study's thread
-    done: int = 0
+    samples: list[dict[str, float]] = field(default_factory=list)
     partial: list[tuple[int, np.ndarray]] = field(default_factory=list)
-    cancel: threading.Event = field(default_factory=threading.Event)
     lock: threading.Lock = field(default_factory=threading.Lock)
 
 
@@ -245,8 +241,6 @@ def results_json(samples: list[dict[str, float]], metrics: np.ndarray) -> dict[s
 
 BODY_CACHE_BYTES = 64 * 1024 * 1024  # encoded bodies of finished studies kept in memory
 MAX_LARGE_READS = 2  # study bodies built at once; more answer 503
-STREAM_POLL_S = 0.25
-STREAM_MAX_S = 3600.0
 
 
 def study_payload(spec: StudySpec) -> tuple[dict[str, Any], int, Draw]:
@@ -276,18 +270,31 @@ def metric_rows(res: np.ndarray) -> dict[str, list[float | None]]:
     return {m: [None if not np.isfinite(v) else float(v) for v in res[:, j]] for j, m in enumerate(METRICS)}
 
 
+def status_json(st: RunState) -> dict[str, Any]:
+    """A study's status answer: id, status (running | done | cancelled | failed | interrupted), done, total
+    and error (a done study names no error)."""
+    out = {"id": st.id, "status": st.status, "done": st.done, "total": st.total, "error": st.error}
+    return {k: v for k, v in out.items() if k != "error"} if st.status == "done" else out
+
+
 class StudyRunner:
-    """Starts studies (one per spec hash), follows and cancels them. Only running studies are held in
-    memory (`runs`); a finished one lives in the store (its encoded body cached), a failed or cancelled
-    one in `ended` as id, status, reason and counts."""
+    """The study job kind: what a study computes (grid, Monte Carlo, Sobol', optimisation), how it is stored
+    and how it reads; app/jobs.py runs it. A finished study's encoded body is cached."""
 
     def __init__(self, store: ScenarioStore):
         self.store = store
-        self.runs: dict[str, StudyRun] = {}
-        self.ended = EndedRuns()
+        running = Gate(MAX_RUNNING, f"running studies, {MAX_RUNNING} at most", share=MAX_RUNNING)
+        self.jobs = JobRunner(store, running, "study", store.study_total, (StudyCancelled,))
         self.bodies = BodyCache(BODY_CACHE_BYTES)
         self.reads = threading.BoundedSemaphore(MAX_LARGE_READS)
-        self._starting = threading.Lock()
+
+    @property
+    def runs(self) -> dict[str, Job]:
+        return self.jobs.runs
+
+    @property
+    def ended(self) -> EndedRuns:
+        return self.jobs.ended
 
     def start(self, spec: StudySpec) -> dict[str, Any]:
         """Start a study; the id is the hash of the spec (same spec, same id). The cap and the cost are
@@ -296,88 +303,68 @@ class StudyRunner:
         total = count or evaluation_budget(spec)
         sid = "st" + scenario_id(payload)[:18]
         address = os.environ.get("FLIPFLOW_DASK_SCHEDULER") or None
-        with self._starting:
-            if sid not in self.runs and self.store.study_total(sid) is None:
-                if len(self.runs) >= MAX_RUNNING:
-                    raise busy("two running studies; retry when one has finished", 5)
-                run = StudyRun(sid, total, payload)
-                self.ended.forget(sid)
-                self.runs[sid] = run
-                self.store.run_started(sid)
-                threading.Thread(target=self._execute, args=(run, address, draw), daemon=True).start()
+        self.jobs.start(sid, payload, total, lambda job: self._compute(job, address, draw))
         return {"id": sid, "url": f"/?study={sid}", "total": total, "executor": "dask" if address else "local"}
 
-    def _execute(self, run: StudyRun, address: str | None, draw: Draw) -> None:
-        status, error = "done", None
-        try:
-            run.samples = draw()
-            kind = run.spec["kind"]
-            results = self._optimize(run, address) if kind == "optimize" else self._sampled(run, address)
-            self.store.put_study(run.id, {**run.spec, "executor_address": address}, results)
-        except StudyCancelled:
-            status = "cancelled"
-        except Exception as exc:  # reported to the client, never a silent result
-            status, error = "failed", str(exc)
-        finally:
-            if status != "done":
-                self.ended.add(EndedRun(run.id, status, error, run.done, run.total))
-            self.runs.pop(run.id, None)
-            self.store.run_ended(run.id)
+    def _compute(self, job: Job, address: str | None, draw: Draw) -> None:
+        job.detail = StudyProgress()
+        compute = {"optimize": self._optimize, "sobol": self._sobol}.get(job.spec["kind"], self._sampled)
+        results = compute(job, address, draw)
+        self.store.put_study(job.id, {**job.spec, "executor_address": address}, results)
 
-    def _sampled(self, run: StudyRun, address: str | None) -> dict[str, Any]:
-        """Grid, Monte Carlo and Sobol' runs: every sample's metrics, chunk by chunk (streamed as partials)."""
+    @staticmethod
+    def _chunk_done(job: Job) -> Callable[[int, np.ndarray], None]:
         def on_chunk(start: int, res: np.ndarray) -> None:
-            with run.lock:
-                run.partial.append((start, res))
-                run.done += len(res)
-        base = run.spec["params"]
-        metrics = run_dask(base, run.samples, address, on_chunk=on_chunk, cancel=run.cancel) if address \
-            else run_local(base, run.samples, on_chunk=on_chunk, cancel=run.cancel, threads=1)
-        refused = refusal_reasons(base, run.samples, metrics)
-        if run.spec["kind"] != "sobol":
-            return {**results_json(run.samples, metrics), "refused": refused}
-        spec = Sobol(**run.spec["sobol"])
+            with job.detail.lock:
+                job.detail.partial.append((start, res))
+                job.done += len(res)
+        return on_chunk
+
+    def _sampled(self, job: Job, address: str | None, draw: Draw) -> dict[str, Any]:
+        """Grid and Monte Carlo: every sample's metrics, chunk by chunk (streamed as partials)."""
+        job.detail.samples = samples = draw()
+        base, on_chunk = job.spec["params"], self._chunk_done(job)
+        metrics = run_dask(base, samples, address, on_chunk=on_chunk, cancel=job.cancel) if address \
+            else run_local(base, samples, on_chunk=on_chunk, cancel=job.cancel, threads=1)
+        return {**results_json(samples, metrics), "refused": refusal_reasons(base, samples, metrics)}
+
+    def _sobol(self, job: Job, address: str | None, draw: Draw) -> dict[str, Any]:
+        """Sobol' indices through the core's one pipeline (its design is this study's samples), and a tornado."""
+        spec, base = Sobol(**job.spec["sobol"]), job.spec["params"]
         dists = sobol_dists(spec)
-        indices = analyse(dists, spec.n, spec.seed, metrics, spec.second_order).to_dict()
+
+        def on_design(samples: list[dict[str, float]]) -> None:
+            job.detail.samples = samples
+        result = run_sobol(base, dists, spec.n, spec.seed, spec.second_order, address, on_chunk=self._chunk_done(job),
+                           cancel=job.cancel, threads=1, on_design=on_design)
         tornado = run_tornado(base, [d.field for d in dists], {d.field: d for d in dists}, address=address, threads=1)
-        return {"total": len(run.samples), "valid": indices["valid"], "sobol": {**indices, "refused": refused},
+        return {"total": result.n_samples, "valid": result.valid, "sobol": result.to_dict(),
                 "tornado": tornado.to_dict(), "units": METRIC_UNITS}
 
-    def _optimize(self, run: StudyRun, address: str | None) -> dict[str, Any]:
+    def _optimize(self, job: Job, address: str | None, draw: Draw) -> dict[str, Any]:
         """The search; the best design and the front's points are stored as scenarios (share links)."""
-        spec = Optimize(**run.spec["optimize"])
+        spec = Optimize(**job.spec["optimize"])
         decisions, objectives, constraints = optimize_problem(spec)
-        base = Scenario.model_validate(run.spec["params"])
+        base = Scenario.model_validate(job.spec["params"])
 
         def on_progress(evaluations: int) -> None:
-            run.done = min(evaluations, run.total)
+            job.done = min(evaluations, job.total)
         res = optimize(base, decisions, objectives, constraints, spec.seed, spec.popsize, spec.maxiter, address,
-                       threads=1, cancel=run.cancel, on_progress=on_progress).to_dict()
-        preset = run.spec["preset"]
+                       threads=1, cancel=job.cancel, on_progress=on_progress).to_dict()
+        preset = job.spec["preset"]
         if res["params"] is not None:
-            res["url"] = self._share(preset, res["params"], f"optimised design ({run.id})")
+            res["url"] = self._share(preset, res["params"], f"optimised design ({job.id})")
         for point in res["front"]:
-            point["url"] = self._share(preset, point["params"], f"Pareto point ({run.id})")
-        return {"total": run.total, "valid": res["evaluations"], "optimize": res}
+            point["url"] = self._share(preset, point["params"], f"Pareto point ({job.id})")
+        return {"total": job.total, "valid": res["evaluations"], "optimize": res}
 
     def _share(self, preset: str, params: dict[str, Any], title: str) -> str:
         payload = {"schema_version": SCHEMA_VERSION, "preset": preset, "params": params, "title": title, "view": {}}
         return f"/s/{self.store.put(payload)}"
 
     def status(self, sid: str) -> dict[str, Any]:
-        """id, status (running | done | cancelled | failed), done, total and error: light, nothing decoded."""
-        run = self.runs.get(sid)
-        if run is not None:
-            return {"id": sid, "status": "running", "done": run.done, "total": run.total, "error": None}
-        total = self.store.study_total(sid)
-        if total is not None:
-            return {"id": sid, "status": "done", "done": total, "total": total}
-        ended = self.ended.get(sid)
-        if ended is None and self.store.interrupted(sid):
-            return {"id": sid, "status": "interrupted", "done": 0, "total": 0, "error": INTERRUPTED_REASON}
-        if ended is None:
-            raise ApiError(404, f"no study with id {sid!r}")
-        return ended.to_dict()
+        """id, status (running | done | cancelled | failed | interrupted), done, total and error: light."""
+        return status_json(self.jobs.state(sid))
 
     def body(self, sid: str) -> bytes:
         """GET /api/studies/<id> as JSON bytes: a finished study's results (encoded once, then cached), the
@@ -386,16 +373,19 @@ class StudyRunner:
         cached = self.bodies.get(sid)
         if cached is not None:
             return cached
-        if sid not in self.runs and self.store.study_total(sid) is None:
-            return json.dumps(self.status(sid)).encode()
+        st = self.jobs.state(sid)
+        if st.status not in ("running", "done"):
+            return json.dumps(status_json(st)).encode()
         if not self.reads.acquire(blocking=False):
             raise busy("too many large study reads at once; retry shortly", 2)
         try:
+            if st.job is not None:
+                return "".join(json_pieces(self._running(st))).encode()
             stored = self._stored_body(sid)
-            if stored is not None:
-                self.bodies.put(sid, stored)
-                return stored
-            return "".join(json_pieces(self._running(sid))).encode()
+            if stored is None:  # no longer stored (removed from the store since)
+                return json.dumps(self.status(sid)).encode()
+            self.bodies.put(sid, stored)
+            return stored
         finally:
             self.reads.release()
 
@@ -411,19 +401,18 @@ class StudyRunner:
         return ("".join(json_pieces(head))[:-1] + "," + inner + ("," if inner else "") + '"spec":'
                 + json.dumps(spec, allow_nan=False) + "}").encode()
 
-    def _running(self, sid: str) -> dict[str, Any]:
-        """The status, spec and finished part of a running study (only the status once it has ended)."""
-        run = self.runs.get(sid)
-        status = self.status(sid)
-        if run is None:
-            return status
-        if not run.samples:  # an optimisation (its designs are known when it ends), or samples not yet drawn
-            return {**status, "spec": run.spec, "partial": True}
-        with run.lock:
-            metrics = np.full((run.total, len(METRICS)), np.nan)
-            for start, res in run.partial:
+    @staticmethod
+    def _running(st: RunState) -> dict[str, Any]:
+        """The status, spec and finished part of a running study."""
+        job, progress = st.job, st.job.detail
+        out = {**status_json(st), "spec": job.spec, "partial": True}
+        if progress is None or not progress.samples:  # an optimisation (its designs are known when it ends)
+            return out
+        with progress.lock:
+            metrics = np.full((job.total, len(METRICS)), np.nan)
+            for start, res in progress.partial:
                 metrics[start:start + len(res)] = res
-        return {**status, "spec": run.spec, "partial": True, **results_json(run.samples, metrics)}
+        return {**out, **results_json(progress.samples, metrics)}
 
     def get(self, sid: str) -> dict[str, Any]:
         """The study's body decoded (see `body`)."""
@@ -431,30 +420,23 @@ class StudyRunner:
 
     def follow(self, sid: str) -> Iterator[dict[str, Any]]:
         """Progress lines with the metrics of each finished chunk, until done, cancelled or failed."""
-        sent = rows = 0
-        deadline = time.monotonic() + STREAM_MAX_S
-        while time.monotonic() < deadline:
-            run = self.runs.get(sid)
-            chunks: list[tuple[int, np.ndarray]] = []
-            if run is not None:
-                with run.lock:
-                    chunks, sent = run.partial[sent:], len(run.partial)
-            for start, res in chunks:
-                rows += len(res)
-                yield {"kind": "partial", "start": start, "metrics": metric_rows(res)}
-            st = self.status(sid)
-            if st["status"] == "done" and rows < st["total"]:  # ended before this stream saw its last chunks
+        seen = {"chunks": 0, "rows": 0}
+
+        def lines(st: RunState) -> Iterator[dict[str, Any]]:
+            if st.job is not None and st.job.detail is not None:
+                with st.job.detail.lock:
+                    chunks = st.job.detail.partial[seen["chunks"]:]
+                    seen["chunks"] += len(chunks)
+                for start, res in chunks:
+                    seen["rows"] += len(res)
+                    yield {"kind": "partial", "start": start, "metrics": metric_rows(res)}
+            if st.status == "done" and seen["rows"] < st.total:  # ended before this stream saw its last chunks
                 metrics = self.store.study_metrics(sid)
                 if metrics is not None:
                     yield {"kind": "partial", "start": 0, "metrics": metrics}
-            yield {"kind": "progress", **st}
-            if st["status"] != "running":
-                return
-            time.sleep(STREAM_POLL_S)
+            yield {"kind": "progress", **status_json(st)}
+        return self.jobs.follow(sid, lines)
 
     def cancel(self, sid: str) -> dict[str, Any]:
-        run = self.runs.get(sid)
-        if run is None:
-            return {"id": sid, "status": self.status(sid)["status"]}  # 404 for unknown ids; an ended run stays
-        run.cancel.set()
-        return {"id": sid, "status": "cancelling"}
+        st = self.jobs.cancel(sid)  # 404 for unknown ids; an ended run stays as it ended
+        return {"id": sid, "status": "cancelling" if st.job is not None else st.status}

@@ -157,11 +157,17 @@ def analyse(dists: list[Distribution], n: int, seed: int, metrics: np.ndarray,
 def run_sobol(base: dict[str, Any], dists: list[Distribution], n: int, seed: int = 1, second_order: bool = False,
               address: str | None = None, chunk_size: int = 64,
               on_chunk: Callable[[int, np.ndarray], None] | None = None,
-              cancel: threading.Event | None = None, threads: int = 2) -> SobolResult:
-    """Sobol' indices of every metric to the fields of `dists` around the base params.
+              cancel: threading.Event | None = None, threads: int = 2,
+              on_design: Callable[[list[dict[str, float]]], None] | None = None) -> SobolResult:
+    """Sobol' indices of every metric to the fields of `dists` around the base params (the one Sobol'
+    pipeline: `flipflow sensitivity` and the studies of kind sobol call it).
 
-    In-process (`threads`), or on the Dask scheduler at `address`, with the same numbers."""
+    In-process (`threads`), or on the Dask scheduler at `address`, with the same numbers. Progress:
+    `on_design(samples)` once the design is drawn, then `on_chunk(start, metrics)` per evaluated chunk;
+    `cancel` stops between chunks (StudyCancelled)."""
     samples = sobol_samples(dists, n, seed, second_order)
+    if on_design is not None:
+        on_design(samples)
     if address:
         metrics = run_dask(base, samples, address, chunk_size, on_chunk, cancel)
     else:
