@@ -311,6 +311,9 @@ class StudyRunner:
         compute = {"optimize": self._optimize, "sobol": self._sobol}.get(job.spec["kind"], self._sampled)
         results = compute(job, address, draw)
         self.store.put_study(job.id, {**job.spec, "executor_address": address}, results)
+        body = self._stored_body(job.id)  # encoded here, once: a read of the finished study only sends bytes
+        if body is not None:
+            self.bodies.put(job.id, body)
 
     @staticmethod
     def _chunk_done(job: Job) -> Callable[[int, np.ndarray], None]:

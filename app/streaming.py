@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import json
 import math
 import time
@@ -32,15 +33,20 @@ class SlotStreamingResponse(StreamingResponse):
             self.slot.release()
 
 
-BODY_CHUNK_BYTES = 256 * 1024
+BODY_CHUNK_BYTES = 64 * 1024
 
 
 def large_json_response(body: bytes) -> StreamingResponse:
-    """A large JSON body sent in BODY_CHUNK_BYTES pieces, each awaited as the client takes it: one write of
-    many MB makes asyncio move the unsent rest of its buffer after every partial send, on the event loop."""
+    """A large JSON body sent in BODY_CHUNK_BYTES pieces (views of `body`, never copies), each awaited as
+    the client takes it, with a turn of the event loop after each: a write of many MB makes asyncio move
+    the unsent rest of its buffer after every partial send, and pieces sent back to back while the
+    socket takes them keep every other request (`/healthz`) waiting until the burst ends."""
+    view = memoryview(body)
+
     async def pieces() -> Any:
         for i in range(0, len(body), BODY_CHUNK_BYTES):
-            yield body[i:i + BODY_CHUNK_BYTES]
+            yield view[i:i + BODY_CHUNK_BYTES]
+            await asyncio.sleep(0)
 
     return StreamingResponse(pieces(), media_type="application/json", headers={"content-length": str(len(body))})
 

@@ -148,3 +148,43 @@ def test_a_sobol_study_is_the_cores_run_sobol_with_the_indices_it_had(tmp_path: 
                                      rel=1e-6, abs=1e-9)
     assert x2["ST"] == pytest.approx({"c3x_N_s_per_m": 0.13371704982813254, "k2x_N_per_m": 0.8748866524872031},
                                      rel=1e-6, abs=1e-9)
+
+
+# --- large reads: encoded once when the study ends, sent in pieces between which the loop answers others --------
+
+def test_a_finished_study_is_encoded_in_its_own_thread_before_any_read(tmp_path: Path):
+    runner = StudyRunner(ScenarioStore(tmp_path / "s.sqlite3"))
+    sid = runner.start(StudySpec(**GRID))["id"]
+    wait_until(lambda: runner.status(sid)["status"] == "done", timeout=120, what="the grid study")
+    cached = runner.bodies.get(sid)
+    assert cached is not None and runner.body(sid) is cached  # the read sends the bytes encoded at the end
+    assert runner.get(sid)["samples"] == [{"material_mass_kg": 4000.0}, {"material_mass_kg": 6000.0}]
+
+
+def test_a_large_body_is_sent_in_views_with_a_turn_of_the_loop_after_each():
+    import asyncio
+    from flipflow.app.streaming import BODY_CHUNK_BYTES, large_json_response
+    body = b"[" + b"1," * (2 * BODY_CHUNK_BYTES) + b"1]"
+    response = large_json_response(body)
+
+    async def read() -> tuple[list, int]:
+        ticks = 0
+
+        async def other_request() -> None:
+            nonlocal ticks
+            while True:
+                ticks += 1
+                await asyncio.sleep(0)
+        other = asyncio.ensure_future(other_request())
+        await asyncio.sleep(0)
+        pieces, seen = [], []
+        async for piece in response.body_iterator:
+            pieces.append(piece)
+            seen.append(ticks)
+        other.cancel()
+        return pieces, seen
+
+    pieces, seen = asyncio.run(read())
+    assert b"".join(pieces) == body and all(isinstance(p, memoryview) for p in pieces)
+    assert max(len(p) for p in pieces) == BODY_CHUNK_BYTES and len(pieces) == 5
+    assert all(b > a for a, b in zip(seen, seen[1:]))  # the other task ran between every two pieces
