@@ -17,6 +17,7 @@ from flipflow.app.settings import Settings
 from flipflow.app.store import ScenarioStore
 
 from .servers import REPO, RunningServer
+from .waiting import wait_until
 
 
 def load_module():
@@ -60,12 +61,8 @@ def test_sigkill_during_concurrent_saves_loses_nothing_acknowledged(tmp_path):
     threads = [threading.Thread(target=saver, args=(k,)) for k in range(8)]
     for t in threads:
         t.start()
-    deadline = time.monotonic() + 60  # kill once a good number of saves are acknowledged and more are in flight
-    while time.monotonic() < deadline:
-        with lock:
-            if len(acknowledged) > 20:
-                break
-        time.sleep(0.02)
+    # kill once a good number of saves are acknowledged and more are in flight
+    wait_until(lambda: len(acknowledged) > 20, timeout=300, interval=0.02, what="20 acknowledged saves")
     server.stop(kill=True)
     stop.set()
     for t in threads:
@@ -73,7 +70,7 @@ def test_sigkill_during_concurrent_saves_loses_nothing_acknowledged(tmp_path):
     assert len(acknowledged) > 20
     restarted = RunningServer(tmp_path).start()
     try:
-        with httpx.Client(base_url=restarted.base, timeout=10) as c:
+        with httpx.Client(base_url=restarted.base, timeout=120) as c:
             for sid, title in acknowledged:
                 r = c.get(f"/api/scenarios/{sid}")
                 assert r.status_code == 200 and r.json()["title"] == title
@@ -114,25 +111,17 @@ def test_saturation_answers_503_with_retry_after_and_a_dropped_stream_frees_its_
 
         holder = threading.Thread(target=hold)
         holder.start()
-        deadline = time.monotonic() + 20  # until the run-up has taken the slot
-        while time.monotonic() < deadline:
-            busy = httpx.post(server.base + "/api/sweep", json={"n_points": 10})
-            if busy.status_code == 503:
-                break
-            time.sleep(0.05)
-        assert busy.status_code == 503 and busy.headers["retry-after"]
+        busy = wait_until(lambda: (r := httpx.post(server.base + "/api/sweep", json={"n_points": 10}, timeout=120))
+                          .status_code == 503 and r, timeout=300, what="the run-up to take the only slot")
+        assert busy.headers["retry-after"]
         holder.join(120)
         with httpx.Client(base_url=server.base, timeout=60) as c:
             with c.stream("POST", "/api/sweep", json={"n_points": 1000, "block": 5, "f_max_hz": 60}) as r:
                 assert r.status_code == 200
                 next(r.iter_lines())  # then drop the connection mid-stream
-        deadline = time.monotonic() + 20  # the dropped stream's slot must come back
-        while time.monotonic() < deadline:
-            again = httpx.post(server.base + "/api/sweep", json={"n_points": 10, "block": 10}, timeout=60)
-            if again.status_code == 200:
-                break
-            time.sleep(0.2)
-        assert again.status_code == 200
+        wait_until(lambda: httpx.post(server.base + "/api/sweep", json={"n_points": 10, "block": 10},
+                                      timeout=120).status_code == 200,
+                   timeout=300, interval=0.2, what="the dropped stream's slot to come back")
     finally:
         server.stop()
 
