@@ -173,6 +173,7 @@ def sample_plan(spec: StudySpec) -> tuple[int, Draw]:
         runs = sobol.n * (len(dists) * (2 if sobol.second_order else 1) + 2)
         if runs > SOBOL_MAX_RUNS:
             raise unprocessable("sobol.n", f"{runs} model runs exceed the limit of {SOBOL_MAX_RUNS}")
+        # the same design the study's run_sobol draws (a study of kind sobol does not call this draw)
         return runs, lambda: sobol_samples(dists, sobol.n, sobol.seed, sobol.second_order)
     if spec.kind == "optimize":
         if spec.optimize is None:

@@ -31,7 +31,7 @@ STREAM_MAX_S = 3600.0  # a progress stream ends after this long (the client may 
 RUNNING, DONE, CANCELLED, FAILED, INTERRUPTED = "running", "done", "cancelled", "failed", "interrupted"
 
 
-class Gate(Protocol):
+class JobGate(Protocol):
     def slot(self) -> Slot:
         """A held place, or an ApiError (503) when none is free."""
 
@@ -78,7 +78,7 @@ class JobRunner:
     """Runs jobs of one kind in threads; only running ones are held (`runs`), an ended one is in the
     store (done; `stored_total` finds it) or in `ended` (id, status, reason, counts, last lines)."""
 
-    def __init__(self, store: ScenarioStore, gate: Gate, noun: str, stored_total: Callable[[str], int | None],
+    def __init__(self, store: ScenarioStore, gate: JobGate, noun: str, stored_total: Callable[[str], int | None],
                  cancelled: tuple[type[BaseException], ...]):
         self.store, self.gate, self.noun = store, gate, noun
         self.stored_total, self.cancelled = stored_total, cancelled
@@ -98,8 +98,15 @@ class JobRunner:
             with self._lock:
                 self.runs[rid] = job
                 self.ended.forget(rid)
-            self.store.run_started(rid)
-            threading.Thread(target=self._execute, args=(job, work, slot), name=f"flipflow-{rid}", daemon=True).start()
+            try:
+                self.store.run_started(rid)
+                threading.Thread(target=self._execute, args=(job, work, slot), name=f"flipflow-{rid}",
+                                 daemon=True).start()
+            except BaseException:  # not started: nothing of it stays
+                with self._lock:
+                    self.runs.pop(rid, None)
+                slot.release()
+                raise
             return True
 
     def _execute(self, job: Job, work: Work, slot: Slot) -> None:
