@@ -20,8 +20,9 @@ class SharedLimit:
         self.held: dict[str | None, int] = {}
         self._lock = threading.Lock()
 
-    def acquire(self) -> tuple[str | None, Callable[[], None]]:
-        client = CLIENT.get()
+    def acquire(self, client: str | None = None) -> tuple[str | None, Callable[[], None]]:
+        """A place for `client` (default: the current request's, CLIENT)."""
+        client = CLIENT.get() if client is None else client
         with self._lock:
             if sum(self.held.values()) >= self.n:
                 return "all places are taken", lambda: None

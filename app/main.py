@@ -113,7 +113,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return viewer.info(authorization) if viewer is not None else {"enabled": False}
 
     def update_viewer(token: str, point: Any, preset: str) -> dict[str, Any]:
-        """A solve's scene for a page, under the same per-client rate limit as POST /api/viewer/scene."""
+        """A solve's scene for a page, under the same per-client rate limit as POST /api/viewer/scene; it is
+        built and pushed on the viewer's thread (the answer names its revision): the solve never waits for it."""
         if viewer is None:
             return {"enabled": False}
         client = CLIENT.get() or "local"
@@ -122,7 +123,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             events.event("viewer-scene-rate", "refused scene posts beyond FLIPFLOW_VIEWER_SCENE_BURST/PER_S")
             return {"enabled": True, "refused": "too many scene posts from this client; retry shortly",
                     "retry_after_s": math.ceil(wait_s)}
-        return viewer.set_scenario(token, point.scenario, preset, client=client)
+        return viewer.push_scenario(token, point.scenario, preset, client=client)
 
     app.include_router(system.router(metrics, lambda: api_schema(settings), viewer_info))
     app.include_router(analysis.router(service, update_viewer))

@@ -61,6 +61,7 @@ class Settings(BaseSettings):
     store_max_bytes: int = Field(256 * 1024 * 1024, ge=4096)  # their JSON bodies together
     viewer_max_message_bytes: int = Field(1024 * 1024, ge=4096, le=64 * 1024 * 1024)  # one websocket message
     viewer_max_sessions: int = Field(32, ge=1, le=4096)  # open viewer websockets
+    viewer_sessions_per_client: int = Field(8, ge=1, le=4096)  # of those, one client's (address or forwarded)
     viewer_scene_burst: int = Field(20, ge=1, le=10_000)  # scene posts per client in a burst ...
     viewer_scene_per_s: float = Field(2.0, gt=0, le=1000)  # ... refilled at this rate
     viewer_tokens_per_client: int = Field(64, ge=1, le=512)  # remembered page scenes per client

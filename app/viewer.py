@@ -36,12 +36,14 @@ import secrets
 import threading
 import time
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any, Callable
 
 import viser
 
 from flipflow.core.scenario import Scenario
 
+from .limits import SharedLimit
 from .scene_motion import SceneData
 from .service import OperatingPoint, compute_operating_point
 from .security import bearer_matches, origins, url_host
@@ -75,6 +77,8 @@ class Viewer(PageRegistry):
         self.fps = float(fps)
         self.settings = settings or Settings(viewer_host=host, viewer_port=port)
         self.scene_limits = SceneLimits(self.settings.viewer_scene_burst, self.settings.viewer_scene_per_s)
+        # the bridged pages' sessions per client (app.viewer_bridge: viser sees them all as loopback)
+        self.session_shares = SharedLimit(self.settings.viewer_max_sessions, self.settings.viewer_sessions_per_client)
         self._server: Any = None
         self._lock = threading.RLock()
         self._sessions: dict[int, PageSession] = {}
@@ -84,6 +88,8 @@ class Viewer(PageRegistry):
         self._cache: collections.OrderedDict[str, SceneData] = collections.OrderedDict()
         self._default: SceneData | None = None
         self._revision = 0
+        self._pending: dict[str, tuple[Scenario, str, str, int]] = {}  # token -> the newest scene to push
+        self._pusher = ThreadPoolExecutor(max_workers=1, thread_name_prefix="flipflow-viewer-scenes")
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._ticks: collections.deque[float] = collections.deque(maxlen=int(4 * fps) + 1)

@@ -9,6 +9,10 @@ an https page wss://, under whatever path prefix the page was served.
 
 `bridge` serves that websocket:
 - a browser Origin other than the page's own (scheme://Host) is refused (403);
+- one client (its address, or X-Forwarded-For from a proxy in FLIPFLOW_FORWARDED_ALLOW_IPS) holds at
+  most FLIPFLOW_VIEWER_SESSIONS_PER_CLIENT of the FLIPFLOW_VIEWER_MAX_SESSIONS viewer sessions (503
+  beyond). The share is counted here because viser's server sees every bridged page as one loopback
+  client; its own cap (`app.viewer_guard`) still bounds all sessions, the local ones on its port too;
 - it opens `/page/<token>[/<key>]` on viser's server (127.0.0.1) with the page's subprotocols and its
   Authorization header, so the limits of `app.viewer_guard` apply there exactly as on viser's own
   port: the page key or API token (401), the session cap (503); such a refusal reaches the browser
@@ -32,7 +36,8 @@ from websockets.asyncio.client import ClientConnection, connect
 from websockets.exceptions import ConnectionClosed, InvalidHandshake, InvalidStatus
 from websockets.typing import Subprotocol
 
-from .security import events, same_origin
+from .limits import SharedLimit
+from .security import client_key, events, same_origin
 from .viewer_guard import CLIENT_INDEX, PAGE_PATH, viewer_csp
 
 OPEN_TIMEOUT_S = 10.0
@@ -75,11 +80,24 @@ async def refuse(websocket: WebSocket, status: int, message: str) -> None:
     await deny(websocket, status, message)
 
 
-async def bridge(websocket: WebSocket, socket_url: str, max_message_bytes: int) -> None:
-    """Serve a page's websocket by relaying it to viser's websocket at `socket_url` (module docstring)."""
+async def bridge(websocket: WebSocket, socket_url: str, max_message_bytes: int, shares: SharedLimit) -> None:
+    """Serve a page's websocket by relaying it to viser's websocket at `socket_url`, holding one of the
+    client's `shares` of the viewer sessions meanwhile (module docstring)."""
     headers = websocket.headers
     if not same_origin(headers.get("origin"), headers.get("host")):
         return await refuse(websocket, 403, "websocket from another origin refused")
+    refused, release = shares.acquire(client_key(websocket.scope))
+    if refused is not None:
+        return await refuse(websocket, 503, f"too many viewer sessions: {refused} "
+                                            "(FLIPFLOW_VIEWER_SESSIONS_PER_CLIENT, FLIPFLOW_VIEWER_MAX_SESSIONS)")
+    try:
+        await _open_and_relay(websocket, socket_url, max_message_bytes)
+    finally:
+        release()
+
+
+async def _open_and_relay(websocket: WebSocket, socket_url: str, max_message_bytes: int) -> None:
+    headers = websocket.headers
     forwarded = {"Authorization": headers["authorization"]} if "authorization" in headers else None
     offered = [Subprotocol(p) for p in websocket.scope.get("subprotocols", [])]
     try:

@@ -22,6 +22,7 @@ log = logging.getLogger("flipflow.viewer")
 TOKEN_PATTERN = r"^[A-Za-z0-9_-]{8,64}$"
 MAX_TOKENS = 512
 MAX_CACHED_SCENES = 32
+MAX_PENDING = 64  # tokens whose solve's scene waits for the viewer's thread
 
 
 @dataclass
@@ -34,7 +35,7 @@ class _TokenScene:
 
 class PageRegistry:
     """Scenes per page token and the connected pages; `Viewer` holds the state (`_lock`, `_sessions`,
-    `_paths`, `_tokens`, `_token_client`, `_cache`, `_default`, `_revision`)."""
+    `_paths`, `_tokens`, `_token_client`, `_cache`, `_default`, `_revision`, `_pending`, `_pusher`)."""
 
     # scenarios --------------------------------------------------------------
     def scene_for(self, scenario: Scenario, preset: str) -> SceneData:
@@ -59,21 +60,23 @@ class PageRegistry:
         return self._default
 
     def set_scenario(self, token: str, scenario: Scenario, preset: str, settings: dict[str, Any] | None = None,
-                     client: str = "local") -> dict[str, Any]:
+                     client: str = "local", revision: int | None = None) -> dict[str, Any]:
         """Remember the scenario of a page token (for `client`, under its quota) and push it to the pages
         connected with it; `settings` (view settings, None: unchanged) join the token's earlier ones
-        and are applied to those pages."""
+        and are applied to those pages. `revision` (from `push_scenario`) was reserved earlier: a newer
+        scene set for the token meanwhile wins."""
         given = {k: v for k, v in (settings or {}).items() if v is not None}
         if not re.match(TOKEN_PATTERN, token):
             raise ValueError("token must match " + TOKEN_PATTERN)
         base = self.scene_for(scenario, preset)
-        with self._lock:
-            self._revision += 1
-            revision = self._revision
+        if revision is None:
+            revision = self._next_revision()
         scene = SceneData(base.scenario, base.preset, base.model, base.steady, base.solve, base.layout, base.tracks,
                           base.auto_exaggeration, revision)
         with self._lock:
             old = self._tokens.get(token)
+            if old is not None and old.revision > revision:
+                return {"token": token, "revision": old.revision, "clients": 0, "summary": old.scene.summary()}
             kept = {**(old.settings if old else {}), **given}
             self._tokens[token] = _TokenScene(scene, kept, revision, time.time())
             self._tokens.move_to_end(token)
@@ -87,6 +90,38 @@ class PageRegistry:
                 break  # a newer request for this token has taken over
             s.apply_scene(scene, given)
         return {"token": token, "revision": revision, "clients": len(targets), "summary": scene.summary()}
+
+    def _next_revision(self) -> int:
+        with self._lock:
+            self._revision += 1
+            return self._revision
+
+    def push_scenario(self, token: str, scenario: Scenario, preset: str, client: str = "local") -> dict[str, Any]:
+        """`set_scenario` on the viewer's own thread (a solve's scene: the request does not wait for the 3D
+        scene, and a 3D failure is logged, never the solve's). The revision is reserved now; pushes
+        waiting for the same token are replaced by the newest; beyond MAX_PENDING tokens waiting it is refused."""
+        if not re.match(TOKEN_PATTERN, token):
+            raise ValueError("token must match " + TOKEN_PATTERN)
+        with self._lock:
+            if token not in self._pending and len(self._pending) >= MAX_PENDING:
+                return {"token": token, "refused": "the 3D viewer is busy; the scene follows the next solve"}
+            revision = self._next_revision()
+            queued = token in self._pending
+            self._pending[token] = (scenario, preset, client, revision)
+        if not queued:
+            self._pusher.submit(self._push_pending, token)
+        return {"token": token, "revision": revision, "pending": True}
+
+    def _push_pending(self, token: str) -> None:
+        with self._lock:
+            job = self._pending.pop(token, None)
+        if job is None:
+            return
+        scenario, preset, client, revision = job
+        try:
+            self.set_scenario(token, scenario, preset, client=client, revision=revision)
+        except Exception:
+            log.exception("the 3D scene of revision %s could not be shown", revision)
 
     def set_scene(self, token: str, preset: str | None = None, params: dict[str, Any] | None = None,
                   **settings: Any) -> dict[str, Any]:

@@ -17,6 +17,7 @@ from flipflow.core.scenario import NUMERIC_FIELDS, OPTION_FIELDS, field_range, p
 from flipflow.core.study import PAPER_STUDIES
 
 from .servers import RunningServer
+from .waiting import wait_until
 
 VIEWER_ENV = {"FLIPFLOW_VIEWER_ENABLED": "true", "FLIPFLOW_VIEWER_PORT": "0"}
 
@@ -131,7 +132,10 @@ def test_a_solve_with_a_viewer_token_updates_that_page_scene_from_the_same_resul
     body = r.json()
     assert body["viewer"]["token"] == token and body["viewer"]["revision"] >= 1
     assert metric(client, "flipflow_operating_point_solves_total") == before + 1
-    scene = client.get(f"/api/viewer/scene/{token}").json()
+    # the scene is built on the viewer's thread after the answer: it arrives with the revision named
+    scene = wait_until(lambda: (s := client.get(f"/api/viewer/scene/{token}")).status_code == 200
+                       and s.json()["revision"] == body["viewer"]["revision"] and s.json(), timeout=120,
+                       what="the solve's 3D scene")
     assert scene["summary"]["speed_rpm"] == 777.0
     # the 3D summary shows the API's numbers, to the last digit
     for case in ("with_impact", "without_impact"):

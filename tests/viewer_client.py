@@ -19,10 +19,13 @@ class HeadlessClient:
     camera message (viser registers a client only after its first camera
     message), then reads and counts everything the server streams. `headers`
     are sent with the handshake (e.g. Origin, Authorization); `closed` is set when
-    the server ends the connection, with its close code in `close_code`."""
+    the server ends the connection, with its close code in `close_code`. `source` is the local address
+    to connect from (another loopback address, e.g. 127.0.0.2, is another client to the server)."""
 
-    def __init__(self, ws_url: str, timeout: float = 10.0, headers: dict[str, str] | None = None):
+    def __init__(self, ws_url: str, timeout: float = 10.0, headers: dict[str, str] | None = None,
+                 source: str | None = None):
         self.ws_url = ws_url
+        self.source = source
         self.timeout = timeout
         self.headers = headers
         self.closed = threading.Event()
@@ -54,7 +57,8 @@ class HeadlessClient:
     def _run(self) -> None:
         try:
             ws = connect(self.ws_url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None,
-                         open_timeout=self.timeout, additional_headers=self.headers)
+                         open_timeout=self.timeout, additional_headers=self.headers,
+                         **({"source_address": (self.source, 0)} if self.source else {}))
         except BaseException as exc:  # noqa: BLE001 - reported to start()
             self.error = exc
             self._ready.set()

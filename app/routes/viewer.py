@@ -95,6 +95,7 @@ def viewer_router(viewer: Viewer, gate: Gate | None = None) -> APIRouter:
         path = viser_path(token, key)
         if path is None:
             return await refuse(websocket, 404, "no such viewer page (viewer/page/<token>[/<key>])")
-        await bridge(websocket, viewer.socket_url(path), viewer.settings.viewer_max_message_bytes)
+        await bridge(websocket, viewer.socket_url(path), viewer.settings.viewer_max_message_bytes,
+                     viewer.session_shares)
 
     return r
