@@ -7,6 +7,7 @@ import math
 import logging
 import threading
 from contextlib import asynccontextmanager
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -35,7 +36,7 @@ from .limits import CLIENT
 from .targets_request import targets_schema_doc
 from .server import run as run_server
 from .service import Service
-from .settings import Settings
+from .settings import Settings, default_data_dir
 from .store import ScenarioStore
 from .routes.viewer import ViewerSettings, viewer_router
 from .viewer import Viewer
@@ -153,8 +154,21 @@ def serve(host: str | None = None, port: int | None = None, data_dir: str | None
              "forwarded_allow_ips": forwarded_allow_ips}
     settings = Settings(**{k: v for k, v in given.items() if v is not None})
     faulthandler.enable()  # a crash in native code leaves its stack in the log
+    print(banner(settings), flush=True)
+    run_server(create_app(settings), settings)
+
+
+def banner(settings: Settings) -> str:
+    """What `flipflow serve` prints first: the one address to open, where the data lives (and that the
+    default data directory is shared by every run of this user), and that the 3D viewer needs no address."""
     where = (f"serving http://{settings.host}:{settings.port}/ to a proxy that strips {settings.root_path}/ "
              f"(users open <the proxy's address>{settings.root_path}/)" if settings.root_path
              else f"dashboard on http://{settings.host}:{settings.port}")
-    print(f"flipflow: {where}  (data in {settings.data_dir})", flush=True)
-    run_server(create_app(settings), settings)
+    shared = Path(settings.data_dir).resolve() == default_data_dir().resolve()
+    data = (f"data in {settings.data_dir}: the default, shared by every flipflow run of this user "
+            "(--data-dir or FLIPFLOW_DATA_DIR for another)" if shared
+            else f"data in {settings.data_dir} (--data-dir / FLIPFLOW_DATA_DIR)")
+    lines = [f"flipflow: {where}", f"flipflow: {data}"]
+    if settings.viewer_enabled:
+        lines.append("flipflow: the 3D view is served on the same address (its own server is internal, loopback only)")
+    return "\n".join(lines)

@@ -21,9 +21,10 @@ reconnects, gets it) and pushed to every page connected with that token; the vie
 are remembered too (a later scenario keeps them) and applied to those pages. A page without a token
 (`viewer/`) shows the default preset.
 
-Everything viser-specific lives here and in its collaborators: the page/token registry and viser's
-connect callbacks in `app.viewer_pages`, one page's scene and playback in `app.viewer_session`, its GUI
-controls and view settings in `app.viewer_gui`. The geometry and the material motion
+Everything viser-specific lives here and in its collaborators (what reaches into viser's internals
+only in `app.viser_adapter`): the page/token registry and viser's connect callbacks in
+`app.viewer_pages`, one page's scene and playback in `app.viewer_session`, its GUI controls and
+view settings in `app.viewer_gui`. The geometry and the material motion
 come from `app.scene3d` and `app.scene_motion`, the physics from `core` through
 the service's operating points. The HTTP routes are in `app/routes/viewer.py`.
 """
@@ -35,11 +36,8 @@ import logging
 import secrets
 import threading
 import time
-import warnings
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any, Callable
-
-import viser
 
 from flipflow.core.scenario import Scenario
 
@@ -48,14 +46,12 @@ from .scene_motion import SceneData
 from .service import OperatingPoint, compute_operating_point
 from .security import bearer_matches, origins, url_host
 from .settings import Settings
-from .viewer_guard import ViewerGuard, guarded_start, page_key
+from .viewer_guard import ViewerGuard, page_key
 from .viewer_pages import MAX_CACHED_SCENES, MAX_TOKENS, TOKEN_PATTERN, PageRegistry, _TokenScene  # noqa: F401
 from .viewer_session import PageSession
+from .viser_adapter import start_server, watch_connections
 
 log = logging.getLogger("flipflow.viewer")
-# A frame in flight while a page closes is queued on a connection viser has already closed; it is
-# dropped, which is what we want. viser warns about it; that warning is noise here.
-warnings.filterwarnings("ignore", message=r"Queued a \w+ on a closed connection", category=UserWarning)
 
 FPS = 30.0
 CATCH_UP_PERIODS = 3  # a late tick is made up if the loop is less than this many periods behind
@@ -122,13 +118,10 @@ class Viewer(PageRegistry):
         s = self.settings
         guard = ViewerGuard(s.host_names, self.page_origins, s.viewer_max_message_bytes, s.viewer_max_sessions,
                             s.api_token)
-        server = guarded_start(guard, lambda: viser.ViserServer(host=self.host, port=self.requested_port,
-                                                                label="flipflow 3D", verbose=False))
+        server = start_server(guard, self.host, self.requested_port, "flipflow 3D")
         server.gui.configure_theme(show_logo=False, show_share_button=False, dark_mode=False)
         server.scene.set_up_direction("+z")
-        ws = server._websock_server  # viser's websocket layer: the only place the handshake path is kept
-        ws.on_client_connect(self._on_raw_connect)
-        ws.on_client_disconnect(self._on_raw_disconnect)
+        watch_connections(server, self._on_raw_connect, self._on_raw_disconnect)
         server.on_client_connect(self._on_client_connect)
         server.on_client_disconnect(self._on_client_disconnect)
         self._server = server

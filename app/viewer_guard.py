@@ -1,13 +1,7 @@
 """Limits of the 3D viewer's own port: viser's websocket server (loopback only), as flipflow runs it.
 Browsers reach it through the main port (`app.viewer_bridge`), which connects here from loopback.
-
-viser 1.1.1 starts its server with `websockets.asyncio.server.serve(handler, ..., max_size=50 MB,
-process_request=<its file server>)` and offers no hook for either. flipflow therefore gives viser's
-infra module (`viser.infra._infra`, which calls `websockets.asyncio.server.serve` through its module
-name `websockets`) a stand-in for that name whose `serve` applies the `ViewerGuard` of the viewer
-being started (`guarded_start`); everything else passes through to the real websockets package.
-`Viewer.start` checks that the guard was applied, so a viser release that changes this path fails
-loudly instead of serving unguarded.
+viser offers no hook for them: `app.viser_adapter` (the one module that reaches into viser's
+internals) applies the guard's `handler` and `serve_options` to the server it starts.
 
 The guard:
 - answers only allowed Host names and the loopback names (400) and, for the websocket, only the
@@ -31,21 +25,14 @@ import hashlib
 import hmac
 import http
 import re
-import threading
 from functools import cache
-from pathlib import Path
 from typing import Any, Callable
 
-import viser
-import websockets
-import websockets.asyncio.server
 import zstandard
-from viser.infra import _infra
 
 from .security import bearer_matches, events, host_of
 from .settings import LOOPBACK
-
-CLIENT_INDEX = Path(viser.__file__).resolve().parent / "client" / "build" / "index.html"
+from .viser_adapter import CLIENT_INDEX
 BASE88 = "!#$%()*+,-./0123456789:;=?@ABCDEFGHIJKLMNOPQRSTUVWXYZ[\\]^_abcdefghijklmnopqrstuvwxyz{|}~"
 KEY_LENGTH = 32
 
@@ -176,59 +163,3 @@ class ViewerGuard:
                 self.sessions -= 1
 
         return guarded
-
-
-class _ServerModule:
-    """Stands in for `websockets.asyncio.server` inside viser's infra module."""
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(websockets.asyncio.server, name)
-
-    @staticmethod
-    def serve(handler: Callable, *args: Any, **kwargs: Any) -> Any:
-        guard = _Shared.guard
-        if guard is None:
-            return websockets.asyncio.server.serve(handler, *args, **kwargs)
-        guard.applied = True
-        return websockets.asyncio.server.serve(guard.handler(handler), *args, **guard.serve_options(kwargs))
-
-
-class _AsyncioPackage:
-    server = _ServerModule()
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(websockets.asyncio, name)
-
-
-class _WebsocketsPackage:
-    """Stands in for the `websockets` package inside viser's infra module (see the module docstring)."""
-
-    asyncio = _AsyncioPackage()
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(websockets, name)
-
-
-class _Shared:
-    """The guard of the viewer being started (viser calls serve() from its own thread)."""
-
-    guard: ViewerGuard | None = None
-
-
-_start_lock = threading.Lock()
-_infra.websockets = _WebsocketsPackage()  # type: ignore[assignment]
-
-
-def guarded_start(guard: ViewerGuard, start: Callable[[], Any]) -> Any:
-    """Call `start()` (which constructs a viser server) with `guard` applied to the server it starts."""
-    with _start_lock:
-        _Shared.guard = guard
-        try:
-            server = start()
-        finally:
-            _Shared.guard = None
-    if not guard.applied:
-        server.stop()
-        raise RuntimeError("viser's websocket server no longer starts through websockets.asyncio.server.serve: "
-                           "the viewer's limits could not be applied")
-    return server

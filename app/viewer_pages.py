@@ -16,6 +16,7 @@ from flipflow.core.scenario import Scenario, default_preset_name, resolve
 from .scene_motion import SceneData, build_scene_data
 from .viewer_guard import PAGE_PATH
 from .viewer_session import PageSession
+from .viser_adapter import handshake_path
 
 log = logging.getLogger("flipflow.viewer")
 
@@ -179,11 +180,7 @@ class PageRegistry:
 
     # viser callbacks ----------------------------------------------------------
     def _on_raw_connect(self, conn: Any) -> None:
-        try:
-            raw = self._server._websock_server._live_connections.get(conn.client_id)
-            path = raw.request.path if raw is not None and raw.request is not None else ""
-        except Exception:  # viser internals moved: fall back to the default scene
-            path = ""
+        path = handshake_path(self._server, conn.client_id)  # "": the default scene
         with self._lock:
             self._paths[conn.client_id] = path
 

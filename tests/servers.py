@@ -22,8 +22,11 @@ def free_port() -> int:
 
 
 class RunningServer:
-    def __init__(self, data_dir: Path, env: dict[str, str] | None = None, port: int | None = None):
+    def __init__(self, data_dir: Path, env: dict[str, str] | None = None, port: int | None = None,
+                 data_dir_arg: bool = True):
+        """`data_dir` holds the log, and is the store (--data-dir) unless `data_dir_arg` is False."""
         self.data_dir = Path(data_dir)
+        self.data_dir_arg = data_dir_arg
         self.port = port or free_port()
         self.base = f"http://127.0.0.1:{self.port}"
         self.env = {**os.environ, "FLIPFLOW_VIEWER_ENABLED": "false", **(env or {})}
@@ -33,9 +36,10 @@ class RunningServer:
         self.data_dir.mkdir(parents=True, exist_ok=True)
         self.log_path = self.data_dir / f"server-{self.port}.log"
         self._log = open(self.log_path, "ab")
+        store = ["--data-dir", str(self.data_dir)] if self.data_dir_arg else []
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "flipflow.app.cli", "serve", "--host", "127.0.0.1", "--port", str(self.port),
-             "--data-dir", str(self.data_dir)],
+             *store],
             cwd=REPO, env=self.env, stdout=self._log, stderr=subprocess.STDOUT)
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
