@@ -85,6 +85,7 @@ class Viewer(PageRegistry):
         self._default: SceneData | None = None
         self._revision = 0
         self._pending: dict[str, tuple[Scenario, str, str, int]] = {}  # token -> the newest scene to push
+        self._hidden: dict[str, None] = {}  # tokens whose dashboard tab is hidden (insertion-ordered set)
         self._pusher = ThreadPoolExecutor(max_workers=1, thread_name_prefix="flipflow-viewer-scenes")
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None

@@ -36,7 +36,8 @@ class _TokenScene:
 
 class PageRegistry:
     """Scenes per page token and the connected pages; `Viewer` holds the state (`_lock`, `_sessions`,
-    `_paths`, `_tokens`, `_token_client`, `_cache`, `_default`, `_revision`, `_pending`, `_pusher`)."""
+    `_paths`, `_tokens`, `_token_client`, `_cache`, `_default`, `_revision`, `_pending`, `_pusher`,
+    `_hidden`)."""
 
     # scenarios --------------------------------------------------------------
     def scene_for(self, scenario: Scenario, preset: str) -> SceneData:
@@ -153,6 +154,25 @@ class PageRegistry:
     def _forget(self, token: str) -> None:
         del self._tokens[token]
         del self._token_client[token]
+
+    def set_shown(self, token: str, shown: bool) -> dict[str, Any]:
+        """Pause (False) or resume the pages of a token: the dashboard says when its 3D tab is hidden or
+        shown, so a hidden viewer costs the browser nothing. Remembered for the token (a page that
+        connects meanwhile starts paused), under the same bound as the scenes."""
+        with self._lock:
+            self._hidden.pop(token, None)
+            if not shown:
+                self._hidden[token] = None
+                while len(self._hidden) > MAX_TOKENS:
+                    self._hidden.pop(next(iter(self._hidden)))
+            targets = [s for s in self._sessions.values() if s.token == token]
+        for s in targets:
+            s.set_shown(shown)
+        return {"token": token, "shown": shown, "clients": len(targets)}
+
+    def token_shown(self, token: str | None) -> bool:
+        with self._lock:
+            return token not in self._hidden
 
     def scene_state(self, token: str) -> dict[str, Any] | None:
         with self._lock:

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from . import scene3d
-from .scene3d import NodeSpec
+from .scene3d import AUTO_EXCURSION, NodeSpec
 from .scene_motion import Particles, SceneData, Track
 from .viewer_gui import (DEFAULT_PARTICLES, DEFAULT_SETTINGS, DEFAULT_SPEED, DEFAULT_TRANSIENT_S,  # noqa: F401
                          EXAGGERATION_RANGE, MAX_PARTICLES, SPEED_RANGE, TRANSIENT_RANGE_S, PageControls, _bounded)
@@ -23,6 +23,7 @@ log = logging.getLogger("flipflow.viewer")
 
 TRANSIENT_SAMPLES_PER_PERIOD = 128
 PARTICLE_SIZE = 0.005  # × arc length
+AUTO_PERCENT = round(100 * AUTO_EXCURSION)
 
 
 class PagePlayback:
@@ -69,6 +70,10 @@ class PagePlayback:
         with self.lock:
             if self.closed or self.scene is None or self.lengths is None:
                 return False
+            if not self.shown:  # its dashboard tab is hidden: no frames, the clock stands still
+                self.ticks_hidden += 1
+                self.last_wall = None
+                return False
             if self.playing:
                 if self.last_wall is not None:
                     self.t += (now - self.last_wall) * self.speed
@@ -101,7 +106,9 @@ class PagePlayback:
                 self._last_status = now
                 mode = "transient from rest" if self.transient is not None else "steady state"
                 imp = "with" if self.with_impact else "without"
-                self.gui["status"].content = f"t = {self.t:.3f} s · {mode}, {imp} impact"
+                how = "chosen" if self.exaggeration_from_user else f"automatic: largest motion {AUTO_PERCENT:g} % of the deck"
+                self.gui["status"].content = (f"t = {self.t:.3f} s · {mode}, {imp} impact  \n"
+                                              f"motion drawn ×{k:g} ({how})")
             return True
 
 
@@ -133,6 +140,8 @@ class PageSession(PageControls, PagePlayback):
         self.connected_at = time.time()
         self._last_status = 0.0
         self.closed = False  # the page's websocket is gone: send nothing more
+        self.shown = viewer.token_shown(token)  # False while the dashboard's 3D tab is hidden: paused
+        self.ticks_hidden = 0  # animation ticks skipped while hidden
         self.gui: dict[str, Any] = {}
 
     # scene ----------------------------------------------------------------
@@ -209,6 +218,13 @@ class PageSession(PageControls, PagePlayback):
         self.lengths = self.scene.layout.panel_lengths(tr.q[:, ::step], self.exaggeration)
         self.dirty = True
 
+    def set_shown(self, shown: bool) -> None:
+        """Pause (hidden: no frames are sent) or resume the page; its clock resumes where it stopped."""
+        with self.lock:
+            self.shown = bool(shown)
+            self.last_wall = None
+            self.dirty = True
+
     def set_exaggeration(self, k: Any, update_gui: bool = False) -> None:
         """Exaggeration within the slider's range; a non-finite value keeps the current one."""
         with self.lock:
@@ -232,6 +248,7 @@ class PageSession(PageControls, PagePlayback):
                 "particles": self.particles.count if self.particles is not None else 0,
                 "settings": self.settings(),
                 "frames_sent": self.frames_sent, "nodes": sorted(self.handles),
+                "shown": self.shown, "ticks_hidden": self.ticks_hidden,
             }
 
 

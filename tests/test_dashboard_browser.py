@@ -97,8 +97,12 @@ def busy(message: str) -> bool:
 class Page:
     """A dashboard page with its console errors collected."""
 
-    def __init__(self, browser, base: str, path: str = "/", accept_downloads: bool = False):
+    def __init__(self, browser, base: str, path: str = "/", accept_downloads: bool = False,
+                 timeout_ms: int = RENDER_TIMEOUT_MS):
+        """`timeout_ms` bounds each wait of the page (Playwright's too): more for pages that also render 3D."""
+        self.timeout_ms = timeout_ms
         self.context = browser.new_context(viewport={"width": 1500, "height": 950}, accept_downloads=accept_downloads)
+        self.context.set_default_timeout(max(timeout_ms, 30_000))
         self.page = self.context.new_page()
         self.errors: list[str] = []
         self.page.on("console", lambda m: self.errors.append(m.text) if m.type == "error" and not busy(m.text) else None)
@@ -112,12 +116,12 @@ class Page:
 
     def wait_render(self, after: int) -> None:
         self.page.wait_for_function("(n) => window.__lastRender && window.__lastRender.seq > n", arg=after,
-                                    timeout=RENDER_TIMEOUT_MS)
+                                    timeout=self.timeout_ms)
 
     def wait_current(self) -> None:
         """until the latest input's solve has been drawn"""
         self.page.wait_for_function(
-            "() => window.__lastRender && window.__lastRender.seq === window.flipflow.S.inputSeq", timeout=RENDER_TIMEOUT_MS)
+            "() => window.__lastRender && window.__lastRender.seq === window.flipflow.S.inputSeq", timeout=self.timeout_ms)
 
     def params(self) -> tuple[str, dict]:
         st = self.page.evaluate("() => ({preset: window.flipflow.S.state.preset, params: window.flipflow.S.state.params})")
@@ -465,13 +469,13 @@ def operating_point_solves(base: str) -> float:
 def settled_speed_change(pg: Page, base: str, rpm: int) -> float:
     """the operating-point solves the server computed for one settled speed change typed in its box"""
     pg.page.wait_for_function("() => { const S = window.flipflow.S; return S.sweep && S.sweep.complete && S.time && S.time.complete; }",
-                              timeout=RENDER_TIMEOUT_MS)
+                              timeout=pg.timeout_ms)
     before = operating_point_solves(base)
     pg.set_number("speed_rpm", str(rpm))
     pg.wait_current()
     pg.page.wait_for_function(
         "(rpm) => { const S = window.flipflow.S; return S.sweep && S.sweep.complete && Math.abs(S.sweep.operating_frequency_hz - rpm / 60) < 1e-9"
-        " && S.time && S.time.complete && Math.abs(S.time.period_s - 60 / rpm) < 1e-9; }", arg=rpm, timeout=RENDER_TIMEOUT_MS)
+        " && S.time && S.time.complete && Math.abs(S.time.period_s - 60 / rpm) < 1e-9; }", arg=rpm, timeout=pg.timeout_ms)
     return operating_point_solves(base) - before
 
 

@@ -20,8 +20,10 @@ import flipflow.app.viewer  # noqa: F401  (installs its warning filter outside p
 from .waiting import wait_until
 
 pytestmark = pytest.mark.browser
-
-
+# generous limits on conditions: chromium renders with SwiftShader on the CPU, several-fold slower on a
+# machine busy with another job
+TIMEOUT_S = 120.0
+TIMEOUT_MS = int(TIMEOUT_S * 1000)
 
 def _free_port() -> int:
     with socket.socket() as s:
@@ -50,7 +52,7 @@ class _AppServer:
 
     def start(self) -> "_AppServer":
         self.thread.start()
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + TIMEOUT_S
         while time.monotonic() < deadline:
             try:
                 with urllib.request.urlopen(self.base + "/healthz", timeout=1) as r:
@@ -86,7 +88,7 @@ def app_server(tmp_path_factory) -> Iterator[_AppServer]:
     server.stop()
 
 
-def _wait(pred, timeout: float = 30.0, step: float = 0.05):
+def _wait(pred, timeout: float = TIMEOUT_S, step: float = 0.05):
     return wait_until(pred, timeout=timeout, interval=step)
 
 
@@ -111,6 +113,7 @@ SEEN_OBSERVER = """() => { window.__seen = {}; new MutationObserver(() => {
 
 def _open(browser, url: str):
     page = browser.new_page(viewport={"width": 1100, "height": 760})
+    page.set_default_timeout(TIMEOUT_MS)
     errors: list[str] = []
     page.on("pageerror", lambda e: errors.append(str(e)))
     page.goto(url)
@@ -126,7 +129,7 @@ def test_canvas_renders_the_page_scene(app_server, browser):
     assert status == 200, body
     page, errors = _open(browser, app_server.base + info["url"])
     try:
-        page.wait_for_selector("canvas", timeout=30_000)
+        page.wait_for_selector("canvas", timeout=TIMEOUT_MS)
         has_webgl = page.evaluate("""() => [...document.querySelectorAll('canvas')].some(c => {
             const gl = c.getContext('webgl2') || c.getContext('webgl');
             return gl !== null && !gl.isContextLost();
@@ -138,7 +141,7 @@ def test_canvas_renders_the_page_scene(app_server, browser):
         assert s["revision"] == body["revision"] and s["exaggeration"] == 10
         f0 = s["frames_sent"]
         _wait(lambda: _session_of(app_server.viewer, token)["frames_sent"] >= f0 + 30)
-        page.get_by_text("paper-calibrated").first.wait_for(timeout=30_000)  # the page's GUI
+        page.get_by_text("paper-calibrated").first.wait_for(timeout=TIMEOUT_MS)  # the page's GUI
         # the canvas shows something: many distinct colours left of the control panel, the red panels
         def canvas_drawn() -> bool:
             png = page.screenshot(clip={"x": 0, "y": 150, "width": 700, "height": 600})
@@ -147,7 +150,7 @@ def test_canvas_renders_the_page_scene(app_server, browser):
             red = (img[..., 0] > 150) & (img[..., 1] < 120) & (img[..., 2] < 120)
             return colours > 50 and red.mean() > 0.002  # the (red) screen panels are on screen
 
-        _wait(canvas_drawn, timeout=30, step=0.25)
+        _wait(canvas_drawn, step=0.25)
         assert not errors, errors
     finally:
         page.close()
@@ -165,7 +168,7 @@ def test_scenario_change_reaches_only_its_page(app_server, browser):
         viewer = app_server.viewer
         before_a = viewer.session(sa["client_id"]).handles["/main/structure"].points.copy()
         before_b = viewer.session(sb["client_id"]).handles["/main/structure"].points.copy()
-        pa.get_by_text("paper-calibrated").first.wait_for(timeout=30_000)
+        pa.get_by_text("paper-calibrated").first.wait_for(timeout=TIMEOUT_MS)
         pa.evaluate(SEEN_OBSERVER)
 
         t0 = time.monotonic()
@@ -178,7 +181,7 @@ def test_scenario_change_reaches_only_its_page(app_server, browser):
         def updated():
             s = viewer.session(sa["client_id"])
             return s is not None and s.scene.revision == body["revision"] and s.frames_sent > 0
-        _wait(updated, timeout=15.0, step=0.01)
+        _wait(updated, step=0.01)
         print(f"scenario change applied server-side after {(time.monotonic() - t0) * 1e3:.0f} ms")
         sess = viewer.session(sa["client_id"])
         after_a = sess.handles["/main/structure"].points
@@ -187,7 +190,7 @@ def test_scenario_change_reaches_only_its_page(app_server, browser):
         # ... and in the page: its control panel now describes the new scenario. The time is taken in
         # the page (a MutationObserver), not by Playwright's polling, and printed; no timed assert
         # (headless chromium renders with SwiftShader on the CPU, so a loaded machine lags).
-        pa.wait_for_function("() => window.__seen && window.__seen['paper-printed']", timeout=30_000)
+        pa.wait_for_function("() => window.__seen && window.__seen['paper-printed']", timeout=TIMEOUT_MS)
         page_ms = pa.evaluate("() => window.__seen['paper-printed']") - posted_ms
         print(f"scenario change visible in the page after {page_ms:.0f} ms")  # speed: tests/bench/bench_viewer.py
         # the other page keeps its scene

@@ -284,6 +284,8 @@ def test_auto_exaggeration(scene):
     assert 1 <= k <= 1000
     drawn = k * L.max_excursion(q)
     assert drawn <= scene3d.AUTO_EXCURSION * L.dims.arc_length * (1 + 1e-9) or k == 1
+    # rounded down to 1, 2, 5 x 10^n: the largest drawn motion is a few percent of the deck (2.4-6 %)
+    assert drawn >= scene3d.AUTO_EXCURSION / 2.5 * L.dims.arc_length
     summary = scene.summary()
     assert summary["dimensions"]["n_panels"] == L.dims.n_panels
     assert summary["amplitude"]["without_impact"]["x1_mm"] == pytest.approx(2.30, rel=1e-3)

@@ -1,4 +1,5 @@
-"""The 3D viewer's routes: set a page's scene (POST /api/viewer/scene) and read it back; the viewer's
+"""The 3D viewer's routes: set a page's scene (POST /api/viewer/scene) and read it back, pause a page
+while its dashboard tab is hidden (POST /api/viewer/shown); the viewer's
 page and its websocket on the main port (GET and websocket /viewer/page/<token>[/<key>], /viewer/ and
 /viewer for the default scene), bridged to viser's loopback server by `app.viewer_bridge`."""
 
@@ -46,6 +47,14 @@ class ViewerSceneRequest(ScenarioRequest, ViewerSettings):
     token: str = Field(..., pattern=TOKEN_PATTERN, description="page token from GET /api/viewer")
 
 
+class ViewerShownRequest(BaseModel):
+    """POST /api/viewer/shown: the dashboard's 3D tab of a page token was hidden (False) or shown (True)."""
+
+    model_config = with_example({"token": "docs-example-page", "shown": False})
+    token: str = Field(..., pattern=TOKEN_PATTERN, description="page token from GET /api/viewer")
+    shown: bool = Field(..., description="False: pause the token's pages (no frames sent); True: resume")
+
+
 def viewer_router(viewer: Viewer, gate: Gate | None = None) -> APIRouter:
     """POST /api/viewer/scene (set a page's scenario) and GET /api/viewer/scene/{token}.
 
@@ -69,6 +78,11 @@ def viewer_router(viewer: Viewer, gate: Gate | None = None) -> APIRouter:
         with gate.held():
             settings = req.model_dump(include=set(ViewerSettings.model_fields))
             return run_model(lambda: viewer.set_scenario(req.token, scenario, name, settings, client))
+
+    @r.post("/api/viewer/shown")
+    def set_shown(req: ViewerShownRequest) -> dict[str, Any]:
+        """Pause or resume the 3D pages of a token (its dashboard tab hidden or shown); nothing is stored."""
+        return viewer.set_shown(req.token, req.shown)
 
     @r.get("/api/viewer/scene/{token}")
     def get_scene(token: str) -> dict[str, Any]:

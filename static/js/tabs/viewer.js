@@ -1,6 +1,7 @@
 // 3D tab (viser): one page token per page load (GET /api/viewer), the viewer's iframe created when the
 // tab is first shown; every solve carries the token, so the server shows the solved operating point in
-// this page's scene (no second solve for the 3D view).
+// this page's scene (no second solve for the 3D view). While the tab (or the whole page) is hidden the
+// server pauses the page's viewer (POST /api/viewer/shown): no frames reach the hidden iframe.
 
 import { $, dispatch, el } from '../lib/dom.js';
 import { getJSON, postJSON } from '../lib/request.js';
@@ -21,6 +22,20 @@ function mount() {
   const body = $('#viewer-body');
   body.textContent = '';
   body.append(el('iframe', { src: V.url, title: 'flipflow 3D viewer', class: 'viewer-frame', allow: 'fullscreen', 'data-token': V.token }));
+}
+
+/** the viewer animates only while its tab is on screen: tell the server when that changes */
+let shownSent = null;
+function followVisibility() {
+  const shown = !$('#viewer-panel').hidden && document.visibilityState === 'visible';
+  if (!$('#viewer-body iframe') || shown === shownSent) return;
+  shownSent = shown;
+  postJSON('/api/viewer/shown', { token: V.token, shown }).catch(() => { shownSent = null; });
+}
+
+function watchVisibility() {
+  new MutationObserver(followVisibility).observe($('#viewer-panel'), { attributes: true, attributeFilter: ['hidden'] });
+  document.addEventListener('visibilitychange', followVisibility);
 }
 
 /** the revision the viewer holds for this page */
@@ -46,6 +61,7 @@ async function setup() {
     $('#viewer-open').href = V.url;
     $('#viewer-open').hidden = false;
     body.innerHTML = '<span class="muted">The 3D viewer loads when this tab is shown.</span>';
+    watchVisibility();
     if (view().tab === 'viewer') mount();
   } catch (err) {
     body.textContent = '';
@@ -85,6 +101,6 @@ export default {
   /** the scene revision the solve's answer names */
   onSolved() { if (S.res && S.res.viewer) shown(S.res.viewer.revision, S.solved.scenario); return false; },
   boot() { pushViewerSettings(); },
-  onShow() { mount(); },
+  onShow() { mount(); followVisibility(); },
   draw() { return null; },
 };
