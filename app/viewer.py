@@ -122,6 +122,7 @@ class Viewer(PageRegistry):
         server = start_server(guard, self.host, self.requested_port, "flipflow 3D")
         server.gui.configure_theme(show_logo=False, show_share_button=False, dark_mode=False)
         server.scene.set_up_direction("+z")
+        server.scene.configure_default_lights(True, cast_shadow=False)  # shadow passes: most of a frame's cost
         watch_connections(server, self._on_raw_connect, self._on_raw_disconnect)
         server.on_client_connect(self._on_client_connect)
         server.on_client_disconnect(self._on_client_disconnect)

@@ -178,9 +178,12 @@ def test_scenario_change_reaches_only_its_page(app_server, browser):
         assert status == 200, body
         assert body["clients"] == 1
 
-        def updated():
+        def updated():  # under the session's lock: the scene and its nodes are replaced together
             s = viewer.session(sa["client_id"])
-            return s is not None and s.scene.revision == body["revision"] and s.frames_sent > 0
+            if s is None:
+                return False
+            with s.lock:
+                return s.scene.revision == body["revision"] and s.frames_sent > 0
         _wait(updated, step=0.01)
         print(f"scenario change applied server-side after {(time.monotonic() - t0) * 1e3:.0f} ms")
         sess = viewer.session(sa["client_id"])
