@@ -39,6 +39,7 @@ from websockets.typing import Subprotocol
 from .limits import SharedLimit
 from .security import client_key, events, same_origin
 from .viewer_guard import CLIENT_INDEX, PAGE_PATH, viewer_csp
+from .viewer_pacing import with_pacing
 
 OPEN_TIMEOUT_S = 10.0
 UNSENDABLE_CLOSE_CODES = {1005, 1006, 1015}  # reported by a websocket library, never sent in a close frame
@@ -46,14 +47,15 @@ UNSENDABLE_CLOSE_CODES = {1005, 1006, 1015}  # reported by a websocket library, 
 
 @cache
 def _client_bytes(compressed: bool) -> bytes:
-    raw = CLIENT_INDEX.read_bytes()
+    raw = with_pacing(CLIENT_INDEX.read_bytes())
     return gzip.compress(raw) if compressed else raw
 
 
 def client_page(accept_encoding: str) -> Response:
-    """viser's client page (its single file, as viser serves it) with the viewer's own CSP."""
+    """viser's client page (its single file, as viser serves it, with the frame pacing of
+    `app.viewer_pacing` first) with the viewer's own CSP."""
     compressed = "gzip" in accept_encoding
-    headers = {"Content-Security-Policy": viewer_csp(), "Vary": "Accept-Encoding", "Cache-Control": "no-cache"}
+    headers = {"Content-Security-Policy": viewer_csp(paced=True), "Vary": "Accept-Encoding", "Cache-Control": "no-cache"}
     if compressed:
         headers["Content-Encoding"] = "gzip"
     return Response(_client_bytes(compressed), media_type="text/html; charset=utf-8", headers=headers)

@@ -32,6 +32,7 @@ import zstandard
 
 from .security import bearer_matches, events, host_of
 from .settings import LOOPBACK
+from .viewer_pacing import pacing_source
 from .viser_adapter import CLIENT_INDEX
 BASE88 = "!#$%()*+,-./0123456789:;=?@ABCDEFGHIJKLMNOPQRSTUVWXYZ[\\]^_abcdefghijklmnopqrstuvwxyz{|}~"
 KEY_LENGTH = 32
@@ -77,10 +78,12 @@ def client_script_sources() -> str:
     return " ".join(client_script_hashes(CLIENT_INDEX.read_text(encoding="utf-8")))
 
 
-def viewer_csp(connect: str = "") -> str:
+def viewer_csp(connect: str = "", paced: bool = False) -> str:
     """The policy of viser's client page: its scripts' hashes, WebAssembly, `connect` (websocket origins
-    beyond 'self'); only pages of its own origin may frame it."""
-    return (f"default-src 'self'; script-src {client_script_sources()} 'wasm-unsafe-eval' 'unsafe-eval'; "
+    beyond 'self'); only pages of its own origin may frame it. `paced`: the page carries the frame pacing
+    script (`app.viewer_pacing`, the bridged page's)."""
+    scripts = client_script_sources() + (f" {pacing_source()}" if paced else "")
+    return (f"default-src 'self'; script-src {scripts} 'wasm-unsafe-eval' 'unsafe-eval'; "
             "style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; font-src 'self' data:; "
             f"connect-src 'self' data: blob:{connect}; worker-src 'self' blob:; frame-ancestors 'self'; "
             "object-src 'none'; base-uri 'self'; form-action 'none'")

@@ -141,6 +141,11 @@ def test_the_viewer_loads_with_its_tab_and_pauses_while_hidden(browser, viewer_s
         pg.page.frame_locator("#viewer-panel iframe").get_by_text(
             f"motion drawn ×{client['exaggeration']:g} (automatic").first.wait_for(timeout=VIEWER_TIMEOUT_MS)
 
+        # the viewer's frames are paced (static/js/viewer-pacing.js, allowed by the viewer page's CSP):
+        # it shares the dashboard's thread and takes at most about half of it
+        pg.page.wait_for_function("() => { const p = document.querySelector('#viewer-panel iframe')"
+                                  ".contentWindow.__flipflowFramePacing; return p && p.batches > 0; }")
+
         pg.page.click(".tabs button[data-tab=steady]")
         hidden = wait_scene(viewer_server, token, lambda s: not s["clients"][0]["shown"])
         frames = hidden["clients"][0]["frames_sent"]

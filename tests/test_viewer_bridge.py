@@ -24,6 +24,7 @@ from flipflow.app.main import create_app
 from flipflow.app.server import uvicorn_config
 from flipflow.app.settings import Settings
 from flipflow.app.viewer_guard import page_key
+from flipflow.app.viewer_pacing import pacing_source
 from .servers import free_port
 from .viewer_client import HeadlessClient
 from .waiting import wait_until
@@ -138,7 +139,9 @@ def test_the_dashboard_csp_names_self_only_and_the_viewer_page_has_its_own(app_s
     page = httpx.get(stripped(app_server, urllib.parse.urljoin(PUBLIC + "/", info["url"].lstrip("/"))))
     csp = page.headers["content-security-policy"]
     assert page.status_code == 200 and b"<html" in page.content[:200].lower()
-    assert csp.count("'sha256-") == 2 and "'wasm-unsafe-eval'" in csp and "frame-ancestors 'self';" in csp
+    # viser's two scripts and the frame pacing, inlined first in the page's head
+    assert csp.count("'sha256-") == 3 and "'wasm-unsafe-eval'" in csp and "frame-ancestors 'self';" in csp
+    assert pacing_source() in csp and page.text.index("__flipflowFramePacing") < page.text.index("data-p=")
     assert httpx.get(app_server.base + "/viewer/page/bad token").status_code == 404
 
 
