@@ -55,7 +55,8 @@ def client_page(accept_encoding: str) -> Response:
     """viser's client page (its single file, as viser serves it, with the frame pacing of
     `app.viewer_pacing` first) with the viewer's own CSP."""
     compressed = "gzip" in accept_encoding
-    headers = {"Content-Security-Policy": viewer_csp(paced=True), "Vary": "Accept-Encoding", "Cache-Control": "no-cache"}
+    headers = {"Content-Security-Policy": viewer_csp(paced=True), "Vary": "Accept-Encoding",
+               "Cache-Control": "no-cache"}
     if compressed:
         headers["Content-Encoding"] = "gzip"
     return Response(_client_bytes(compressed), media_type="text/html; charset=utf-8", headers=headers)

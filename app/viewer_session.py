@@ -106,7 +106,8 @@ class PagePlayback:
                 self._last_status = now
                 mode = "transient from rest" if self.transient is not None else "steady state"
                 imp = "with" if self.with_impact else "without"
-                how = "chosen" if self.exaggeration_from_user else f"automatic: largest motion {AUTO_PERCENT:g} % of the deck"
+                how = ("chosen" if self.exaggeration_from_user
+                       else f"automatic: largest motion at most {AUTO_PERCENT:g} % of the deck")
                 self.gui["status"].content = (f"t = {self.t:.3f} s · {mode}, {imp} impact  \n"
                                               f"motion drawn ×{k:g} ({how})")
             return True

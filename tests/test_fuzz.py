@@ -66,7 +66,8 @@ OPERATIONS = ["GET /healthz", "GET /api/presets", "GET /api/schema", "GET /api/f
               "GET /api/viewer", "GET /api/report", "POST /api/studies", "GET /api/studies/{sid}",
               "GET /api/studies/{sid}/status", "GET /api/studies/{sid}/stream", "POST /api/studies/{sid}/cancel", "POST /api/calibrations/preview",
               "POST /api/calibrations", "GET /api/calibrations/{cid}", "GET /api/calibrations/{cid}/stream",
-              "POST /api/calibrations/{cid}/cancel", "POST /api/viewer/scene", "GET /api/viewer/scene/{token}",
+              "POST /api/calibrations/{cid}/cancel", "POST /api/viewer/scene", "POST /api/viewer/shown",
+              "GET /api/viewer/scene/{token}",
               "POST /api/measurements", "GET /api/measurements/example", "GET /api/measurements/{mid}"]
 
 
