@@ -7,6 +7,7 @@ import math
 import logging
 import threading
 from contextlib import asynccontextmanager
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -35,7 +36,7 @@ from .limits import CLIENT
 from .targets_request import targets_schema_doc
 from .server import run as run_server
 from .service import Service
-from .settings import Settings
+from .settings import Settings, default_data_dir
 from .store import ScenarioStore
 from .routes.viewer import ViewerSettings, viewer_router
 from .viewer import Viewer
@@ -113,7 +114,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return viewer.info(authorization) if viewer is not None else {"enabled": False}
 
     def update_viewer(token: str, point: Any, preset: str) -> dict[str, Any]:
-        """A solve's scene for a page, under the same per-client rate limit as POST /api/viewer/scene."""
+        """A solve's scene for a page, under the same per-client rate limit as POST /api/viewer/scene; it is
+        built and pushed on the viewer's thread (the answer names its revision): the solve never waits for it."""
         if viewer is None:
             return {"enabled": False}
         client = CLIENT.get() or "local"
@@ -122,7 +124,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             events.event("viewer-scene-rate", "refused scene posts beyond FLIPFLOW_VIEWER_SCENE_BURST/PER_S")
             return {"enabled": True, "refused": "too many scene posts from this client; retry shortly",
                     "retry_after_s": math.ceil(wait_s)}
-        return viewer.set_scenario(token, point.scenario, preset, client=client)
+        return viewer.push_scenario(token, point.scenario, preset, client=client)
 
     app.include_router(system.router(metrics, lambda: api_schema(settings), viewer_info))
     app.include_router(analysis.router(service, update_viewer))
@@ -152,8 +154,21 @@ def serve(host: str | None = None, port: int | None = None, data_dir: str | None
              "forwarded_allow_ips": forwarded_allow_ips}
     settings = Settings(**{k: v for k, v in given.items() if v is not None})
     faulthandler.enable()  # a crash in native code leaves its stack in the log
+    print(banner(settings), flush=True)
+    run_server(create_app(settings), settings)
+
+
+def banner(settings: Settings) -> str:
+    """What `flipflow serve` prints first: the one address to open, where the data lives (and that the
+    default data directory is shared by every run of this user), and that the 3D viewer needs no address."""
     where = (f"serving http://{settings.host}:{settings.port}/ to a proxy that strips {settings.root_path}/ "
              f"(users open <the proxy's address>{settings.root_path}/)" if settings.root_path
              else f"dashboard on http://{settings.host}:{settings.port}")
-    print(f"flipflow: {where}  (data in {settings.data_dir})", flush=True)
-    run_server(create_app(settings), settings)
+    shared = Path(settings.data_dir).resolve() == default_data_dir().resolve()
+    data = (f"data in {settings.data_dir}: the default, shared by every flipflow run of this user "
+            "(--data-dir or FLIPFLOW_DATA_DIR for another)" if shared
+            else f"data in {settings.data_dir} (--data-dir / FLIPFLOW_DATA_DIR)")
+    lines = [f"flipflow: {where}", f"flipflow: {data}"]
+    if settings.viewer_enabled:
+        lines.append("flipflow: the 3D view is served on the same address (its own server is internal, loopback only)")
+    return "\n".join(lines)
