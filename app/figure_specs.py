@@ -36,7 +36,9 @@ Spec format (every key always present):
              "compare_style": {"color", "dash", "width"},   # the style of case A (options.compare)
              "rows": None | key,         # the x, y keys name fields of the records source[key], one point each
              "points": None | {"text": key, "flag": key, "colors": [color, flagged color], "symbol", "size",
-                               "line_width"}}   # labelled markers instead of a line, coloured by a flag
+                               "line_width", "shown": None | key}}   # labelled markers instead of a line,
+                                        # coloured by a flag; where the `shown` field is false the label is
+                                        # only in the hover (crowded crossings)
 
 Sources carry the API's JSON shapes and units (mm, rad, N, N·m, s, Hz):
   impact    = {"t_s", "Fx_N", "Fy_N", "M1_N_m"}                 (POST /api/solve "period")
@@ -77,6 +79,10 @@ MARKER_LABEL_GAP = 0.04  # labels of markers closer than this fraction of the fr
 MARKER_LABEL_ROWS = 2  # above the panel's top edge, and just below it (inside, on a light background)
 MARKER_LABEL_BACKGROUND = "rgba(255,255,255,0.8)"
 MARGIN_LABEL_STEP = 0.06  # the wider (pass) resonance band's label sits this fraction of the plot height lower
+# a Campbell crossing is labelled only where its label box (about 14 characters of 9 px text beside the
+# marker) stays clear of the labels of crossings nearer the operating speed: this fraction of the diagram's
+# speed and frequency spans (a 480 px by 560 px plot area on a 1280 px wide page); the others keep a hover
+CROSSING_LABEL_GAP = {"speed": 0.2, "frequency": 0.035}
 LEVEL_LABEL_SHIFT_PX = 44  # the next row of a horizontal line's labels sits this far left of the last
 TITLE_MARGIN_TOP = 60  # px above the panels when the figure carries its title (PNG export)
 # tick labels as plain numbers (15,000 µm, not Plotly's SI-prefixed 15k µm); log axes set their own
@@ -222,7 +228,8 @@ def _campbell() -> dict[str, Any]:
               for i, k in enumerate(HARMONICS_CHECKED)]
     crossings = _trace("crossings", "campbell", ["natural_frequency_hz"], _style("#424242"), x=["speed_hz"],
                        rows="crossings", points={"text": "label", "flag": "flagged", "colors": ["#424242", COLORS["with"]],
-                                                 "symbol": "circle-open", "size": 7, "line_width": 2})
+                                                 "symbol": "circle-open", "size": 7, "line_width": 2,
+                                                 "shown": "labelled"})
     x = {**_axis("frequency", label="n/60"), "name": "speed", "rangemode": "tozero"}
     y = {**_axis("frequency"), "rpm_name": "frequency f", "rangemode": "tozero"}
     return _spec("campbell", None, "Campbell diagram", "Natural frequencies against speed with the 1×, 2× and "

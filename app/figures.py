@@ -161,12 +161,16 @@ def _trace_dicts(spec: dict[str, Any], p_index: int, panel: dict[str, Any], sour
 
 
 def _points(trace: dict[str, Any], frame: dict[str, Any], compare: bool, meta_x: str) -> dict[str, Any]:
-    """Labelled markers instead of a line, in the flagged colour where the frame's flag is set."""
+    """Labelled markers instead of a line, in the flagged colour where the frame's flag is set; a label the
+    frame's `shown` field leaves out is only in the hover."""
     p = trace["points"]
     colors = [trace["compare_style"]["color"] if compare else p["colors"][1 if flag else 0] for flag in frame[p["flag"]]]
-    return {"mode": "markers+text", "text": list(frame[p["text"]]), "textposition": "top left", "textfont": {"size": 9},
+    labels = list(frame[p["text"]])
+    shown = frame.get(p["shown"]) or [True] * len(labels)  # a source without the field: every label
+    return {"mode": "markers+text", "text": [t if s else "" for t, s in zip(labels, shown)], "customdata": labels,
+            "textposition": "top left", "textfont": {"size": 9},
             "marker": {"symbol": p["symbol"], "size": p["size"], "line": {"width": p["line_width"]}, "color": colors},
-            "hovertemplate": f"%{{text}}<br>{meta_x}: %{{x:.5g}}<extra></extra>"}
+            "hovertemplate": f"%{{customdata}}<br>{meta_x}: %{{x:.5g}}<extra></extra>"}
 
 
 def _markers(spec, p_index, panel, sources, units, x_range=None) -> tuple[list[dict], list[dict]]:

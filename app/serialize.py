@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from flipflow.core.checks import CampbellDiagram, DesignChecks, OperatingWindow, RunUp
+from flipflow.core.checks import CampbellCrossing, CampbellDiagram, DesignChecks, OperatingWindow, RunUp
 from flipflow.core.matrices import DOFS
 from flipflow.core.model import HARMONICS_CHECKED
 from flipflow.core.modal import ModalResult
@@ -23,10 +23,13 @@ from flipflow.core.sweep import SweepResult
 from flipflow.core.targets import DEFAULT_TARGETS, TARGET_DEFS, TARGET_OF_KEY_FIGURE, TargetBand, Targets
 from flipflow.core.verdicts import KEY_FIGURES, Band, KeyFigure, key_figure_values, target_status, verdicts
 
+from .figure_specs import CROSSING_LABEL_GAP
+
 KEY_FIGURE_BY_NAME = {k.name: k for k in KEY_FIGURES}
 
 MM_PER_M = 1000.0
 TWO_PI = 2 * math.pi
+LABEL_FITS = 0.8  # a crossing label is about this fraction of CROSSING_LABEL_GAP wide
 
 
 class NotFinite(ValueError):
@@ -143,10 +146,27 @@ def ensure_finite(obj: Any, path: str = "") -> Any:
     return obj
 
 
+def labelled_crossings(crossings: list[CampbellCrossing], s_max: float, f_max: float) -> list[bool]:
+    """Per crossing, whether the diagram prints its label: the nearest to the operating speed first, each
+    only where no printed label lies within CROSSING_LABEL_GAP of the spans (the labels would overlap) and
+    where the label, left of its marker, stays inside the diagram."""
+    gap_s, gap_f = CROSSING_LABEL_GAP["speed"] * s_max, CROSSING_LABEL_GAP["frequency"] * f_max
+    shown = [False] * len(crossings)
+    placed: list[tuple[float, float]] = []
+    for i in sorted(range(len(crossings)), key=lambda i: abs(crossings[i].relative_distance)):
+        s, f = crossings[i].speed_rad_s / TWO_PI, crossings[i].natural_frequency_rad_s / TWO_PI
+        fits = s >= LABEL_FITS * gap_s  # the box (left of the marker) stays right of the axis' start
+        if fits and all(abs(s - ps) >= gap_s or abs(f - pf) >= gap_f for ps, pf in placed):
+            placed.append((s, f))
+            shown[i] = True
+    return shown
+
+
 def campbell_json(diagram: CampbellDiagram) -> dict[str, Any]:
     """`design_checks.campbell` of POST /api/solve, the "campbell" figure's source: the modes (horizontal
     lines), each k× speed line up to the diagram's frequency range, the crossings at n = 60·f_n/k."""
     s_max, f_max = diagram.max_speed_rad_s / TWO_PI, diagram.max_frequency_rad_s / TWO_PI
+    labelled = labelled_crossings(diagram.crossings, s_max, f_max)
     orders = {f"order_{k}_hz": {"x": [0.0, min(s_max, f_max / k)], "y": [0.0, k * min(s_max, f_max / k)]}
               for k in HARMONICS_CHECKED}
     return ensure_finite({
@@ -158,8 +178,9 @@ def campbell_json(diagram: CampbellDiagram) -> dict[str, Any]:
         "crossings": [{"mode": c.mode + 1, "dominant_dof": c.dominant_dof, "harmonic": c.harmonic,
                        "natural_frequency_hz": c.natural_frequency_rad_s / TWO_PI, "speed_hz": c.speed_rad_s / TWO_PI,
                        "speed_rpm": c.speed_rad_s * 60.0 / TWO_PI, "relative_distance": c.relative_distance,
-                       "flagged": c.flagged, "label": f"f{c.mode + 1}·{c.harmonic}× {100 * c.relative_distance:+.1f} %"}
-                      for c in diagram.crossings]})
+                       "flagged": c.flagged, "label": f"f{c.mode + 1}·{c.harmonic}× {100 * c.relative_distance:+.1f} %",
+                       "labelled": shown}
+                      for c, shown in zip(diagram.crossings, labelled)]})
 
 
 def _judged(band: TargetBand | None, factor: float, status: str | None, target: str | None, unit: str) -> dict[str, Any]:

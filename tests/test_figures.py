@@ -44,7 +44,8 @@ SOURCES = {
                  "order_3_hz": {"x": [0.0, 14.9], "y": [0.0, 44.7]},
                  "crossings": [{"mode": m, "harmonic": k, "natural_frequency_hz": f, "speed_hz": f / k,
                                 "relative_distance": f / k / 13.55 - 1, "flagged": abs(f / k / 13.55 - 1) < 0.1,
-                                "label": f"f{m}·{k}×"} for m, f in ((1, 2.5), (2, 14.1)) for k in (1, 2, 3)]},
+                                "label": f"f{m}·{k}×", "labelled": (m, k) != (1, 3)}
+                               for m, f in ((1, 2.5), (2, 14.1)) for k in (1, 2, 3)]},
     # app/measure_view.py's sources of a recording's figures: members named by sensor or channel
     "orbits": {"members": [{"value": name, "sweep": {case: {"x_mm": [dx + v for v in (1.0, 0.0, -1.0, 1.0)],
                                                            "y_mm": [0.0, 2.0 * f, 0.0, 0.0]}
@@ -239,7 +240,8 @@ def test_campbell_crossings_at_60_fn_over_k_with_the_speed_lines_and_the_margin_
     assert got["2× speed"]["x"] == approx_list(scaled(c["order_2_hz"]["x"], factor))
     assert got["2× speed"]["y"] == approx_list(scaled(c["order_2_hz"]["y"], factor))
     cross = got["crossings"]
-    assert cross["mode"] == "markers+text" and cross["text"] == [r["label"] for r in c["crossings"]]
+    assert cross["mode"] == "markers+text" and cross["customdata"] == [r["label"] for r in c["crossings"]]
+    assert cross["text"] == [r["label"] if r["labelled"] else "" for r in c["crossings"]]  # crowded: hover only
     assert cross["x"] == approx_list([60 * r["natural_frequency_hz"] / r["harmonic"] * factor / 60 for r in c["crossings"]])
     assert cross["y"] == approx_list([r["natural_frequency_hz"] * factor for r in c["crossings"]])
     flagged = [col == S.COLORS["with"] for col in cross["marker"]["color"]]

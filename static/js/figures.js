@@ -147,13 +147,17 @@ function traceDicts(spec, pIndex, panel, sources, units, compare) {
   return out;
 }
 
-/** labelled markers instead of a line, in the flagged colour where the frame's flag is set */
+/** labelled markers instead of a line, in the flagged colour where the frame's flag is set; a label the
+ * frame's `shown` field leaves out is only in the hover */
 function points(trace, frame, compare, metaX) {
   const p = trace.points;
   const colors = frame[p.flag].map((flag) => (compare ? trace.compare_style.color : p.colors[flag ? 1 : 0]));
-  return { mode: 'markers+text', text: Array.from(frame[p.text]), textposition: 'top left', textfont: { size: 9 },
+  const labels = Array.from(frame[p.text]);
+  const shown = (p.shown && frame[p.shown]) || labels.map(() => true); // a source without the field: every label
+  return { mode: 'markers+text', text: labels.map((t, i) => (shown[i] ? t : '')), customdata: labels,
+    textposition: 'top left', textfont: { size: 9 },
     marker: { symbol: p.symbol, size: p.size, line: { width: p.line_width }, color: colors },
-    hovertemplate: `%{text}<br>${metaX}: %{x:.5g}<extra></extra>` };
+    hovertemplate: `%{customdata}<br>${metaX}: %{x:.5g}<extra></extra>` };
 }
 
 /** the frequency span [Hz] the panel shows: the requested range, else the source's f_hz, else the markers' */

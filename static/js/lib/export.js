@@ -117,17 +117,46 @@ export function plotButton(button, gd, name, missing = NOTHING_PLOTTED) {
 
 export function downloadJSON(obj, name) { save(`${name}.json`, JSON.stringify(obj, null, 1), 'application/json'); }
 
+const PNG_TITLE_PX = 13, PNG_FOOTER_PX = 76, PNG_HEADER_PX = 34;
+const CHAR_EM = 0.56; // a character's mean width in em of the sans-serif font (a line of the title fits the width)
+
+/** the words of `text` in lines of at most `chars` characters, joined by <br> (Plotly does not wrap a title) */
+export function wrapped(text, chars) {
+  const lines = [];
+  for (const word of String(text).split(/\s+/).filter(Boolean)) {
+    const last = lines.length ? lines[lines.length - 1] : null;
+    if (last !== null && (last + ' ' + word).length <= chars) lines[lines.length - 1] = last + ' ' + word;
+    else lines.push(word);
+  }
+  return lines.join('<br>');
+}
+
+/** the layout of a plot's PNG: the card's title on top (wrapped to the width; Plotly anchors a title of
+ * several lines by its first, so it moves down by the others), the legend where it was
+ * under the axes and the context lines below it (the image grows by their height) */
+export function pngLayout(gd, heading) {
+  const width = gd.clientWidth || 900;
+  const margin = { ...(gd.layout.margin || {}) };
+  const title = wrapped(heading, Math.floor((width - 24) / (CHAR_EM * PNG_TITLE_PX)));
+  const moreLines = (title.split('<br>').length - 1) * (PNG_TITLE_PX + 4);
+  const extraTop = PNG_HEADER_PX + moreLines;
+  const height = (gd.clientHeight || 600) + extraTop + PNG_FOOTER_PX;
+  const legend = { ...(gd.layout.legend || {}), yref: 'container', y: PNG_FOOTER_PX / height, yanchor: 'bottom' };
+  return { ...gd.layout, width, height, legend,
+    title: { text: title, x: 0.01, xanchor: 'left', yref: 'container', y: 1 - (10 + moreLines) / height, yanchor: 'top', font: { size: PNG_TITLE_PX } },
+    margin: { ...margin, t: (margin.t || 30) + extraTop, b: (margin.b || 40) + PNG_FOOTER_PX },
+    annotations: [...(gd.layout.annotations || []), { text: context().join('<br>'), name: 'png-footer', xref: 'paper', yref: 'paper',
+      x: 0, y: 0, xanchor: 'left', yanchor: 'top', yshift: -((margin.b || 40) + 6), showarrow: false, align: 'left',
+      font: { size: 9, color: '#3b4452' } }] };
+}
+
 /** a PNG of the plot with its card's title above and the context as caption below */
 export async function downloadPNG(gd, name, heading) {
-  const width = gd.clientWidth || 900, height = (gd.clientHeight || 600) + 110;
+  const layout = pngLayout(gd, heading);
+  const { width, height } = layout;
   const div = document.createElement('div');
   div.style.cssText = `position: fixed; left: -10000px; top: 0; width: ${width}px; height: ${height}px`;
   document.body.append(div);
-  const margin = { ...(gd.layout.margin || {}) };
-  const layout = { ...gd.layout, width, height, title: { text: heading, x: 0.01, xanchor: 'left', font: { size: 13 } },
-    margin: { ...margin, t: (margin.t || 30) + 34, b: (margin.b || 40) + 76 },
-    annotations: [...(gd.layout.annotations || []), { text: context().join('<br>'), xref: 'paper', yref: 'paper', x: 0, y: 0, xanchor: 'left',
-      yanchor: 'top', yshift: -((margin.b || 40) + 6), showarrow: false, align: 'left', font: { size: 9, color: '#3b4452' } }] };
   try {
     await Plotly.newPlot(div, gd.data, layout, { staticPlot: true });
     await Plotly.downloadImage(div, { format: 'png', filename: name, scale: 2, width, height });

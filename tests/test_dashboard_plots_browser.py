@@ -1,0 +1,125 @@
+"""The dashboard's plots at the first-screen size (1280×800): labels that do not overlap, tables that fit
+their cards, one unit for an axis and its table, PNG exports that carry their title and context."""
+
+from __future__ import annotations
+
+import pytest
+
+from .test_dashboard_browser import RENDER_TIMEOUT_MS, Page, api, close
+from .test_dashboard_checks_browser import open_tab
+
+sync_api = pytest.importorskip("playwright.sync_api")
+
+pytestmark = pytest.mark.browser
+
+SMALL = {"width": 1280, "height": 800}
+
+# the bounding boxes of the text labels of the Campbell diagram's crossings (Plotly draws them as <text>)
+LABEL_BOXES = """() => Array.from(document.querySelectorAll('#plot-campbell .scatterlayer .trace text'))
+  .filter(t => t.textContent.trim()).map(t => { const b = t.getBoundingClientRect();
+    return {text: t.textContent, left: b.left, right: b.right, top: b.top, bottom: b.bottom}; })"""
+
+
+def overlapping(boxes: list[dict]) -> list[tuple[str, str]]:
+    return [(a["text"], b["text"]) for i, a in enumerate(boxes) for b in boxes[i + 1:]
+            if a["left"] < b["right"] and b["left"] < a["right"] and a["top"] < b["bottom"] and b["top"] < a["bottom"]]
+
+
+def small_page(browser, base: str, path: str = "/") -> Page:
+    pg = Page(browser, base, path, accept_downloads=True)
+    pg.page.set_viewport_size(SMALL)
+    return pg
+
+
+def open_campbell(pg: Page) -> None:
+    open_tab(pg, "campbell")
+    pg.page.wait_for_function("() => (document.getElementById('plot-campbell').data || []).some(t => t.name === 'crossings')",
+                              timeout=RENDER_TIMEOUT_MS)
+
+
+def test_campbell_labels_do_not_overlap_and_the_table_fits_its_card(browser, live_server):
+    pg = small_page(browser, live_server)
+    try:
+        open_campbell(pg)
+        crossings = api(live_server, "/api/solve", {})["design_checks"]["campbell"]["crossings"]
+        boxes = pg.page.evaluate(LABEL_BOXES)
+        shown = sorted(c["label"] for c in crossings if c["labelled"])
+        assert sorted(b["text"] for b in boxes) == shown and len(shown) >= 4
+        assert overlapping(boxes) == []
+        # the nearest crossing to the operating speed always carries its label; every one keeps a hover text
+        nearest = min(crossings, key=lambda c: abs(c["relative_distance"]))
+        assert nearest["labelled"]
+        hover = pg.page.evaluate("() => document.getElementById('plot-campbell').data.find(t => t.name === 'crossings').customdata")
+        assert hover == [c["label"] for c in crossings]
+        # the labels stay inside the plot area
+        area = pg.page.evaluate("() => { const b = document.querySelector('#plot-campbell .nsewdrag')"
+                                ".getBoundingClientRect(); return {left: b.left, right: b.right}; }")
+        assert all(b["left"] >= area["left"] - 1 for b in boxes), (boxes, area)
+        # the crossings table is not cut: it fits its column and its card
+        fit = pg.page.evaluate("""() => { const t = document.getElementById('campbell-table');
+            return {table: t.scrollWidth, column: t.parentElement.clientWidth, card: t.closest('.card').clientWidth}; }""")
+        assert fit["table"] <= fit["column"] <= fit["card"], fit
+        assert pg.errors == []
+    finally:
+        pg.close()
+
+
+def test_the_crossings_table_uses_the_axis_unit(browser, live_server):
+    pg = small_page(browser, live_server)
+    try:
+        open_campbell(pg)
+        sol = api(live_server, "/api/solve", {})
+        by_key = {(c["mode"], c["harmonic"]): c for c in sol["design_checks"]["campbell"]["crossings"]}
+
+        def shown() -> tuple[str, list[tuple[int, int, float]]]:
+            head = pg.page.inner_text("#campbell-table thead th:nth-child(5)")
+            rows = pg.page.eval_on_selector_all("#campbell-table tbody tr", """rows => rows.map(r =>
+                [Number(r.dataset.mode), Number(r.dataset.k), Number(r.querySelector('td[data-q=rpm]').textContent)])""")
+            return head, rows
+
+        head, rows = shown()  # Hz, the default: the axis reads speed n/60 [Hz]
+        assert "[Hz]" in head and "Hz" in pg.page.evaluate("() => document.getElementById('plot-campbell').layout.xaxis.title.text")
+        assert all(close(v, by_key[(m, k)]["speed_hz"], rel=1e-3) for m, k, v in rows)
+        pg.page.click("#unit-freq button[data-v=rpm]")
+        pg.page.wait_for_function("() => document.querySelector('#campbell-table thead th:nth-child(5)').textContent.includes('rpm')")
+        head, rows = shown()
+        assert all(close(v, by_key[(m, k)]["speed_rpm"], rel=1e-3) for m, k, v in rows)
+        assert pg.errors == []
+    finally:
+        pg.close()
+
+
+# wraps Plotly.downloadImage: the boxes of the exported figure's title, context lines and legend, in its div
+CAPTURE_PNG = """() => { const original = window.Plotly.downloadImage;
+  window.Plotly.downloadImage = (div, opts) => {
+    const box = (el) => { if (!el) return null; const b = el.getBoundingClientRect(), d = div.getBoundingClientRect();
+      return {left: b.left - d.left, right: b.right - d.left, top: b.top - d.top, bottom: b.bottom - d.top}; };
+    const footer = Array.from(div.querySelectorAll('.annotation')).find(a => a.textContent.includes('link:'));
+    window.__png = {width: opts.width, height: opts.height, title: div.layout.title.text,
+      titleBox: box(div.querySelector('.gtitle')), footer: footer ? footer.textContent : '', footerBox: box(footer),
+      legendBox: box(div.querySelector('.legend'))};
+    return original(div, opts); }; }"""
+
+
+def inside(box: dict, width: float, height: float) -> bool:
+    return box["left"] >= 0 and box["top"] >= 0 and box["right"] <= width + 1 and box["bottom"] <= height + 1
+
+
+def test_a_png_export_carries_the_card_title_and_the_context(browser, live_server):
+    pg = small_page(browser, live_server)
+    try:
+        open_campbell(pg)
+        pg.page.evaluate(CAPTURE_PNG)
+        with pg.page.expect_download() as info:
+            pg.page.click("button[data-png=plot-campbell]")
+        assert info.value.suggested_filename.endswith(".png")
+        png = pg.page.evaluate("() => window.__png")
+        heading = pg.page.inner_text(".tab-panel[data-tab=campbell] .card-title")
+        assert png["title"].replace("<br>", " ") == " ".join(heading.split())
+        assert inside(png["titleBox"], png["width"], png["height"]), png  # not cut at the right or the top
+        assert "link: " in png["footer"] and "preset: paper-calibrated" in png["footer"]
+        assert inside(png["footerBox"], png["width"], png["height"]), png
+        assert png["legendBox"]["bottom"] <= png["footerBox"]["top"], png  # the legend sits above the context
+        assert pg.errors == []
+    finally:
+        pg.close()
