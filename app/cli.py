@@ -19,6 +19,7 @@ from flipflow.core.metrics import METRICS
 from flipflow.core.matrices import DOFS
 from flipflow.core.model import FlipFlowModel
 from flipflow.core.scenario import Scenario, ValidationError, default_preset_name
+from flipflow.core.sweep import SWEEP_SPAN_OF_SPEED
 
 from . import cli_design, design_report_cli
 from .cli_calibrate import register as add_calibrate_command
@@ -87,7 +88,7 @@ def sweep_request(args: argparse.Namespace) -> CliSweepRequest:
     except ValidationError as exc:
         raise BadInput("; ".join(f"{SWEEP_FLAGS.get(e['field'], e['field'])}: {e['reason']}"
                                  for e in field_errors(exc))) from None
-    if req.f_max_hz <= req.f_min_hz:
+    if req.f_max_hz is not None and req.f_max_hz <= req.f_min_hz:
         raise BadInput(f"--f-max: must exceed --f-min ({req.f_min_hz:g})")
     return req
 
@@ -95,7 +96,10 @@ def sweep_request(args: argparse.Namespace) -> CliSweepRequest:
 def cmd_sweep(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     req = sweep_request(args)
-    freqs = np.linspace(req.f_min_hz, req.f_max_hz, req.n_points)
+    f_max = req.f_max_for(scenario.speed_rpm)
+    if f_max <= req.f_min_hz:
+        raise BadInput(f"--f-max: must exceed --f-min ({req.f_min_hz:g}); the default is {f_max:g} Hz at this speed")
+    freqs = np.linspace(req.f_min_hz, f_max, req.n_points)
     sweep = FlipFlowModel(scenario, req.samples_per_period).run_sweep(2 * np.pi * freqs, with_impact=req.with_impact)
     header = ["f_hz"] + [f"{d}_{'rad' if d == 'phi' else 'mm'}_without" for d in DOFS]
     cols = [hz(sweep.omega)] + [sweep.amplitude_without[i] * (1 if d == "phi" else MM_PER_M) for i, d in enumerate(DOFS)]
@@ -247,7 +251,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_scenario_args(p)
     sweep = CliSweepRequest.model_fields
     p.add_argument("--f-min", type=float, default=sweep["f_min_hz"].default, help="lowest frequency [Hz]")
-    p.add_argument("--f-max", type=float, default=sweep["f_max_hz"].default, help="highest frequency [Hz]")
+    p.add_argument("--f-max", type=float, default=sweep["f_max_hz"].default, help=f"highest frequency [Hz] (default: {SWEEP_SPAN_OF_SPEED:g} × the speed n/60)")
     p.add_argument("--points", type=int, default=sweep["n_points"].default)
     p.add_argument("--no-impact", action="store_true", help="only the curves without impact")
     p.add_argument("--samples", type=int, default=sweep["samples_per_period"].default,

@@ -117,9 +117,10 @@ def solve_request(view: dict[str, Any], **scenario: Any) -> S.SolveRequest:
 
 def sweep_source(model: FlipFlowModel, req: S.SweepRequest, body: dict[str, Any]) -> dict[str, Any]:
     """The "sweep" figure source: /api/sweep's lines in one block, the natural frequencies, the speed."""
-    if req.f_max_hz <= req.f_min_hz:
+    f_max = req.f_max_for(model.scenario.speed_rpm)
+    if f_max <= req.f_min_hz:
         raise ReportRefused("view.sweep.f_max_hz", f"must exceed f_min_hz ({req.f_min_hz:g})")
-    f = np.linspace(req.f_min_hz, req.f_max_hz, req.n_points)
+    f = np.linspace(req.f_min_hz, f_max, req.n_points)
     swept = FlipFlowModel(model.scenario, req.samples_per_period) if req.samples_per_period != model.n_samples else model
     block = run_model(lambda: swept.run_sweep(2 * math.pi * f, req.with_impact))
     return {**sweep_block_json(block), "natural_frequencies_hz": body["natural_frequencies_hz"],

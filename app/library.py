@@ -26,6 +26,7 @@ from flipflow.core.model import FlipFlowModel
 from flipflow.core.scenario import NUMERIC_FIELDS, Scenario, UnknownPreset, default_preset_name, resolve
 from flipflow.core.scenario import presets as core_presets
 from flipflow.core.study import PAPER_STUDIES, iter_study
+from flipflow.core.sweep import default_sweep_max_hz
 from flipflow.core.targets import DEFAULT_TARGETS, Targets
 from flipflow.core.transient import from_rest
 
@@ -62,10 +63,13 @@ def invalid_values(exc: ValidationError) -> InvalidInput:
     return InvalidInput(field_errors(exc))
 
 
-def default_frequencies(request: type[S.ScenarioRequest]) -> np.ndarray:
-    """The frequency grid [Hz] a request model of the API uses by default (f_min_hz, f_max_hz, n_points)."""
+def default_frequencies(request: type[S.ScenarioRequest], speed_rpm: float) -> np.ndarray:
+    """The frequency grid [Hz] a request model of the API uses by default at the speed (f_min_hz, f_max_hz,
+    n_points; a sweep's f_max_hz null: the default of the speed)."""
     f = request.model_fields
-    return np.linspace(f["f_min_hz"].default, f["f_max_hz"].default, f["n_points"].default)
+    f_max = f["f_max_hz"].default
+    return np.linspace(f["f_min_hz"].default, default_sweep_max_hz(speed_rpm) if f_max is None else f_max,
+                       f["n_points"].default)
 
 
 def load_preset(name: str | None = None, **overrides: Any) -> Scenario:
@@ -199,7 +203,8 @@ class Model:
               samples_per_period: int = 2048) -> SweepResult:
         """Amplitude-frequency curves at the frequencies f_hz [Hz] (default: /api/sweep's grid); the machine's
         T and t1 follow the speed as the scenario's panel_scaling says."""
-        f = frequencies(default_frequencies(S.SweepRequest) if f_hz is None else f_hz, samples_per_period)
+        grid = default_frequencies(S.SweepRequest, self.scenario.speed_rpm) if f_hz is None else f_hz
+        f = frequencies(grid, samples_per_period)
         model = self.core if samples_per_period == self.core.n_samples else FlipFlowModel(self.scenario,
                                                                                           samples_per_period)
         return SweepResult(model.run_sweep(2 * math.pi * f, with_impact), self.core.run_modal(), self.scenario)
@@ -254,7 +259,8 @@ class Model:
                 self.scenario.with_changes(**{field: v})
             except ValidationError as exc:
                 raise invalid_values(exc) from exc
-        omegas = 2 * math.pi * frequencies(default_frequencies(S.StudyRequest) if f_hz is None else f_hz)
+        grid = default_frequencies(S.StudyRequest, self.scenario.speed_rpm) if f_hz is None else f_hz
+        omegas = 2 * math.pi * frequencies(grid)
         return StudyResult(list(iter_study(self.scenario, field, values, omegas)), self.scenario, self.preset)
 
     def report(self, path: str | Path, units: dict[str, str] | None = None, title: str = "",

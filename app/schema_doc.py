@@ -65,7 +65,7 @@ def _bounds(metadata: list[Any]) -> dict[str, Any]:
 
 
 def request_doc(model: type[BaseModel]) -> dict[str, dict[str, Any]]:
-    """{field: {default, min, max, exclusive_min, values, help}} of a request model's own fields."""
+    """{field: {default, min, max, exclusive_min, values, help, of_speed?}} of a request model's own fields."""
     out = {}
     for name, f in model.model_fields.items():
         if name in ("preset", "params") or not f.is_required() and f.default_factory is not None:
@@ -76,6 +76,8 @@ def request_doc(model: type[BaseModel]) -> dict[str, dict[str, Any]]:
             doc["values"] = list(args)
         if f.description:
             doc["help"] = f.description
+        if isinstance(f.json_schema_extra, dict) and "of_speed" in f.json_schema_extra:
+            doc["of_speed"] = f.json_schema_extra["of_speed"]  # a null default: this multiple of n/60
         out[name] = doc
     return out
 

@@ -8,6 +8,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from flipflow.core.scenario import default_preset_name, field_range, presets
 from flipflow.core.study import PAPER_STUDY_VALUES
+from flipflow.core.sweep import SWEEP_SPAN_OF_SPEED, default_sweep_max_hz
 from flipflow.core.checks import RUBBER_HEIGHT_M
 from flipflow.core.targets import DEFAULT_TARGETS, Targets, check_ordered
 from flipflow.core.verdicts import KEY_FIGURE_NAMES
@@ -131,7 +132,10 @@ class RunUpRequest(ScenarioRequest):
 class SweepRequest(ScenarioRequest):
     model_config = with_example({"preset": EXAMPLE_PRESET, "n_points": 30, "samples_per_period": SWEEP_SAMPLES[0]})
     f_min_hz: float = Field(1.0, ge=0.1, le=200)
-    f_max_hz: float = Field(30.0, ge=0.1, le=200)
+    f_max_hz: Optional[float] = Field(
+        None, ge=0.1, le=200, json_schema_extra={"of_speed": SWEEP_SPAN_OF_SPEED},
+        description=f"null: {SWEEP_SPAN_OF_SPEED:g} × the operating frequency n/60, so that the modes near 3× the "
+                    "speed are in range")
     n_points: int = Field(200, ge=2, le=MAX_SWEEP_POINTS)
     with_impact: bool = True
     block: int = Field(20, ge=1, le=200, description="frequencies per NDJSON line")
@@ -139,6 +143,10 @@ class SweepRequest(ScenarioRequest):
         2048, description="launch times per period: 2048 is the reference resolution; 1024 and 512 are faster "
                           "but coarser (1024: 2.3e-4 from 2048 on the default preset up to 30 Hz, up to 4e-3 of an "
                           "amplitude on other scenarios)")
+
+    def f_max_for(self, speed_rpm: float) -> float:
+        """The highest frequency [Hz]: the given one, else the default of the scenario's speed."""
+        return default_sweep_max_hz(speed_rpm) if self.f_max_hz is None else self.f_max_hz
 
 
 class CliSweepRequest(SweepRequest):

@@ -18,6 +18,15 @@ from .impact import ImpactInputs, impact_screen_forces_many
 from .matrices import DOFS
 from .steady import SteadyStateSolver, eq41_impact_rows, motion_of, motion_phase
 
+SWEEP_SPAN_OF_SPEED = 3.3  # a default sweep reaches this multiple of the operating frequency n/60: the modes
+# the design checks flag near 3·n (the 3× speed line, with the 10 % resonance margin) are in range
+
+
+def default_sweep_max_hz(speed_rpm: float) -> float:
+    """The default highest frequency of an amplitude-frequency sweep [Hz]: SWEEP_SPAN_OF_SPEED · n/60."""
+    return SWEEP_SPAN_OF_SPEED * speed_rpm / 60.0
+
+
 SWEEP_HARMONICS = 128  # harmonics kept per frequency: force ~ k^-2 and receptance ~ k^-2 beyond them
 SWEEP_UPSAMPLING = 4  # extrema on 2·128·4 = 1024 samples, refined by a parabola (both: 3.6e-6 of the
                       # reference sweeps, against 2.3e-6 with 256 harmonics; MODEL.md s.6 allows 1e-3)

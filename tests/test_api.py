@@ -173,6 +173,23 @@ def test_sweep_samples_per_period_reaches_the_core(client, samples):
     assert lines[0]["with_impact"]["y2_mm"] != pytest.approx((fine.amplitude_with[3] * 1e3).tolist(), rel=1e-12)
 
 
+def test_the_default_sweep_reaches_past_the_3x_crossings_the_checks_flag(client):
+    """f_max_hz left out: SWEEP_SPAN_OF_SPEED (3.3) × n/60, past the mode 7.3 % above 3n on the default preset."""
+    body = client.post("/api/solve", json={}).json()
+    n_hz = body["operating_frequency_hz"]
+    flagged = [c for c in body["design_checks"]["campbell"]["crossings"] if c["harmonic"] == 3 and c["flagged"]]
+    lines = ndjson_lines(client, "/api/sweep", {"n_points": 4, "block": 4, "with_impact": False})
+    f = lines[0]["f_hz"]
+    assert f[0] == 1.0 and f[-1] == pytest.approx(3.3 * n_hz, rel=1e-12)
+    assert flagged and all(c["natural_frequency_hz"] < f[-1] for c in flagged)
+    # the schema serves the multiple (the dashboard shows the default from it); a given f_max_hz is kept
+    assert client.get("/api/schema").json()["requests"]["sweep"]["f_max_hz"] | {"help": ""} == \
+        {"default": None, "min": 0.1, "max": 200, "of_speed": 3.3, "help": ""}
+    given = ndjson_lines(client, "/api/sweep", {"f_max_hz": 30, "n_points": 4, "block": 4, "with_impact": False})
+    assert given[0]["f_hz"][-1] == pytest.approx(30, rel=1e-12)
+    assert client.post("/api/sweep", json={"f_min_hz": 50}).status_code == 422  # above the default 44.7 Hz
+
+
 def test_sweep_rejects_unbounded_requests(client):
     assert client.post("/api/sweep", json={"n_points": 100000}).status_code == 422
     assert client.post("/api/sweep", json={"f_min_hz": 10, "f_max_hz": 5}).status_code == 422

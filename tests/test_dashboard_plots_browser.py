@@ -123,3 +123,39 @@ def test_a_png_export_carries_the_card_title_and_the_context(browser, live_serve
         assert pg.errors == []
     finally:
         pg.close()
+
+
+def sweep_x_range(pg: Page) -> list[float]:
+    pg.page.wait_for_function("() => (document.getElementById('plot-sweep').data || []).some(t => t.x && t.x.length)",
+                              timeout=4 * RENDER_TIMEOUT_MS)
+    return pg.page.evaluate("() => document.getElementById('plot-sweep').layout.xaxis.range")
+
+
+def test_the_default_sweep_range_follows_the_speed_and_an_old_link_keeps_its_range(browser, live_server):
+    n_hz = api(live_server, "/api/solve", {})["operating_frequency_hz"]
+    pg = small_page(browser, live_server)
+    try:
+        open_tab(pg, "sweep")
+        assert sweep_x_range(pg) == pytest.approx([1.0, 3.3 * n_hz], rel=1e-9)
+        box = pg.page.locator("#sweep-fmax")
+        assert box.input_value() == "" and float(box.get_attribute("placeholder")) == pytest.approx(3.3 * n_hz, rel=1e-3)
+        assert "3× n" in box.get_attribute("title")
+        # a typed range is kept (and is in the share link); emptied, the box is the speed's default again
+        box.fill("20")
+        box.dispatch_event("change")
+        pg.page.wait_for_function("() => location.hash.includes('v.sweep.f_max_hz=20')")
+        pg.page.wait_for_function("() => document.getElementById('plot-sweep').layout.xaxis.range[1] === 20")
+        box.fill("")
+        box.dispatch_event("change")
+        pg.page.wait_for_function("() => !location.hash.includes('f_max_hz')")
+        assert pg.page.evaluate("() => window.flipflow.S.state.view.sweep.f_max_hz") is None
+        assert pg.errors == []
+    finally:
+        pg.close()
+    old = small_page(browser, live_server, "/#preset=paper-calibrated&v.tab=sweep&v.sweep.f_max_hz=30")
+    try:
+        assert sweep_x_range(old) == pytest.approx([1.0, 30.0])
+        assert old.page.input_value("#sweep-fmax") == "30"
+        assert old.errors == []
+    finally:
+        old.close()

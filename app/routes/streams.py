@@ -59,7 +59,7 @@ def router(service: Service, timeout_s: float = STREAM_TIMEOUT_S) -> APIRouter:
             responses={200: {**STREAM_DOC[200], "description": "one line per block of frequencies"}})
     def sweep(req: S.SweepRequest) -> StreamingResponse:
         scenario, _ = service.resolve(req)
-        freqs = frequency_grid(req.f_min_hz, req.f_max_hz, req.n_points)
+        freqs = frequency_grid(req.f_min_hz, req.f_max_for(scenario.speed_rpm), req.n_points)
 
         def lines() -> Iterator[dict[str, Any]]:
             model = service.model(scenario, req.samples_per_period)
