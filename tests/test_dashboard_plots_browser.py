@@ -159,3 +159,50 @@ def test_the_default_sweep_range_follows_the_speed_and_an_old_link_keeps_its_ran
         assert old.errors == []
     finally:
         old.close()
+
+
+STUDY_TIMEOUT_MS = 120_000
+# the bounding boxes of the tornado's bars (Plotly's <path> of each bar point), per trace
+BAR_BOXES = """(id) => Array.from(document.querySelectorAll(`#${id} .barlayer .trace`)).map(t =>
+  Array.from(t.querySelectorAll('.point path')).map(p => { const b = p.getBoundingClientRect();
+    return {left: b.left, right: b.right, top: b.top, bottom: b.bottom, text: ''}; }))"""
+
+
+def test_tornado_bars_do_not_hide_each_other_and_a_negative_s1_is_called_noise(browser, live_server):
+    pg = small_page(browser, live_server)
+    try:
+        page = pg.page
+        open_tab(pg, "assistant")
+        page.locator("#sob-n").fill("8")
+        page.locator("#sob-n").dispatch_event("change")
+        page.click("#sob-run")
+        page.wait_for_selector("#assistant-panel[data-sob-status=done]", timeout=STUDY_TIMEOUT_MS)
+        posted = page.evaluate("() => performance.getEntriesByType('resource').map(e => e.name)"
+                               ".filter(n => /\\/api\\/studies\\/st[0-9a-f]+$/.test(n))")
+        result = api(live_server, posted[-1].replace(live_server, ""))
+        # a metric that a field's low and high values both raise (or both lower): its two bars share a side
+        tornado = result["tornado"]["metrics"]
+        same_side = [k for k, m in tornado.items() if any(b["low"] is not None and b["high"] is not None
+                                                          and (b["low"] - m["base"]) * (b["high"] - m["base"]) > 0
+                                                          for b in m["bars"].values())]
+        assert same_side, "some metric moves the same way at both ends of a field"
+        before = page.evaluate("() => document.getElementById('plot-tornado').layout.xaxis.title.text")
+        if page.input_value("#sob-metric") != same_side[0]:
+            page.select_option("#sob-metric", same_side[0])
+            page.wait_for_function("(t) => document.getElementById('plot-tornado').layout.xaxis.title.text !== t", arg=before)
+        low, high = page.evaluate(BAR_BOXES, "plot-tornado")
+        drawn = [b for b in low + high if b["right"] - b["left"] > 0.5]
+        assert len(drawn) >= 2 and overlapping(drawn) == []
+        # a metric with a negative first-order estimate: the plot and the summary say it is noise
+        metrics = result["sobol"]["metrics"]
+        negative = [(k, f) for k, m in metrics.items() for f, v in m["S1"].items() if v is not None and v < 0]
+        assert negative, "N = 8 gives negative S1 estimates on some metric"
+        metric, field = negative[0]
+        page.select_option("#sob-metric", metric)
+        page.wait_for_function("() => document.getElementById('sob-summary').textContent.includes('sampling noise')")
+        assert "≈ 0, sampling noise; raise N" in page.inner_text("#sob-summary")
+        notes = page.evaluate("() => document.getElementById('plot-sobol').layout.annotations.map(a => a.text)")
+        assert any("sampling noise; raise N" in n for n in notes)
+        assert pg.errors == []
+    finally:
+        pg.close()

@@ -30,9 +30,21 @@ export function plotSobol(div, sobol, metric) {
     error_y: { type: 'data', array: fields.map((f) => m[`${key}_conf`][f]), visible: true, color: '#424242', thickness: 1 },
     hovertemplate: `%{customdata}: ${key} = %{y:.3f} ± %{error_y.array:.3f}<extra></extra>` });
   const zero = fields.every((f) => m.S1[f] === null);
+  const noise = negativeS1(m).map(({ field, s1 }) => ({ text: `S1 = ${fmtNum(s1, 2)}: ≈ 0, sampling noise; raise N`, x: fieldSymbol(field), y: 0,
+    xref: 'x', yref: 'y', yanchor: 'bottom', yshift: 4, showarrow: false, font: { size: 10, color: '#7a4f00' }, bgcolor: 'rgba(255,250,235,0.9)' }));
   return drawPlot(div, [bar('S1', FAMILY[0]), bar('ST', FAMILY[1])], baseLayout({ barmode: 'group', hovermode: 'closest',
     xaxis: { ...AXIS, title: title('field') }, yaxis: { ...AXIS, title: title(`Sobol index of ${shownMetric(metric).short} (first-order S1, total ST)`) },
-    annotations: zero ? [emptyNote('the metric does not vary over these samples: no indices')] : [] }));
+    annotations: zero ? [emptyNote('the metric does not vary over these samples: no indices')] : noise }));
+}
+
+/** the fields whose first-order index came out below zero: S1 is ≥ 0, a negative estimate is the estimator's noise */
+export const negativeS1 = (m) => Object.keys(m.S1).filter((f) => m.S1[f] !== null && m.S1[f] < 0).map((f) => ({ field: f, s1: m.S1[f] }));
+
+/** the summary's note on negative S1 estimates ('' when there are none) */
+export function negativeS1Note(sobol, metric) {
+  const m = sobol && sobol.metrics[metric];
+  const neg = m ? negativeS1(m) : [];
+  return neg.length ? ` S1 of ${neg.map(({ field, s1 }) => `${fieldSymbol(field)} = ${fmtNum(s1, 2)}`).join(', ')} is below 0: ≈ 0, sampling noise; raise N.` : '';
 }
 
 /** the one-at-a-time tornado of one metric: the change from the base value with each field at its low and high value */
@@ -45,7 +57,8 @@ export function plotTornado(div, tornado, metric) {
   const side = (key, color) => ({ type: 'bar', orientation: 'h', y, x: fields.map((f) => (m.bars[f][key] === null ? null : (m.bars[f][key] - m.base) * info.factor)),
     name: `field at its ${key} value`, uid: `tornado-${key}`, marker: { color }, customdata: fields.map((f) => `${f} = ${fmtNum(tornado.fields[f][key], 5)}`),
     hovertemplate: `%{customdata}: Δ = %{x:.4g} ${info.unit}<extra></extra>` });
-  return drawPlot(div, [side('low', FAMILY[0]), side('high', FAMILY[1])], baseLayout({ barmode: 'overlay', hovermode: 'closest',
+  // grouped, not overlaid: a field whose low and high values move the metric the same way keeps both bars
+  return drawPlot(div, [side('low', FAMILY[0]), side('high', FAMILY[1])], baseLayout({ barmode: 'group', bargap: 0.3, bargroupgap: 0.08, hovermode: 'closest',
     xaxis: { ...AXIS, title: title(`change of ${info.short} from ${fmtNum(m.base * info.factor, 5)} ${info.unit}`) }, yaxis: { ...AXIS } }));
 }
 const span = (b) => Math.abs((b.high ?? 0) - (b.low ?? 0));

@@ -9,7 +9,7 @@ import { S, view } from '../lib/store.js';
 import { app } from '../lib/app.js';
 import { ASSISTANT_HTML } from './assistant-html.js';
 import { editRows, onAssistantInput, optimizeBody, readAssistant, sobolBody, updateAssistantNominals, writeAssistantInputs } from './assistant-inputs.js';
-import { plotFront, plotHistory, plotSobol, plotTornado, renderConstraints, renderDiff } from './assistant-view.js';
+import { negativeS1Note, plotFront, plotHistory, plotSobol, plotTornado, renderConstraints, renderDiff } from './assistant-view.js';
 
 /** one study kind's run: its channel, element ids and the result shown */
 const RUNS = {
@@ -93,7 +93,7 @@ function drawSobol() {
   const metric = view().assistant.sobol.metric;
   const s = res && res.sobol;
   $('#sob-summary').textContent = s ? `N = ${s.n_base}: ${s.valid} of ${s.n_samples} runs valid${s.blocks_dropped ? `, ${s.blocks_dropped} sample blocks with a refused run dropped` : ''}`
-    + `${s.refused && s.refused.length ? `; refused: ${s.refused.length}` : ''}. Bars: S1 and ST, whiskers: bootstrap confidence intervals.` : '';
+    + `${s.refused && s.refused.length ? `; refused: ${s.refused.length}` : ''}. Bars: S1 and ST, whiskers: bootstrap confidence intervals.${negativeS1Note(s, metric)}` : '';
   return Promise.all([plotSobol($('#plot-sobol'), s, metric), plotTornado($('#plot-tornado'), res && res.tornado, metric)]);
 }
 
