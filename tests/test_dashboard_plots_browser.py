@@ -206,3 +206,28 @@ def test_tornado_bars_do_not_hide_each_other_and_a_negative_s1_is_called_noise(b
         assert pg.errors == []
     finally:
         pg.close()
+
+
+PLACEHOLDER = """(id) => { const l = document.getElementById(id).layout;
+  const axes = Object.keys(l).filter(k => /^[xy]axis\\d*$/.test(k));
+  return {hidden: axes.length > 0 && axes.every(k => l[k].visible === false),
+          note: (l.annotations || []).filter(a => a.name === 'placeholder').map(a => a.text).join(' ')}; }"""
+
+
+@pytest.mark.parametrize("tab, plot, button, word", [("window", "plot-window", "#win-run", "Compute"),
+                                                      ("runup", "plot-runup", "#ru-run", "Run")])
+def test_window_and_run_up_say_what_their_run_does_before_the_first_run(browser, live_server, tab, plot, button, word):
+    pg = small_page(browser, live_server)
+    try:
+        open_tab(pg, tab)
+        pg.page.wait_for_function("(id) => document.getElementById(id).layout !== undefined", arg=plot, timeout=RENDER_TIMEOUT_MS)
+        before = pg.page.evaluate(PLACEHOLDER, plot)
+        assert before["hidden"] and before["note"].startswith(word + " "), before  # no empty axes: what the button does
+        pg.page.click(button)
+        pg.page.wait_for_function("(id) => (document.getElementById(id).data || []).some(t => t.x && t.x.length)", arg=plot,
+                                  timeout=6 * RENDER_TIMEOUT_MS)
+        after = pg.page.evaluate(PLACEHOLDER, plot)
+        assert not after["hidden"] and after["note"] == ""
+        assert pg.errors == []
+    finally:
+        pg.close()

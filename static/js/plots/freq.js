@@ -1,6 +1,6 @@
 // Plots over frequency or speed beyond the paper's figures: the operating window and the run-up.
 
-import { AXIS, COLORS, LIMIT_COLOR, REC_COLOR, RESONANCE_FILL, WINDOW_FILL, ax, bands, baseLayout, drawPlot, line, stackedLayout, title } from './kit.js';
+import { AXIS, COLORS, LIMIT_COLOR, REC_COLOR, RESONANCE_FILL, WINDOW_FILL, ax, bands, baseLayout, drawPlot, line, placeholder, stackedLayout, title } from './kit.js';
 import { DOFS, DOF_LABEL, hzToRpm, kN, rpmToHz, seriesKey } from '../lib/units.js';
 
 /** operating window: main-frame amplitude along the excitation line and relative amplitude vs speed, limits, window, resonance zones */
@@ -51,8 +51,14 @@ export function plotWindow(div, win, units, limits, opHz) {
   }
   layout.shapes = shapes;
   layout.annotations = annotations;
+  if (!win) return drawPlot(div, traces, placeholder(layout, WINDOW_PLACEHOLDER));
   return drawPlot(div, traces, layout);
 }
+
+export const WINDOW_PLACEHOLDER = 'Compute sweeps the speed range and shades the admissible window:<br>'
+  + 'the speeds where the amplitudes with impact meet the limits and no mode is within the margin.';
+export const RUNUP_PLACEHOLDER = 'Run ramps the speed from rest to n (or down) and plots the five DOFs<br>'
+  + 'and the force on the foundation while it passes the natural frequencies.';
 
 /** run-up / run-down: speed, x1, y1, x2, y2, phi and the vertical transmitted force vs time */
 export function plotRunup(div, ru, units, natHz) {
@@ -90,5 +96,5 @@ export function plotRunup(div, ru, units, natHz) {
   layout.shapes = shapes;
   layout.annotations = annotations;
   layout.margin = { ...layout.margin, t: 16 };
-  return drawPlot(div, traces, layout);
+  return drawPlot(div, traces, ru ? layout : placeholder(layout, RUNUP_PLACEHOLDER));
 }

@@ -72,6 +72,12 @@ export function emptyNote(text) {
   return { text, xref: 'paper', yref: 'paper', x: 0.5, y: 0.5, showarrow: false, font: { size: 12, color: '#6a737d' } };
 }
 
+/** a figure before its first run: its (empty) traces kept, the axes hidden, a note saying what the run does */
+export function placeholder(layout, text) {
+  for (const k of Object.keys(layout)) if (/^[xy]axis\d*$/.test(k)) layout[k] = { ...layout[k], visible: false };
+  return { ...layout, showlegend: false, shapes: [], annotations: [{ ...emptyNote(text), name: 'placeholder' }] };
+}
+
 /* ---------------------------------------------------------------- fast redraw */
 
 const axisName = (ref) => (ref.length > 1 ? `${ref[0]}axis${ref.slice(1)}` : `${ref}axis`);
