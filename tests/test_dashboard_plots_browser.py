@@ -228,6 +228,12 @@ def test_window_and_run_up_say_what_their_run_does_before_the_first_run(browser,
                                   timeout=6 * RENDER_TIMEOUT_MS)
         after = pg.page.evaluate(PLACEHOLDER, plot)
         assert not after["hidden"] and after["note"] == ""
+        # in µm the ticks are plain numbers (15,000 µm, never 15k µm)
+        pg.page.click("#unit-len button[data-v=um]")
+        pg.page.wait_for_function("(id) => Object.values(document.getElementById(id).layout).some(a => a && a.title"
+                                  " && String(a.title.text || '').includes('µm'))", arg=plot, timeout=RENDER_TIMEOUT_MS)
+        ticks = pg.page.eval_on_selector_all(f"#{plot} .ytick text", "els => els.map(e => e.textContent)")
+        assert ticks and not any(t.rstrip().endswith("k") for t in ticks), ticks
         assert pg.errors == []
     finally:
         pg.close()
