@@ -48,6 +48,19 @@ def _observations(runs: dict[str, PresetRun], targets: Targets) -> dict[str, lis
     return out
 
 
+def reproduction_summary(report: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The reproduction table's verdict counts for the default preset (the report's "summary"), from a
+    built report or from the table alone (the presets' solves and studies, without the figures)."""
+    name = default_preset_name()
+    if report is None:
+        runs = {p: preset_run(p, False) for p in REPORT_PRESETS}
+        table = [figure_row(fig, runs) for fig in paper_figures()]
+        counts = summary_counts(table, name)
+    else:
+        counts = report["summary"][name]
+    return {"preset": name, "figures": sum(counts.values()), "counts": counts, "section": "summary-section"}
+
+
 def build_report(figure_preset: str | None = None, targets: Targets = DEFAULT_TARGETS) -> dict[str, Any]:
     """The whole validation report as a JSON-ready dict (no NaN); the presets' key figures and
     resonance warnings are judged under `targets`."""

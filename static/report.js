@@ -3,6 +3,7 @@
 // are drawn from the server's figure definitions (GET /api/figures) by static/js/figures.js.
 
 import { buildFigure, DEFAULT_UNITS } from "./js/figures.js";
+import { linkCitations } from "./js/lib/citations.js";
 
 const VERDICT_CLASS = {
   "reproduced": "reproduced",
@@ -205,6 +206,7 @@ async function main() {
   renderTable(report);
   renderChecks(report);
   renderIssues(report);
+  linkCitations(document.querySelector("main") || document.body); // "MODEL.md s.9" opens /model#s9
   const s = report.summary[report.default_preset];
   status.textContent = `${report.table.length} figures of the paper; default preset ${report.default_preset}: `
     + `${s["reproduced"]} reproduced, ${s["not reproduced"]} not reproduced, `

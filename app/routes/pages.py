@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import gzip
 import html
+import re
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -68,7 +69,13 @@ def page_response(request: Request, page: str | Path, status_code: int = 200) ->
 def doc_page(name: str, title: str) -> str:
     """One of the project's own documents (static/docs/NAME.md) as an HTML page."""
     text = (STATIC_DIR / "docs" / f"{name}.md").read_text(encoding="utf-8")
-    return DOC_PAGE.format(title=html.escape(title), body=MarkdownIt("commonmark").enable("table").render(text))
+    body = MarkdownIt("commonmark").enable("table").render(text)
+    return DOC_PAGE.format(title=html.escape(title), body=numbered_sections(body))
+
+
+def numbered_sections(body: str) -> str:
+    """Each "## 6. Title" heading with the anchor id="s6", the target of a citation "MODEL.md s.6"."""
+    return re.sub(r"<h2>(\d+)\. ", lambda m: f'<h2 id="s{m.group(1)}">{m.group(1)}. ', body)
 
 
 def router(store: ScenarioStore) -> APIRouter:

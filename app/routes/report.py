@@ -1,4 +1,5 @@
-"""GET /report (the page), GET /api/report (the report JSON, computed once) and GET /api/figures."""
+"""GET /report (the page), GET /api/report (the report JSON, computed once), its summary
+(GET /api/report/summary, the first screen's line) and GET /api/figures."""
 
 from __future__ import annotations
 
@@ -11,13 +12,14 @@ from fastapi import APIRouter, Request
 from fastapi.responses import HTMLResponse, Response
 
 from ..figure_specs import figure_specs
-from ..report_build import build_report
+from ..report_build import build_report, reproduction_summary
 from .pages import page_response
 
 STATIC_DIR = Path(__file__).resolve().parent.parent.parent / "static"
 
 _REPORT_LOCK = threading.Lock()
 _REPORT_BYTES: bytes | None = None
+_SUMMARY: dict[str, Any] | None = None
 
 
 def cached_report_bytes() -> bytes:
@@ -29,6 +31,15 @@ def cached_report_bytes() -> bytes:
         return _REPORT_BYTES
 
 
+def cached_summary() -> dict[str, Any]:
+    """The reproduction summary, computed once per process (from the report when it is built already)."""
+    global _SUMMARY
+    with _REPORT_LOCK:
+        if _SUMMARY is None:
+            _SUMMARY = reproduction_summary(json.loads(_REPORT_BYTES) if _REPORT_BYTES is not None else None)
+        return _SUMMARY
+
+
 def report_router() -> APIRouter:
     """GET /api/report, GET /api/figures and GET /report (static/report.html)."""
     router = APIRouter()
@@ -37,6 +48,13 @@ def report_router() -> APIRouter:
                 response_class=Response)
     def api_report() -> Response:
         return Response(cached_report_bytes(), media_type="application/json")
+
+    @router.get("/api/report/summary", tags=["report"],
+                summary="how many of the paper's figures the default preset reproduces (the report's summary)")
+    def api_report_summary() -> dict[str, Any]:
+        """{preset, figures, counts: {reproduced, not reproduced, contradicts the model, not computable},
+        section}: the report's verdict counts; `section` is the summary's anchor on /report."""
+        return cached_summary()
 
     @router.get("/api/figures", tags=["report"], summary="the figure definitions (Figs 9-16, dashboard views)")
     def api_figures() -> list[dict[str, Any]]:

@@ -23,6 +23,7 @@ import { renderTargets } from './ui/targets.js';
 import { drawShown, invalidate, invalidateAll, requestSolve, runSolve, setPanel } from './live.js';
 import { initialState, syncURL, wireShare } from './share.js';
 import { wireDesignReport } from './designreport.js';
+import { showTrustLine } from './ui/trust.js';
 import { TAB, tabs } from './tabs/index.js';
 import { paperValues } from './tabs/study.js';
 import { pullViewerSettings } from './tabs/viewer.js';
@@ -213,6 +214,7 @@ async function boot() {
   S.inputAt = performance.now();
   await runSolve(); // the headline first, then the streams
   scheduleHeavy(0);
+  showTrustLine(); // after the first solve: the summary's one-off computation does not delay the headline
   for (const t of tabs()) if (t.boot) t.boot();
   syncURL();
   window.flipflow.ready = true;
