@@ -16,8 +16,8 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from flipflow.core.calibration import (DEFAULT_SEED, DEFAULT_STARTS, MAX_STARTS, CalibrationCancelled, calibrate,
                               fit_field)
-from flipflow.core.measurements import (BUILTIN_DATASETS, MAX_UPLOAD_BYTES, MeasurementError, Measurements,
-                               builtin_dataset, builtin_dataset_info, parse_measurements)
+from flipflow.core.measurements import (BUILTIN_DATASETS, MAX_UPLOAD_BYTES, MeasurementError, MeasurementProblems,
+                                        Measurements, builtin_dataset, builtin_dataset_info, parse_measurements)
 from flipflow.core.row_model import CalibrationError
 from flipflow.core.scenario import Scenario
 
@@ -97,8 +97,9 @@ def measurements_of(req: PreviewRequest | CalibrationRequest) -> Measurements:
         m = req.measurements
         check_upload_size(m.text)
         return parse_measurements(m.text, m.name, m.format)
-    except MeasurementError as exc:
-        raise ApiError(422, f"measurements: {exc}", [{"field": "measurements", **exc.to_dict()}]) from None
+    except MeasurementError as exc:  # every bad row (the body lists 20, then counts the rest: "more")
+        problems = exc.to_dicts() if isinstance(exc, MeasurementProblems) else [exc.to_dict()]
+        raise ApiError(422, f"measurements: {exc}", [{"field": "measurements", **p} for p in problems]) from None
 
 
 def check_cost(data: Measurements, fields: int, starts: int) -> None:

@@ -81,6 +81,19 @@ class MeasurementError(ValueError):
         return {"row": self.row, "column": self.column, "reason": self.reason}
 
 
+class MeasurementProblems(MeasurementError):
+    """A file refused for bad rows: every bad row's problem (one per row), the first one as the message."""
+
+    def __init__(self, problems: list[MeasurementError]):
+        self.problems = problems
+        first, n = str(problems[0]), len(problems)
+        super().__init__(f"{n} bad rows (the first: {first})" if n > 1 else first)
+        self.reason, self.row, self.column = problems[0].reason, problems[0].row, problems[0].column
+
+    def to_dicts(self) -> list[dict[str, Any]]:
+        return [p.to_dict() for p in self.problems]
+
+
 @dataclass(frozen=True)
 class Quantity:
     """A parsed quantity name: kind (amplitude, ..., force_ratio, natural_frequency) and its DOF or mode."""
@@ -301,33 +314,44 @@ def _figure_key(m: Measurement) -> tuple:
     return (round(m.speed_rpm, 9), q.key, condition)
 
 
+def _record(cells: Any, i: int, points: tuple[dict[str, Any], ...], seen: dict) -> Measurement:
+    """Data row i validated (MeasurementError naming its column otherwise)."""
+    if not isinstance(cells, dict):
+        raise MeasurementError("not an object with the row's columns", i)
+    unknown = sorted(set(cells) - set(REQUIRED_COLUMNS) - set(OPTIONAL_COLUMNS))
+    if unknown:
+        raise MeasurementError(f"unknown column; the columns are {', '.join(REQUIRED_COLUMNS + OPTIONAL_COLUMNS)}",
+                               i, unknown[0])
+    for column in REQUIRED_COLUMNS:
+        if column not in cells:
+            raise MeasurementError("missing", i, column)
+    m = measurement_from_cells(cells, i)
+    if m.parsed.kind == "point" and m.parsed.sensor not in {p["name"] for p in points}:
+        raise MeasurementError(f"sensor {m.parsed.sensor!r} is not in the sensor map"
+                               if points else "a point quantity needs the recording's sensor map", i, "quantity")
+    key = _figure_key(m)
+    if key in seen:
+        raise MeasurementError(f"duplicate of row {seen[key]} (the same figure, speed and condition)", i, "quantity")
+    return m
+
+
 def measurements_from_records(name: str, records: Iterable[dict[str, Any]],
                               points: tuple[dict[str, Any], ...] = ()) -> Measurements:
     """Validated rows from dicts keyed by column name (a JSON upload, or parsed CSV cells); a point
     quantity's sensor must be one of `points`."""
-    rows, seen, cut = [], {}, []
+    rows, seen, cut, problems = [], {}, [], []
     for i, cells in enumerate(records, start=1):
-        if not isinstance(cells, dict):
-            raise MeasurementError("not an object with the row's columns", i)
-        unknown = sorted(set(cells) - set(REQUIRED_COLUMNS) - set(OPTIONAL_COLUMNS))
-        if unknown:
-            raise MeasurementError(f"unknown column; the columns are {', '.join(REQUIRED_COLUMNS + OPTIONAL_COLUMNS)}",
-                                   i, unknown[0])
-        for column in REQUIRED_COLUMNS:
-            if column not in cells:
-                raise MeasurementError("missing", i, column)
-        m = measurement_from_cells(cells, i)
-        if m.parsed.kind == "point" and m.parsed.sensor not in {p["name"] for p in points}:
-            raise MeasurementError(f"sensor {m.parsed.sensor!r} is not in the sensor map"
-                                   if points else "a point quantity needs the recording's sensor map", i, "quantity")
-        key = _figure_key(m)
-        if key in seen:
-            raise MeasurementError(f"duplicate of row {seen[key]} (the same figure, speed and condition)",
-                                   i, "quantity")
-        seen[key] = i
+        try:
+            m = _record(cells, i, points, seen)
+        except MeasurementError as exc:  # every bad row is reported, not only the first
+            problems.append(exc)
+            continue
+        seen[_figure_key(m)] = i
         rows.append(m)
         if len(HIDDEN_CHARACTERS.sub("", str(cells.get("note") or "")).strip()) > MAX_NOTE_CHARS:
             cut.append(i)
+    if problems:
+        raise MeasurementProblems(problems)
     if not rows:
         raise MeasurementError("no data rows")
     warnings = (f"notes longer than {MAX_NOTE_CHARS} characters were truncated (rows "

@@ -47,6 +47,24 @@ def test_preview_shows_the_rows_in_si_before_fitting(client):
     assert len(builtin["rows"]) >= 10
 
 
+def test_a_refused_preview_names_every_bad_row_up_to_20_then_counts_the_rest(client):
+    good = [f"{700 + i},x1_amplitude,without_impact,1.0,mm" for i in range(30)]
+    bad = {3, 7, 8} | set(range(10, 31))  # 24 bad rows (1-based): a value that is not a number
+    rows = [line.replace(",1.0,", ",abc,") if i in bad else line for i, line in enumerate(good, start=1)]
+    r = client.post("/api/calibrations/preview", json={"measurements": {"text": "speed_rpm,quantity,condition,value,unit\n"
+                                                                                 + "\n".join(rows) + "\n"}})
+    assert r.status_code == 422
+    detail = r.json()["detail"]
+    assert [(d["row"], d["column"]) for d in detail[:20]] == [(i, "value") for i in sorted(bad)[:20]]
+    assert len(detail) == 20 and r.json()["more"] == 4  # the error body's bound: 20 problems, then their count
+    assert r.json()["message"].startswith("measurements: 24 bad rows (the first: row 3, column value")
+    # a missing column is named, with the columns the header has
+    missing = client.post("/api/calibrations/preview", json={"measurements": {"text": "speed_rpm,quantity,condition,value\n"
+                                                                                       "813,x1_amplitude,without_impact,1.0\n"}})
+    assert missing.status_code == 422 and missing.json()["detail"][0]["column"] == "unit"
+    assert missing.json()["message"] == "measurements: column unit: missing from the header (speed_rpm, quantity, condition, value)"
+
+
 def test_a_fit_streams_progress_and_recovers_the_truth(client):
     body = {"measurements": {"name": "synthetic", "text": synthetic_csv(110.0)},
             "fit": [{"field": "m0e_kg_m"}], "starts": 2, "seed": 1}

@@ -93,3 +93,29 @@ def test_a_refused_upload_shows_the_apis_message_every_bad_row_and_no_fit(browse
         page.wait_for_function("() => !document.getElementById('cal-run').disabled")
     finally:
         pg.close()
+
+
+def test_every_bad_row_up_to_20_then_a_count_and_a_missing_column_by_name(browser, live_server, tmp_path):
+    head = "speed_rpm,quantity,condition,value,unit"
+    good = [f"{700 + i},x1_amplitude,without_impact,1.0,mm" for i in range(30)]
+    bad = {3, 7, 8} | set(range(10, 31))  # 24 bad rows
+    many = tmp_path / "many.csv"
+    many.write_text("\n".join([head] + [r.replace(",1.0,", ",abc,") if i in bad else r for i, r in enumerate(good, 1)]) + "\n")
+    no_unit = tmp_path / "no-unit.csv"
+    no_unit.write_text("speed_rpm,quantity,condition,value\n813,x1_amplitude,without_impact,1.0\n")
+    pg = Page(browser, live_server)
+    try:
+        page = pg.page
+        page.click(".tabs button[data-tab=calibrate]")
+        page.wait_for_selector(".tab-panel[data-tab=calibrate]:not([hidden])")
+        page.set_input_files("#cal-file", str(many))
+        page.wait_for_selector(".cal-problems")
+        items = page.eval_on_selector_all(".cal-problems li", "els => els.map(e => e.textContent)")
+        assert [f"row {i}," in t for i, t in zip(sorted(bad)[:20], items)] == [True] * 20
+        assert items[20:] == ["and 4 more bad rows"] and "24 bad rows" in page.inner_text("#cal-error")
+        assert page.is_disabled("#cal-run")
+        page.set_input_files("#cal-file", str(no_unit))
+        page.wait_for_function("() => document.getElementById('cal-error').textContent.includes('column unit')")
+        assert "missing from the header" in page.inner_text("#cal-error") and page.is_disabled("#cal-run")
+    finally:
+        pg.close()

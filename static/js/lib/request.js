@@ -7,10 +7,11 @@
 import { appURL } from './url.js';
 
 export class ApiError extends Error {
-  constructor(status, message, detail, retryAfterS = null) {
+  constructor(status, message, detail, retryAfterS = null, more = 0) {
     super(message);
     this.status = status;
     this.detail = detail || [];
+    this.more = more; // problems beyond the body's detail list (the body's "more")
     this.retryAfterS = retryAfterS; // seconds from a Retry-After header (503 busy), else null
   }
 }
@@ -22,7 +23,8 @@ async function errorOf(resp) {
   try { body = await resp.json(); } catch (_) { body = null; }
   const message = (body && body.message) || `${resp.status} ${resp.statusText}`;
   const retry = Number(resp.headers.get('retry-after'));
-  return new ApiError(resp.status, message, body && body.detail, Number.isFinite(retry) && retry > 0 ? retry : null);
+  return new ApiError(resp.status, message, body && body.detail, Number.isFinite(retry) && retry > 0 ? retry : null,
+    (body && Number.isInteger(body.more) && body.more) || 0);
 }
 
 const TOKEN_KEY = 'flipflow-api-token';

@@ -10,20 +10,17 @@ import { AXIS, FAMILY, baseLayout, drawPlot, emptyNote, title } from '../plots/k
 const num = (v, sig = 5) => (v === null || v === undefined ? '—' : esc(fmtNum(v, sig)));
 const raw = (v) => (v === null || v === undefined ? '' : String(v));
 
-/** the parsed rows in SI before fitting; bad: {row, column, reason} of a refused file */
-const MAX_BAD_ROWS = 20; // as many as the API names
-
 /** one problem of a refused preview: its row and column, or its field */
 const problem = (d) => (d.row ? `row ${esc(d.row)}, column “${esc(d.column)}”: ${esc(d.reason)}`
-  : `${d.field && d.field !== 'request' ? `${esc(d.field)}: ` : ''}${esc(d.reason)}`);
+  : `${d.field && d.field !== 'request' ? `${esc(d.field)}: ` : ''}${d.column ? `column “${esc(d.column)}”: ` : ''}${esc(d.reason)}`);
 
-/** the preview table, or every problem of a refused preview (bad: the API's detail list) */
-export function renderPreview(root, pv, bad) {
+/** the parsed rows in SI before fitting, or every problem of a refused preview (bad: the API's detail
+ * list, the first bad rows; more: how many the API counted beyond them) */
+export function renderPreview(root, pv, bad, more = 0) {
   if (!pv) {
-    const list = (bad || []).slice(0, MAX_BAD_ROWS);
-    const more = (bad || []).length - list.length;
-    root.innerHTML = list.length ? `<ul class="f-err pad cal-problems" data-problems="${list.length}">${list.map((d) => `<li>${problem(d)}</li>`).join('')}`
-      + `${more > 0 ? `<li>and ${more} more</li>` : ''}</ul>` : '';
+    const list = bad || [];
+    root.innerHTML = list.length ? `<ul class="f-err pad cal-problems" data-problems="${list.length}" data-more="${more}">${list.map((d) => `<li>${problem(d)}</li>`).join('')}`
+      + `${more > 0 ? `<li class="cal-more">and ${more} more bad rows</li>` : ''}</ul>` : '';
     return;
   }
   const head = '<tr><th>row</th><th>speed [rpm]</th><th>quantity</th><th>condition</th><th>value</th><th>unit</th><th>σ</th><th>value (SI)</th><th>SI unit</th><th></th></tr>';

@@ -123,7 +123,7 @@ async function preview() {
     cal.preview = null; cal.previewKey = null;
     cal.refusedKey = key; // no Fit until these measurements preview clean
     message('#cal-error', err.message); // the API's own words (e.g. the missing column)
-    renderPreview($('#cal-preview-out'), null, err.detail || []);
+    renderPreview($('#cal-preview-out'), null, err.detail || [], err.more || 0);
     read();
     return false;
   }
