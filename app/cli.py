@@ -131,7 +131,7 @@ def cmd_springs(args: argparse.Namespace) -> int:
         raise BadInput(validation_message(exc)) from None
     from .routes.analysis import spring_of  # the routes' modules load with the commands that use them
 
-    body = springs_json(spring_of(req))
+    body = springs_json(*spring_of(req))
     if args.json:
         print(json.dumps(body))
     else:

@@ -190,6 +190,10 @@ class SpringsRequest(BaseModel):
     G_MPa: Optional[float] = Field(0.6, ge=0.01, le=1000)
     shore_hs: Optional[float] = Field(None, ge=20, le=90, description="Shore hardness; overrides E and G (eqs 1-2)")
     count: int = Field(1, ge=1, le=10_000)
+    match_k2x_N_per_m: Optional[float] = Field(
+        None, ge=field_range("k2x_N_per_m")[0], le=field_range("k2x_N_per_m")[1],
+        description="choose count and a_mm so that the springs reproduce this shear stiffness (eq 4 solved "
+                    "for a, from the given a_mm's nearest count; b, h and the rubber kept); the answer carries them")
 
 
 class SpringsResponse(BaseModel):
@@ -202,6 +206,7 @@ class SpringsResponse(BaseModel):
     ky_one_kN_per_m: float
     ratio_ky_over_kx: float
     count: int
+    a_mm: float
     k2x_N_per_m: float
     k2y_N_per_m: float
     paper_printed: dict[str, float]

@@ -255,14 +255,14 @@ PA_PER_MPA = 1e6
 PAPER_PRINTED_SPRING = {"kx_one_kN_per_m": 296.68, "ky_one_kN_per_m": 2529.2, "ratio_ky_over_kx": 8.525}
 
 
-def springs_json(res: SpringStiffness) -> dict[str, Any]:
+def springs_json(res: SpringStiffness, a_mm: float) -> dict[str, Any]:
     """The rubber-spring calculator's result (eqs 1-9) in the API's units: POST /api/springs and
-    `flipflow springs --json` give the same body."""
+    `flipflow springs --json` give the same body; a_mm is the block length used (a matched one)."""
     return ensure_finite({
         "E_MPa": res.E / PA_PER_MPA, "G_MPa": res.G / PA_PER_MPA, "shape_coefficient_q": res.shape_coefficient_q,
         "area_ratio_phi": res.area_ratio_phi, "compression_factor_K": res.compression_factor_K,
         "kx_one_kN_per_m": res.kx_one / 1e3, "ky_one_kN_per_m": res.ky_one / 1e3,
-        "ratio_ky_over_kx": res.ratio, "count": res.count,
+        "ratio_ky_over_kx": res.ratio, "count": res.count, "a_mm": a_mm,
         "k2x_N_per_m": res.kx_total, "k2y_N_per_m": res.ky_total,
         "paper_printed": PAPER_PRINTED_SPRING,
     })

@@ -84,3 +84,22 @@ def rubber_spring(a: float, b: float, h: float, E: float | None = None, G: float
     return SpringStiffness(E, G, shear_shape_coefficient(E, G, a, h), area_ratio(a, b, h),
                            compression_shape_factor(a, b, h), shear_stiffness(E, G, a, b, h),
                            compression_stiffness(E, a, b, h), count)
+
+
+MAX_SPRINGS = 10_000
+BLOCK_LENGTH_RANGE_M = (1e-3, 2.0)  # the block length a the matching may choose (the request's range of a)
+BLOCK_LENGTH_STEP_M = 1e-4  # a matched length is rounded to 0.1 mm
+
+
+def matching_springs(k_shear: float, a: float, b: float, h: float, E: float, G: float) -> tuple[int, float]:
+    """(count, length a) of blocks a×b×h whose shear stiffness in parallel is `k_shear` (eq 4 solved for a;
+    eq 4 grows with a): the count of blocks of the given length nearest to it, then the length that makes
+    that count exact, rounded to 0.1 mm and kept inside BLOCK_LENGTH_RANGE_M. Width, height and rubber stay."""
+    count = min(MAX_SPRINGS, max(1, round(k_shear / shear_stiffness(E, G, a, b, h))))
+    lo, hi = BLOCK_LENGTH_RANGE_M
+    target = k_shear / count
+    for _ in range(80):  # bisection: shear_stiffness is increasing in a
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if shear_stiffness(E, G, mid, b, h) < target else (lo, mid)
+    length = round(0.5 * (lo + hi) / BLOCK_LENGTH_STEP_M) * BLOCK_LENGTH_STEP_M
+    return count, min(max(length, BLOCK_LENGTH_RANGE_M[0]), BLOCK_LENGTH_RANGE_M[1])

@@ -247,6 +247,17 @@ def test_springs_calculator(client):
     assert client.post("/api/springs", json={"h_mm": 0}).status_code == 422
 
 
+def test_springs_matched_to_a_shear_stiffness(client):
+    """match_k2x_N_per_m: the count of the given blocks nearest to it, then eq 4 solved for a (0.1 mm)."""
+    k2x = client.post("/api/solve", json={}).json()["params"]["k2x_N_per_m"]
+    body = client.post("/api/springs", json={"match_k2x_N_per_m": k2x}).json()
+    assert (body["count"], body["a_mm"]) == (12, 246.0)  # round(3.511e6 / 285.36e3) = 12 blocks, a 240 → 246 mm
+    assert body["k2x_N_per_m"] == pytest.approx(k2x, rel=2e-4)  # a rounded to 0.1 mm
+    one = client.post("/api/springs", json={"a_mm": 246.0, "count": 12}).json()
+    assert one["k2x_N_per_m"] == body["k2x_N_per_m"] and one["k2y_N_per_m"] == body["k2y_N_per_m"]
+    assert client.post("/api/springs", json={"match_k2x_N_per_m": 0}).status_code == 422
+
+
 def test_scenario_ids_are_content_hashes(client):
     a = client.post("/api/scenarios", json={"params": {"speed_rpm": 900}, "title": "A", "view": {"units": {"len": "mm"}}}).json()
     b = client.post("/api/scenarios", json={"params": {"speed_rpm": 900.0}, "title": "A", "view": {"units": {"len": "mm"}}}).json()

@@ -353,10 +353,12 @@ def test_spring_designer_apply_sets_k2_and_resolves(browser, live_server):
     pg = Page(browser, live_server, accept_downloads=True)
     try:
         open_tab(pg, "springs")
-        pg.page.wait_for_function("() => window.flipflow.S.springs && !document.getElementById('springs-apply').disabled",
-                                  timeout=RENDER_TIMEOUT_MS)
-        count = api(live_server, "/api/schema")["requests"]["springs"]["count"]["default"]
-        sp = api(live_server, "/api/springs", {**SPRINGS_DEFAULT, "count": count})
+        # the designer starts from the scenario's springs: the count and length a that reproduce its k2x
+        k2x = pg.params()[1]["k2x_N_per_m"]
+        sp = api(live_server, "/api/springs", {**SPRINGS_DEFAULT, "match_k2x_N_per_m": k2x})
+        count, a_mm = sp["count"], sp["a_mm"]
+        pg.page.wait_for_function("(n) => window.flipflow.S.springs && window.flipflow.S.springs.body.count === n"
+                                  " && !document.getElementById('springs-apply').disabled", arg=count, timeout=RENDER_TIMEOUT_MS)
         cells = pg.page.eval_on_selector_all("#springs-table td[data-key]", "els => els.map(e => [e.dataset.key, e.dataset.q || 'value', Number(e.dataset.raw)])")
         shown = {(k, q): v for k, q, v in cells}
         for k in ("E_MPa", "G_MPa", "shape_coefficient_q", "area_ratio_phi", "compression_factor_K", "kx_one_kN_per_m",
@@ -396,7 +398,7 @@ def test_spring_designer_apply_sets_k2_and_resolves(browser, live_server):
         pg.page.select_option("#sp-material", "shore")
         set_input(pg, "#sp-hs", "55")
         set_input(pg, "#sp-h", "50")
-        sp55 = api(live_server, "/api/springs", {"a_mm": 240, "b_mm": 80, "h_mm": 50, "count": count, "shore_hs": 55})
+        sp55 = api(live_server, "/api/springs", {"a_mm": a_mm, "b_mm": 80, "h_mm": 50, "count": count, "shore_hs": 55})
         pg.page.wait_for_function("(e) => Math.abs(Number(document.querySelector('#springs-table td[data-key=E_MPa]').dataset.raw) - e) < 1e-9 * e",
                                   arg=sp55["E_MPa"], timeout=RENDER_TIMEOUT_MS)
         seq = pg.render_seq()
@@ -577,9 +579,13 @@ def test_spring_designer_flags_a_mismatch_and_previews_the_margin(browser, live_
     pg = Page(browser, live_server)
     try:
         open_tab(pg, "springs")
+        pg.page.wait_for_function("() => window.flipflow.S.springs && !window.flipflow.S.state.view.springs.from_scenario",
+                                  timeout=RENDER_TIMEOUT_MS)  # the designer's start from the scenario has answered
         set_input(pg, "#sp-count", "12")
+        set_input(pg, "#sp-a", "240")
         pg.page.wait_for_function("() => document.getElementById('springs-preview').dataset.margin !== undefined"
-                                  " && window.flipflow.S.springs && window.flipflow.S.springs.body.count === 12", timeout=RENDER_TIMEOUT_MS)
+                                  " && window.flipflow.S.springs && window.flipflow.S.springs.body.count === 12"
+                                  " && window.flipflow.S.springs.body.a_mm === 240", timeout=RENDER_TIMEOUT_MS)
         sp = api(live_server, "/api/springs", {**SPRINGS_DEFAULT, "count": 12})
         _, params = pg.params()
         off = [k for k in ("k2x_N_per_m", "k2y_N_per_m") if abs(sp[k] / params[k] - 1) > 0.2]

@@ -13,7 +13,7 @@ from flipflow.core.checks import (RUNUP_MAX_EVALUATIONS, RunUpFailed, operating_
 from flipflow.core.model import FlipFlowModel
 from flipflow.core.scenario import Scenario
 from flipflow.core.speed import same_machine_at
-from flipflow.core.springs import rubber_spring
+from flipflow.core.springs import matching_springs, rubber_spring
 from pydantic import ValidationError
 
 from .. import schemas as S
@@ -86,7 +86,7 @@ def router(service: Service, update_viewer: ViewerUpdate | None = None) -> APIRo
     def springs(req: S.SpringsRequest) -> dict[str, Any]:
         if req.shore_hs is None and (req.E_MPa is None or req.G_MPa is None):
             raise unprocessable("E_MPa", "give E_MPa and G_MPa, or shore_hs")
-        return springs_json(spring_of(req))
+        return springs_json(*spring_of(req))
 
     return r
 
@@ -109,9 +109,15 @@ def refuse_costly_run_up(model: FlipFlowModel, req: S.RunUpRequest) -> None:
 
 
 def spring_of(req: S.SpringsRequest):
-    """The rubber-spring calculator (eqs 1-9) for a request in mm and MPa."""
-    return rubber_spring(req.a_mm / MM_PER_M, req.b_mm / MM_PER_M, req.h_mm / MM_PER_M,
-                         E=None if req.E_MPa is None else req.E_MPa * PA_PER_MPA,
-                         G=None if req.G_MPa is None else req.G_MPa * PA_PER_MPA,
-                         hardness_hs=req.shore_hs, count=req.count)
+    """The rubber-spring calculator (eqs 1-9) for a request in mm and MPa; with match_k2x_N_per_m, the
+    count and length a that reproduce that shear stiffness."""
+    b, h = req.b_mm / MM_PER_M, req.h_mm / MM_PER_M
+    E = None if req.E_MPa is None else req.E_MPa * PA_PER_MPA
+    G = None if req.G_MPa is None else req.G_MPa * PA_PER_MPA
+    one = rubber_spring(req.a_mm / MM_PER_M, b, h, E=E, G=G, hardness_hs=req.shore_hs, count=req.count)
+    if req.match_k2x_N_per_m is None:
+        return one, req.a_mm
+    count, a = matching_springs(req.match_k2x_N_per_m, req.a_mm / MM_PER_M, b, h, one.E, one.G)
+    a_mm = round(a * MM_PER_M, 1)  # the 0.1 mm the matching rounds to, without binary noise
+    return rubber_spring(a_mm / MM_PER_M, b, h, E=one.E, G=one.G, count=count), a_mm
 

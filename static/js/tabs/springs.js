@@ -15,6 +15,7 @@ import { setUseSpringH } from './checks.js';
 
 const ch = new Channel('springs');
 const preview = new Channel('springs-preview');
+const matching = new Channel('springs-match');
 const MISMATCH = 0.2; // a designed stiffness this far from the scenario's is pointed out
 let askedKey = null;
 const INPUT = { a_mm: '#sp-a', b_mm: '#sp-b', h_mm: '#sp-h', count: '#sp-count', E_MPa: '#sp-E', G_MPa: '#sp-G', shore_hs: '#sp-hs' };
@@ -25,6 +26,18 @@ function springsBody() {
   if (sp.material === 'shore') body.shore_hs = sp.shore_hs;
   else { body.E_MPa = sp.E_MPa; body.G_MPa = sp.G_MPa; }
   return body;
+}
+
+/** the designer's first springs: the count and block length that reproduce the scenario's shear stiffness
+ * k₂x (the server solves eq 4 for a); kept in the view, so a share link keeps them */
+async function startFromScenario() {
+  const sp = view().springs;
+  const res = await matching.run('/api/springs', { body: { ...springsBody(), match_k2x_N_per_m: S.state.params.k2x_N_per_m } });
+  if (res === undefined || !sp.from_scenario) return; // an input typed meanwhile wins
+  Object.assign(sp, { count: res.count, a_mm: res.a_mm, from_scenario: false, matched_k2x: S.state.params.k2x_N_per_m });
+  for (const k of ['count', 'a_mm']) setValue(INPUT[k], sp[k]);
+  app.syncURL();
+  ensure();
 }
 
 const currentResult = () => (S.springs && S.springs.key === JSON.stringify(springsBody()) ? S.springs.res : null);
@@ -58,8 +71,11 @@ async function showPreview(sp) {
   delete box.dataset.margin; // until this preview's solve answers
   delete box.dataset.verdict;
   box.dataset.mismatch = off.map((d) => d.k).join(',');
-  box.textContent = off.length ? `${off.map((d) => `${d.label} = ${fmtNum(d.want, 4)} N/m is ${fmtPct(d.rel, 0)} from the scenario's ${fmtNum(d.now, 4)} N/m`).join('; ')}. `
-    : 'Within ±20 % of the scenario\'s k₂x and k₂y. ';
+  const sv = view().springs;
+  const start = sv.matched_k2x === S.state.params.k2x_N_per_m && S.springs && S.springs.body.count === sv.count
+    ? `Started from the scenario: ${sv.count} springs of ${fmtNum(sv.a_mm, 4)} × ${fmtNum(sv.b_mm, 4)} × ${fmtNum(sv.h_mm, 4)} mm reproduce its k₂x. ` : '';
+  box.textContent = start + (off.length ? `${off.map((d) => `${d.label} = ${fmtNum(d.want, 4)} N/m is ${fmtPct(d.rel, 0)} from the scenario's ${fmtNum(d.now, 4)} N/m`).join('; ')}. `
+    : 'Within ±20 % of the scenario\'s k₂x and k₂y. ');
   try {
     const res = await preview.run('/api/solve', { body: solveBody(S.state.preset, { ...S.state.params, k2x_N_per_m: sp.k2x_N_per_m, k2y_N_per_m: sp.k2y_N_per_m }) });
     if (res === undefined) return;
@@ -108,6 +124,7 @@ function read() {
   for (const [k, id] of Object.entries(INPUT)) {
     const used = k === 'shore_hs' ? sp.material === 'shore' : k === 'E_MPa' || k === 'G_MPa' ? sp.material !== 'shore' : true;
     const v = readNumber(id, reqField('springs', k), { integer: k === 'count' });
+    if (v !== null && v !== sp[k]) sp.from_scenario = false; // the user's springs from now on
     if (v !== null) sp[k] = v;
     else if (used) ok = false;
   }
@@ -148,8 +165,12 @@ export default {
   },
   onSolved() { return !!S.springs; }, // the "scenario now" column follows
   onParams() { updateApply(); },
-  onShow() { if (S.springs) showPreview(S.springs.res); ensure(); },
-  boot() { $('#sp-pick-k2y').checked = !calibrated('k2y_N_per_m'); ensure(); },
+  onShow() { if (S.springs) showPreview(S.springs.res); if (!view().springs.from_scenario) ensure(); },
+  boot() {
+    $('#sp-pick-k2y').checked = !calibrated('k2y_N_per_m');
+    if (view().springs.from_scenario) startFromScenario().catch(() => ensure());
+    else ensure();
+  },
   draw() {
     if (S.springs) { renderSprings($('#springs-out'), S.springs.res, S.state.params); updateApply(); }
     return null;
