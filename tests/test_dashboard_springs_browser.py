@@ -32,6 +32,16 @@ def test_the_designer_starts_from_the_scenarios_springs_and_a_link_keeps_them(br
         assert abs(want["k2x_N_per_m"] / params["k2x_N_per_m"] - 1) < 1e-3
         pg.page.wait_for_function("() => location.hash.includes('v.springs.count=12') && location.hash.includes('v.springs.a_mm=246')")
         link = pg.page.evaluate("() => location.hash")
+        # Apply (k2y ticked, the calibrated value replaced after the question): the preview follows
+        pg.page.check("#sp-pick-k2y")
+        pg.page.once("dialog", lambda d: d.accept())
+        pg.page.click("#springs-apply")
+        pg.page.wait_for_function("() => document.getElementById('springs-preview').dataset.mismatch === ''"
+                                  " && document.getElementById('springs-preview').dataset.margin !== undefined",
+                                  timeout=RENDER_TIMEOUT_MS)
+        assert "Within ±20 % of the scenario's k₂x and k₂y" in pg.page.inner_text("#springs-preview")
+        assert pg.params()[1]["k2y_N_per_m"] == want["k2y_N_per_m"]
+        assert pg.errors == []
     finally:
         pg.close()
     # a link with the user's springs keeps them (no matching over them)
