@@ -579,7 +579,7 @@ def test_spring_designer_flags_a_mismatch_and_previews_the_margin(browser, live_
     pg = Page(browser, live_server)
     try:
         open_tab(pg, "springs")
-        pg.page.wait_for_function("() => window.flipflow.S.springs && !window.flipflow.S.state.view.springs.from_scenario",
+        pg.page.wait_for_function("() => window.flipflow.S.springs && window.flipflow.S.state.view.springs.count > 1",
                                   timeout=RENDER_TIMEOUT_MS)  # the designer's start from the scenario has answered
         set_input(pg, "#sp-count", "12")
         set_input(pg, "#sp-a", "240")

@@ -105,8 +105,12 @@ def inside(box: dict, width: float, height: float) -> bool:
     return box["left"] >= 0 and box["top"] >= 0 and box["right"] <= width + 1 and box["bottom"] <= height + 1
 
 
+LONG_LINK = ("/#preset=paper-calibrated&k1x_N_per_m=5000000&material_mass_kg=6500&v.springs.count=8&v.springs.a_mm=250"
+             "&v.sweep.n_points=150&v.units.amp=pp")  # a context whose link is wider than the plot
+
+
 def test_a_png_export_carries_the_card_title_and_the_context(browser, live_server):
-    pg = small_page(browser, live_server)
+    pg = small_page(browser, live_server, LONG_LINK)
     try:
         open_campbell(pg)
         pg.page.evaluate(CAPTURE_PNG)
@@ -117,7 +121,7 @@ def test_a_png_export_carries_the_card_title_and_the_context(browser, live_serve
         heading = pg.page.inner_text(".tab-panel[data-tab=campbell] .card-title")
         assert png["title"].replace("<br>", " ") == " ".join(heading.split())
         assert inside(png["titleBox"], png["width"], png["height"]), png  # not cut at the right or the top
-        assert "link: " in png["footer"] and "preset: paper-calibrated" in png["footer"]
+        assert "link:" in png["footer"] and "preset: paper-calibrated" in png["footer"] and "k1x_N_per_m" in png["footer"]
         assert inside(png["footerBox"], png["width"], png["height"]), png
         assert png["legendBox"]["bottom"] <= png["footerBox"]["top"], png  # the legend sits above the context
         assert pg.errors == []

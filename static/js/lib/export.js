@@ -117,13 +117,15 @@ export function plotButton(button, gd, name, missing = NOTHING_PLOTTED) {
 
 export function downloadJSON(obj, name) { save(`${name}.json`, JSON.stringify(obj, null, 1), 'application/json'); }
 
-const PNG_TITLE_PX = 13, PNG_FOOTER_PX = 76, PNG_HEADER_PX = 34;
+const PNG_TITLE_PX = 13, PNG_FOOTER_FONT_PX = 9, PNG_FOOTER_LINE_PX = 12, PNG_HEADER_PX = 34;
 const CHAR_EM = 0.56; // a character's mean width in em of the sans-serif font (a line of the title fits the width)
 
-/** the words of `text` in lines of at most `chars` characters, joined by <br> (Plotly does not wrap a title) */
+/** the words of `text` in lines of at most `chars` characters, joined by <br> (Plotly does not wrap a title);
+ * a longer word (a link) is cut into pieces of `chars` */
 export function wrapped(text, chars) {
   const lines = [];
-  for (const word of String(text).split(/\s+/).filter(Boolean)) {
+  const pieces = (w) => (w.length <= chars ? [w] : w.match(new RegExp(`.{1,${chars}}`, 'g')));
+  for (const word of String(text).split(/\s+/).filter(Boolean).flatMap(pieces)) {
     const last = lines.length ? lines[lines.length - 1] : null;
     if (last !== null && (last + ' ' + word).length <= chars) lines[lines.length - 1] = last + ' ' + word;
     else lines.push(word);
@@ -140,14 +142,17 @@ export function pngLayout(gd, heading) {
   const title = wrapped(heading, Math.floor((width - 24) / (CHAR_EM * PNG_TITLE_PX)));
   const moreLines = (title.split('<br>').length - 1) * (PNG_TITLE_PX + 4);
   const extraTop = PNG_HEADER_PX + moreLines;
-  const height = (gd.clientHeight || 600) + extraTop + PNG_FOOTER_PX;
-  const legend = { ...(gd.layout.legend || {}), yref: 'container', y: PNG_FOOTER_PX / height, yanchor: 'bottom' };
+  const footerChars = Math.floor((width - (margin.l || 64) - 12) / (CHAR_EM * PNG_FOOTER_FONT_PX)); // from the plot's left edge
+  const footer = context().map((line) => wrapped(line, footerChars)).join('<br>');
+  const footerPx = PNG_FOOTER_LINE_PX * footer.split('<br>').length + 28;
+  const height = (gd.clientHeight || 600) + extraTop + footerPx;
+  const legend = { ...(gd.layout.legend || {}), yref: 'container', y: footerPx / height, yanchor: 'bottom' };
   return { ...gd.layout, width, height, legend,
     title: { text: title, x: 0.01, xanchor: 'left', yref: 'container', y: 1 - (10 + moreLines) / height, yanchor: 'top', font: { size: PNG_TITLE_PX } },
-    margin: { ...margin, t: (margin.t || 30) + extraTop, b: (margin.b || 40) + PNG_FOOTER_PX },
-    annotations: [...(gd.layout.annotations || []), { text: context().join('<br>'), name: 'png-footer', xref: 'paper', yref: 'paper',
+    margin: { ...margin, t: (margin.t || 30) + extraTop, b: (margin.b || 40) + footerPx },
+    annotations: [...(gd.layout.annotations || []), { text: footer, name: 'png-footer', xref: 'paper', yref: 'paper',
       x: 0, y: 0, xanchor: 'left', yanchor: 'top', yshift: -((margin.b || 40) + 6), showarrow: false, align: 'left',
-      font: { size: 9, color: '#3b4452' } }] };
+      font: { size: PNG_FOOTER_FONT_PX, color: '#3b4452' } }] };
 }
 
 /** a PNG of the plot with its card's title above and the context as caption below */

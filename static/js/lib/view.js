@@ -41,8 +41,8 @@ export function defaultView(presetParams, study) {
     window: { ...pick('window', ['f_min_hz', 'f_max_hz', 'n_points', 'main_amplitude_min_mm', 'main_amplitude_max_mm', 'relative_amplitude_max_mm',
       'resonance_margin']), ran: false },
     runup: { ...pick('runup', ['direction', 'ramp_time_s', 'settle_time_s', 'with_impact', 'points']), ran: false },
-    springs: { ...pick('springs', ['a_mm', 'b_mm', 'h_mm', 'count', 'E_MPa', 'G_MPa', 'shore_hs']), material: 'modulus',
-      from_scenario: true, matched_k2x: null }, // count and a: matched to the scenario's k2x at first (tabs/springs.js)
+    // count and a at these defaults: matched to the scenario's k2x when the page starts (tabs/springs.js)
+    springs: { ...pick('springs', ['a_mm', 'b_mm', 'h_mm', 'count', 'E_MPa', 'G_MPa', 'shore_hs']), material: 'modulus' },
     space: { kind: 'grid', axes: [axis(nums[0], 21), axis('binding_coefficient' in presetParams ? 'binding_coefficient' : nums[1], 16)],
       use3: false, axis3: axis(nums[2], 3), slice: 0,
       metric: metricOf('amplitude_with', 'y2'), limit_on: true, limit_op: 'le', limit_si: 0.001,

@@ -28,13 +28,19 @@ function springsBody() {
   return body;
 }
 
+/** count and block length still the schema's defaults: the designer has not been given springs */
+const atDefaults = (sp) => sp.count === reqField('springs', 'count').default && sp.a_mm === reqField('springs', 'a_mm').default;
+let matchedK2x = null; // the scenario k2x the designer's springs were matched to
+
 /** the designer's first springs: the count and block length that reproduce the scenario's shear stiffness
  * k₂x (the server solves eq 4 for a); kept in the view, so a share link keeps them */
 async function startFromScenario() {
   const sp = view().springs;
-  const res = await matching.run('/api/springs', { body: { ...springsBody(), match_k2x_N_per_m: S.state.params.k2x_N_per_m } });
-  if (res === undefined || !sp.from_scenario) return; // an input typed meanwhile wins
-  Object.assign(sp, { count: res.count, a_mm: res.a_mm, from_scenario: false, matched_k2x: S.state.params.k2x_N_per_m });
+  const k2x = S.state.params.k2x_N_per_m;
+  const res = await matching.run('/api/springs', { body: { ...springsBody(), match_k2x_N_per_m: k2x } });
+  if (res === undefined || !atDefaults(sp)) return; // an input typed meanwhile wins
+  Object.assign(sp, { count: res.count, a_mm: res.a_mm });
+  matchedK2x = k2x;
   for (const k of ['count', 'a_mm']) setValue(INPUT[k], sp[k]);
   app.syncURL();
   ensure();
@@ -72,7 +78,7 @@ async function showPreview(sp) {
   delete box.dataset.verdict;
   box.dataset.mismatch = off.map((d) => d.k).join(',');
   const sv = view().springs;
-  const start = sv.matched_k2x === S.state.params.k2x_N_per_m && S.springs && S.springs.body.count === sv.count
+  const start = matchedK2x === S.state.params.k2x_N_per_m && S.springs && S.springs.body.count === sv.count
     ? `Started from the scenario: ${sv.count} springs of ${fmtNum(sv.a_mm, 4)} × ${fmtNum(sv.b_mm, 4)} × ${fmtNum(sv.h_mm, 4)} mm reproduce its k₂x. ` : '';
   box.textContent = start + (off.length ? `${off.map((d) => `${d.label} = ${fmtNum(d.want, 4)} N/m is ${fmtPct(d.rel, 0)} from the scenario's ${fmtNum(d.now, 4)} N/m`).join('; ')}. `
     : 'Within ±20 % of the scenario\'s k₂x and k₂y. ');
@@ -124,7 +130,7 @@ function read() {
   for (const [k, id] of Object.entries(INPUT)) {
     const used = k === 'shore_hs' ? sp.material === 'shore' : k === 'E_MPa' || k === 'G_MPa' ? sp.material !== 'shore' : true;
     const v = readNumber(id, reqField('springs', k), { integer: k === 'count' });
-    if (v !== null && v !== sp[k]) sp.from_scenario = false; // the user's springs from now on
+    if (v !== null && v !== sp[k] && (k === 'count' || k === 'a_mm')) matchedK2x = null; // the user's springs now
     if (v !== null) sp[k] = v;
     else if (used) ok = false;
   }
@@ -165,10 +171,10 @@ export default {
   },
   onSolved() { return !!S.springs; }, // the "scenario now" column follows
   onParams() { updateApply(); },
-  onShow() { if (S.springs) showPreview(S.springs.res); if (!view().springs.from_scenario) ensure(); },
+  onShow() { if (S.springs) showPreview(S.springs.res); if (!atDefaults(view().springs)) ensure(); },
   boot() {
     $('#sp-pick-k2y').checked = !calibrated('k2y_N_per_m');
-    if (view().springs.from_scenario) startFromScenario().catch(() => ensure());
+    if (atDefaults(view().springs)) startFromScenario().catch(() => ensure());
     else ensure();
   },
   draw() {
