@@ -30,6 +30,11 @@ def test_the_first_screen_links_the_reproduction_summary(browser, live_server):
         box = line.bounding_box()
         assert box["y"] >= 0 and box["y"] + box["height"] <= 800  # on the first screen
         assert line.get_attribute("href") == "report#summary-section"
+        # a field whose provenance cites the model specification links that section of the model page
+        cite = pg.page.locator(".field[data-field=c1x_N_s_per_m] a.cite")
+        assert "MODEL.md s.7" in pg.page.get_attribute(".field[data-field=c1x_N_s_per_m] .badge", "title")
+        assert cite.is_visible() and cite.get_attribute("href") == "model#s7" and cite.inner_text() == "s.7"
+        assert pg.page.locator(".field[data-field=speed_rpm] a.cite").is_hidden()  # "paper": nothing cited
         assert pg.errors == []
     finally:
         pg.close()

@@ -2,6 +2,7 @@
 // with its symbol, unit, help, provenance badge, reset button and the API's error for that field.
 
 import { el } from '../lib/dom.js';
+import { CITATION, citedSections } from '../lib/citations.js';
 import { field, rangeError, schema } from '../lib/schema.js';
 import { fmtNum } from '../lib/units.js';
 
@@ -243,9 +244,26 @@ export class ParamPanel {
     r.badge.className = `badge b-${kind}`;
     r.badge.textContent = kind;
     r.badge.title = own && own.value === v ? own.text : changed ? `user: changed from the preset value ${fmtNum(base)} (preset: ${prov})` : prov;
+    this.showCitation(r, changed ? '' : r.badge.title);
     r.row.classList.toggle('changed', changed);
     r.reset.disabled = !changed;
     r.reset.title = changed ? `reset to the preset value ${r.options ? base : fmtNum(base)}` : 'preset value';
+  }
+
+  /** a provenance that cites the model specification ("MODEL.md s.7") links the model page's section */
+  showCitation(r, text) {
+    CITATION.lastIndex = 0;
+    const m = CITATION.exec(text || '');
+    const sections = m ? citedSections(m[0]) : [];
+    if (!r.cite) {
+      r.cite = Object.assign(document.createElement('a'), { className: 'cite', target: '_blank', rel: 'noopener' });
+      r.badge.after(r.cite);
+    }
+    r.cite.hidden = !sections.length;
+    if (!sections.length) return;
+    r.cite.href = `model#s${sections[0]}`;
+    r.cite.textContent = `s.${sections[0]}`;
+    r.cite.title = `why: the model page, section ${sections[0]}`;
   }
 
   clearError(name) {
