@@ -63,7 +63,7 @@ def operations(base: str):
 OPERATIONS = ["GET /healthz", "GET /api/presets", "GET /api/schema", "GET /api/figures", "POST /api/solve",
               "POST /api/same-machine", "POST /api/window", "POST /api/runup", "POST /api/sweep", "POST /api/time",
               "POST /api/study", "POST /api/springs", "POST /api/scenarios", "GET /api/scenarios/{sid}", "GET /api/scenarios/{sid}/report",
-              "GET /api/viewer", "GET /api/report", "POST /api/studies", "GET /api/studies/{sid}",
+              "GET /api/viewer", "GET /api/report", "GET /api/report/summary", "POST /api/studies", "GET /api/studies/{sid}",
               "GET /api/studies/{sid}/status", "GET /api/studies/{sid}/stream", "POST /api/studies/{sid}/cancel", "POST /api/calibrations/preview",
               "POST /api/calibrations", "GET /api/calibrations/{cid}", "GET /api/calibrations/{cid}/stream",
               "POST /api/calibrations/{cid}/cancel", "POST /api/viewer/scene", "GET /api/viewer/scene/{token}",
