@@ -173,6 +173,23 @@ def test_sweep_samples_per_period_reaches_the_core(client, samples):
     assert lines[0]["with_impact"]["y2_mm"] != pytest.approx((fine.amplitude_with[3] * 1e3).tolist(), rel=1e-12)
 
 
+def test_the_default_sweep_reaches_past_the_3x_crossings_the_checks_flag(client):
+    """f_max_hz left out: SWEEP_SPAN_OF_SPEED (3.3) × n/60, past the mode 7.3 % above 3n on the default preset."""
+    body = client.post("/api/solve", json={}).json()
+    n_hz = body["operating_frequency_hz"]
+    flagged = [c for c in body["design_checks"]["campbell"]["crossings"] if c["harmonic"] == 3 and c["flagged"]]
+    lines = ndjson_lines(client, "/api/sweep", {"n_points": 4, "block": 4, "with_impact": False})
+    f = lines[0]["f_hz"]
+    assert f[0] == 1.0 and f[-1] == pytest.approx(3.3 * n_hz, rel=1e-12)
+    assert flagged and all(c["natural_frequency_hz"] < f[-1] for c in flagged)
+    # the schema serves the multiple (the dashboard shows the default from it); a given f_max_hz is kept
+    assert client.get("/api/schema").json()["requests"]["sweep"]["f_max_hz"] | {"help": ""} == \
+        {"default": None, "min": 0.1, "max": 200, "of_speed": 3.3, "help": ""}
+    given = ndjson_lines(client, "/api/sweep", {"f_max_hz": 30, "n_points": 4, "block": 4, "with_impact": False})
+    assert given[0]["f_hz"][-1] == pytest.approx(30, rel=1e-12)
+    assert client.post("/api/sweep", json={"f_min_hz": 50}).status_code == 422  # above the default 44.7 Hz
+
+
 def test_sweep_rejects_unbounded_requests(client):
     assert client.post("/api/sweep", json={"n_points": 100000}).status_code == 422
     assert client.post("/api/sweep", json={"f_min_hz": 10, "f_max_hz": 5}).status_code == 422
@@ -228,6 +245,17 @@ def test_springs_calculator(client):
     assert shore["kx_one_kN_per_m"] == pytest.approx(289.0, abs=0.05)
     assert shore["k2x_N_per_m"] == pytest.approx(12 * shore["kx_one_kN_per_m"] * 1e3)
     assert client.post("/api/springs", json={"h_mm": 0}).status_code == 422
+
+
+def test_springs_matched_to_a_shear_stiffness(client):
+    """match_k2x_N_per_m: the count of the given blocks nearest to it, then eq 4 solved for a (0.1 mm)."""
+    k2x = client.post("/api/solve", json={}).json()["params"]["k2x_N_per_m"]
+    body = client.post("/api/springs", json={"match_k2x_N_per_m": k2x}).json()
+    assert (body["count"], body["a_mm"]) == (12, 246.0)  # round(3.511e6 / 285.36e3) = 12 blocks, a 240 → 246 mm
+    assert body["k2x_N_per_m"] == pytest.approx(k2x, rel=2e-4)  # a rounded to 0.1 mm
+    one = client.post("/api/springs", json={"a_mm": 246.0, "count": 12}).json()
+    assert one["k2x_N_per_m"] == body["k2x_N_per_m"] and one["k2y_N_per_m"] == body["k2y_N_per_m"]
+    assert client.post("/api/springs", json={"match_k2x_N_per_m": 0}).status_code == 422
 
 
 def test_scenario_ids_are_content_hashes(client):
