@@ -1,5 +1,5 @@
 """The presentation table: every result quantity's SI unit, the unit the API and CLI show it in, and its
-keys — defined once. `app/serialize.py` (the API's view: mm, g, Hz, rpm) and `app/library_results.py`
+keys — defined once. `app/api/serialize.py` (the API's view: mm, g, Hz, rpm) and `app/library/results.py`
 (the library's SI view) both build their dicts from here, and `GET /api/schema` serves it (`dofs`,
 `presentation`) so the dashboard converts by the same rules.
 

@@ -144,7 +144,7 @@ function renderIssues(report) {
   obs.replaceChildren(...items);
 }
 
-// ---------------------------------------------------------------- Figs 9-16 (app/figures.py"s definitions)
+// ---------------------------------------------------------------- Figs 9-16 (app/figures/build.py"s definitions)
 
 const SERIES_KEY = { x1: "x1_mm", y1: "y1_mm", x2: "x2_mm", y2: "y2_mm", phi: "phi_rad" };
 const dofBlock = (byDof) => Object.fromEntries(Object.entries(byDof).map(([dof, v]) => [SERIES_KEY[dof], v]));

@@ -11,8 +11,8 @@ from typing import Callable, Iterator
 
 import pytest
 
-from .proxy import nginx_path
-from .servers import RunningServer
+from tests.support.proxy import nginx_path
+from tests.support.servers import RunningServer
 
 try:
     from playwright.sync_api import sync_playwright

@@ -8,15 +8,15 @@
 This folder is the installed package's top (`import flipflow`); the package maps the
 repository's folders beneath it: `flipflow.core` is `core/` (the physics, SI only, no web),
 `flipflow.app` is `app/` (service, CLI, figures, 3D viewer) and `flipflow.static` is `static/`
-(the dashboard). The public API below is `flipflow.app.library` (app/library.py); the figures
-it draws are defined once in `flipflow.app.figure_specs` (app/figure_specs.py).
+(the dashboard). The public API below is `flipflow.app.library.model` (app/library/model.py); the figures
+it draws are defined once in `flipflow.app.figures.specs` (app/figures/specs.py).
 """
 
 from importlib.metadata import PackageNotFoundError, version
 
-from flipflow.app.library import (InvalidInput, ModalAnalysis, Model, Scenario, SolveResult, StudyResult,
-                                  SweepResult, Targets, TransientResult, load_preset, presets, schema)
-from flipflow.app.library_recording import RecordingResult, read_recording
+from flipflow.app.library.model import (InvalidInput, ModalAnalysis, Model, Scenario, SolveResult, StudyResult,
+                                        SweepResult, Targets, TransientResult, load_preset, presets, schema)
+from flipflow.app.library.recording import RecordingResult, read_recording
 from flipflow.core.recording import SensorMap
 from flipflow.core.recording_example import generate_example as example_recording
 

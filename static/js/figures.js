@@ -1,6 +1,6 @@
 // One definition per figure: Plotly {data, layout} from a figure spec of the server (GET /api/figures,
 // or GET /api/schema "figures"), the API's JSON and the page's unit choices. The spec format is
-// documented in app/figure_specs.py; its Python builder (figure_dict in app/figures.py) takes the same steps in the same order,
+// documented in app/figures/specs.py; its Python builder (figure_dict in app/figures/build.py) takes the same steps in the same order,
 // so the report page, the dashboard and the PNG export draw the same figure.
 //
 //   import { buildFigure, specById } from '/static/js/figures.js';
@@ -191,7 +191,7 @@ function markers(spec, pIndex, panel, sources, units, xRange) {
 const given = (v) => v !== undefined && v !== null;
 
 /** the shaded bands n·(1 ± margin) around the operating speed: the fail threshold's and, wider, the pass
- * threshold's (resonance_pass_margin, where given); each labelled "±10 %" inside its top right (app/figures.py) */
+ * threshold's (resonance_pass_margin, where given); each labelled "±10 %" inside its top right (app/figures/build.py) */
 function marginBand(spec, panel, source, units, a) {
   const fHz = source.operating_frequency_hz, margin = source.resonance_margin;
   if (!panel.markers.includes('margin_band') || !given(fHz) || !given(margin)) return [[], []];

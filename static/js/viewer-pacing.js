@@ -1,4 +1,4 @@
-// Frame pacing for the 3D viewer's page (inlined into viser's client page by app/viewer_pacing.py, before
+// Frame pacing for the 3D viewer's page (inlined into viser's client page by app/viewer/pacing.py, before
 // viser's own script). viser's client renders on every animation frame. Its page is same-origin with the
 // dashboard that frames it, so both share one thread, and where a frame costs more than a frame period
 // (software WebGL, a busy machine) the viewer took the whole thread and the dashboard froze. Here every

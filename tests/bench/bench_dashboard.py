@@ -88,7 +88,7 @@ def start_server(data_dir: str) -> tuple[subprocess.Popen, str]:
     port = free_port()
     base = f"http://127.0.0.1:{port}"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "flipflow.app.cli", "serve", "--host", "127.0.0.1", "--port", str(port), "--data-dir", data_dir],
+        [sys.executable, "-m", "flipflow.app.cli.commands", "serve", "--host", "127.0.0.1", "--port", str(port), "--data-dir", data_dir],
         cwd=REPO, env={**os.environ, "FLIPFLOW_VIEWER_ENABLED": "false"},
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 60

@@ -24,7 +24,7 @@ CASES = {
     "baseline (numpy, scipy, numba)": "import numpy, scipy.integrate, scipy.signal, numba",
     "import flipflow": "import flipflow",
     "import flipflow + one solve": "import flipflow; flipflow.Model(flipflow.load_preset('paper-calibrated')).solve()",
-    "flipflow --help": "import sys; sys.argv = ['flipflow', '--help']\nfrom flipflow.app.cli import entry\n"
+    "flipflow --help": "import sys; sys.argv = ['flipflow', '--help']\nfrom flipflow.app.cli.commands import entry\n"
                        "try:\n    entry()\nexcept SystemExit:\n    pass",
 }
 

@@ -7,7 +7,7 @@
     python tests/bench/bench_viewer.py --json
 
 A Viewer starts on a free loopback port. Each client is a real websocket client of the viser
-server (app.viewer.HeadlessClient: viser's subprotocol, a camera message, then it reads every
+server (app.viewer.viewer.HeadlessClient: viser's subprotocol, a camera message, then it reads every
 frame the server streams); with --browser one of them is a headless Debian chromium page
 (Playwright) rendering the scene. Every client shows the default preset with material impact,
 playing. For each particle count the loop runs for --seconds after a warm-up, and the bench
@@ -27,8 +27,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
-from tests.viewer_client import HeadlessClient  # noqa: E402
-from flipflow.app.viewer import Viewer  # noqa: E402
+from tests.support.viewer_client import HeadlessClient  # noqa: E402
+from flipflow.app.viewer.viewer import Viewer  # noqa: E402
 
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
@@ -49,7 +49,7 @@ class TickTimer:
     """Wall time of every session tick (frame computation and queueing its messages)."""
 
     def __init__(self) -> None:
-        from flipflow.app import viewer as V
+        from flipflow.app.viewer import viewer as V
 
         self.durations: list[float] = []
         original = V._Session.tick

@@ -4,7 +4,7 @@
     python tests/bench/bench_viewer_page.py          # 4 s per phase
     python tests/bench/bench_viewer_page.py --seconds 8
 
-The full app runs in this process on a free loopback port (tests/test_viewer_browser.py's _AppServer).
+The full app runs in this process on a free loopback port (tests/browser/test_viewer_browser.py's _AppServer).
 The viewer's page is same-origin with the dashboard that frames it, so both share one thread. In each
 phase the dashboard counts how many 50 ms timers fire (all of them: the thread is free) and its
 animation frames: before the 3D tab is opened, with it shown, shown with the server paused (no
@@ -24,7 +24,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
 from tests.conftest import CHROMIUM, CHROMIUM_ARGS  # noqa: E402
-from tests.test_viewer_browser import _AppServer  # noqa: E402
+from tests.browser.test_viewer_browser import _AppServer  # noqa: E402
 
 PROBE = """([seconds, inFrame]) => new Promise(r => {
   const w = inFrame ? document.querySelector('#viewer-panel iframe').contentWindow : window;

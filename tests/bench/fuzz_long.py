@@ -1,4 +1,4 @@
-"""The OpenAPI fuzzing of tests/test_fuzz.py with many more examples per operation.
+"""The OpenAPI fuzzing of tests/app/web/test_fuzz.py with many more examples per operation.
 
 Run: python tests/bench/fuzz_long.py [--examples 300]
 Starts its own server on a free loopback port (through the test's fixture) and
@@ -21,7 +21,7 @@ def main() -> int:
     ap.add_argument("--examples", type=int, default=300, help="generated requests per operation")
     args = ap.parse_args()
     env = {**os.environ, "FLIPFLOW_FUZZ_EXAMPLES": str(args.examples)}
-    return subprocess.call([sys.executable, "-m", "pytest", "-q", "tests/test_fuzz.py", "-k", "openapi_fuzz"],
+    return subprocess.call([sys.executable, "-m", "pytest", "-q", "tests/app/web/test_fuzz.py", "-k", "openapi_fuzz"],
                            cwd=REPO, env=env)
 
 

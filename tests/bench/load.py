@@ -29,7 +29,7 @@ import httpx
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root
 
-from flipflow.app.serialize import solve_json  # noqa: E402
+from flipflow.app.api.serialize import solve_json  # noqa: E402
 from flipflow.core.model import FlipFlowModel  # noqa: E402
 from flipflow.core.scenario import resolve  # noqa: E402
 
@@ -320,7 +320,7 @@ def main() -> None:
     if args.url:
         print(json.dumps(measure(args.url, None), indent=1))
         return
-    from tests.servers import RunningServer
+    from tests.support.servers import RunningServer
 
     with tempfile.TemporaryDirectory() as d:
         server = RunningServer(Path(d)).start()

@@ -1,6 +1,6 @@
 // What the server serves, for the JavaScript unit tests: GET /api/schema's document and POST /api/solve's
 // body for the default preset, as the library builds them (flipflow.schema(), Model.solve().api_body; no
-// server). Read from $FLIPFLOW_SERVED_JSON when tests/test_js.py wrote it once for all files, else
+// server). Read from $FLIPFLOW_SERVED_JSON when tests/app/web/test_js.py wrote it once for all files, else
 // computed by the checkout's Python (.venv/bin/python, or python3). Never a copy kept beside the tests.
 import { execFileSync } from 'node:child_process';
 import { existsSync, readFileSync } from 'node:fs';

@@ -1,6 +1,6 @@
 // Citations of the model specification ("MODEL.md s.6", "MODEL.md s.6/s.7", "MODEL.md section 5") in
 // a page's text become links to the numbered sections of the model page (/model#s6): the page renders
-// static/docs/model.md with an anchor per "## N." heading (app/routes/pages.py).
+// static/docs/model.md with an anchor per "## N." heading (app/web/routes/pages.py).
 
 export const CITATION = /MODEL\.md(?: (?:s\.|section )(\d+)((?:\s*\/\s*s\.\d+)*))?/g;
 

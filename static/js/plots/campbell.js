@@ -1,4 +1,4 @@
-// The Campbell diagram: the "campbell" figure spec of the schema (app/figure_specs.py) drawn by figures.js
+// The Campbell diagram: the "campbell" figure spec of the schema (app/figures/specs.py) drawn by figures.js
 // from the solve's design_checks.campbell, where the core computed the crossings (n = 60·f_n/k), their
 // distances from the operating speed and the diagram's speed range.
 

@@ -1,0 +1,1 @@
+"""One design's report as HTML or PDF."""

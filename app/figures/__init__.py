@@ -1,0 +1,1 @@
+"""One definition per figure (specs), its Plotly builder and its files."""

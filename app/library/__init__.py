@@ -1,0 +1,1 @@
+"""The public Python API, re-exported by the package top (app/flipflow/)."""

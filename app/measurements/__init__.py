@@ -1,0 +1,1 @@
+"""Recordings from the machine: processed over HTTP, shown in display units."""

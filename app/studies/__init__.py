@@ -1,0 +1,1 @@
+"""The jobs that run in threads: design-space studies and calibrations."""

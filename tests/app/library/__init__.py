@@ -1,0 +1,1 @@
+"""Tests of the Python API and of the installed package."""

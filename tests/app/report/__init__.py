@@ -1,0 +1,1 @@
+"""Tests of the validation report, the design report and the figures."""

@@ -1,0 +1,1 @@
+"""Tests of design-space studies, calibrations and measurements over HTTP."""

@@ -1,0 +1,1 @@
+"""Tests of the physics (core/), without a server."""
