@@ -98,10 +98,11 @@ class Page:
     """A dashboard page with its console errors collected."""
 
     def __init__(self, browser, base: str, path: str = "/", accept_downloads: bool = False,
-                 timeout_ms: int = RENDER_TIMEOUT_MS):
+                 timeout_ms: int = RENDER_TIMEOUT_MS, viewport: tuple[int, int] = (1500, 950)):
         """`timeout_ms` bounds each wait of the page (Playwright's too): more for pages that also render 3D."""
         self.timeout_ms = timeout_ms
-        self.context = browser.new_context(viewport={"width": 1500, "height": 950}, accept_downloads=accept_downloads)
+        self.context = browser.new_context(viewport={"width": viewport[0], "height": viewport[1]},
+                                           accept_downloads=accept_downloads)
         self.context.set_default_timeout(max(timeout_ms, 30_000))
         self.page = self.context.new_page()
         self.errors: list[str] = []

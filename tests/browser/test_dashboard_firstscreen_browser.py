@@ -36,16 +36,7 @@ LAYOUT_JS = """() => {
 
 
 def sized_page(browser, base: str, width: int, height: int) -> Page:
-    pg = Page.__new__(Page)
-    pg.context = browser.new_context(viewport={"width": width, "height": height})
-    pg.page = pg.context.new_page()
-    pg.errors = []
-    pg.page.on("console", lambda m: pg.errors.append(m.text) if m.type == "error" else None)
-    pg.page.on("pageerror", lambda e: pg.errors.append(str(e)))
-    pg.base = base
-    pg.page.goto(base + "/")
-    pg.wait_render(0)
-    return pg
+    return Page(browser, base, viewport=(width, height))
 
 
 @pytest.mark.parametrize("width, height", [(1280, 800), (1600, 1000)])
