@@ -98,14 +98,18 @@ class JobRunner:
             with self._lock:
                 self.runs[rid] = job
                 self.ended.forget(rid)
+            marked = False
             try:
                 self.store.run_started(rid)
+                marked = True
                 threading.Thread(target=self._execute, args=(job, work, slot), name=f"flipflow-{rid}",
                                  daemon=True).start()
-            except BaseException:  # not started: nothing of it stays
+            except BaseException:  # not started: nothing of it stays (nor reads "interrupted" after a restart)
                 with self._lock:
                     self.runs.pop(rid, None)
                 slot.release()
+                if marked:
+                    self.store.run_ended(rid)
                 raise
             return True
 
@@ -119,18 +123,21 @@ class JobRunner:
             log.exception("%s %s failed", self.noun, job.id)
             status, error = FAILED, str(exc) or type(exc).__name__
         finally:
-            self._end(job, status, error)
-            slot.release()
+            try:
+                self._end(job, status, error)
+            finally:
+                slot.release()
 
     def _end(self, job: Job, status: str, error: str | None) -> None:
         """Forget the job (its result is stored when done); keep its record unless it is done and wrote no
         progress lines (a late stream reads a done job from the store)."""
         record = EndedRun(job.id, status, error, job.done, job.total, job.progress.tail(), len(job.progress))
-        with self._lock:
-            if status != DONE or record.lines:
-                self.ended.add(record)
-            self.runs.pop(job.id, None)
-        self.store.run_ended(job.id)
+        with self._starting:  # the same id started again meanwhile would lose its 'running' mark to this one
+            self.store.run_ended(job.id)
+            with self._lock:
+                if status != DONE or record.lines:
+                    self.ended.add(record)
+                self.runs.pop(job.id, None)
 
     def state(self, rid: str) -> RunState:
         """The job's status now (404 for an id never started here nor interrupted by a restart)."""
