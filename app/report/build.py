@@ -53,7 +53,7 @@ def reproduction_summary(report: dict[str, Any] | None = None) -> dict[str, Any]
     built report or from the table alone (the presets' solves and studies, without the figures)."""
     name = default_preset_name()
     if report is None:
-        runs = {p: preset_run(p, False) for p in REPORT_PRESETS}
+        runs = {p: preset_run(p, p == name) for p in REPORT_PRESETS}  # as build_report runs them
         table = [figure_row(fig, runs) for fig in paper_figures()]
         counts = summary_counts(table, name)
     else:

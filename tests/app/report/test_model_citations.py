@@ -11,6 +11,7 @@ from pathlib import Path
 import httpx
 import pytest
 
+from flipflow.app.report.build import reproduction_summary
 from tests.support.servers import RunningServer
 
 STATIC = Path(__file__).resolve().parents[3] / "static"
@@ -50,3 +51,4 @@ def test_the_reproduction_summary_is_the_reports(client):
     assert summary == {"preset": report["default_preset"], "figures": len(report["table"]), "counts": counts,
                        "section": "summary-section"}
     assert counts["reproduced"] == 9 and counts["contradicts the model"] == 22 and len(report["table"]) == 71
+    assert reproduction_summary(None) == summary  # asked before the report is built: the same counts
