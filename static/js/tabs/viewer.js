@@ -99,7 +99,12 @@ export default {
   id: 'viewer',
   init() { this.ready = setup(); },
   /** the scene revision the solve's answer names */
-  onSolved() { if (S.res && S.res.viewer) shown(S.res.viewer.revision, S.solved.scenario); return false; },
+  onSolved() {
+    const v = S.res && S.res.viewer;
+    if (v && v.revision != null) shown(v.revision, S.solved.scenario);
+    else if (v && v.refused) stateText(`3D scene not updated: ${v.refused}`, true);
+    return false;
+  },
   boot() { pushViewerSettings(); },
   onShow() { mount(); followVisibility(); },
   draw() { return null; },
