@@ -38,7 +38,7 @@ async function startFromScenario() {
   const sp = view().springs;
   const k2x = S.state.params.k2x_N_per_m;
   const res = await matching.run('/api/springs', { body: { ...springsBody(), match_k2x_N_per_m: k2x } });
-  if (res === undefined || !atDefaults(sp)) return; // an input typed meanwhile wins
+  if (res === undefined || !atDefaults(sp)) { ensure(); return; } // an input typed meanwhile wins
   Object.assign(sp, { count: res.count, a_mm: res.a_mm });
   matchedK2x = k2x;
   for (const k of ['count', 'a_mm']) setValue(INPUT[k], sp[k]);
