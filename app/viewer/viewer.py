@@ -48,6 +48,7 @@ from ..api.security import bearer_matches, origins, url_host
 from ..api.settings import Settings
 from .guard import ViewerGuard, page_key
 from .pages import MAX_CACHED_SCENES, MAX_TOKENS, TOKEN_PATTERN, PageRegistry, _TokenScene  # noqa: F401
+from .delivery import MAX_PENDING, PageDelivery  # noqa: F401
 from .session import PageSession
 from .viser_adapter import start_server, watch_connections
 
@@ -59,7 +60,12 @@ PAGE_ROUTE = "/viewer/page/"  # + <token>[/<key>]: the page and its websocket, o
 DEFAULT_PAGE_ROUTE = "/viewer/"  # the default scene's page; its websocket is /viewer
 
 
-class Viewer(PageRegistry):
+
+def scene_pusher() -> ThreadPoolExecutor:
+    """The one thread that builds and pushes solves' 3D scenes (never the request's thread)."""
+    return ThreadPoolExecutor(max_workers=1, thread_name_prefix="flipflow-viewer-scenes")
+
+class Viewer(PageRegistry, PageDelivery):
     """The viser server of the 3D view (one per app), with per-page scenes.
 
     It binds to loopback (`host`); `port = 0` picks a free port, `port` then reports the real one."""
@@ -86,7 +92,7 @@ class Viewer(PageRegistry):
         self._revision = 0
         self._pending: dict[str, tuple[Scenario, str, str, int]] = {}  # token -> the newest scene to push
         self._hidden: dict[str, None] = {}  # tokens whose dashboard tab is hidden (insertion-ordered set)
-        self._pusher = ThreadPoolExecutor(max_workers=1, thread_name_prefix="flipflow-viewer-scenes")
+        self._pusher = scene_pusher()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._ticks: collections.deque[float] = collections.deque(maxlen=int(4 * fps) + 1)
@@ -134,6 +140,8 @@ class Viewer(PageRegistry):
     def stop(self) -> None:
         server, self._server = self._server, None
         self._stop.set()
+        pusher, self._pusher = self._pusher, scene_pusher()  # scene pushes still queued are dropped
+        pusher.shutdown(wait=False, cancel_futures=True)
         if self._thread is not None:
             self._thread.join(timeout=5.0)
             self._thread = None
