@@ -86,7 +86,7 @@ def rubber_spring(a: float, b: float, h: float, E: float | None = None, G: float
                            compression_stiffness(E, a, b, h), count)
 
 
-MAX_SPRINGS = 10_000
+MAX_SPRINGS = 10_000  # the most blocks a designer may ask for (the request's range of count)
 BLOCK_LENGTH_RANGE_M = (1e-3, 2.0)  # the block length a the matching may choose (the request's range of a)
 BLOCK_LENGTH_STEP_M = 1e-4  # a matched length is rounded to 0.1 mm
 

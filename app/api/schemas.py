@@ -10,6 +10,8 @@ from flipflow.core.scenario import default_preset_name, field_range, presets
 from flipflow.core.study import PAPER_STUDY_VALUES
 from flipflow.core.sweep import SWEEP_SPAN_OF_SPEED, default_sweep_max_hz
 from flipflow.core.checks import RUBBER_HEIGHT_M
+from flipflow.core.presentation import factor
+from flipflow.core.springs import BLOCK_LENGTH_RANGE_M, MAX_SPRINGS
 from flipflow.core.targets import DEFAULT_TARGETS, Targets, check_ordered
 from flipflow.core.verdicts import KEY_FIGURE_NAMES
 
@@ -183,13 +185,14 @@ class SpringsRequest(BaseModel):
     """One rubber spring (eqs 1-9) by its size and E and G, or by its Shore hardness."""
 
     model_config = ConfigDict(**STRICT, json_schema_extra=paper_spring_example)
-    a_mm: float = Field(240.0, ge=1, le=2000, description="length a")
+    a_mm: float = Field(240.0, ge=BLOCK_LENGTH_RANGE_M[0] * factor("m", "mm"),
+                        le=BLOCK_LENGTH_RANGE_M[1] * factor("m", "mm"), description="length a")
     b_mm: float = Field(80.0, ge=1, le=2000, description="width b")
     h_mm: float = Field(40.0, ge=1, le=2000, description="height h")
     E_MPa: Optional[float] = Field(1.8, ge=0.01, le=1000)
     G_MPa: Optional[float] = Field(0.6, ge=0.01, le=1000)
     shore_hs: Optional[float] = Field(None, ge=20, le=90, description="Shore hardness; overrides E and G (eqs 1-2)")
-    count: int = Field(1, ge=1, le=10_000)
+    count: int = Field(1, ge=1, le=MAX_SPRINGS)
     match_k2x_N_per_m: Optional[float] = Field(
         None, ge=field_range("k2x_N_per_m")[0], le=field_range("k2x_N_per_m")[1],
         description="choose count and a_mm so that the springs reproduce this shear stiffness (eq 4 solved "

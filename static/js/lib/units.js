@@ -42,7 +42,7 @@ export const apiUnit = (dof) => RULES.apiUnit[dof];
 export const seriesKey = (dof) => `${dof}_${apiUnit(dof)}`;
 export const statKey = (dof, q) => `${q}_${apiUnit(dof)}`;
 
-export const kN = (newton) => newton / 1000;
+export const kN = (newton) => newton * factor('N', 'kN');
 export const mToMm = (m) => m * factor('m', 'mm');
 export const mmToM = (mm) => mm / factor('m', 'mm');
 export const hzToRpm = (hz) => hz * factor('Hz', 'rpm');
