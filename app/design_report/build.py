@@ -119,7 +119,7 @@ def design_from_link(store: ScenarioStore, sid: str, link: str | None = None) ->
 
 def build_report(design: Design, units: dict[str, str] | None, fmt: str, chromium: Path | None,
                  time_limit_s: float, paper: str = "A4", solve: Solver = compute_operating_point) -> bytes:
-    """The report as `fmt` ("html" | "pdf") bytes; ReportRefused, PdfUnavailable (design_report_pdf) or
+    """The report as `fmt` ("html" | "pdf") bytes; ReportRefused, PdfUnavailable (app/design_report/pdf.py) or
     ReportTooSlow otherwise."""
     if fmt not in FORMATS:
         raise ReportRefused("format", f"{fmt!r} is not one of {', '.join(FORMATS)}")

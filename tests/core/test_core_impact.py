@@ -1,7 +1,7 @@
 """The material impact model (paper section 3, eqs 19-40; MODEL.md s.0 and s.3).
 
 The kernel's arc quadrature is compared with scipy.integrate.quad of the integrands as MODEL.md
-writes them (tests/core_support.arc_integrals_quad); the launch state with an independent quad of
+writes them (tests/support/core_support.arc_integrals_quad); the launch state with an independent quad of
 eq 25; the worked sample of MODEL.md s.0 to its printed digits.
 """
 

@@ -1,1 +1,1 @@
-"""Helpers the tests share: servers, waiting, the in-process CLI, reference data."""
+"""What the tests share: servers, waiting, the in-process CLI, reference data."""

@@ -120,7 +120,7 @@ def test_period_figure_is_its_spec_drawn_from_the_api_period(ns):
     assert len(fig.data) == 10  # 5 DOFs × (without, with impact)
     x2_with = [t for t in fig.data if t.name == "with impact" and t.yaxis == "y3"][0]
     assert list(x2_with.y) == period["with_impact"]["x2_mm"]
-    assert list(x2_with.x) == period["t_s"]  # figures.py's default units: s, mm
+    assert list(x2_with.x) == period["t_s"]  # app/figures/build.py's default units: s, mm
     in_ms = ns["r"].plot_period(units={"time": "ms", "len": "um"})
     assert in_ms.data[0].x[1] == pytest.approx(period["t_s"][1] * 1e3, rel=1e-12)
     assert in_ms.data[0].y[1] == pytest.approx(period["without_impact"]["x1_mm"][1] * 1e3, rel=1e-12)
