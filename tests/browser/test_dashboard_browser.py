@@ -12,6 +12,7 @@ import io
 import json
 import math
 import urllib.request
+from typing import Any, Callable
 
 import pytest
 
@@ -98,8 +99,10 @@ class Page:
     """A dashboard page with its console errors collected."""
 
     def __init__(self, browser, base: str, path: str = "/", accept_downloads: bool = False,
-                 timeout_ms: int = RENDER_TIMEOUT_MS, viewport: tuple[int, int] = (1500, 950)):
-        """`timeout_ms` bounds each wait of the page (Playwright's too): more for pages that also render 3D."""
+                 timeout_ms: int = RENDER_TIMEOUT_MS, viewport: tuple[int, int] = (1500, 950),
+                 watch: Callable[[Any], None] | None = None):
+        """`timeout_ms` bounds each wait of the page (Playwright's too): more for pages that also render 3D;
+        `watch(page)` runs before the page loads (to record its requests from the first one on)."""
         self.timeout_ms = timeout_ms
         self.context = browser.new_context(viewport={"width": viewport[0], "height": viewport[1]},
                                            accept_downloads=accept_downloads)
@@ -108,6 +111,8 @@ class Page:
         self.errors: list[str] = []
         self.page.on("console", lambda m: self.errors.append(m.text) if m.type == "error" and not busy(m.text) else None)
         self.page.on("pageerror", lambda e: self.errors.append(str(e)))
+        if watch is not None:
+            watch(self.page)
         self.base = base
         self.page.goto(base + path)
         self.wait_render(0)

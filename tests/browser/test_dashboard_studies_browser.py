@@ -13,7 +13,7 @@ import urllib.request
 
 import pytest
 
-from tests.browser.test_dashboard_browser import (EXPORT_REL, busy, DOFS, RENDER_TIMEOUT_MS, Page, api,
+from tests.browser.test_dashboard_browser import (EXPORT_REL, DOFS, RENDER_TIMEOUT_MS, Page, api,
                                                   assert_table_export, close, key_of, read_tables)
 from tests.support.waiting import wait_until
 
@@ -30,15 +30,8 @@ class WatchedPage(Page):
 
     def __init__(self, browser, base: str, path: str = "/"):
         self.posts: list[str] = []
-        self.context = browser.new_context(viewport={"width": 1500, "height": 950})
-        self.page = self.context.new_page()
-        self.errors = []
-        self.page.on("console", lambda m: self.errors.append(m.text) if m.type == "error" and not busy(m.text) else None)
-        self.page.on("pageerror", lambda e: self.errors.append(str(e)))
-        self.page.on("request", lambda r: self.posts.append(r.url) if r.method == "POST" and "/api/studies" in r.url else None)
-        self.base = base
-        self.page.goto(base + path)
-        self.wait_render(0)
+        record = lambda r: self.posts.append(r.url) if r.method == "POST" and "/api/studies" in r.url else None  # noqa: E731
+        super().__init__(browser, base, path, watch=lambda page: page.on("request", record))
 
 
 def get(base: str, path: str) -> dict:
