@@ -144,13 +144,13 @@ function renderIssues(report) {
   obs.replaceChildren(...items);
 }
 
-// ---------------------------------------------------------------- Figs 9-16 (app/figures/build.py"s definitions)
+// ---------------------------------------------------------------- Figs 9-16 (app/figures/build.py's definitions)
 
 const SERIES_KEY = { x1: "x1_mm", y1: "y1_mm", x2: "x2_mm", y2: "y2_mm", phi: "phi_rad" };
 const dofBlock = (byDof) => Object.fromEntries(Object.entries(byDof).map(([dof, v]) => [SERIES_KEY[dof], v]));
 const newtons = (kilo) => kilo.map((v) => v * 1e3);
 
-/** the sources a figure spec reads, from the report"s "figures" block (Python: app/report/paper_figures.py, report_sources) */
+/** the sources a figure spec reads, from the report's "figures" block (Python: app/report/paper_figures.py, report_sources) */
 export function reportSources(figures, spec) {
   const { fig9, steady, transient } = figures;
   const envelopes = (byDof) => Object.fromEntries(Object.entries(byDof).map(([dof, tr]) => [SERIES_KEY[dof], { x: tr.t_s, y: tr.value }]));
