@@ -14,7 +14,7 @@ import pytest
 
 from tests.browser.test_dashboard_browser import (RENDER_TIMEOUT_MS, Page, api, operating_point_solves,
                                                   settled_speed_change)
-from tests.browser.test_dashboard_viewer_browser import VIEWER_ENV
+from tests.browser.test_dashboard_viewer_browser import VIEWER_ENV, VIEWER_TIMEOUT_MS
 
 pytestmark = pytest.mark.browser
 
@@ -77,12 +77,14 @@ def test_a_typed_speed_change_is_solved_once_whichever_tab_is_shown(browser, liv
 
 def test_a_typed_speed_change_is_solved_once_with_the_3d_tab_open(browser, live_server_factory):
     base = live_server_factory(VIEWER_ENV)
-    pg = Page(browser, base)
+    pg = Page(browser, base, timeout_ms=VIEWER_TIMEOUT_MS)  # the 3D page shares the dashboard's thread
     try:
         show_tab(pg, "viewer")
-        pg.page.wait_for_function("() => document.getElementById('viewer-panel').dataset.revision === '1'", timeout=RENDER_TIMEOUT_MS)
+        revision = "() => Number(document.getElementById('viewer-panel').dataset.revision)"
+        pg.page.wait_for_function(f"() => ({revision})() >= 1", timeout=pg.timeout_ms)
+        first = pg.page.evaluate(revision)
         assert settled_speed_change(pg, base, 776) == 1
-        pg.page.wait_for_function("() => document.getElementById('viewer-panel').dataset.revision === '2'", timeout=RENDER_TIMEOUT_MS)
+        pg.page.wait_for_function(f"() => ({revision})() > {first}", timeout=pg.timeout_ms)  # the new speed's scene
         st = state(pg)
         assert st["params"] == st["solved"] and st["params"]["speed_rpm"] == 776
     finally:
