@@ -10,7 +10,7 @@ export const DOF_LABEL = {};
 /** the page's toggles and their defaults ({len, freq, amp}) */
 export const DEFAULT_UNITS = {};
 const CHOICES = {};
-const RULES = { apiUnit: {}, length: 'mm', labels: {}, short: {}, amp: {}, factors: {} };
+const RULES = { apiUnit: {}, length: 'mm', labels: {}, short: {}, amp: {}, factors: {}, suffix: {} };
 const refill = (target, entries) => { for (const k of Object.keys(target)) delete target[k]; Object.assign(target, entries); };
 
 /** take the DOFs and unit rules of a GET /api/schema document */
@@ -26,6 +26,7 @@ export function configureUnits(schema) {
   refill(RULES.labels, p.unit_labels);
   refill(RULES.short, p.unit_short);
   refill(RULES.amp, p.amplitude_factor);
+  refill(RULES.suffix, p.key_suffix);
   refill(RULES.factors, Object.fromEntries(p.factors.map((f) => [`${f.from}>${f.to}`, f.factor])));
 }
 
@@ -39,8 +40,8 @@ export const isLength = (dof) => RULES.apiUnit[dof] === RULES.length;
 /** the API unit of a degree of freedom's displacement */
 export const apiUnit = (dof) => RULES.apiUnit[dof];
 /** the API key of a DOF's series ("x1_mm", "phi_rad") and of a statistic ("amplitude_mm") */
-export const seriesKey = (dof) => `${dof}_${apiUnit(dof)}`;
-export const statKey = (dof, q) => `${q}_${apiUnit(dof)}`;
+export const seriesKey = (dof) => `${dof}_${RULES.suffix[apiUnit(dof)]}`;
+export const statKey = (dof, q) => `${q}_${RULES.suffix[apiUnit(dof)]}`;
 
 export const kN = (newton) => newton * factor('N', 'kN');
 export const mToMm = (m) => m * factor('m', 'mm');
