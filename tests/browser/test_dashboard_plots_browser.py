@@ -143,7 +143,7 @@ def test_the_default_sweep_range_follows_the_speed_and_an_old_link_keeps_its_ran
         assert sweep_x_range(pg) == pytest.approx([1.0, 3.3 * n_hz], rel=1e-9)
         box = pg.page.locator("#sweep-fmax")
         assert box.input_value() == "" and float(box.get_attribute("placeholder")) == pytest.approx(3.3 * n_hz, rel=1e-3)
-        assert "3× n" in box.get_attribute("title")
+        assert api(live_server, "/api/schema")["requests"]["sweep"]["f_max_hz"]["help"] in box.get_attribute("title")
         # a typed range is kept (and is in the share link); emptied, the box is the speed's default again
         box.fill("20")
         box.dispatch_event("change")

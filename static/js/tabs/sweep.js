@@ -41,7 +41,7 @@ function showAutoMax() {
   const u = units();
   const box = $('#sweep-fmax');
   box.placeholder = fmtNum(u.freq_(autoMaxHz()), 4);
-  box.title = `empty: ${reqField('sweep', 'f_max_hz').of_speed} × the operating speed (${box.placeholder} ${u.freqLabel}), so the modes near 3× n are in range`;
+  box.title = `empty: ${box.placeholder} ${u.freqLabel} (${reqField('sweep', 'f_max_hz').help})`;
 }
 
 function read() {
