@@ -306,6 +306,14 @@ def test_plotly_is_served_locally(client):
     assert r.status_code == 200 and len(r.content) > 1_000_000
 
 
+def test_plotly_is_sent_gzipped_to_a_browser_that_accepts_it(client):
+    zipped = client.get("/vendor/plotly.min.js", headers={"Accept-Encoding": "gzip"})
+    plain = client.get("/vendor/plotly.min.js", headers={"Accept-Encoding": "identity"})
+    assert zipped.headers["content-encoding"] == "gzip" and "content-encoding" not in plain.headers
+    assert zipped.content == plain.content  # the same script once decoded
+    assert zipped.num_bytes_downloaded < 0.4 * plain.num_bytes_downloaded  # 4.8 MB -> about 1.4 MB
+
+
 def test_openapi_documents_every_endpoint(client):
     paths = client.get("/openapi.json").json()["paths"]
     for p in ["/api/presets", "/api/solve", "/api/sweep", "/api/time", "/api/study", "/api/springs",
