@@ -241,3 +241,24 @@ def test_window_and_run_up_say_what_their_run_does_before_the_first_run(browser,
         assert pg.errors == []
     finally:
         pg.close()
+
+
+# the boxes of a plot's axis titles and tick labels
+AXIS_TEXT_BOXES = """(id) => [...document.querySelectorAll(`#${id} .g-xtitle text, #${id} .g-ytitle text,
+  #${id} .xtick text, #${id} .ytick text`)].filter(t => t.textContent.trim()).map(t => { const b = t.getBoundingClientRect();
+  return {text: t.textContent, title: !!t.closest('.g-xtitle, .g-ytitle'), left: b.left, right: b.right, top: b.top,
+          bottom: b.bottom}; })"""
+
+
+@pytest.mark.parametrize("plot", ["plot-traj", "plot-force", "plot-period"])
+def test_axis_titles_clear_the_tick_labels_at_1280(browser, live_server, plot):
+    pg = Page(browser, live_server, viewport=(SMALL["width"], SMALL["height"]))
+    try:
+        pg.page.wait_for_function(f"() => (document.getElementById('{plot}').data || []).length > 0",
+                                  timeout=RENDER_TIMEOUT_MS)
+        boxes = pg.page.evaluate(AXIS_TEXT_BOXES, plot)
+        titles, ticks = [b for b in boxes if b["title"]], [b for b in boxes if not b["title"]]
+        assert titles and ticks
+        assert [(t["text"], k["text"]) for t in titles for k in ticks if overlapping([t, k])] == []
+    finally:
+        pg.close()
