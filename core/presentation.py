@@ -43,6 +43,7 @@ UNIT_LABELS = {"mm": "mm", "um": "µm", "Hz": "Hz", "rpm": "rpm", "0pk": "0-peak
                "s": "s", "ms": "ms"}
 UNIT_SHORT = {"0pk": "0-pk", "pp": "p-p"}
 AMPLITUDE_FACTOR = {"0pk": 1.0, "pp": 2.0}  # a 0-peak amplitude in either convention
+DISPLAY_DECIMALS = {"mm": 3, "um": 1, "Hz": 3, "rpm": 1}  # decimals of a length or a frequency shown in a table
 
 
 def factor(from_unit: str, to_unit: str) -> float:
@@ -198,7 +199,8 @@ def schema_doc() -> dict[str, Any]:
             "amplitude_factor": dict(AMPLITUDE_FACTOR),
             "api_units": dict(API_UNIT), "length_unit": API_UNIT["m"],
             "factors": [{"from": a, "to": b, "factor": f} for (a, b), f in FACTORS.items()],
-            "key_suffix": dict(KEY_SUFFIX), "stats": list(STATS)}
+            "key_suffix": dict(KEY_SUFFIX), "stats": list(STATS),
+            "display_decimals": dict(DISPLAY_DECIMALS)}
 
 
 def dofs_doc() -> list[dict[str, str]]:

@@ -12,7 +12,7 @@ from html import escape
 from typing import Any, Iterable
 
 from flipflow.core.presentation import (AMPLITUDE_FACTOR, DOF_SYMBOL as DOF_LABEL, DOFS, UNIT_LABELS, UNIT_SHORT,  # noqa: F401
-                                        dof_unit, factor)
+                                        DISPLAY_DECIMALS, dof_unit, factor)
 
 LENGTH_UNIT = dof_unit("x1")  # the API's length unit (mm): the length toggle converts from it
 
@@ -87,7 +87,7 @@ class Units:
             return "—"
         if not self.is_length(dof):
             return fmt_exp(v, 3)
-        return f"{v:.1f}" if self.len == "um" else f"{v:.3f}"
+        return f"{v:.{DISPLAY_DECIMALS[self.len]}f}"
 
     def freq_of(self, f_hz: float) -> float:
         return f_hz * factor("Hz", self.freq)
@@ -96,7 +96,7 @@ class Units:
         if f_hz is None:
             return "—"
         v = self.freq_of(f_hz)
-        return f"{v:.1f}" if self.freq == "rpm" else f"{v:.3f}"
+        return f"{v:.{DISPLAY_DECIMALS[self.freq]}f}"
 
     def describe(self) -> str:
         return (f"lengths in {self.len_label}, frequencies in {self.freq_label}, "

@@ -10,7 +10,7 @@ export const DOF_LABEL = {};
 /** the page's toggles and their defaults ({len, freq, amp}) */
 export const DEFAULT_UNITS = {};
 const CHOICES = {};
-const RULES = { apiUnit: {}, length: 'mm', labels: {}, short: {}, amp: {}, factors: {}, suffix: {} };
+const RULES = { apiUnit: {}, length: 'mm', labels: {}, short: {}, amp: {}, factors: {}, suffix: {}, decimals: {} };
 const refill = (target, entries) => { for (const k of Object.keys(target)) delete target[k]; Object.assign(target, entries); };
 
 /** take the DOFs and unit rules of a GET /api/schema document */
@@ -27,6 +27,7 @@ export function configureUnits(schema) {
   refill(RULES.short, p.unit_short);
   refill(RULES.amp, p.amplitude_factor);
   refill(RULES.suffix, p.key_suffix);
+  refill(RULES.decimals, p.display_decimals);
   refill(RULES.factors, Object.fromEntries(p.factors.map((f) => [`${f.from}>${f.to}`, f.factor])));
 }
 
@@ -78,8 +79,8 @@ export class Units {
   len_(mm) { return mm * this.lenFactor; }
   /** a 0-peak length from the API (mm) in the display unit and convention */
   lenAmpl(mm) { return mm * this.lenFactor * this.ampFactor; }
-  /** a length in display units as text (1 decimal in µm, 3 in mm) */
-  fmtLen(v) { return Number.isFinite(v) ? v.toFixed(this.len === 'um' ? 1 : 3) : '—'; }
+  /** a length in display units as text (the served decimals: 1 in µm, 3 in mm) */
+  fmtLen(v) { return Number.isFinite(v) ? v.toFixed(RULES.decimals[this.len]) : '—'; }
   dispUnit(dof) { return isLength(dof) ? this.lenLabel : apiUnit(dof); }
   freq_(hz) { return hz * factor('Hz', this.freq); }
   freqToHz(v) { return v / factor('Hz', this.freq); }
@@ -90,7 +91,7 @@ export class Units {
   }
   fmtFreq(hz) {
     const v = this.freq_(hz);
-    return this.freq === 'rpm' ? v.toFixed(1) : v.toFixed(3);
+    return v.toFixed(RULES.decimals[this.freq]);
   }
 }
 
