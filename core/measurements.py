@@ -19,7 +19,7 @@ Point quantities of a recording's sensors (`<sensor>_stroke`, `<sensor>_angle`, 
 sensors' frame and position; strokes and amplitudes in length units, angles in `deg` or `rad`.
 
 Every value is converted once into SI (m, rad, rad/s, fractions) here; the calibration compares SI.
-Time-series files are reduced to rows by `reduce_time_series`.
+Time-series files are reduced to rows by `core.time_series.reduce_time_series`.
 """
 
 from __future__ import annotations
@@ -35,10 +35,8 @@ from dataclasses import asdict, dataclass
 from importlib import resources
 from typing import Any, Iterable
 
-import numpy as np
-
 from .matrices import DOFS
-from .presentation import DOF_SI_UNIT, dof_factor, dof_unit
+from .presentation import DOF_SI_UNIT
 from .scenario import field_range
 from .si import G_M_S2, rpm_to_rad_s
 
@@ -68,6 +66,7 @@ RATIO_UNITS = {"-": 1.0, "%": 0.01}
 FREQUENCY_UNITS = {"Hz": 2 * math.pi, "rpm": 2 * math.pi / 60}  # to rad/s
 VELOCITY_UNITS = {"mm/s": 1e-3}  # m/s, divided by ω
 ACCELERATION_UNITS = {"m/s2": 1.0, "g": G_M_S2}  # m/s², divided by ω²
+SERIES_ORDERS = {"m": 0, "m_s": 1, "m_s2": 2, "rad": 0, "rad_s": 1, "rad_s2": 2}  # a time series' signal units: the time derivative (core.time_series)
 
 
 class MeasurementError(ValueError):
@@ -248,7 +247,7 @@ class Measurements:
         return measurements_from_records(f"{self.name} + {other.name}", cells, tuple(points.values()))
 
 
-def _number(cell: Any, column: str, row: int | None) -> float:
+def cell_number(cell: Any, column: str, row: int | None) -> float:
     if isinstance(cell, bool) or cell is None or (isinstance(cell, str) and not cell.strip()):
         raise MeasurementError("empty" if cell in (None, "") else f"{cell!r} is not a number", row, column)
     if isinstance(cell, str) and not NUMBER_TEXT.fullmatch(cell.strip()):
@@ -271,7 +270,7 @@ def _text(cell: Any, column: str, row: int) -> str:
 def measurement_from_cells(cells: dict[str, Any], row: int) -> Measurement:
     """One row validated: every cell, the unit against the quantity, the quantity against the condition."""
     lo, hi = field_range("speed_rpm")
-    speed = _number(cells.get("speed_rpm"), "speed_rpm", row)
+    speed = cell_number(cells.get("speed_rpm"), "speed_rpm", row)
     if not lo <= speed <= hi:
         raise MeasurementError(f"{speed:g} is outside the valid range [{lo:g}, {hi:g}]", row, "speed_rpm")
     name = _text(cells.get("quantity"), "quantity", row)
@@ -283,7 +282,7 @@ def measurement_from_cells(cells: dict[str, Any], row: int) -> Measurement:
         raise MeasurementError(f"unknown condition {condition!r}; one of {', '.join(CONDITIONS)}", row, "condition")
     if (why := check_condition(q, condition)) is not None:
         raise MeasurementError(why, row, "condition")
-    value = _number(cells.get("value"), "value", row)
+    value = cell_number(cells.get("value"), "value", row)
     unit = _text(cells.get("unit"), "unit", row)
     if unit not in units_of(q):
         raise MeasurementError(f"{unit!r} does not fit {name}; use one of {', '.join(units_of(q))}", row, "unit")
@@ -291,7 +290,7 @@ def measurement_from_cells(cells: dict[str, Any], row: int) -> Measurement:
     if sigma_cell is None or (isinstance(sigma_cell, str) and not sigma_cell.strip()):
         sigma = max(DEFAULT_RELATIVE_SIGMA * abs(value), MIN_SIGMA_OF_UNIT)
     else:
-        sigma = _number(sigma_cell, "sigma", row)
+        sigma = cell_number(sigma_cell, "sigma", row)
         if sigma <= 0:
             raise MeasurementError(f"{sigma:g} is not positive", row, "sigma")
         if sigma < max(MIN_RELATIVE_SIGMA * abs(value), MIN_SIGMA):
@@ -415,7 +414,7 @@ def points_of(doc: Any) -> tuple[dict[str, Any], ...]:
         if p["frame"] not in ("main", "floating"):
             raise MeasurementError(f"{p['frame']!r}: main or floating", None, f"{where}.frame")
         out.append({"name": p["name"], "frame": p["frame"],
-                    "x_m": _number(p["x_m"], f"{where}.x_m", None), "y_m": _number(p["y_m"], f"{where}.y_m", None)})
+                    "x_m": cell_number(p["x_m"], f"{where}.x_m", None), "y_m": cell_number(p["y_m"], f"{where}.y_m", None)})
     return tuple(out)
 
 
@@ -483,102 +482,3 @@ def builtin_dataset_info(name: str) -> dict[str, Any]:
     doc = json.loads(resources.files("flipflow.core").joinpath(BUILTIN_DATASETS[name]).read_text(encoding="utf-8"))
     return {"name": name, "title": doc["title"], "description": doc["description"],
             "fit": {k: tuple(v) for k, v in doc.get("fit", {}).items()}, "fit_note": doc.get("fit_note", "")}
-
-
-SERIES_ORDERS = {"m": 0, "m_s": 1, "m_s2": 2, "rad": 0, "rad_s": 1, "rad_s2": 2}  # time derivative
-MIN_SAMPLES_PER_PERIOD = 16
-MAX_SAMPLES_PER_PERIOD = 4096
-
-
-def series_column(name: str) -> tuple[str, int] | None:
-    """(DOF, derivative order) of a time-series column such as `x1_m`, `y2_m_s2`, `phi_rad_s`."""
-    dof, _, unit = name.partition("_")
-    if dof not in DOFS or unit not in SERIES_ORDERS or (dof == "phi") != unit.startswith("rad"):
-        return None
-    return dof, SERIES_ORDERS[unit]
-
-
-def averaged_period(t: np.ndarray, y: np.ndarray, period: float, per: int, periods: int) -> np.ndarray:
-    """The mean of `periods` whole periods of y(t), on `per` equally spaced phases."""
-    grid = t[0] + np.arange(periods * per) * (period / per)
-    return np.interp(grid, t, y).reshape(periods, per).mean(axis=0)
-
-
-def displacement_period(y: np.ndarray, order: int, omega: float) -> np.ndarray:
-    """A velocity (order 1) or acceleration (2) period integrated harmonic by harmonic (mean dropped)."""
-    if order == 0:
-        return y
-    Y = np.fft.rfft(y)
-    k = np.arange(Y.size)
-    Y[0] = 0.0
-    Y[1:] /= (1j * k[1:] * omega) ** order
-    return np.fft.irfft(Y, n=y.size)
-
-
-def _series_table(header: list[str], records: list[dict[str, str]]) -> np.ndarray:
-    table = np.array([[_number(r.get(h), h, i) for h in header] for i, r in enumerate(records, start=1)])
-    if table.shape[0] < 2:
-        raise MeasurementError("a time series needs at least two samples")
-    steps = np.diff(table[:, 0])
-    if (steps <= 0).any():
-        raise MeasurementError("time does not increase", int(np.argmax(steps <= 0)) + 2, "t_s")
-    return table
-
-
-def _series_columns(header: list[str]) -> dict[str, tuple[str, int]]:
-    if "t_s" not in header:
-        raise MeasurementError("missing from the header", None, "t_s")
-    signals: dict[str, tuple[str, int]] = {}
-    for h in (h for h in header if h != "t_s"):
-        parsed = series_column(h)
-        if parsed is None:
-            raise MeasurementError("unknown column; signals are <dof>_m, <dof>_m_s, <dof>_m_s2 "
-                                   "(phi_rad, phi_rad_s, phi_rad_s2)", None, h)
-        if any(d == parsed[0] for d, _ in signals.values()):
-            raise MeasurementError(f"a second signal of {parsed[0]}; give one per DOF", None, h)
-        signals[h] = parsed
-    if not signals:
-        raise MeasurementError("no signal column besides t_s")
-    return signals
-
-
-def reduce_time_series(data: bytes | str, speed_rpm: float, condition: str, name: str) -> Measurements:
-    """Rows from one time series (`t_s` and signals, one speed and condition).
-
-    Whole periods at the running frequency are averaged; MODEL.md s.0 item 9's statistics of the
-    averaged period give amplitude, offset, max and min of a displacement; a velocity or acceleration
-    is integrated harmonic by harmonic, which gives its displacement amplitude (the offset is lost).
-    """
-    speed, (lo, hi) = _number(speed_rpm, "speed_rpm", None), field_range("speed_rpm")
-    if not lo <= speed <= hi:
-        raise MeasurementError(f"{speed:g} is outside the valid range [{lo:g}, {hi:g}]", None, "speed_rpm")
-    if condition not in CONDITIONS:
-        raise MeasurementError(f"unknown condition {condition!r}; one of {', '.join(CONDITIONS)}", None, "condition")
-    omega, text = rpm_to_rad_s(speed), decode_upload(data)
-    header, records = csv_records(text)
-    signals = _series_columns(header)
-    table = _series_table(header, records)
-    t, period = table[:, 0], 2 * math.pi / omega
-    periods = int(math.floor((t[-1] - t[0]) / period + 1e-9))
-    native = period / float(np.median(np.diff(t)))
-    if periods < 1:
-        raise MeasurementError(f"the record spans {t[-1] - t[0]:.4g} s, less than one period "
-                               f"({period:.4g} s at {speed:g} rpm)", None, "t_s")
-    if native < MIN_SAMPLES_PER_PERIOD:
-        raise MeasurementError(f"{native:.1f} samples per period; at least {MIN_SAMPLES_PER_PERIOD} are needed",
-                               None, "t_s")
-    per = int(min(round(native), MAX_SAMPLES_PER_PERIOD))
-    out = []
-    for column, (dof, order) in signals.items():
-        y = averaged_period(t, table[:, header.index(column)], period, per, periods)
-        q = displacement_period(y, order, omega)
-        unit, scale = dof_unit(dof), dof_factor(dof)
-        how = f"{name}: {periods} periods of {column} averaged"
-        figures = {"amplitude": (q.max() - q.min()) / 2}
-        if order == 0:
-            figures.update(offset=q.mean(), max=q.max(), min=q.min())
-        else:
-            how += ", integrated harmonic by harmonic"
-        out += [{"speed_rpm": speed, "quantity": f"{dof}_{kind}", "condition": condition, "value": float(v * scale),
-                 "unit": unit, "note": how} for kind, v in figures.items()]
-    return measurements_from_records(name, out)

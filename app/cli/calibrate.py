@@ -19,8 +19,8 @@ from typing import Any, Sequence
 from flipflow.core.calibration import (DEFAULT_SEED, DEFAULT_STARTS, DEFAULT_TIME_BUDGET_S, CalibrationResult, calibrate,
                               fit_field)
 from flipflow.core.measurements import (BUILTIN_DATASETS, CONDITIONS, MAX_UPLOAD_BYTES, Measurement, Measurements,
-                                        MeasurementError, builtin_dataset, builtin_dataset_info, parse_measurements,
-                                        reduce_time_series)
+                                        MeasurementError, builtin_dataset, builtin_dataset_info, parse_measurements)
+from flipflow.core.time_series import reduce_time_series
 from flipflow.core.recording_rows import recording_rows
 from flipflow.core.scenario import Scenario, default_preset_name, presets, resolve
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from flipflow.core.matrices import DOFS
-from flipflow.core.measurements import (MAX_UPLOAD_BYTES, MeasurementError, builtin_dataset, parse_measurements,
-                               reduce_time_series, schema)
+from flipflow.core.measurements import MAX_UPLOAD_BYTES, MeasurementError, builtin_dataset, parse_measurements, schema
+from flipflow.core.time_series import reduce_time_series
 from flipflow.core.model import FlipFlowModel
 from flipflow.core.scenario import resolve
 from flipflow.core.si import rpm_to_rad_s
