@@ -26,7 +26,8 @@ from .calibrate import register as add_calibrate_command
 from .measure import register as add_measure_command
 from .common import (EXIT_BAD_INPUT, BadInput, add_scenario_args, add_targets_args, parse_overrides, scenario_from_args,
                      targets_from_args, validation_message)
-from ..studies.designspace_jobs import MonteCarlo, StudySpec, samples_of
+from ..studies.designspace_jobs import samples_of
+from ..studies.study_specs import MonteCarlo, StudySpec
 from ..api.errors import ApiError, field_errors
 from .paper import add_paper_command
 from ..api.schemas import CliSweepRequest, SpringsRequest

@@ -14,7 +14,7 @@ from flipflow.core.optimize import Decision, Objective, optimize, parse_constrai
 from flipflow.core.sensitivity import field_distribution, run_sobol, run_tornado
 
 from .common import BadInput, add_scenario_args, add_targets_args, scenario_from_args, targets_from_args
-from ..studies.designspace_jobs import Optimize, Sobol
+from ..studies.study_specs import Optimize, Sobol
 
 
 def _split(item: str, flag: str) -> tuple[str, list[str]]:

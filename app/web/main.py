@@ -20,7 +20,8 @@ from flipflow.core.measurements import schema as measurement_schema
 from flipflow.core.recording import schema as recording_schema
 from flipflow.core.model import FlipFlowModel
 
-from ..studies.designspace_jobs import LIMITS as STUDY_LIMITS, REQUESTS as STUDY_REQUESTS, StudyRunner
+from ..studies.designspace_jobs import LIMITS as STUDY_LIMITS, StudyRunner
+from ..studies.study_specs import REQUESTS as STUDY_REQUESTS
 from . import openapi_errors
 from ..figures.specs import figure_specs
 from ..api.errors import ApiError, error_body, error_response, request_validation_response

@@ -7,7 +7,8 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Path
 from fastapi.responses import StreamingResponse
 
-from ...studies.designspace_jobs import STUDY_ID_PATTERN, StudyRunner, StudySpec
+from ...studies.designspace_jobs import STUDY_ID_PATTERN, StudyRunner
+from ...studies.study_specs import StudySpec
 from ...api.errors import busy
 from ..streaming import NDJSON, FollowStreams, large_json_response
 

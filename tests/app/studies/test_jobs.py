@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 
 from flipflow.app.studies.calibration_jobs import CalibrationRequest, CalibrationRunner
-from flipflow.app.studies.designspace_jobs import StudyRunner, StudySpec
+from flipflow.app.studies.designspace_jobs import StudyRunner
+from flipflow.app.studies.study_specs import StudySpec
 from flipflow.app.api.errors import ApiError
 from flipflow.app.api.service import Gate
 from flipflow.app.api.store import ScenarioStore

@@ -10,7 +10,8 @@ from pathlib import Path
 import httpx
 import pytest
 
-from flipflow.app.studies.designspace_jobs import StudyRunner, StudySpec
+from flipflow.app.studies.designspace_jobs import StudyRunner
+from flipflow.app.studies.study_specs import StudySpec
 from flipflow.app.api.store import ScenarioStore
 
 from tests.support.servers import RunningServer, running_server
