@@ -13,7 +13,7 @@ import httpx
 import pytest
 from pydantic import BaseModel
 
-from flipflow.app.studies import calibration_jobs as calibration, designspace_jobs as designspace
+from flipflow.app.studies import calibration_jobs as calibration, study_specs
 from flipflow.app.api import schemas
 from flipflow.app.web.routes import viewer
 
@@ -102,7 +102,7 @@ def test_springs_example_is_the_papers_spring_by_e_and_g(client, openapi):
 def request_models() -> list[type[BaseModel]]:
     """Every request model of the API's modules, subclasses included (an example is inherited)."""
     found = []
-    for module in (schemas, designspace, calibration, viewer):
+    for module in (schemas, study_specs, calibration, viewer):
         for value in vars(module).values():
             if isinstance(value, type) and issubclass(value, BaseModel) and value.__module__ == module.__name__:
                 found.append(value)
