@@ -16,6 +16,7 @@ import numpy as np
 
 from .impact import ImpactInputs, impact_screen_forces_many
 from .matrices import DOFS
+from .si import rpm_to_hz
 from .steady import SteadyStateSolver, eq41_impact_rows, motion_of, motion_phase
 
 SWEEP_SPAN_OF_SPEED = 3.3  # a default sweep reaches this multiple of the operating frequency n/60: the modes
@@ -24,7 +25,7 @@ SWEEP_SPAN_OF_SPEED = 3.3  # a default sweep reaches this multiple of the operat
 
 def default_sweep_max_hz(speed_rpm: float) -> float:
     """The default highest frequency of an amplitude-frequency sweep [Hz]: SWEEP_SPAN_OF_SPEED · n/60."""
-    return SWEEP_SPAN_OF_SPEED * speed_rpm / 60.0
+    return SWEEP_SPAN_OF_SPEED * rpm_to_hz(speed_rpm)
 
 
 SWEEP_HARMONICS = 128  # harmonics kept per frequency: force ~ k^-2 and receptance ~ k^-2 beyond them
