@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from scipy.optimize import brentq
+
 KGF_PER_CM2_IN_PA = 98_066.5
 
 
@@ -97,9 +99,8 @@ def matching_springs(k_shear: float, a: float, b: float, h: float, E: float, G: 
     that count exact, rounded to 0.1 mm and kept inside BLOCK_LENGTH_RANGE_M. Width, height and rubber stay."""
     count = min(MAX_SPRINGS, max(1, round(k_shear / shear_stiffness(E, G, a, b, h))))
     lo, hi = BLOCK_LENGTH_RANGE_M
-    target = k_shear / count
-    for _ in range(80):  # bisection: shear_stiffness is increasing in a
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if shear_stiffness(E, G, mid, b, h) < target else (lo, mid)
-    length = round(0.5 * (lo + hi) / BLOCK_LENGTH_STEP_M) * BLOCK_LENGTH_STEP_M
-    return count, min(max(length, BLOCK_LENGTH_RANGE_M[0]), BLOCK_LENGTH_RANGE_M[1])
+    excess = lambda length: shear_stiffness(E, G, length, b, h) - k_shear / count  # noqa: E731 (increasing in a)
+    if excess(lo) >= 0 or excess(hi) <= 0:  # the range cannot make the count exact: its nearer end
+        return count, lo if excess(lo) >= 0 else hi
+    length = brentq(excess, lo, hi, xtol=1e-12)
+    return count, min(max(round(length / BLOCK_LENGTH_STEP_M) * BLOCK_LENGTH_STEP_M, lo), hi)
