@@ -21,14 +21,18 @@ FIT_TIMEOUT_MS = 120_000
 TRUTH_M0E = 110.0
 
 
+def open_calibrate(page) -> None:
+    page.click(".tabs button[data-tab=calibrate]")
+    page.wait_for_selector(".tab-panel[data-tab=calibrate]:not([hidden])")
+
+
 def test_upload_fit_apply_recovers_the_truth(browser, live_server, tmp_path):
     data = tmp_path / "synthetic.csv"
     data.write_text(synthetic_csv(TRUTH_M0E))
     pg = Page(browser, live_server)
     try:
         page = pg.page
-        page.click(".tabs button[data-tab=calibrate]")
-        page.wait_for_selector(".tab-panel[data-tab=calibrate]:not([hidden])")
+        open_calibrate(page)
         page.set_input_files("#cal-file", str(data))
         page.wait_for_selector("#cal-preview-table")
         rows = page.eval_on_selector_all("#cal-preview-table tbody tr", "els => els.length")
@@ -76,8 +80,7 @@ def test_a_refused_upload_shows_the_apis_message_every_bad_row_and_no_fit(browse
     pg = Page(browser, live_server)
     try:
         page = pg.page
-        page.click(".tabs button[data-tab=calibrate]")
-        page.wait_for_selector(".tab-panel[data-tab=calibrate]:not([hidden])")
+        open_calibrate(page)
         page.set_input_files("#cal-file", str(data))
         page.wait_for_selector(".cal-problems")
         want = httpx.post(live_server + "/api/calibrations/preview", headers={"x-flipflow": "1"},
@@ -106,8 +109,7 @@ def test_every_bad_row_up_to_20_then_a_count_and_a_missing_column_by_name(browse
     pg = Page(browser, live_server)
     try:
         page = pg.page
-        page.click(".tabs button[data-tab=calibrate]")
-        page.wait_for_selector(".tab-panel[data-tab=calibrate]:not([hidden])")
+        open_calibrate(page)
         page.set_input_files("#cal-file", str(many))
         page.wait_for_selector(".cal-problems")
         items = page.eval_on_selector_all(".cal-problems li", "els => els.map(e => e.textContent)")
